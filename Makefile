@@ -1,0 +1,38 @@
+# ParetoLane: two commands do everything on a fresh machine.
+#   make demo   the main job (sets up when needed, then runs `paretolane demo`)
+#   make test   the test suite (sets up when needed, then lint + pytest)
+SHELL := /bin/bash
+IN_ENV := scripts/in_env.sh
+
+.PHONY: setup demo test lint format shell clean help
+
+help:
+	@echo "make demo    run the main job (set-up included)"
+	@echo "make test    run lint and the test suite (set-up included)"
+	@echo "make shell   an interactive shell inside the environment"
+	@echo "make lint    ruff check + format check"
+	@echo "make format  ruff format + autofix"
+	@echo "make clean   remove .venv and the colcon build"
+
+setup:
+	@scripts/setup.sh
+
+demo: setup
+	@$(IN_ENV) paretolane demo $(ARGS)
+
+test: setup lint
+	@$(IN_ENV) python -m pytest $(PYTEST_ARGS)
+
+lint: setup
+	@$(IN_ENV) ruff check src tests
+	@$(IN_ENV) ruff format --check src tests
+
+format: setup
+	@$(IN_ENV) ruff format src tests
+	@$(IN_ENV) ruff check --fix src tests
+
+shell: setup
+	@bash --rcfile <(echo '[ -f ~/.bashrc ] && source ~/.bashrc; source scripts/env.sh; PS1="(paretolane) $$PS1"') -i
+
+clean:
+	rm -rf .venv ros_ws/build ros_ws/install ros_ws/log ros_ws/build.log

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Idempotent set-up: .venv with the pinned requirements, then the colcon build of ros_ws.
+# Each step is skipped when the hash of its inputs matches the last successful run, so a
+# re-run with nothing changed costs a second or two.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+venv="$root/.venv"
+python="${PYTHON:-python3}"
+
+hash_of() { sha256sum "$@" | sha256sum | cut -c1-16; }
+
+req_hash=$(hash_of requirements.txt)
+if [ ! -f "$venv/.requirements-$req_hash" ]; then
+  echo "[setup] creating $venv and installing pinned requirements (about a minute the first time)"
+  "$python" -m venv "$venv"
+  if ! "$venv/bin/pip" install --disable-pip-version-check -r requirements.txt >"$venv/pip-install.log" 2>&1; then
+    grep -v '^WARNING: Location' "$venv/pip-install.log" | tail -40 >&2
+    echo "[setup] pip install failed; full log: $venv/pip-install.log" >&2
+    exit 1
+  fi
+  rm -f "$venv"/.requirements-*
+  touch "$venv/.requirements-$req_hash"
+fi
+
+# Everything colcon reads to build and install the packages (Python sources are
+# symlink-installed, so editing them needs no rebuild).
+mapfile -d '' build_inputs < <(find src -type f \( -name package.xml -o -name CMakeLists.txt \
+  -o -name '*.msg' -o -name setup.py -o -name setup.cfg -o -path '*/resource/*' \) -print0 | sort -z)
+src_hash=$(hash_of requirements.txt "${build_inputs[@]}")
+if [ ! -f "ros_ws/install/.build-$src_hash" ]; then
+  echo "[setup] building ros_ws with colcon"
+  # shellcheck disable=SC1091
+  source "$venv/bin/activate"
+  export CMAKE_PREFIX_PATH="$VIRTUAL_ENV" AMENT_PREFIX_PATH="$VIRTUAL_ENV"
+  mkdir -p ros_ws
+  if ! (cd ros_ws && colcon --log-base log build --base-paths ../src --symlink-install \
+        --event-handlers console_cohesion- summary+ >build.log 2>&1); then
+    tail -60 ros_ws/build.log >&2
+    echo "[setup] colcon build failed; full log: ros_ws/build.log" >&2
+    exit 1
+  fi
+  rm -f ros_ws/install/.build-*
+  touch "ros_ws/install/.build-$src_hash"
+fi

@@ -1,0 +1,5 @@
+# Scenario event: a vehicle must change lane; the RSU plans for it.
+std_msgs/Header header   # stamp = simulation time at which the request is made
+uint32 vehicle_id        # id of AV_LC
+int8 target_lane         # lane index AV_LC must move to
+float64 t0               # decision time (s, simulation time)

@@ -1,0 +1,46 @@
+"""`paretolane`: the project's command line (demo, smoke graph, and the tools to come)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _demo(args: argparse.Namespace) -> int:
+    # Until the node graph lands (issue: node graph), the main job is the smoke graph.
+    from paretolane import smoke
+
+    return smoke.run(args.domain_id, args.log_dir)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from paretolane import smoke
+
+    parser = argparse.ArgumentParser(
+        prog="paretolane",
+        description="ParetoLane: cooperative, Pareto-optimal lane-change planning on ROS 2 Jazzy.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_demo = sub.add_parser("demo", help="run the main job (currently: the DDS smoke graph)")
+    p_demo.add_argument(
+        "--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)"
+    )
+    p_demo.add_argument("--log-dir", help="where process logs go (default: a temp dir)")
+    p_demo.set_defaults(handler=_demo)
+    p_smoke = sub.add_parser("smoke", help="two processes exchange a TrafficState over DDS")
+    smoke.add_arguments(p_smoke)
+    p_smoke.set_defaults(handler=smoke.main)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except KeyboardInterrupt:
+        print("paretolane: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

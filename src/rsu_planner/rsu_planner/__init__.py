@@ -1,0 +1,1 @@
+"""rsu_planner."""

@@ -1,0 +1,46 @@
+"""Shared fixtures: a private DDS domain and a process group that always cleans up."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def ros_env(tmp_path: Path) -> dict[str, str]:
+    """Environment for node processes: loopback profile, a private domain for this test."""
+    from paretolane.dds import node_env, private_domain_id
+
+    salt = int.from_bytes(os.urandom(2), "little")  # distinct domains for tests in one run
+    return node_env(private_domain_id(salt))
+
+
+@pytest.fixture
+def process_group(ros_env: dict[str, str], tmp_path: Path):
+    """A ProcessGroup stopped at teardown; asserts no started process is left running."""
+    from paretolane.processes import ProcessGroup
+
+    group = ProcessGroup(ros_env, tmp_path / "logs")
+    try:
+        yield group
+    finally:
+        group.stop()
+        for process in group.processes:
+            assert process.popen.poll() is not None, f"{process.name} still running"
+            assert not _group_alive(process.popen.pid), f"{process.name}'s group left processes"
+
+
+def _group_alive(pgid: int) -> bool:
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == pgid and fields[0] != "Z":
+                return True
+    return False

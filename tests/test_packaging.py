@@ -1,0 +1,88 @@
+"""Package manifests, entry scripts and the docker files agree with each other."""
+
+from __future__ import annotations
+
+import ast
+import re
+import shutil
+import xml.etree.ElementTree as ET
+
+import yaml
+from conftest import REPO_ROOT
+
+PYTHON_PACKAGES = ["vehicle_sim", "rsu_planner", "mpc_tracker", "paretolane"]
+
+
+def console_scripts() -> dict[str, str]:
+    """Every console_scripts entry of the ament_python packages: name -> module:function."""
+    scripts = {}
+    for package in PYTHON_PACKAGES:
+        tree = ast.parse((REPO_ROOT / "src" / package / "setup.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Dict):
+                for key, value in zip(node.keys, node.values, strict=True):
+                    if isinstance(key, ast.Constant) and key.value == "console_scripts":
+                        for item in ast.literal_eval(value):
+                            name, target = (part.strip() for part in item.split("="))
+                            scripts[name] = target
+    return scripts
+
+
+def test_package_xml_format3_and_valid():
+    from catkin_pkg.package import parse_package
+
+    for package in [*PYTHON_PACKAGES, "lc_msgs"]:
+        path = REPO_ROOT / "src" / package / "package.xml"
+        assert ET.parse(path).getroot().get("format") == "3"
+        parsed = parse_package(path)  # validates maintainer e-mail, names, dependencies
+        assert parsed.name == package
+        build_type = parsed.get_build_type()
+        assert build_type == ("ament_cmake" if package == "lc_msgs" else "ament_python")
+
+
+def test_entry_scripts_import_and_are_installed():
+    import importlib
+
+    scripts = console_scripts()
+    assert "paretolane" in scripts
+    for name, target in scripts.items():
+        module, function = target.split(":")
+        assert callable(getattr(importlib.import_module(module), function)), name
+        assert shutil.which(name), f"entry script {name} not on PATH inside the environment"
+
+
+def test_compose_commands_are_entry_scripts():
+    compose = yaml.safe_load((REPO_ROOT / "docker" / "compose.yaml").read_text())
+    scripts = console_scripts()
+    assert compose["services"]
+    for service, spec in compose["services"].items():
+        command = spec["command"]
+        assert command[0] in scripts, f"service {service}: {command[0]} is no entry script"
+
+
+def test_dockerfile_installs_the_pinned_requirements():
+    dockerfile = (REPO_ROOT / "docker" / "Dockerfile").read_text()
+    assert "FROM ros:jazzy" in dockerfile
+    assert "COPY requirements.in" in dockerfile and "-r /dev/stdin" in dockerfile
+    pins = [
+        line for line in (REPO_ROOT / "requirements.in").read_text().splitlines() if "==" in line
+    ]
+    assert pins and all(re.fullmatch(r"[A-Za-z0-9_.\-]+==[\w.]+", p) for p in pins)
+
+
+def test_interfaces_importable_with_constants():
+    from lc_msgs.msg import (
+        ControlCommand,
+        LaneChangePlan,
+        LaneChangeRequest,
+        ParetoFront,
+        TrafficState,
+        VehicleState,
+    )
+
+    assert {VehicleState.ROLE_HV, VehicleState.ROLE_AV, VehicleState.ROLE_AV_LC} == {0, 1, 2}
+    plan = LaneChangePlan()
+    assert len(plan.x_coeffs) == 6 and len(plan.y_coeffs) == 6
+    assert plan.STATUS_OK != plan.STATUS_INFEASIBLE
+    assert hasattr(TrafficState(), "header") and hasattr(ControlCommand(), "steering_angle")
+    assert hasattr(LaneChangeRequest(), "t0") and hasattr(ParetoFront(), "selected_index")
