@@ -64,9 +64,7 @@ def test_dockerfile_installs_the_pinned_requirements():
     dockerfile = (REPO_ROOT / "docker" / "Dockerfile").read_text()
     assert "FROM ros:jazzy" in dockerfile
     assert "COPY requirements.in" in dockerfile and "-r /dev/stdin" in dockerfile
-    pins = [
-        line for line in (REPO_ROOT / "requirements.in").read_text().splitlines() if "==" in line
-    ]
+    pins = [line for line in (REPO_ROOT / "requirements.in").read_text().splitlines() if "==" in line]
     assert pins and all(re.fullmatch(r"[A-Za-z0-9_.\-]+==[\w.]+", p) for p in pins)
 
 

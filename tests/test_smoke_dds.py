@@ -22,9 +22,7 @@ CLI = [sys.executable, "-m", "paretolane.cli", "smoke"]
 def test_traffic_state_crosses_processes_field_by_field(process_group, tmp_path: Path):
     out = tmp_path / "received.json"
     talker = process_group.start("talker", [*CLI, "talk", "--duration", "40"])
-    listener = process_group.start(
-        "listener", [*CLI, "listen", "--out", str(out), "--timeout", "30"]
-    )
+    listener = process_group.start("listener", [*CLI, "listen", "--out", str(out), "--timeout", "30"])
     assert listener.popen.wait(timeout=40) == 0, listener.log_tail()
     assert talker.popen.poll() is None, "talker exited early: " + talker.log_tail()
 
@@ -47,9 +45,7 @@ def test_compare_reports_each_differing_field():
 
 
 def test_dds_sockets_bind_only_loopback(process_group):
-    talkers = [
-        process_group.start(f"talker{i}", [*CLI, "talk", "--duration", "20"]) for i in range(2)
-    ]
+    talkers = [process_group.start(f"talker{i}", [*CLI, "talk", "--duration", "20"]) for i in range(2)]
     deadline = time.monotonic() + 10
     sockets: set[tuple[str, int]] = set()
     while time.monotonic() < deadline:
@@ -68,9 +64,7 @@ def test_node_env_refuses_to_run_without_profile():
     base.pop("PARETOLANE_DDS_PROFILE", None)
     with pytest.raises(DdsConfigError, match="no Fast DDS profile"):
         node_env(5, base)
-    assert "FASTRTPS_DEFAULT_PROFILES_FILE" not in node_env(
-        5, {**base, "PARETOLANE_DDS_PROFILE": "off"}
-    )
+    assert "FASTRTPS_DEFAULT_PROFILES_FILE" not in node_env(5, {**base, "PARETOLANE_DDS_PROFILE": "off"})
     with pytest.raises(DdsConfigError, match="out of range"):
         node_env(400)
 

@@ -14,7 +14,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from paretolane import smoke
+    from paretolane import bench, scenario_cli, smoke
 
     parser = argparse.ArgumentParser(
         prog="paretolane",
@@ -22,14 +22,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     p_demo = sub.add_parser("demo", help="run the main job (currently: the DDS smoke graph)")
-    p_demo.add_argument(
-        "--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)"
-    )
+    p_demo.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_demo.add_argument("--log-dir", help="where process logs go (default: a temp dir)")
     p_demo.set_defaults(handler=_demo)
     p_smoke = sub.add_parser("smoke", help="two processes exchange a TrafficState over DDS")
     smoke.add_arguments(p_smoke)
     p_smoke.set_defaults(handler=smoke.main)
+    p_scenario = sub.add_parser("scenario", help="validate a scenario, warm it up, print the scene at t0")
+    scenario_cli.add_arguments(p_scenario)
+    p_scenario.set_defaults(handler=scenario_cli.main)
+    p_bench = sub.add_parser("bench", help="benchmarks that print their figures")
+    bench.add_arguments(p_bench)
+    p_bench.set_defaults(handler=bench.main)
     return parser
 
 

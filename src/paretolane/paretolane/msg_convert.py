@@ -14,10 +14,7 @@ import yaml
 def message_to_dict(message: Any) -> Any:
     """Recursively convert a ROS message (or sequence/array of them) to plain data."""
     if hasattr(message, "get_fields_and_field_types"):
-        return {
-            name: message_to_dict(getattr(message, name))
-            for name in message.get_fields_and_field_types()
-        }
+        return {name: message_to_dict(getattr(message, name)) for name in message.get_fields_and_field_types()}
     if isinstance(message, (list, tuple)) or type(message).__name__ in ("ndarray", "array"):
         return [message_to_dict(item) for item in message]
     if hasattr(message, "item"):  # numpy scalar

@@ -117,17 +117,11 @@ def compare(received: dict[str, Any], expected: dict[str, Any]) -> list[str]:
     if received["header"] != expected["header"]:
         problems.append(f"header: got {received['header']}, expected {expected['header']}")
     if len(received["vehicles"]) != len(expected["vehicles"]):
-        problems.append(
-            f"vehicles: got {len(received['vehicles'])}, expected {len(expected['vehicles'])}"
-        )
-    for index, (got, want) in enumerate(
-        zip(received["vehicles"], expected["vehicles"], strict=False)
-    ):
+        problems.append(f"vehicles: got {len(received['vehicles'])}, expected {len(expected['vehicles'])}")
+    for index, (got, want) in enumerate(zip(received["vehicles"], expected["vehicles"], strict=False)):
         for key, value in want.items():
             if got.get(key) != value:
-                problems.append(
-                    f"vehicles[{index}].{key}: got {got.get(key)!r}, expected {value!r}"
-                )
+                problems.append(f"vehicles[{index}].{key}: got {got.get(key)!r}, expected {value!r}")
     return problems
 
 
@@ -155,18 +149,14 @@ def run(domain_id: int | None, log_dir: Path | None) -> int:
         print(f"smoke: {problem}", file=sys.stderr)
     if problems:
         return 1
-    print(
-        f"smoke: TrafficState with {SMOKE_VEHICLE_COUNT} vehicles received intact across processes"
-    )
+    print(f"smoke: TrafficState with {SMOKE_VEHICLE_COUNT} vehicles received intact across processes")
     return 0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="smoke_command", required=True)
     p_run = sub.add_parser("run", help="start talker and listener processes and check the content")
-    p_run.add_argument(
-        "--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)"
-    )
+    p_run.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_run.add_argument("--log-dir", type=Path, help="where process logs go (default: a temp dir)")
     p_talk = sub.add_parser("talk", help="publish the known TrafficState repeatedly")
     p_talk.add_argument("--duration", type=float, default=LISTEN_TIMEOUT, help="seconds to publish")

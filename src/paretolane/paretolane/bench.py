@@ -1,0 +1,63 @@
+"""`paretolane bench sim`: vehicle-steps per second of the platoon kernel (macro variant)."""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import numpy as np
+from vehicle_sim.platoon import start_history, step
+from vehicle_sim.reference import ScalarPlatoon
+from vehicle_sim.scenario import load_scenario, scenario_file, warm_up
+
+
+def bench_sim(args: argparse.Namespace) -> int:
+    config = load_scenario(scenario_file("macro"), args.overrides)
+    steps = round(config["duration"] / config["dt"]) if args.steps is None else args.steps
+    config["lane_change"]["t0"] = 0.0  # only to build the platoon: no warm-up steps
+    config["warmup"]["spacing_tolerance"] = config["warmup"]["speed_tolerance"] = float("inf")
+    state0, params, _ = warm_up(config)
+    n = state0.x.shape[0]
+    leader = np.arange(-1, n - 1)
+    dt = config["dt"]
+    external = np.zeros(n)
+    print(f"platoon kernel: {n} vehicles x {steps} steps (dt {dt} s) = {n * steps / 1e6:.1f} M vehicle-steps")
+    state = state0.copy()
+    history = start_history(state, params, leader, dt)
+    start = time.perf_counter()
+    for k in range(steps):
+        external[0] = 0.0
+        state, _ = step(state, params, leader, history, dt, external)
+        if args.progress and k % max(steps // 10, 1) == 0:
+            print(f"  step {k}/{steps}", flush=True)
+    vectorised = time.perf_counter() - start
+    rate = n * steps / vectorised
+    print(f"vectorised: {vectorised:.2f} s wall, {rate / 1e6:.2f} M vehicle-steps/s (target >= 2.0)")
+    reference_steps = min(steps, args.reference_steps)
+    scalar = ScalarPlatoon(state0.x, state0.v, state0.a, params, leader, dt)
+    start = time.perf_counter()
+    for _ in range(reference_steps):
+        scalar.step(external)
+    scalar_rate = n * reference_steps / (time.perf_counter() - start)
+    print(
+        f"scalar reference: {scalar_rate / 1e6:.3f} M vehicle-steps/s over {reference_steps} steps; "
+        f"vectorised/scalar = {rate / scalar_rate:.1f}x"
+    )
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak resident memory: {peak:.0f} MiB")
+    return 0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="bench_command", required=True)
+    p_sim = sub.add_parser("sim", help="platoon kernel speed on the macro variant (200 vehicles, 6000 s)")
+    p_sim.add_argument("--steps", type=int, help="steps to run (default: the whole 6000 s)")
+    p_sim.add_argument("--reference-steps", type=int, default=2000, help="steps for the scalar reference")
+    p_sim.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p_sim.add_argument("--progress", action="store_true", help="print progress every 10 %%")
+    p_sim.set_defaults(bench_handler=bench_sim)
+
+
+def main(args: argparse.Namespace) -> int:
+    return args.bench_handler(args)

@@ -1,0 +1,69 @@
+"""`paretolane scenario`: validate a scenario, warm it up, print the scene at t0."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import yaml
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, schema_yaml
+from vehicle_sim.scenario import (
+    SCENARIO_SCHEMA,
+    WarmupError,
+    build_scene,
+    load_scenario,
+    scenario_file,
+)
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """--scenario FILE | --macro, and --set key=value overrides (shared by commands)."""
+    parser.add_argument("--scenario", type=Path, help="scenario YAML (default: the paper's default scenario)")
+    parser.add_argument("--macro", action="store_true", help="use the shipped macro variant (200 vehicles)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one key, e.g. --set lane_change.speed=22 (repeatable)",
+    )
+
+
+def scenario_from_args(args: argparse.Namespace) -> dict:
+    path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
+    return load_scenario(path, args.overrides)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_scenario_arguments(parser)
+    parser.add_argument("--schema", action="store_true", help="print every key with default, unit and range")
+    parser.add_argument("--print", dest="print_config", action="store_true", help="print the merged scenario")
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.schema:
+        print(schema_yaml(SCENARIO_SCHEMA))
+        return 0
+    try:
+        config = scenario_from_args(args)
+        if args.print_config:
+            print(yaml.safe_dump(config, sort_keys=False))
+        scene = build_scene(config)
+    except ConfigError as error:
+        print(f"paretolane scenario: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except WarmupError as error:
+        print(f"paretolane scenario: {error}", file=sys.stderr)
+        return 1
+    print(scene.warmup.summary())
+    i, f = scene.av_lc, scene.follower
+    print(
+        f"t0 = {scene.state.t:.1f} s: AV_LC at x = {scene.state.x[i]:.2f} m, v = {scene.state.v[i]:.2f} m/s; "
+        f"vehicle {scene.ids[f]} {scene.state.x[i] - scene.state.x[f]:.2f} m behind, "
+        f"obstacles {scene.state.x[scene.obstacles[0]] - scene.state.x[i]:.2f} m ahead"
+        if len(scene.obstacles)
+        else ""
+    )
+    return 0

@@ -1,0 +1,23 @@
+# Car-following parameters of ParetoLane's two driver classes (paper §III.A).
+# Sources: the first author's public car-following benchmark code (LCM and IDM values
+# below marked [bench]); the paper's §V.D for the AV ranges (T 1-2.5 s, s1 7-15 m).
+# Reasoning for the choices is in docs/MODELS.md ("Driver defaults").
+hv:                       # human drivers: Longitudinal Control Model, eq. 1-4
+  max_accel: 5.0          # A, maximum acceleration (m/s^2) [bench]
+  desired_speed: 33.0     # v_desire (m/s) [bench: 30; 33.0 with jam_distance 3 m gives the paper's 3.2 s HV headway at 25 m/s]
+  decel: 4.0              # b, the driver's maximum confident deceleration (m/s^2) [bench]
+  leader_decel: 4.0       # B, estimate of the leader's deceleration (m/s^2) [bench]
+  reaction_time: 1.0      # tau, reaction delay (s) [bench]
+  jam_distance: 3.0       # standstill gap added to s* of eq. 2 (m) [ours; 0 = eq. 2 as printed, which stops bumper to bumper]
+  length: 5.0             # l, vehicle length (m) [bench, paper l_a]
+  width: 2.0              # vehicle width (m) [paper l_b]
+av:                       # automated vehicles: Intelligent Driver Model, eq. 5-8
+  max_accel: 0.73         # A (m/s^2) [bench]
+  desired_speed: 31.0     # v0 = v_desire (m/s) [bench]
+  comfort_decel: 1.67     # b, comfortable deceleration a_conf (m/s^2) [bench]
+  time_headway: 1.6       # T, desired time headway (s) [bench]
+  jam_distance: 2.0       # s_jam = s0, gap between standing vehicles (m) [bench]
+  s1: 0.0                 # s1, speed-dependent minimum-spacing term (m) [bench; paper sweeps 7-15]
+  delta: 4.0              # acceleration exponent (-) [bench]
+  length: 5.0             # l (m)
+  width: 2.0              # (m)

@@ -1,0 +1,30 @@
+# The paper's default scenario (§V.A): 20 vehicles, 50 % AVs alternating, warm-up to
+# t0 = 300 s; AV_LC beside the gap between vehicles 10 and 11 at 20 m/s, 20 m ahead of
+# vehicle 11; two collided vehicles stand 100 m ahead of AV_LC in its lane.
+# Every key and its allowed range: `paretolane scenario --schema`.
+name: paper_default
+seed: 1                      # seed of every random choice (-)
+dt: 0.1                      # simulation step (s)
+duration: 500.0              # simulation end time (s)
+target_lane:
+  vehicles: 20               # vehicles on the target lane (-)
+  penetration: 0.5           # share of AVs (-)
+  order: alternating         # alternating | random | explicit
+  first_class: AV            # class of vehicle 1 with order=alternating
+  lead_speed: 25.0           # constant speed of vehicle 1 (m/s)
+  initial_speed: 25.0        # speed of every vehicle at t = 0 (m/s)
+  initial_spacing: 70.0      # front-to-front spacing at t = 0 (m)
+warmup:
+  window: 30.0               # trailing window of the convergence check (s)
+  speed_tolerance: 0.05      # max |v - lead speed| in the window (m/s)
+  spacing_tolerance: 0.5     # max change of any spacing in the window (m)
+lane_change:
+  t0: 300.0                  # decision time (s)
+  front_number: 10           # AV_LC changes in behind this vehicle (-)
+  speed: 20.0                # AV_LC's speed at t0 (m/s)
+  distance_to_follower: 20.0 # x_AV_LC - x_11 at t0 (m)
+  obstacle_distance: 100.0   # x_obstacle - x_AV_LC at t0 (m)
+  obstacle_count: 2          # collided vehicles ahead of AV_LC (-)
+  lane_width: 3.5            # D0 (m)
+  insertion_rule: t_start    # t0 | t_start | lateral_overlap: when vehicle 11 starts to follow AV_LC
+  insertion_lateral_offset: 1.5  # |y| from which it does, with lateral_overlap (m)

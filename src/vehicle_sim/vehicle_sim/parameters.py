@@ -1,0 +1,115 @@
+"""Driver parameters: YAML schema, defaults, and per-vehicle parameter arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from vehicle_sim.config_io import Field, load_config
+
+HV, AV, EXTERNAL = 0, 1, 2  # model codes; EXTERNAL: driven from outside (AV_LC, obstacles)
+MODEL_NAMES = {HV: "HV", AV: "AV", EXTERNAL: "external"}
+
+_POS = 1e-6  # smallest positive value accepted where zero would divide
+
+DRIVER_SCHEMA = {
+    "hv": {
+        "max_accel": Field(float, 5.0, "m/s^2", "LCM A, maximum acceleration", _POS, 20.0),
+        "desired_speed": Field(float, 33.0, "m/s", "LCM v_desire", 1.0, 70.0),
+        "decel": Field(float, 4.0, "m/s^2", "LCM b, maximum confident deceleration", _POS, 20.0),
+        "leader_decel": Field(float, 4.0, "m/s^2", "LCM B, estimated leader deceleration", _POS, 20.0),
+        "reaction_time": Field(float, 1.0, "s", "LCM tau, reaction delay", 0.0, 5.0),
+        "jam_distance": Field(
+            float,
+            3.0,
+            "m",
+            "LCM standstill gap added to eq. 2's s* (0: eq. 2 as printed)",
+            0.0,
+            50.0,
+        ),
+        "length": Field(float, 5.0, "m", "vehicle length", 1.0, 30.0),
+        "width": Field(float, 2.0, "m", "vehicle width", 0.5, 4.0),
+    },
+    "av": {
+        "max_accel": Field(float, 0.73, "m/s^2", "IDM A, maximum acceleration", _POS, 20.0),
+        "desired_speed": Field(float, 31.0, "m/s", "IDM v0", 1.0, 70.0),
+        "comfort_decel": Field(float, 1.67, "m/s^2", "IDM b, comfortable deceleration", _POS, 20.0),
+        "time_headway": Field(float, 1.6, "s", "IDM T, desired time headway", 0.0, 10.0),
+        "jam_distance": Field(float, 2.0, "m", "IDM s_jam, standstill gap", 0.0, 50.0),
+        "s1": Field(float, 0.0, "m", "IDM s1, speed-dependent minimum spacing", 0.0, 50.0),
+        "delta": Field(float, 4.0, "-", "IDM acceleration exponent", 1.0, 10.0),
+        "length": Field(float, 5.0, "m", "vehicle length", 1.0, 30.0),
+        "width": Field(float, 2.0, "m", "vehicle width", 0.5, 4.0),
+    },
+}
+
+
+def default_drivers_file() -> Path:
+    return Path(str(resources.files("vehicle_sim") / "config" / "drivers.yaml"))
+
+
+def load_drivers(path: Path | str | None = None, overrides: tuple[str, ...] | list[str] = ()) -> dict:
+    """Driver parameters from `path` (default: the shipped drivers.yaml) and overrides."""
+    return load_config(DRIVER_SCHEMA, default_drivers_file() if path is None else path, overrides)
+
+
+@dataclass
+class DriverParams:
+    """Per-vehicle parameter arrays, all of shape (n,); unused entries hold harmless values.
+
+    `model` selects the law per vehicle (HV, AV, EXTERNAL). Heterogeneous drivers are
+    just different values in the arrays.
+    """
+
+    model: np.ndarray
+    length: np.ndarray
+    width: np.ndarray
+    max_accel: np.ndarray
+    desired_speed: np.ndarray
+    decel: np.ndarray  # LCM b
+    leader_decel: np.ndarray  # LCM B
+    reaction_time: np.ndarray  # LCM tau (0 for non-HV)
+    comfort_decel: np.ndarray  # IDM b
+    time_headway: np.ndarray
+    jam_distance: np.ndarray  # IDM s_jam for AVs, LCM standstill gap for HVs
+    s1: np.ndarray
+    delta: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.model.shape[0])
+
+    def subset(self, index) -> DriverParams:
+        return DriverParams(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+
+def driver_params(models: list[int] | np.ndarray, drivers: dict) -> DriverParams:
+    """Arrays for vehicles of the given model codes, from a `load_drivers` dict.
+
+    EXTERNAL vehicles get the AV's size and IDM values (used only if they fall back to IDM).
+    """
+    models = np.asarray(models, dtype=np.int8)
+    hv, av = drivers["hv"], drivers["av"]
+    is_hv = models == HV
+
+    def pick(hv_value: float, av_value: float) -> np.ndarray:
+        return np.where(is_hv, hv_value, av_value).astype(float)
+
+    return DriverParams(
+        model=models,
+        length=pick(hv["length"], av["length"]),
+        width=pick(hv["width"], av["width"]),
+        max_accel=pick(hv["max_accel"], av["max_accel"]),
+        desired_speed=pick(hv["desired_speed"], av["desired_speed"]),
+        decel=np.full(models.shape, hv["decel"]),
+        leader_decel=np.full(models.shape, hv["leader_decel"]),
+        reaction_time=np.where(is_hv, hv["reaction_time"], 0.0),
+        comfort_decel=np.full(models.shape, av["comfort_decel"]),
+        time_headway=np.full(models.shape, av["time_headway"]),
+        jam_distance=pick(hv["jam_distance"], av["jam_distance"]),
+        s1=np.full(models.shape, av["s1"]),
+        delta=np.full(models.shape, av["delta"]),
+    )

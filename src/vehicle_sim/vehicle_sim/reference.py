@@ -1,0 +1,98 @@
+"""Plain, loop-per-vehicle reference of platoon.step: the readable version of the kernel.
+
+Tests run both side by side and require equal results; `paretolane bench sim` reports
+the speed ratio. Jerk is not recomputed here (the kernels' jerk is tested separately
+against finite differences).
+"""
+
+from __future__ import annotations
+
+import math
+
+from vehicle_sim.car_following import idm_acceleration_scalar, lcm_acceleration_scalar
+from vehicle_sim.parameters import AV, HV, DriverParams
+
+
+class ScalarPlatoon:
+    """One platoon as Python lists, with each HV's response history as a list."""
+
+    def __init__(self, x, v, a, params: DriverParams, leader, dt: float):
+        self.x, self.v, self.a = list(map(float, x)), list(map(float, v)), list(map(float, a))
+        self.p = params
+        self.leader = [int(j) for j in leader]
+        self.dt = dt
+        first = [self._response(i) for i in range(len(self.x))]
+        depth = math.ceil(max(params.reaction_time) / dt + 1e-9) + 2
+        self.history = [[r] * depth for r in first]  # newest last
+
+    def _response(self, i: int) -> float:
+        j = self.leader[i]
+        p = self.p
+        spacing = self.x[j] - self.x[i] if j >= 0 else math.inf
+        v_l = self.v[j] if j >= 0 else self.v[i]
+        length = p.length[j] if j >= 0 else 0.0
+        return lcm_acceleration_scalar(
+            self.v[i],
+            v_l,
+            spacing,
+            length,
+            p.max_accel[i],
+            p.desired_speed[i],
+            p.decel[i],
+            p.leader_decel[i],
+            p.reaction_time[i],
+            p.jam_distance[i],
+        )
+
+    def _idm(self, i: int) -> float:
+        j = self.leader[i]
+        p = self.p
+        spacing = self.x[j] - self.x[i] if j >= 0 else math.inf
+        v_l = self.v[j] if j >= 0 else self.v[i]
+        length = p.length[j] if j >= 0 else 0.0
+        return idm_acceleration_scalar(
+            self.v[i],
+            v_l,
+            spacing,
+            length,
+            p.max_accel[i],
+            p.desired_speed[i],
+            p.comfort_decel[i],
+            p.time_headway[i],
+            p.jam_distance[i],
+            p.s1[i],
+            p.delta[i],
+        )
+
+    def _delayed(self, i: int) -> float:
+        lag = self.p.reaction_time[i] / self.dt
+        whole = math.floor(lag + 1e-9)
+        fraction = min(max(lag - whole, 0.0), 1.0)
+        past = self.history[i]
+        newer = past[-1 - whole]
+        older = past[-2 - whole]
+        return (1 - fraction) * newer + fraction * older
+
+    def step(self, external_accel) -> None:
+        n = len(self.x)
+        responses = [self._response(i) for i in range(n)]
+        for i in range(n):
+            self.history[i] = [*self.history[i][1:], responses[i]]
+        accel = []
+        for i in range(n):
+            model = self.p.model[i]
+            if model == HV:
+                accel.append(self._delayed(i))
+            elif model == AV:
+                accel.append(self._idm(i))
+            else:
+                accel.append(float(external_accel[i]))
+        for i in range(n):
+            a, v, dt = accel[i], self.v[i], self.dt
+            if v + a * dt < 0:
+                self.x[i] += -v * v / (2 * a)
+                self.v[i] = 0.0
+            else:
+                self.x[i] += v * dt + 0.5 * a * dt * dt
+                self.v[i] = v + a * dt
+            self.a[i] = a

@@ -1,0 +1,282 @@
+"""The paper's scenarios (§V.A, §V.C): target-lane platoon, warm-up, and the lane-change scene.
+
+Positions x are front bumpers (so x_leader - x is the front-to-front spacing of eq. 1-2
+whatever the lengths); the vehicle centre is x - length / 2.
+
+Vehicles on the target lane are numbered 1..N from the front, as in the paper; AV_LC sits
+on the neighbouring lane beside the gap between vehicles `front_number` and
+`front_number + 1`, and the collided vehicles stand `obstacle_distance` ahead of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from vehicle_sim.config_io import ConfigError, Field, load_config
+from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
+from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
+
+TARGET_LANE, ORIGIN_LANE = 0, 1
+ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE = 0, 1, 2, 3  # as lc_msgs/VehicleState
+INSERTION_RULES = ("t0", "t_start", "lateral_overlap")
+
+SCENARIO_SCHEMA = {
+    "name": Field(str, "paper_default", "", "scenario name used in outputs"),
+    "seed": Field(int, 1, "", "seed of every random choice", 0, 2**31 - 1),
+    "dt": Field(float, 0.1, "s", "simulation step", 0.01, 1.0),
+    "target_lane": {
+        "vehicles": Field(int, 20, "", "vehicles on the target lane", 2, 5000),
+        "penetration": Field(float, 0.5, "", "share of AVs", 0.0, 1.0),
+        "order": Field(str, "alternating", "", "AV/HV order", choices=("alternating", "random", "explicit")),
+        "explicit_order": Field(list, [], "", "with order=explicit: a list of 'AV'/'HV', front first"),
+        "first_class": Field(str, "AV", "", "class of vehicle 1 with order=alternating", choices=("AV", "HV")),
+        "lead_speed": Field(float, 25.0, "m/s", "constant speed of vehicle 1", 0.0, 60.0),
+        "lead_speed_profile": Field(
+            list, [], "", "[[t (s), v (m/s)], ...] for vehicle 1, linear; overrides lead_speed"
+        ),
+        "initial_speed": Field(float, 25.0, "m/s", "speed of every vehicle at t = 0", 0.0, 60.0),
+        "initial_spacing": Field(float, 70.0, "m", "front-to-front spacing at t = 0", 6.0, 500.0),
+    },
+    "warmup": {
+        "window": Field(float, 30.0, "s", "trailing window the convergence check looks at", 1.0, 1000.0),
+        "speed_tolerance": Field(float, 0.05, "m/s", "max |v - lead speed| in the window", 0.0, 10.0),
+        "spacing_tolerance": Field(float, 0.5, "m", "max spacing change per vehicle in the window", 0.0, 100.0),
+    },
+    "lane_change": {
+        "t0": Field(float, 300.0, "s", "decision time", 0.0, 1e6),
+        "front_number": Field(int, 10, "", "AV_LC changes in behind this target-lane vehicle (1-based)", 1, 4999),
+        "speed": Field(float, 20.0, "m/s", "AV_LC's speed at t0", 0.0, 60.0),
+        "distance_to_follower": Field(float, 20.0, "m", "x_AV_LC - x_follower at t0 (front-to-front)", -1000.0, 1000.0),
+        "obstacle_distance": Field(float, 100.0, "m", "x_obstacle - x_AV_LC at t0 (front-to-front)", 6.0, 2000.0),
+        "obstacle_count": Field(int, 2, "", "collided vehicles standing in AV_LC's lane", 0, 10),
+        "lane_width": Field(float, 3.5, "m", "D0, lateral distance of the lane change", 2.0, 6.0),
+        "insertion_rule": Field(
+            str, "t_start", "", "when the follower starts to follow AV_LC", choices=INSERTION_RULES
+        ),
+        "insertion_lateral_offset": Field(
+            float, 1.5, "m", "with insertion_rule=lateral_overlap: |y| from which it does", 0.0, 6.0
+        ),
+    },
+    "duration": Field(float, 500.0, "s", "simulation end time", 1.0, 1e6),
+}
+
+
+class WarmupError(RuntimeError):
+    """The target lane did not reach a steady state before t0."""
+
+
+def scenario_file(name: str) -> Path:
+    return Path(str(resources.files("vehicle_sim") / "config" / f"scenario_{name}.yaml"))
+
+
+def load_scenario(path: Path | str | None = None, overrides=()) -> dict:
+    """Scenario dict from `path` (default: the paper's default scenario) and overrides, validated."""
+    config = load_config(SCENARIO_SCHEMA, scenario_file("default") if path is None else path, overrides)
+    validate_scenario(config)
+    return config
+
+
+def validate_scenario(config: dict) -> None:
+    """Checks that involve more than one key; raises ConfigError naming them."""
+    lane, lc = config["target_lane"], config["lane_change"]
+    if lane["order"] == "explicit":
+        order = lane["explicit_order"]
+        if len(order) != lane["vehicles"] or any(c not in ("AV", "HV") for c in order):
+            raise ConfigError(
+                f"target_lane.explicit_order: need {lane['vehicles']} entries of 'AV'/'HV', got {order!r}"
+            )
+    for i, point in enumerate(lane["lead_speed_profile"]):
+        if not (isinstance(point, list) and len(point) == 2 and all(isinstance(p, (int, float)) for p in point)):
+            raise ConfigError(f"target_lane.lead_speed_profile[{i}]: expected [t, v], got {point!r}")
+        if point[1] < 0:
+            raise ConfigError(f"target_lane.lead_speed_profile[{i}]: speed {point[1]} < 0 m/s")
+    if lc["front_number"] >= lane["vehicles"]:
+        raise ConfigError(
+            f"lane_change.front_number: {lc['front_number']} needs a follower; allowed [1, {lane['vehicles'] - 1}]"
+        )
+    if not lc["t0"] < config["duration"]:
+        raise ConfigError(f"lane_change.t0: {lc['t0']} must be before duration {config['duration']}")
+
+
+def vehicle_classes(config: dict) -> list[int]:
+    """Model code (HV/AV) of target-lane vehicles 1..N, front first."""
+    lane = config["target_lane"]
+    n, p = lane["vehicles"], lane["penetration"]
+    if lane["order"] == "explicit":
+        return [AV if c == "AV" else HV for c in lane["explicit_order"]]
+    n_av = round(p * n)
+    if lane["order"] == "random":
+        classes = np.array([AV] * n_av + [HV] * (n - n_av))
+        np.random.default_rng(config["seed"]).shuffle(classes)
+        return classes.tolist()
+    # alternating: spread the AVs evenly (exactly alternating at p = 0.5)
+    first, other = (AV, HV) if lane["first_class"] == "AV" else (HV, AV)
+    share = p if first == AV else 1.0 - p
+
+    def count(k: int) -> int:  # vehicles of the first class among the first k
+        return math.ceil(k * share - 1e-9)
+
+    return [first if count(i + 1) > count(i) else other for i in range(n)]
+
+
+def lead_speed(config: dict, t: float) -> float:
+    lane = config["target_lane"]
+    profile = lane["lead_speed_profile"]
+    if not profile:
+        return lane["lead_speed"]
+    times, speeds = zip(*sorted(profile), strict=True)
+    return float(np.interp(t, times, speeds))
+
+
+@dataclass
+class WarmupReport:
+    """Steady state at the end of the warm-up."""
+
+    t: float
+    converged: bool
+    mean_headway_av: float  # s, spacing / speed, front-to-front
+    mean_headway_hv: float
+    spacing_spread: float  # m, max change of any spacing over the window
+    speed_error: float  # m/s, max |v - lead speed| over the window
+
+    def summary(self) -> str:
+        return (
+            f"warm-up to t={self.t:.1f} s: headway AV {self.mean_headway_av:.2f} s, HV {self.mean_headway_hv:.2f} s; "
+            f"spacing spread {self.spacing_spread:.3f} m, speed error {self.speed_error:.3f} m/s"
+        )
+
+
+def warm_up(config: dict, drivers: dict | None = None) -> tuple[PlatoonState, DriverParams, WarmupReport]:
+    """Simulate the target lane alone from t = 0 to t0; raise WarmupError if not steady."""
+    drivers = load_drivers() if drivers is None else drivers
+    lane, dt = config["target_lane"], config["dt"]
+    classes = vehicle_classes(config)
+    n = len(classes)
+    models = np.array(classes, dtype=np.int8)
+    models[0] = EXTERNAL  # vehicle 1 follows the lead speed
+    params = driver_params(models, drivers)
+    params.length[0] = drivers["av" if classes[0] == AV else "hv"]["length"]
+    leader = np.arange(-1, n - 1)
+    x = -lane["initial_spacing"] * np.arange(n, dtype=float)
+    state = PlatoonState(0.0, x, np.full(n, lane["initial_speed"]), np.zeros(n), np.zeros(n))
+    state.v[0] = lead_speed(config, 0.0)
+    history = start_history(state, params, leader, dt)
+    steps = round(config["lane_change"]["t0"] / dt)
+    window = round(config["warmup"]["window"] / dt)
+    spacing_log = np.empty((min(window, steps) + 1, n - 1))
+    speed_log = np.empty((min(window, steps) + 1, n))
+    external = np.zeros(n)
+    for k in range(steps):
+        t = k * dt
+        external[0] = (lead_speed(config, t + dt) - state.v[0]) / dt
+        state, _ = step(state, params, leader, history, dt, external)
+        state.t = (k + 1) * dt
+        row = k + 1 - (steps - spacing_log.shape[0] + 1)
+        if row >= 0:
+            spacing_log[row] = state.x[:-1] - state.x[1:]
+            speed_log[row] = state.v
+    headway = (state.x[:-1] - state.x[1:]) / np.maximum(state.v[1:], 1e-9)
+    follower_class = np.array(classes[1:])
+    spread = float(np.max(spacing_log.max(axis=0) - spacing_log.min(axis=0))) if steps else 0.0
+    speed_error = float(np.max(np.abs(speed_log - lead_speed(config, state.t)))) if steps else 0.0
+    tolerance = config["warmup"]
+    report = WarmupReport(
+        t=state.t,
+        converged=spread <= tolerance["spacing_tolerance"] and speed_error <= tolerance["speed_tolerance"],
+        mean_headway_av=float(np.mean(headway[follower_class == AV])) if np.any(follower_class == AV) else float("nan"),
+        mean_headway_hv=float(np.mean(headway[follower_class == HV])) if np.any(follower_class == HV) else float("nan"),
+        spacing_spread=spread,
+        speed_error=speed_error,
+    )
+    if not report.converged:
+        raise WarmupError(
+            f"target lane not steady at t0={state.t:.1f} s: spacing spread {spread:.3f} m "
+            f"(tolerance {tolerance['spacing_tolerance']} m), speed error {speed_error:.3f} m/s "
+            f"(tolerance {tolerance['speed_tolerance']} m/s); raise lane_change.t0 or loosen warmup.*"
+        )
+    return state, params, report
+
+
+@dataclass
+class Scene:
+    """Every vehicle at t0: target lane 1..N (indices 0..N-1), AV_LC (index N), obstacles.
+
+    `models` drives the simulation (AV_LC and obstacles are EXTERNAL); `roles` and `lanes`
+    are as in lc_msgs/VehicleState; `ids` are the paper's numbers for the target lane,
+    0 for AV_LC, 1000+k for the obstacles.
+    """
+
+    state: PlatoonState
+    params: DriverParams
+    classes: list[int]  # HV/AV per target-lane vehicle
+    ids: np.ndarray
+    roles: np.ndarray
+    lanes: np.ndarray
+    av_lc: int  # index of AV_LC
+    follower: int  # index of target-lane vehicle front_number + 1
+    leader: np.ndarray  # leaders before the insertion (AV_LC follows the first obstacle)
+    warmup: WarmupReport
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        return np.flatnonzero(self.roles == ROLE_OBSTACLE)
+
+    def leaders_after_insertion(self) -> np.ndarray:
+        """The follower follows AV_LC, and AV_LC the target-lane vehicle ahead of it."""
+        leader = self.leader.copy()
+        leader[self.follower] = self.av_lc
+        leader[self.av_lc] = self.follower - 1
+        return leader
+
+
+def build_scene(config: dict, drivers: dict | None = None) -> Scene:
+    """Warm up the target lane and place AV_LC and the obstacles at t0 (paper §V.A)."""
+    drivers = load_drivers() if drivers is None else drivers
+    target, target_params, report = warm_up(config, drivers)
+    lc = config["lane_change"]
+    n = target.x.shape[0]
+    follower = lc["front_number"]  # index of vehicle front_number + 1
+    x_lc = target.x[follower] + lc["distance_to_follower"]
+    gap_front, gap_back = target.x[follower - 1], target.x[follower]
+    av_length = drivers["av"]["length"]
+    # x is the front bumper: AV_LC's rear must clear the follower's front, and its front
+    # the rear of the vehicle ahead of the gap (no longitudinal overlap with either)
+    front_length = target_params.length[follower - 1]
+    if not (x_lc - gap_back > av_length and gap_front - x_lc > front_length):
+        raise ConfigError(
+            f"lane_change.distance_to_follower: {lc['distance_to_follower']} m puts AV_LC alongside "
+            f"(overlapping) vehicle {follower if gap_front - x_lc <= front_length else follower + 1}; allowed "
+            f"({av_length:g}, {gap_front - gap_back - front_length:.2f}) m for the gap between vehicles "
+            f"{follower} and {follower + 1}"
+        )
+    k = lc["obstacle_count"]
+    models = np.concatenate([target_params.model, [EXTERNAL] * (1 + k)]).astype(np.int8)
+    classes = [int(c) for c in vehicle_classes(config)]
+    base = np.array(classes + [AV] * (1 + k), dtype=np.int8)
+    params = driver_params(base, drivers)
+    params.model = models
+    x = np.concatenate([target.x, [x_lc], x_lc + lc["obstacle_distance"] + np.arange(k) * (av_length + 0.5)])
+    v = np.concatenate([target.v, [lc["speed"]], np.zeros(k)])
+    a = np.concatenate([target.a, np.zeros(1 + k)])
+    jerk = np.concatenate([target.jerk, np.zeros(1 + k)])
+    leader = np.concatenate([np.arange(-1, n - 1), [n + 1 if k else NO_LEADER], [NO_LEADER] * k])
+    roles = np.array([ROLE_AV if c == AV else ROLE_HV for c in classes] + [ROLE_AV_LC] + [ROLE_OBSTACLE] * k)
+    lanes = np.array([TARGET_LANE] * n + [ORIGIN_LANE] * (1 + k))
+    ids = np.concatenate([np.arange(1, n + 1), [0], 1000 + np.arange(k)])
+    return Scene(
+        PlatoonState(target.t, x, v, a, jerk),
+        params,
+        classes,
+        ids,
+        roles,
+        lanes,
+        n,
+        follower,
+        leader,
+        report,
+    )

@@ -1,0 +1,147 @@
+"""Platoon stepping: reaction delay, equilibria, braking, collisions, batch = single, reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from vehicle_sim.parameters import AV, EXTERNAL, HV, driver_params, load_drivers
+from vehicle_sim.platoon import PlatoonState, ReactionHistory, collisions, start_history, step
+from vehicle_sim.reference import ScalarPlatoon
+
+from vehicle_sim import car_following as cf
+
+DT = 0.1
+
+
+def platoon_at_equilibrium(models, v=25.0, drivers=None):
+    drivers = load_drivers() if drivers is None else drivers
+    params = driver_params(models, drivers)
+    hv, av = drivers["hv"], drivers["av"]
+    spacing = [
+        cf.idm_equilibrium_gap(v, av["desired_speed"], av["time_headway"], av["jam_distance"], av["s1"], av["delta"])
+        + 5.0
+        if m == AV
+        else cf.lcm_equilibrium_spacing(
+            v,
+            5.0,
+            hv["desired_speed"],
+            hv["decel"],
+            hv["leader_decel"],
+            hv["reaction_time"],
+            hv["jam_distance"],
+        )
+        for m in models
+    ]
+    x = -np.concatenate([[0.0], np.cumsum(spacing[1:])])
+    n = len(models)
+    params.model = params.model.copy()
+    params.model[0] = EXTERNAL
+    return (
+        PlatoonState(0.0, x, np.full(n, v), np.zeros(n), np.zeros(n)),
+        params,
+        np.arange(-1, n - 1),
+    )
+
+
+def test_reaction_history_interpolates_between_steps():
+    # tau = 0.25 s with dt = 0.1: the response 2.5 steps ago, halfway between 2 and 3 back
+    history = ReactionHistory.filled(DT, np.array([0.25]), np.array([0.0]), np.array([0.0]))
+    for k in range(1, 6):
+        history.push(np.array([float(k)]), np.array([0.0]))
+    response, _ = history.delayed()
+    assert response[0] == pytest.approx(5 - 2.5)
+    exact = ReactionHistory.filled(DT, np.array([0.3]), np.array([0.0]), np.array([0.0]))
+    for k in range(1, 6):
+        exact.push(np.array([float(k)]), np.array([0.0]))
+    assert exact.delayed()[0][0] == pytest.approx(2.0)
+
+
+def test_equilibrium_platoon_stays_there():
+    state, params, leader = platoon_at_equilibrium([AV, HV] * 5)
+    x0 = state.x.copy()
+    history = start_history(state, params, leader, DT)
+    for _ in range(1000):
+        state, hit = step(state, params, leader, history, DT)
+        assert not hit.any()
+    assert np.allclose(state.v, 25.0, atol=1e-9)
+    assert np.allclose(np.diff(state.x), np.diff(x0), atol=1e-6)
+
+
+@pytest.mark.parametrize("models", [[AV, HV, AV, HV, AV, HV, HV, AV], [HV, AV, HV, HV, AV, HV, AV, AV]])
+def test_emergency_brake_no_collision(models):
+    state, params, leader = platoon_at_equilibrium(models)
+    history = start_history(state, params, leader, DT)
+    external = np.zeros(state.x.shape)
+    external[0] = -8.0  # the leader brakes at 8 m/s^2 to a stop
+    min_gap = np.inf
+    for _ in range(800):
+        state, hit = step(state, params, leader, history, DT, external)
+        assert not hit.any(), "collision under an emergency brake with default parameters"
+        assert (state.v >= 0).all()
+        min_gap = min(min_gap, float(np.min(state.x[:-1] - state.x[1:] - params.length[:-1])))
+    assert np.allclose(state.v, 0.0, atol=1e-6)
+    print(f"emergency brake: minimum net gap {min_gap:.2f} m")
+    assert min_gap > 0
+
+
+def test_collision_detected_not_clamped():
+    state, params, leader = platoon_at_equilibrium([AV, HV])
+    state.x[1] = state.x[0] - 4.0  # spacing 4 m < length 5 m
+    assert collisions(state.x, params, leader).tolist() == [False, True]
+
+
+def test_batch_equals_single_platoons():
+    state, params, leader = platoon_at_equilibrium([AV, HV, AV, HV, HV])
+    external = np.zeros((3, 5))
+    external[:, 0] = [-3.0, 0.0, 1.0]
+    batch = PlatoonState(0.0, *(np.repeat(a[None], 3, axis=0) for a in (state.x, state.v, state.a, state.jerk)))
+    history = start_history(batch, params, leader, DT)
+    singles = [state.copy() for _ in range(3)]
+    single_histories = [start_history(s, params, leader, DT) for s in singles]
+    for _ in range(200):
+        batch, _ = step(batch, params, leader, history, DT, external)
+        for c in range(3):
+            singles[c], _ = step(singles[c], params, leader, single_histories[c], DT, external[c])
+    for c in range(3):
+        assert np.array_equal(batch.x[c], singles[c].x) and np.array_equal(batch.jerk[c], singles[c].jerk)
+
+
+def test_vectorised_step_equals_scalar_reference():
+    drivers = load_drivers(overrides=["hv.reaction_time=0.75"])  # not a multiple of dt
+    state, params, leader = platoon_at_equilibrium([AV, HV, HV, AV, HV, AV], drivers=drivers)
+    state.v[2] -= 3.0  # a disturbance to propagate
+    reference = ScalarPlatoon(state.x, state.v, state.a, params, leader, DT)
+    history = start_history(state, params, leader, DT)
+    external = np.zeros(6)
+    for k in range(400):
+        external[0] = -2.0 if 50 <= k < 80 else 0.0
+        state, _ = step(state, params, leader, history, DT, external)
+        reference.step(external)
+    assert np.allclose(state.x, reference.x, rtol=0, atol=1e-9)
+    assert np.allclose(state.v, reference.v, rtol=0, atol=1e-9)
+    assert np.allclose(state.a, reference.a, rtol=0, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    tau=st.floats(0.0, 2.0),
+    headway=st.floats(0.8, 2.5),
+    s1=st.floats(0.0, 15.0),
+    brake=st.floats(-8.0, 0.0),
+    v=st.floats(5.0, 30.0),
+)
+def test_random_parameters_give_finite_nonnegative_speeds(tau, headway, s1, brake, v):
+    drivers = load_drivers(overrides=[f"hv.reaction_time={tau}", f"av.time_headway={headway}", f"av.s1={s1}"])
+    state, params, leader = platoon_at_equilibrium([HV, AV, HV, AV], v=v, drivers=drivers)
+    history = start_history(state, params, leader, DT)
+    external = np.array([brake, 0.0, 0.0, 0.0])
+    for _ in range(150):
+        state, _ = step(state, params, leader, history, DT, external)
+        assert np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.a)) and np.all(np.isfinite(state.jerk))
+        assert np.all(state.v >= 0.0)
+
+
+def test_models_codes_distinct():
+    assert len({HV, AV, EXTERNAL}) == 3

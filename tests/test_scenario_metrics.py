@@ -1,0 +1,150 @@
+"""Scenario files, bad input, warm-up, the lane-change scene, and Edie's metrics."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from vehicle_sim.config_io import ConfigError
+from vehicle_sim.metrics import (
+    crossing_times,
+    edie_from_totals,
+    edie_from_trajectories,
+    total_travel_time,
+)
+from vehicle_sim.parameters import AV, HV, load_drivers
+from vehicle_sim.run import run_scene
+from vehicle_sim.scenario import (
+    ROLE_AV_LC,
+    ROLE_OBSTACLE,
+    build_scene,
+    load_scenario,
+    scenario_file,
+    vehicle_classes,
+)
+
+
+def test_default_scenario_is_the_papers():
+    config = load_scenario()
+    assert config["target_lane"]["vehicles"] == 20 and config["target_lane"]["penetration"] == 0.5
+    assert config["lane_change"]["t0"] == 300.0 and config["lane_change"]["front_number"] == 10
+    assert vehicle_classes(config)[:4] == [AV, HV, AV, HV]
+    macro = load_scenario(scenario_file("macro"))
+    assert macro["target_lane"]["vehicles"] == 200 and macro["lane_change"]["t0"] == 4000.0
+    assert macro["lane_change"]["front_number"] == 100 and macro["duration"] == 6000.0
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (
+            ["target_lane.penetration=1.5"],
+            r"target_lane.penetration: 1.5 out of range; allowed \[0, 1\]",
+        ),
+        (["lane_change.speed=-3"], r"lane_change.speed: -3.0 out of range"),
+        (["target_lane.vehicles=ten"], r"target_lane.vehicles: expected int"),
+        (["target_lane.colour=red"], r"unknown key 'target_lane.colour'"),
+        (
+            ["lane_change.distance_to_follower=2"],
+            r"puts AV_LC alongside \(overlapping\) vehicle 11",
+        ),
+        (["target_lane.order=zigzag"], r"not allowed; allowed one of 'alternating'"),
+        (["lane_change.front_number=20"], r"needs a follower; allowed \[1, 19\]"),
+        (["dt=nan"], "dt: nan is not finite"),
+    ],
+)
+def test_bad_input_named(overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        config = load_scenario(overrides=overrides)
+        build_scene(config)
+
+
+def test_bad_file(tmp_path):
+    bad = tmp_path / "s.yaml"
+    bad.write_text("target_lane: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_scenario(bad)
+    bad.write_text("lane_change:\n  t0: 600\n")
+    with pytest.raises(ConfigError, match=r"lane_change\.t0: 600\.0 must be before duration 500\.0"):
+        load_scenario(bad)
+
+
+def test_cli_bad_input_exit_status_2():
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "scenario", "--set", "target_lane.penetration=2"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2
+    assert "target_lane.penetration: 2.0 out of range; allowed [0, 1]" in result.stderr
+
+
+def test_warm_up_reaches_papers_steady_state():
+    scene = build_scene(load_scenario())
+    assert scene.warmup.converged
+    assert scene.warmup.mean_headway_av == pytest.approx(2.41, abs=0.02)
+    assert scene.warmup.mean_headway_hv == pytest.approx(3.19, abs=0.02)
+    i = scene.av_lc
+    assert scene.roles[i] == ROLE_AV_LC and (scene.roles == ROLE_OBSTACLE).sum() == 2
+    assert scene.state.x[i] - scene.state.x[scene.follower] == pytest.approx(20.0)
+    assert scene.state.x[scene.obstacles[0]] - scene.state.x[i] == pytest.approx(100.0)
+    assert scene.ids[scene.follower] == 11
+
+
+def test_no_plan_av_lc_stops_behind_obstacles_without_collision():
+    config = load_scenario()
+    scene = build_scene(config)
+    run = run_scene(scene, config, t_end=340.0)
+    i = scene.av_lc
+    assert run.v[-1, i] < 0.1
+    assert run.collisions == []
+    assert scene.state.x[scene.obstacles[0]] - run.x[-1, i] > 5.0
+
+
+def test_prescribed_lane_change_makes_follower_react_and_collision_reported():
+    config = load_scenario()
+    scene = build_scene(config)
+    x0, v0 = scene.state.x[scene.av_lc], 20.0
+
+    def motion(t):  # constant speed, no lateral model needed for the follower's response
+        return x0 + v0 * (t - 300.0), 0.0, v0, 0.0
+
+    run = run_scene(scene, config, t_end=320.0, motion=motion, t_start=300.5)
+    assert run.insertion_time == pytest.approx(300.5)
+    follower = scene.follower
+    assert run.v[:, follower].min() < 24.0  # vehicle 11 slows for the slower AV_LC ahead
+    assert not run.collisions
+
+    x11 = scene.state.x[follower]
+
+    def cut_in(t):  # AV_LC cuts in 3 m (front to front) ahead of vehicle 11: overlapping
+        return x11 + 3.0 + 25.0 * (t - 300.0), 0.0, 25.0, 0.0
+
+    run = run_scene(scene, config, t_end=302.0, motion=cut_in, t_start=300.0)
+    assert any(e.follower_id == 11 and e.leader_id == 0 for e in run.collisions)
+
+
+def test_edie_reproduces_papers_table1_totals():
+    result = edie_from_totals(3061.68, 126.90, 500.0, 15.0)
+    assert result.flow == pytest.approx(1469.61, abs=0.01)
+    assert result.speed == pytest.approx(24.13, abs=0.005)
+    assert result.flow == pytest.approx(result.density * result.speed * 3.6)  # q = k v
+
+
+def test_edie_from_trajectories_and_travel_time():
+    t = np.arange(0, 20.01, 0.1)
+    x = np.stack([20.0 * t, 20.0 * t - 50.0], axis=1)  # two vehicles at 20 m/s
+    result = edie_from_trajectories(t, x, (0.0, 100.0), (0.0, 10.0))
+    assert result.distance == pytest.approx([100.0, 100.0])
+    assert result.time == pytest.approx([5.0, 5.0])
+    assert result.speed == pytest.approx(20.0)
+    crossings = crossing_times(t, x, 200.0)
+    assert crossings == pytest.approx([10.0, 12.5])
+    assert total_travel_time(crossings, 0.0) == pytest.approx(22.5)
+
+
+def test_drivers_file_loads_with_units():
+    drivers = load_drivers()
+    assert drivers["hv"]["reaction_time"] == 1.0 and drivers["av"]["time_headway"] == 1.6
