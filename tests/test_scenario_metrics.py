@@ -148,3 +148,15 @@ def test_edie_from_trajectories_and_travel_time():
 def test_drivers_file_loads_with_units():
     drivers = load_drivers()
     assert drivers["hv"]["reaction_time"] == 1.0 and drivers["av"]["time_headway"] == 1.6
+
+
+def test_heatmap_png_written(tmp_path):
+    out = tmp_path / "heat.png"
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "scenario", "--heatmap", str(out), "--horizon", "10"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    assert "collisions: 0" in result.stdout

@@ -40,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
     parser.add_argument("--schema", action="store_true", help="print every key with default, unit and range")
     parser.add_argument("--print", dest="print_config", action="store_true", help="print the merged scenario")
+    parser.add_argument(
+        "--heatmap", dest="out", type=Path, help="also run from t0 and write a Fig. 11 speed heatmap PNG"
+    )
+    parser.add_argument("--horizon", type=float, default=40.0, help="seconds after t0 to run with --heatmap")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -66,4 +70,23 @@ def main(args: argparse.Namespace) -> int:
         if len(scene.obstacles)
         else ""
     )
+    return write_heatmap(config, scene, args.out, args.horizon) if args.out else 0
+
+
+def write_heatmap(config: dict, scene, out: Path, horizon: float) -> int:
+    """Run the scene from t0 with AV_LC keeping its lane (no plan) and plot Fig. 11's layout."""
+    from vehicle_sim.plots import speed_heatmap
+    from vehicle_sim.run import run_scene
+
+    run = run_scene(scene, config, t_end=scene.state.t + horizon)
+    target = [j for j in range(len(scene.ids)) if scene.lanes[j] == 0] + [scene.av_lc]
+    path = speed_heatmap(
+        run.t,
+        run.x[:, target],
+        run.v[:, target],
+        out,
+        highlight=len(target) - 1,
+        title=f"{config['name']}: speed time-space from t0 (AV_LC keeps its lane)",
+    )
+    print(f"wrote {path}; collisions: {len(run.collisions)}")
     return 0

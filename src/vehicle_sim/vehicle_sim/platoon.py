@@ -46,76 +46,93 @@ class ReactionHistory:
     tau need not be a multiple of dt: the value is interpolated linearly between the two
     stored steps around t - tau. Before enough history exists the oldest entry is used
     (the platoon is assumed to have been in that state before t = 0).
+
+    Storage is flat, (K, M) with M = the state's size, so a delayed read is one gather.
     """
 
     dt: float
     reaction_time: np.ndarray  # (n,)
-    response: np.ndarray  # (K, ..., n)
-    response_rate: np.ndarray  # (K, ..., n)
+    response: np.ndarray  # (K, M)
+    response_rate: np.ndarray  # (K, M)
+    shape: tuple[int, ...]  # the state's shape (..., n)
     newest: int = 0  # index of the most recent entry
     _lag_whole: np.ndarray = field(init=False, repr=False)
     _lag_frac: np.ndarray = field(init=False, repr=False)
+    _columns: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        lag = self.reaction_time / self.dt
+        lag = np.broadcast_to(self.reaction_time / self.dt, self.shape).ravel()
         self._lag_whole = np.floor(lag + 1e-9).astype(np.int64)
         self._lag_frac = np.clip(lag - self._lag_whole, 0.0, 1.0)
+        self._columns = np.arange(lag.size)
 
     @classmethod
     def filled(cls, dt: float, reaction_time: np.ndarray, response: np.ndarray, rate: np.ndarray) -> ReactionHistory:
         depth = int(np.ceil(np.max(reaction_time, initial=0.0) / dt + 1e-9)) + 2
+        flat_response, flat_rate = np.ravel(response), np.ravel(rate)
         return cls(
             dt,
             np.asarray(reaction_time, float),
-            np.repeat(response[None], depth, axis=0),
-            np.repeat(rate[None], depth, axis=0),
+            np.repeat(flat_response[None], depth, axis=0),
+            np.repeat(flat_rate[None], depth, axis=0),
+            np.shape(response),
         )
 
-    def push(self, response: np.ndarray, rate: np.ndarray) -> None:
+    def push(self, response: np.ndarray, rate: np.ndarray | None = None) -> None:
         self.newest = (self.newest + 1) % self.response.shape[0]
-        self.response[self.newest] = response
-        self.response_rate[self.newest] = rate
+        self.response[self.newest] = response.ravel()
+        if rate is not None:
+            self.response_rate[self.newest] = rate.ravel()
+
+    def set_newest_rate(self, rate: np.ndarray) -> None:
+        self.response_rate[self.newest] = rate.ravel()
+
+    def _at_lag(self, buffer: np.ndarray) -> np.ndarray:
+        depth = buffer.shape[0]
+        i0 = (self.newest - self._lag_whole) % depth
+        newer = buffer[i0, self._columns]
+        older = buffer[(i0 - 1) % depth, self._columns]
+        return (newer + self._lag_frac * (older - newer)).reshape(self.shape)
+
+    def delayed_response(self) -> np.ndarray:
+        """The response at t - tau per vehicle, t being the newest entry's time."""
+        return self._at_lag(self.response)
+
+    def delayed_rate(self) -> np.ndarray:
+        return self._at_lag(self.response_rate)
 
     def delayed(self) -> tuple[np.ndarray, np.ndarray]:
-        """(response, rate) at t - tau per vehicle, t being the newest entry's time."""
-        depth = self.response.shape[0]
-        i0 = (self.newest - self._lag_whole) % depth
-        i1 = (i0 - 1) % depth
-        columns = np.arange(self.response.shape[-1])
-        w = self._lag_frac
-
-        def at_lag(buffer: np.ndarray) -> np.ndarray:
-            # buffer[i0[c], ..., c] for every vehicle column c (advanced indices go first)
-            newer = np.moveaxis(buffer[i0, ..., columns], 0, -1)
-            older = np.moveaxis(buffer[i1, ..., columns], 0, -1)
-            return (1.0 - w) * newer + w * older
-
-        return at_lag(self.response), at_lag(self.response_rate)
+        return self.delayed_response(), self.delayed_rate()
 
     def copy(self) -> ReactionHistory:
         return ReactionHistory(
-            self.dt,
-            self.reaction_time,
-            self.response.copy(),
-            self.response_rate.copy(),
-            self.newest,
+            self.dt, self.reaction_time, self.response.copy(), self.response_rate.copy(), self.shape, self.newest
         )
 
 
-def leader_state(values: np.ndarray, leader: np.ndarray, missing: float) -> np.ndarray:
-    """values[..., leader[..., i]] with `missing` where there is no leader."""
-    has = leader >= 0
-    picked = np.take_along_axis(values, np.broadcast_to(np.where(has, leader, 0), values.shape), axis=-1)
-    return np.where(has, picked, missing)
+class Leaders:
+    """Gathers of leader quantities for one topology (computed once per step)."""
+
+    def __init__(self, leader: np.ndarray, params: DriverParams, shape: tuple[int, ...]):
+        self.has = leader >= 0
+        self.index = np.where(self.has, leader, 0)
+        self.one_topology = self.index.ndim == 1  # the common case: plain fancy indexing
+        if not self.one_topology:
+            self.index = np.broadcast_to(self.index, shape)
+        self.length = np.where(self.has, params.length[self.index], 0.0)
+
+    def pick(self, values: np.ndarray, missing: float) -> np.ndarray:
+        """values[..., leader[..., i]] with `missing` where there is no leader."""
+        picked = values[..., self.index] if self.one_topology else np.take_along_axis(values, self.index, axis=-1)
+        return np.where(self.has, picked, missing)
 
 
-def model_responses(state: PlatoonState, params: DriverParams, leader: np.ndarray):
+def model_responses(state: PlatoonState, params: DriverParams, leaders: Leaders):
     """Instantaneous LCM and IDM responses (accelerations) of every vehicle to `state`."""
-    x_l = leader_state(state.x, leader, np.inf)
-    v_l = leader_state(state.v, leader, 0.0)
-    v_l = np.where(leader >= 0, v_l, state.v)  # no leader: relative speed 0
-    len_l = leader_state(np.broadcast_to(params.length, state.x.shape), leader, 0.0)
-    spacing = x_l - state.x
+    spacing = leaders.pick(state.x, np.inf) - state.x
+    v_l = leaders.pick(state.v, 0.0)
+    v_l = np.where(leaders.has, v_l, state.v)  # no leader: relative speed 0
+    len_l = leaders.length
     p = params
     lcm = lcm_acceleration(
         state.v,
@@ -145,10 +162,10 @@ def model_responses(state: PlatoonState, params: DriverParams, leader: np.ndarra
     return lcm, idm, (v_l, spacing, len_l)
 
 
-def model_jerks(state: PlatoonState, a: np.ndarray, params: DriverParams, leader: np.ndarray, context):
+def model_jerks(state: PlatoonState, a: np.ndarray, params: DriverParams, leaders: Leaders, context):
     """Rates of the LCM and IDM responses, given the accelerations `a` at state.t."""
     v_l, spacing, len_l = context
-    a_l = leader_state(a, leader, 0.0)
+    a_l = leaders.pick(a, 0.0)
     p = params
     lcm = lcm_jerk(
         state.v,
@@ -184,31 +201,30 @@ def model_jerks(state: PlatoonState, a: np.ndarray, params: DriverParams, leader
 
 def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float) -> ReactionHistory:
     """A history as if the platoon had been in `state` forever (steady start)."""
-    lcm, _, context = model_responses(state, params, leader)
-    lcm_rate, _ = model_jerks(state, state.a, params, leader, context)
+    leaders = Leaders(leader, params, state.x.shape)
+    lcm, _, context = model_responses(state, params, leaders)
+    lcm_rate, _ = model_jerks(state, state.a, params, leaders, context)
     return ReactionHistory.filled(dt, params.reaction_time, lcm, lcm_rate)
 
 
-def accelerations(state, params, leader, history, external_accel=None):
+def accelerations(state, params, leaders: Leaders, history, external_accel=None):
     """Accelerations and jerks at state.t; pushes the HV responses into `history`.
 
     HV: the LCM response to the state at t - tau, and that response's rate; AV: IDM now;
-    EXTERNAL: `external_accel` (0 where not given or NaN), jerk 0 (its driver knows it).
+    EXTERNAL: `external_accel` (finite; 0 where not given), jerk 0 (its driver knows it).
     """
-    lcm, idm, context = model_responses(state, params, leader)
-    external = np.zeros_like(state.x) if external_accel is None else np.nan_to_num(external_accel)
+    lcm, idm, context = model_responses(state, params, leaders)
+    external = 0.0 if external_accel is None else external_accel
     is_hv = params.model == HV
     is_av = params.model == AV
     # The rate of the newest response needs a(t), which for an HV with tau < dt depends on
     # that newest response: push it first, read the delayed accelerations, then fill in
     # the newest rate and read the delayed rates.
-    history.push(lcm, np.zeros_like(lcm))
-    delayed, _ = history.delayed()
-    a = np.where(is_hv, delayed, np.where(is_av, idm, external))
-    lcm_rate, idm_rate = model_jerks(state, a, params, leader, context)
-    history.response_rate[history.newest] = lcm_rate
-    _, delayed_rate = history.delayed()
-    jerk = np.where(is_hv, delayed_rate, np.where(is_av, idm_rate, 0.0))
+    history.push(lcm)
+    a = np.where(is_hv, history.delayed_response(), np.where(is_av, idm, external))
+    lcm_rate, idm_rate = model_jerks(state, a, params, leaders, context)
+    history.set_newest_rate(lcm_rate)
+    jerk = np.where(is_hv, history.delayed_rate(), np.where(is_av, idm_rate, 0.0))
     return a, jerk
 
 
@@ -226,14 +242,15 @@ def integrate(state: PlatoonState, a: np.ndarray, jerk: np.ndarray, dt: float) -
     return PlatoonState(state.t + dt, x_next, np.maximum(v_next, 0.0), a, jerk)
 
 
-def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray) -> np.ndarray:
+def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray, leaders: Leaders | None = None) -> np.ndarray:
     """Mask of vehicles whose front-to-front spacing to their leader is <= the leader's length."""
-    spacing = leader_state(x, leader, np.inf) - x
-    return spacing <= leader_state(np.broadcast_to(params.length, x.shape), leader, 0.0)
+    leaders = Leaders(leader, params, x.shape) if leaders is None else leaders
+    return leaders.pick(x, np.inf) - x <= leaders.length
 
 
 def step(state, params, leader, history, dt, external_accel=None):
     """Advance one step: (state at t + dt with a, jerk at t recorded, collision mask at t + dt)."""
-    a, jerk = accelerations(state, params, leader, history, external_accel)
+    leaders = Leaders(leader, params, state.x.shape)
+    a, jerk = accelerations(state, params, leaders, history, external_accel)
     nxt = integrate(state, a, jerk, dt)
-    return nxt, collisions(nxt.x, params, leader)
+    return nxt, collisions(nxt.x, params, leader, leaders)

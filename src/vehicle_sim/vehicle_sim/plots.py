@@ -1,0 +1,56 @@
+"""Plots of simulated traffic (matplotlib, Agg backend: files only, no screen needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def speed_heatmap(
+    t: np.ndarray,
+    x: np.ndarray,
+    v: np.ndarray,
+    out: Path,
+    highlight: int | None = None,
+    title: str = "Longitudinal speed, time-space",
+    rectangle=None,
+) -> Path:
+    """Time-space diagram: each vehicle's trajectory coloured by its speed (paper Fig. 11).
+
+    t (k,), x and v (k, n). `highlight` (a column, e.g. AV_LC) is drawn as a red line;
+    `rectangle` ((x0, x1), (t0, t1)) draws Edie's area A.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    fig, ax = plt.subplots(figsize=(9, 5.5))
+    segments, speeds = [], []
+    for j in range(x.shape[1]):
+        points = np.column_stack([t, x[:, j]])
+        segments.append(np.stack([points[:-1], points[1:]], axis=1))
+        speeds.append(0.5 * (v[:-1, j] + v[1:, j]))
+    lines = LineCollection(np.concatenate(segments), cmap="jet_r", linewidths=1.2)
+    lines.set_array(np.concatenate(speeds))
+    ax.add_collection(lines)
+    if highlight is not None:
+        ax.plot(t, x[:, highlight], color="red", linewidth=2.0, label="AV_LC")
+        ax.legend(loc="upper left")
+    if rectangle is not None:
+        (x0, x1), (t0, t1) = rectangle
+        ax.add_patch(plt.Rectangle((t0, x0), t1 - t0, x1 - x0, fill=False, edgecolor="blue", linewidth=1.5))
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(np.nanmin(x), np.nanmax(x))
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("longitudinal position (m)")
+    ax.set_title(title)
+    fig.colorbar(lines, ax=ax, label="speed (m/s)")
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
