@@ -25,12 +25,16 @@ class ScalarPlatoon:
         depth = math.ceil(max(params.reaction_time) / dt + 1e-9) + 2
         self.history = [[r] * depth for r in first]  # newest last
 
-    def _response(self, i: int) -> float:
+    def _leader_view(self, i: int) -> tuple[float, float, float]:
+        """(spacing, leader speed, leader length) of vehicle i; no leader: (inf, own speed, 0)."""
         j = self.leader[i]
+        if j < 0:
+            return math.inf, self.v[i], 0.0
+        return self.x[j] - self.x[i], self.v[j], self.p.length[j]
+
+    def _response(self, i: int) -> float:
         p = self.p
-        spacing = self.x[j] - self.x[i] if j >= 0 else math.inf
-        v_l = self.v[j] if j >= 0 else self.v[i]
-        length = p.length[j] if j >= 0 else 0.0
+        spacing, v_l, length = self._leader_view(i)
         return lcm_acceleration_scalar(
             self.v[i],
             v_l,
@@ -45,11 +49,8 @@ class ScalarPlatoon:
         )
 
     def _idm(self, i: int) -> float:
-        j = self.leader[i]
         p = self.p
-        spacing = self.x[j] - self.x[i] if j >= 0 else math.inf
-        v_l = self.v[j] if j >= 0 else self.v[i]
-        length = p.length[j] if j >= 0 else 0.0
+        spacing, v_l, length = self._leader_view(i)
         return idm_acceleration_scalar(
             self.v[i],
             v_l,
