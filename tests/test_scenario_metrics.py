@@ -160,3 +160,15 @@ def test_heatmap_png_written(tmp_path):
     assert result.returncode == 0, result.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
     assert "collisions: 0" in result.stdout
+
+
+def test_lead_speed_profile_drives_vehicle_one():
+    from vehicle_sim.scenario import lead_speed, warm_up
+
+    config = load_scenario(overrides=["target_lane.lead_speed_profile=[[0, 25], [60, 25], [90, 20], [300, 20]]"])
+    assert lead_speed(config, 75.0) == pytest.approx(22.5)
+    state, _, report = warm_up(config)
+    assert state.v[0] == pytest.approx(20.0)
+    assert np.all(np.abs(state.v - 20.0) < 0.05) and report.converged
+    with pytest.raises(ConfigError, match=r"lead_speed_profile\[1\]: expected \[t, v\]"):
+        load_scenario(overrides=["target_lane.lead_speed_profile=[[0, 25], [3]]"])
