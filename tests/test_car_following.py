@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from vehicle_sim.car_following import IdmParams, LcmParams
 
 from vehicle_sim import car_following as cf
 
 # LCM defaults of drivers.yaml: A, v_desire, b, B, tau
-LCM = dict(
+LCM_VALUES = dict(
     max_accel=5.0,
     desired_speed=33.0,
     decel=4.0,
@@ -21,7 +22,7 @@ LCM = dict(
     jam_distance=3.0,
 )
 # IDM defaults: A, v0, b, T, s_jam, s1, delta
-IDM = dict(
+IDM_VALUES = dict(
     max_accel=0.73,
     desired_speed=31.0,
     comfort_decel=1.67,
@@ -31,48 +32,53 @@ IDM = dict(
     delta=4.0,
 )
 
+LCM = LcmParams(**LCM_VALUES)
+IDM = IdmParams(**IDM_VALUES)
+
 
 def test_lcm_hand_computed():
     # v = 25, v_l = 20, s = 60, l = 5, s_jam = 3: s* = 625/8 - 400/8 + 25 + 5 + 3 = 61.125 m
-    assert float(cf.lcm_desired_spacing(25.0, 20.0, 5.0, 4.0, 4.0, 1.0, 3.0)) == pytest.approx(61.125)
+    assert float(cf.lcm_desired_spacing(25.0, 20.0, 5.0, LCM)) == pytest.approx(61.125)
     # a = 5 (1 - 25/33 - e^(1 - 60/61.125)) = 5 (0.242424 - 1.018575) = -3.88076
-    assert float(cf.lcm_acceleration(25.0, 20.0, 60.0, 5.0, **LCM)) == pytest.approx(-3.88076, abs=1e-5)
+    assert float(cf.lcm_acceleration(25.0, 20.0, 60.0, 5.0, LCM)) == pytest.approx(-3.88076, abs=1e-5)
     # v = 20, v_l = 25: s* = 50 - 78.125 + 20 + 5 + 3 = -0.125 < 0, the spacing term vanishes
-    assert float(cf.lcm_acceleration(20.0, 25.0, 60.0, 5.0, **LCM)) == pytest.approx(5 * (1 - 20 / 33.0))
+    assert float(cf.lcm_acceleration(20.0, 25.0, 60.0, 5.0, LCM)) == pytest.approx(5 * (1 - 20 / 33.0))
 
 
 def test_idm_hand_computed():
     # v = 20, v_l = 25, gap 55: dynamic = 32 + 20 (-5) / (2 sqrt(0.73 * 1.67)) = -13.29 < 0 -> s* = s_jam = 2
-    got = float(cf.idm_acceleration(20.0, 25.0, 60.0, 5.0, **IDM))
+    got = float(cf.idm_acceleration(20.0, 25.0, 60.0, 5.0, IDM))
     assert got == pytest.approx(0.73 * (1 - (20 / 31) ** 4 - (2 / 55) ** 2), rel=1e-12)
     # approaching: v = 25, v_l = 20: s* = 2 + 40 + 25 * 5 / (2 sqrt(1.2191)) = 42 + 56.606
     s_star = 2 + 40 + 125 / (2 * math.sqrt(0.73 * 1.67))
-    got = float(cf.idm_acceleration(25.0, 20.0, 60.0, 5.0, **IDM))
+    got = float(cf.idm_acceleration(25.0, 20.0, 60.0, 5.0, IDM))
     assert got == pytest.approx(0.73 * (1 - (25 / 31) ** 4 - (s_star / 55) ** 2), rel=1e-12)
 
 
 def test_free_road_limits():
-    assert float(cf.lcm_acceleration(10.0, 10.0, np.inf, 5.0, **LCM)) == pytest.approx(5 * (1 - 10 / 33.0))
-    assert float(cf.idm_acceleration(10.0, 10.0, np.inf, 5.0, **IDM)) == pytest.approx(0.73 * (1 - (10 / 31) ** 4))
+    assert float(cf.lcm_acceleration(10.0, 10.0, np.inf, 5.0, LCM)) == pytest.approx(5 * (1 - 10 / 33.0))
+    assert float(cf.idm_acceleration(10.0, 10.0, np.inf, 5.0, IDM)) == pytest.approx(0.73 * (1 - (10 / 31) ** 4))
 
 
 def test_equilibria_hold_zero_acceleration():
     for v in (5.0, 15.0, 25.0):
-        gap = cf.idm_equilibrium_gap(v, 31.0, 1.6, 2.0, 0.0, 4.0)
-        assert abs(float(cf.idm_acceleration(v, v, gap + 5.0, 5.0, **IDM))) < 1e-12
-        spacing = cf.lcm_equilibrium_spacing(v, 5.0, 33.0, 4.0, 4.0, 1.0, 3.0)
-        assert abs(float(cf.lcm_acceleration(v, v, spacing, 5.0, **LCM))) < 1e-12
+        gap = cf.idm_equilibrium_gap(v, IDM)
+        assert abs(float(cf.idm_acceleration(v, v, gap + 5.0, 5.0, IDM))) < 1e-12
+        spacing = cf.lcm_equilibrium_spacing(v, 5.0, LCM)
+        assert abs(float(cf.lcm_acceleration(v, v, spacing, 5.0, LCM))) < 1e-12
     # the paper's steady state at 25 m/s (headway = spacing / speed)
-    assert (cf.idm_equilibrium_gap(25.0, 31.0, 1.6, 2.0, 0.0, 4.0) + 5) / 25 == pytest.approx(2.41, abs=0.005)
-    assert cf.lcm_equilibrium_spacing(25.0, 5.0, 33.0, 4.0, 4.0, 1.0, 3.0) / 25 == pytest.approx(3.19, abs=0.01)
+    assert (cf.idm_equilibrium_gap(25.0, IDM) + 5) / 25 == pytest.approx(2.41, abs=0.005)
+    assert cf.lcm_equilibrium_spacing(25.0, 5.0, LCM) / 25 == pytest.approx(3.19, abs=0.01)
     # the benchmark values with eq. 2 as printed (the issue's 3.35 s)
-    assert cf.lcm_equilibrium_spacing(25.0, 5.0, 30.0, 4.0, 4.0, 1.0, 0.0) / 25 == pytest.approx(3.35, abs=0.005)
+    assert cf.lcm_equilibrium_spacing(
+        25.0, 5.0, LcmParams(**{**LCM_VALUES, "desired_speed": 30.0, "jam_distance": 0.0})
+    ) / 25 == pytest.approx(3.35, abs=0.005)
 
 
 def _finite_difference(model, v, v_l, a, a_l, s, params, h=1e-6):
     """d/dt of the model response along the motion (v' = a, v_l' = a_l, s' = v_l - v)."""
-    ahead = model(v + a * h, v_l + a_l * h, s + (v_l - v) * h, 5.0, **params)
-    behind = model(v - a * h, v_l - a_l * h, s - (v_l - v) * h, 5.0, **params)
+    ahead = model(v + a * h, v_l + a_l * h, s + (v_l - v) * h, 5.0, params)
+    behind = model(v - a * h, v_l - a_l * h, s - (v_l - v) * h, 5.0, params)
     return (ahead - behind) / (2 * h)
 
 
@@ -87,17 +93,17 @@ def _finite_difference(model, v, v_l, a, a_l, s, params, h=1e-6):
 )
 def test_analytic_jerk_matches_finite_difference(v, dv, a, a_l, s, s1):
     v_l = max(v + dv, 0.0)
-    idm = {**IDM, "s1": s1}
+    idm = IdmParams(**{**IDM_VALUES, "s1": s1})
     dynamic = v * 1.6 + v * (v - v_l) / (2 * math.sqrt(0.73 * 1.67))
     if abs(dynamic) < 1e-3:  # the max(0, .) kink: derivative undefined there
         return
     fd = _finite_difference(cf.idm_acceleration, v, v_l, a, a_l, s, idm)
-    assert float(cf.idm_jerk(v, v_l, a, a_l, s, 5.0, **idm)) == pytest.approx(float(fd), rel=1e-4, abs=1e-5)
-    s_star = cf.lcm_desired_spacing(v, v_l, 5.0, 4.0, 4.0, 1.0, 3.0)
+    assert float(cf.idm_jerk(v, v_l, a, a_l, s, 5.0, idm)) == pytest.approx(float(fd), rel=1e-4, abs=1e-5)
+    s_star = cf.lcm_desired_spacing(v, v_l, 5.0, LCM)
     if abs(s_star) < 1e-2:
         return
     fd = _finite_difference(cf.lcm_acceleration, v, v_l, a, a_l, s, LCM)
-    assert float(cf.lcm_jerk(v, v_l, a, a_l, s, 5.0, **LCM)) == pytest.approx(float(fd), rel=1e-4, abs=1e-5)
+    assert float(cf.lcm_jerk(v, v_l, a, a_l, s, 5.0, LCM)) == pytest.approx(float(fd), rel=1e-4, abs=1e-5)
 
 
 @settings(max_examples=300, deadline=None)
@@ -109,13 +115,13 @@ def test_analytic_jerk_matches_finite_difference(v, dv, a, a_l, s, s1):
     tau=st.floats(0.0, 3.0),
 )
 def test_vectorised_kernels_equal_scalar_reference(v, v_l, s, s1, tau):
-    lcm = {**LCM, "reaction_time": tau}
-    idm = {**IDM, "s1": s1}
-    assert float(cf.lcm_acceleration(v, v_l, s, 5.0, **lcm)) == pytest.approx(
-        cf.lcm_acceleration_scalar(v, v_l, s, 5.0, **lcm), rel=1e-12, abs=1e-12
+    lcm = LcmParams(**{**LCM_VALUES, "reaction_time": tau})
+    idm = IdmParams(**{**IDM_VALUES, "s1": s1})
+    assert float(cf.lcm_acceleration(v, v_l, s, 5.0, lcm)) == pytest.approx(
+        cf.lcm_acceleration_scalar(v, v_l, s, 5.0, lcm), rel=1e-12, abs=1e-12
     )
-    assert float(cf.idm_acceleration(v, v_l, s, 5.0, **idm)) == pytest.approx(
-        cf.idm_acceleration_scalar(v, v_l, s, 5.0, **idm), rel=1e-12, abs=1e-12
+    assert float(cf.idm_acceleration(v, v_l, s, 5.0, idm)) == pytest.approx(
+        cf.idm_acceleration_scalar(v, v_l, s, 5.0, idm), rel=1e-12, abs=1e-12
     )
-    out = cf.idm_acceleration(np.array([v, v]), np.array([v_l, v_l]), np.array([s, np.inf]), 5.0, **idm)
+    out = cf.idm_acceleration(np.array([v, v]), np.array([v_l, v_l]), np.array([s, np.inf]), 5.0, idm)
     assert np.all(np.isfinite(out))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from vehicle_sim.parameters import AV, EXTERNAL, HV, driver_params, load_drivers
+from vehicle_sim.parameters import AV, EXTERNAL, HV, driver_params, idm_params, lcm_params, load_drivers
 from vehicle_sim.platoon import PlatoonState, ReactionHistory, collisions, start_history, step
 from vehicle_sim.reference import ScalarPlatoon
 
@@ -18,21 +18,9 @@ DT = 0.1
 def platoon_at_equilibrium(models, v=25.0, drivers=None):
     drivers = load_drivers() if drivers is None else drivers
     params = driver_params(models, drivers)
-    hv, av = drivers["hv"], drivers["av"]
+    idm, lcm = idm_params(drivers), lcm_params(drivers)
     spacing = [
-        cf.idm_equilibrium_gap(v, av["desired_speed"], av["time_headway"], av["jam_distance"], av["s1"], av["delta"])
-        + 5.0
-        if m == AV
-        else cf.lcm_equilibrium_spacing(
-            v,
-            5.0,
-            hv["desired_speed"],
-            hv["decel"],
-            hv["leader_decel"],
-            hv["reaction_time"],
-            hv["jam_distance"],
-        )
-        for m in models
+        cf.idm_equilibrium_gap(v, idm) + 5.0 if m == AV else cf.lcm_equilibrium_spacing(v, 5.0, lcm) for m in models
     ]
     x = -np.concatenate([[0.0], np.cumsum(spacing[1:])])
     n = len(models)

@@ -7,7 +7,7 @@ import resource
 import time
 
 import numpy as np
-from vehicle_sim.platoon import start_history, step
+from vehicle_sim.platoon import Leaders, start_history, step
 from vehicle_sim.reference import ScalarPlatoon
 from vehicle_sim.scenario import load_scenario, scenario_file, warm_up
 
@@ -26,9 +26,9 @@ def bench_sim(args: argparse.Namespace) -> int:
     state = state0.copy()
     history = start_history(state, params, leader, dt)
     start = time.perf_counter()
+    leaders = Leaders(leader, params, state.x.shape)  # the topology never changes here
     for k in range(steps):
-        external[0] = 0.0
-        state, _ = step(state, params, leader, history, dt, external)
+        state, _ = step(state, params, leaders, history, dt, external)
         if args.progress and k % max(steps // 10, 1) == 0:
             print(f"  step {k}/{steps}", flush=True)
     vectorised = time.perf_counter() - start

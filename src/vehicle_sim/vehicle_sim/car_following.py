@@ -8,214 +8,221 @@ equal to it.
 Conventions: `spacing` is front-to-front (x_leader - x_follower, m); `inf` means no
 leader. Jerk is the exact time derivative of the acceleration the model produces, given
 the follower's and leader's accelerations (eq. 3-4 and 7-8 as printed drop terms; see
-the notes on each function).
+the notes on each function and docs/MODELS.md).
+
+Each model is split into `*_parts` (the terms both the acceleration and its rate need,
+computed once per step) and the acceleration and rate built from them.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-ArrayLike = np.ndarray | float
+Array = Any  # np.ndarray of any shape, or a float
 
 
-def lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, reaction_time, jam_distance):
-    """Eq. 2 plus a standstill gap: s* = v^2/(2b) - v_l^2/(2B) + v*tau + l_leader + s_jam (m).
+@dataclass(frozen=True)
+class LcmParams:
+    """LCM parameters (eq. 1-2), floats or per-vehicle arrays."""
+
+    max_accel: Array  # A (m/s^2)
+    desired_speed: Array  # v_desire (m/s)
+    decel: Array  # b, maximum confident deceleration (m/s^2)
+    leader_decel: Array  # B, estimate of the leader's deceleration (m/s^2)
+    reaction_time: Array  # tau (s)
+    jam_distance: Array  # standstill gap added to s* (m); 0 = eq. 2 as printed
+
+
+@dataclass(frozen=True)
+class IdmParams:
+    """IDM parameters (eq. 5-6), floats or per-vehicle arrays."""
+
+    max_accel: Array  # A (m/s^2)
+    desired_speed: Array  # v0 (m/s)
+    comfort_decel: Array  # b = a_conf (m/s^2)
+    time_headway: Array  # T (s)
+    jam_distance: Array  # s_jam (m)
+    s1: Array  # speed-dependent minimum-spacing term (m)
+    delta: Array  # acceleration exponent (-)
+
+
+# ---------------------------------------------------------------- LCM (eq. 1-4)
+
+
+def lcm_desired_spacing(v, v_leader, leader_length, p: LcmParams):
+    """Eq. 2 plus a standstill gap: s* = v^2/(2b) - v_l^2/(2B) + v tau + l_leader + s_jam (m).
 
     With s_jam = 0 this is eq. 2 exactly; then s* -> l_leader at standstill, a zero
     standstill gap, and a driver with reaction delay overshoots into a leader that brakes
     to a stop (about 1 m at 4 m/s^2 with tau = 1 s). See docs/MODELS.md.
     """
     return (
-        v * v / (2.0 * decel)
-        - v_leader * v_leader / (2.0 * leader_decel)
-        + v * reaction_time
+        v * v / (2.0 * p.decel)
+        - v_leader * v_leader / (2.0 * p.leader_decel)
+        + v * p.reaction_time
         + leader_length
-        + jam_distance
+        + p.jam_distance
     )
 
 
-def lcm_acceleration(
-    v,
-    v_leader,
-    spacing,
-    leader_length,
-    max_accel,
-    desired_speed,
-    decel,
-    leader_decel,
-    reaction_time,
-    jam_distance,
-):
+@dataclass
+class LcmParts:
+    s_star: Array  # desired spacing, replaced by 1 where s* <= 0 (m)
+    exp_term: Array  # exp(1 - s/s*), 0 where s* <= 0 or there is no leader
+
+
+def lcm_parts(v, v_leader, spacing, leader_length, p: LcmParams) -> LcmParts:
+    s_star = lcm_desired_spacing(v, v_leader, leader_length, p)
+    positive = s_star > 0.0
+    safe = np.where(positive, s_star, 1.0)
+    # where s* <= 0 (a much faster leader) the term vanishes: its limit as s* -> 0+
+    return LcmParts(safe, np.where(positive, np.exp(1.0 - spacing / safe), 0.0))
+
+
+def lcm_acceleration_from(parts: LcmParts, v, p: LcmParams):
+    """Eq. 1: A [1 - v/v_desire - exp(1 - s/s*)]."""
+    return p.max_accel * (1.0 - v / p.desired_speed - parts.exp_term)
+
+
+def lcm_rate_from(parts: LcmParts, v, v_leader, a, a_leader, spacing, p: LcmParams):
+    """Exact time derivative of eq. 1's response (eq. 3-4 corrected).
+
+    A[-a/v_d + e (s' s* - s s*') / s*^2], s' = v_l - v, s*' = v a/b - v_l a_l/B + a tau.
+    Eq. 3 as printed omits the s' term and eq. 4 the speed factors of its first two terms.
+    """
+    s_star_rate = v * a / p.decel - v_leader * a_leader / p.leader_decel + a * p.reaction_time
+    # no leader: exp_term is 0, and spacing is replaced by 0 so that 0 * inf never occurs
+    finite_spacing = np.where(parts.exp_term > 0.0, spacing, 0.0)
+    spacing_rate = v_leader - v
+    ratio_rate = (spacing_rate * parts.s_star - finite_spacing * s_star_rate) / (parts.s_star * parts.s_star)
+    return p.max_accel * (-a / p.desired_speed + parts.exp_term * ratio_rate)
+
+
+def lcm_acceleration(v, v_leader, spacing, leader_length, p: LcmParams):
     """Eq. 1: a(t + tau) = A [1 - v/v_desire - exp(1 - s/s*)], from the state at t.
 
     The reaction delay is applied by the caller (platoon.ReactionHistory): this is the
-    response to the state it is given. Where s* <= 0 (a much faster leader) the spacing
-    term vanishes, the limit of exp(1 - s/s*) as s* -> 0+.
+    response to the state it is given.
     """
-    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, reaction_time, jam_distance)
-    safe = np.where(s_star > 0.0, s_star, 1.0)
-    exp_term = np.where(s_star > 0.0, np.exp(1.0 - spacing / safe), 0.0)
-    return max_accel * (1.0 - v / desired_speed - exp_term)
+    return lcm_acceleration_from(lcm_parts(v, v_leader, spacing, leader_length, p), v, p)
 
 
-def lcm_jerk(
-    v,
-    v_leader,
-    a,
-    a_leader,
-    spacing,
-    leader_length,
-    max_accel,
-    desired_speed,
-    decel,
-    leader_decel,
-    reaction_time,
-    jam_distance,
-):
-    """Time derivative of eq. 1's response (eq. 3-4, corrected).
-
-    d/dt A[1 - v/v_d - e^(1 - s/s*)] = A[-a/v_d + e^(1 - s/s*) (s' s* - s s*') / s*^2]
-    with s' = v_l - v and s*' = v a / b - v_l a_l / B + a tau. Eq. 3 as printed omits
-    the s' term and eq. 4 the speed factors of the first two terms.
-    """
-    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, reaction_time, jam_distance)
-    safe = np.where(s_star > 0.0, s_star, 1.0)
-    exp_term = np.where(s_star > 0.0, np.exp(1.0 - spacing / safe), 0.0)
-    s_star_rate = v * a / decel - v_leader * a_leader / leader_decel + a * reaction_time
-    spacing_rate = np.where(np.isfinite(spacing), v_leader - v, 0.0)
-    spacing_finite = np.where(np.isfinite(spacing), spacing, 0.0)
-    return max_accel * (
-        -a / desired_speed + exp_term * (spacing_rate * safe - spacing_finite * s_star_rate) / (safe * safe)
-    )
+def lcm_jerk(v, v_leader, a, a_leader, spacing, leader_length, p: LcmParams):
+    """Time derivative of `lcm_acceleration` along the motion (see `lcm_rate_from`)."""
+    return lcm_rate_from(lcm_parts(v, v_leader, spacing, leader_length, p), v, v_leader, a, a_leader, spacing, p)
 
 
-def idm_desired_gap(v, v_leader, max_accel, desired_speed, comfort_decel, time_headway, jam_distance, s1):
-    """Eq. 6 with the approach rate dv = v - v_l (m).
+# ---------------------------------------------------------------- IDM (eq. 5-8)
+
+
+@dataclass
+class IdmParts:
+    speed_ratio: Array  # v / v0
+    root_ab: Array  # 2 sqrt(A b) (m/s^2)
+    approach_rate: Array  # dv = v - v_l (m/s)
+    dynamic: Array  # v T + v dv / (2 sqrt(A b)), before the max(0, .) (m)
+    s_star: Array  # desired gap (m)
+    gap: Array  # net gap s - l_leader, 1 where there is no leader (m)
+    ratio: Array  # s*/gap, 0 where there is no leader
+
+
+def idm_parts(v, v_leader, spacing, leader_length, p: IdmParams) -> IdmParts:
+    """Eq. 6 with the approach rate dv = v - v_l.
 
     s* = s_jam + s1 sqrt(v/v0) + max(0, v T + v dv / (2 sqrt(A b))). The paper defines
     dv = v_j - v_i but uses it with a plus sign, which would widen the gap behind a faster
     leader; the IDM (Treiber et al. 2000) uses the approach rate v_i - v_j. The max(0, .)
     keeps s* >= s_jam + s1 sqrt(v/v0) when a much faster leader pulls away (Treiber & Kesting).
     """
-    dynamic = v * time_headway + v * (v - v_leader) / (2.0 * np.sqrt(max_accel * comfort_decel))
-    return jam_distance + s1 * np.sqrt(np.maximum(v, 0.0) / desired_speed) + np.maximum(dynamic, 0.0)
+    speed_ratio = np.maximum(v, 0.0) / p.desired_speed
+    approach_rate = v - v_leader
+    root_ab = 2.0 * np.sqrt(p.max_accel * p.comfort_decel)
+    dynamic = v * p.time_headway + v * approach_rate / root_ab
+    s_star = p.jam_distance + p.s1 * np.sqrt(speed_ratio) + np.maximum(dynamic, 0.0)
+    has_leader = np.isfinite(spacing)
+    gap = np.where(has_leader, spacing - leader_length, 1.0)
+    ratio = np.where(has_leader, s_star / gap, 0.0)
+    return IdmParts(speed_ratio, root_ab, approach_rate, dynamic, s_star, gap, ratio)
 
 
-def idm_acceleration(
-    v,
-    v_leader,
-    spacing,
-    leader_length,
-    max_accel,
-    desired_speed,
-    comfort_decel,
-    time_headway,
-    jam_distance,
-    s1,
-    delta,
-):
-    """Eq. 5: a = A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader."""
-    s_star = idm_desired_gap(v, v_leader, max_accel, desired_speed, comfort_decel, time_headway, jam_distance, s1)
-    gap = spacing - leader_length
-    return max_accel * (1.0 - (v / desired_speed) ** delta - (s_star / gap) ** 2)
+def idm_acceleration_from(parts: IdmParts, p: IdmParams):
+    """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2]."""
+    return p.max_accel * (1.0 - parts.speed_ratio**p.delta - parts.ratio * parts.ratio)
 
 
-def idm_jerk(
-    v,
-    v_leader,
-    a,
-    a_leader,
-    spacing,
-    leader_length,
-    max_accel,
-    desired_speed,
-    comfort_decel,
-    time_headway,
-    jam_distance,
-    s1,
-    delta,
-):
-    """Time derivative of eq. 5 (eq. 7-8, corrected).
+def idm_rate_from(parts: IdmParts, v, a, a_leader, p: IdmParams):
+    """Exact time derivative of eq. 5 (eq. 7-8 corrected).
 
-    d/dt = A[-delta (v/v0)^(delta-1) a/v0 - 2 (s*/g) (s*' g - s* g') / g^2], g = s - l_l,
-    g' = v_l - v, s*' = s1 a / (2 sqrt(v v0)) + [dynamic > 0] (a T + (a dv + v (a - a_l)) / (2 sqrt(A b))).
-    Eq. 8 as printed uses the jerk and a^2 where the acceleration and dv' belong.
+    A[-delta (v/v0)^(delta-1) a/v0 - 2 (s*/g) (s*' + (s*/g) dv) / g], with g' = -dv and
+    s*' = s1 a / (2 sqrt(v v0)) + [dynamic > 0] (a T + (a dv + v (a - a_l)) / (2 sqrt(A b))).
+    Eq. 8 as printed uses the jerk and a^2 where the acceleration and dv' belong. The s1
+    term's rate is unbounded at v = 0 and taken as 0 there (a standing vehicle).
     """
-    root_ab = 2.0 * np.sqrt(max_accel * comfort_decel)
-    dv = v - v_leader
-    dynamic = v * time_headway + v * dv / root_ab
-    s_star = jam_distance + s1 * np.sqrt(np.maximum(v, 0.0) / desired_speed) + np.maximum(dynamic, 0.0)
-    positive_v = v > 0.0
-    s1_rate = np.where(positive_v, s1 * a / (2.0 * np.sqrt(np.where(positive_v, v, 1.0) * desired_speed)), 0.0)
-    dynamic_rate = np.where(dynamic > 0.0, a * time_headway + (a * dv + v * (a - a_leader)) / root_ab, 0.0)
-    s_star_rate = s1_rate + dynamic_rate
-    finite = np.isfinite(spacing)
-    gap = np.where(finite, spacing - leader_length, 1.0)
-    gap_rate = v_leader - v
-    interaction = np.where(finite, 2.0 * (s_star / gap) * (s_star_rate * gap - s_star * gap_rate) / (gap * gap), 0.0)
-    free = delta * (np.maximum(v, 0.0) / desired_speed) ** (delta - 1.0) * a / desired_speed
-    return max_accel * (-free - interaction)
+    moving = v > 0.0
+    s1_rate = np.where(moving, p.s1 * a / (2.0 * np.sqrt(np.where(moving, v, 1.0) * p.desired_speed)), 0.0)
+    dynamic_rate = np.where(
+        parts.dynamic > 0.0,
+        a * p.time_headway + (a * parts.approach_rate + v * (a - a_leader)) / parts.root_ab,
+        0.0,
+    )
+    interaction = 2.0 * parts.ratio * (s1_rate + dynamic_rate + parts.ratio * parts.approach_rate) / parts.gap
+    free = p.delta * parts.speed_ratio ** (p.delta - 1.0) * a / p.desired_speed
+    return p.max_accel * (-free - interaction)
+
+
+def idm_desired_gap(v, v_leader, p: IdmParams):
+    """Eq. 6 (see `idm_parts`) (m)."""
+    return idm_parts(v, v_leader, np.inf, 0.0, p).s_star
+
+
+def idm_acceleration(v, v_leader, spacing, leader_length, p: IdmParams):
+    """Eq. 5: a = A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader."""
+    return idm_acceleration_from(idm_parts(v, v_leader, spacing, leader_length, p), p)
+
+
+def idm_jerk(v, v_leader, a, a_leader, spacing, leader_length, p: IdmParams):
+    """Time derivative of `idm_acceleration` along the motion (see `idm_rate_from`)."""
+    return idm_rate_from(idm_parts(v, v_leader, spacing, leader_length, p), v, a, a_leader, p)
 
 
 # ---------------------------------------------------------------- scalar references
 
 
-def lcm_acceleration_scalar(
-    v,
-    v_leader,
-    spacing,
-    leader_length,
-    max_accel,
-    desired_speed,
-    decel,
-    leader_decel,
-    reaction_time,
-    jam_distance,
-):
+def lcm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_length: float, p: LcmParams) -> float:
     """One vehicle, plain math: reference for `lcm_acceleration`."""
     s_star = (
-        v * v / (2 * decel)
-        - v_leader * v_leader / (2 * leader_decel)
-        + v * reaction_time
+        v * v / (2 * p.decel)
+        - v_leader * v_leader / (2 * p.leader_decel)
+        + v * p.reaction_time
         + leader_length
-        + jam_distance
+        + p.jam_distance
     )
     exp_term = math.exp(1 - spacing / s_star) if s_star > 0 and math.isfinite(spacing) else 0.0
-    return max_accel * (1 - v / desired_speed - exp_term)
+    return p.max_accel * (1 - v / p.desired_speed - exp_term)
 
 
-def idm_acceleration_scalar(
-    v,
-    v_leader,
-    spacing,
-    leader_length,
-    max_accel,
-    desired_speed,
-    comfort_decel,
-    time_headway,
-    jam_distance,
-    s1,
-    delta,
-):
+def idm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_length: float, p: IdmParams) -> float:
     """One vehicle, plain math: reference for `idm_acceleration`."""
-    dynamic = v * time_headway + v * (v - v_leader) / (2 * math.sqrt(max_accel * comfort_decel))
-    s_star = jam_distance + s1 * math.sqrt(max(v, 0.0) / desired_speed) + max(dynamic, 0.0)
+    dynamic = v * p.time_headway + v * (v - v_leader) / (2 * math.sqrt(p.max_accel * p.comfort_decel))
+    s_star = p.jam_distance + p.s1 * math.sqrt(max(v, 0.0) / p.desired_speed) + max(dynamic, 0.0)
     interaction = (s_star / (spacing - leader_length)) ** 2 if math.isfinite(spacing) else 0.0
-    return max_accel * (1 - (v / desired_speed) ** delta - interaction)
+    return p.max_accel * (1 - (v / p.desired_speed) ** p.delta - interaction)
 
 
 # ---------------------------------------------------------------- equilibria
 
 
-def idm_equilibrium_gap(v, desired_speed, time_headway, jam_distance, s1, delta):
+def idm_equilibrium_gap(v: float, p: IdmParams) -> float:
     """Net gap at which IDM holds speed v behind a leader at v: s*(v, 0) / sqrt(1 - (v/v0)^delta)."""
-    s_star = jam_distance + s1 * math.sqrt(v / desired_speed) + v * time_headway
-    return s_star / math.sqrt(1.0 - (v / desired_speed) ** delta)
+    s_star = p.jam_distance + p.s1 * math.sqrt(v / p.desired_speed) + v * p.time_headway
+    return s_star / math.sqrt(1.0 - (v / p.desired_speed) ** p.delta)
 
 
-def lcm_equilibrium_spacing(v, leader_length, desired_speed, decel, leader_decel, reaction_time, jam_distance):
+def lcm_equilibrium_spacing(v: float, leader_length: float, p: LcmParams) -> float:
     """Front-to-front spacing at which LCM holds speed v: s*(1 - ln(1 - v/v_desire)) (a = 0 in eq. 1)."""
-    s_star = v * v / (2 * decel) - v * v / (2 * leader_decel) + v * reaction_time + leader_length + jam_distance
-    return s_star * (1.0 - math.log(1.0 - v / desired_speed))
+    s_star = v * v / (2 * p.decel) - v * v / (2 * p.leader_decel) + v * p.reaction_time + leader_length + p.jam_distance
+    return s_star * (1.0 - math.log(1.0 - v / p.desired_speed))

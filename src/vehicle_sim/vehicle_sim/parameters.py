@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from vehicle_sim.car_following import IdmParams, LcmParams
 from vehicle_sim.config_io import Field, load_config
 
 HV, AV, EXTERNAL = 0, 1, 2  # model codes; EXTERNAL: driven from outside (AV_LC, obstacles)
@@ -78,12 +80,52 @@ class DriverParams:
     s1: np.ndarray
     delta: np.ndarray
 
+    @cached_property
+    def lcm(self) -> LcmParams:
+        return LcmParams(
+            self.max_accel, self.desired_speed, self.decel, self.leader_decel, self.reaction_time, self.jam_distance
+        )
+
+    @cached_property
+    def idm(self) -> IdmParams:
+        return IdmParams(
+            self.max_accel,
+            self.desired_speed,
+            self.comfort_decel,
+            self.time_headway,
+            self.jam_distance,
+            self.s1,
+            self.delta,
+        )
+
     @property
     def count(self) -> int:
         return int(self.model.shape[0])
 
     def subset(self, index) -> DriverParams:
         return DriverParams(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+
+def lcm_params(drivers: dict) -> LcmParams:
+    """The HV class's LCM parameters as floats, from a `load_drivers` dict."""
+    hv = drivers["hv"]
+    return LcmParams(
+        hv["max_accel"], hv["desired_speed"], hv["decel"], hv["leader_decel"], hv["reaction_time"], hv["jam_distance"]
+    )
+
+
+def idm_params(drivers: dict) -> IdmParams:
+    """The AV class's IDM parameters as floats, from a `load_drivers` dict."""
+    av = drivers["av"]
+    return IdmParams(
+        av["max_accel"],
+        av["desired_speed"],
+        av["comfort_decel"],
+        av["time_headway"],
+        av["jam_distance"],
+        av["s1"],
+        av["delta"],
+    )
 
 
 def driver_params(models: list[int] | np.ndarray, drivers: dict) -> DriverParams:

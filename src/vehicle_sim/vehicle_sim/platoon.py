@@ -18,7 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vehicle_sim.car_following import idm_acceleration, idm_jerk, lcm_acceleration, lcm_jerk
+from vehicle_sim.car_following import (
+    idm_acceleration_from,
+    idm_parts,
+    idm_rate_from,
+    lcm_acceleration_from,
+    lcm_parts,
+    lcm_rate_from,
+)
 from vehicle_sim.parameters import AV, HV, DriverParams
 
 NO_LEADER = -1
@@ -58,13 +65,18 @@ class ReactionHistory:
     newest: int = 0  # index of the most recent entry
     _lag_whole: np.ndarray = field(init=False, repr=False)
     _lag_frac: np.ndarray = field(init=False, repr=False)
-    _columns: np.ndarray = field(init=False, repr=False)
+    _flat: np.ndarray = field(init=False, repr=False)  # (K, 2, M)
 
     def __post_init__(self) -> None:
         lag = np.broadcast_to(self.reaction_time / self.dt, self.shape).ravel()
         self._lag_whole = np.floor(lag + 1e-9).astype(np.int64)
         self._lag_frac = np.clip(lag - self._lag_whole, 0.0, 1.0)
-        self._columns = np.arange(lag.size)
+        # flat indices into the (K, M) buffers of the two stored steps around t - tau,
+        # [newer, older] per column, for each ring position of the newest entry
+        depth, columns = self.response.shape[0], np.arange(lag.size)
+        newest = np.arange(depth)[:, None]
+        newer = (newest - self._lag_whole[None, :]) % depth
+        self._flat = np.stack([newer, (newer - 1) % depth], axis=1) * lag.size + columns
 
     @classmethod
     def filled(cls, dt: float, reaction_time: np.ndarray, response: np.ndarray, rate: np.ndarray) -> ReactionHistory:
@@ -79,7 +91,8 @@ class ReactionHistory:
         )
 
     def push(self, response: np.ndarray, rate: np.ndarray | None = None) -> None:
-        self.newest = (self.newest + 1) % self.response.shape[0]
+        depth = self.response.shape[0]
+        self.newest = (self.newest + 1) % depth
         self.response[self.newest] = response.ravel()
         if rate is not None:
             self.response_rate[self.newest] = rate.ravel()
@@ -88,10 +101,7 @@ class ReactionHistory:
         self.response_rate[self.newest] = rate.ravel()
 
     def _at_lag(self, buffer: np.ndarray) -> np.ndarray:
-        depth = buffer.shape[0]
-        i0 = (self.newest - self._lag_whole) % depth
-        newer = buffer[i0, self._columns]
-        older = buffer[(i0 - 1) % depth, self._columns]
+        newer, older = np.take(buffer, self._flat[self.newest])
         return (newer + self._lag_frac * (older - newer)).reshape(self.shape)
 
     def delayed_response(self) -> np.ndarray:
@@ -114,6 +124,7 @@ class Leaders:
     """Gathers of leader quantities for one topology (computed once per step)."""
 
     def __init__(self, leader: np.ndarray, params: DriverParams, shape: tuple[int, ...]):
+        self.leader = leader
         self.has = leader >= 0
         self.index = np.where(self.has, leader, 0)
         self.one_topology = self.index.ndim == 1  # the common case: plain fancy indexing
@@ -121,82 +132,30 @@ class Leaders:
             self.index = np.broadcast_to(self.index, shape)
         self.length = np.where(self.has, params.length[self.index], 0.0)
 
-    def pick(self, values: np.ndarray, missing: float) -> np.ndarray:
-        """values[..., leader[..., i]] with `missing` where there is no leader."""
+    def pick(self, values: np.ndarray, missing) -> np.ndarray:
+        """values[..., leader[..., i]] with `missing` (a value or an array) where there is no leader."""
         picked = values[..., self.index] if self.one_topology else np.take_along_axis(values, self.index, axis=-1)
         return np.where(self.has, picked, missing)
 
 
 def model_responses(state: PlatoonState, params: DriverParams, leaders: Leaders):
-    """Instantaneous LCM and IDM responses (accelerations) of every vehicle to `state`."""
+    """Instantaneous LCM and IDM responses of every vehicle to `state`, and their parts."""
     spacing = leaders.pick(state.x, np.inf) - state.x
-    v_l = leaders.pick(state.v, 0.0)
-    v_l = np.where(leaders.has, v_l, state.v)  # no leader: relative speed 0
-    len_l = leaders.length
-    p = params
-    lcm = lcm_acceleration(
-        state.v,
-        v_l,
-        spacing,
-        len_l,
-        p.max_accel,
-        p.desired_speed,
-        p.decel,
-        p.leader_decel,
-        p.reaction_time,
-        p.jam_distance,
-    )
-    idm = idm_acceleration(
-        state.v,
-        v_l,
-        spacing,
-        len_l,
-        p.max_accel,
-        p.desired_speed,
-        p.comfort_decel,
-        p.time_headway,
-        p.jam_distance,
-        p.s1,
-        p.delta,
-    )
-    return lcm, idm, (v_l, spacing, len_l)
+    v_l = leaders.pick(state.v, state.v)  # no leader: own speed, relative speed 0
+    lcm = lcm_parts(state.v, v_l, spacing, leaders.length, params.lcm)
+    idm = idm_parts(state.v, v_l, spacing, leaders.length, params.idm)
+    responses = lcm_acceleration_from(lcm, state.v, params.lcm), idm_acceleration_from(idm, params.idm)
+    return (*responses, (v_l, spacing, lcm, idm))
 
 
 def model_jerks(state: PlatoonState, a: np.ndarray, params: DriverParams, leaders: Leaders, context):
     """Rates of the LCM and IDM responses, given the accelerations `a` at state.t."""
-    v_l, spacing, len_l = context
+    v_l, spacing, lcm, idm = context
     a_l = leaders.pick(a, 0.0)
-    p = params
-    lcm = lcm_jerk(
-        state.v,
-        v_l,
-        a,
-        a_l,
-        spacing,
-        len_l,
-        p.max_accel,
-        p.desired_speed,
-        p.decel,
-        p.leader_decel,
-        p.reaction_time,
-        p.jam_distance,
+    return (
+        lcm_rate_from(lcm, state.v, v_l, a, a_l, spacing, params.lcm),
+        idm_rate_from(idm, state.v, a, a_l, params.idm),
     )
-    idm = idm_jerk(
-        state.v,
-        v_l,
-        a,
-        a_l,
-        spacing,
-        len_l,
-        p.max_accel,
-        p.desired_speed,
-        p.comfort_decel,
-        p.time_headway,
-        p.jam_distance,
-        p.s1,
-        p.delta,
-    )
-    return lcm, idm
 
 
 def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float) -> ReactionHistory:
@@ -231,15 +190,12 @@ def accelerations(state, params, leaders: Leaders, history, external_accel=None)
 def integrate(state: PlatoonState, a: np.ndarray, jerk: np.ndarray, dt: float) -> PlatoonState:
     """Ballistic step with stopping inside the step (speeds never negative)."""
     v_next = state.v + a * dt
+    x_next = state.x + state.v * dt + (0.5 * dt * dt) * a
     stops = v_next < 0.0
-    # a vehicle that would reverse stops where v = 0: distance v^2 / (2 |a|)
-    safe_a = np.where(stops, a, -1.0)
-    x_next = np.where(
-        stops,
-        state.x - state.v * state.v / (2.0 * safe_a),
-        state.x + state.v * dt + 0.5 * a * dt * dt,
-    )
-    return PlatoonState(state.t + dt, x_next, np.maximum(v_next, 0.0), a, jerk)
+    if stops.any():  # rare: a vehicle that would reverse stops where v = 0, v^2 / (2|a|) on
+        x_next[stops] = state.x[stops] - state.v[stops] ** 2 / (2.0 * a[stops])
+        v_next[stops] = 0.0
+    return PlatoonState(state.t + dt, x_next, v_next, a, jerk)
 
 
 def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray, leaders: Leaders | None = None) -> np.ndarray:
@@ -249,8 +205,12 @@ def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray, leaders:
 
 
 def step(state, params, leader, history, dt, external_accel=None):
-    """Advance one step: (state at t + dt with a, jerk at t recorded, collision mask at t + dt)."""
-    leaders = Leaders(leader, params, state.x.shape)
+    """Advance one step: (state at t + dt with a, jerk at t recorded, collision mask at t + dt).
+
+    `leader` is the leader index array, or a `Leaders` built from it (reuse one while the
+    topology does not change: it saves the gathers' set-up every step).
+    """
+    leaders = leader if isinstance(leader, Leaders) else Leaders(leader, params, state.x.shape)
     a, jerk = accelerations(state, params, leaders, history, external_accel)
     nxt = integrate(state, a, jerk, dt)
-    return nxt, collisions(nxt.x, params, leader, leaders)
+    return nxt, collisions(nxt.x, params, leaders.leader, leaders)

@@ -13,6 +13,11 @@ from vehicle_sim.car_following import idm_acceleration_scalar, lcm_acceleration_
 from vehicle_sim.parameters import AV, HV, DriverParams
 
 
+def _at(bundle, i: int):
+    """The bundle's parameters of vehicle i as floats."""
+    return type(bundle)(*(float(value[i]) for value in vars(bundle).values()))
+
+
 class ScalarPlatoon:
     """One platoon as Python lists, with each HV's response history as a list."""
 
@@ -21,6 +26,8 @@ class ScalarPlatoon:
         self.p = params
         self.leader = [int(j) for j in leader]
         self.dt = dt
+        self.lcm = [_at(params.lcm, i) for i in range(len(self.x))]  # per-vehicle floats
+        self.idm = [_at(params.idm, i) for i in range(len(self.x))]
         first = [self._response(i) for i in range(len(self.x))]
         depth = math.ceil(max(params.reaction_time) / dt + 1e-9) + 2
         self.history = [[r] * depth for r in first]  # newest last
@@ -33,37 +40,12 @@ class ScalarPlatoon:
         return self.x[j] - self.x[i], self.v[j], self.p.length[j]
 
     def _response(self, i: int) -> float:
-        p = self.p
         spacing, v_l, length = self._leader_view(i)
-        return lcm_acceleration_scalar(
-            self.v[i],
-            v_l,
-            spacing,
-            length,
-            p.max_accel[i],
-            p.desired_speed[i],
-            p.decel[i],
-            p.leader_decel[i],
-            p.reaction_time[i],
-            p.jam_distance[i],
-        )
+        return lcm_acceleration_scalar(self.v[i], v_l, spacing, length, self.lcm[i])
 
     def _idm(self, i: int) -> float:
-        p = self.p
         spacing, v_l, length = self._leader_view(i)
-        return idm_acceleration_scalar(
-            self.v[i],
-            v_l,
-            spacing,
-            length,
-            p.max_accel[i],
-            p.desired_speed[i],
-            p.comfort_decel[i],
-            p.time_headway[i],
-            p.jam_distance[i],
-            p.s1[i],
-            p.delta[i],
-        )
+        return idm_acceleration_scalar(self.v[i], v_l, spacing, length, self.idm[i])
 
     def _delayed(self, i: int) -> float:
         lag = self.p.reaction_time[i] / self.dt
