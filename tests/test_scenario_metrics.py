@@ -172,3 +172,22 @@ def test_lead_speed_profile_drives_vehicle_one():
     assert np.all(np.abs(state.v - 20.0) < 0.05) and report.converged
     with pytest.raises(ConfigError, match=r"lead_speed_profile\[1\]: expected \[t, v\]"):
         load_scenario(overrides=["target_lane.lead_speed_profile=[[0, 25], [3]]"])
+
+
+def test_rear_travel_time_rises_when_a_slow_vehicle_cuts_in():
+    from vehicle_sim.metrics import rear_travel_time
+
+    config = load_scenario()
+    scene = build_scene(config)
+    x0 = scene.state.x[scene.av_lc]
+
+    def slow(t):  # AV_LC enters at 20 m/s and stays there: the followers must slow
+        return x0 + 20.0 * (t - 300.0), 0.0, 20.0, 0.0
+
+    with_lc = run_scene(scene, config, t_end=360.0, motion=slow, t_start=300.0)
+    without = run_scene(scene, config, t_end=360.0)
+    rear = np.arange(scene.follower, scene.av_lc)  # vehicles 11..20
+    section = x0 + 200.0
+    result = rear_travel_time(with_lc.t, with_lc.x, without.t, without.x, rear, section, 300.0)
+    assert np.isfinite(result.with_lane_change) and np.isfinite(result.without_lane_change)
+    assert result.difference > 1.0

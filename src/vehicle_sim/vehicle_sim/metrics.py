@@ -87,3 +87,36 @@ def crossing_times(t: np.ndarray, x: np.ndarray, x_section: float) -> np.ndarray
 def total_travel_time(crossings: np.ndarray, t_reference: float) -> float:
     """Sum over vehicles of (crossing time - t_reference) (s); NaN if one never crosses."""
     return float(np.sum(crossings - t_reference))
+
+
+@dataclass
+class TravelTimeComparison:
+    """Total travel time of the rear vehicles through a cross-section, with and without the lane change."""
+
+    x_section: float  # m
+    vehicles: np.ndarray  # columns compared
+    with_lane_change: float  # s, sum of crossing times - t_reference
+    without_lane_change: float  # s
+
+    @property
+    def difference(self) -> float:
+        return self.with_lane_change - self.without_lane_change
+
+
+def rear_travel_time(
+    t_lc: np.ndarray,
+    x_lc: np.ndarray,
+    t_base: np.ndarray,
+    x_base: np.ndarray,
+    columns: np.ndarray,
+    x_section: float,
+    t_reference: float,
+) -> TravelTimeComparison:
+    """§V.C's TTT: the given vehicles' total time to reach x_section in both runs (s).
+
+    The paper takes the rear 20 target-lane vehicles behind the gap and a cross-section
+    200 m downstream of the lane-change start; the caller picks `columns` and `x_section`.
+    """
+    with_lc = total_travel_time(crossing_times(t_lc, x_lc[:, columns], x_section), t_reference)
+    without = total_travel_time(crossing_times(t_base, x_base[:, columns], x_section), t_reference)
+    return TravelTimeComparison(x_section, np.asarray(columns), with_lc, without)

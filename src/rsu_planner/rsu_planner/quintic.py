@@ -1,0 +1,41 @@
+"""Quintic polynomials of the lane change (paper eq. 9-11).
+
+x(tau) = sum_k c_k tau^k on tau = t - t_start in [0, T], fixed by position, speed and
+acceleration at both ends (six conditions per axis). Eq. 10 prints x''(t_end) = a_start;
+it means x''(t_start) = a_start. Lateral: y goes 0 -> D0 with zero speed and
+acceleration at both ends; its peak speed is 1.875 D0 / T at tau = T/2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def quintic_coefficients(p0, v0, a0, p1, v1, a1, duration) -> np.ndarray:
+    """Coefficients (..., 6), lowest order first, for arrays of boundary conditions."""
+    p0, v0, a0, p1, v1, a1, T = np.broadcast_arrays(*(np.asarray(q, float) for q in (p0, v0, a0, p1, v1, a1, duration)))
+    # the three free coefficients in closed form (solution of the 3x3 end-condition system)
+    dp = p1 - (p0 + v0 * T + 0.5 * a0 * T**2)
+    dv = v1 - (v0 + a0 * T)
+    da = a1 - a0
+    c3 = (10 * dp - 4 * dv * T + 0.5 * da * T**2) / T**3
+    c4 = (-15 * dp + 7 * dv * T - da * T**2) / T**4
+    c5 = (6 * dp - 3 * dv * T + 0.5 * da * T**2) / T**5
+    return np.stack([p0, v0, 0.5 * a0, c3, c4, c5], axis=-1)
+
+
+def evaluate(coefficients: np.ndarray, tau, derivative: int = 0) -> np.ndarray:
+    """The polynomial's `derivative`-th derivative at tau; broadcasts coefficients (..., 6) with tau (..., k)."""
+    c = np.asarray(coefficients, float)
+    powers = np.arange(6)
+    factor = np.ones(6)
+    for d in range(derivative):
+        factor = factor * np.maximum(powers - d, 0)
+    exponents = np.maximum(powers - derivative, 0)
+    tau = np.asarray(tau, float)[..., None]
+    return np.sum(c[..., None, :] * factor * tau**exponents, axis=-1)
+
+
+def lateral_coefficients(lane_width, duration) -> np.ndarray:
+    """y(tau): 0 -> D0 in T with zero lateral speed and acceleration at both ends (eq. 11)."""
+    return quintic_coefficients(0.0, 0.0, 0.0, lane_width, 0.0, 0.0, duration)

@@ -1,0 +1,138 @@
+"""Bicycle model, linearisation, reference, and the LTV-MPC in closed loop (paper eq. 12-15)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from mpc_tracker.mpc import LtvMpc
+from mpc_tracker.reference import reference_from_quintic
+from mpc_tracker.settings import load_mpc_settings
+from mpc_tracker.tracking import track
+from rsu_planner.quintic import evaluate, lateral_coefficients, quintic_coefficients
+from vehicle_sim.config_io import ConfigError
+
+from mpc_tracker import bicycle
+
+SETTINGS = load_mpc_settings()
+DT = SETTINGS["sample_time"]
+
+
+def lane_change_reference(duration=6.0, v0=20.0, v1=26.0, hold=10.0):
+    """The paper's reference manoeuvre: 3.5 m in 6 s, 20 -> 26 m/s."""
+    x = quintic_coefficients(0.0, v0, 0.0, 0.5 * (v0 + v1) * duration, v1, 0.0, duration)
+    y = lateral_coefficients(3.5, duration)
+    return reference_from_quintic(x, y, 0.0, duration, DT, SETTINGS["wheelbase"], hold_after=hold)
+
+
+def bounds_respected(log):
+    b = SETTINGS["bounds"]
+    accel, steer = log.command.T
+    assert np.all(accel >= b["accel_min"] - 1e-12) and np.all(accel <= b["accel_max"] + 1e-12)
+    assert np.all(np.abs(steer) <= b["steer_max"] + 1e-12)
+    assert np.all(np.abs(np.diff(steer)) <= b["steer_rate_max"] * DT + 1e-12)
+    assert np.all(np.abs(np.diff(accel)) <= b["jerk_max"] * DT + 1e-12)
+
+
+def test_quintic_boundary_conditions_and_peak_lateral_speed():
+    c = quintic_coefficients(10.0, 20.0, 0.81, 150.0, 26.0, 0.0, 6.0)
+    assert evaluate(c, [0.0, 6.0], 0) == pytest.approx([10.0, 150.0])
+    assert evaluate(c, [0.0, 6.0], 1) == pytest.approx([20.0, 26.0])
+    assert evaluate(c, [0.0, 6.0], 2) == pytest.approx([0.81, 0.0], abs=1e-9)
+    y = lateral_coefficients(3.5, 6.0)
+    tau = np.linspace(0, 6, 601)
+    assert evaluate(y, [0.0, 6.0], 0) == pytest.approx([0.0, 3.5])
+    assert np.max(evaluate(y, tau, 1)) == pytest.approx(1.875 * 3.5 / 6.0, rel=1e-9)
+
+
+def test_straight_lane_constant_speed_zero_steering_zero_error():
+    x = quintic_coefficients(0.0, 20.0, 0.0, 120.0, 20.0, 0.0, 6.0)
+    ref = reference_from_quintic(x, np.zeros(6), 0.0, 6.0, DT, SETTINGS["wheelbase"])
+    log = track(ref, np.array([0.0, 0.0, 0.0, 20.0]), SETTINGS, 5.0)
+    assert np.max(np.abs(log.command[:, 1])) < 1e-6
+    assert np.max(np.abs(log.lateral_error)) < 1e-6
+    assert np.max(np.abs(log.speed_error)) < 1e-6
+
+
+def test_linearised_error_model_is_second_order_accurate():
+    ref = np.array([5.0, 1.0, 0.1, 22.0])
+    u_ref = np.array([0.5, 0.02])
+    A, B = bicycle.linearised(ref[2], ref[3], u_ref[1], SETTINGS["wheelbase"], DT)
+    direction_x = np.array([0.3, -0.2, 0.05, 0.4])
+    direction_u = np.array([0.3, 0.01])
+
+    def one_step_euler(state, u):
+        return state + DT * bicycle.derivative(state, u[0], u[1], SETTINGS["wheelbase"])
+
+    residuals = []
+    for scale in (1.0, 0.5, 0.25):
+        dx, du = scale * direction_x, scale * direction_u
+        exact = one_step_euler(ref + dx, u_ref + du) - one_step_euler(ref, u_ref)
+        residuals.append(np.linalg.norm(exact - (A @ dx + B @ du)))
+    assert residuals[0] / residuals[1] == pytest.approx(4.0, rel=0.05)
+    assert residuals[1] / residuals[2] == pytest.approx(4.0, rel=0.05)
+
+
+def test_reference_lane_change_tracking_targets():
+    log = track(lane_change_reference(), np.array([0.0, 0.0, 0.0, 20.0]), SETTINGS, 6.0)
+    lateral = log.lateral_error
+    assert np.sqrt(np.mean(lateral**2)) <= 0.05 and np.max(np.abs(lateral)) <= 0.15
+    assert np.degrees(np.max(np.abs(log.heading_error))) <= 1.0
+    assert np.sqrt(np.mean(log.speed_error**2)) <= 0.2
+    assert not log.fallback.any()
+    bounds_respected(log)
+
+
+def test_offset_converges_within_two_seconds_without_violating_bounds():
+    start = np.array([0.0, 0.3, np.radians(2.0), 20.0])
+    log = track(lane_change_reference(), start, SETTINGS, 6.0)
+    after_two_seconds = log.t >= 2.0
+    assert np.all(np.abs(log.lateral_error[after_two_seconds]) < 0.05)
+    bounds_respected(log)
+
+
+def test_failed_solve_falls_back_and_is_reported():
+    settings = load_mpc_settings(overrides=["osqp.max_iter=1"])  # OSQP cannot converge in one iteration
+    ref = lane_change_reference()
+    mpc = LtvMpc(settings)
+    state = np.array([0.0, 0.3, 0.0, 20.0])
+    results = [mpc.control(state, ref.window(0.0, settings["prediction_horizon"] + 1, DT)) for _ in range(3)]
+    assert all(r.fallback for r in results) and mpc.fallback_count == 3
+    assert "fallback-brake" in results[0].status and "maximum iterations" in results[0].status
+    accel = [r.accel for r in results]
+    assert accel[0] < 0 and np.all(np.abs(np.diff(accel)) <= settings["bounds"]["jerk_max"] * DT + 1e-12)
+
+
+def test_shifted_fallback_after_a_good_step():
+    ref = lane_change_reference()
+    mpc = LtvMpc(SETTINGS)
+    state = np.array([0.0, 0.0, 0.0, 20.0])
+    good = mpc.control(state, ref.window(0.0, SETTINGS["prediction_horizon"] + 1, DT))
+    assert not good.fallback
+    mpc.problem.update_settings(max_iter=1)
+    bad = mpc.control(state, ref.window(DT, SETTINGS["prediction_horizon"] + 1, DT))
+    assert bad.fallback and bad.status.startswith("fallback-shifted")
+    assert abs(bad.accel - good.accel) <= SETTINGS["bounds"]["jerk_max"] * DT + 1e-12
+
+
+def test_settings_validation():
+    with pytest.raises(ConfigError, match="control_horizon: 30 > prediction_horizon 20"):
+        load_mpc_settings(overrides=["control_horizon=30"])
+    with pytest.raises(ConfigError, match=r"bounds.steer_max: 2.0 out of range"):
+        load_mpc_settings(overrides=["bounds.steer_max=2.0"])
+
+
+def test_stage_switch_keeps_acceleration_continuous():
+    ref = lane_change_reference()  # reference acceleration starts at 0
+    mpc = LtvMpc(SETTINGS)
+    mpc.take_over(accel=-1.5)  # IDM was braking when the tracker takes over
+    state = np.array([0.0, 0.0, 0.0, 20.0])
+    first = mpc.control(state, ref.window(0.0, SETTINGS["prediction_horizon"] + 1, DT))
+    assert abs(first.accel - (-1.5)) <= SETTINGS["bounds"]["jerk_max"] * DT + 1e-12
+
+
+def test_tracking_plot_written(tmp_path):
+    from mpc_tracker.plots import plot_tracking
+
+    log = track(lane_change_reference(), np.array([0.0, 0.0, 0.0, 20.0]), SETTINGS, 2.0)
+    out = plot_tracking(log, tmp_path / "t.png")
+    assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000
