@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 Array = Any  # np.ndarray of any shape, or a float
+LCM_EXPONENT_CAP = 50.0  # largest exponent of eq. 1's exp(1 - s/s*) that is evaluated
 
 
 @dataclass(frozen=True)
@@ -79,8 +80,11 @@ def lcm_parts(v, v_leader, spacing, leader_length, p: LcmParams) -> LcmParts:
     s_star = lcm_desired_spacing(v, v_leader, leader_length, p)
     positive = s_star > 0.0
     safe = np.where(positive, s_star, 1.0)
-    # where s* <= 0 (a much faster leader) the term vanishes: its limit as s* -> 0+
-    return LcmParts(safe, np.where(positive, np.exp(1.0 - spacing / safe), 0.0))
+    # where s* <= 0 (a much faster leader) the term vanishes: its limit as s* -> 0+. Past a
+    # collision (spacing < 0, e.g. a rejected planner candidate) the exponent has no bound:
+    # capping it keeps the numbers finite (e^50 m/s^2 is as good as infinite braking)
+    exponent = np.minimum(1.0 - spacing / safe, LCM_EXPONENT_CAP)
+    return LcmParts(safe, np.where(positive, np.exp(exponent), 0.0))
 
 
 def lcm_acceleration_from(parts: LcmParts, v, p: LcmParams):

@@ -1,0 +1,37 @@
+# RSU planner parameters (paper §II-§IV). Units on every key; docs/PLANNER.md says why.
+followers: 3                  # m, target-lane vehicles behind the gap in J_TF (-); the paper's Fig. 10 shows 3
+settle_time: 4.0              # s predicted after the latest possible t_end, for every candidate alike
+cost_horizon: fixed           # fixed: every cost sums t0 .. t0 + max wait + max duration + settle_time;
+                              # plan_end: t0 .. t_end of each candidate, as eq. 19-20 print it
+decisions:                    # decision variables, each on a 0.1 grid (paper §IV.C)
+  wait: [0.0, 3.0]            # t_start - t0 (s)
+  duration: [3.0, 8.0]        # t_end - t_start (s); see docs/PLANNER.md for why not 1-16 s
+  v_end: [15.0, 30.0]         # final longitudinal speed (m/s)
+  distance_offset: [-15.0, 15.0]  # x_end - x_start minus the natural distance T (v0 + v1)/2 + T^2 a0/12 (m)
+costs:
+  w_comfort: 0.3333333333     # weight of comfort (-); not given by the paper
+  w_efficiency: 0.3333333333  # weight of efficiency (-); not given by the paper
+  w_safety: 0.3333333333      # weight of safety (-); not given by the paper
+  n_comfort: 8.0              # N_comfort (m/s^3), paper §V.A
+  n_efficiency: 25.0          # N_efficiency (m/s), paper §V.A
+  n_safety: 0.5               # N_safety (1/s), paper §V.A
+  v_small: 0.1                # v_small in 1/(s^2 + v_small) (m^2); not given by the paper
+  safety_sign: approaching    # approaching: lambda = 1 while the follower is faster than its leader;
+                              # paper: lambda = 1 when v_leader - v >= 0, as eq. 18 prints it
+constraints:
+  v_min: 5.0                  # (m/s), eq. 23
+  v_max: 30.0                 # (m/s), eq. 23
+  a_max: 8.0                  # |acceleration| (m/s^2), eq. 24
+  j_max: 8.0                  # |jerk| (m/s^3), eq. 24
+  distance_min: 20.0          # x_end - x_start lower bound (m), eq. 25
+  distance_max: 300.0         # x_end - x_start upper bound (m), eq. 25
+  ellipse_scale: 1.41421356   # ellipse semi-axes = scale * (length/2, width/2): sqrt(2) puts the corners on it
+  ellipse_points: 32          # boundary samples per ellipse in the distance estimate (-)
+  safety_margin: 0.05         # clearance required between collision ellipses (m); covers the estimate's <= 2 cm sampling error
+solver:
+  population: 40              # NSGA-II population size (-)
+  generations: 30             # NSGA-II generations (-)
+  seed: 1                     # random seed (-)
+selection:
+  rule: min_norm              # min_norm (tangent circle) | leftmost (baseline) | weighted_sum
+  weight: 1.0                 # weighted_sum: minimise J_LC + weight * J_TF (weight 0 = leftmost)

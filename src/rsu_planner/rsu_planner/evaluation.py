@@ -1,0 +1,224 @@
+"""Objectives (J_LC, J_TF) and constraints G <= 0 for a batch of candidates (paper eq. 16-26).
+
+Everything is vectorised over the candidates: AV_LC's motion in closed form
+(`trajectory`), and the m followers simulated as one (N, 1 + m) platoon with the
+simulator's own step function. Column 0 of that platoon is a virtual leader for the
+first follower: the vehicle ahead of the gap until the insertion time, AV_LC from then
+on, so the topology is the same for every candidate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from vehicle_sim.platoon import Leaders, PlatoonState, start_history, step
+
+from rsu_planner.ellipse import ellipse_distance, semi_axes
+from rsu_planner.state import PlanningState
+from rsu_planner.trajectory import Motion, lane_change_motion
+
+CONSTRAINTS = (
+    ("speed_min", "AV_LC's speed falls below v_min during the lane change"),
+    ("speed_max", "AV_LC's speed exceeds v_max during the lane change"),
+    ("acceleration", "AV_LC's acceleration exceeds a_max"),
+    ("jerk", "AV_LC's jerk exceeds j_max"),
+    ("distance_min", "the longitudinal distance of the lane change is below distance_min"),
+    ("distance_max", "the longitudinal distance of the lane change is above distance_max"),
+    ("collision_leader", "too close to vehicle {leader} (target-lane leader)"),
+    ("collision_follower", "too close to vehicle {follower} (target-lane follower)"),
+    ("collision_obstacle", "too close to the stopped vehicles in AV_LC's lane"),
+    ("follower_collision", "a target-lane follower would collide"),
+)
+CONSTRAINT_NAMES = tuple(name for name, _ in CONSTRAINTS)
+
+
+@dataclass
+class FollowerPrediction:
+    """Arrays (N, K+1, m) of the followers, and the virtual leader's (N, K+1) and insertion step (N,)."""
+
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    jerk: np.ndarray
+    leader_x: np.ndarray
+    leader_v: np.ndarray
+    k_insert: np.ndarray
+
+
+@dataclass
+class Evaluation:
+    objectives: np.ndarray  # (N, 2): J_LC, J_TF
+    constraints: np.ndarray  # (N, len(CONSTRAINTS)), feasible when all <= 0
+    motion: Motion
+    followers: FollowerPrediction
+    costs_lc: np.ndarray  # (N, K+1, 3): comfort, efficiency, safety per step, normalised and weighted
+    costs_tf: np.ndarray  # (N, K+1, m, 3), before the omega weights
+
+
+def insertion_steps(state: PlanningState, motion: Motion) -> np.ndarray:
+    """Step from which the first follower follows AV_LC, per candidate (K+1: never)."""
+    if state.insertion_rule == "t0":
+        return np.zeros_like(motion.k_start)
+    if state.insertion_rule == "t_start":
+        return motion.k_start.copy()
+    over = np.abs(motion.y) >= state.insertion_offset
+    return np.where(over.any(axis=1), over.argmax(axis=1), state.steps + 1)
+
+
+def predict_followers(state: PlanningState, motion: Motion) -> FollowerPrediction:
+    """Simulate the followers behind the virtual leader for every candidate at once."""
+    n, steps = motion.x.shape[0], state.steps
+    k_insert = insertion_steps(state, motion)
+    inserted = np.arange(steps + 1)[None, :] >= k_insert[:, None]
+    lead = state.leader
+    vl_x = np.where(inserted, motion.x, lead.x[None, :])
+    vl_v = np.where(inserted, motion.vx, lead.v[None, :])
+    vl_a = np.where(inserted, motion.ax, lead.a[None, :])
+    f0 = state.followers
+    batch = PlatoonState(f0.t, *(np.repeat(getattr(f0, k)[None, :], n, axis=0) for k in ("x", "v", "a", "jerk")))
+    batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, 0], vl_v[:, 0], vl_a[:, 0]
+    params = state.follower_params
+    leader = np.arange(-1, batch.x.shape[1] - 1)
+    history = start_history(batch, params, leader, state.dt)
+    leaders = Leaders(leader, params, batch.x.shape)
+    out = {k: np.empty((n, steps + 1, batch.x.shape[1] - 1)) for k in ("x", "v", "a", "jerk")}
+
+    def record(k: int) -> None:
+        for name in out:
+            out[name][:, k] = getattr(batch, name)[:, 1:]
+
+    record(0)
+    for k in range(steps):
+        batch, _ = step(batch, params, leaders, history, state.dt)
+        batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1], vl_a[:, k + 1]
+        record(k + 1)
+    # a and jerk of a step are those applied over it: shift so index k holds the values at t_k
+    for name in ("a", "jerk"):
+        out[name][:, :-1] = out[name][:, 1:]
+    return FollowerPrediction(out["x"], out["v"], out["a"], out["jerk"], vl_x, vl_v, k_insert)
+
+
+def safety_cost(v, v_leader, net_gap, costs: dict):
+    """Eq. 18: lambda (dv)^2 + 1 / (s^2 + v_small), dv = v_leader - v, s = net gap (m).
+
+    lambda = 1 while the vehicle closes in on its leader (dv < 0) under the default
+    `approaching` convention; `paper` applies eq. 18's printed condition dv >= 0.
+    """
+    dv = v_leader - v
+    active = dv < 0.0 if costs["safety_sign"] == "approaching" else dv >= 0.0
+    gap = np.where(np.isfinite(net_gap), net_gap, np.inf)
+    return np.where(active, dv * dv, 0.0) + 1.0 / (gap * gap + costs["v_small"])
+
+
+def weighted_terms(comfort, efficiency, safety, costs: dict) -> np.ndarray:
+    """Stack the three per-step terms, each normalised and weighted (eq. 19-20)."""
+    return np.stack(
+        [
+            costs["w_comfort"] * comfort / costs["n_comfort"],
+            costs["w_efficiency"] * efficiency / costs["n_efficiency"],
+            costs["w_safety"] * safety / costs["n_safety"],
+        ],
+        axis=-1,
+    )
+
+
+def evaluate(state: PlanningState, decisions: np.ndarray, settings: dict) -> Evaluation:
+    """Objectives and constraints of decisions (N, 4) = [wait, duration, v_end, distance_offset]."""
+    motion = lane_change_motion(state, decisions)
+    followers = predict_followers(state, motion)
+    costs = settings["costs"]
+    n, k_all = motion.x.shape
+    stage2 = motion.stage2()
+    inserted = np.arange(k_all)[None, :] >= followers.k_insert[:, None]
+    # AV_LC: jerk and speed of the planned trajectory in stage 2, IDM's before, lane keeping after
+    speed = motion.speed
+    jerk_lc = np.where(stage2, np.hypot(motion.jx, motion.jy), np.abs(motion.jx))
+    leader_x = np.where(inserted, state.leader.x[None, :], state.stage1_leader_x[None, :])
+    leader_v = np.where(inserted, state.leader.v[None, :], state.stage1_leader_v[None, :])
+    leader_len = np.where(inserted, state.leader_length, state.stage1_leader_length)
+    gap_lc = leader_x - leader_len - motion.x
+    costs_lc = weighted_terms(
+        jerk_lc, np.abs(speed - state.av_lc_desired_speed), safety_cost(motion.vx, leader_v, gap_lc, costs), costs
+    )
+    # followers: each behind its leader (the first behind the virtual leader)
+    fx, fv = followers.x, followers.v
+    ahead_x = np.concatenate([followers.leader_x[:, :, None], fx[:, :, :-1]], axis=2)
+    ahead_v = np.concatenate([followers.leader_v[:, :, None], fv[:, :, :-1]], axis=2)
+    lengths = state.follower_params.length  # column 0: the virtual leader's
+    ahead_len = lengths[:-1][None, None, :]
+    spacing = ahead_x - fx
+    desired = state.follower_params.desired_speed[1:][None, None, :]
+    costs_tf = weighted_terms(
+        np.abs(followers.jerk), np.abs(fv - desired), safety_cost(fv, ahead_v, spacing - ahead_len, costs), costs
+    )
+    if settings["cost_horizon"] == "plan_end":
+        window = np.arange(k_all)[None, :] <= motion.k_end[:, None]
+    else:
+        window = np.ones((n, k_all), dtype=bool)
+    # eq. 19-20 sum over the 0.1 s steps; we sum times dt (a time integral, in seconds), so
+    # that J does not depend on the step: the paper's plain sum is 1/dt = 10 times ours
+    j_lc = (costs_lc.sum(axis=-1) * window).sum(axis=1) * state.dt
+    j_tf = ((costs_tf.sum(axis=-1) * window[:, :, None]).sum(axis=1) * state.follower_weights[None, :]).sum(
+        axis=1
+    ) * state.dt
+    constraints = _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
+    return Evaluation(np.stack([j_lc, j_tf], axis=1), constraints, motion, followers, costs_lc, costs_tf)
+
+
+def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings) -> np.ndarray:
+    c = settings["constraints"]
+    speed = motion.speed
+    accel = np.hypot(motion.ax, motion.ay)
+    jerk = np.hypot(motion.jx, motion.jy)
+
+    def worst(values):  # max over stage 2
+        return np.where(stage2, values, -np.inf).max(axis=1)
+
+    a_lc, b_lc = semi_axes(state.av_lc_length, state.av_lc_width, c["ellipse_scale"])
+    heading = motion.heading
+    cx = motion.x - 0.5 * state.av_lc_length * np.cos(heading)
+    cy = motion.y - 0.5 * state.av_lc_length * np.sin(heading)
+
+    def clearance(other_x_front, other_y, other_length, other_width):
+        a_o, b_o = semi_axes(other_length, other_width, c["ellipse_scale"])
+        d = ellipse_distance(
+            cx,
+            cy,
+            heading,
+            a_lc,
+            b_lc,
+            other_x_front - 0.5 * other_length,
+            other_y,
+            0.0,
+            a_o,
+            b_o,
+            points=c["ellipse_points"],
+        )
+        return c["safety_margin"] - d.min(axis=1)
+
+    d0 = state.lane_width
+    g_leader = clearance(state.leader.x[None, :], d0, state.leader_length, state.leader_width)
+    g_follower = clearance(followers.x[:, :, 0], d0, state.follower_params.length[1], state.follower_params.width[1])
+    g_obstacle = np.full(motion.x.shape[0], -np.inf)
+    for k in range(state.obstacle_x.size):
+        g_obstacle = np.maximum(
+            g_obstacle,
+            clearance(state.obstacle_x[k], 0.0, state.obstacle_length[k], state.obstacle_width[k]),
+        )
+    g_followers = (ahead_len - spacing).max(axis=(1, 2))
+    return np.stack(
+        [
+            worst(c["v_min"] - speed),
+            worst(speed - c["v_max"]),
+            worst(accel - c["a_max"]),
+            worst(jerk - c["j_max"]),
+            c["distance_min"] - motion.distance,
+            motion.distance - c["distance_max"],
+            g_leader,
+            g_follower,
+            g_obstacle,
+            g_followers,
+        ],
+        axis=1,
+    )

@@ -1,0 +1,46 @@
+"""The NSGA-II problem: decision variables on a 0.1 grid, objectives and constraints vectorised.
+
+pymoo sees integers k (decision = k * resolution, paper §IV.C), so sampling, crossover and
+mutation stay on the grid (pymoo's integer-variable recipe: IntegerRandomSampling, SBX and
+PM with RoundingRepair). `evaluate` is a `Problem` (not an `ElementwiseProblem`): the
+whole population is evaluated in one vectorised call.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+from rsu_planner.evaluation import CONSTRAINTS, evaluate
+from rsu_planner.settings import DECISION_NAMES
+from rsu_planner.state import PlanningState
+
+RESOLUTION = 0.1  # paper §IV.C: the minimum change unit of every decision variable
+
+
+def decision_bounds(settings: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Integer bounds (in units of RESOLUTION) of the decision variables."""
+    bounds = np.array([settings["decisions"][name] for name in DECISION_NAMES])
+    return np.rint(bounds[:, 0] / RESOLUTION).astype(int), np.rint(bounds[:, 1] / RESOLUTION).astype(int)
+
+
+class LaneChangeProblem(Problem):
+    """Minimise (J_LC, J_TF) subject to G <= 0 over integer-coded decisions."""
+
+    def __init__(self, state: PlanningState, settings: dict):
+        low, high = decision_bounds(settings)
+        super().__init__(n_var=len(DECISION_NAMES), n_obj=2, n_ieq_constr=len(CONSTRAINTS), xl=low, xu=high, vtype=int)
+        self.state = state
+        self.settings = settings
+        self.evaluations = 0
+        self.evaluation_time = 0.0
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        started = time.perf_counter()
+        result = evaluate(self.state, np.asarray(x, float) * RESOLUTION, self.settings)
+        self.evaluation_time += time.perf_counter() - started
+        self.evaluations += len(x)
+        out["F"] = result.objectives
+        out["G"] = result.constraints

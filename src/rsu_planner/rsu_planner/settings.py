@@ -1,0 +1,76 @@
+"""Planner parameters: schema with units and ranges, loading of config/planner.yaml."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from vehicle_sim.config_io import ConfigError, Field, load_config
+
+DECISION_NAMES = ("wait", "duration", "v_end", "distance_offset")
+SELECTION_RULES = ("min_norm", "leftmost", "weighted_sum")
+_POS = 1e-9
+
+PLANNER_SCHEMA = {
+    "followers": Field(int, 3, "", "m, followers in J_TF", 1, 20),
+    "settle_time": Field(float, 4.0, "s", "prediction after the latest t_end", 0.0, 60.0),
+    "cost_horizon": Field(str, "fixed", "", "cost window", choices=("fixed", "plan_end")),
+    "decisions": {
+        "wait": Field(list, [0.0, 3.0], "s", "[low, high] of t_start - t0"),
+        "duration": Field(list, [3.0, 8.0], "s", "[low, high] of t_end - t_start"),
+        "v_end": Field(list, [15.0, 30.0], "m/s", "[low, high] of the final speed"),
+        "distance_offset": Field(list, [-15.0, 15.0], "m", "[low, high] of the distance offset"),
+    },
+    "costs": {
+        "w_comfort": Field(float, 1 / 3, "", "comfort weight", 0.0, 1e6),
+        "w_efficiency": Field(float, 1 / 3, "", "efficiency weight", 0.0, 1e6),
+        "w_safety": Field(float, 1 / 3, "", "safety weight", 0.0, 1e6),
+        "n_comfort": Field(float, 8.0, "m/s^3", "N_comfort", _POS, 1e6),
+        "n_efficiency": Field(float, 25.0, "m/s", "N_efficiency", _POS, 1e6),
+        "n_safety": Field(float, 0.5, "1/s", "N_safety", _POS, 1e6),
+        "v_small": Field(float, 0.1, "m^2", "v_small", _POS, 1e6),
+        "safety_sign": Field(str, "approaching", "", "when lambda_safety = 1", choices=("approaching", "paper")),
+    },
+    "constraints": {
+        "v_min": Field(float, 5.0, "m/s", "eq. 23", 0.0, 60.0),
+        "v_max": Field(float, 30.0, "m/s", "eq. 23", 0.0, 60.0),
+        "a_max": Field(float, 8.0, "m/s^2", "eq. 24", _POS, 50.0),
+        "j_max": Field(float, 8.0, "m/s^3", "eq. 24", _POS, 100.0),
+        "distance_min": Field(float, 20.0, "m", "eq. 25", 0.0, 1e4),
+        "distance_max": Field(float, 300.0, "m", "eq. 25", 0.0, 1e4),
+        "ellipse_scale": Field(float, 2**0.5, "", "semi-axes / half dimensions", 0.5, 5.0),
+        "ellipse_points": Field(int, 32, "", "boundary samples per ellipse", 8, 1024),
+        "safety_margin": Field(float, 0.05, "m", "required ellipse clearance", 0.0, 20.0),
+    },
+    "solver": {
+        "population": Field(int, 40, "", "NSGA-II population", 4, 10000),
+        "generations": Field(int, 30, "", "NSGA-II generations", 1, 10000),
+        "seed": Field(int, 1, "", "random seed", 0, 2**31 - 1),
+    },
+    "selection": {
+        "rule": Field(str, "min_norm", "", "selection rule", choices=SELECTION_RULES),
+        "weight": Field(float, 1.0, "", "weighted_sum weight of J_TF", 0.0, 1e6),
+    },
+}
+
+
+def default_planner_file() -> Path:
+    return Path(str(resources.files("rsu_planner") / "config" / "planner.yaml"))
+
+
+def load_planner_settings(path: Path | str | None = None, overrides=()) -> dict:
+    """Planner settings from `path` (default: the shipped planner.yaml) and overrides, validated."""
+    settings = load_config(PLANNER_SCHEMA, default_planner_file() if path is None else path, overrides)
+    for name in DECISION_NAMES:
+        bounds = settings["decisions"][name]
+        if not (len(bounds) == 2 and all(isinstance(b, (int, float)) for b in bounds) and bounds[0] <= bounds[1]):
+            raise ConfigError(f"decisions.{name}: expected [low, high] with low <= high, got {bounds!r}")
+        settings["decisions"][name] = [float(b) for b in bounds]
+    if settings["decisions"]["wait"][0] < 0:
+        raise ConfigError("decisions.wait: t_start >= t0 (eq. 25) needs low >= 0")
+    if settings["decisions"]["duration"][0] <= 0:
+        raise ConfigError("decisions.duration: low must be > 0 s")
+    c = settings["constraints"]
+    if c["v_min"] >= c["v_max"]:
+        raise ConfigError(f"constraints.v_min {c['v_min']} must be below v_max {c['v_max']}")
+    return settings

@@ -1,0 +1,132 @@
+"""What the planner knows at t0, and the predictions that do not depend on the candidate.
+
+Built from a vehicle_sim Scene (the simulator's state at the decision time). Two things
+are the same for every candidate and are simulated once, with the simulator's own code:
+AV_LC's stage 1 (IDM in its own lane behind the stopped vehicles, paper §II) and the
+target-lane vehicle ahead of the gap (unaffected by anything behind it). The followers'
+reaction histories are taken as steady before t0 (the target lane is warmed up).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from vehicle_sim.parameters import DriverParams
+from vehicle_sim.platoon import PlatoonState
+from vehicle_sim.run import run_scene
+from vehicle_sim.scenario import Scene
+
+
+@dataclass
+class Track:
+    """A predicted motion sampled at t0 + k dt, k = 0..K: front-bumper x, speed, acceleration, jerk."""
+
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    jerk: np.ndarray
+
+
+@dataclass
+class PlanningState:
+    t0: float
+    dt: float
+    steps: int  # K: prediction to t0 + K dt
+    lane_width: float  # D0 (m): origin lane centre y = 0, target lane centre y = D0
+    insertion_rule: str
+    insertion_offset: float
+    # AV_LC
+    av_lc_id: int
+    av_lc_length: float
+    av_lc_width: float
+    av_lc_desired_speed: float  # v0 of its efficiency cost (m/s)
+    stage1: Track  # IDM behind the first obstacle, from t0
+    stage1_leader_x: np.ndarray  # front bumper of AV_LC's stage-1 leader, (K+1,); inf without one
+    stage1_leader_v: np.ndarray
+    stage1_leader_length: float
+    # target lane: the vehicle ahead of the gap and the m followers
+    leader_id: int
+    leader: Track
+    leader_length: float
+    leader_width: float
+    follower_ids: np.ndarray  # (m,)
+    followers: PlatoonState  # columns [virtual leader of follower 1, followers 1..m] at t0
+    follower_params: DriverParams  # same columns; column 0 EXTERNAL
+    follower_weights: np.ndarray  # omega_i (eq. 21-22), (m,)
+    # obstacles in AV_LC's lane
+    obstacle_ids: np.ndarray
+    obstacle_x: np.ndarray  # front bumpers (m,) (standing)
+    obstacle_length: np.ndarray
+    obstacle_width: np.ndarray
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.t0 + self.dt * np.arange(self.steps + 1)
+
+
+def follower_weights(v_followers: np.ndarray, x_followers: np.ndarray, v_lc: float, x_lc: float) -> np.ndarray:
+    """omega_i = sigma_i / sum(sigma), sigma_i = |v_i - v_LC| / sqrt(x_LC - x_i) (eq. 21-22).
+
+    When every follower has AV_LC's speed (all sigma = 0, eq. 22 undefined) the weights are
+    equal, 1/m: no follower is singled out by the relative speed.
+    """
+    distance = np.maximum(np.abs(x_lc - np.asarray(x_followers, float)), 1e-6)
+    sigma = np.abs(np.asarray(v_followers, float) - v_lc) / np.sqrt(distance)
+    total = sigma.sum()
+    if total <= 1e-12:
+        return np.full(sigma.shape, 1.0 / sigma.size)
+    return sigma / total
+
+
+def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
+    """The planner's view of `scene` at its t0, with the candidate-independent predictions."""
+    dt = config["dt"]
+    decisions = settings["decisions"]
+    horizon = decisions["wait"][1] + decisions["duration"][1] + settings["settle_time"]
+    steps = round(horizon / dt)
+    t0 = scene.state.t
+    lc = config["lane_change"]
+    i, f = scene.av_lc, scene.follower
+    m = min(settings["followers"], int(np.sum(scene.lanes == scene.lanes[f])) - f)
+    followers = np.arange(f, f + m)
+    # one run without a lane change: AV_LC on IDM behind the obstacles, the target lane undisturbed
+    run = run_scene(scene, config, t_end=t0 + steps * dt)
+    leader_col = f - 1
+    columns = np.concatenate([[leader_col], followers])
+    state = scene.state
+    fstate = PlatoonState(t0, *(getattr(state, k)[columns].copy() for k in ("x", "v", "a", "jerk")))
+    params = scene.params.subset(columns)
+    params.model = params.model.copy()
+    params.model[0] = 2  # EXTERNAL: the virtual leader is prescribed
+    obstacles = scene.obstacles
+    first_obstacle = scene.leader[i]
+    has_stage1_leader = first_obstacle >= 0
+    return PlanningState(
+        t0=t0,
+        dt=dt,
+        steps=steps,
+        lane_width=lc["lane_width"],
+        insertion_rule=lc["insertion_rule"],
+        insertion_offset=lc["insertion_lateral_offset"],
+        av_lc_id=int(scene.ids[i]),
+        av_lc_length=float(scene.params.length[i]),
+        av_lc_width=float(scene.params.width[i]),
+        av_lc_desired_speed=float(scene.params.desired_speed[i]),
+        stage1=Track(run.x[:, i].copy(), run.v[:, i].copy(), run.a[:, i].copy(), run.jerk[:, i].copy()),
+        stage1_leader_x=run.x[:, first_obstacle].copy() if has_stage1_leader else np.full(steps + 1, np.inf),
+        stage1_leader_v=run.v[:, first_obstacle].copy() if has_stage1_leader else np.zeros(steps + 1),
+        stage1_leader_length=float(scene.params.length[first_obstacle]) if has_stage1_leader else 0.0,
+        leader_id=int(scene.ids[leader_col]),
+        leader=Track(*(getattr(run, k)[:, leader_col].copy() for k in ("x", "v", "a", "jerk"))),
+        leader_length=float(scene.params.length[leader_col]),
+        leader_width=float(scene.params.width[leader_col]),
+        follower_ids=scene.ids[followers].copy(),
+        followers=fstate,
+        follower_params=params,
+        follower_weights=follower_weights(state.v[followers], state.x[followers], state.v[i], state.x[i]),
+        obstacle_ids=scene.ids[obstacles].copy(),
+        obstacle_x=state.x[obstacles].copy(),
+        obstacle_length=scene.params.length[obstacles].copy(),
+        obstacle_width=scene.params.width[obstacles].copy(),
+    )

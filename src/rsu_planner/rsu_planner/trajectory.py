@@ -1,0 +1,84 @@
+"""AV_LC's motion for a batch of candidate decisions, in closed form (paper eq. 9-11).
+
+Stage 1 (t0 .. t_start): the shared IDM prediction. Stage 2 (t_start .. t_end): quintic
+x(tau), y(tau), tau = t - t_start, continuous in position, speed and acceleration with
+stage 1 and ending with acceleration 0 (eq. 10, with x''(t_start) = a_start). After t_end:
+lane keeping on the target lane centre at v_end (what the tracker's reference does).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rsu_planner.quintic import evaluate, lateral_coefficients, quintic_coefficients
+from rsu_planner.state import PlanningState
+
+
+def natural_distance(v_start, a_start, v_end, duration):
+    """x_end - x_start at which the quintic's t^5 term vanishes: T (v0 + v1)/2 + T^2 a0 / 12 (a_end = 0)."""
+    return duration * (v_start + v_end) / 2.0 + duration**2 * a_start / 12.0
+
+
+@dataclass
+class Motion:
+    """Arrays (N, K+1) at t0 + k dt; k_start, k_end (N,); coefficients (N, 6) in tau = t - t_start."""
+
+    x: np.ndarray  # front bumper (m)
+    y: np.ndarray  # lateral, 0 = origin lane centre (m)
+    vx: np.ndarray
+    vy: np.ndarray
+    ax: np.ndarray
+    ay: np.ndarray
+    jx: np.ndarray
+    jy: np.ndarray
+    k_start: np.ndarray
+    k_end: np.ndarray
+    x_coeffs: np.ndarray
+    y_coeffs: np.ndarray
+    x_start: np.ndarray
+    distance: np.ndarray  # x_end - x_start (m)
+
+    @property
+    def speed(self) -> np.ndarray:
+        return np.hypot(self.vx, self.vy)
+
+    @property
+    def heading(self) -> np.ndarray:
+        return np.arctan2(self.vy, self.vx)
+
+    def stage2(self) -> np.ndarray:
+        """Mask (N, K+1) of the samples with t_start <= t <= t_end."""
+        k = np.arange(self.x.shape[1])
+        return (k >= self.k_start[:, None]) & (k <= self.k_end[:, None])
+
+
+def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
+    """AV_LC's motion for decisions (N, 4) = [wait, duration, v_end, distance_offset] (s, s, m/s, m)."""
+    decisions = np.atleast_2d(np.asarray(decisions, float))
+    wait, duration, v_end, offset = decisions.T
+    dt = state.dt
+    k_start = np.rint(wait / dt).astype(np.int64)
+    k_end = k_start + np.rint(duration / dt).astype(np.int64)
+    s1 = state.stage1
+    x_start, v_start, a_start = s1.x[k_start], s1.v[k_start], s1.a[k_start]
+    distance = natural_distance(v_start, a_start, v_end, duration) + offset
+    x_coeffs = quintic_coefficients(x_start, v_start, a_start, x_start + distance, v_end, 0.0, duration)
+    y_coeffs = lateral_coefficients(state.lane_width, duration)
+    k = np.arange(state.steps + 1)
+    tau = np.clip((k[None, :] - k_start[:, None]) * dt, 0.0, duration[:, None])
+    before = k[None, :] < k_start[:, None]
+    after_time = np.maximum((k[None, :] - k_end[:, None]) * dt, 0.0)
+    px = [evaluate(x_coeffs, tau, d) for d in range(4)]
+    py = [evaluate(y_coeffs, tau, d) for d in range(4)]
+    after = after_time > 0
+    x = np.where(before, s1.x[None, :], px[0] + np.where(after, v_end[:, None] * after_time, 0.0))
+    vx = np.where(before, s1.v[None, :], np.where(after, v_end[:, None], px[1]))
+    ax = np.where(before, s1.a[None, :], np.where(after, 0.0, px[2]))
+    jx = np.where(before, s1.jerk[None, :], np.where(after, 0.0, px[3]))
+    y = np.where(before, 0.0, np.where(after, state.lane_width, py[0]))
+    vy = np.where(before | after, 0.0, py[1])
+    ay = np.where(before | after, 0.0, py[2])
+    jy = np.where(before | after, 0.0, py[3])
+    return Motion(x, y, vx, vy, ax, ay, jx, jy, k_start, k_end, x_coeffs, y_coeffs, x_start, distance)
