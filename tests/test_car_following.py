@@ -123,5 +123,12 @@ def test_vectorised_kernels_equal_scalar_reference(v, v_l, s, s1, tau):
     assert float(cf.idm_acceleration(v, v_l, s, 5.0, idm)) == pytest.approx(
         cf.idm_acceleration_scalar(v, v_l, s, 5.0, idm), rel=1e-12, abs=1e-12
     )
+    a, a_l = 0.3 * (v_l - v) / 10, -0.4
+    assert float(cf.lcm_jerk(v, v_l, a, a_l, s, 5.0, lcm)) == pytest.approx(
+        cf.lcm_jerk_scalar(v, v_l, a, a_l, s, 5.0, lcm), rel=1e-9, abs=1e-9
+    )
+    assert float(cf.idm_jerk(v, v_l, a, a_l, s, 5.0, idm)) == pytest.approx(
+        cf.idm_jerk_scalar(v, v_l, a, a_l, s, 5.0, idm), rel=1e-9, abs=1e-9
+    )
     out = cf.idm_acceleration(np.array([v, v]), np.array([v_l, v_l]), np.array([s, np.inf]), 5.0, idm)
     assert np.all(np.isfinite(out))

@@ -110,6 +110,7 @@ def test_vectorised_step_equals_scalar_reference():
     assert np.allclose(state.x, reference.x, rtol=0, atol=1e-9)
     assert np.allclose(state.v, reference.v, rtol=0, atol=1e-9)
     assert np.allclose(state.a, reference.a, rtol=0, atol=1e-9)
+    assert np.allclose(state.jerk, reference.jerk, rtol=0, atol=1e-9)
 
 
 @settings(max_examples=40, deadline=None)

@@ -83,6 +83,7 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     history = start_history(batch, params, leader, state.dt)
     leaders = Leaders(leader, params, batch.x.shape)
     out = {k: np.empty((n, steps + 1, batch.x.shape[1] - 1)) for k in ("x", "v", "a", "jerk")}
+    external = np.zeros(batch.x.shape)  # column 0's prescribed acceleration (its followers' jerk needs it)
 
     def record(k: int) -> None:
         for name in out:
@@ -90,7 +91,8 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
 
     record(0)
     for k in range(steps):
-        batch, _ = step(batch, params, leaders, history, state.dt)
+        external[:, 0] = vl_a[:, k]
+        batch, _ = step(batch, params, leaders, history, state.dt, external)
         batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1], vl_a[:, k + 1]
         record(k + 1)
     # a and jerk of a step are those applied over it: shift so index k holds the values at t_k

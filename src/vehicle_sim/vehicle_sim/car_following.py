@@ -205,7 +205,7 @@ def lcm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_le
         + leader_length
         + p.jam_distance
     )
-    exp_term = math.exp(1 - spacing / s_star) if s_star > 0 and math.isfinite(spacing) else 0.0
+    exp_term = math.exp(min(1 - spacing / s_star, LCM_EXPONENT_CAP)) if s_star > 0 and math.isfinite(spacing) else 0.0
     return p.max_accel * (1 - v / p.desired_speed - exp_term)
 
 
@@ -215,6 +215,43 @@ def idm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_le
     s_star = p.jam_distance + p.s1 * math.sqrt(max(v, 0.0) / p.desired_speed) + max(dynamic, 0.0)
     interaction = (s_star / (spacing - leader_length)) ** 2 if math.isfinite(spacing) else 0.0
     return p.max_accel * (1 - (v / p.desired_speed) ** p.delta - interaction)
+
+
+def lcm_jerk_scalar(
+    v: float, v_leader: float, a: float, a_leader: float, spacing: float, leader_length: float, p: LcmParams
+) -> float:
+    """One vehicle, plain math: reference for `lcm_jerk`."""
+    s_star = (
+        v * v / (2 * p.decel)
+        - v_leader * v_leader / (2 * p.leader_decel)
+        + v * p.reaction_time
+        + leader_length
+        + p.jam_distance
+    )
+    if s_star <= 0 or not math.isfinite(spacing):
+        return -p.max_accel * a / p.desired_speed
+    e = math.exp(min(1 - spacing / s_star, LCM_EXPONENT_CAP))
+    s_star_rate = v * a / p.decel - v_leader * a_leader / p.leader_decel + a * p.reaction_time
+    return p.max_accel * (-a / p.desired_speed + e * ((v_leader - v) * s_star - spacing * s_star_rate) / s_star**2)
+
+
+def idm_jerk_scalar(
+    v: float, v_leader: float, a: float, a_leader: float, spacing: float, leader_length: float, p: IdmParams
+) -> float:
+    """One vehicle, plain math: reference for `idm_jerk`."""
+    root_ab = 2 * math.sqrt(p.max_accel * p.comfort_decel)
+    dv = v - v_leader
+    dynamic = v * p.time_headway + v * dv / root_ab
+    ratio_v = max(v, 0.0) / p.desired_speed
+    free = p.delta * ratio_v ** (p.delta - 1) * a / p.desired_speed
+    if not math.isfinite(spacing):
+        return -p.max_accel * free
+    s_star = p.jam_distance + p.s1 * math.sqrt(ratio_v) + max(dynamic, 0.0)
+    gap = spacing - leader_length
+    s1_rate = p.s1 * a / (2 * math.sqrt(v * p.desired_speed)) if v > 0 else 0.0
+    dynamic_rate = a * p.time_headway + (a * dv + v * (a - a_leader)) / root_ab if dynamic > 0 else 0.0
+    ratio = s_star / gap
+    return p.max_accel * (-free - 2 * ratio * (s1_rate + dynamic_rate + ratio * dv) / gap)
 
 
 # ---------------------------------------------------------------- equilibria

@@ -1,15 +1,14 @@
 """Plain, loop-per-vehicle reference of platoon.step: the readable version of the kernel.
 
 Tests run both side by side and require equal results; `paretolane bench sim` reports
-the speed ratio. Jerk is not recomputed here (the kernels' jerk is tested separately
-against finite differences).
+the speed ratio.
 """
 
 from __future__ import annotations
 
 import math
 
-from vehicle_sim.car_following import idm_acceleration_scalar, lcm_acceleration_scalar
+from vehicle_sim.car_following import idm_acceleration_scalar, idm_jerk_scalar, lcm_acceleration_scalar, lcm_jerk_scalar
 from vehicle_sim.parameters import AV, HV, DriverParams
 
 
@@ -23,14 +22,17 @@ class ScalarPlatoon:
 
     def __init__(self, x, v, a, params: DriverParams, leader, dt: float):
         self.x, self.v, self.a = list(map(float, x)), list(map(float, v)), list(map(float, a))
+        self.jerk = [0.0] * len(self.x)
         self.p = params
         self.leader = [int(j) for j in leader]
         self.dt = dt
         self.lcm = [_at(params.lcm, i) for i in range(len(self.x))]  # per-vehicle floats
         self.idm = [_at(params.idm, i) for i in range(len(self.x))]
         first = [self._response(i) for i in range(len(self.x))]
+        first_rate = [self._response_rate(i, self.a) for i in range(len(self.x))]
         depth = math.ceil(max(params.reaction_time) / dt + 1e-9) + 2
         self.history = [[r] * depth for r in first]  # newest last
+        self.rate_history = [[r] * depth for r in first_rate]
 
     def _leader_view(self, i: int) -> tuple[float, float, float]:
         """(spacing, leader speed, leader length) of vehicle i; no leader: (inf, own speed, 0)."""
@@ -47,29 +49,51 @@ class ScalarPlatoon:
         spacing, v_l, length = self._leader_view(i)
         return idm_acceleration_scalar(self.v[i], v_l, spacing, length, self.idm[i])
 
-    def _delayed(self, i: int) -> float:
+    def _response_rate(self, i: int, accel) -> float:
+        """d/dt of the LCM response of vehicle i, given everyone's accelerations."""
+        j = self.leader[i]
+        spacing, v_l, length = self._leader_view(i)
+        a_l = accel[j] if j >= 0 else 0.0
+        return lcm_jerk_scalar(self.v[i], v_l, accel[i], a_l, spacing, length, self.lcm[i])
+
+    def _idm_rate(self, i: int, accel) -> float:
+        j = self.leader[i]
+        spacing, v_l, length = self._leader_view(i)
+        a_l = accel[j] if j >= 0 else 0.0
+        return idm_jerk_scalar(self.v[i], v_l, accel[i], a_l, spacing, length, self.idm[i])
+
+    def _delayed(self, i: int, past: list[float]) -> float:
+        """The value at t - tau_i, interpolated between the two stored steps around it."""
         lag = self.p.reaction_time[i] / self.dt
         whole = math.floor(lag + 1e-9)
         fraction = min(max(lag - whole, 0.0), 1.0)
-        past = self.history[i]
         newer = past[-1 - whole]
         older = past[-2 - whole]
-        return (1 - fraction) * newer + fraction * older
+        return newer + fraction * (older - newer)
 
     def step(self, external_accel) -> None:
         n = len(self.x)
-        responses = [self._response(i) for i in range(n)]
         for i in range(n):
-            self.history[i] = [*self.history[i][1:], responses[i]]
+            self.history[i] = [*self.history[i][1:], self._response(i)]
         accel = []
         for i in range(n):
             model = self.p.model[i]
             if model == HV:
-                accel.append(self._delayed(i))
+                accel.append(self._delayed(i, self.history[i]))
             elif model == AV:
                 accel.append(self._idm(i))
             else:
                 accel.append(float(external_accel[i]))
+        jerk = []
+        for i in range(n):
+            self.rate_history[i] = [*self.rate_history[i][1:], self._response_rate(i, accel)]
+            model = self.p.model[i]
+            if model == HV:
+                jerk.append(self._delayed(i, self.rate_history[i]))
+            elif model == AV:
+                jerk.append(self._idm_rate(i, accel))
+            else:
+                jerk.append(0.0)
         for i in range(n):
             a, v, dt = accel[i], self.v[i], self.dt
             if v + a * dt < 0:
@@ -79,3 +103,4 @@ class ScalarPlatoon:
                 self.x[i] += v * dt + 0.5 * a * dt * dt
                 self.v[i] = v + a * dt
             self.a[i] = a
+        self.jerk = jerk

@@ -84,6 +84,8 @@ def run_scene(
             leader = scene.leaders_after_insertion()
             inserted = True
             out.insertion_time = t
+        # a prescribed AV_LC's acceleration enters its follower's jerk: pass it on
+        external[i] = state.a[i] if params.model[i] == EXTERNAL else 0.0
         state, collided = step(state, params, leader, history, dt, external)
         state.t = t0 + (k + 1) * dt
         if stage2 or (motion is not None and t_start is not None and state.t >= t_start - 1e-9):

@@ -1,0 +1,151 @@
+"""rsu_planner core: costs, weights, constraints, ellipses, reference agreement, NSGA-II plan, selection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rsu_planner.ellipse import ellipse_distance, ellipse_distance_dense, semi_axes
+from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate, safety_cost, weighted_terms
+from rsu_planner.planner import STATUS_INFEASIBLE, STATUS_OK, non_dominated, plan, select
+from rsu_planner.scalar_reference import evaluate_scalar
+from rsu_planner.settings import load_planner_settings
+from rsu_planner.state import follower_weights, planning_state
+from rsu_planner.trajectory import lane_change_motion, natural_distance
+from vehicle_sim.config_io import ConfigError
+from vehicle_sim.scenario import build_scene, load_scenario
+
+SETTINGS = load_planner_settings()
+
+
+@pytest.fixture(scope="module")
+def paper_state():
+    config = load_scenario()
+    return planning_state(build_scene(config), config, SETTINGS)
+
+
+def violated(state, decision, settings=SETTINGS) -> set[str]:
+    g = evaluate(state, np.array([decision], float), settings).constraints[0]
+    return {name for name, value in zip(CONSTRAINT_NAMES, g, strict=True) if value > 0}
+
+
+def test_cost_terms_hand_computed():
+    costs = SETTINGS["costs"]
+    # approaching at 5 m/s with a 20 m net gap: 25 + 1 / (400 + 0.1)
+    assert float(safety_cost(25.0, 20.0, 20.0, costs)) == pytest.approx(25.0 + 1 / 400.1)
+    # pulling away: lambda = 0
+    assert float(safety_cost(20.0, 25.0, 20.0, costs)) == pytest.approx(1 / 400.1)
+    paper = {**costs, "safety_sign": "paper"}
+    assert float(safety_cost(20.0, 25.0, 20.0, paper)) == pytest.approx(25.0 + 1 / 400.1)
+    terms = weighted_terms(np.array(4.0), np.array(5.0), np.array(1.0), costs)
+    assert terms == pytest.approx([4 / 8 / 3, 5 / 25 / 3, 1 / 0.5 / 3])
+
+
+def test_follower_weights_eq_21_22():
+    w = follower_weights(np.array([25.0, 25.0]), np.array([80.0, 20.0]), 20.0, 100.0)
+    sigma = np.array([5 / np.sqrt(20.0), 5 / np.sqrt(80.0)])
+    assert w == pytest.approx(sigma / sigma.sum())
+    assert follower_weights(np.array([20.0, 20.0, 20.0]), np.array([0.0, -50, -90]), 20.0, 10.0) == pytest.approx(
+        [1 / 3] * 3
+    )  # all dv = 0: eq. 22 undefined, equal weights
+
+
+def test_motion_continuous_with_stage1_and_natural_distance(paper_state):
+    motion = lane_change_motion(paper_state, np.array([[0.6, 6.0, 26.0, 0.0]]))
+    k0, k1 = motion.k_start[0], motion.k_end[0]
+    s1 = paper_state.stage1
+    assert motion.x[0, k0] == pytest.approx(s1.x[k0]) and motion.vx[0, k0] == pytest.approx(s1.v[k0])
+    assert motion.ax[0, k0] == pytest.approx(s1.a[k0])
+    assert motion.vx[0, k1] == pytest.approx(26.0) and motion.ax[0, k1] == pytest.approx(0.0, abs=1e-9)
+    assert motion.y[0, k1] == pytest.approx(3.5) and motion.vy[0, k1] == pytest.approx(0.0, abs=1e-9)
+    assert motion.x_coeffs[0, 5] == pytest.approx(0.0, abs=1e-12)  # offset 0: the t^5 term vanishes
+    assert motion.distance[0] == pytest.approx(natural_distance(s1.v[k0], s1.a[k0], 26.0, 6.0))
+    assert np.max(motion.vy[0]) == pytest.approx(1.875 * 3.5 / 6.0, rel=1e-3)
+
+
+def test_constraint_cases_name_the_right_constraint(paper_state):
+    # through the stopped vehicles: a slow lane change speeding up in AV_LC's own lane
+    assert "collision_obstacle" in violated(paper_state, [0.0, 6.0, 23.0, 14.0])
+    # over the jerk limit: 15 m/s in 3 s with a short distance
+    assert "jerk" in violated(paper_state, [0.0, 3.0, 15.0, -9.0])
+    # cuts in too close to vehicle 11: late, slow and short
+    assert {"collision_follower", "follower_collision"} <= violated(paper_state, [3.0, 3.0, 15.0, -15.0])
+    # into vehicle 10: fast and short
+    assert "collision_leader" in violated(paper_state, [0.0, 4.0, 29.0, -4.0])
+    assert violated(paper_state, [0.0, 6.0, 26.0, 0.0]) == set()
+
+
+def test_ellipse_contains_the_vehicle_corners_and_distance_matches_dense_reference():
+    a, b = semi_axes(5.0, 2.0, SETTINGS["constraints"]["ellipse_scale"])
+    assert (2.5 / a) ** 2 + (1.0 / b) ** 2 == pytest.approx(1.0)  # corners on the ellipse
+    assert (2.5 / 2.5) ** 2 + (1.0 / 1.0) ** 2 > 1.0  # the paper's C_a, C_b leave them outside
+    rng = np.random.default_rng(7)
+    errors = []
+    for _ in range(60):
+        x2, y2 = rng.uniform(-9, 9), rng.uniform(-4, 4)
+        h1, h2 = rng.uniform(-0.2, 0.2, 2)
+        estimate = float(ellipse_distance(0, 0, h1, a, b, x2, y2, h2, a, b, points=32, far=10.0))
+        exact = ellipse_distance_dense(0, 0, h1, a, b, x2, y2, h2, a, b, samples=2000)
+        assert (estimate < 0) == (exact < 0)
+        if exact >= 0:
+            errors.append(estimate - exact)
+    errors = np.array(errors)
+    assert errors.size > 10
+    assert np.all(errors >= -1e-3) and np.all(errors <= SETTINGS["constraints"]["safety_margin"])
+
+
+def test_vectorised_evaluation_equals_scalar_reference(paper_state):
+    rng = np.random.default_rng(11)
+    decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (10, 4)), 1)
+    batch = evaluate(paper_state, decisions, SETTINGS)
+    checked = 0
+    for i, decision in enumerate(decisions):
+        j_lc, j_tf, g = evaluate_scalar(paper_state, decision, SETTINGS)
+        g = np.array(g)
+        if batch.constraints[i, -1] > 0:  # a follower collides: past it the dynamics amplify rounding
+            assert g[-1] > 0
+            continue
+        checked += 1
+        assert j_lc == pytest.approx(batch.objectives[i, 0], abs=1e-9, rel=1e-12)
+        assert j_tf == pytest.approx(batch.objectives[i, 1], abs=1e-9, rel=1e-12)
+        assert np.allclose(g, batch.constraints[i], rtol=0, atol=1e-9)
+    assert checked >= 4
+
+
+def test_same_seed_same_front_and_selection(paper_state):
+    quick = load_planner_settings(overrides=["solver.population=20", "solver.generations=8"])
+    first, second = plan(paper_state, quick), plan(paper_state, quick)
+    assert first.status == STATUS_OK
+    assert np.array_equal(first.front_objectives, second.front_objectives)
+    assert np.array_equal(first.front_decisions, second.front_decisions)
+    front = first.front_objectives
+    assert len(non_dominated(front)) == len(front)  # mutually non-dominated
+    norms = np.hypot(front[:, 0], front[:, 1])
+    assert np.hypot(first.selected.j_lc, first.selected.j_tf) == pytest.approx(norms.min())
+    assert first.baseline.j_lc == pytest.approx(front[:, 0].min())
+    assert np.allclose(np.round(first.front_decisions * 10), first.front_decisions * 10, atol=1e-9)  # 0.1 grid
+
+
+def test_selection_rules_on_hand_made_front():
+    front = np.array([[1.0, 10.0], [3.0, 4.0], [6.0, 2.0], [12.0, 1.0]])
+    assert select(front, "min_norm") == 1  # |(3, 4)| = 5 is the smallest
+    assert select(front, "leftmost") == 0
+    assert select(front, "weighted_sum", 0.0) == 0  # weight 0 reproduces the baseline
+    assert select(front, "weighted_sum", 2.0) == 2  # 6 + 4 = 10 < 3 + 8 = 11
+
+
+def test_infeasible_names_binding_constraint():
+    config = load_scenario(overrides=["lane_change.obstacle_distance=8"])  # the wreck right in front
+    state = planning_state(build_scene(config), config, SETTINGS)
+    quick = load_planner_settings(overrides=["solver.population=20", "solver.generations=3"])
+    result = plan(state, quick)
+    assert result.status == STATUS_INFEASIBLE and result.selected is None
+    assert "stopped vehicles" in result.reason
+
+
+def test_settings_validation():
+    with pytest.raises(ConfigError, match=r"decisions.wait: expected \[low, high\]"):
+        load_planner_settings(overrides=["decisions.wait=[3, 1]"])
+    with pytest.raises(ConfigError, match="t_start >= t0"):
+        load_planner_settings(overrides=["decisions.wait=[-1, 2]"])
+    with pytest.raises(ConfigError, match=r"selection\.rule"):
+        load_planner_settings(overrides=["selection.rule=best"])
