@@ -136,3 +136,15 @@ def test_tracking_plot_written(tmp_path):
     log = track(lane_change_reference(), np.array([0.0, 0.0, 0.0, 20.0]), SETTINGS, 2.0)
     out = plot_tracking(log, tmp_path / "t.png")
     assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000
+
+
+def test_derivative_table_matches_evaluate():
+    from rsu_planner.quintic import derivative_table
+
+    rng = np.random.default_rng(2)
+    c = rng.normal(size=(3, 2, 6))
+    tau = rng.uniform(0, 6, (3, 7))
+    table = derivative_table(c, tau)
+    for p in range(2):
+        for d in range(4):
+            assert np.allclose(table[:, p, d], evaluate(c[:, p], tau, d), rtol=1e-12, atol=1e-9)

@@ -98,6 +98,59 @@ def bench_mpc(args: argparse.Namespace) -> int:
     return 0
 
 
+def bench_plan(args: argparse.Namespace) -> int:
+    """Plan latency on the paper's default scenario, evaluation split, vectorised/scalar ratio."""
+    from rsu_planner.evaluation import evaluate
+    from rsu_planner.planner import plan
+    from rsu_planner.scalar_reference import evaluate_scalar
+    from rsu_planner.state import planning_state
+    from vehicle_sim.scenario import build_scene
+
+    from paretolane.inputs import inputs_from_args
+
+    inputs = inputs_from_args(args)
+    state = planning_state(build_scene(inputs.scenario, inputs.drivers), inputs.scenario, inputs.planner)
+    solver = inputs.planner["solver"]
+    print(f"plan: population {solver['population']}, {solver['generations']} generations, {args.runs} runs")
+    walls, evals, eval_times = [], [], []
+    result = None
+    for run in range(args.runs):
+        result = plan(state, inputs.planner)
+        walls.append(result.wall_time)
+        evals.append(result.evaluations)
+        eval_times.append(result.evaluation_time)
+        print(f"  run {run + 1}: {result.wall_time:.3f} s, front {len(result.front_objectives)}", flush=True)
+    walls, eval_times = np.array(walls), np.array(eval_times)
+    print(
+        f"plan latency p50 {np.percentile(walls, 50):.3f} s, p90 {np.percentile(walls, 90):.3f} s (target p50 <= 1 s)"
+    )
+    print(
+        f"evaluations per plan {evals[0]}, {np.sum(evals) / np.sum(walls):.0f} per second of wall time; "
+        f"evaluation {np.mean(eval_times):.3f} s, pymoo's own {np.mean(walls - eval_times):.3f} s per plan"
+    )
+    rng = np.random.default_rng(0)
+    decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (solver["population"], 4)), 1)
+    started = time.perf_counter()
+    repeats = 5
+    for _ in range(repeats):
+        evaluate(state, decisions, inputs.planner)
+    vectorised = (time.perf_counter() - started) / repeats / len(decisions)
+    started = time.perf_counter()
+    for decision in decisions[: args.scalar_candidates]:
+        evaluate_scalar(state, decision, inputs.planner)
+    scalar = (time.perf_counter() - started) / args.scalar_candidates
+    print(
+        f"per candidate: vectorised {vectorised * 1e3:.3f} ms (batch of {len(decisions)}), scalar reference "
+        f"{scalar * 1e3:.2f} ms; ratio {scalar / vectorised:.1f}x (target >= 20)"
+    )
+    if result is not None and result.selected is not None:
+        print(
+            f"selected {result.selected.decisions.tolist()} J = ({result.selected.j_lc:.3f}, {result.selected.j_tf:.3f}); "
+            f"improvement over baseline {100 * result.improvement:.2f} %"
+        )
+    return 0
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="bench_command", required=True)
     p_sim = sub.add_parser("sim", help="platoon kernel speed on the macro variant (200 vehicles, 6000 s)")
@@ -112,6 +165,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_mpc.add_argument("--duration", type=float, default=10.0, help="seconds to track (the manoeuvre is 6 s)")
     p_mpc.add_argument("--plot", type=Path, help="write reference vs actual PNG here")
     p_mpc.set_defaults(bench_handler=bench_mpc)
+    from paretolane.inputs import add_input_arguments
+
+    p_plan = sub.add_parser("plan", help="planner latency, evaluation split and vectorised/scalar ratio")
+    add_input_arguments(p_plan)
+    p_plan.add_argument("--runs", type=int, default=5, help="plans to time (>= 5 for p50/p90)")
+    p_plan.add_argument("--scalar-candidates", type=int, default=10, help="candidates for the scalar reference")
+    p_plan.set_defaults(bench_handler=bench_plan)
 
 
 def main(args: argparse.Namespace) -> int:

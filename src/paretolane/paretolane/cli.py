@@ -14,7 +14,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from paretolane import bench, scenario_cli, smoke
+    from paretolane import bench, convergence, plan_cli, scenario_cli, smoke
 
     parser = argparse.ArgumentParser(
         prog="paretolane",
@@ -31,6 +31,14 @@ def build_parser() -> argparse.ArgumentParser:
     p_scenario = sub.add_parser("scenario", help="validate a scenario, warm it up, print the scene at t0")
     scenario_cli.add_arguments(p_scenario)
     p_scenario.set_defaults(handler=scenario_cli.main)
+    p_plan = sub.add_parser("plan", help="plan the lane change offline: NSGA-II front, selected and baseline")
+    plan_cli.add_arguments(p_plan)
+    p_plan.set_defaults(handler=plan_cli.main)
+    p_study = sub.add_parser("study", help="solver studies (writes CSV and PNG under runs/studies/)")
+    study_sub = p_study.add_subparsers(dest="study_command", required=True)
+    p_conv = study_sub.add_parser("convergence", help="NSGA-II hypervolume vs generations against the exhaustive front")
+    convergence.add_arguments(p_conv)
+    p_conv.set_defaults(handler=convergence.main)
     p_bench = sub.add_parser("bench", help="benchmarks that print their figures")
     bench.add_arguments(p_bench)
     p_bench.set_defaults(handler=bench.main)

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 NEWTON_STEPS = 3
-FAR = 2.0  # m: beyond this bounding-circle gap the cheap lower bound is used
+FAR = 1.0  # m: beyond this bounding-circle gap the cheap lower bound is used (far above any safety margin)
 
 
 def semi_axes(length, width, scale: float) -> tuple[np.ndarray, np.ndarray]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from vehicle_sim.platoon import Leaders, PlatoonState, start_history, step
+from vehicle_sim.platoon import Leaders, PlatoonState, accelerations, integrate, start_history
 
 from rsu_planner.ellipse import ellipse_distance, semi_axes
 from rsu_planner.state import PlanningState
@@ -82,19 +82,21 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     leader = np.arange(-1, batch.x.shape[1] - 1)
     history = start_history(batch, params, leader, state.dt)
     leaders = Leaders(leader, params, batch.x.shape)
-    out = {k: np.empty((n, steps + 1, batch.x.shape[1] - 1)) for k in ("x", "v", "a", "jerk")}
     external = np.zeros(batch.x.shape)  # column 0's prescribed acceleration (its followers' jerk needs it)
-
-    def record(k: int) -> None:
-        for name in out:
-            out[name][:, k] = getattr(batch, name)[:, 1:]
-
-    record(0)
+    # integrate returns new arrays every step, so keeping references is enough; stacked once at the end
+    states = [batch]
     for k in range(steps):
         external[:, 0] = vl_a[:, k]
-        batch, _ = step(batch, params, leaders, history, state.dt, external)
+        # platoon.step without its collision mask: follower collisions come from the spacings below
+        a, jerk = accelerations(batch, params, leaders, history, external)
+        batch = integrate(batch, a, jerk, state.dt)
         batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1], vl_a[:, k + 1]
-        record(k + 1)
+        states.append(batch)
+
+    def stacked(name: str) -> np.ndarray:
+        return np.stack([getattr(st, name)[:, 1:] for st in states], axis=1)  # (N, K+1, m)
+
+    out = {name: stacked(name) for name in ("x", "v", "a", "jerk")}
     # a and jerk of a step are those applied over it: shift so index k holds the values at t_k
     for name in ("a", "jerk"):
         out[name][:, :-1] = out[name][:, 1:]

@@ -22,7 +22,7 @@ from pymoo.optimize import minimize
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from rsu_planner.evaluation import CONSTRAINTS, evaluate
-from rsu_planner.problem import RESOLUTION, LaneChangeProblem
+from rsu_planner.problem import STEPS_PER_UNIT, LaneChangeProblem
 from rsu_planner.state import PlanningState
 
 STATUS_OK, STATUS_INFEASIBLE = "OK", "INFEASIBLE"
@@ -124,7 +124,7 @@ def plan(state: PlanningState, settings: dict, keep_history: bool = False) -> Pl
     extra = {"callback": _FrontRecorder(history)} if keep_history else {}
     result = minimize(problem, algorithm, ("n_gen", solver["generations"]), seed=solver["seed"], verbose=False, **extra)
     population = result.pop
-    X = population.get("X").astype(float) * RESOLUTION
+    X = population.get("X").astype(float) / STEPS_PER_UNIT
     F, G = population.get("F"), population.get("G")
     feasible = np.all(G <= 0, axis=1)
     rule, weight = settings["selection"]["rule"], settings["selection"]["weight"]

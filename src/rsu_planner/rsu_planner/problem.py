@@ -18,6 +18,7 @@ from rsu_planner.settings import DECISION_NAMES
 from rsu_planner.state import PlanningState
 
 RESOLUTION = 0.1  # paper §IV.C: the minimum change unit of every decision variable
+STEPS_PER_UNIT = 10  # 1 / RESOLUTION: decisions are k / 10, exact to the last digit
 
 
 def decision_bounds(settings: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -39,7 +40,7 @@ class LaneChangeProblem(Problem):
 
     def _evaluate(self, x, out, *args, **kwargs):
         started = time.perf_counter()
-        result = evaluate(self.state, np.asarray(x, float) * RESOLUTION, self.settings)
+        result = evaluate(self.state, np.asarray(x, float) / STEPS_PER_UNIT, self.settings)
         self.evaluation_time += time.perf_counter() - started
         self.evaluations += len(x)
         out["F"] = result.objectives

@@ -36,6 +36,23 @@ def evaluate(coefficients: np.ndarray, tau, derivative: int = 0) -> np.ndarray:
     return np.sum(c[..., None, :] * factor * tau**exponents, axis=-1)
 
 
+def derivative_table(coefficients: np.ndarray, tau: np.ndarray, derivatives: int = 4) -> np.ndarray:
+    """Values of derivatives 0..derivatives-1 of each polynomial at tau, in one product.
+
+    coefficients (N, P, 6) for P polynomials per row, tau (N, K) -> (N, P, derivatives, K).
+    The powers tau^0..tau^5 are formed once and shared by every polynomial and derivative.
+    """
+    powers = np.asarray(tau, float)[..., None] ** np.arange(6)  # (N, K, 6)
+    c = np.asarray(coefficients, float)
+    shifted = np.zeros((*c.shape[:-1], derivatives, 6))
+    for d in range(derivatives):
+        falling = np.ones(6 - d)
+        for j in range(d):
+            falling = falling * (np.arange(d, 6) - j)
+        shifted[..., d, : 6 - d] = c[..., d:] * falling  # coefficient of tau^(p - d) in the d-th derivative
+    return np.einsum("npdj,nkj->npdk", shifted, powers)
+
+
 def lateral_coefficients(lane_width, duration) -> np.ndarray:
     """y(tau): 0 -> D0 in T with zero lateral speed and acceleration at both ends (eq. 11)."""
     return quintic_coefficients(0.0, 0.0, 0.0, lane_width, 0.0, 0.0, duration)

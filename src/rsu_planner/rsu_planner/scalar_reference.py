@@ -10,6 +10,7 @@ import math
 
 from vehicle_sim.reference import ScalarPlatoon
 
+from rsu_planner.ellipse import FAR
 from rsu_planner.state import PlanningState
 
 
@@ -48,7 +49,7 @@ def _point_to_ellipse(u, w, a, b):
     return -d if (u / a) ** 2 + (w / b) ** 2 < 1 else d
 
 
-def _ellipse_gap(e1, e2, points, far=2.0):
+def _ellipse_gap(e1, e2, points, far=FAR):
     (x1, y1, _, a1, b1), (x2, y2, _, a2, b2) = e1, e2
     gap = math.hypot(x2 - x1, y2 - y1) - max(a1, b1) - max(a2, b2)
     if gap >= far:

@@ -39,12 +39,12 @@ PLANNER_SCHEMA = {
         "distance_min": Field(float, 20.0, "m", "eq. 25", 0.0, 1e4),
         "distance_max": Field(float, 300.0, "m", "eq. 25", 0.0, 1e4),
         "ellipse_scale": Field(float, 2**0.5, "", "semi-axes / half dimensions", 0.5, 5.0),
-        "ellipse_points": Field(int, 32, "", "boundary samples per ellipse", 8, 1024),
+        "ellipse_points": Field(int, 24, "", "boundary samples per ellipse", 8, 1024),
         "safety_margin": Field(float, 0.05, "m", "required ellipse clearance", 0.0, 20.0),
     },
     "solver": {
-        "population": Field(int, 40, "", "NSGA-II population", 4, 10000),
-        "generations": Field(int, 30, "", "NSGA-II generations", 1, 10000),
+        "population": Field(int, 60, "", "NSGA-II population", 4, 10000),
+        "generations": Field(int, 20, "", "NSGA-II generations", 1, 10000),
         "seed": Field(int, 1, "", "random seed", 0, 2**31 - 1),
     },
     "selection": {

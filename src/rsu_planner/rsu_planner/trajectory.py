@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rsu_planner.quintic import evaluate, lateral_coefficients, quintic_coefficients
+from rsu_planner.quintic import derivative_table, lateral_coefficients, quintic_coefficients
 from rsu_planner.state import PlanningState
 
 
@@ -70,15 +70,15 @@ def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
     tau = np.clip((k[None, :] - k_start[:, None]) * dt, 0.0, duration[:, None])
     before = k[None, :] < k_start[:, None]
     after_time = np.maximum((k[None, :] - k_end[:, None]) * dt, 0.0)
-    px = [evaluate(x_coeffs, tau, d) for d in range(4)]
-    py = [evaluate(y_coeffs, tau, d) for d in range(4)]
+    table = derivative_table(np.stack([x_coeffs, np.broadcast_to(y_coeffs, x_coeffs.shape)], axis=1), tau)
+    px, py = table[:, 0], table[:, 1]  # (N, 4, K+1): position, speed, acceleration, jerk
     after = after_time > 0
-    x = np.where(before, s1.x[None, :], px[0] + np.where(after, v_end[:, None] * after_time, 0.0))
-    vx = np.where(before, s1.v[None, :], np.where(after, v_end[:, None], px[1]))
-    ax = np.where(before, s1.a[None, :], np.where(after, 0.0, px[2]))
-    jx = np.where(before, s1.jerk[None, :], np.where(after, 0.0, px[3]))
-    y = np.where(before, 0.0, np.where(after, state.lane_width, py[0]))
-    vy = np.where(before | after, 0.0, py[1])
-    ay = np.where(before | after, 0.0, py[2])
-    jy = np.where(before | after, 0.0, py[3])
+    x = np.where(before, s1.x[None, :], px[:, 0] + np.where(after, v_end[:, None] * after_time, 0.0))
+    vx = np.where(before, s1.v[None, :], np.where(after, v_end[:, None], px[:, 1]))
+    ax = np.where(before, s1.a[None, :], np.where(after, 0.0, px[:, 2]))
+    jx = np.where(before, s1.jerk[None, :], np.where(after, 0.0, px[:, 3]))
+    y = np.where(before, 0.0, np.where(after, state.lane_width, py[:, 0]))
+    vy = np.where(before | after, 0.0, py[:, 1])
+    ay = np.where(before | after, 0.0, py[:, 2])
+    jy = np.where(before | after, 0.0, py[:, 3])
     return Motion(x, y, vx, vy, ax, ay, jx, jy, k_start, k_end, x_coeffs, y_coeffs, x_start, distance)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,7 @@ class LcmParams:
 
 
 @dataclass(frozen=True)
-class IdmParams:
+class IdmParams:  # frozen: cached_property still works through the instance __dict__
     """IDM parameters (eq. 5-6), floats or per-vehicle arrays."""
 
     max_accel: Array  # A (m/s^2)
@@ -49,6 +50,11 @@ class IdmParams:
     jam_distance: Array  # s_jam (m)
     s1: Array  # speed-dependent minimum-spacing term (m)
     delta: Array  # acceleration exponent (-)
+
+    @cached_property
+    def root_ab(self) -> Array:
+        """2 sqrt(A b), the denominator of eq. 6's braking term (m/s^2)."""
+        return 2.0 * np.sqrt(np.multiply(self.max_accel, self.comfort_decel))
 
 
 # ---------------------------------------------------------------- LCM (eq. 1-4)
@@ -126,7 +132,7 @@ def lcm_jerk(v, v_leader, a, a_leader, spacing, leader_length, p: LcmParams):
 @dataclass
 class IdmParts:
     speed_ratio: Array  # v / v0
-    root_ab: Array  # 2 sqrt(A b) (m/s^2)
+    speed_power: Array  # (v / v0)^(delta - 1)
     approach_rate: Array  # dv = v - v_l (m/s)
     dynamic: Array  # v T + v dv / (2 sqrt(A b)), before the max(0, .) (m)
     s_star: Array  # desired gap (m)
@@ -144,18 +150,17 @@ def idm_parts(v, v_leader, spacing, leader_length, p: IdmParams) -> IdmParts:
     """
     speed_ratio = np.maximum(v, 0.0) / p.desired_speed
     approach_rate = v - v_leader
-    root_ab = 2.0 * np.sqrt(p.max_accel * p.comfort_decel)
-    dynamic = v * p.time_headway + v * approach_rate / root_ab
+    dynamic = v * p.time_headway + v * approach_rate / p.root_ab
     s_star = p.jam_distance + p.s1 * np.sqrt(speed_ratio) + np.maximum(dynamic, 0.0)
     has_leader = np.isfinite(spacing)
     gap = np.where(has_leader, spacing - leader_length, 1.0)
     ratio = np.where(has_leader, s_star / gap, 0.0)
-    return IdmParts(speed_ratio, root_ab, approach_rate, dynamic, s_star, gap, ratio)
+    return IdmParts(speed_ratio, speed_ratio ** (p.delta - 1.0), approach_rate, dynamic, s_star, gap, ratio)
 
 
 def idm_acceleration_from(parts: IdmParts, p: IdmParams):
     """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2]."""
-    return p.max_accel * (1.0 - parts.speed_ratio**p.delta - parts.ratio * parts.ratio)
+    return p.max_accel * (1.0 - parts.speed_power * parts.speed_ratio - parts.ratio * parts.ratio)
 
 
 def idm_rate_from(parts: IdmParts, v, a, a_leader, p: IdmParams):
@@ -170,11 +175,11 @@ def idm_rate_from(parts: IdmParts, v, a, a_leader, p: IdmParams):
     s1_rate = np.where(moving, p.s1 * a / (2.0 * np.sqrt(np.where(moving, v, 1.0) * p.desired_speed)), 0.0)
     dynamic_rate = np.where(
         parts.dynamic > 0.0,
-        a * p.time_headway + (a * parts.approach_rate + v * (a - a_leader)) / parts.root_ab,
+        a * p.time_headway + (a * parts.approach_rate + v * (a - a_leader)) / p.root_ab,
         0.0,
     )
     interaction = 2.0 * parts.ratio * (s1_rate + dynamic_rate + parts.ratio * parts.approach_rate) / parts.gap
-    free = p.delta * parts.speed_ratio ** (p.delta - 1.0) * a / p.desired_speed
+    free = p.delta * parts.speed_power * a / p.desired_speed
     return p.max_accel * (-free - interaction)
 
 

@@ -7,6 +7,7 @@ the speed ratio.
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 from vehicle_sim.car_following import idm_acceleration_scalar, idm_jerk_scalar, lcm_acceleration_scalar, lcm_jerk_scalar
 from vehicle_sim.parameters import AV, HV, DriverParams
@@ -14,7 +15,7 @@ from vehicle_sim.parameters import AV, HV, DriverParams
 
 def _at(bundle, i: int):
     """The bundle's parameters of vehicle i as floats."""
-    return type(bundle)(*(float(value[i]) for value in vars(bundle).values()))
+    return type(bundle)(*(float(getattr(bundle, f.name)[i]) for f in fields(bundle)))
 
 
 class ScalarPlatoon:

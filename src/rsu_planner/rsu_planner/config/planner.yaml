@@ -26,11 +26,11 @@ constraints:
   distance_min: 20.0          # x_end - x_start lower bound (m), eq. 25
   distance_max: 300.0         # x_end - x_start upper bound (m), eq. 25
   ellipse_scale: 1.41421356   # ellipse semi-axes = scale * (length/2, width/2): sqrt(2) puts the corners on it
-  ellipse_points: 32          # boundary samples per ellipse in the distance estimate (-)
+  ellipse_points: 24          # boundary samples per ellipse (-): over-estimates by <= 3.5 cm, inside safety_margin
   safety_margin: 0.05         # clearance required between collision ellipses (m); covers the estimate's <= 2 cm sampling error
 solver:
-  population: 40              # NSGA-II population size (-)
-  generations: 30             # NSGA-II generations (-)
+  population: 60              # NSGA-II population size (-); chosen by `paretolane study convergence`
+  generations: 20             # NSGA-II generations (-): 99 % of the exhaustive hypervolume from generation 7
   seed: 1                     # random seed (-)
 selection:
   rule: min_norm              # min_norm (tangent circle) | leftmost (baseline) | weighted_sum

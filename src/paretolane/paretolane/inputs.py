@@ -1,0 +1,60 @@
+"""Command-line inputs shared by the planning commands: scenario, drivers, planner settings.
+
+`--set key=value` goes to the file its first key belongs to: `hv.*`/`av.*` to the driver
+parameters, the planner's top-level keys (decisions, costs, constraints, solver, ...) to
+the planner settings, everything else to the scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+
+from rsu_planner.settings import PLANNER_SCHEMA, load_planner_settings
+from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
+from vehicle_sim.scenario import load_scenario, scenario_file
+
+
+@dataclass
+class Inputs:
+    scenario: dict
+    drivers: dict
+    planner: dict
+
+
+def add_input_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", type=Path, help="scenario YAML (default: the paper's default scenario)")
+    parser.add_argument("--macro", action="store_true", help="use the shipped macro variant (200 vehicles)")
+    parser.add_argument("--drivers", type=Path, help="driver parameters YAML (default: the shipped drivers.yaml)")
+    parser.add_argument("--planner", type=Path, help="planner settings YAML (default: the shipped planner.yaml)")
+    parser.add_argument("--seed", type=int, help="NSGA-II seed (solver.seed)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one key of the scenario, drivers (hv.*, av.*) or planner (repeatable)",
+    )
+
+
+def split_overrides(overrides: list[str]) -> tuple[list[str], list[str], list[str]]:
+    scenario, drivers, planner = [], [], []
+    for text in overrides:
+        first = text.split("=", 1)[0].split(".", 1)[0].strip()
+        (drivers if first in DRIVER_SCHEMA else planner if first in PLANNER_SCHEMA else scenario).append(text)
+    return scenario, drivers, planner
+
+
+def inputs_from_args(args: argparse.Namespace) -> Inputs:
+    """Load and validate all three; raises vehicle_sim.config_io.ConfigError on bad input."""
+    scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
+    if getattr(args, "seed", None) is not None:
+        planner_overrides.append(f"solver.seed={args.seed}")
+    path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
+    return Inputs(
+        load_scenario(path, scenario_overrides),
+        load_drivers(args.drivers, driver_overrides),
+        load_planner_settings(args.planner, planner_overrides),
+    )

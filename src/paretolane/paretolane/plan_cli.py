@@ -1,0 +1,170 @@
+"""`paretolane plan`: plan the lane change of a scenario offline and report the front."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from rsu_planner.planner import PlanResult, plan
+from rsu_planner.settings import DECISION_NAMES
+from rsu_planner.state import PlanningState, planning_state
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.scenario import WarmupError, build_scene
+
+from paretolane.inputs import add_input_arguments, inputs_from_args
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_input_arguments(parser)
+    parser.add_argument("--json", type=Path, help="write the result (front, selected, baseline, timings) as JSON")
+    parser.add_argument("--plot", type=Path, help="write the front with the tangent circle (Fig. 9a) as PNG")
+    parser.add_argument(
+        "--exhaustive",
+        type=float,
+        metavar="STEP",
+        help="also evaluate the full decision grid at STEP and compare hypervolumes",
+    )
+
+
+def result_dict(result: PlanResult, state: PlanningState) -> dict:
+    def choice(c):
+        if c is None:
+            return None
+        return {
+            "decisions": dict(zip(DECISION_NAMES, map(float, c.decisions), strict=True)),
+            "t_start": state.t0 + float(c.decisions[0]),
+            "t_end": state.t0 + float(c.decisions[0] + c.decisions[1]),
+            "j_lc": c.j_lc,
+            "j_tf": c.j_tf,
+            "total": c.total,
+        }
+
+    return {
+        "status": result.status,
+        "reason": result.reason,
+        "rule": result.rule,
+        "t0": state.t0,
+        "selected": choice(result.selected),
+        "baseline": choice(result.baseline),
+        "improvement_percent": 100 * result.improvement if result.selected else None,
+        "tangent_circle_radius": float(np.hypot(result.selected.j_lc, result.selected.j_tf))
+        if result.selected
+        else None,
+        "front": {"decisions": result.front_decisions.tolist(), "objectives": result.front_objectives.tolist()},
+        "evaluations": result.evaluations,
+        "wall_time_s": result.wall_time,
+        "evaluation_time_s": result.evaluation_time,
+    }
+
+
+def print_summary(result: PlanResult, state: PlanningState) -> None:
+    print(f"status {result.status}" + (f": {result.reason}" if result.reason else ""))
+    print(
+        f"evaluations {result.evaluations}, wall {result.wall_time:.3f} s "
+        f"(evaluation {result.evaluation_time:.3f} s, pymoo {result.wall_time - result.evaluation_time:.3f} s)"
+    )
+    if result.selected is None:
+        return
+    print(
+        f"front: {len(result.front_objectives)} points, J_LC {result.front_objectives[:, 0].min():.3f}.."
+        f"{result.front_objectives[:, 0].max():.3f}, J_TF {result.front_objectives[:, 1].min():.3f}.."
+        f"{result.front_objectives[:, 1].max():.3f}"
+    )
+    header = f"{'':10} {'wait s':>7} {'dur s':>6} {'v_end':>6} {'offset':>7} {'t_start':>8} {'t_end':>8} {'J_LC':>8} {'J_TF':>8} {'total':>8}"
+    print(header)
+    for name, c in (("selected", result.selected), ("baseline", result.baseline)):
+        w, d, v, o = c.decisions
+        print(
+            f"{name:10} {w:7.1f} {d:6.1f} {v:6.1f} {o:7.1f} {state.t0 + w:8.1f} {state.t0 + w + d:8.1f} "
+            f"{c.j_lc:8.3f} {c.j_tf:8.3f} {c.total:8.3f}"
+        )
+    print(
+        f"tangent circle radius {np.hypot(result.selected.j_lc, result.selected.j_tf):.3f}; "
+        f"total cost reduction vs baseline {100 * result.improvement:.2f} %"
+    )
+
+
+def plot_front(
+    result: PlanResult, out: Path, exhaustive: np.ndarray | None = None, title: str = "Pareto front"
+) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    if exhaustive is not None and len(exhaustive):
+        ax.plot(exhaustive[:, 0], exhaustive[:, 1], "s", color="0.7", ms=4, label="exhaustive grid front")
+    F = result.front_objectives
+    ax.plot(F[:, 0], F[:, 1], "o", color="tab:blue", ms=5, label="NSGA-II front")
+    if result.selected is not None:
+        r = np.hypot(result.selected.j_lc, result.selected.j_tf)
+        t = np.linspace(0, np.pi / 2, 200)
+        ax.plot(r * np.cos(t), r * np.sin(t), "--", color="tab:red", label=f"tangent circle r = {r:.2f}")
+        ax.plot(result.selected.j_lc, result.selected.j_tf, "*", color="tab:red", ms=14, label="selected (min norm)")
+        ax.plot(result.baseline.j_lc, result.baseline.j_tf, "D", color="k", ms=8, label="baseline (leftmost)")
+        ax.set_xlim(0, max(F[:, 0].max(), r) * 1.05)
+        ax.set_ylim(0, max(F[:, 1].max(), r) * 1.05)
+    ax.set_xlabel("J_LC (cost of AV_LC)")
+    ax.set_ylabel("J_TF (cost of the target-lane followers)")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        inputs = inputs_from_args(args)
+        scene = build_scene(inputs.scenario, inputs.drivers)
+    except ConfigError as error:
+        print(f"paretolane plan: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except WarmupError as error:
+        print(f"paretolane plan: {error}", file=sys.stderr)
+        return 1
+    state = planning_state(scene, inputs.scenario, inputs.planner)
+    s = inputs.planner["solver"]
+    print(
+        f"planning at t0 = {state.t0:.1f} s: NSGA-II population {s['population']}, {s['generations']} generations, seed {s['seed']}"
+    )
+    result = plan(state, inputs.planner)
+    print_summary(result, state)
+    data = result_dict(result, state)
+    exhaustive = None
+    if args.exhaustive:
+        from rsu_planner.exhaustive import exhaustive_front, hypervolume, reference_point
+
+        started = time.perf_counter()
+
+        def progress(done: int, total: int) -> None:
+            print(f"  exhaustive: {done}/{total} candidates", flush=True)
+
+        _, exhaustive, count = exhaustive_front(state, inputs.planner, args.exhaustive, progress)
+        ref = reference_point(exhaustive, result.front_objectives)
+        ratio = hypervolume(result.front_objectives, ref) / max(hypervolume(exhaustive, ref), 1e-300)
+        print(
+            f"exhaustive grid at step {args.exhaustive}: {count} candidates, front of {len(exhaustive)} in "
+            f"{time.perf_counter() - started:.1f} s; hypervolume NSGA-II / exhaustive = {ratio:.4f} (ref {ref.round(3).tolist()})"
+        )
+        data["exhaustive"] = {
+            "step": args.exhaustive,
+            "candidates": count,
+            "front": exhaustive.tolist(),
+            "hypervolume_ratio": ratio,
+            "reference_point": ref.tolist(),
+        }
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(data, indent=2))
+        print(f"wrote {args.json}")
+    if args.plot and result.selected is not None:
+        print(f"wrote {plot_front(result, args.plot, exhaustive, title=inputs.scenario['name'])}")
+    return 0 if result.status == "OK" else 1
