@@ -145,7 +145,8 @@ def bench_plan(args: argparse.Namespace) -> int:
     )
     if result is not None and result.selected is not None:
         print(
-            f"selected {result.selected.decisions.tolist()} J = ({result.selected.j_lc:.3f}, {result.selected.j_tf:.3f}); "
+            f"selected {result.selected.decisions.tolist()} "
+            f"J = ({result.selected.j_lc:.3f}, {result.selected.j_tf:.3f}); "
             f"improvement over baseline {100 * result.improvement:.2f} %"
         )
     return 0

@@ -74,7 +74,9 @@ def print_summary(result: PlanResult, state: PlanningState) -> None:
         f"{result.front_objectives[:, 0].max():.3f}, J_TF {result.front_objectives[:, 1].min():.3f}.."
         f"{result.front_objectives[:, 1].max():.3f}"
     )
-    header = f"{'':10} {'wait s':>7} {'dur s':>6} {'v_end':>6} {'offset':>7} {'t_start':>8} {'t_end':>8} {'J_LC':>8} {'J_TF':>8} {'total':>8}"
+    columns = ("wait s", "dur s", "v_end", "offset", "t_start", "t_end", "J_LC", "J_TF", "total")
+    widths = (7, 6, 6, 7, 8, 8, 8, 8, 8)
+    header = f"{'':10} " + " ".join(f"{c:>{w}}" for c, w in zip(columns, widths, strict=True))
     print(header)
     for name, c in (("selected", result.selected), ("baseline", result.baseline)):
         w, d, v, o = c.decisions
@@ -133,7 +135,8 @@ def main(args: argparse.Namespace) -> int:
     state = planning_state(scene, inputs.scenario, inputs.planner)
     s = inputs.planner["solver"]
     print(
-        f"planning at t0 = {state.t0:.1f} s: NSGA-II population {s['population']}, {s['generations']} generations, seed {s['seed']}"
+        f"planning at t0 = {state.t0:.1f} s: NSGA-II population {s['population']}, "
+        f"{s['generations']} generations, seed {s['seed']}"
     )
     result = plan(state, inputs.planner)
     print_summary(result, state)
@@ -152,7 +155,8 @@ def main(args: argparse.Namespace) -> int:
         ratio = hypervolume(result.front_objectives, ref) / max(hypervolume(exhaustive, ref), 1e-300)
         print(
             f"exhaustive grid at step {args.exhaustive}: {count} candidates, front of {len(exhaustive)} in "
-            f"{time.perf_counter() - started:.1f} s; hypervolume NSGA-II / exhaustive = {ratio:.4f} (ref {ref.round(3).tolist()})"
+            f"{time.perf_counter() - started:.1f} s; hypervolume NSGA-II / exhaustive = {ratio:.4f} "
+            f"(ref {ref.round(3).tolist()})"
         )
         data["exhaustive"] = {
             "step": args.exhaustive,
