@@ -149,3 +149,52 @@ def test_settings_validation():
         load_planner_settings(overrides=["decisions.wait=[-1, 2]"])
     with pytest.raises(ConfigError, match=r"selection\.rule"):
         load_planner_settings(overrides=["selection.rule=best"])
+
+
+def test_plan_cli_json_plot_exhaustive(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out_json, out_png = tmp_path / "plan.json", tmp_path / "front.png"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "paretolane.cli",
+            "plan",
+            "--set",
+            "solver.population=20",
+            "--set",
+            "solver.generations=6",
+            "--json",
+            str(out_json),
+            "--plot",
+            str(out_png),
+            "--exhaustive",
+            "1.5",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    data = json.loads(out_json.read_text())
+    assert data["status"] == "OK" and data["selected"]["total"] <= data["baseline"]["total"] + 1e-12
+    assert data["tangent_circle_radius"] == pytest.approx(np.hypot(data["selected"]["j_lc"], data["selected"]["j_tf"]))
+    assert data["exhaustive"]["hypervolume_ratio"] > 0
+    assert "hypervolume NSGA-II / exhaustive" in result.stdout and "tangent circle radius" in result.stdout
+    assert out_png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plan_cli_bad_input_exit_2():
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "plan", "--set", "costs.n_comfort=-1"], capture_output=True, text=True
+    )
+    assert result.returncode == 2 and "costs.n_comfort: -1.0 out of range" in result.stderr
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "plan", "--set", "av.time_headway=99"], capture_output=True, text=True
+    )
+    assert result.returncode == 2 and "av.time_headway: 99.0 out of range" in result.stderr
