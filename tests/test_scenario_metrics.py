@@ -191,3 +191,41 @@ def test_rear_travel_time_rises_when_a_slow_vehicle_cuts_in():
     result = rear_travel_time(with_lc.t, with_lc.x, without.t, without.x, rear, section, 300.0)
     assert np.isfinite(result.with_lane_change) and np.isfinite(result.without_lane_change)
     assert result.difference > 1.0
+
+
+def test_scene_from_vehicles_round_trip_plans_the_same():
+    from rsu_planner.evaluation import evaluate
+    from rsu_planner.settings import load_planner_settings
+    from rsu_planner.state import planning_state
+    from vehicle_sim.scenario import SceneInputError, scene_from_vehicles
+
+    config = load_scenario()
+    scene = build_scene(config)
+    s = scene.state
+    order = np.random.default_rng(0).permutation(len(scene.ids))  # the message may list vehicles in any order
+    args = (
+        scene.ids[order],
+        scene.lanes[order],
+        scene.roles[order],
+        s.x[order],
+        s.v[order],
+        s.a[order],
+        s.jerk[order],
+        scene.params.length[order],
+        scene.params.width[order],
+    )
+    rebuilt = scene_from_vehicles(s.t, *args, 0, 0, load_drivers())
+    assert np.array_equal(rebuilt.ids, scene.ids) and rebuilt.follower == scene.follower
+    assert np.array_equal(rebuilt.leader, scene.leader)
+    settings = load_planner_settings()
+    decisions = np.array([[0.0, 5.0, 25.0, 2.0], [1.0, 6.0, 24.0, 0.0]])
+    first = evaluate(planning_state(scene, config, settings), decisions, settings)
+    second = evaluate(planning_state(rebuilt, config, settings), decisions, settings)
+    assert np.array_equal(first.objectives, second.objectives)
+    bad = list(args)
+    bad[4] = bad[4].copy()
+    bad[4][3] = np.nan
+    with pytest.raises(SceneInputError, match="non-finite v for vehicle"):
+        scene_from_vehicles(s.t, *bad, 0, 0, load_drivers())
+    with pytest.raises(SceneInputError, match="no AV_LC with id 99"):
+        scene_from_vehicles(s.t, *args, 99, 0, load_drivers())

@@ -1,9 +1,10 @@
-"""Run a scene to the end at full speed, recording every vehicle's trajectory.
+"""Stepping a scene one tick at a time (`SceneSimulator`), or to the end at full speed (`run_scene`).
 
-AV_LC either keeps its lane on IDM (no plan: it stops behind the obstacles) or follows a
-prescribed motion from t_start (the planner's quintic, or the tracker's closed loop),
-given as a callable t -> (x, y, v, a) of its front bumper. The target-lane follower
-starts to follow AV_LC by the scenario's insertion rule.
+The simulator node and every offline run use the same `SceneSimulator.advance`: AV_LC
+drives on IDM in its own lane until its lane change starts; from then on its motion comes
+from outside, either a prescribed callable t -> (x, y, v, a) of its front bumper (the
+planner's quintic, offline) or the state the node's bicycle model produced. The
+target-lane follower starts to follow AV_LC by the scenario's insertion rule.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vehicle_sim.parameters import AV, EXTERNAL
-from vehicle_sim.platoon import start_history, step
+from vehicle_sim.platoon import PlatoonState, start_history, step
 from vehicle_sim.scenario import Scene
 
 Motion = Callable[[float], tuple[float, float, float, float]]  # t -> x, y, v, a
@@ -41,6 +42,81 @@ class Trajectories:
     collisions: list[CollisionEvent] = field(default_factory=list)
 
 
+class SceneSimulator:
+    """One scene stepped tick by tick from its t0 (the time of `scene.state`)."""
+
+    def __init__(self, scene: Scene, config: dict):
+        self.scene = scene
+        self.config = config
+        self.dt = config["dt"]
+        self.t0 = scene.state.t
+        self.steps_done = 0
+        self.state = scene.state.copy()
+        self.params = scene.params.subset(slice(None))
+        self.params.model = self.params.model.copy()
+        self.params.model[scene.av_lc] = AV  # stage 1: AV_LC drives on IDM in its own lane
+        self.leader = scene.leader.copy()
+        self.history = start_history(self.state, self.params, self.leader, self.dt)
+        self.y_av_lc = 0.0
+        self.t_start: float | None = None  # set when a lane change is scheduled
+        self.insertion_time: float | None = None
+        self.collisions: list[CollisionEvent] = []
+        self._seen: set[tuple[int, int]] = set()
+        self._external = np.zeros(self.state.x.shape[0])
+
+    @property
+    def t(self) -> float:
+        return self.t0 + self.steps_done * self.dt
+
+    def schedule_lane_change(self, t_start: float) -> None:
+        self.t_start = t_start
+
+    def in_stage2(self, t: float | None = None) -> bool:
+        """Whether AV_LC's motion comes from outside at time t (default: now)."""
+        t = self.t if t is None else t
+        return self.t_start is not None and t >= self.t_start - 1e-9
+
+    def advance(
+        self, av_lc: tuple[float, float, float, float] | Callable[[float], tuple] | None = None
+    ) -> PlatoonState:
+        """Step once. For a step that begins at or after t_start, `av_lc` gives AV_LC's
+        (x, y, v, a) at the end of the step: a tuple, or a callable of that time. The step
+        that ends at t_start is still IDM's, so the plan starts from IDM's state there."""
+        i = self.scene.av_lc
+        t = self.t
+        stage2 = self.in_stage2(t)
+        if stage2 and self.params.model[i] != EXTERNAL:
+            self.params.model[i] = EXTERNAL
+        if self.insertion_time is None and self.t_start is not None and self._inserts(t):
+            self.leader = self.scene.leaders_after_insertion()
+            self.insertion_time = t
+        # a prescribed AV_LC's acceleration enters its follower's jerk: pass it on
+        self._external[i] = self.state.a[i] if self.params.model[i] == EXTERNAL else 0.0
+        self.state, collided = step(self.state, self.params, self.leader, self.history, self.dt, self._external)
+        self.steps_done += 1
+        self.state.t = self.t
+        if stage2:  # the step began at or after t_start: AV_LC's motion came from outside
+            if av_lc is None:
+                raise ValueError(f"AV_LC's motion is needed at t = {self.state.t:.2f} s (stage 2)")
+            x_i, self.y_av_lc, v_i, a_i = av_lc(self.state.t) if callable(av_lc) else av_lc
+            self.state.x[i], self.state.v[i], self.state.a[i] = x_i, v_i, a_i
+        for follower in np.flatnonzero(collided):
+            pair = (int(self.scene.ids[follower]), int(self.scene.ids[self.leader[follower]]))
+            if pair not in self._seen:
+                self._seen.add(pair)
+                self.collisions.append(CollisionEvent(self.state.t, *pair))
+        return self.state
+
+    def _inserts(self, t: float) -> bool:
+        lc = self.config["lane_change"]
+        rule = lc["insertion_rule"]
+        if rule == "t0":
+            return t >= self.t0 - 1e-9
+        if rule == "t_start":
+            return t >= self.t_start - 1e-9
+        return abs(self.y_av_lc) >= lc["insertion_lateral_offset"]
+
+
 def run_scene(
     scene: Scene,
     config: dict,
@@ -50,61 +126,25 @@ def run_scene(
     record_every: int = 1,
 ) -> Trajectories:
     """Simulate scene from t0 to t_end; AV_LC follows `motion` from `t_start` if given."""
-    dt = config["dt"]
-    lc = config["lane_change"]
-    t0 = scene.state.t
-    state = scene.state.copy()
-    params = scene.params.subset(slice(None))
-    params.model = params.model.copy()
-    i = scene.av_lc
-    params.model[i] = AV  # stage 1: AV_LC drives on IDM in its own lane
-    leader = scene.leader.copy()
-    history = start_history(state, params, leader, dt)
-    steps = round((t_end - t0) / dt)
+    sim = SceneSimulator(scene, config)
+    if motion is not None and t_start is not None:
+        sim.schedule_lane_change(t_start)
+    steps = round((t_end - sim.t0) / sim.dt)
     rows = steps // record_every + 1
-    n = state.x.shape[0]
+    n = sim.state.x.shape[0]
     out = Trajectories(np.empty(rows), *(np.empty((rows, n)) for _ in range(4)), np.zeros(rows), None)
-    y = 0.0
-    inserted = False
-    external = np.zeros(n)
-    seen: set[tuple[int, int]] = set()
 
     def record(row: int) -> None:
-        out.t[row] = state.t
-        out.x[row], out.v[row], out.a[row], out.jerk[row] = state.x, state.v, state.a, state.jerk
-        out.y_av_lc[row] = y
+        s = sim.state
+        out.t[row] = s.t
+        out.x[row], out.v[row], out.a[row], out.jerk[row] = s.x, s.v, s.a, s.jerk
+        out.y_av_lc[row] = sim.y_av_lc
 
     record(0)
     for k in range(steps):
-        t = t0 + k * dt
-        stage2 = motion is not None and t_start is not None and t >= t_start - 1e-9
-        if stage2 and params.model[i] != EXTERNAL:
-            params.model[i] = EXTERNAL
-        if not inserted and motion is not None and t_start is not None and _inserts(lc, t, t0, t_start, y):
-            leader = scene.leaders_after_insertion()
-            inserted = True
-            out.insertion_time = t
-        # a prescribed AV_LC's acceleration enters its follower's jerk: pass it on
-        external[i] = state.a[i] if params.model[i] == EXTERNAL else 0.0
-        state, collided = step(state, params, leader, history, dt, external)
-        state.t = t0 + (k + 1) * dt
-        if stage2 or (motion is not None and t_start is not None and state.t >= t_start - 1e-9):
-            x_i, y, v_i, a_i = motion(state.t)
-            state.x[i], state.v[i], state.a[i] = x_i, v_i, a_i
-        for follower in np.flatnonzero(collided):
-            pair = (int(scene.ids[follower]), int(scene.ids[leader[follower]]))
-            if pair not in seen:
-                seen.add(pair)
-                out.collisions.append(CollisionEvent(state.t, *pair))
+        sim.advance(motion)
         if (k + 1) % record_every == 0:
             record((k + 1) // record_every)
+    out.insertion_time = sim.insertion_time
+    out.collisions = sim.collisions
     return out
-
-
-def _inserts(lc: dict, t: float, t0: float, t_start: float, y: float) -> bool:
-    rule = lc["insertion_rule"]
-    if rule == "t0":
-        return t >= t0 - 1e-9
-    if rule == "t_start":
-        return t >= t_start - 1e-9
-    return abs(y) >= lc["insertion_lateral_offset"]

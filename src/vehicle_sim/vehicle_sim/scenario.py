@@ -280,3 +280,85 @@ def build_scene(config: dict, drivers: dict | None = None) -> Scene:
         leader,
         report,
     )
+
+
+class SceneInputError(ValueError):
+    """A traffic state that cannot be planned for (the message names what is wrong)."""
+
+
+def scene_from_vehicles(
+    t: float,
+    ids,
+    lanes,
+    roles,
+    x_front,
+    v,
+    a,
+    jerk,
+    lengths,
+    widths,
+    av_lc_id: int,
+    target_lane: int,
+    drivers: dict,
+) -> Scene:
+    """A Scene from per-vehicle arrays (e.g. a TrafficState): ordered as build_scene orders it.
+
+    Target-lane vehicles front to back, then AV_LC, then the stopped vehicles. The models
+    come from the roles (HV: LCM, AV: IDM, AV_LC and obstacles: driven from outside) with
+    the class parameters of `drivers`; the frontmost target-lane vehicle holds its speed
+    (as vehicle 1 does after t0 in a built scene). Raises SceneInputError on anything unusable.
+    """
+    ids, lanes, roles = (np.asarray(q) for q in (ids, lanes, roles))
+    numbers = [np.asarray(q, float) for q in (x_front, v, a, jerk, lengths, widths)]
+    if not all(q.shape == ids.shape for q in [lanes, roles, *numbers]):
+        raise SceneInputError("vehicle arrays of different lengths")
+    for name, q in zip(("x", "v", "a", "jerk", "length", "width"), numbers, strict=True):
+        bad = np.flatnonzero(~np.isfinite(q))
+        if bad.size:
+            raise SceneInputError(f"non-finite {name} for vehicle {int(ids[bad[0]])}")
+    x_front, v, a, jerk, lengths, widths = numbers
+    if np.any(v < 0):
+        raise SceneInputError(f"negative speed for vehicle {int(ids[np.flatnonzero(v < 0)[0]])}")
+    if np.any(lengths <= 0) or np.any(widths <= 0):
+        raise SceneInputError("non-positive vehicle length or width")
+    if len(set(ids.tolist())) != ids.size:
+        raise SceneInputError("duplicate vehicle ids")
+    unknown = set(roles.tolist()) - {ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE}
+    if unknown:
+        raise SceneInputError(f"unknown vehicle role(s) {sorted(unknown)}")
+    where = np.flatnonzero((ids == av_lc_id) & (roles == ROLE_AV_LC))
+    if where.size != 1:
+        raise SceneInputError(f"no AV_LC with id {av_lc_id} in the traffic state")
+    i_lc = int(where[0])
+    target = np.flatnonzero((lanes == target_lane) & np.isin(roles, (ROLE_HV, ROLE_AV)))
+    target = target[np.argsort(-x_front[target])]
+    behind = target[x_front[target] < x_front[i_lc]]
+    ahead = target[x_front[target] >= x_front[i_lc]]
+    if behind.size == 0:
+        raise SceneInputError(f"no target-lane vehicle behind AV_LC (id {av_lc_id})")
+    if ahead.size == 0:
+        raise SceneInputError(f"no target-lane vehicle ahead of AV_LC (id {av_lc_id})")
+    own_lane = np.flatnonzero((lanes == lanes[i_lc]) & (roles == ROLE_OBSTACLE))
+    own_lane = own_lane[np.argsort(x_front[own_lane])]
+    order = np.concatenate([target, [i_lc], own_lane])
+    n = target.size
+    classes = [AV if roles[j] == ROLE_AV else HV for j in target]
+    base = np.array(classes + [AV] * (1 + own_lane.size), dtype=np.int8)
+    params = driver_params(base, drivers)
+    params.model = np.concatenate([base[:n], [EXTERNAL] * (1 + own_lane.size)]).astype(np.int8)
+    params.model[0] = EXTERNAL  # the frontmost target-lane vehicle holds its speed, as in build_scene
+    params.length, params.width = lengths[order].copy(), widths[order].copy()
+    obstacles_ahead = [k for k, j in enumerate(own_lane) if x_front[j] > x_front[i_lc]]
+    leader = np.concatenate(
+        [
+            np.arange(-1, n - 1),
+            [n + 1 + obstacles_ahead[0] if obstacles_ahead else NO_LEADER],
+            [NO_LEADER] * own_lane.size,
+        ]
+    )
+    state = PlatoonState(t, *(q[order].copy() for q in (x_front, v, a, jerk)))
+    report = WarmupReport(t, True, float("nan"), float("nan"), float("nan"), float("nan"))
+    follower = int(np.flatnonzero(target == behind[0])[0])  # its index in the new order
+    return Scene(
+        state, params, classes, ids[order].copy(), roles[order].copy(), lanes[order].copy(), n, follower, leader, report
+    )
