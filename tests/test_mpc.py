@@ -11,7 +11,7 @@ from mpc_tracker.tracking import track
 from rsu_planner.quintic import evaluate, lateral_coefficients, quintic_coefficients
 from vehicle_sim.config_io import ConfigError
 
-from mpc_tracker import bicycle
+from vehicle_sim import bicycle
 
 SETTINGS = load_mpc_settings()
 DT = SETTINGS["sample_time"]

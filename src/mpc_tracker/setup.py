@@ -19,5 +19,5 @@ setup(
     maintainer="ParetoLane developers",
     maintainer_email="dev@paretolane.example.com",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["mpc_tracker_node = mpc_tracker.node:main"]},
 )

@@ -11,6 +11,9 @@
   <exec_depend>lc_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>vehicle_sim</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 

@@ -25,8 +25,8 @@ import numpy as np
 import osqp
 import scipy.sparse as sparse
 
-from mpc_tracker import bicycle
 from mpc_tracker.reference import Reference
+from vehicle_sim import bicycle
 
 NX, NU = bicycle.STATE_SIZE, bicycle.INPUT_SIZE
 SOLVED = (osqp.SolverStatus.OSQP_SOLVED,)

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpc_tracker import bicycle
 from mpc_tracker.mpc import LtvMpc, wrap_angle
 from mpc_tracker.reference import Reference
+from vehicle_sim import bicycle
 
 
 @dataclass

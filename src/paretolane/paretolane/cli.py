@@ -6,25 +6,17 @@ import argparse
 import sys
 
 
-def _demo(args: argparse.Namespace) -> int:
-    # Until the node graph lands (issue: node graph), the main job is the smoke graph.
-    from paretolane import smoke
-
-    return smoke.run(args.domain_id, args.log_dir)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    from paretolane import bench, convergence, plan_cli, scenario_cli, smoke
+    from paretolane import bench, convergence, demo, plan_cli, recorder, scenario_cli, smoke
 
     parser = argparse.ArgumentParser(
         prog="paretolane",
         description="ParetoLane: cooperative, Pareto-optimal lane-change planning on ROS 2 Jazzy.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    p_demo = sub.add_parser("demo", help="run the main job (currently: the DDS smoke graph)")
-    p_demo.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
-    p_demo.add_argument("--log-dir", help="where process logs go (default: a temp dir)")
-    p_demo.set_defaults(handler=_demo)
+    p_demo = sub.add_parser("demo", help="the main job: the paper's scenario in closed loop, selected vs baseline")
+    demo.add_arguments(p_demo)
+    p_demo.set_defaults(handler=demo.main)
     p_smoke = sub.add_parser("smoke", help="two processes exchange a TrafficState over DDS")
     smoke.add_arguments(p_smoke)
     p_smoke.set_defaults(handler=smoke.main)
@@ -34,6 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_plan = sub.add_parser("plan", help="plan the lane change offline: NSGA-II front, selected and baseline")
     plan_cli.add_arguments(p_plan)
     p_plan.set_defaults(handler=plan_cli.main)
+    p_record = sub.add_parser("record", help="record every project topic to a rosbag2-compatible MCAP file")
+    recorder.add_arguments(p_record)
+    p_record.set_defaults(handler=recorder.main)
     p_study = sub.add_parser("study", help="solver studies (writes CSV and PNG under runs/studies/)")
     study_sub = p_study.add_subparsers(dest="study_command", required=True)
     p_conv = study_sub.add_parser("convergence", help="NSGA-II hypervolume vs generations against the exhaustive front")

@@ -93,33 +93,11 @@ def print_summary(result: PlanResult, state: PlanningState) -> None:
 def plot_front(
     result: PlanResult, out: Path, exhaustive: np.ndarray | None = None, title: str = "Pareto front"
 ) -> Path:
-    import matplotlib
+    from paretolane.plots import front_plot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.5, 5.5))
-    if exhaustive is not None and len(exhaustive):
-        ax.plot(exhaustive[:, 0], exhaustive[:, 1], "s", color="0.7", ms=4, label="exhaustive grid front")
-    F = result.front_objectives
-    ax.plot(F[:, 0], F[:, 1], "o", color="tab:blue", ms=5, label="NSGA-II front")
-    if result.selected is not None:
-        r = np.hypot(result.selected.j_lc, result.selected.j_tf)
-        t = np.linspace(0, np.pi / 2, 200)
-        ax.plot(r * np.cos(t), r * np.sin(t), "--", color="tab:red", label=f"tangent circle r = {r:.2f}")
-        ax.plot(result.selected.j_lc, result.selected.j_tf, "*", color="tab:red", ms=14, label="selected (min norm)")
-        ax.plot(result.baseline.j_lc, result.baseline.j_tf, "D", color="k", ms=8, label="baseline (leftmost)")
-        ax.set_xlim(0, max(F[:, 0].max(), r) * 1.05)
-        ax.set_ylim(0, max(F[:, 1].max(), r) * 1.05)
-    ax.set_xlabel("J_LC (cost of AV_LC)")
-    ax.set_ylabel("J_TF (cost of the target-lane followers)")
-    ax.set_title(title)
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    selected = (result.selected.j_lc, result.selected.j_tf) if result.selected else None
+    baseline = (result.baseline.j_lc, result.baseline.j_tf) if result.baseline else None
+    return front_plot(result.front_objectives, selected, baseline, out, title, exhaustive)
 
 
 def main(args: argparse.Namespace) -> int:

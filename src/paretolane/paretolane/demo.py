@@ -1,0 +1,237 @@
+"""`paretolane demo`: the paper's default scenario in closed loop over the real node graph.
+
+Runs the graph twice on a private ROS domain with the loopback profile: once with the
+selected (tangent-circle) plan, once with the baseline (leftmost) plan. Writes
+runs/<timestamp>/ (and runs/latest): run.mcap, baseline.mcap, report.json, report.md and
+PNG plots. Ctrl-C or a node failure stops every process it started, and it exits non-zero
+naming the failed node.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+from rsu_planner.quintic import evaluate as polyval
+from rsu_planner.settings import load_planner_settings
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.scenario import build_scene, load_scenario
+
+from paretolane.dds import DdsConfigError, node_env, private_domain_id
+from paretolane.graph import GraphError, run_graph
+from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
+from paretolane.runlog import read_run, realised_costs
+
+RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--out", type=Path, default=Path("runs"), help="parent folder of the run folder (default runs/)"
+    )
+    parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
+    parser.add_argument("--timeout", type=float, default=600.0, help="s allowed for each closed-loop run")
+
+
+def summarise(name: str, mcap: Path, wall: float, settings: dict, desired: dict, av_v0: float) -> dict:
+    log = read_run(mcap)
+    plan = log.plan
+    entry = {"mcap": mcap.name, "graph_wall_time_s": wall, "messages": log.counts}
+    if plan is None or plan.status != 0:
+        entry["status"] = "no feasible plan" if plan is not None else "no plan recorded"
+        entry["reason"] = plan.reason if plan is not None else ""
+        return entry
+    horizon = settings["decisions"]["wait"][1] + settings["decisions"]["duration"][1] + settings["settle_time"]
+    costs = realised_costs(log, settings, av_v0, desired, plan.t0, plan.t0 + horizon)
+    i = log.column(0)
+    during = (log.t >= plan.t_start - 1e-9) & (log.t <= plan.t_end + 1e-9)
+    tau = log.t[during] - plan.t_start
+    lateral = log.y_front[during, i] - polyval(np.array(plan.y_coeffs), tau)
+    longitudinal = log.x_front[during, i] - polyval(np.array(plan.x_coeffs), tau)
+    sim_span = log.t[-1] - log.t[0]
+    wall_span = log.wall[-1] - log.wall[0]
+    # the first follower's net gap to its leader: the vehicle ahead of the gap, AV_LC from t_start
+    follower = log.column(int(costs.follower_ids[0]))
+    ahead = [
+        j
+        for j in range(len(log.ids))
+        if log.roles[j] in (0, 1)
+        and log.x_front[0, j] > log.x_front[0, i]
+        and log.lanes[0, j] == log.lanes[0, follower]
+    ]
+    front_of_gap = min(ahead, key=lambda j: log.x_front[0, j])
+    leader = np.where(log.t >= plan.t_start - 1e-9, i, front_of_gap)
+    gap = log.x_front[np.arange(len(log.t)), leader] - log.length[leader] - log.x_front[:, follower]
+    entry.update(
+        {
+            "status": "OK",
+            "plan": {
+                "t0": plan.t0,
+                "t_start": plan.t_start,
+                "t_end": plan.t_end,
+                "wait": plan.wait,
+                "duration": plan.duration,
+                "v_end": plan.v_end,
+                "distance": plan.distance,
+                "x_coeffs": list(plan.x_coeffs),
+                "y_coeffs": list(plan.y_coeffs),
+                "planner_wall_time_s": plan.planner_wall_time,
+                "evaluations": plan.evaluations,
+            },
+            "predicted": {"j_lc": plan.j_lc, "j_tf": plan.j_tf, "total": plan.j_lc + plan.j_tf},
+            "realised": {"j_lc": costs.j_lc, "j_tf": costs.j_tf, "total": costs.j_lc + costs.j_tf},
+            "tracking": {
+                "lateral_rms_m": float(np.sqrt(np.mean(lateral**2))),
+                "lateral_max_m": float(np.max(np.abs(lateral))),
+                "longitudinal_max_m": float(np.max(np.abs(longitudinal))),
+            },
+            "real_time_factor": {
+                "overall": sim_span / max(wall_span, 1e-9),
+                "excluding_planning": sim_span / max(wall_span - plan.planner_wall_time, 1e-9),
+            },
+            "first_follower": {
+                "id": int(costs.follower_ids[0]),
+                "min_net_gap_m": float(gap.min()),
+                "min_speed_m_s": float(log.v[:, follower].min()),
+            },
+        }
+    )
+    entry["_log"], entry["_costs"] = log, costs
+    return entry
+
+
+def write_report(folder: Path, results: dict, scenario_name: str) -> None:
+    sel, base = results["selected"], results["baseline"]
+    if sel.get("status") == "OK" and base.get("status") == "OK":
+        results["improvement_percent"] = {
+            "predicted": 100 * (base["predicted"]["total"] - sel["predicted"]["total"]) / base["predicted"]["total"],
+            "realised": 100 * (base["realised"]["total"] - sel["realised"]["total"]) / base["realised"]["total"],
+        }
+    public = {
+        k: ({kk: vv for kk, vv in v.items() if not kk.startswith("_")} if isinstance(v, dict) else v)
+        for k, v in results.items()
+    }
+    (folder / "report.json").write_text(json.dumps(public, indent=2, default=float))
+    lines = [
+        f"# ParetoLane demo: {scenario_name}",
+        "",
+        f"Run at {results['started']} on ROS_DOMAIN_ID {results['domain_id']}.",
+        "",
+    ]
+    if "improvement_percent" in results:
+        imp = results["improvement_percent"]
+        lines += [
+            f"Total cost reduction of the selected plan over the baseline: predicted {imp['predicted']:.2f} %, "
+            f"realised in closed loop {imp['realised']:.2f} %.",
+            "",
+        ]
+    lines += ["| | selected (min norm) | baseline (leftmost) |", "|---|---|---|"]
+
+    def row(label, get):
+        cells = []
+        for r in (sel, base):
+            try:
+                cells.append(get(r))
+            except (KeyError, TypeError):
+                cells.append("-")
+        lines.append(f"| {label} | {cells[0]} | {cells[1]} |")
+
+    row("status", lambda r: r["status"])
+    row("t_start, t_end (s)", lambda r: f"{r['plan']['t_start']:.1f}, {r['plan']['t_end']:.1f}")
+    row("duration (s), final speed (m/s)", lambda r: f"{r['plan']['duration']:.1f}, {r['plan']['v_end']:.1f}")
+    row("predicted J_LC, J_TF, total", lambda r: "{j_lc:.3f}, {j_tf:.3f}, {total:.3f}".format(**r["predicted"]))
+    row("realised J_LC, J_TF, total", lambda r: "{j_lc:.3f}, {j_tf:.3f}, {total:.3f}".format(**r["realised"]))
+    row(
+        "lateral tracking error RMS / max (m)",
+        lambda r: f"{r['tracking']['lateral_rms_m']:.4f} / {r['tracking']['lateral_max_m']:.4f}",
+    )
+    row(
+        "planner wall time (s), evaluations",
+        lambda r: f"{r['plan']['planner_wall_time_s']:.2f}, {r['plan']['evaluations']}",
+    )
+    row(
+        "real-time factor overall / without planning",
+        lambda r: f"{r['real_time_factor']['overall']:.1f} / {r['real_time_factor']['excluding_planning']:.1f}",
+    )
+    row(
+        "first follower: smallest net gap to its leader (m), lowest speed (m/s)",
+        lambda r: f"{r['first_follower']['min_net_gap_m']:.2f}, {r['first_follower']['min_speed_m_s']:.2f}",
+    )
+    lines += [
+        "",
+        "Plots: front.png (Fig. 9a), trajectories.png (Fig. 9b-d), av_lc.png (Fig. 10), and *_baseline.png.",
+        "",
+    ]
+    (folder / "report.md").write_text("\n".join(lines))
+
+
+def main(args: argparse.Namespace) -> int:
+    stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
+    folder = args.out / stamp
+    folder.mkdir(parents=True, exist_ok=True)
+    latest = args.out / "latest"
+    if latest.is_symlink() or latest.exists():
+        latest.unlink()
+    latest.symlink_to(stamp)
+    domain = private_domain_id() if args.domain_id is None else args.domain_id
+    try:
+        env = node_env(domain)
+    except DdsConfigError as error:
+        print(f"paretolane demo: {error}", file=sys.stderr)
+        return 2
+    config, drivers, settings = load_scenario(), load_drivers(), load_planner_settings()
+    scene = build_scene(config, drivers)
+    desired = {int(vid): float(scene.params.desired_speed[j]) for j, vid in enumerate(scene.ids)}
+    av_v0 = drivers["av"]["desired_speed"]
+    results: dict = {"started": stamp, "domain_id": domain, "scenario": config["name"]}
+    print(f"paretolane demo: {config['name']} on ROS_DOMAIN_ID={domain}, output {folder}")
+    for name, rule, filename in RUNS:
+        print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)
+        started = time.monotonic()
+        try:
+            run = run_graph(folder / filename, env, folder / "logs" / name, rule, timeout=args.timeout)
+        except GraphError as error:
+            print(f"paretolane demo: {error}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            print("paretolane demo: interrupted; every node process stopped", file=sys.stderr)
+            return 130
+        results[name] = summarise(name, run.mcap, run.wall_time, settings, desired, av_v0)
+        print(f"[{name}] done in {time.monotonic() - started:.1f} s: {results[name]['status']}", flush=True)
+    for name in ("selected", "baseline"):
+        entry = results[name]
+        if entry.get("status") != "OK":
+            continue
+        log, costs = entry["_log"], entry["_costs"]
+        suffix = "" if name == "selected" else "_baseline"
+        if log.front is not None and len(log.front.j_lc):
+            front = np.column_stack([log.front.j_lc, log.front.j_tf])
+            sel = front[log.front.selected_index] if log.front.selected_index >= 0 else None
+            base = front[log.front.baseline_index] if log.front.baseline_index >= 0 else None
+            front_plot(
+                front,
+                tuple(sel) if sel is not None else None,
+                tuple(base) if base is not None else None,
+                folder / f"front{suffix}.png",
+                f"{config['name']}: Pareto front ({name} run)",
+            )
+        trajectories_plot(log, folder / f"trajectories{suffix}.png", f"{config['name']}: {name} plan, closed loop")
+        plan = log.plan
+        tau = np.linspace(0, plan.duration, 61)
+        speed = np.hypot(polyval(np.array(plan.x_coeffs), tau, 1), polyval(np.array(plan.y_coeffs), tau, 1))
+        av_lc_plot(
+            log,
+            costs,
+            folder / f"av_lc{suffix}.png",
+            f"AV_LC and costs per vehicle ({name} plan)",
+            plan_xy=(plan.t_start + tau, None, polyval(np.array(plan.y_coeffs), tau), speed),
+        )
+    write_report(folder, results, config["name"])
+    print((folder / "report.md").read_text())
+    print(f"wrote {folder} (runs/latest)")
+    return 0

@@ -1,0 +1,104 @@
+"""Start the node graph as separate OS processes, supervise it, and stop exactly those processes."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from paretolane.processes import ProcessGroup
+from vehicle_sim import qos
+
+STARTUP_TIMEOUT = 30.0  # s for the recorder to open its file and subscribe
+POLL = 0.05  # s between supervision checks
+
+
+class GraphError(RuntimeError):
+    """A node process failed; the message names it and quotes its log."""
+
+
+@dataclass
+class GraphRun:
+    mcap: Path
+    wall_time: float
+    logs: Path
+
+
+def _executable(name: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        raise GraphError(f"entry script {name!r} not found: run inside the environment (source scripts/env.sh)")
+    return path
+
+
+def run_graph(
+    out_mcap: Path,
+    env: dict[str, str],
+    log_dir: Path,
+    selection_rule: str,
+    sim_parameters: list[str] = (),
+    planner_parameters: list[str] = (),
+    timeout: float = 600.0,
+) -> GraphRun:
+    """Recorder, planner, tracker and simulator as separate processes; returns when the simulator ends."""
+    started = time.monotonic()
+    with ProcessGroup(env, log_dir) as group:
+        recorder = group.start(
+            "recorder",
+            [
+                sys.executable,
+                "-m",
+                "paretolane.cli",
+                "record",
+                "--out",
+                str(out_mcap),
+                "--ready-when",
+                qos.TOPIC_PLAN,
+                qos.TOPIC_FRONT,
+                qos.TOPIC_CONTROL,
+            ],
+        )
+        ros_args = ["--ros-args", "-p", "use_sim_time:=true"]
+        planner = [_executable("rsu_planner_node"), *ros_args, "-p", f"selection_rule:={selection_rule}"]
+        group.start("rsu_planner", planner + [x for p in planner_parameters for x in ("-p", p)])
+        group.start("mpc_tracker", [_executable("mpc_tracker_node"), *ros_args])
+        # the simulator starts only once the recorder has discovered every publisher, so nothing is missed
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while "ready" not in recorder.log_path.read_text(errors="replace"):
+            failed = [p for p in group.processes if p.popen.poll() is not None]
+            if failed:
+                raise GraphError(f"node {failed[0].name} exited during start-up:\n{failed[0].log_tail()}")
+            if time.monotonic() > deadline:
+                raise GraphError(f"recorder did not discover the planner and tracker within {STARTUP_TIMEOUT:g} s")
+            time.sleep(POLL)
+        sim = group.start(
+            "vehicle_sim",
+            [
+                _executable("vehicle_sim_node"),
+                "--ros-args",
+                "-p",
+                "expected_subscribers:=3",
+                *[x for p in sim_parameters for x in ("-p", p)],
+            ],
+        )
+        deadline = time.monotonic() + timeout
+        while sim.popen.poll() is None:
+            failed = group.failed()
+            if failed:
+                raise GraphError(
+                    f"node {failed[0].name} exited with status {failed[0].popen.returncode}:\n{failed[0].log_tail()}"
+                )
+            if any(p.popen.poll() is not None for p in group.processes if p is not sim):
+                gone = next(p for p in group.processes if p is not sim and p.popen.poll() is not None)
+                raise GraphError(f"node {gone.name} stopped unexpectedly:\n{gone.log_tail()}")
+            if time.monotonic() > deadline:
+                raise GraphError(f"simulation did not finish within {timeout:g} s")
+            time.sleep(POLL)
+        if sim.popen.returncode != 0:
+            raise GraphError(f"node vehicle_sim exited with status {sim.popen.returncode}:\n{sim.log_tail()}")
+    # the group is stopped: the recorder has closed the MCAP on SIGINT
+    if recorder.popen.returncode != 0:
+        raise GraphError(f"recorder exited with status {recorder.popen.returncode}:\n{recorder.log_tail()}")
+    return GraphRun(out_mcap, time.monotonic() - started, log_dir)

@@ -1,0 +1,201 @@
+"""`paretolane record`: every project topic, as serialized CDR, into a rosbag2-compatible MCAP.
+
+Profile `ros2`; one schema per type named `pkg/msg/Type`, encoding `ros2msg`, data = the
+type's .msg text followed by each dependency's text under a line of 80 '=' and
+`MSG: pkg/Type` (as rosbag2 writes it); messages `cdr`, exactly the bytes received.
+log_time = receive time (wall clock, ns); publish_time = the message's header stamp (sim
+time) where the stamp is the first field (every stamped project type and /clock), else
+the receive time. SIGINT/SIGTERM close the file cleanly; the chunks written before an
+abrupt kill remain readable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import struct
+import sys
+import time
+from pathlib import Path
+
+from vehicle_sim import qos
+
+# topic -> (type, QoS kind, stamp first)
+TOPICS = {
+    qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", "lockstep", True),
+    qos.TOPIC_STATE: ("lc_msgs/msg/TrafficState", "lockstep", True),
+    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", "latched", True),
+    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", "latched", True),
+    qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", "latched", True),
+    qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", "lockstep", True),
+    qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", "latched", True),
+    qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", "lockstep", False),
+}
+PRIMITIVES = {
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
+}
+SEPARATOR = "=" * 80
+
+
+def _msg_file(package: str, name: str) -> Path:
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        candidate = Path(prefix) / "share" / package / "msg" / f"{name}.msg"
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"{package}/msg/{name}.msg not found on AMENT_PREFIX_PATH")
+
+
+def _dependencies(package: str, text: str) -> list[tuple[str, str]]:
+    found = []
+    for line in text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if not line or "=" in line:  # blank, comment, or a constant (always primitive)
+            continue
+        base = line.split()[0].split("[", 1)[0].split("<=", 1)[0]
+        if base in PRIMITIVES:
+            continue
+        pkg, _, name = base.rpartition("/")
+        found.append((pkg or package, name))
+    return found
+
+
+def ros2msg_schema(type_name: str) -> bytes:
+    """The rosbag2 schema text of `pkg/msg/Type` with all its dependencies."""
+    package, _, name = type_name.split("/")
+    top = _msg_file(package, name).read_text()
+    parts, seen, queue = [top], set(), _dependencies(package, top)
+    while queue:
+        dep_package, dep_name = queue.pop(0)
+        if (dep_package, dep_name) in seen:
+            continue
+        seen.add((dep_package, dep_name))
+        text = _msg_file(dep_package, dep_name).read_text()
+        parts.append(f"{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{text}")
+        queue.extend(_dependencies(dep_package, text))
+    return "\n".join(part.rstrip("\n") for part in parts).encode() + b"\n"
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """The first field's builtin_interfaces/Time from CDR bytes (little or big endian)."""
+    if len(data) < 12:
+        return None
+    endian = "<" if data[1] == 1 else ">"
+    sec, nanosec = struct.unpack_from(f"{endian}iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+class McapRecorder:
+    """An open MCAP file with one channel per topic."""
+
+    def __init__(self, path: Path, topics: dict = TOPICS):
+        from mcap.writer import Writer
+
+        self.path = path
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = path.open("wb")
+        self.writer = Writer(self._stream, chunk_size=64 * 1024)
+        self.writer.start(profile="ros2", library="paretolane-recorder")
+        self.channels, self.stamp_first, self.counts = {}, {}, {}
+        for topic, (type_name, _, stamp_first) in topics.items():
+            schema = self.writer.register_schema(type_name, "ros2msg", ros2msg_schema(type_name))
+            self.channels[topic] = self.writer.register_channel(topic, "cdr", schema)
+            self.stamp_first[topic] = stamp_first
+            self.counts[topic] = 0
+        self.closed = False
+
+    def write(self, topic: str, data: bytes, log_time: int | None = None) -> None:
+        log_time = time.time_ns() if log_time is None else log_time
+        stamp = header_stamp_ns(data) if self.stamp_first[topic] else None
+        self.writer.add_message(
+            self.channels[topic], log_time, data, stamp if stamp is not None else log_time, sequence=self.counts[topic]
+        )
+        self.counts[topic] += 1
+
+    def close(self) -> None:
+        if not self.closed:
+            self.writer.finish()
+            self._stream.close()
+            self.closed = True
+
+
+def _message_class(type_name: str):
+    import importlib
+
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+
+    recorder = McapRecorder(out)
+
+    def stop(signum, frame):  # SIGTERM: the same clean close as Ctrl-C
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    rclpy.init()
+    node = Node("paretolane_recorder")
+    for topic, (type_name, kind, _) in TOPICS.items():
+        profile = qos.latched_qos() if kind == "latched" else qos.lockstep_qos()
+        node.create_subscription(
+            _message_class(type_name), topic, lambda data, topic=topic: recorder.write(topic, data), profile, raw=True
+        )
+    print(f"recording {len(TOPICS)} topics to {out}", flush=True)
+    deadline = None if duration is None else time.monotonic() + duration
+    waiting = list(ready_topics)
+    try:
+        while rclpy.ok() and (deadline is None or time.monotonic() < deadline):
+            rclpy.spin_once(node, timeout_sec=0.02 if waiting else 0.1)
+            # discovery is pairwise: say when this recorder sees the publishers it must not miss
+            if waiting and all(node.count_publishers(topic) >= 1 for topic in waiting):
+                print(f"ready: publishers seen on {', '.join(waiting)}", flush=True)
+                waiting = []
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        recorder.close()
+        total = sum(recorder.counts.values())
+        print(
+            f"closed {out}: {total} messages (" + ", ".join(f"{t} {n}" for t, n in recorder.counts.items() if n) + ")",
+            flush=True,
+        )
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", type=Path, required=True, help="MCAP file to write")
+    parser.add_argument("--duration", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    parser.add_argument(
+        "--ready-when",
+        nargs="*",
+        default=[],
+        metavar="TOPIC",
+        help="print 'ready' once publishers on these topics are discovered",
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.out.exists():
+        print(f"paretolane record: {args.out} exists; refusing to overwrite a recording", file=sys.stderr)
+        return 2
+    return run(args.out, args.duration, args.ready_when)

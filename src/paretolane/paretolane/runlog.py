@@ -1,0 +1,182 @@
+"""Read a recorded run (MCAP) back into arrays, and the costs the vehicles actually incurred."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from rsu_planner.evaluation import safety_cost, weighted_terms
+from rsu_planner.state import follower_weights
+from vehicle_sim.messages import ns_from_stamp
+from vehicle_sim.scenario import ROLE_AV_LC, ROLE_OBSTACLE, TARGET_LANE
+
+from vehicle_sim import qos
+
+
+@dataclass
+class RunLog:
+    """Every recorded TrafficState as arrays (k steps x n vehicles, ordered by id), plus the plan."""
+
+    t: np.ndarray  # s (sim time)
+    wall: np.ndarray  # s, receive time of each state (log_time)
+    ids: np.ndarray
+    roles: np.ndarray
+    lanes: np.ndarray  # (k, n)
+    x_front: np.ndarray
+    y_front: np.ndarray
+    heading: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    jerk: np.ndarray
+    length: np.ndarray  # (n,)
+    plan: object | None = None
+    front: object | None = None
+    commands: list = field(default_factory=list)  # (t, accel, steer)
+    counts: dict = field(default_factory=dict)
+
+    def column(self, vehicle_id: int) -> int:
+        return int(np.flatnonzero(self.ids == vehicle_id)[0])
+
+
+def read_run(path: Path) -> RunLog:
+    """Decode a run's MCAP with the mcap reader and the ROS 2 decoder."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    states, plan, front, commands, counts = [], None, None, [], {}
+    with Path(path).open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == qos.TOPIC_STATE:
+                states.append((message.log_time, decoded))
+            elif channel.topic == qos.TOPIC_PLAN:
+                plan = decoded
+            elif channel.topic == qos.TOPIC_FRONT:
+                front = decoded
+            elif channel.topic == qos.TOPIC_CONTROL:
+                commands.append(
+                    (ns_from_stamp(decoded.header.stamp) / 1e9, decoded.acceleration, decoded.steering_angle)
+                )
+    if not states:
+        raise ValueError(f"{path}: no {qos.TOPIC_STATE} messages")
+    ids = np.array(sorted(v.id for v in states[0][1].vehicles))
+    k, n = len(states), len(ids)
+    arrays = {name: np.zeros((k, n)) for name in ("x", "y", "heading", "v", "a", "jerk", "lane")}
+    length = np.zeros(n)
+    roles = np.zeros(n, dtype=int)
+    position = {int(vehicle_id): j for j, vehicle_id in enumerate(ids)}
+    for row, (_, msg) in enumerate(states):
+        for vehicle in msg.vehicles:
+            j = position[vehicle.id]
+            for name in arrays:
+                arrays[name][row, j] = getattr(vehicle, name)
+            length[j], roles[j] = vehicle.length, vehicle.role
+    t = np.array([ns_from_stamp(msg.header.stamp) / 1e9 for _, msg in states])
+    wall = np.array([log_time / 1e9 for log_time, _ in states])
+    x_front = arrays["x"] + 0.5 * length * np.cos(arrays["heading"])
+    y_front = arrays["y"] + 0.5 * length * np.sin(arrays["heading"])
+    return RunLog(
+        t,
+        wall,
+        ids,
+        roles,
+        arrays["lane"].astype(int),
+        x_front,
+        y_front,
+        arrays["heading"],
+        arrays["v"],
+        arrays["a"],
+        arrays["jerk"],
+        length,
+        plan,
+        front,
+        commands,
+        counts,
+    )
+
+
+@dataclass
+class RealisedCosts:
+    j_lc: float
+    j_tf: float
+    follower_ids: np.ndarray
+    per_step_lc: np.ndarray  # (k, 3): comfort, efficiency, safety (normalised, weighted)
+    per_step_tf: np.ndarray  # (k, m, 3), before the omega weights
+    t: np.ndarray
+
+
+def realised_costs(
+    log: RunLog,
+    settings: dict,
+    av_desired_speed: float,
+    desired_speeds: dict[int, float],
+    t_from: float,
+    t_to: float,
+    av_lc_id: int = 0,
+) -> RealisedCosts:
+    """J_LC and J_TF (eq. 19-20, summed times dt like the planner) from what was recorded.
+
+    AV_LC's jerk is the norm of the finite-difference jerks of its recorded longitudinal
+    acceleration and lateral position; the followers' jerk is their model's. Leaders are
+    re-derived per step from the lanes and positions (AV_LC counts once it is on the
+    target lane or the lane change has started).
+    """
+    costs = settings["costs"]
+    window = (log.t >= t_from - 1e-9) & (log.t <= t_to + 1e-9)
+    t = log.t[window]
+    dt = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 0.1
+    i = log.column(av_lc_id)
+    start = int(np.flatnonzero(window)[0])
+    target = [j for j in range(len(log.ids)) if log.lanes[start, j] == TARGET_LANE and log.roles[j] != ROLE_AV_LC]
+    x0 = log.x_front[start]
+    behind = sorted((j for j in target if x0[j] < x0[i]), key=lambda j: -x0[j])
+    ahead = sorted((j for j in target if x0[j] >= x0[i]), key=lambda j: x0[j])
+    m = min(settings["followers"], len(behind))
+    followers = behind[:m]
+    weights = follower_weights(log.v[start, followers], x0[followers], log.v[start, i], x0[i])
+    t_start = log.plan.t_start if log.plan is not None and log.plan.status == 0 else np.inf
+    inserted = log.t >= t_start - 1e-9
+    # AV_LC
+    jx = np.gradient(log.a[:, i], dt)
+    jy = np.gradient(np.gradient(np.gradient(log.y_front[:, i], dt), dt), dt)
+    speed_lc = log.v[:, i]
+    obstacles = [j for j in range(len(log.ids)) if log.roles[j] == ROLE_OBSTACLE and x0[j] > x0[i]]
+    first_obstacle = min(obstacles, key=lambda j: x0[j]) if obstacles else None
+    gap_front = ahead[0] if ahead else None
+    lead_x = np.where(
+        inserted,
+        log.x_front[:, gap_front] - log.length[gap_front],
+        log.x_front[:, first_obstacle] - log.length[first_obstacle] if first_obstacle is not None else np.inf,
+    )
+    lead_v = np.where(inserted, log.v[:, gap_front], log.v[:, first_obstacle] if first_obstacle is not None else 0.0)
+    lc_terms = weighted_terms(
+        np.hypot(jx, jy),
+        np.abs(speed_lc - av_desired_speed),
+        safety_cost(speed_lc, lead_v, lead_x - log.x_front[:, i], costs),
+        costs,
+    )[window]
+    # followers
+    tf_terms = []
+    for rank, j in enumerate(followers):
+        if rank == 0:
+            ahead_x = np.where(
+                inserted, log.x_front[:, i] - log.length[i], log.x_front[:, gap_front] - log.length[gap_front]
+            )
+            ahead_v = np.where(inserted, log.v[:, i], log.v[:, gap_front])
+        else:
+            prev = followers[rank - 1]
+            ahead_x, ahead_v = log.x_front[:, prev] - log.length[prev], log.v[:, prev]
+        tf_terms.append(
+            weighted_terms(
+                np.abs(log.jerk[:, j]),
+                np.abs(log.v[:, j] - desired_speeds[int(log.ids[j])]),
+                safety_cost(log.v[:, j], ahead_v, ahead_x - log.x_front[:, j], costs),
+                costs,
+            )[window]
+        )
+    tf = np.stack(tf_terms, axis=1)
+    j_lc = float(lc_terms.sum() * dt)
+    j_tf = float((tf.sum(axis=(0, 2)) * weights).sum() * dt)
+    return RealisedCosts(j_lc, j_tf, log.ids[followers], lc_terms, tf, t)

@@ -1,0 +1,196 @@
+"""rsu_planner node: plans when asked, from the traffic state at the request's t0.
+
+Subscribes /traffic/state and /rsu/lane_change_request; validates the state; runs the
+planner core; publishes /rsu/plan and /rsu/pareto_front (transient-local: late joiners
+get the last ones) and a nav_msgs/Path of the plan for visualisation. A bad or
+unplannable state is answered with a plan of status INVALID_INPUT or INFEASIBLE and the
+reason; the node never goes down over a message.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import traceback
+
+import numpy as np
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.node import _declare
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.scenario import SceneInputError, load_scenario, scene_from_vehicles
+
+from rsu_planner.planner import STATUS_OK, plan
+from rsu_planner.quintic import evaluate as polyval
+from rsu_planner.settings import DECISION_NAMES, load_planner_settings
+from rsu_planner.state import planning_state
+from vehicle_sim import messages, qos
+
+STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
+SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}
+
+
+def plan_messages(result, state, vehicle_id: int, stamp_ns: int):
+    """(LaneChangePlan, ParetoFront) from a PlanResult."""
+    from lc_msgs.msg import LaneChangePlan, ParetoFront
+
+    msg = LaneChangePlan()
+    msg.header.stamp = messages.stamp(stamp_ns)
+    msg.vehicle_id = vehicle_id
+    msg.t0 = state.t0
+    msg.selection = SELECTIONS[result.rule]
+    msg.selection_weight = float(result.weight)
+    msg.planner_wall_time = float(result.wall_time)
+    msg.evaluations = int(result.evaluations)
+    msg.reason = result.reason
+    front = ParetoFront()
+    front.header.stamp = msg.header.stamp
+    front.vehicle_id = vehicle_id
+    front.selected_index, front.baseline_index = result.selected_index, result.baseline_index
+    if result.selected is None:
+        msg.status = LaneChangePlan.STATUS_INFEASIBLE
+        return msg, front
+    from rsu_planner.trajectory import lane_change_motion
+
+    chosen = result.selected
+    motion = lane_change_motion(state, chosen.decisions[None, :])
+    msg.status = LaneChangePlan.STATUS_OK
+    msg.wait, msg.duration, msg.v_end, msg.distance = (float(v) for v in (*chosen.decisions[:3], motion.distance[0]))
+    msg.t_start = state.t0 + msg.wait
+    msg.t_end = msg.t_start + msg.duration
+    msg.x_start, msg.y_start = float(motion.x_start[0]), 0.0
+    msg.x_coeffs = [float(c) for c in motion.x_coeffs[0]]
+    msg.y_coeffs = [float(c) for c in motion.y_coeffs[0]]
+    msg.j_lc, msg.j_tf = float(chosen.j_lc), float(chosen.j_tf)
+    front.j_lc = result.front_objectives[:, 0].tolist()
+    front.j_tf = result.front_objectives[:, 1].tolist()
+    for k, name in enumerate(DECISION_NAMES[:3]):
+        setattr(front, name, result.front_decisions[:, k].tolist())
+    front.distance = lane_change_motion(state, result.front_decisions).distance.tolist()  # x_end - x_start (m)
+    return msg, front
+
+
+def main(argv: list[str] | None = None) -> int:
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from rclpy.node import Node
+
+    from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
+
+    rclpy.init(args=argv)
+    node = Node("rsu_planner")
+    log = node.get_logger()
+    p = {
+        "scenario_file": _declare(node, "scenario_file", "", "scenario YAML: dt, lane width, insertion rule"),
+        "drivers_file": _declare(node, "drivers_file", "", "driver parameters YAML ('' = shipped)"),
+        "planner_file": _declare(node, "planner_file", "", "planner settings YAML ('' = shipped)"),
+        "overrides": _declare(node, "overrides", [""], "scenario overrides key=value"),
+        "driver_overrides": _declare(node, "driver_overrides", [""], "driver overrides key=value"),
+        "planner_overrides": _declare(node, "planner_overrides", [""], "planner overrides key=value"),
+        "selection_rule": _declare(node, "selection_rule", "", "min_norm | leftmost | weighted_sum ('' = file)"),
+    }
+    try:
+        config = load_scenario(p["scenario_file"] or None, [o for o in p["overrides"] if o])
+        drivers = load_drivers(p["drivers_file"] or None, [o for o in p["driver_overrides"] if o])
+        overrides = [o for o in p["planner_overrides"] if o]
+        if p["selection_rule"]:
+            overrides.append(f"selection.rule={p['selection_rule']}")
+        settings = load_planner_settings(p["planner_file"] or None, overrides)
+    except ConfigError as error:
+        log.error(str(error))
+        rclpy.try_shutdown()
+        return EXIT_BAD_INPUT
+    plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
+    front_pub = node.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
+    path_pub = node.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
+    states: dict[int, object] = {}
+    pending: list = []
+
+    def answer(request, status: int, reason: str) -> None:
+        msg = LaneChangePlan(status=status, reason=reason, vehicle_id=request.vehicle_id, t0=request.t0)
+        msg.header.stamp = request.header.stamp
+        plan_pub.publish(msg)
+        log.warning(f"request at t0 = {request.t0:.2f} s: {reason}")
+
+    def try_plan() -> None:
+        for request in list(pending):
+            t_ns = messages.ns_from_seconds(request.t0)
+            if t_ns not in states:
+                continue
+            pending.remove(request)
+            try:
+                vehicles = messages.vehicles_from_msg(states[t_ns])
+                scene = scene_from_vehicles(
+                    messages.seconds_from_ns(t_ns),
+                    vehicles.ids,
+                    vehicles.lanes,
+                    vehicles.roles,
+                    vehicles.x_front,
+                    vehicles.v,
+                    vehicles.a,
+                    vehicles.jerk,
+                    vehicles.length,
+                    vehicles.width,
+                    request.vehicle_id,
+                    request.target_lane,
+                    drivers,
+                )
+                state = planning_state(scene, config, settings)
+            except (ValueError, SceneInputError) as error:
+                answer(request, LaneChangePlan.STATUS_INVALID_INPUT, str(error))
+                continue
+            try:
+                result = plan(state, settings)
+                plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns)
+            except Exception as error:
+                answer(request, LaneChangePlan.STATUS_ERROR, f"planner failed: {error}")
+                log.error(traceback.format_exc())
+                continue
+            plan_pub.publish(plan_msg)
+            front_pub.publish(front_msg)
+            if result.status == STATUS_OK:
+                path = Path()
+                path.header.stamp, path.header.frame_id = plan_msg.header.stamp, "road"
+                tau = np.linspace(0.0, plan_msg.duration, 31)
+                xs, ys = polyval(np.array(plan_msg.x_coeffs), tau), polyval(np.array(plan_msg.y_coeffs), tau)
+                for x, y in zip(xs, ys, strict=True):
+                    pose = PoseStamped()
+                    pose.header = path.header
+                    pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+                    path.poses.append(pose)
+                path_pub.publish(path)
+                log.info(
+                    f"plan for t0 = {state.t0:.1f} s: t_start {plan_msg.t_start:.1f} s, duration "
+                    f"{plan_msg.duration:.1f} s, v_end {plan_msg.v_end:.1f} m/s, J = ({plan_msg.j_lc:.3f}, "
+                    f"{plan_msg.j_tf:.3f}), {result.wall_time:.2f} s"
+                )
+            else:
+                log.warning(f"INFEASIBLE at t0 = {state.t0:.1f} s: {result.reason}")
+
+    def on_state(msg) -> None:
+        states[messages.ns_from_stamp(msg.header.stamp)] = msg
+        while len(states) > STATE_MEMORY:
+            states.pop(next(iter(states)))
+        if pending:
+            try_plan()
+
+    def on_request(msg) -> None:
+        if not np.isfinite(msg.t0):
+            log.warning("ignored a request with a non-finite t0")
+            return
+        pending.append(msg)
+        try_plan()
+
+    node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos())
+    node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, on_request, qos.latched_qos())
+    from rclpy.executors import ExternalShutdownException
+
+    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):  # Ctrl-C / SIGINT: a normal stop
+        rclpy.spin(node)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""Conversions between lc_msgs and the core's arrays (imports the ROS types lazily).
+
+Time: simulation times travel as integer nanoseconds (t0 + k dt rounded once), so stamps
+match exactly between nodes. Positions: messages carry vehicle centres (x, y); the core
+uses front bumpers (x_front = x + length/2 cos(heading)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+NANOSECONDS = 1_000_000_000
+MAX_VEHICLES = 10_000  # a TrafficState with more vehicles is rejected as oversized
+
+
+def ns_from_seconds(t: float) -> int:
+    return round(t * NANOSECONDS)
+
+
+def seconds_from_ns(ns: int) -> float:
+    return ns / NANOSECONDS
+
+
+def stamp(ns: int):
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=ns // NANOSECONDS, nanosec=ns % NANOSECONDS)
+
+
+def ns_from_stamp(time_msg) -> int:
+    return int(time_msg.sec) * NANOSECONDS + int(time_msg.nanosec)
+
+
+@dataclass
+class Vehicles:
+    """Per-vehicle arrays decoded from a TrafficState."""
+
+    t_ns: int
+    ids: np.ndarray
+    lanes: np.ndarray
+    roles: np.ndarray
+    x: np.ndarray  # centre (m)
+    y: np.ndarray
+    heading: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    jerk: np.ndarray
+    length: np.ndarray
+    width: np.ndarray
+
+    @property
+    def x_front(self) -> np.ndarray:
+        return self.x + 0.5 * self.length * np.cos(self.heading)
+
+    @property
+    def y_front(self) -> np.ndarray:
+        return self.y + 0.5 * self.length * np.sin(self.heading)
+
+    def index(self, vehicle_id: int) -> int:
+        where = np.flatnonzero(self.ids == vehicle_id)
+        if where.size != 1:
+            raise ValueError(f"vehicle {vehicle_id} not in the traffic state")
+        return int(where[0])
+
+
+FIELDS = ("id", "lane", "role", "x", "y", "heading", "v", "a", "jerk", "length", "width")
+
+
+def vehicles_from_msg(msg) -> Vehicles:
+    """Decode a TrafficState; ValueError naming the problem if it is malformed."""
+    if len(msg.vehicles) > MAX_VEHICLES:
+        raise ValueError(f"oversized TrafficState: {len(msg.vehicles)} vehicles > {MAX_VEHICLES}")
+    columns = {name: np.array([getattr(vehicle, name) for vehicle in msg.vehicles]) for name in FIELDS}
+    for name in ("x", "y", "heading", "v", "a", "jerk", "length", "width"):
+        values = columns[name].astype(float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ValueError(f"non-finite {name} for vehicle {int(columns['id'][bad[0]])}")
+    return Vehicles(
+        ns_from_stamp(msg.header.stamp),
+        columns["id"].astype(np.int64),
+        columns["lane"].astype(np.int64),
+        columns["role"].astype(np.int64),
+        *(columns[name].astype(float) for name in ("x", "y", "heading", "v", "a", "jerk", "length", "width")),
+    )
+
+
+def traffic_state_msg(t_ns: int, ids, lanes, roles, x_front, y, heading, v, a, jerk, length, width):
+    """A TrafficState from per-vehicle arrays (x_front is converted to the centre)."""
+    from lc_msgs.msg import TrafficState, VehicleState
+
+    msg = TrafficState()
+    msg.header.stamp = stamp(t_ns)
+    msg.header.frame_id = "road"
+    vehicles = []
+    for k in range(len(ids)):
+        vehicles.append(
+            VehicleState(
+                id=int(ids[k]),
+                lane=int(lanes[k]),
+                role=int(roles[k]),
+                x=float(x_front[k] - 0.5 * length[k] * math.cos(heading[k])),
+                y=float(y[k] - 0.5 * length[k] * math.sin(heading[k])),
+                heading=float(heading[k]),
+                v=float(v[k]),
+                a=float(a[k]),
+                jerk=float(jerk[k]),
+                length=float(length[k]),
+                width=float(width[k]),
+            )
+        )
+    msg.vehicles = vehicles
+    return msg

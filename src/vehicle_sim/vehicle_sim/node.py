@@ -1,0 +1,227 @@
+"""vehicle_sim node: owns time, steps the traffic in lockstep with the planner and tracker.
+
+Each step publishes /clock and /traffic/state. At t0 it publishes the lane-change request
+and waits for /rsu/plan; from t_start it waits, every step, for the /av_lc/control command
+answering that step's state and drives AV_LC with it through the bicycle model. A missing
+input ends the run after `step_timeout` with an error naming it (exit status 3). The
+stepping itself is vehicle_sim.run.SceneSimulator, the same as every offline run.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from vehicle_sim import messages, qos
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.run import SceneSimulator
+from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, WarmupError, build_scene, load_scenario
+
+EXIT_MISSING_INPUT = 3
+STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
+
+
+class MissingInputError(RuntimeError):
+    pass
+
+
+def _declare(node, name, default, description, low=None, high=None):
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    descriptor = ParameterDescriptor(description=description)
+    if isinstance(default, float) and low is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    elif isinstance(default, int) and not isinstance(default, bool) and low is not None:
+        descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    return node.declare_parameter(name, default, descriptor).value
+
+
+def main(argv: list[str] | None = None) -> int:
+    import rclpy
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Header
+
+    from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
+    from vehicle_sim import bicycle
+
+    rclpy.init(args=argv)
+    node = Node("vehicle_sim")
+    log = node.get_logger()
+    p = {
+        "scenario_file": _declare(node, "scenario_file", "", "scenario YAML ('' = the paper's default)"),
+        "drivers_file": _declare(node, "drivers_file", "", "driver parameters YAML ('' = shipped)"),
+        "overrides": _declare(node, "overrides", [""], "scenario overrides key=value"),
+        "driver_overrides": _declare(node, "driver_overrides", [""], "driver overrides key=value"),
+        "expected_subscribers": _declare(
+            node, "expected_subscribers", 0, "wait for this many /traffic/state subscribers", 0, 100
+        ),
+        "startup_timeout": _declare(node, "startup_timeout", 30.0, "s to wait for the subscribers", 0.0, 600.0),
+        "step_timeout": _declare(
+            node, "step_timeout", 20.0, "s to wait for a step's input (plan, command)", 0.1, 600.0
+        ),
+        "tail": _declare(node, "tail", 10.0, "s simulated after t_end", 0.0, 600.0),
+        "infeasible_hold": _declare(
+            node, "infeasible_hold", 30.0, "s simulated after t0 when no plan is feasible", 0.0, 600.0
+        ),
+        "replan_interval": _declare(
+            node, "replan_interval", 1.0, "s between requests while no plan is feasible", 0.1, 60.0
+        ),
+        "wheelbase": _declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
+    }
+    try:
+        config = load_scenario(p["scenario_file"] or None, [o for o in p["overrides"] if o])
+        drivers = load_drivers(p["drivers_file"] or None, [o for o in p["driver_overrides"] if o])
+        scene = build_scene(config, drivers)
+    except (ConfigError, WarmupError) as error:
+        log.error(str(error))
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return EXIT_BAD_INPUT
+    log.info(scene.warmup.summary())
+    sim = SceneSimulator(scene, config)
+    i = scene.av_lc
+    dt_ns = messages.ns_from_seconds(config["dt"])
+    t0_ns = messages.ns_from_seconds(scene.state.t)
+    lane_width = config["lane_change"]["lane_width"]
+
+    clock_pub = node.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
+    state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
+    request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
+    inbox: dict = {"plan": None, "commands": {}}
+
+    def on_plan(msg) -> None:
+        inbox["plan"] = msg
+
+    def on_command(msg) -> None:
+        if msg.vehicle_id == scene.ids[i] and math.isfinite(msg.acceleration) and math.isfinite(msg.steering_angle):
+            inbox["commands"][messages.ns_from_stamp(msg.header.stamp)] = msg
+        else:
+            log.warning("ignored a malformed or foreign control command")
+
+    node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
+    node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, on_command, qos.lockstep_qos())
+
+    def wait_for(what: str, ready, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        while not ready():
+            if time.monotonic() > deadline:
+                raise MissingInputError(f"no {what} within {timeout:g} s")
+            rclpy.spin_once(node, timeout_sec=0.01)
+
+    def publish(t_ns: int, y_lc: float, heading_lc: float) -> None:
+        s = sim.state
+        lanes = scene.lanes.copy()
+        lanes[i] = TARGET_LANE if abs(y_lc) > lane_width / 2 else ORIGIN_LANE
+        y = np.where(scene.lanes == TARGET_LANE, lane_width, 0.0)
+        y[i] = y_lc
+        heading = np.zeros_like(s.x)
+        heading[i] = heading_lc
+        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
+        state_pub.publish(
+            messages.traffic_state_msg(
+                t_ns,
+                scene.ids,
+                lanes,
+                scene.roles,
+                s.x,
+                y,
+                heading,
+                s.v,
+                s.a,
+                s.jerk,
+                scene.params.length,
+                scene.params.width,
+            )
+        )
+
+    status = 0
+    started = time.monotonic()
+    steps = 0
+    try:
+        wait_for(
+            f"{p['expected_subscribers']} subscriber(s) on {qos.TOPIC_STATE}",
+            lambda: (
+                state_pub.get_subscription_count() >= p["expected_subscribers"]
+                and (p["expected_subscribers"] == 0 or request_pub.get_subscription_count() >= 1)
+            ),
+            p["startup_timeout"],
+        )
+        next_request_ns = t0_ns
+        stop_ns = t0_ns + messages.ns_from_seconds(p["infeasible_hold"])
+        plan_t0_ns = None
+        vehicle = None  # AV_LC's bicycle state (front bumper x, y, heading, speed) in stage 2
+        while True:
+            t_ns = t0_ns + sim.steps_done * dt_ns
+            y_lc, heading_lc = (vehicle[1], vehicle[2]) if vehicle is not None else (0.0, 0.0)
+            publish(t_ns, y_lc, heading_lc)
+            if sim.t_start is None and t_ns >= next_request_ns:
+                request_pub.publish(
+                    LaneChangeRequest(
+                        header=Header(stamp=messages.stamp(t_ns)),
+                        vehicle_id=int(scene.ids[i]),
+                        target_lane=TARGET_LANE,
+                        t0=messages.seconds_from_ns(t_ns),
+                    )
+                )
+                plan_t0_ns = t_ns
+                wait_for(
+                    f"plan on {qos.TOPIC_PLAN} for t0 = {t_ns / 1e9:.2f} s",
+                    lambda want=plan_t0_ns: (
+                        inbox["plan"] is not None and messages.ns_from_seconds(inbox["plan"].t0) == want
+                    ),
+                    p["step_timeout"],
+                )
+                plan = inbox["plan"]
+                if plan.status == STATUS_OK:
+                    sim.schedule_lane_change(plan.t_start)
+                    stop_ns = messages.ns_from_seconds(plan.t_end + p["tail"])
+                    log.info(
+                        f"plan: t_start {plan.t_start:.1f} s, t_end {plan.t_end:.1f} s, v_end {plan.v_end:.1f} m/s"
+                    )
+                else:
+                    next_request_ns = t_ns + messages.ns_from_seconds(p["replan_interval"])
+                    log.warning(f"no feasible plan at t = {t_ns / 1e9:.1f} s: {plan.reason}; AV_LC keeps its lane")
+            if t_ns >= stop_ns:
+                break
+            av_lc = None
+            if sim.in_stage2(messages.seconds_from_ns(t_ns)):
+                if vehicle is None:
+                    vehicle = np.array([sim.state.x[i], 0.0, 0.0, sim.state.v[i]])
+                wait_for(
+                    f"control command on {qos.TOPIC_CONTROL} for t = {t_ns / 1e9:.2f} s",
+                    lambda want=t_ns: want in inbox["commands"],
+                    p["step_timeout"],
+                )
+                command = inbox["commands"].pop(t_ns)
+                vehicle = bicycle.step(
+                    vehicle, command.acceleration, command.steering_angle, p["wheelbase"], config["dt"]
+                )
+                av_lc = (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), command.acceleration)
+            sim.advance(av_lc)
+            steps += 1
+            rclpy.spin_once(node, timeout_sec=0.0)
+    except MissingInputError as error:
+        log.error(f"lockstep stopped at t = {sim.t:.2f} s: {error}")
+        status = EXIT_MISSING_INPUT
+    except KeyboardInterrupt:
+        status = 130
+    wall = time.monotonic() - started
+    simulated = steps * config["dt"]
+    log.info(
+        f"simulated {simulated:.1f} s in {wall:.2f} s wall: real-time factor {simulated / max(wall, 1e-9):.1f}; "
+        f"collisions: {len(sim.collisions)}"
+    )
+    for event in sim.collisions:
+        log.error(f"collision at t = {event.t:.1f} s: vehicle {event.follower_id} into {event.leader_id}")
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""The node graph as real processes over DDS (private domain, loopback profile): demo, MCAP, determinism, robustness."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def processes_on_domain(domain: str) -> list[tuple[int, str]]:
+    """PIDs of live processes whose environment has our ROS_DOMAIN_ID (none may be left behind)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes().split(b"\0")
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if f"ROS_DOMAIN_ID={domain}".encode() in environ and state != "Z":
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            found.append((int(entry.name), cmdline[:120]))
+    return found
+
+
+def assert_none_left(domain: str) -> None:
+    """No process on our domain may outlive the command that started it (2 s grace to exit)."""
+    deadline = time.monotonic() + 2.0
+    while processes_on_domain(domain) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert processes_on_domain(domain) == []
+
+
+def mcap_summary(path: Path) -> tuple[str, dict[str, str], dict[str, int]]:
+    from mcap.reader import make_reader
+
+    with path.open("rb") as stream:
+        reader = make_reader(stream)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        schemas = {channel.topic: summary.schemas[channel.schema_id].name for channel in summary.channels.values()}
+        counts = {summary.channels[k].topic: v for k, v in summary.statistics.channel_message_counts.items()}
+    return header.profile, schemas, counts
+
+
+def test_demo_end_to_end(ros_env, tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "demo", "--out", str(tmp_path)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+    folder = (tmp_path / "latest").resolve()
+    report = json.loads((folder / "report.json").read_text())
+    for name in ("selected", "baseline"):
+        run = report[name]
+        assert run["status"] == "OK"
+        assert run["tracking"]["lateral_max_m"] < 0.15
+        assert run["first_follower"]["min_net_gap_m"] > 0
+        profile, schemas, counts = mcap_summary(folder / run["mcap"])
+        assert profile == "ros2"
+        assert (
+            schemas["/traffic/state"] == "lc_msgs/msg/TrafficState" and schemas["/clock"] == "rosgraph_msgs/msg/Clock"
+        )
+        assert counts["/rsu/plan"] == 1 and counts["/rsu/lane_change_request"] == 1
+        steps = counts["/traffic/state"]
+        assert steps == counts["/clock"] and steps > 100
+        duration_steps = round(run["plan"]["duration"] * 10)
+        assert counts["/av_lc/control"] >= duration_steps  # one command per step of stage 2 and after
+    assert report["selected"]["predicted"]["total"] <= report["baseline"]["predicted"]["total"]
+    for name in ("front.png", "trajectories.png", "av_lc.png", "report.md"):
+        assert (folder / name).stat().st_size > 500
+    from paretolane.runlog import read_run
+
+    log = read_run(folder / "run.mcap")  # decodes with the mcap ROS 2 decoder
+    assert log.plan.status == 0 and len(log.front.j_lc) > 1
+
+
+def test_same_parameters_bit_identical_runs(ros_env, tmp_path):
+    from mcap.reader import make_reader
+    from paretolane.graph import run_graph
+
+    def recorded(path: Path) -> tuple[list[bytes], dict]:
+        states, plan = [], None
+        with path.open("rb") as stream:
+            for _, channel, message in make_reader(stream).iter_messages():
+                if channel.topic == "/traffic/state":
+                    states.append(message.data)
+                elif channel.topic == "/rsu/plan":
+                    plan = message.data
+        return states, plan
+
+    first = run_graph(tmp_path / "a.mcap", ros_env, tmp_path / "logs_a", "min_norm")
+    second = run_graph(tmp_path / "b.mcap", ros_env, tmp_path / "logs_b", "min_norm")
+    states_a, _ = recorded(first.mcap)
+    states_b, _ = recorded(second.mcap)
+    assert len(states_a) == len(states_b) and states_a == states_b  # every trajectory sample, byte for byte
+    from paretolane.runlog import read_run
+
+    pa, pb = read_run(first.mcap).plan, read_run(second.mcap).plan
+    for field in ("t_start", "t_end", "wait", "duration", "v_end", "distance", "j_lc", "j_tf", "evaluations"):
+        assert getattr(pa, field) == getattr(pb, field), field
+    assert list(pa.x_coeffs) == list(pb.x_coeffs) and list(pa.y_coeffs) == list(pb.y_coeffs)
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+
+
+def test_planner_node_rejects_malformed_state_and_stays_up(process_group, ros_env):
+    planner = process_group.start("rsu_planner", ["rsu_planner_node"])
+    script = r"""
+import math, sys, time
+import rclpy
+from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, TrafficState, VehicleState
+from vehicle_sim import qos
+rclpy.init()
+node = rclpy.create_node("probe")
+plans = []
+node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, plans.append, qos.latched_qos())
+state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
+request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
+deadline = time.monotonic() + 20
+while state_pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+def send(t, speed):
+    msg = TrafficState()
+    msg.header.stamp.sec = t
+    msg.vehicles = [VehicleState(id=0, lane=1, role=2, x=10.0, v=speed, length=5.0, width=2.0)]
+    state_pub.publish(msg)
+    request = LaneChangeRequest(vehicle_id=0, target_lane=0, t0=float(t))
+    request.header.stamp.sec = t
+    request_pub.publish(request)
+send(300, math.nan)
+deadline = time.monotonic() + 20
+while not plans and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print("first", plans[-1].status, plans[-1].reason if plans else "none")
+send(301, 20.0)  # finite but no target-lane traffic
+count = len(plans)
+deadline = time.monotonic() + 20
+while len(plans) == count and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print("second", plans[-1].status, plans[-1].reason)
+"""
+    result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert "first 2 non-finite v for vehicle 0" in result.stdout, result.stdout + result.stderr
+    assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
+    time.sleep(0.2)
+    assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
