@@ -1,6 +1,7 @@
 # ParetoLane nodes as separate containers on one DDS network (the compose bridge).
 #   docker compose -f docker/compose.yaml up --build
 # Every `command` names an entry script of a package under src/ (tests check that).
+# With ros2cli in the image, `ros2 topic echo /rsu/plan` works on the same graph.
 x-paretolane: &paretolane
   build:
     context: ..
@@ -13,15 +14,22 @@ x-paretolane: &paretolane
   networks: [dds]
 
 services:
-  # Until the node graph lands, the compose graph is the smoke pair across two
-  # containers; planner, simulator and tracker services join with their nodes.
-  smoke-talker:
+  # The graph as separate containers on one DDS network. Start order does not matter:
+  # the simulator waits (expected_subscribers) for the planner, the tracker and the recorder.
+  rsu_planner:
     <<: *paretolane
-    command: ["paretolane", "smoke", "talk", "--duration", "60"]
-  smoke-listener:
+    command: ["rsu_planner_node", "--ros-args", "-p", "use_sim_time:=true"]
+  mpc_tracker:
     <<: *paretolane
-    command: ["paretolane", "smoke", "listen", "--out", "/tmp/received.json"]
-    depends_on: [smoke-talker]
+    command: ["mpc_tracker_node", "--ros-args", "-p", "use_sim_time:=true"]
+  recorder:
+    <<: *paretolane
+    command: ["paretolane", "record", "--out", "/runs/compose.mcap"]
+    volumes: ["../runs:/runs"]
+  vehicle_sim:
+    <<: *paretolane
+    command: ["vehicle_sim_node", "--ros-args", "-p", "expected_subscribers:=3"]
+    depends_on: [rsu_planner, mpc_tracker, recorder]
 
 networks:
   dds:

@@ -7,6 +7,7 @@ import json
 import os
 import socket
 import struct
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -92,3 +93,20 @@ def _bound_udp_sockets(pid: int) -> set[tuple[str, int]]:
                 address = socket.inet_ntop(family, struct.pack(f">{len(words)}I", *words))
                 addresses.add((address, int(port_hex, 16)))
     return addresses
+
+
+def test_topic_list_info_echo_against_a_running_talker(process_group, ros_env):
+    process_group.start("talker", [*CLI, "talk", "--duration", "30"])
+    topic = [sys.executable, "-m", "paretolane.cli", "topic"]
+
+    def run(*args):
+        return subprocess.run([*topic, *args], env=ros_env, capture_output=True, text=True, timeout=60)
+
+    listed = run("list", "-t")
+    assert "/traffic/state [lc_msgs/msg/TrafficState]" in listed.stdout, listed.stderr
+    info = run("info", "/traffic/state")
+    assert "Type: lc_msgs/msg/TrafficState" in info.stdout and "Publisher count: 1" in info.stdout
+    echo = run("echo", "/traffic/state", "--once", "--field", "vehicles.2.v", "--timeout", "20")
+    assert echo.returncode == 0 and echo.stdout.startswith("22.0")
+    missing = run("info", "/nothing/here", "--wait", "0.5")
+    assert missing.returncode == 1 and "topic /nothing/here not found" in missing.stderr

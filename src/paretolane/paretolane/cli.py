@@ -7,7 +7,7 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from paretolane import bench, convergence, demo, plan_cli, recorder, scenario_cli, smoke
+    from paretolane import bench, convergence, demo, plan_cli, recorder, replay, scenario_cli, smoke, topic
 
     parser = argparse.ArgumentParser(
         prog="paretolane",
@@ -26,9 +26,15 @@ def build_parser() -> argparse.ArgumentParser:
     p_plan = sub.add_parser("plan", help="plan the lane change offline: NSGA-II front, selected and baseline")
     plan_cli.add_arguments(p_plan)
     p_plan.set_defaults(handler=plan_cli.main)
+    p_topic = sub.add_parser("topic", help="inspect a live graph: list, info, echo, hz (like ros2 topic)")
+    topic.add_arguments(p_topic)
+    p_topic.set_defaults(handler=topic.main)
     p_record = sub.add_parser("record", help="record every project topic to a rosbag2-compatible MCAP file")
     recorder.add_arguments(p_record)
     p_record.set_defaults(handler=recorder.main)
+    p_replay = sub.add_parser("replay", help="republish a recorded MCAP, or --check it against the planner core")
+    replay.add_arguments(p_replay)
+    p_replay.set_defaults(handler=replay.main)
     p_study = sub.add_parser("study", help="solver studies (writes CSV and PNG under runs/studies/)")
     study_sub = p_study.add_subparsers(dest="study_command", required=True)
     p_conv = study_sub.add_parser("convergence", help="NSGA-II hypervolume vs generations against the exhaustive front")

@@ -1,0 +1,196 @@
+"""`paretolane replay FILE.mcap [--rate R] | --check`.
+
+Replay republishes every recorded message (the CDR bytes as recorded) on its topic, paced
+by the recorded sim time (publish_time) divided by --rate, so live tools and nodes can
+consume a log. --check needs no ROS graph: it re-runs the planner core on the recorded
+request and traffic state and requires the recorded plan to be reproduced exactly, and
+checks invariants over the whole log.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from rsu_planner.planner import plan
+from rsu_planner.state import planning_state
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.scenario import ROLE_AV, ROLE_HV, scene_from_vehicles
+
+from paretolane.inputs import add_input_arguments, inputs_from_args
+from paretolane.runlog import read_run
+from vehicle_sim import messages, qos
+
+STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
+SELECTION_NAMES = {0: "min_norm", 1: "leftmost", 2: "weighted_sum"}
+PLAN_FIELDS = ("t_start", "t_end", "wait", "duration", "v_end", "distance", "j_lc", "j_tf", "evaluations")
+
+
+def _decoded(path: Path, topics: set[str]):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with path.open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages(topics=sorted(topics)):
+            yield channel.topic, message, decoded
+
+
+def reproduce_plan(path: Path, inputs) -> list[str]:
+    """Re-plan from the recorded request and state; differences from the recorded plan, in words."""
+    request = recorded_plan = None
+    states = {}
+    for topic, _, decoded in _decoded(path, {qos.TOPIC_REQUEST, qos.TOPIC_PLAN, qos.TOPIC_STATE}):
+        if topic == qos.TOPIC_REQUEST and request is None:
+            request = decoded
+        elif topic == qos.TOPIC_PLAN and recorded_plan is None:
+            recorded_plan = decoded
+        elif topic == qos.TOPIC_STATE and len(states) < STATES_KEPT:  # the state at t0 precedes the request
+            states[messages.ns_from_stamp(decoded.header.stamp)] = decoded
+    if request is None or recorded_plan is None:
+        return ["the log has no lane-change request and plan"]
+    t_ns = messages.ns_from_seconds(request.t0)
+    if t_ns not in states:
+        return [f"no recorded traffic state at the request's t0 = {request.t0:.2f} s"]
+    vehicles = messages.vehicles_from_msg(states[t_ns])
+    scene = scene_from_vehicles(
+        request.t0,
+        vehicles.ids,
+        vehicles.lanes,
+        vehicles.roles,
+        vehicles.x_front,
+        vehicles.v,
+        vehicles.a,
+        vehicles.jerk,
+        vehicles.length,
+        vehicles.width,
+        request.vehicle_id,
+        request.target_lane,
+        inputs.drivers,
+    )
+    settings = {
+        **inputs.planner,
+        "selection": {
+            **inputs.planner["selection"],
+            "rule": SELECTION_NAMES[recorded_plan.selection],
+            "weight": recorded_plan.selection_weight,
+        },
+    }
+    result = plan(planning_state(scene, inputs.scenario, settings), settings)
+    from rsu_planner.node import plan_messages
+
+    replanned, _ = plan_messages(result, planning_state(scene, inputs.scenario, settings), request.vehicle_id, t_ns)
+    problems = []
+    if replanned.status != recorded_plan.status:
+        problems.append(f"status: recorded {recorded_plan.status}, replanned {replanned.status}")
+    for name in PLAN_FIELDS:
+        if getattr(replanned, name) != getattr(recorded_plan, name):
+            problems.append(
+                f"plan.{name}: recorded {getattr(recorded_plan, name)!r}, replanned {getattr(replanned, name)!r}"
+            )
+    for name in ("x_coeffs", "y_coeffs"):
+        if list(getattr(replanned, name)) != list(getattr(recorded_plan, name)):
+            problems.append(f"plan.{name} differ")
+    return problems
+
+
+def invariants(log, inputs) -> list[str]:
+    """Times monotonic at dt, no collision in any lane, AV_LC's motion within the planner's limits."""
+    problems = []
+    dt = inputs.scenario["dt"]
+    steps = np.diff(np.rint(log.t * 1e9).astype(np.int64))
+    if not np.all(steps == round(dt * 1e9)):
+        problems.append(f"sim time not monotonic at dt = {dt} s (steps {sorted(set(steps.tolist()))[:4]} ns)")
+    movers = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV) or log.ids[j] == 0]
+    for k in range(len(log.t)):
+        for lane in set(log.lanes[k, movers].tolist()):
+            members = sorted((j for j in movers if log.lanes[k, j] == lane), key=lambda j: -log.x_front[k, j])
+            for ahead, behind in zip(members[:-1], members[1:], strict=True):
+                gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
+                if gap <= 0:
+                    problems.append(
+                        f"collision at t = {log.t[k]:.1f} s: vehicle {log.ids[behind]} into {log.ids[ahead]}"
+                    )
+    limits = inputs.planner["constraints"]
+    i = log.column(0)
+    if log.plan is not None and log.plan.status == 0:
+        during = (log.t >= log.plan.t_start) & (log.t <= log.plan.t_end)
+        speed = log.v[during, i]
+        if speed.size and (speed.min() < limits["v_min"] - 1e-6 or speed.max() > limits["v_max"] + 1e-6):
+            problems.append(f"AV_LC speed {speed.min():.2f}..{speed.max():.2f} m/s outside the limits")
+        if np.any(np.abs(log.a[during, i]) > limits["a_max"] + 1e-6):
+            problems.append("AV_LC acceleration over a_max")
+    if log.commands:
+        accel = np.array([c[1] for c in log.commands])
+        if np.any(np.abs(np.diff(accel)) > limits["j_max"] * dt + 1e-9):
+            problems.append("commanded jerk over j_max")
+    return list(dict.fromkeys(problems))[:20]
+
+
+def replay(path: Path, rate: float) -> int:
+    import rclpy
+    from mcap.reader import make_reader
+
+    from paretolane.recorder import TOPICS, _message_class
+
+    rclpy.init()
+    node = rclpy.create_node("paretolane_replay")
+    publishers = {}
+    with path.open("rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        for channel in summary.channels.values():
+            type_name = summary.schemas[channel.schema_id].name
+            kind = TOPICS.get(channel.topic, (None, "lockstep"))[1]
+            profile = qos.latched_qos() if kind == "latched" else qos.lockstep_qos()
+            publishers[channel.topic] = node.create_publisher(_message_class(type_name), channel.topic, profile)
+        time.sleep(1.0)  # let subscribers discover the publishers
+        first_sim = first_wall = None
+        count = 0
+        try:
+            for _, channel, message in reader.iter_messages(log_time_order=True):
+                if first_sim is None:
+                    first_sim, first_wall = message.publish_time, time.monotonic()
+                due = first_wall + (message.publish_time - first_sim) / 1e9 / rate
+                while time.monotonic() < due:
+                    rclpy.spin_once(node, timeout_sec=min(0.01, max(due - time.monotonic(), 0.0)))
+                publishers[channel.topic].publish(message.data)  # serialized bytes, as recorded
+                count += 1
+        except KeyboardInterrupt:
+            pass
+    print(f"replayed {count} messages from {path}")
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, help="a run's MCAP file")
+    parser.add_argument("--rate", type=float, default=1.0, help="sim-time rate (2 = twice as fast)")
+    parser.add_argument("--check", action="store_true", help="reproduce the plan and check invariants; no graph")
+    add_input_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    if not args.file.is_file():
+        print(f"paretolane replay: {args.file} not found", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not args.check:
+        if args.rate <= 0:
+            print("paretolane replay: --rate must be > 0", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        return replay(args.file, args.rate)
+    try:
+        inputs = inputs_from_args(args)
+    except ConfigError as error:
+        print(f"paretolane replay: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    log = read_run(args.file)
+    problems = reproduce_plan(args.file, inputs)
+    print("plan reproduced exactly" if not problems else "plan NOT reproduced:\n  " + "\n  ".join(problems))
+    broken = invariants(log, inputs)
+    print(f"invariants over {len(log.t)} steps: " + ("all hold" if not broken else "\n  " + "\n  ".join(broken)))
+    return 0 if not problems and not broken else 1
