@@ -10,6 +10,7 @@ checks invariants over the whole log.
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 import time
 from pathlib import Path
@@ -108,7 +109,7 @@ def invariants(log, inputs) -> list[str]:
     for k in range(len(log.t)):
         for lane in set(log.lanes[k, movers].tolist()):
             members = sorted((j for j in movers if log.lanes[k, j] == lane), key=lambda j: -log.x_front[k, j])
-            for ahead, behind in zip(members[:-1], members[1:], strict=True):
+            for ahead, behind in itertools.pairwise(members):
                 gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
                 if gap <= 0:
                     problems.append(
