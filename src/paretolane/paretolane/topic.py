@@ -76,9 +76,8 @@ def main(args: argparse.Namespace) -> int:
                 print(f"{kind} count: {len(infos)}")
                 for info in infos:
                     q = info.qos_profile
-                    print(
-                        f"  {info.node_name}: {q.reliability.name.lower()}, {q.durability.name.lower()}, depth {q.depth}"
-                    )
+                    qos_text = f"{q.reliability.name.lower()}, {q.durability.name.lower()}, depth {q.depth}"
+                    print(f"  {info.node_name}: {qos_text}")
             return 0
         received: list = []
         node.create_subscription(msg_type, args.topic, received.append, _qos_for(node, args.topic))
