@@ -156,3 +156,15 @@ print("second", plans[-1].status, plans[-1].reason)
     assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
     time.sleep(0.2)
     assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
+
+
+def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
+    from paretolane.graph import GraphError, run_graph
+
+    with pytest.raises(GraphError, match="node rsu_planner exited") as failure:
+        run_graph(tmp_path / "broken.mcap", ros_env, tmp_path / "logs", "min_norm",
+                  planner_parameters=["planner_overrides:=['solver.population=-5']"])
+    assert "solver.population" in str(failure.value)  # the node's own error, quoted from its log
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+    profile, schemas, _ = mcap_summary(tmp_path / "broken.mcap")  # closed cleanly on SIGINT
+    assert profile == "ros2" and schemas["/rsu/plan"] == "lc_msgs/msg/LaneChangePlan"

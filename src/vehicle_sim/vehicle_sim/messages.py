@@ -114,3 +114,30 @@ def traffic_state_msg(t_ns: int, ids, lanes, roles, x_front, y, heading, v, a, j
         )
     msg.vehicles = vehicles
     return msg
+
+
+ROLE_COLOURS = {
+    0: (0.1, 0.1, 0.1),
+    1: (0.12, 0.47, 0.71),
+    2: (0.84, 0.15, 0.16),
+    3: (0.6, 0.6, 0.6),
+}  # HV, AV, AV_LC, stopped
+
+
+def vehicle_markers(state_msg):
+    """visualization_msgs/MarkerArray: one box per vehicle, coloured by role (HV, AV, AV_LC, stopped)."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    markers = MarkerArray()
+    for vehicle in state_msg.vehicles:
+        marker = Marker()
+        marker.header = state_msg.header
+        marker.ns, marker.id, marker.type, marker.action = "vehicles", int(vehicle.id), Marker.CUBE, Marker.ADD
+        marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = vehicle.x, vehicle.y, 0.75
+        marker.pose.orientation.z = math.sin(vehicle.heading / 2)
+        marker.pose.orientation.w = math.cos(vehicle.heading / 2)
+        marker.scale.x, marker.scale.y, marker.scale.z = vehicle.length, vehicle.width, 1.5
+        r, g, b = ROLE_COLOURS.get(int(vehicle.role), (1.0, 0.0, 1.0))
+        marker.color.r, marker.color.g, marker.color.b, marker.color.a = r, g, b, 1.0
+        markers.markers.append(marker)
+    return markers

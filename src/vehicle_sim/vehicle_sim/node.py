@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Header
+    from visualization_msgs.msg import MarkerArray
 
     from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
     from vehicle_sim import bicycle
@@ -92,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     clock_pub = node.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
     state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
     request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
+    markers_pub = node.create_publisher(MarkerArray, qos.TOPIC_MARKERS, qos.lockstep_qos())
     inbox: dict = {"plan": None, "commands": {}}
 
     def on_plan(msg) -> None:
@@ -122,22 +124,22 @@ def main(argv: list[str] | None = None) -> int:
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
         clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
-        state_pub.publish(
-            messages.traffic_state_msg(
-                t_ns,
-                scene.ids,
-                lanes,
-                scene.roles,
-                s.x,
-                y,
-                heading,
-                s.v,
-                s.a,
-                s.jerk,
-                scene.params.length,
-                scene.params.width,
-            )
+        state = messages.traffic_state_msg(
+            t_ns,
+            scene.ids,
+            lanes,
+            scene.roles,
+            s.x,
+            y,
+            heading,
+            s.v,
+            s.a,
+            s.jerk,
+            scene.params.length,
+            scene.params.width,
         )
+        state_pub.publish(state)
+        markers_pub.publish(messages.vehicle_markers(state))
 
     status = 0
     started = time.monotonic()
