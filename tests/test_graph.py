@@ -162,8 +162,13 @@ def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
     from paretolane.graph import GraphError, run_graph
 
     with pytest.raises(GraphError, match="node rsu_planner exited") as failure:
-        run_graph(tmp_path / "broken.mcap", ros_env, tmp_path / "logs", "min_norm",
-                  planner_parameters=["planner_overrides:=['solver.population=-5']"])
+        run_graph(
+            tmp_path / "broken.mcap",
+            ros_env,
+            tmp_path / "logs",
+            "min_norm",
+            planner_parameters=["planner_overrides:=['solver.population=-5']"],
+        )
     assert "solver.population" in str(failure.value)  # the node's own error, quoted from its log
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
     profile, schemas, _ = mcap_summary(tmp_path / "broken.mcap")  # closed cleanly on SIGINT

@@ -7,12 +7,11 @@ keeps the target lane centre after t_end. Malformed messages are logged and skip
 
 from __future__ import annotations
 
-import contextlib
 import sys
 
 import numpy as np
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.node import _declare
+from vehicle_sim.ros_shell import declare, overrides, spin_until_stopped
 
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
@@ -32,12 +31,12 @@ def main(argv: list[str] | None = None) -> int:
     node = Node("mpc_tracker")
     log = node.get_logger()
     p = {
-        "mpc_file": _declare(node, "mpc_file", "", "tracker parameters YAML ('' = shipped mpc.yaml)"),
-        "overrides": _declare(node, "overrides", [""], "tracker overrides key=value"),
-        "hold_after": _declare(node, "hold_after", 120.0, "s of lane-keeping reference after t_end", 0.0, 3600.0),
+        "mpc_file": declare(node, "mpc_file", "", "tracker parameters YAML ('' = shipped mpc.yaml)"),
+        "overrides": overrides(node, "overrides", "tracker overrides key=value"),
+        "hold_after": declare(node, "hold_after", 120.0, "s of lane-keeping reference after t_end", 0.0, 3600.0),
     }
     try:
-        settings = load_mpc_settings(p["mpc_file"] or None, [o for o in p["overrides"] if o])
+        settings = load_mpc_settings(p["mpc_file"] or None, p["overrides"])
     except ConfigError as error:
         log.error(str(error))
         rclpy.try_shutdown()
@@ -100,12 +99,7 @@ def main(argv: list[str] | None = None) -> int:
 
     node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
     node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos())
-    from rclpy.executors import ExternalShutdownException
-
-    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):  # Ctrl-C / SIGINT: a normal stop
-        rclpy.spin(node)
-    node.destroy_node()
-    rclpy.try_shutdown()
+    spin_until_stopped(node)
     return 0
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.scenario import ROLE_AV, ROLE_HV, scene_from_vehicles
+from vehicle_sim.scenario import ROLE_AV, ROLE_HV
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.runlog import read_run
@@ -56,22 +56,7 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
     t_ns = messages.ns_from_seconds(request.t0)
     if t_ns not in states:
         return [f"no recorded traffic state at the request's t0 = {request.t0:.2f} s"]
-    vehicles = messages.vehicles_from_msg(states[t_ns])
-    scene = scene_from_vehicles(
-        request.t0,
-        vehicles.ids,
-        vehicles.lanes,
-        vehicles.roles,
-        vehicles.x_front,
-        vehicles.v,
-        vehicles.a,
-        vehicles.jerk,
-        vehicles.length,
-        vehicles.width,
-        request.vehicle_id,
-        request.target_lane,
-        inputs.drivers,
-    )
+    scene = messages.scene_from_message(states[t_ns], request.vehicle_id, request.target_lane, inputs.drivers)
     settings = {
         **inputs.planner,
         "selection": {
@@ -80,10 +65,10 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
             "weight": recorded_plan.selection_weight,
         },
     }
-    result = plan(planning_state(scene, inputs.scenario, settings), settings)
     from rsu_planner.node import plan_messages
 
-    replanned, _ = plan_messages(result, planning_state(scene, inputs.scenario, settings), request.vehicle_id, t_ns)
+    state = planning_state(scene, inputs.scenario, settings)
+    replanned, _ = plan_messages(plan(state, settings), state, request.vehicle_id, t_ns)
     problems = []
     if replanned.status != recorded_plan.status:
         problems.append(f"status: recorded {recorded_plan.status}, replanned {replanned.status}")

@@ -9,15 +9,13 @@ reason; the node never goes down over a message.
 
 from __future__ import annotations
 
-import contextlib
 import sys
 import traceback
 
 import numpy as np
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.node import _declare
-from vehicle_sim.parameters import load_drivers
-from vehicle_sim.scenario import SceneInputError, load_scenario, scene_from_vehicles
+from vehicle_sim.ros_shell import declare, overrides, scenario_and_drivers, spin_until_stopped
+from vehicle_sim.scenario import SceneInputError
 
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
@@ -80,22 +78,14 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
     node = Node("rsu_planner")
     log = node.get_logger()
-    p = {
-        "scenario_file": _declare(node, "scenario_file", "", "scenario YAML: dt, lane width, insertion rule"),
-        "drivers_file": _declare(node, "drivers_file", "", "driver parameters YAML ('' = shipped)"),
-        "planner_file": _declare(node, "planner_file", "", "planner settings YAML ('' = shipped)"),
-        "overrides": _declare(node, "overrides", [""], "scenario overrides key=value"),
-        "driver_overrides": _declare(node, "driver_overrides", [""], "driver overrides key=value"),
-        "planner_overrides": _declare(node, "planner_overrides", [""], "planner overrides key=value"),
-        "selection_rule": _declare(node, "selection_rule", "", "min_norm | leftmost | weighted_sum ('' = file)"),
-    }
     try:
-        config = load_scenario(p["scenario_file"] or None, [o for o in p["overrides"] if o])
-        drivers = load_drivers(p["drivers_file"] or None, [o for o in p["driver_overrides"] if o])
-        overrides = [o for o in p["planner_overrides"] if o]
-        if p["selection_rule"]:
-            overrides.append(f"selection.rule={p['selection_rule']}")
-        settings = load_planner_settings(p["planner_file"] or None, overrides)
+        config, drivers = scenario_and_drivers(node)
+        planner_file = declare(node, "planner_file", "", "planner settings YAML ('' = shipped)")
+        planner_overrides = overrides(node, "planner_overrides", "planner overrides key=value")
+        rule = declare(node, "selection_rule", "", "min_norm | leftmost | weighted_sum ('' = the file's)")
+        settings = load_planner_settings(
+            planner_file or None, planner_overrides + ([f"selection.rule={rule}"] if rule else [])
+        )
     except ConfigError as error:
         log.error(str(error))
         rclpy.try_shutdown()
@@ -119,22 +109,7 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             pending.remove(request)
             try:
-                vehicles = messages.vehicles_from_msg(states[t_ns])
-                scene = scene_from_vehicles(
-                    messages.seconds_from_ns(t_ns),
-                    vehicles.ids,
-                    vehicles.lanes,
-                    vehicles.roles,
-                    vehicles.x_front,
-                    vehicles.v,
-                    vehicles.a,
-                    vehicles.jerk,
-                    vehicles.length,
-                    vehicles.width,
-                    request.vehicle_id,
-                    request.target_lane,
-                    drivers,
-                )
+                scene = messages.scene_from_message(states[t_ns], request.vehicle_id, request.target_lane, drivers)
                 state = planning_state(scene, config, settings)
             except (ValueError, SceneInputError) as error:
                 answer(request, LaneChangePlan.STATUS_INVALID_INPUT, str(error))
@@ -183,12 +158,7 @@ def main(argv: list[str] | None = None) -> int:
 
     node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos())
     node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, on_request, qos.latched_qos())
-    from rclpy.executors import ExternalShutdownException
-
-    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):  # Ctrl-C / SIGINT: a normal stop
-        rclpy.spin(node)
-    node.destroy_node()
-    rclpy.try_shutdown()
+    spin_until_stopped(node)
     return 0
 
 

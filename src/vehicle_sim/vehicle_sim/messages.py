@@ -88,6 +88,28 @@ def vehicles_from_msg(msg) -> Vehicles:
     )
 
 
+def scene_from_message(msg, av_lc_id: int, target_lane: int, drivers: dict):
+    """A vehicle_sim Scene from a TrafficState (validated; ValueError or SceneInputError naming the problem)."""
+    from vehicle_sim.scenario import scene_from_vehicles
+
+    v = vehicles_from_msg(msg)
+    return scene_from_vehicles(
+        seconds_from_ns(v.t_ns),
+        v.ids,
+        v.lanes,
+        v.roles,
+        v.x_front,
+        v.v,
+        v.a,
+        v.jerk,
+        v.length,
+        v.width,
+        av_lc_id,
+        target_lane,
+        drivers,
+    )
+
+
 def traffic_state_msg(t_ns: int, ids, lanes, roles, x_front, y, heading, v, a, jerk, length, width):
     """A TrafficState from per-vehicle arrays (x_front is converted to the centre)."""
     from lc_msgs.msg import TrafficState, VehicleState

@@ -17,9 +17,9 @@ import numpy as np
 
 from vehicle_sim import messages, qos
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.parameters import load_drivers
+from vehicle_sim.ros_shell import declare, scenario_and_drivers
 from vehicle_sim.run import SceneSimulator
-from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, WarmupError, build_scene, load_scenario
+from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, WarmupError, build_scene
 
 EXIT_MISSING_INPUT = 3
 STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
@@ -27,17 +27,6 @@ STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
 
 class MissingInputError(RuntimeError):
     pass
-
-
-def _declare(node, name, default, description, low=None, high=None):
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-
-    descriptor = ParameterDescriptor(description=description)
-    if isinstance(default, float) and low is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
-    elif isinstance(default, int) and not isinstance(default, bool) and low is not None:
-        descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
-    return node.declare_parameter(name, default, descriptor).value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,29 +43,22 @@ def main(argv: list[str] | None = None) -> int:
     node = Node("vehicle_sim")
     log = node.get_logger()
     p = {
-        "scenario_file": _declare(node, "scenario_file", "", "scenario YAML ('' = the paper's default)"),
-        "drivers_file": _declare(node, "drivers_file", "", "driver parameters YAML ('' = shipped)"),
-        "overrides": _declare(node, "overrides", [""], "scenario overrides key=value"),
-        "driver_overrides": _declare(node, "driver_overrides", [""], "driver overrides key=value"),
-        "expected_subscribers": _declare(
+        "expected_subscribers": declare(
             node, "expected_subscribers", 0, "wait for this many /traffic/state subscribers", 0, 100
         ),
-        "startup_timeout": _declare(node, "startup_timeout", 30.0, "s to wait for the subscribers", 0.0, 600.0),
-        "step_timeout": _declare(
-            node, "step_timeout", 20.0, "s to wait for a step's input (plan, command)", 0.1, 600.0
-        ),
-        "tail": _declare(node, "tail", 10.0, "s simulated after t_end", 0.0, 600.0),
-        "infeasible_hold": _declare(
+        "startup_timeout": declare(node, "startup_timeout", 30.0, "s to wait for the subscribers", 0.0, 600.0),
+        "step_timeout": declare(node, "step_timeout", 20.0, "s to wait for a step's input (plan, command)", 0.1, 600.0),
+        "tail": declare(node, "tail", 10.0, "s simulated after t_end", 0.0, 600.0),
+        "infeasible_hold": declare(
             node, "infeasible_hold", 30.0, "s simulated after t0 when no plan is feasible", 0.0, 600.0
         ),
-        "replan_interval": _declare(
+        "replan_interval": declare(
             node, "replan_interval", 1.0, "s between requests while no plan is feasible", 0.1, 60.0
         ),
-        "wheelbase": _declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
+        "wheelbase": declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
     }
     try:
-        config = load_scenario(p["scenario_file"] or None, [o for o in p["overrides"] if o])
-        drivers = load_drivers(p["drivers_file"] or None, [o for o in p["driver_overrides"] if o])
+        config, drivers = scenario_and_drivers(node)
         scene = build_scene(config, drivers)
     except (ConfigError, WarmupError) as error:
         log.error(str(error))

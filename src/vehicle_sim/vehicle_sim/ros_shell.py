@@ -1,0 +1,49 @@
+"""Small pieces every node shell uses: declared parameters, the shared scenario/driver
+parameters, and spinning until Ctrl-C or SIGINT."""
+
+from __future__ import annotations
+
+import contextlib
+
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.scenario import load_scenario
+
+
+def declare(node, name: str, default, description: str, low=None, high=None):
+    """Declare a parameter with a description (and a range for numbers); return its value."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    descriptor = ParameterDescriptor(description=description)
+    if isinstance(default, float) and low is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    elif isinstance(default, int) and not isinstance(default, bool) and low is not None:
+        descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    return node.declare_parameter(name, default, descriptor).value
+
+
+def overrides(node, name: str, description: str) -> list[str]:
+    """A string-array parameter of key=value overrides (empty entries dropped)."""
+    return [text for text in declare(node, name, [""], description) if text]
+
+
+def scenario_and_drivers(node) -> tuple[dict, dict]:
+    """Declare scenario_file, drivers_file, overrides, driver_overrides; load both (ConfigError on bad input)."""
+    scenario_file = declare(node, "scenario_file", "", "scenario YAML ('' = the paper's default)")
+    drivers_file = declare(node, "drivers_file", "", "driver parameters YAML ('' = shipped)")
+    scenario_overrides = overrides(node, "overrides", "scenario overrides key=value")
+    driver_overrides = overrides(node, "driver_overrides", "driver overrides key=value")
+    return (
+        load_scenario(scenario_file or None, scenario_overrides),
+        load_drivers(drivers_file or None, driver_overrides),
+    )
+
+
+def spin_until_stopped(node) -> None:
+    """Spin until Ctrl-C / SIGINT (from the process group that started us), then clean up."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+        rclpy.spin(node)
+    node.destroy_node()
+    rclpy.try_shutdown()
