@@ -128,21 +128,28 @@ def bench_plan(args: argparse.Namespace) -> int:
         f"evaluations per plan {evals[0]}, {np.sum(evals) / np.sum(walls):.0f} per second of wall time; "
         f"evaluation {np.mean(eval_times):.3f} s, pymoo's own {np.mean(walls - eval_times):.3f} s per plan"
     )
+    from rsu_planner.exhaustive import CHUNK
+
     rng = np.random.default_rng(0)
-    decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (solver["population"], 4)), 1)
-    started = time.perf_counter()
-    repeats = 5
-    for _ in range(repeats):
-        evaluate(state, decisions, inputs.planner)
-    vectorised = (time.perf_counter() - started) / repeats / len(decisions)
-    started = time.perf_counter()
-    for decision in decisions[: args.scalar_candidates]:
-        evaluate_scalar(state, decision, inputs.planner)
-    scalar = (time.perf_counter() - started) / args.scalar_candidates
-    print(
-        f"per candidate: vectorised {vectorised * 1e3:.3f} ms (batch of {len(decisions)}), scalar reference "
-        f"{scalar * 1e3:.2f} ms; ratio {scalar / vectorised:.1f}x (target >= 20)"
-    )
+    scalar_set = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (args.scalar_candidates, 4)), 1)
+
+    def best_of(repeats: int, work) -> float:  # best of several runs, as timeit does: the least disturbed one
+        times = []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            work()
+            times.append(time.perf_counter() - started)
+        return min(times)
+
+    scalar = best_of(3, lambda: [evaluate_scalar(state, d, inputs.planner) for d in scalar_set]) / len(scalar_set)
+    for batch in (solver["population"], CHUNK):
+        decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (batch, 4)), 1)
+        vectorised = best_of(5 if batch <= 200 else 2, lambda d=decisions: evaluate(state, d, inputs.planner)) / batch
+        print(
+            f"per candidate, batch of {batch}: vectorised {vectorised * 1e3:.3f} ms, scalar reference "
+            f"{scalar * 1e3:.2f} ms (best of 3 over {len(scalar_set)} candidates): ratio {scalar / vectorised:.1f}x "
+            f"(target >= 20)"
+        )
     if result is not None and result.selected is not None:
         print(
             f"selected {result.selected.decisions.tolist()} "

@@ -60,13 +60,18 @@ def run_graph(
                 qos.TOPIC_CONTROL,
             ],
         )
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while "recording" not in recorder.log_path.read_text(errors="replace"):  # its file is open
+            if recorder.popen.poll() is not None or time.monotonic() > deadline:
+                raise GraphError(f"recorder did not start:\n{recorder.log_tail()}")
+            time.sleep(POLL)
         ros_args = ["--ros-args", "-p", "use_sim_time:=true"]
         planner = [_executable("rsu_planner_node"), *ros_args, "-p", f"selection_rule:={selection_rule}"]
         group.start("rsu_planner", planner + [x for p in planner_parameters for x in ("-p", p)])
         group.start("mpc_tracker", [_executable("mpc_tracker_node"), *ros_args])
         # the simulator starts only once the recorder has discovered every publisher, so nothing is missed
         deadline = time.monotonic() + STARTUP_TIMEOUT
-        while "ready" not in recorder.log_path.read_text(errors="replace"):
+        while "ready:" not in recorder.log_path.read_text(errors="replace"):
             failed = [p for p in group.processes if p.popen.poll() is not None]
             if failed:
                 raise GraphError(f"node {failed[0].name} exited during start-up:\n{failed[0].log_tail()}")

@@ -50,6 +50,8 @@ PRIMITIVES = {
     "wstring",
 }
 SEPARATOR = "=" * 80
+DRAIN_ROUNDS = 200  # on stop: spin until a round brings nothing new (at most this many rounds)
+DRAIN_WAIT = 0.05  # s per drain round
 
 
 def _msg_file(package: str, name: str) -> Path:
@@ -144,30 +146,46 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
 
-    recorder = McapRecorder(out)
+    stopping = {"flag": False}
 
-    def stop(signum, frame):  # SIGTERM: the same clean close as Ctrl-C
-        raise KeyboardInterrupt
+    def stop(signum, frame):  # SIGINT / SIGTERM: finish taking what arrived, then close the file
+        stopping["flag"] = True
 
+    # handlers first: a stop that comes while starting up must still leave a valid file
+    signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    rclpy.init()
-    node = Node("paretolane_recorder")
-    for topic, (type_name, kind, _) in TOPICS.items():
-        profile = qos.latched_qos() if kind == "latched" else qos.lockstep_qos()
-        node.create_subscription(
-            _message_class(type_name), topic, lambda data, topic=topic: recorder.write(topic, data), profile, raw=True
-        )
-    print(f"recording {len(TOPICS)} topics to {out}", flush=True)
-    deadline = None if duration is None else time.monotonic() + duration
-    waiting = list(ready_topics)
+    recorder = McapRecorder(out)
+    node = None
     try:
-        while rclpy.ok() and (deadline is None or time.monotonic() < deadline):
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        node = Node("paretolane_recorder")
+        for topic, (type_name, kind, _) in TOPICS.items():
+            profile = qos.latched_qos() if kind == "latched" else qos.lockstep_qos()
+            node.create_subscription(
+                _message_class(type_name),
+                topic,
+                lambda data, topic=topic: recorder.write(topic, data),
+                profile,
+                raw=True,
+            )
+        print(f"recording {len(TOPICS)} topics to {out}", flush=True)
+        deadline = None if duration is None else time.monotonic() + duration
+        waiting = list(ready_topics)
+        while not stopping["flag"] and (deadline is None or time.monotonic() < deadline):
             rclpy.spin_once(node, timeout_sec=0.02 if waiting else 0.1)
             # discovery is pairwise: say when this recorder sees the publishers it must not miss
             if waiting and all(node.count_publishers(topic) >= 1 for topic in waiting):
                 print(f"ready: publishers seen on {', '.join(waiting)}", flush=True)
                 waiting = []
+        drained = sum(recorder.counts.values())
+        for _ in range(DRAIN_ROUNDS):  # messages already delivered to this process are written too
+            rclpy.spin_once(node, timeout_sec=DRAIN_WAIT)
+            total = sum(recorder.counts.values())
+            if total == drained:
+                break
+            drained = total
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -177,7 +195,8 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
             f"closed {out}: {total} messages (" + ", ".join(f"{t} {n}" for t, n in recorder.counts.items() if n) + ")",
             flush=True,
         )
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
