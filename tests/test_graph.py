@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -173,3 +174,28 @@ def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
     profile, schemas, _ = mcap_summary(tmp_path / "broken.mcap")  # closed cleanly on SIGINT
     assert profile == "ros2" and schemas["/rsu/plan"] == "lc_msgs/msg/LaneChangePlan"
+
+
+def test_infeasible_plan_av_lc_stays_in_lane_and_stops(ros_env, tmp_path):
+    """v_max 10 m/s makes every candidate infeasible (AV_LC drives 20 m/s): no lane change."""
+    from paretolane.graph import run_graph
+    from paretolane.runlog import read_run
+
+    run = run_graph(
+        tmp_path / "infeasible.mcap",
+        ros_env,
+        tmp_path / "logs",
+        "min_norm",
+        sim_parameters=["infeasible_hold:=12.0", "replan_interval:=4.0"],
+        planner_parameters=["planner_overrides:=['constraints.v_max=10']"],
+    )
+    log = read_run(run.mcap)
+    assert log.plan.status == 1 and "v_max" in log.plan.reason  # INFEASIBLE, naming the constraint
+    assert log.counts["/rsu/lane_change_request"] >= 3  # retried at the interval
+    assert log.counts.get("/av_lc/control", 0) == 0
+    i = log.column(0)
+    assert np.all(np.abs(log.y_front[:, i]) < 1e-9)  # stayed in its lane
+    assert log.v[-1, i] < 0.5  # and came to a stop behind the stopped vehicles
+    gap = log.x_front[:, log.column(1000)] - log.length[log.column(1000)] - log.x_front[:, i]
+    assert gap.min() > 0
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
