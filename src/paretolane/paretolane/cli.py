@@ -7,7 +7,7 @@ import sys
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from paretolane import bench, convergence, demo, plan_cli, recorder, replay, scenario_cli, smoke, topic
+    from paretolane import bench, convergence, demo, experiments, plan_cli, recorder, replay, scenario_cli, smoke, topic
 
     parser = argparse.ArgumentParser(
         prog="paretolane",
@@ -35,6 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_replay = sub.add_parser("replay", help="republish a recorded MCAP, or --check it against the planner core")
     replay.add_arguments(p_replay)
     p_replay.set_defaults(handler=replay.main)
+    p_experiment = sub.add_parser("experiment", help="the paper's experiments, offline (CSV, markdown, PNG)")
+    experiments.add_arguments(p_experiment)
+    p_experiment.set_defaults(handler=experiments.main)
     p_study = sub.add_parser("study", help="solver studies (writes CSV and PNG under runs/studies/)")
     study_sub = p_study.add_subparsers(dest="study_command", required=True)
     p_conv = study_sub.add_parser("convergence", help="NSGA-II hypervolume vs generations against the exhaustive front")

@@ -1,0 +1,372 @@
+"""`paretolane experiment scenario | sensitivity`: the paper's §V.B and §V.D (Fig. 14), offline.
+
+Each experiment calls the cores (no ROS graph), is deterministic, prints progress, and
+writes CSV + markdown + PNG under runs/experiments/<name>/ with a metadata.json recording
+the parameters, seed, package versions and git revision. --jobs N runs independent cells
+in parallel processes (results identical for any N); --quick is the reduced version the
+test suite runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from importlib import metadata
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+from rsu_planner.planner import plan
+from rsu_planner.quintic import evaluate as polyval
+from rsu_planner.state import planning_state
+from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.run import run_scene
+from vehicle_sim.scenario import WarmupError, build_scene
+
+from paretolane.inputs import add_input_arguments, inputs_from_args
+from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
+from paretolane.runlog import RunLog, realised_costs
+
+QUICK_SOLVER = ["solver.population=20", "solver.generations=6"]
+PAPER_V_B = {
+    "radius": 36.81,
+    "j_lc": 14.11,
+    "j_tf": 34.00,
+    "total": 48.11,
+    "reduction_percent": 12.22,
+    "t_start": 300.6,
+    "t_end": 306.6,
+    "v_end": 26.0,
+    "peak_lateral_speed": 1.1,
+}
+
+
+def provenance(args: argparse.Namespace, inputs) -> dict:
+    root = Path(__file__).resolve()
+    try:
+        revision = (
+            subprocess.run(
+                ["git", "rev-parse", "HEAD"], cwd=root.parent, capture_output=True, text=True, timeout=10
+            ).stdout.strip()
+            or "unknown"
+        )
+    except OSError:
+        revision = "unknown"
+    versions = {name: metadata.version(name) for name in ("numpy", "scipy", "pymoo", "osqp", "matplotlib")}
+    return {
+        "command": sys.argv,
+        "git_revision": revision,
+        "versions": versions,
+        "quick": args.quick,
+        "jobs": args.jobs,
+        "scenario": inputs.scenario,
+        "drivers": inputs.drivers,
+        "planner": inputs.planner,
+    }
+
+
+def offline_run(inputs, result, state, scene):
+    """The scene run to t0 + horizon with AV_LC on the selected quintic, as a RunLog for the plots."""
+    motion = lane_change_motion(state, result.selected.decisions[None, :])
+    t_start, duration = state.t0 + result.selected.decisions[0], result.selected.decisions[1]
+    xc, yc, v_end = motion.x_coeffs[0], motion.y_coeffs[0], result.selected.decisions[2]
+
+    def at(c, tau, d=0) -> float:
+        return float(np.ravel(polyval(c, tau, d))[0])
+
+    def follow(t):  # the quintic, then lane keeping at v_end (as the planner predicts)
+        tau = min(max(t - t_start, 0.0), duration)
+        after = max(t - t_start - duration, 0.0)
+        if after > 0:
+            return at(xc, tau) + v_end * after, at(yc, tau), v_end, 0.0
+        return at(xc, tau), at(yc, tau), at(xc, tau, 1), at(xc, tau, 2)
+
+    run = run_scene(scene, inputs.scenario, t_end=state.t0 + state.steps * state.dt, motion=follow, t_start=t_start)
+    n = len(scene.ids)
+    y = np.where(scene.lanes == 0, inputs.scenario["lane_change"]["lane_width"], 0.0)[None, :].repeat(len(run.t), 0)
+    y[:, scene.av_lc] = run.y_av_lc
+    lanes = scene.lanes[None, :].repeat(len(run.t), 0)
+    plan_info = SimpleNamespace(
+        status=0,
+        t_start=t_start,
+        t_end=t_start + duration,
+        duration=duration,
+        x_coeffs=list(xc),
+        y_coeffs=list(yc),
+        t0=state.t0,
+    )
+    log = RunLog(
+        run.t,
+        run.t,
+        scene.ids.copy(),
+        scene.roles.copy(),
+        lanes,
+        run.x,
+        y,
+        np.zeros_like(run.x),
+        run.v,
+        run.a,
+        run.jerk,
+        scene.params.length.copy(),
+        plan=plan_info,
+    )
+    return log, run, n
+
+
+def plan_cell(inputs) -> dict:
+    """One planning cell: scene, plan, and the figures the experiments tabulate (picklable)."""
+    scene = build_scene(inputs.scenario, inputs.drivers)
+    state = planning_state(scene, inputs.scenario, inputs.planner)
+    result = plan(state, inputs.planner)
+    out = {
+        "status": result.status,
+        "reason": result.reason,
+        "front": result.front_objectives.tolist(),
+        "front_decisions": result.front_decisions.tolist(),
+        "wall_time": result.wall_time,
+        "headway_av": scene.warmup.mean_headway_av,
+        "headway_hv": scene.warmup.mean_headway_hv,
+    }
+    if result.selected is not None:
+        out.update(
+            selected=[result.selected.j_lc, result.selected.j_tf],
+            baseline=[result.baseline.j_lc, result.baseline.j_tf],
+            selected_decisions=result.selected.decisions.tolist(),
+            baseline_decisions=result.baseline.decisions.tolist(),
+            improvement=100 * result.improvement,
+        )
+    return out
+
+
+def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+def scenario_experiment(args, inputs, out: Path) -> int:
+    """§V.B: the front, tangent circle, selected vs leftmost, trajectories and costs (Fig. 9-10)."""
+    started = time.monotonic()
+    scene = build_scene(inputs.scenario, inputs.drivers)
+    state = planning_state(scene, inputs.scenario, inputs.planner)
+    print(f"[scenario] {scene.warmup.summary()}", flush=True)
+    result = plan(state, inputs.planner)
+    if result.selected is None:
+        print(f"[scenario] {result.status}: {result.reason}", file=sys.stderr)
+        return 1
+    sel, base = result.selected, result.baseline
+    radius = float(np.hypot(sel.j_lc, sel.j_tf))
+    motion = lane_change_motion(state, sel.decisions[None, :])
+    peak_lateral = float(np.max(np.abs(motion.vy[0])))
+    _write_csv(
+        out / "front.csv",
+        ["wait_s", "duration_s", "v_end_m_s", "distance_offset_m", "j_lc", "j_tf"],
+        [[*d, *f] for d, f in zip(result.front_decisions.tolist(), result.front_objectives.tolist(), strict=True)],
+    )
+    front_plot(
+        result.front_objectives,
+        (sel.j_lc, sel.j_tf),
+        (base.j_lc, base.j_tf),
+        out / "front.png",
+        f"{inputs.scenario['name']}: Pareto front (Fig. 9a)",
+    )
+    log, _, _ = offline_run(inputs, result, state, scene)
+    desired = {int(v): float(scene.params.desired_speed[j]) for j, v in enumerate(scene.ids)}
+    horizon = state.steps * state.dt
+    costs = realised_costs(
+        log, inputs.planner, inputs.drivers["av"]["desired_speed"], desired, state.t0, state.t0 + horizon
+    )
+    trajectories_plot(log, out / "trajectories.png", f"{inputs.scenario['name']}: selected plan (Fig. 9b-d)")
+    tau = np.linspace(0, sel.decisions[1], 61)
+    xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
+    speed = np.hypot(polyval(xc, tau, 1), polyval(yc, tau, 1))
+    av_lc_plot(
+        log,
+        costs,
+        out / "av_lc.png",
+        "AV_LC and every vehicle's cost (Fig. 10)",
+        plan_xy=(state.t0 + sel.decisions[0] + tau, None, polyval(yc, tau), speed),
+    )
+    ours = {
+        "radius": radius,
+        "j_lc": sel.j_lc,
+        "j_tf": sel.j_tf,
+        "total": sel.total,
+        "reduction_percent": 100 * result.improvement,
+        "t_start": state.t0 + sel.decisions[0],
+        "t_end": state.t0 + sel.decisions[0] + sel.decisions[1],
+        "v_end": sel.decisions[2],
+        "peak_lateral_speed": peak_lateral,
+    }
+    summary = {
+        "ours": ours,
+        "paper": PAPER_V_B,
+        "baseline": {"j_lc": base.j_lc, "j_tf": base.j_tf, "total": base.total, "decisions": base.decisions.tolist()},
+        "selected_decisions": sel.decisions.tolist(),
+        "planner_wall_time_s": result.wall_time,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    lines = ["# Scenario study (paper §V.B)", "", "| quantity | ours | paper |", "|---|---|---|"]
+    for key, label in (
+        ("radius", "tangent circle radius"),
+        ("j_lc", "J_LC selected"),
+        ("j_tf", "J_TF selected"),
+        ("total", "total selected"),
+        ("reduction_percent", "reduction vs leftmost (%)"),
+        ("t_start", "t_start (s)"),
+        ("t_end", "t_end (s)"),
+        ("v_end", "final speed (m/s)"),
+        ("peak_lateral_speed", "peak lateral speed (m/s)"),
+    ):
+        lines.append(f"| {label} | {ours[key]:.2f} | {PAPER_V_B[key]:.2f} |")
+    lines += [
+        "",
+        f"Baseline (leftmost): J_LC {base.j_lc:.2f}, J_TF {base.j_tf:.2f}, total {base.total:.2f}.",
+        "Costs are sums times dt (seconds), a tenth of the paper's plain sums; see docs/PLANNER.md.",
+        "",
+    ]
+    (out / "summary.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+    print(f"[scenario] done in {time.monotonic() - started:.1f} s")
+    return 0
+
+
+def sensitivity_experiment(args, inputs, out: Path) -> int:
+    """§V.D Fig. 14: fronts and selected costs over AV_LC's initial speed and distance to the follower."""
+    speeds = [18.0, 25.0] if args.quick else [18.0, 19.0, 20.0, 21.0, 22.0, 23.0, 24.0, 25.0]
+    distances = [20.0, 40.0] if args.quick else [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0]
+    cells = [("speed", v, f"lane_change.speed={v}") for v in speeds]
+    cells += [("distance", d, f"lane_change.distance_to_follower={d}") for d in distances]
+    jobs = []
+    for parameter, value, override in cells:
+        cell_args = argparse.Namespace(**vars(args))
+        cell_args.overrides = [*args.overrides, override]
+        try:
+            jobs.append((parameter, value, inputs_from_args(cell_args)))
+        except ConfigError as error:
+            print(f"  {parameter} = {value:g}: rejected ({error})", flush=True)
+    results = []
+    started = time.monotonic()
+    with ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else _Serial() as pool:
+        futures = [pool.submit(plan_cell, cell_inputs) for _, _, cell_inputs in jobs]
+        for k, ((parameter, value, _), future) in enumerate(zip(jobs, futures, strict=True), start=1):
+            try:
+                cell = future.result()
+            except (ConfigError, WarmupError) as error:
+                cell = {"status": "REJECTED", "reason": str(error), "front": []}
+            results.append((parameter, value, cell))
+            elapsed = time.monotonic() - started
+            print(
+                f"  [{k}/{len(jobs)}] {parameter} = {value:g}: {cell['status']} "
+                f"({elapsed:.1f} s, ETA {elapsed / k * (len(jobs) - k):.0f} s)",
+                flush=True,
+            )
+    rows = []
+    for parameter, value, cell in results:
+        sel, base = cell.get("selected", [np.nan] * 2), cell.get("baseline", [np.nan] * 2)
+        rows.append(
+            [parameter, value, cell["status"], *sel, sum(sel), *base, sum(base), cell.get("improvement", np.nan)]
+        )
+    _write_csv(
+        out / "sensitivity.csv",
+        [
+            "parameter",
+            "value",
+            "status",
+            "sel_j_lc",
+            "sel_j_tf",
+            "sel_total",
+            "base_j_lc",
+            "base_j_tf",
+            "base_total",
+            "improvement_percent",
+        ],
+        rows,
+    )
+    _overlay(results, out)
+    lines = [
+        "# Sensitivity of the front (paper §V.D, Fig. 14)",
+        "",
+        "| parameter | value | selected J_LC | selected J_TF | total | leftmost total | reduction % |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r[0]} | {r[1]:g} | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} | {r[8]:.2f} | {r[9]:.2f} |")
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+class _Serial:
+    """ProcessPoolExecutor's interface, run in this process (--jobs 1)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, function, *args):
+        return SimpleNamespace(result=lambda: function(*args))
+
+
+def _overlay(results, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    for ax, parameter, unit in ((axes[0], "speed", "m/s"), (axes[1], "distance", "m")):
+        cells = [(v, c) for p, v, c in results if p == parameter and c.get("front")]
+        colours = plt.cm.viridis(np.linspace(0, 1, max(len(cells), 2)))
+        for (value, cell), colour in zip(cells, colours, strict=False):
+            front = np.array(cell["front"])
+            ax.plot(front[:, 0], front[:, 1], "o-", ms=3, color=colour, label=f"{value:g} {unit}")
+            if "selected" in cell:
+                ax.plot(*cell["selected"], "*", ms=12, color=colour)
+        ax.set(xlabel="J_LC", ylabel="J_TF", title=f"front vs AV_LC's initial {parameter} (stars: selected)")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "fronts.png", dpi=110)
+    plt.close(fig)
+
+
+EXPERIMENTS = {"scenario": scenario_experiment, "sensitivity": sensitivity_experiment}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", choices=sorted(EXPERIMENTS), help="which experiment")
+    parser.add_argument("--jobs", type=int, default=1, help="parallel processes for independent cells")
+    parser.add_argument("--quick", action="store_true", help="reduced version (fewer generations and cells)")
+    parser.add_argument("--out", type=Path, default=Path("runs/experiments"), help="parent output folder")
+    add_input_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.jobs < 1:
+        print("paretolane experiment: --jobs must be >= 1", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.quick:
+        args.overrides = [*QUICK_SOLVER, *args.overrides]
+    try:
+        inputs = inputs_from_args(args)
+    except ConfigError as error:
+        print(f"paretolane experiment: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.out / args.name
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metadata.json").write_text(json.dumps(provenance(args, inputs), indent=2, default=str))
+    try:
+        return EXPERIMENTS[args.name](args, inputs, out)
+    except WarmupError as error:
+        print(f"paretolane experiment: {error}", file=sys.stderr)
+        return 1

@@ -1,0 +1,57 @@
+"""--quick versions of the experiments: outputs' structure and invariants that hold by construction."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rsu_planner.planner import non_dominated
+
+
+def run(*args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "experiment", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+    )
+
+
+def test_scenario_quick(tmp_path):
+    result = run("scenario", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    out = tmp_path / "scenario"
+    summary = json.loads((out / "summary.json").read_text())
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["quick"] and "pymoo" in meta["versions"] and meta["planner"]["solver"]["generations"] == 6
+    with (out / "front.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    front = np.array([[float(r["j_lc"]), float(r["j_tf"])] for r in rows])
+    assert len(non_dominated(front)) == len(front)  # mutually non-dominated
+    norms = np.hypot(front[:, 0], front[:, 1])
+    assert summary["ours"]["radius"] == pytest.approx(norms.min())  # selected: smallest norm
+    assert summary["baseline"]["j_lc"] == pytest.approx(front[:, 0].min())  # baseline: smallest J_LC
+    assert summary["ours"]["peak_lateral_speed"] == pytest.approx(
+        1.875 * 3.5 / summary["selected_decisions"][1], rel=1e-3
+    )
+    for name in ("front.png", "trajectories.png", "av_lc.png", "summary.md"):
+        assert (out / name).stat().st_size > 500
+
+
+def test_sensitivity_quick_same_for_any_jobs(tmp_path):
+    one = run("sensitivity", "--quick", "--jobs", "1", "--out", str(tmp_path / "a"), cwd=tmp_path)
+    two = run("sensitivity", "--quick", "--jobs", "2", "--out", str(tmp_path / "b"), cwd=tmp_path)
+    assert one.returncode == 0 and two.returncode == 0, one.stderr + two.stderr
+    table = (tmp_path / "a" / "sensitivity" / "sensitivity.csv").read_text()
+    assert table == (tmp_path / "b" / "sensitivity" / "sensitivity.csv").read_text()
+    assert "[4/4]" in one.stdout and (tmp_path / "a" / "sensitivity" / "fronts.png").exists()
+
+
+def test_experiment_bad_input(tmp_path):
+    result = run("scenario", "--set", "lane_change.speed=-2", "--out", str(tmp_path), cwd=tmp_path)
+    assert result.returncode == 2 and "lane_change.speed: -2.0 out of range" in result.stderr
