@@ -55,3 +55,23 @@ def test_sensitivity_quick_same_for_any_jobs(tmp_path):
 def test_experiment_bad_input(tmp_path):
     result = run("scenario", "--set", "lane_change.speed=-2", "--out", str(tmp_path), cwd=tmp_path)
     assert result.returncode == 2 and "lane_change.speed: -2.0 out of range" in result.stderr
+
+
+def test_macro_table2_random_quick(tmp_path):
+    macro = run("macro", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    assert macro.returncode == 0, macro.stderr
+    summary = json.loads((tmp_path / "macro" / "summary.json").read_text())
+    for name in ("existing", "proposed"):
+        s = summary[name]
+        assert s["flow_veh_h"] == pytest.approx(s["density_veh_km"] * s["speed_m_s"] * 3.6)  # Edie: q = k v
+        assert s["ttt_difference_s"] == pytest.approx(s["ttt_with_lc_s"] - s["ttt_without_lc_s"])
+    assert (tmp_path / "macro" / "heatmap_proposed.png").exists() and (tmp_path / "macro" / "table1.csv").exists()
+    table2 = run("table2", "--quick", "--jobs", "2", "--out", str(tmp_path), cwd=tmp_path)
+    assert table2.returncode == 0, table2.stderr
+    with (tmp_path / "table2" / "table2.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 4 and all(r["status"] == "OK" for r in rows)
+    assert float(rows[-1]["av_headway_s"]) > float(rows[0]["av_headway_s"])  # T 2.5 s, s1 15 m vs T 1 s, s1 7 m
+    random = run("random", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    assert random.returncode == 0, random.stderr
+    assert "4 drawn" in (tmp_path / "random" / "summary.md").read_text()

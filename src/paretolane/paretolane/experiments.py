@@ -340,7 +340,336 @@ def _overlay(results, out: Path) -> None:
     plt.close(fig)
 
 
-EXPERIMENTS = {"scenario": scenario_experiment, "sensitivity": sensitivity_experiment}
+def _prescribed(state, choice):
+    """AV_LC's motion t -> (x, y, v, a) for a chosen plan: the quintic, then lane keeping at v_end."""
+    motion = lane_change_motion(state, choice.decisions[None, :])
+    xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
+    t_start, duration, v_end = state.t0 + choice.decisions[0], choice.decisions[1], choice.decisions[2]
+
+    def at(c, tau, d=0) -> float:
+        return float(np.ravel(polyval(c, tau, d))[0])
+
+    def follow(t):
+        tau = min(max(t - t_start, 0.0), duration)
+        after = max(t - t_start - duration, 0.0)
+        if after > 0:
+            return at(xc, tau) + v_end * after, at(yc, tau), v_end, 0.0
+        return at(xc, tau), at(yc, tau), at(xc, tau, 1), at(xc, tau, 2)
+
+    return follow, t_start, float(motion.x_start[0])
+
+
+def macro_experiment(args, inputs, out: Path) -> int:
+    """§V.C: both algorithms on the 200-vehicle lane: Table 1, Fig. 11, total travel time."""
+    from vehicle_sim.metrics import edie_from_trajectories, rear_travel_time
+    from vehicle_sim.plots import speed_heatmap
+    from vehicle_sim.scenario import load_scenario, scenario_file
+
+    config = inputs.scenario
+    if config["target_lane"]["vehicles"] < 150 and not args.scenario:  # the default scenario was not meant here
+        config = load_scenario(
+            scenario_file("macro"),
+            args.overrides and [o for o in args.overrides if "." in o and o.split(".")[0] in config],
+        )
+    if args.quick:
+        config["target_lane"]["vehicles"], config["lane_change"]["front_number"] = 60, 30
+        config["lane_change"]["t0"], config["duration"] = 800.0, 1200.0
+    started = time.monotonic()
+    print(
+        f"[macro] warming up {config['target_lane']['vehicles']} vehicles to t0 = {config['lane_change']['t0']:g} s",
+        flush=True,
+    )
+    scene = build_scene(config, inputs.drivers)
+    print(f"[macro] {scene.warmup.summary()} ({time.monotonic() - started:.1f} s)", flush=True)
+    rect = (500.0, 15.0)  # |A| = L x T (m, s), the paper's
+    t_end_run = scene.state.t + 120.0
+    runs = {}
+    for name, rule in (("existing", "leftmost"), ("proposed", "min_norm")):
+        settings = {**inputs.planner, "selection": {**inputs.planner["selection"], "rule": rule}}
+        state = planning_state(scene, config, settings)
+        result = plan(state, settings)
+        if result.selected is None:
+            print(f"[macro] {name}: {result.status} {result.reason}", file=sys.stderr)
+            return 1
+        follow, t_start, x_start = _prescribed(state, result.selected)
+        runs[name] = (run_scene(scene, config, t_end_run, motion=follow, t_start=t_start), result, x_start)
+        print(f"[macro] {name} ({rule}): decisions {result.selected.decisions.tolist()}", flush=True)
+    counterfactual = run_scene(scene, config, t_end_run)  # AV_LC never changes lane
+    i, f = scene.av_lc, scene.follower
+    x0 = scene.state.x[i]
+    x_range, t_range = (x0 - rect[0] / 2, x0 + rect[0] / 2), (scene.state.t, scene.state.t + rect[1])
+    lane = [j for j in range(len(scene.ids)) if scene.lanes[j] == 0]
+    window = [*lane, i]
+    table, summary = [], {}
+    for name, (run, result, x_start) in runs.items():
+        x = run.x.copy()
+        before_insertion = run.t < (run.insertion_time if run.insertion_time is not None else np.inf)
+        x[before_insertion, i] = np.nan  # AV_LC counts in A once it is in the target lane
+        edie = edie_from_trajectories(run.t, np.nan_to_num(x[:, window], nan=-1e9), x_range, t_range)
+        rear = np.arange(f, min(f + 20, len(lane)))
+        ttt = rear_travel_time(run.t, run.x, counterfactual.t, counterfactual.x, rear, x_start + 200.0, scene.state.t)
+        summary[name] = {
+            "flow_veh_h": edie.flow,
+            "speed_m_s": edie.speed,
+            "density_veh_km": edie.density,
+            "distance_m": edie.total_distance,
+            "time_s": edie.total_time,
+            "ttt_with_lc_s": ttt.with_lane_change,
+            "ttt_without_lc_s": ttt.without_lane_change,
+            "ttt_difference_s": ttt.difference,
+            "decisions": result.selected.decisions.tolist(),
+        }
+        table.append((name, edie))
+        speed_heatmap(
+            run.t,
+            run.x[:, window],
+            run.v[:, window],
+            out / f"heatmap_{name}.png",
+            highlight=len(window) - 1,
+            title=f"{name} algorithm: speed time-space (Fig. 11)",
+            rectangle=(x_range, t_range),
+        )
+    rows = []
+    for k, vehicle in enumerate(window):
+        rows.append(
+            [
+                int(scene.ids[vehicle]) if vehicle != i else "AV_LC",
+                *[round(float(e.distance[k]), 2) for _, e in table],
+                *[round(float(e.time[k]), 2) for _, e in table],
+            ]
+        )
+    _write_csv(
+        out / "table1.csv",
+        ["vehicle", "existing_distance_m", "proposed_distance_m", "existing_time_s", "proposed_time_s"],
+        [r for r in rows if any(v for v in r[1:])],
+    )
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    lines = [
+        "# Macroscopic comparison (paper §V.C, Table 1)",
+        "",
+        f"Rectangle A: {rect[0]:g} m centred on AV_LC at t0 x {rect[1]:g} s from t0.",
+        "",
+        "| | existing (leftmost) | proposed (min norm) | paper existing | paper proposed |",
+        "|---|---|---|---|---|",
+    ]
+    e, p = summary["existing"], summary["proposed"]
+    lines += [
+        f"| total distance (m) | {e['distance_m']:.2f} | {p['distance_m']:.2f} | 3061.68 | 3073.93 |",
+        f"| total time (s) | {e['time_s']:.2f} | {p['time_s']:.2f} | 126.90 | 127.00 |",
+        f"| flow (veh/h) | {e['flow_veh_h']:.2f} | {p['flow_veh_h']:.2f} | 1469.61 | 1475.49 |",
+        f"| space-mean speed (m/s) | {e['speed_m_s']:.2f} | {p['speed_m_s']:.2f} | 24.13 | 24.20 |",
+        f"| TTT difference, rear 20 (s) | {e['ttt_difference_s']:.2f} | {p['ttt_difference_s']:.2f} | 28.71 | 25.58 |",
+        "",
+    ]
+    (out / "summary.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+    print(f"[macro] done in {time.monotonic() - started:.1f} s")
+    return 0
+
+
+def _run_cells(args, cells) -> list[tuple]:
+    """Plan every (label, inputs) cell, in parallel with --jobs; results in cell order."""
+    results, started = [], time.monotonic()
+    with ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else _Serial() as pool:
+        futures = [pool.submit(plan_cell, cell_inputs) for _, cell_inputs in cells]
+        for k, ((label, _), future) in enumerate(zip(cells, futures, strict=True), start=1):
+            try:
+                cell = future.result()
+            except (ConfigError, WarmupError) as error:
+                cell = {"status": "REJECTED", "reason": str(error), "front": []}
+            results.append((label, cell))
+            elapsed = time.monotonic() - started
+            print(
+                f"  [{k}/{len(cells)}] {label}: {cell['status']} ({elapsed:.1f} s, "
+                f"ETA {elapsed / k * (len(cells) - k):.0f} s)",
+                flush=True,
+            )
+    return results
+
+
+def _cell_inputs(args, overrides: list[str]):
+    cell_args = argparse.Namespace(**vars(args))
+    cell_args.overrides = [*args.overrides, *overrides]
+    return inputs_from_args(cell_args)
+
+
+def table2_experiment(args, inputs, out: Path) -> int:
+    """§V.D Table 2: AV time headway T x minimum spacing s1, both algorithms."""
+    headways = [1.0, 2.5] if args.quick else [1.0, 1.5, 2.0, 2.5]
+    spacings = [7.0, 15.0] if args.quick else [7.0, 9.0, 11.0, 13.0, 15.0]
+    # long headways settle slowly from the uniform start: every cell decides at 600 s instead of 300 s
+    settle = ["lane_change.t0=600", "duration=900"]
+    cells = [
+        ((T, s1), _cell_inputs(args, [*settle, f"av.time_headway={T}", f"av.s1={s1}"]))
+        for T in headways
+        for s1 in spacings
+    ]
+    results = _run_cells(args, cells)
+    rows = []
+    for (T, s1), cell in results:
+        sel, base = cell.get("selected", [np.nan] * 2), cell.get("baseline", [np.nan] * 2)
+        total_s, total_b = sum(sel), sum(base)
+        rows.append(
+            [
+                T,
+                s1,
+                cell.get("headway_av", np.nan),
+                *base,
+                total_b,
+                *sel,
+                total_s,
+                100 * (total_b - total_s) / total_b if total_b else np.nan,
+                cell["status"],
+            ]
+        )
+    _write_csv(
+        out / "table2.csv",
+        [
+            "T_s",
+            "s1_m",
+            "av_headway_s",
+            "existing_lc",
+            "existing_surrounding",
+            "existing_total",
+            "proposed_lc",
+            "proposed_surrounding",
+            "proposed_total",
+            "improvement_percent",
+            "status",
+        ],
+        rows,
+    )
+    lines = [
+        "# Table 2 (paper §V.D): AV desired time headway x minimum spacing",
+        "",
+        "| T | s1 | time headway | existing LC | existing surr. | existing total | proposed LC | proposed surr. "
+        "| proposed total | improvement |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r[0]:g} s | {r[1]:g} m | {r[2]:.2f} s | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} | {r[6]:.2f} "
+            f"| {r[7]:.2f} | {r[8]:.2f} | {r[9]:.2f} % |"
+        )
+    improved = all(r[8] <= r[5] + 1e-9 for r in rows if r[10] == "OK")
+
+    def rises(column: int) -> bool:
+        return all(np.all(np.diff([r[column] for r in rows if r[0] == T and r[10] == "OK"]) > 0) for T in headways)
+
+    rises_with_t = all(
+        np.all(np.diff([r[column] for r in rows if r[1] == s1 and r[10] == "OK"]) > 0)
+        for s1 in spacings
+        for column in (5, 8)
+    )
+    lines += [
+        "",
+        f"Selected total <= baseline total in every cell: {'yes' if improved else 'no'}.",
+        f"Total cost rises with s1 at every T: existing {'yes' if rises(5) else 'no'}, "
+        f"proposed {'yes' if rises(8) else 'no'}; rises with T at every s1 (both): {'yes' if rises_with_t else 'no'}.",
+        "",
+    ]
+    (out / "summary.md").write_text("\n".join(lines))
+    _table2_plots(rows, headways, out)
+    print("\n".join(lines))
+    return 0
+
+
+def _table2_plots(rows, headways, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for T in headways:
+        mine = [r for r in rows if r[0] == T]
+        axes[0].plot([r[1] for r in mine], [r[2] for r in mine], "o-", label=f"T = {T:g} s")
+        axes[1].plot([r[1] for r in mine], [r[8] for r in mine], "o-", label=f"proposed, T = {T:g} s")
+        axes[1].plot(
+            [r[1] for r in mine],
+            [r[5] for r in mine],
+            "x--",
+            color=axes[1].lines[-1].get_color(),
+            label=f"existing, T = {T:g} s",
+        )
+    axes[0].set(xlabel="s1 (m)", ylabel="AV time headway (s)", title="Fig. 12: AV time headway")
+    axes[1].set(xlabel="s1 (m)", ylabel="total cost", title="Fig. 13: total cost")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig12_13.png", dpi=110)
+    plt.close(fig)
+
+
+RANDOM_DISTRIBUTIONS = {  # documented in docs/REPRODUCTION.md
+    "lane_change.speed": (16.0, 25.0),  # AV_LC's speed at t0, uniform (m/s)
+    "lane_change.distance_to_follower": (10.0, 50.0),  # uniform (m)
+    "target_lane.penetration": (0.0, 1.0),  # uniform; order seeded random
+    "target_lane.lead_speed": (20.0, 28.0),  # uniform (m/s); initial speed the same
+}
+
+
+def random_experiment(args, inputs, out: Path) -> int:
+    """Randomly drawn scenarios: the distribution of the improvement and of infeasible cases."""
+    rng = np.random.default_rng(args.seed_draws)
+    count = 4 if args.quick else args.n
+    cells = []
+    for k in range(count):
+        draw = {key: float(np.round(rng.uniform(*bounds), 1)) for key, bounds in RANDOM_DISTRIBUTIONS.items()}
+        overrides = [f"{key}={value}" for key, value in draw.items()]
+        overrides += [
+            "target_lane.order=random",
+            f"seed={int(rng.integers(2**31 - 1))}",
+            f"target_lane.initial_speed={draw['target_lane.lead_speed']}",
+        ]
+        try:
+            cells.append((f"draw {k}", _cell_inputs(args, overrides)))
+        except ConfigError as error:
+            print(f"  draw {k}: rejected ({error})")
+    results = _run_cells(args, cells)
+    improvements = [c["improvement"] for _, c in results if "improvement" in c]
+    infeasible = sum(1 for _, c in results if c["status"] == "INFEASIBLE")
+    rejected = sum(1 for _, c in results if c["status"] == "REJECTED")  # e.g. AV_LC placed alongside a vehicle
+    _write_csv(
+        out / "random.csv",
+        ["draw", "status", "improvement_percent"],
+        [[label, c["status"], c.get("improvement", np.nan)] for label, c in results],
+    )
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.hist(improvements, bins=20)
+    ax.set(
+        xlabel="total cost reduction vs leftmost (%)",
+        ylabel="scenarios",
+        title=f"{len(improvements)} feasible of {len(results)} drawn scenarios",
+    )
+    fig.tight_layout()
+    fig.savefig(out / "improvement_histogram.png", dpi=110)
+    plt.close(fig)
+    text = (
+        f"# Random scenarios\n\n{len(results)} drawn: {infeasible} without a feasible plan, {rejected} rejected "
+        f"by the scenario checks; reduction "
+        f"median {np.median(improvements):.2f} %, range {min(improvements):.2f} .. {max(improvements):.2f} %\n"
+        if improvements
+        else "# Random scenarios\n\nno feasible scenario\n"
+    )
+    (out / "summary.md").write_text(text)
+    print(text)
+    return 0
+
+
+EXPERIMENTS = {
+    "scenario": scenario_experiment,
+    "sensitivity": sensitivity_experiment,
+    "macro": macro_experiment,
+    "table2": table2_experiment,
+    "random": random_experiment,
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -348,6 +677,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes for independent cells")
     parser.add_argument("--quick", action="store_true", help="reduced version (fewer generations and cells)")
     parser.add_argument("--out", type=Path, default=Path("runs/experiments"), help="parent output folder")
+    parser.add_argument("--n", type=int, default=40, help="random: scenarios to draw")
+    parser.add_argument("--seed-draws", dest="seed_draws", type=int, default=7, help="random: seed of the draws")
     add_input_arguments(parser)
 
 

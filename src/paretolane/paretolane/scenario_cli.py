@@ -31,9 +31,17 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def scenario_from_args(args: argparse.Namespace) -> dict:
+def scenario_from_args(args: argparse.Namespace) -> tuple[dict, dict]:
+    """(scenario, drivers) from --scenario/--macro and --set (hv.*/av.* go to the drivers)."""
+    from vehicle_sim.parameters import load_drivers
+
+    from paretolane.inputs import split_overrides
+
+    scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
+    if planner_overrides:
+        raise ConfigError(f"planner keys have no effect here: {', '.join(planner_overrides)}")
     path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
-    return load_scenario(path, args.overrides)
+    return load_scenario(path, scenario_overrides), load_drivers(None, driver_overrides)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,10 +59,10 @@ def main(args: argparse.Namespace) -> int:
         print(schema_yaml(SCENARIO_SCHEMA))
         return 0
     try:
-        config = scenario_from_args(args)
+        config, drivers = scenario_from_args(args)
         if args.print_config:
             print(yaml.safe_dump(config, sort_keys=False))
-        scene = build_scene(config)
+        scene = build_scene(config, drivers)
     except ConfigError as error:
         print(f"paretolane scenario: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
