@@ -242,32 +242,15 @@ def sensitivity_experiment(args, inputs, out: Path) -> int:
     """§V.D Fig. 14: fronts and selected costs over AV_LC's initial speed and distance to the follower."""
     speeds = [18.0, 25.0] if args.quick else [18.0, 19.0, 20.0, 21.0, 22.0, 23.0, 24.0, 25.0]
     distances = [20.0, 40.0] if args.quick else [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0]
-    cells = [("speed", v, f"lane_change.speed={v}") for v in speeds]
-    cells += [("distance", d, f"lane_change.distance_to_follower={d}") for d in distances]
-    jobs = []
-    for parameter, value, override in cells:
-        cell_args = argparse.Namespace(**vars(args))
-        cell_args.overrides = [*args.overrides, override]
+    wanted = [("speed", v, f"lane_change.speed={v}") for v in speeds]
+    wanted += [("distance", d, f"lane_change.distance_to_follower={d}") for d in distances]
+    cells = []
+    for parameter, value, override in wanted:
         try:
-            jobs.append((parameter, value, inputs_from_args(cell_args)))
+            cells.append((f"{parameter} = {value:g}", _cell_inputs(args, [override])))
         except ConfigError as error:
             print(f"  {parameter} = {value:g}: rejected ({error})", flush=True)
-    results = []
-    started = time.monotonic()
-    with ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else _Serial() as pool:
-        futures = [pool.submit(plan_cell, cell_inputs) for _, _, cell_inputs in jobs]
-        for k, ((parameter, value, _), future) in enumerate(zip(jobs, futures, strict=True), start=1):
-            try:
-                cell = future.result()
-            except (ConfigError, WarmupError) as error:
-                cell = {"status": "REJECTED", "reason": str(error), "front": []}
-            results.append((parameter, value, cell))
-            elapsed = time.monotonic() - started
-            print(
-                f"  [{k}/{len(jobs)}] {parameter} = {value:g}: {cell['status']} "
-                f"({elapsed:.1f} s, ETA {elapsed / k * (len(jobs) - k):.0f} s)",
-                flush=True,
-            )
+    results = [(label.split(" = ")[0], float(label.split(" = ")[1]), cell) for label, cell in _run_cells(args, cells)]
     rows = []
     for parameter, value, cell in results:
         sel, base = cell.get("selected", [np.nan] * 2), cell.get("baseline", [np.nan] * 2)
