@@ -199,3 +199,33 @@ def test_infeasible_plan_av_lc_stays_in_lane_and_stops(ros_env, tmp_path):
     gap = log.x_front[:, log.column(1000)] - log.length[log.column(1000)] - log.x_front[:, i]
     assert gap.min() > 0
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
+
+
+def test_publishing_before_t0_leaves_the_run_from_t0_unchanged(ros_env, tmp_path):
+    """publish_lead 1.5 s: the target lane is published from 298.5 s; from t0 on, the run equals the committed log."""
+    from mcap.reader import make_reader
+    from paretolane.graph import run_graph
+    from paretolane.runlog import read_run
+    from vehicle_sim.messages import ns_from_stamp
+
+    run = run_graph(
+        tmp_path / "lead.mcap", ros_env, tmp_path / "logs", "min_norm", sim_parameters=["publish_lead:=1.5"]
+    )
+    log = read_run(run.mcap)
+    assert log.t[0] == pytest.approx(298.5) and np.isnan(log.x_front[0, log.column(0)])  # AV_LC enters at t0
+
+    def states_from_t0(path: Path) -> list[bytes]:
+        from mcap_ros2.decoder import DecoderFactory
+
+        kept = []
+        with path.open("rb") as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for _, _, message, decoded in reader.iter_decoded_messages(topics=["/traffic/state"]):
+                if ns_from_stamp(decoded.header.stamp) >= 300_000_000_000:
+                    kept.append(message.data)
+        return kept
+
+    committed = Path(__file__).parent / "data" / "paper_default_selected.mcap"
+    assert states_from_t0(run.mcap) == states_from_t0(committed)
+    reference = read_run(committed).plan
+    assert log.plan.j_lc == reference.j_lc and list(log.plan.x_coeffs) == list(reference.x_coeffs)

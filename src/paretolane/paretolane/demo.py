@@ -57,16 +57,17 @@ def summarise(name: str, mcap: Path, wall: float, settings: dict, desired: dict,
     wall_span = log.wall[-1] - log.wall[0]
     # the first follower's net gap to its leader: the vehicle ahead of the gap, AV_LC from t_start
     follower = log.column(int(costs.follower_ids[0]))
+    k0 = int(np.argmin(np.abs(log.t - plan.t0)))  # the row at t0 (states before it hold the target lane only)
     ahead = [
         j
         for j in range(len(log.ids))
         if log.roles[j] in (0, 1)
-        and log.x_front[0, j] > log.x_front[0, i]
-        and log.lanes[0, j] == log.lanes[0, follower]
+        and log.x_front[k0, j] > log.x_front[k0, i]
+        and log.lanes[k0, j] == log.lanes[k0, follower]
     ]
-    front_of_gap = min(ahead, key=lambda j: log.x_front[0, j])
+    front_of_gap = min(ahead, key=lambda j: log.x_front[k0, j])
     leader = np.where(log.t >= plan.t_start - 1e-9, i, front_of_gap)
-    gap = log.x_front[np.arange(len(log.t)), leader] - log.length[leader] - log.x_front[:, follower]
+    gap = (log.x_front[np.arange(len(log.t)), leader] - log.length[leader] - log.x_front[:, follower])[k0:]
     entry.update(
         {
             "status": "OK",

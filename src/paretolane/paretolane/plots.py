@@ -59,7 +59,7 @@ def trajectories_plot(log, out: Path, title: str) -> Path:
     plt = _pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     movers = [j for j in range(len(log.ids)) if log.roles[j] in COLOURS]
-    order = sorted(movers, key=lambda j: -log.x_front[0, j])
+    order = sorted(movers, key=lambda j: -log.x_front[-1, j])  # every vehicle exists at the end
     for j in order:
         colour = COLOURS[log.roles[j]]
         width = 2.0 if log.roles[j] == ROLE_AV_LC else 0.8

@@ -61,9 +61,11 @@ def read_run(path: Path) -> RunLog:
                 )
     if not states:
         raise ValueError(f"{path}: no {qos.TOPIC_STATE} messages")
-    ids = np.array(sorted(v.id for v in states[0][1].vehicles))
+    # vehicles may enter during the run (AV_LC and the stopped vehicles at t0): NaN before they exist
+    ids = np.array(sorted({v.id for _, msg in states for v in msg.vehicles}))
     k, n = len(states), len(ids)
-    arrays = {name: np.zeros((k, n)) for name in ("x", "y", "heading", "v", "a", "jerk", "lane")}
+    arrays = {name: np.full((k, n), np.nan) for name in ("x", "y", "heading", "v", "a", "jerk")}
+    arrays["lane"] = np.full((k, n), -1.0)
     length = np.zeros(n)
     roles = np.zeros(n, dtype=int)
     position = {int(vehicle_id): j for j, vehicle_id in enumerate(ids)}

@@ -17,9 +17,18 @@ import numpy as np
 
 from vehicle_sim import messages, qos
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.parameters import AV
 from vehicle_sim.ros_shell import declare, scenario_and_drivers
 from vehicle_sim.run import SceneSimulator
-from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, WarmupError, build_scene
+from vehicle_sim.scenario import (
+    ORIGIN_LANE,
+    ROLE_AV,
+    ROLE_HV,
+    TARGET_LANE,
+    TargetLaneWarmup,
+    WarmupError,
+    build_scene,
+)
 
 EXIT_MISSING_INPUT = 3
 STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
@@ -56,20 +65,25 @@ def main(argv: list[str] | None = None) -> int:
             node, "replan_interval", 1.0, "s between requests while no plan is feasible", 0.1, 60.0
         ),
         "wheelbase": declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
+        "publish_lead": declare(
+            node, "publish_lead", 0.0, "s before t0 from which the (warming-up) target lane is published", 0.0, 3600.0
+        ),
     }
     try:
         config, drivers = scenario_and_drivers(node)
-        scene = build_scene(config, drivers)
+        warm = TargetLaneWarmup(config, drivers)
+        lead_steps = min(round(p["publish_lead"] / config["dt"]), warm.steps)
+        while warm.k < warm.steps - lead_steps:  # the warm-up at full speed, unpublished
+            warm.advance()
     except (ConfigError, WarmupError) as error:
         log.error(str(error))
         node.destroy_node()
         rclpy.try_shutdown()
         return EXIT_BAD_INPUT
-    log.info(scene.warmup.summary())
-    sim = SceneSimulator(scene, config)
-    i = scene.av_lc
     dt_ns = messages.ns_from_seconds(config["dt"])
-    t0_ns = messages.ns_from_seconds(scene.state.t)
+    t0_ns = messages.ns_from_seconds(warm.steps * config["dt"])
+    scene = sim = None  # built at t0, when AV_LC and the stopped vehicles enter
+    i = -1
     lane_width = config["lane_change"]["lane_width"]
 
     clock_pub = node.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
@@ -82,7 +96,12 @@ def main(argv: list[str] | None = None) -> int:
         inbox["plan"] = msg
 
     def on_command(msg) -> None:
-        if msg.vehicle_id == scene.ids[i] and math.isfinite(msg.acceleration) and math.isfinite(msg.steering_angle):
+        if (
+            scene is not None
+            and msg.vehicle_id == scene.ids[i]
+            and math.isfinite(msg.acceleration)
+            and math.isfinite(msg.steering_angle)
+        ):
             inbox["commands"][messages.ns_from_stamp(msg.header.stamp)] = msg
         else:
             log.warning("ignored a malformed or foreign control command")
@@ -123,6 +142,28 @@ def main(argv: list[str] | None = None) -> int:
         state_pub.publish(state)
         markers_pub.publish(messages.vehicle_markers(state))
 
+    def publish_target_lane(t_ns: int) -> None:
+        """Before t0 only the target lane exists: AV_LC and the stopped vehicles enter at t0."""
+        n = warm.state.x.shape[0]
+        roles = np.where(np.array(warm.classes) == AV, ROLE_AV, ROLE_HV)
+        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
+        state = messages.traffic_state_msg(
+            t_ns,
+            np.arange(1, n + 1),
+            np.full(n, TARGET_LANE),
+            roles,
+            warm.state.x,
+            np.full(n, lane_width),
+            np.zeros(n),
+            warm.state.v,
+            warm.state.a,
+            warm.state.jerk,
+            warm.params.length,
+            warm.params.width,
+        )
+        state_pub.publish(state)
+        markers_pub.publish(messages.vehicle_markers(state))
+
     status = 0
     started = time.monotonic()
     steps = 0
@@ -135,6 +176,15 @@ def main(argv: list[str] | None = None) -> int:
             ),
             p["startup_timeout"],
         )
+        while not warm.done:  # the published end of the warm-up, stamped back from t0 in whole steps
+            publish_target_lane(t0_ns - (warm.steps - warm.k) * dt_ns)
+            warm.advance()
+            steps += 1
+            rclpy.spin_once(node, timeout_sec=0.0)
+        scene = build_scene(config, drivers, warm.finish())
+        log.info(scene.warmup.summary())
+        sim = SceneSimulator(scene, config)
+        i = scene.av_lc
         next_request_ns = t0_ns
         stop_ns = t0_ns + messages.ns_from_seconds(p["infeasible_hold"])
         plan_t0_ns = None
@@ -190,8 +240,11 @@ def main(argv: list[str] | None = None) -> int:
             steps += 1
             rclpy.spin_once(node, timeout_sec=0.0)
     except MissingInputError as error:
-        log.error(f"lockstep stopped at t = {sim.t:.2f} s: {error}")
+        log.error(f"lockstep stopped: {error}")
         status = EXIT_MISSING_INPUT
+    except WarmupError as error:
+        log.error(str(error))
+        status = EXIT_BAD_INPUT
     except KeyboardInterrupt:
         status = 130
     wall = time.monotonic() - started

@@ -151,55 +151,83 @@ class WarmupReport:
         )
 
 
+class TargetLaneWarmup:
+    """The target lane alone from t = 0 towards t0, one step at a time (the simulator node
+    publishes its last seconds); `finish()` checks the steady state at t0."""
+
+    def __init__(self, config: dict, drivers: dict | None = None):
+        self.config = config
+        drivers = load_drivers() if drivers is None else drivers
+        lane, self.dt = config["target_lane"], config["dt"]
+        self.classes = vehicle_classes(config)
+        n = len(self.classes)
+        models = np.array(self.classes, dtype=np.int8)
+        models[0] = EXTERNAL  # vehicle 1 follows the lead speed
+        self.params = driver_params(models, drivers)
+        self.params.length[0] = drivers["av" if self.classes[0] == AV else "hv"]["length"]
+        self.leader = np.arange(-1, n - 1)
+        x = -lane["initial_spacing"] * np.arange(n, dtype=float)
+        self.state = PlatoonState(0.0, x, np.full(n, lane["initial_speed"]), np.zeros(n), np.zeros(n))
+        self.state.v[0] = lead_speed(config, 0.0)
+        self.history = start_history(self.state, self.params, self.leader, self.dt)
+        self.steps = round(config["lane_change"]["t0"] / self.dt)
+        self.k = 0
+        window = min(round(config["warmup"]["window"] / self.dt), self.steps)
+        self._spacing_log = np.empty((window + 1, n - 1))
+        self._speed_log = np.empty((window + 1, n))
+        self._external = np.zeros(n)
+
+    @property
+    def done(self) -> bool:
+        return self.k >= self.steps
+
+    def advance(self) -> PlatoonState:
+        t = self.k * self.dt
+        self._external[0] = (lead_speed(self.config, t + self.dt) - self.state.v[0]) / self.dt
+        self.state, _ = step(self.state, self.params, self.leader, self.history, self.dt, self._external)
+        self.k += 1
+        self.state.t = self.k * self.dt
+        row = self.k - (self.steps - self._spacing_log.shape[0] + 1)
+        if row >= 0:
+            self._spacing_log[row] = self.state.x[:-1] - self.state.x[1:]
+            self._speed_log[row] = self.state.v
+        return self.state
+
+    def finish(self) -> tuple[PlatoonState, DriverParams, WarmupReport]:
+        """Step to t0 if needed; the state there, the parameters, and the steady-state report."""
+        while not self.done:
+            self.advance()
+        state, steps, classes = self.state, self.steps, self.classes
+        headway = (state.x[:-1] - state.x[1:]) / np.maximum(state.v[1:], 1e-9)
+        follower_class = np.array(classes[1:])
+        spacing_log, speed_log = self._spacing_log, self._speed_log
+        spread = float(np.max(spacing_log.max(axis=0) - spacing_log.min(axis=0))) if steps else 0.0
+        speed_error = float(np.max(np.abs(speed_log - lead_speed(self.config, state.t)))) if steps else 0.0
+        tolerance = self.config["warmup"]
+        report = WarmupReport(
+            t=state.t,
+            converged=spread <= tolerance["spacing_tolerance"] and speed_error <= tolerance["speed_tolerance"],
+            mean_headway_av=float(np.mean(headway[follower_class == AV]))
+            if np.any(follower_class == AV)
+            else float("nan"),
+            mean_headway_hv=float(np.mean(headway[follower_class == HV]))
+            if np.any(follower_class == HV)
+            else float("nan"),
+            spacing_spread=spread,
+            speed_error=speed_error,
+        )
+        if not report.converged:
+            raise WarmupError(
+                f"target lane not steady at t0={state.t:.1f} s: spacing spread {spread:.3f} m "
+                f"(tolerance {tolerance['spacing_tolerance']} m), speed error {speed_error:.3f} m/s "
+                f"(tolerance {tolerance['speed_tolerance']} m/s); raise lane_change.t0 or loosen warmup.*"
+            )
+        return state, self.params, report
+
+
 def warm_up(config: dict, drivers: dict | None = None) -> tuple[PlatoonState, DriverParams, WarmupReport]:
     """Simulate the target lane alone from t = 0 to t0; raise WarmupError if not steady."""
-    drivers = load_drivers() if drivers is None else drivers
-    lane, dt = config["target_lane"], config["dt"]
-    classes = vehicle_classes(config)
-    n = len(classes)
-    models = np.array(classes, dtype=np.int8)
-    models[0] = EXTERNAL  # vehicle 1 follows the lead speed
-    params = driver_params(models, drivers)
-    params.length[0] = drivers["av" if classes[0] == AV else "hv"]["length"]
-    leader = np.arange(-1, n - 1)
-    x = -lane["initial_spacing"] * np.arange(n, dtype=float)
-    state = PlatoonState(0.0, x, np.full(n, lane["initial_speed"]), np.zeros(n), np.zeros(n))
-    state.v[0] = lead_speed(config, 0.0)
-    history = start_history(state, params, leader, dt)
-    steps = round(config["lane_change"]["t0"] / dt)
-    window = round(config["warmup"]["window"] / dt)
-    spacing_log = np.empty((min(window, steps) + 1, n - 1))
-    speed_log = np.empty((min(window, steps) + 1, n))
-    external = np.zeros(n)
-    for k in range(steps):
-        t = k * dt
-        external[0] = (lead_speed(config, t + dt) - state.v[0]) / dt
-        state, _ = step(state, params, leader, history, dt, external)
-        state.t = (k + 1) * dt
-        row = k + 1 - (steps - spacing_log.shape[0] + 1)
-        if row >= 0:
-            spacing_log[row] = state.x[:-1] - state.x[1:]
-            speed_log[row] = state.v
-    headway = (state.x[:-1] - state.x[1:]) / np.maximum(state.v[1:], 1e-9)
-    follower_class = np.array(classes[1:])
-    spread = float(np.max(spacing_log.max(axis=0) - spacing_log.min(axis=0))) if steps else 0.0
-    speed_error = float(np.max(np.abs(speed_log - lead_speed(config, state.t)))) if steps else 0.0
-    tolerance = config["warmup"]
-    report = WarmupReport(
-        t=state.t,
-        converged=spread <= tolerance["spacing_tolerance"] and speed_error <= tolerance["speed_tolerance"],
-        mean_headway_av=float(np.mean(headway[follower_class == AV])) if np.any(follower_class == AV) else float("nan"),
-        mean_headway_hv=float(np.mean(headway[follower_class == HV])) if np.any(follower_class == HV) else float("nan"),
-        spacing_spread=spread,
-        speed_error=speed_error,
-    )
-    if not report.converged:
-        raise WarmupError(
-            f"target lane not steady at t0={state.t:.1f} s: spacing spread {spread:.3f} m "
-            f"(tolerance {tolerance['spacing_tolerance']} m), speed error {speed_error:.3f} m/s "
-            f"(tolerance {tolerance['speed_tolerance']} m/s); raise lane_change.t0 or loosen warmup.*"
-        )
-    return state, params, report
+    return TargetLaneWarmup(config, drivers).finish()
 
 
 @dataclass
@@ -234,10 +262,11 @@ class Scene:
         return leader
 
 
-def build_scene(config: dict, drivers: dict | None = None) -> Scene:
-    """Warm up the target lane and place AV_LC and the obstacles at t0 (paper §V.A)."""
+def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Scene:
+    """Warm up the target lane (or take `warmed_up`, a finished TargetLaneWarmup's result)
+    and place AV_LC and the obstacles at t0 (paper §V.A)."""
     drivers = load_drivers() if drivers is None else drivers
-    target, target_params, report = warm_up(config, drivers)
+    target, target_params, report = warm_up(config, drivers) if warmed_up is None else warmed_up
     lc = config["lane_change"]
     n = target.x.shape[0]
     follower = lc["front_number"]  # index of vehicle front_number + 1
