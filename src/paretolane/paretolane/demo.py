@@ -36,6 +36,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     parser.add_argument("--timeout", type=float, default=600.0, help="s allowed for each closed-loop run")
+    parser.add_argument(
+        "--publish-lead",
+        type=float,
+        default=2.0,
+        help="s before t0 from which the simulator publishes the (target-lane) traffic",
+    )
 
 
 def summarise(name: str, mcap: Path, wall: float, settings: dict, desired: dict, av_v0: float) -> dict:
@@ -195,7 +201,14 @@ def main(args: argparse.Namespace) -> int:
         print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)
         started = time.monotonic()
         try:
-            run = run_graph(folder / filename, env, folder / "logs" / name, rule, timeout=args.timeout)
+            run = run_graph(
+                folder / filename,
+                env,
+                folder / "logs" / name,
+                rule,
+                timeout=args.timeout,
+                sim_parameters=[f"publish_lead:={float(args.publish_lead)}"],
+            )
         except GraphError as error:
             print(f"paretolane demo: {error}", file=sys.stderr)
             return 1

@@ -126,6 +126,26 @@ def realised_costs(
     target lane or the lane change has started).
     """
     costs = settings["costs"]
+    first = int(np.flatnonzero(log.t >= t_from - 1e-9)[0])
+    if first:  # rows before t_from (e.g. published before t0, without AV_LC) take no part
+        log = RunLog(
+            log.t[first:],
+            log.wall[first:],
+            log.ids,
+            log.roles,
+            log.lanes[first:],
+            log.x_front[first:],
+            log.y_front[first:],
+            log.heading[first:],
+            log.v[first:],
+            log.a[first:],
+            log.jerk[first:],
+            log.length,
+            log.plan,
+            log.front,
+            log.commands,
+            log.counts,
+        )
     window = (log.t >= t_from - 1e-9) & (log.t <= t_to + 1e-9)
     t = log.t[window]
     dt = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 0.1
