@@ -461,13 +461,23 @@ def _run_cells(args, cells) -> list[tuple]:
             except (ConfigError, WarmupError) as error:
                 cell = {"status": "REJECTED", "reason": str(error), "front": []}
             results.append((label, cell))
-            elapsed = time.monotonic() - started
-            print(
-                f"  [{k}/{len(cells)}] {label}: {cell['status']} ({elapsed:.1f} s, "
-                f"ETA {elapsed / k * (len(cells) - k):.0f} s)",
-                flush=True,
-            )
+            _progress(k, len(cells), f"{label}: {cell['status']}", time.monotonic() - started)
     return results
+
+
+PROGRESS_WIDTH = 30  # characters of the bar on a terminal
+
+
+def _progress(done: int, total: int, text: str, elapsed: float) -> None:
+    """A bar with ETA on a terminal; one plain line per cell elsewhere (CI logs)."""
+    eta = elapsed / done * (total - done)
+    if sys.stdout.isatty():
+        filled = round(PROGRESS_WIDTH * done / total)
+        bar = "#" * filled + "-" * (PROGRESS_WIDTH - filled)
+        end = "\n" if done == total else ""
+        print(f"\r  [{bar}] {done}/{total} {elapsed:.0f} s, ETA {eta:.0f} s  {text[:40]:40}", end=end, flush=True)
+    else:
+        print(f"  [{done}/{total}] {text} ({elapsed:.1f} s, ETA {eta:.0f} s)", flush=True)
 
 
 def _cell_inputs(args, overrides: list[str]):
