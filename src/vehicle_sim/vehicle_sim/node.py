@@ -31,6 +31,7 @@ from vehicle_sim.scenario import (
 )
 
 EXIT_MISSING_INPUT = 3
+ACK_TIMEOUT = 5.0  # s to wait at exit for subscribers to acknowledge the last messages
 STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
 
 
@@ -248,12 +249,18 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         status = 130
     wall = time.monotonic() - started
+    # reliable delivery of the last messages before exiting: recorders must not miss them
+    from rclpy.duration import Duration
+
+    for publisher in (state_pub, clock_pub, request_pub):
+        publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
     simulated = steps * config["dt"]
+    collisions = sim.collisions if sim is not None else []  # None: stopped before t0
     log.info(
         f"simulated {simulated:.1f} s in {wall:.2f} s wall: real-time factor {simulated / max(wall, 1e-9):.1f}; "
-        f"collisions: {len(sim.collisions)}"
+        f"collisions: {len(collisions)}"
     )
-    for event in sim.collisions:
+    for event in collisions:
         log.error(f"collision at t = {event.t:.1f} s: vehicle {event.follower_id} into {event.leader_id}")
     node.destroy_node()
     rclpy.try_shutdown()
