@@ -21,7 +21,7 @@ from pymoo.operators.sampling.rnd import IntegerRandomSampling
 from pymoo.optimize import minimize
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from rsu_planner.evaluation import CONSTRAINTS, evaluate
+from rsu_planner.evaluation import CONSTRAINTS
 from rsu_planner.problem import STEPS_PER_UNIT, LaneChangeProblem
 from rsu_planner.state import PlanningState
 
@@ -182,8 +182,3 @@ class _FrontRecorder:
         pop = algorithm.pop
         feasible = np.all(pop.get("G") <= 0, axis=1)
         self.history.append(pop.get("F")[feasible].copy())
-
-
-def evaluate_choice(state: PlanningState, choice: Choice, settings: dict):
-    """Full evaluation (trajectories, per-step costs) of one chosen plan, for reports and plots."""
-    return evaluate(state, choice.decisions[None, :], settings)

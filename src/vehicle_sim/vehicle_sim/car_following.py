@@ -183,11 +183,6 @@ def idm_rate_from(parts: IdmParts, v, a, a_leader, p: IdmParams):
     return p.max_accel * (-free - interaction)
 
 
-def idm_desired_gap(v, v_leader, p: IdmParams):
-    """Eq. 6 (see `idm_parts`) (m)."""
-    return idm_parts(v, v_leader, np.inf, 0.0, p).s_star
-
-
 def idm_acceleration(v, v_leader, spacing, leader_length, p: IdmParams):
     """Eq. 5: a = A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader."""
     return idm_acceleration_from(idm_parts(v, v_leader, spacing, leader_length, p), p)

@@ -114,11 +114,6 @@ class ReactionHistory:
     def delayed(self) -> tuple[np.ndarray, np.ndarray]:
         return self.delayed_response(), self.delayed_rate()
 
-    def copy(self) -> ReactionHistory:
-        return ReactionHistory(
-            self.dt, self.reaction_time, self.response.copy(), self.response_rate.copy(), self.shape, self.newest
-        )
-
 
 class Leaders:
     """Gathers of leader quantities for one topology (computed once per step)."""
