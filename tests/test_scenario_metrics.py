@@ -229,3 +229,31 @@ def test_scene_from_vehicles_round_trip_plans_the_same():
         scene_from_vehicles(s.t, *bad, 0, 0, load_drivers())
     with pytest.raises(SceneInputError, match="no AV_LC with id 99"):
         scene_from_vehicles(s.t, *args, 99, 0, load_drivers())
+
+
+def test_stage1_leader_option_round_trips_through_a_traffic_state():
+    from vehicle_sim.scenario import scene_from_vehicles
+
+    config = load_scenario(overrides=["lane_change.stage1_leader=target_leader"])
+    scene = build_scene(config)
+    assert scene.leader[scene.av_lc] == scene.follower - 1  # vehicle 10, not the stopped vehicle
+    s = scene.state
+    rebuilt = scene_from_vehicles(
+        s.t,
+        scene.ids,
+        scene.lanes,
+        scene.roles,
+        s.x,
+        s.v,
+        s.a,
+        s.jerk,
+        scene.params.length,
+        scene.params.width,
+        0,
+        0,
+        load_drivers(),
+        "target_leader",
+    )
+    assert np.array_equal(rebuilt.leader, scene.leader)
+    run = run_scene(scene, config, t_end=301.0)
+    assert run.a[1, scene.av_lc] > 0  # following the faster vehicle 10, AV_LC accelerates in stage 1

@@ -56,7 +56,13 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
     t_ns = messages.ns_from_seconds(request.t0)
     if t_ns not in states:
         return [f"no recorded traffic state at the request's t0 = {request.t0:.2f} s"]
-    scene = messages.scene_from_message(states[t_ns], request.vehicle_id, request.target_lane, inputs.drivers)
+    scene = messages.scene_from_message(
+        states[t_ns],
+        request.vehicle_id,
+        request.target_lane,
+        inputs.drivers,
+        inputs.scenario["lane_change"]["stage1_leader"],
+    )
     settings = {
         **inputs.planner,
         "selection": {

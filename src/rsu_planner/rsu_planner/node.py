@@ -109,7 +109,13 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             pending.remove(request)
             try:
-                scene = messages.scene_from_message(states[t_ns], request.vehicle_id, request.target_lane, drivers)
+                scene = messages.scene_from_message(
+                    states[t_ns],
+                    request.vehicle_id,
+                    request.target_lane,
+                    drivers,
+                    config["lane_change"]["stage1_leader"],
+                )
                 state = planning_state(scene, config, settings)
             except (ValueError, SceneInputError) as error:
                 answer(request, LaneChangePlan.STATUS_INVALID_INPUT, str(error))

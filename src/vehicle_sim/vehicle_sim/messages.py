@@ -88,7 +88,7 @@ def vehicles_from_msg(msg) -> Vehicles:
     )
 
 
-def scene_from_message(msg, av_lc_id: int, target_lane: int, drivers: dict):
+def scene_from_message(msg, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle"):
     """A vehicle_sim Scene from a TrafficState (validated; ValueError or SceneInputError naming the problem)."""
     from vehicle_sim.scenario import scene_from_vehicles
 
@@ -107,6 +107,7 @@ def scene_from_message(msg, av_lc_id: int, target_lane: int, drivers: dict):
         av_lc_id,
         target_lane,
         drivers,
+        stage1_leader,
     )
 
 

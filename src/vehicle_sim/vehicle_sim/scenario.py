@@ -61,6 +61,9 @@ SCENARIO_SCHEMA = {
         "insertion_lateral_offset": Field(
             float, 1.5, "m", "with insertion_rule=lateral_overlap: |y| from which it does", 0.0, 6.0
         ),
+        "stage1_leader": Field(
+            str, "obstacle", "", "whom AV_LC follows on IDM before t_start", choices=("obstacle", "target_leader")
+        ),
     },
     "duration": Field(float, 500.0, "s", "simulation end time", 1.0, 1e6),
 }
@@ -293,7 +296,10 @@ def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Sc
     v = np.concatenate([target.v, [lc["speed"]], np.zeros(k)])
     a = np.concatenate([target.a, np.zeros(1 + k)])
     jerk = np.concatenate([target.jerk, np.zeros(1 + k)])
-    leader = np.concatenate([np.arange(-1, n - 1), [n + 1 if k else NO_LEADER], [NO_LEADER] * k])
+    # stage 1: AV_LC follows the first stopped vehicle (physical), or, as the paper's AV_LC
+    # behaves (it accelerates before t_start), the target-lane vehicle ahead of the gap
+    stage1 = follower - 1 if lc["stage1_leader"] == "target_leader" else (n + 1 if k else NO_LEADER)
+    leader = np.concatenate([np.arange(-1, n - 1), [stage1], [NO_LEADER] * k])
     roles = np.array([ROLE_AV if c == AV else ROLE_HV for c in classes] + [ROLE_AV_LC] + [ROLE_OBSTACLE] * k)
     lanes = np.array([TARGET_LANE] * n + [ORIGIN_LANE] * (1 + k))
     ids = np.concatenate([np.arange(1, n + 1), [0], 1000 + np.arange(k)])
@@ -329,6 +335,7 @@ def scene_from_vehicles(
     av_lc_id: int,
     target_lane: int,
     drivers: dict,
+    stage1_leader: str = "obstacle",
 ) -> Scene:
     """A Scene from per-vehicle arrays (e.g. a TrafficState): ordered as build_scene orders it.
 
@@ -378,16 +385,14 @@ def scene_from_vehicles(
     params.model[0] = EXTERNAL  # the frontmost target-lane vehicle holds its speed, as in build_scene
     params.length, params.width = lengths[order].copy(), widths[order].copy()
     obstacles_ahead = [k for k, j in enumerate(own_lane) if x_front[j] > x_front[i_lc]]
-    leader = np.concatenate(
-        [
-            np.arange(-1, n - 1),
-            [n + 1 + obstacles_ahead[0] if obstacles_ahead else NO_LEADER],
-            [NO_LEADER] * own_lane.size,
-        ]
-    )
+    follower = int(np.flatnonzero(target == behind[0])[0])  # its index in the new order
+    if stage1_leader == "target_leader":  # as build_scene's lane_change.stage1_leader
+        stage1 = follower - 1
+    else:
+        stage1 = n + 1 + obstacles_ahead[0] if obstacles_ahead else NO_LEADER
+    leader = np.concatenate([np.arange(-1, n - 1), [stage1], [NO_LEADER] * own_lane.size])
     state = PlatoonState(t, *(q[order].copy() for q in (x_front, v, a, jerk)))
     report = WarmupReport(t, True, float("nan"), float("nan"), float("nan"), float("nan"))
-    follower = int(np.flatnonzero(target == behind[0])[0])  # its index in the new order
     return Scene(
         state, params, classes, ids[order].copy(), roles[order].copy(), lanes[order].copy(), n, follower, leader, report
     )

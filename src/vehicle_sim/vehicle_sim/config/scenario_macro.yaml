@@ -27,3 +27,4 @@ lane_change:
   lane_width: 3.5            # D0 (m)
   insertion_rule: t_start    # t0 | t_start | lateral_overlap: when vehicle 11 starts to follow AV_LC
   insertion_lateral_offset: 1.5  # |y| from which it does, with lateral_overlap (m)
+  stage1_leader: obstacle    # obstacle | target_leader: whom AV_LC follows on IDM before t_start
