@@ -198,3 +198,12 @@ def test_plan_cli_bad_input_exit_2():
         [sys.executable, "-m", "paretolane.cli", "plan", "--set", "av.time_headway=99"], capture_output=True, text=True
     )
     assert result.returncode == 2 and "av.time_headway: 99.0 out of range" in result.stderr
+
+
+def test_safety_form_ttc_hand_computed():
+    costs = {**SETTINGS["costs"], "safety_form": "ttc"}
+    assert float(safety_cost(25.0, 20.0, 20.0, costs)) == pytest.approx(5.0 / 20.0)  # approaching 5 m/s at 20 m
+    assert float(safety_cost(20.0, 25.0, 20.0, costs)) == 0.0  # pulling away
+    from rsu_planner.scalar_reference import _safety
+
+    assert _safety(25.0, 20.0, 20.0, costs) == pytest.approx(0.25)

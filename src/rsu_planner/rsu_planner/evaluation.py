@@ -108,10 +108,14 @@ def safety_cost(v, v_leader, net_gap, costs: dict):
 
     lambda = 1 while the vehicle closes in on its leader (dv < 0) under the default
     `approaching` convention; `paper` applies eq. 18's printed condition dv >= 0.
+    `safety_form: ttc` replaces the term by lambda |dv| / s (1/s, the unit of N_safety), an
+    alternative reading examined in docs/REPRODUCTION.md; the default is eq. 18 as printed.
     """
     dv = v_leader - v
     active = dv < 0.0 if costs["safety_sign"] == "approaching" else dv >= 0.0
     gap = np.where(np.isfinite(net_gap), net_gap, np.inf)
+    if costs["safety_form"] == "ttc":  # |dv| / s: an inverse time to collision, in N_safety's 1/s
+        return np.where(active, np.abs(dv), 0.0) / np.maximum(gap, np.sqrt(costs["v_small"]))
     return np.where(active, dv * dv, 0.0) + 1.0 / (gap * gap + costs["v_small"])
 
 

@@ -71,6 +71,8 @@ def _ellipse_gap(e1, e2, points, far=FAR):
 def _safety(v, v_leader, gap, costs):
     dv = v_leader - v
     active = dv < 0 if costs["safety_sign"] == "approaching" else dv >= 0
+    if costs["safety_form"] == "ttc":
+        return (abs(dv) if active else 0.0) / max(gap, math.sqrt(costs["v_small"]))
     return (dv * dv if active else 0.0) + 1.0 / (gap * gap + costs["v_small"])
 
 

@@ -30,6 +30,7 @@ PLANNER_SCHEMA = {
         "n_safety": Field(float, 0.5, "1/s", "N_safety", _POS, 1e6),
         "v_small": Field(float, 0.1, "m^2", "v_small", _POS, 1e6),
         "safety_sign": Field(str, "approaching", "", "when lambda_safety = 1", choices=("approaching", "paper")),
+        "safety_form": Field(str, "paper", "", "eq. 18 as printed, or |dv|/s", choices=("paper", "ttc")),
     },
     "constraints": {
         "v_min": Field(float, 5.0, "m/s", "eq. 23", 0.0, 60.0),

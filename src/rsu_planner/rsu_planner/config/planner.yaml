@@ -18,6 +18,8 @@ costs:
   v_small: 0.1                # v_small in 1/(s^2 + v_small) (m^2); not given by the paper
   safety_sign: approaching    # approaching: lambda = 1 while the follower is faster than its leader;
                               # paper: lambda = 1 when v_leader - v >= 0, as eq. 18 prints it
+  safety_form: paper          # paper: lambda (dv)^2 + 1/(s^2 + v_small) as eq. 18 prints it;
+                              # ttc: lambda |dv| / s, in the 1/s of N_safety (docs/REPRODUCTION.md)
 constraints:
   v_min: 5.0                  # (m/s), eq. 23
   v_max: 30.0                 # (m/s), eq. 23
