@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import sys
 import time
 from pathlib import Path
 
@@ -19,7 +18,6 @@ import numpy as np
 from rsu_planner.exhaustive import exhaustive_front, hypervolume, reference_point
 from rsu_planner.planner import non_dominated, plan
 from rsu_planner.state import planning_state
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
 from vehicle_sim.scenario import build_scene
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
@@ -34,12 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    try:
-        inputs = inputs_from_args(args)
-        scene = build_scene(inputs.scenario, inputs.drivers)
-    except ConfigError as error:
-        print(f"paretolane study: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them
+    scene = build_scene(inputs.scenario, inputs.drivers)
     state = planning_state(scene, inputs.scenario, inputs.planner)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()

@@ -20,7 +20,7 @@ import numpy as np
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
 from vehicle_sim.parameters import load_drivers
-from vehicle_sim.scenario import build_scene, load_scenario
+from vehicle_sim.scenario import ROLE_HV, load_scenario
 
 from paretolane.dds import DdsConfigError, node_env, private_domain_id
 from paretolane.graph import GraphError, run_graph
@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def summarise(name: str, mcap: Path, wall: float, settings: dict, desired: dict, av_v0: float) -> dict:
+def summarise(name: str, mcap: Path, wall: float, settings: dict, drivers: dict) -> dict:
     log = read_run(mcap)
     plan = log.plan
     entry = {"mcap": mcap.name, "graph_wall_time_s": wall, "messages": log.counts}
@@ -53,7 +53,12 @@ def summarise(name: str, mcap: Path, wall: float, settings: dict, desired: dict,
         entry["reason"] = plan.reason if plan is not None else ""
         return entry
     horizon = settings["decisions"]["wait"][1] + settings["decisions"]["duration"][1] + settings["settle_time"]
-    costs = realised_costs(log, settings, av_v0, desired, plan.t0, plan.t0 + horizon)
+    # each vehicle's desired speed from its recorded role and the class parameters
+    desired = {
+        int(v): drivers["hv" if role == ROLE_HV else "av"]["desired_speed"]
+        for v, role in zip(log.ids, log.roles, strict=True)
+    }
+    costs = realised_costs(log, settings, drivers["av"]["desired_speed"], desired, plan.t0, plan.t0 + horizon)
     i = log.column(0)
     during = (log.t >= plan.t_start - 1e-9) & (log.t <= plan.t_end + 1e-9)
     tau = log.t[during] - plan.t_start
@@ -192,9 +197,6 @@ def main(args: argparse.Namespace) -> int:
         print(f"paretolane demo: {error}", file=sys.stderr)
         return 2
     config, drivers, settings = load_scenario(), load_drivers(), load_planner_settings()
-    scene = build_scene(config, drivers)
-    desired = {int(vid): float(scene.params.desired_speed[j]) for j, vid in enumerate(scene.ids)}
-    av_v0 = drivers["av"]["desired_speed"]
     results: dict = {"started": stamp, "domain_id": domain, "scenario": config["name"]}
     print(f"paretolane demo: {config['name']} on ROS_DOMAIN_ID={domain}, output {folder}")
     for name, rule, filename in RUNS:
@@ -215,7 +217,7 @@ def main(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             print("paretolane demo: interrupted; every node process stopped", file=sys.stderr)
             return 130
-        results[name] = summarise(name, run.mcap, run.wall_time, settings, desired, av_v0)
+        results[name] = summarise(name, run.mcap, run.wall_time, settings, drivers)
         print(f"[{name}] done in {time.monotonic() - started:.1f} s: {results[name]['status']}", flush=True)
     for name in ("selected", "baseline"):
         entry = results[name]

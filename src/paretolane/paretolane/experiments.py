@@ -681,16 +681,8 @@ def main(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     if args.quick:
         args.overrides = [*QUICK_SOLVER, *args.overrides]
-    try:
-        inputs = inputs_from_args(args)
-    except ConfigError as error:
-        print(f"paretolane experiment: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them
     out = args.out / args.name
     out.mkdir(parents=True, exist_ok=True)
     (out / "metadata.json").write_text(json.dumps(provenance(args, inputs), indent=2, default=str))
-    try:
-        return EXPERIMENTS[args.name](args, inputs, out)
-    except WarmupError as error:
-        print(f"paretolane experiment: {error}", file=sys.stderr)
-        return 1
+    return EXPERIMENTS[args.name](args, inputs, out)

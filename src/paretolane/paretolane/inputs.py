@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rsu_planner.settings import PLANNER_SCHEMA, load_planner_settings
+from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
 from vehicle_sim.scenario import load_scenario, scenario_file
 
@@ -23,19 +24,22 @@ class Inputs:
     planner: dict
 
 
-def add_input_arguments(parser: argparse.ArgumentParser) -> None:
+def add_input_arguments(parser: argparse.ArgumentParser, planner: bool = True) -> None:
+    """--scenario | --macro, --drivers, --set; with planner: also --planner and --seed."""
     parser.add_argument("--scenario", type=Path, help="scenario YAML (default: the paper's default scenario)")
     parser.add_argument("--macro", action="store_true", help="use the shipped macro variant (200 vehicles)")
     parser.add_argument("--drivers", type=Path, help="driver parameters YAML (default: the shipped drivers.yaml)")
-    parser.add_argument("--planner", type=Path, help="planner settings YAML (default: the shipped planner.yaml)")
-    parser.add_argument("--seed", type=int, help="NSGA-II seed (solver.seed)")
+    if planner:
+        parser.add_argument("--planner", type=Path, help="planner settings YAML (default: the shipped planner.yaml)")
+        parser.add_argument("--seed", type=int, help="NSGA-II seed (solver.seed)")
+    keys = "scenario, drivers (hv.*, av.*) or planner" if planner else "scenario or drivers (hv.*, av.*)"
     parser.add_argument(
         "--set",
         dest="overrides",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override one key of the scenario, drivers (hv.*, av.*) or planner (repeatable)",
+        help=f"override one key of the {keys}, e.g. --set lane_change.speed=22 (repeatable)",
     )
 
 
@@ -47,14 +51,26 @@ def split_overrides(overrides: list[str]) -> tuple[list[str], list[str], list[st
     return scenario, drivers, planner
 
 
+def scenario_and_drivers_from_args(args: argparse.Namespace) -> tuple[dict, dict]:
+    """(scenario, drivers) for commands without a planner; planner keys are an error there."""
+    scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
+    if planner_overrides:
+        raise ConfigError(f"planner keys have no effect here: {', '.join(planner_overrides)}")
+    return _scenario(args, scenario_overrides), load_drivers(args.drivers, driver_overrides)
+
+
 def inputs_from_args(args: argparse.Namespace) -> Inputs:
     """Load and validate all three; raises vehicle_sim.config_io.ConfigError on bad input."""
     scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
     if getattr(args, "seed", None) is not None:
         planner_overrides.append(f"solver.seed={args.seed}")
-    path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
     return Inputs(
-        load_scenario(path, scenario_overrides),
+        _scenario(args, scenario_overrides),
         load_drivers(args.drivers, driver_overrides),
-        load_planner_settings(args.planner, planner_overrides),
+        load_planner_settings(getattr(args, "planner", None), planner_overrides),
     )
+
+
+def _scenario(args: argparse.Namespace, overrides: list[str]) -> dict:
+    path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
+    return load_scenario(path, overrides)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -12,8 +11,7 @@ import numpy as np
 from rsu_planner.planner import PlanResult, plan
 from rsu_planner.settings import DECISION_NAMES
 from rsu_planner.state import PlanningState, planning_state
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.scenario import WarmupError, build_scene
+from vehicle_sim.scenario import build_scene
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
 
@@ -101,15 +99,8 @@ def plot_front(
 
 
 def main(args: argparse.Namespace) -> int:
-    try:
-        inputs = inputs_from_args(args)
-        scene = build_scene(inputs.scenario, inputs.drivers)
-    except ConfigError as error:
-        print(f"paretolane plan: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except WarmupError as error:
-        print(f"paretolane plan: {error}", file=sys.stderr)
-        return 1
+    inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them
+    scene = build_scene(inputs.scenario, inputs.drivers)
     state = planning_state(scene, inputs.scenario, inputs.planner)
     s = inputs.planner["solver"]
     print(

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.config_io import EXIT_BAD_INPUT
 from vehicle_sim.scenario import ROLE_AV, ROLE_HV
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
@@ -175,11 +175,7 @@ def main(args: argparse.Namespace) -> int:
             print("paretolane replay: --rate must be > 0", file=sys.stderr)
             return EXIT_BAD_INPUT
         return replay(args.file, args.rate)
-    try:
-        inputs = inputs_from_args(args)
-    except ConfigError as error:
-        print(f"paretolane replay: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
     log = read_run(args.file)
     problems = reproduce_plan(args.file, inputs)
     print("plan reproduced exactly" if not problems else "plan NOT reproduced:\n  " + "\n  ".join(problems))

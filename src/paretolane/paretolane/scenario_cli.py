@@ -3,49 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import yaml
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, schema_yaml
+from vehicle_sim.config_io import schema_yaml
 from vehicle_sim.scenario import (
     SCENARIO_SCHEMA,
-    WarmupError,
     build_scene,
-    load_scenario,
-    scenario_file,
 )
 
-
-def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
-    """--scenario FILE | --macro, and --set key=value overrides (shared by commands)."""
-    parser.add_argument("--scenario", type=Path, help="scenario YAML (default: the paper's default scenario)")
-    parser.add_argument("--macro", action="store_true", help="use the shipped macro variant (200 vehicles)")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override one key, e.g. --set lane_change.speed=22 (repeatable)",
-    )
-
-
-def scenario_from_args(args: argparse.Namespace) -> tuple[dict, dict]:
-    """(scenario, drivers) from --scenario/--macro and --set (hv.*/av.* go to the drivers)."""
-    from vehicle_sim.parameters import load_drivers
-
-    from paretolane.inputs import split_overrides
-
-    scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
-    if planner_overrides:
-        raise ConfigError(f"planner keys have no effect here: {', '.join(planner_overrides)}")
-    path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
-    return load_scenario(path, scenario_overrides), load_drivers(None, driver_overrides)
+from paretolane.inputs import add_input_arguments, scenario_and_drivers_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_scenario_arguments(parser)
+    add_input_arguments(parser, planner=False)
     parser.add_argument("--schema", action="store_true", help="print every key with default, unit and range")
     parser.add_argument("--print", dest="print_config", action="store_true", help="print the merged scenario")
     parser.add_argument(
@@ -58,17 +29,10 @@ def main(args: argparse.Namespace) -> int:
     if args.schema:
         print(schema_yaml(SCENARIO_SCHEMA))
         return 0
-    try:
-        config, drivers = scenario_from_args(args)
-        if args.print_config:
-            print(yaml.safe_dump(config, sort_keys=False))
-        scene = build_scene(config, drivers)
-    except ConfigError as error:
-        print(f"paretolane scenario: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except WarmupError as error:
-        print(f"paretolane scenario: {error}", file=sys.stderr)
-        return 1
+    config, drivers = scenario_and_drivers_from_args(args)  # bad input: cli.main says so, exit 2
+    if args.print_config:
+        print(yaml.safe_dump(config, sort_keys=False))
+    scene = build_scene(config, drivers)
     print(scene.warmup.summary())
     i, f = scene.av_lc, scene.follower
     print(

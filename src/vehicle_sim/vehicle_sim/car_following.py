@@ -196,15 +196,20 @@ def idm_jerk(v, v_leader, a, a_leader, spacing, leader_length, p: IdmParams):
 # ---------------------------------------------------------------- scalar references
 
 
-def lcm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_length: float, p: LcmParams) -> float:
-    """One vehicle, plain math: reference for `lcm_acceleration`."""
-    s_star = (
+def _lcm_desired_spacing_scalar(v: float, v_leader: float, leader_length: float, p: LcmParams) -> float:
+    """Eq. 2 (plus the standstill gap) for one vehicle, written out for the references."""
+    return (
         v * v / (2 * p.decel)
         - v_leader * v_leader / (2 * p.leader_decel)
         + v * p.reaction_time
         + leader_length
-        + p.jam_distance
+        + (p.jam_distance)
     )
+
+
+def lcm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_length: float, p: LcmParams) -> float:
+    """One vehicle, plain math: reference for `lcm_acceleration`."""
+    s_star = _lcm_desired_spacing_scalar(v, v_leader, leader_length, p)
     exp_term = math.exp(min(1 - spacing / s_star, LCM_EXPONENT_CAP)) if s_star > 0 and math.isfinite(spacing) else 0.0
     return p.max_accel * (1 - v / p.desired_speed - exp_term)
 
@@ -221,13 +226,7 @@ def lcm_jerk_scalar(
     v: float, v_leader: float, a: float, a_leader: float, spacing: float, leader_length: float, p: LcmParams
 ) -> float:
     """One vehicle, plain math: reference for `lcm_jerk`."""
-    s_star = (
-        v * v / (2 * p.decel)
-        - v_leader * v_leader / (2 * p.leader_decel)
-        + v * p.reaction_time
-        + leader_length
-        + p.jam_distance
-    )
+    s_star = _lcm_desired_spacing_scalar(v, v_leader, leader_length, p)
     if s_star <= 0 or not math.isfinite(spacing):
         return -p.max_accel * a / p.desired_speed
     e = math.exp(min(1 - spacing / s_star, LCM_EXPONENT_CAP))
@@ -265,5 +264,4 @@ def idm_equilibrium_gap(v: float, p: IdmParams) -> float:
 
 def lcm_equilibrium_spacing(v: float, leader_length: float, p: LcmParams) -> float:
     """Front-to-front spacing at which LCM holds speed v: s*(1 - ln(1 - v/v_desire)) (a = 0 in eq. 1)."""
-    s_star = v * v / (2 * p.decel) - v * v / (2 * p.leader_decel) + v * p.reaction_time + leader_length + p.jam_distance
-    return s_star * (1.0 - math.log(1.0 - v / p.desired_speed))
+    return _lcm_desired_spacing_scalar(v, v, leader_length, p) * (1.0 - math.log(1.0 - v / p.desired_speed))
