@@ -57,4 +57,16 @@
       </defaultUnicastLocatorList>
     </rtps>
   </participant>
+
+  <!-- reliable writers announce every 100 ms instead of Fast DDS's 3 s, so that a
+       node waiting at exit for its last messages to be acknowledged (the simulator)
+       does not wait up to a heartbeat period on the loopback -->
+  <data_writer profile_name="paretolane_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod>
+        <sec>0</sec>
+        <nanosec>100000000</nanosec>
+      </heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>

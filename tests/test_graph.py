@@ -52,9 +52,37 @@ def mcap_summary(path: Path) -> tuple[str, dict[str, str], dict[str, int]]:
     return header.profile, schemas, counts
 
 
+def domain_args(env: dict[str, str]) -> list[str]:
+    """The demo picks its own private domain unless told: use the test's, so leftovers are found."""
+    return ["--domain-id", env["ROS_DOMAIN_ID"]]
+
+
+def start_demo(ros_env, tmp_path: Path) -> subprocess.Popen:
+    """`paretolane demo` in its own session (as a shell runs a foreground job), output to files."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "paretolane.cli", "demo", "--out", str(tmp_path / "runs"), *domain_args(ros_env)],
+        env=ros_env,
+        stdout=(tmp_path / "demo.out").open("w"),
+        stderr=(tmp_path / "demo.err").open("w"),
+        start_new_session=True,
+    )
+
+
+def wait_for_line(path_glob, tmp_path: Path, text: str, demo: subprocess.Popen, timeout: float = 120.0) -> Path:
+    """Poll until a log file matching the glob contains `text` (the demo must still be running)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for path in tmp_path.glob(path_glob):
+            if text in path.read_text(errors="replace"):
+                return path
+        assert demo.poll() is None, (tmp_path / "demo.err").read_text()
+        time.sleep(0.01)
+    raise AssertionError(f"no {text!r} in {path_glob} within {timeout:g} s")
+
+
 def test_demo_end_to_end(ros_env, tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "paretolane.cli", "demo", "--out", str(tmp_path)],
+        [sys.executable, "-m", "paretolane.cli", "demo", "--out", str(tmp_path), *domain_args(ros_env)],
         env=ros_env,
         capture_output=True,
         text=True,
@@ -229,3 +257,41 @@ def test_publishing_before_t0_leaves_the_run_from_t0_unchanged(ros_env, tmp_path
     assert states_from_t0(run.mcap) == states_from_t0(committed)
     reference = read_run(committed).plan
     assert log.plan.j_lc == reference.j_lc and list(log.plan.x_coeffs) == list(reference.x_coeffs)
+
+
+@pytest.mark.parametrize(
+    ("interruption", "status", "message"),
+    [
+        ("tracker_killed", 1, "node mpc_tracker exited with status -9"),
+        ("ctrl_c", 130, "interrupted; every node process stopped"),
+    ],
+)
+def test_mid_run_failure_or_ctrl_c_stops_every_node_and_keeps_the_recording(
+    ros_env, tmp_path, interruption, status, message
+):
+    """Once the simulator has reached t0: SIGKILL the tracker (a node dies mid-run), or SIGINT the
+    demo alone as a terminal's Ctrl-C does (the nodes run in their own sessions). The demo names
+    the failure, exits non-zero, stops every node, and the MCAP written so far opens."""
+    import contextlib
+    import signal
+
+    demo = start_demo(ros_env, tmp_path)
+    try:
+        sim_log = wait_for_line("runs/*/logs/selected/vehicle_sim.log", tmp_path, "warm-up to t=", demo)
+        if interruption == "tracker_killed":  # a process this demo started (its pid file), not found by name
+            os.kill(int((sim_log.parent / "mpc_tracker.pid").read_text()), signal.SIGKILL)
+        else:
+            os.kill(demo.pid, signal.SIGINT)
+        assert demo.wait(timeout=120) == status
+    finally:
+        if demo.poll() is None:  # the demo hung: stop it and the node groups it started, by pid
+            os.kill(demo.pid, signal.SIGKILL)
+            demo.wait(timeout=30)
+            for pid_file in tmp_path.glob("runs/*/logs/*/*.pid"):
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(int(pid_file.read_text()), signal.SIGKILL)
+    assert message in (tmp_path / "demo.err").read_text()
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+    profile, schemas, counts = mcap_summary(sim_log.parent.parent.parent / "run.mcap")  # closed on SIGINT
+    assert profile == "ros2" and schemas["/traffic/state"] == "lc_msgs/msg/TrafficState"
+    assert counts["/traffic/state"] > 0

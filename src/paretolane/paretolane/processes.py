@@ -55,6 +55,8 @@ class ProcessGroup:
                 stderr=subprocess.STDOUT,
                 start_new_session=True,  # own process group: stop() reaches its children too
             )
+        # beside the log, so a user (or a test) can tell exactly which processes this run owns
+        (self.log_dir / f"{name}.pid").write_text(f"{popen.pid}\n")
         process = NodeProcess(name, popen, log_path)
         self.processes.append(process)
         return process

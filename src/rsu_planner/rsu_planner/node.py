@@ -127,6 +127,9 @@ def main(argv: list[str] | None = None) -> int:
                 answer(request, LaneChangePlan.STATUS_ERROR, f"planner failed: {error}")
                 log.error(traceback.format_exc())
                 continue
+            if not node.context.ok():  # SIGINT arrived while planning: nothing left to publish on
+                log.info(f"stopped while planning for t0 = {request.t0:.2f} s; no plan published")
+                return
             plan_pub.publish(plan_msg)
             front_pub.publish(front_msg)
             if result.status == STATUS_OK:

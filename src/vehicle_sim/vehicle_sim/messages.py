@@ -147,20 +147,32 @@ ROLE_COLOURS = {
 }  # HV, AV, AV_LC, stopped
 
 
-def vehicle_markers(state_msg):
-    """visualization_msgs/MarkerArray: one box per vehicle, coloured by role (HV, AV, AV_LC, stopped)."""
-    from visualization_msgs.msg import Marker, MarkerArray
+class VehicleMarkers:
+    """visualization_msgs/MarkerArray: one box per vehicle, coloured by role (HV, AV, AV_LC, stopped).
 
-    markers = MarkerArray()
-    for vehicle in state_msg.vehicles:
-        marker = Marker()
-        marker.header = state_msg.header
-        marker.ns, marker.id, marker.type, marker.action = "vehicles", int(vehicle.id), Marker.CUBE, Marker.ADD
-        marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = vehicle.x, vehicle.y, 0.75
-        marker.pose.orientation.z = math.sin(vehicle.heading / 2)
-        marker.pose.orientation.w = math.cos(vehicle.heading / 2)
-        marker.scale.x, marker.scale.y, marker.scale.z = vehicle.length, vehicle.width, 1.5
-        r, g, b = ROLE_COLOURS.get(int(vehicle.role), (1.0, 0.0, 1.0))
-        marker.color.r, marker.color.g, marker.color.b, marker.color.a = r, g, b, 1.0
-        markers.markers.append(marker)
-    return markers
+    The Marker objects are kept per vehicle id and only their stamp, pose and colour are
+    updated each step: building ~20 Markers from scratch every step was the largest cost of
+    the simulator's publishing (publish() serialises at once, so reuse is safe).
+    """
+
+    def __init__(self) -> None:
+        self._markers: dict[int, object] = {}
+
+    def __call__(self, state_msg):
+        from visualization_msgs.msg import Marker, MarkerArray
+
+        markers = MarkerArray()
+        for vehicle in state_msg.vehicles:
+            marker = self._markers.get(vehicle.id)
+            if marker is None:
+                marker = self._markers[vehicle.id] = Marker()
+                marker.ns, marker.id, marker.type, marker.action = "vehicles", int(vehicle.id), Marker.CUBE, Marker.ADD
+                marker.pose.position.z, marker.scale.z, marker.color.a = 0.75, 1.5, 1.0
+            marker.header = state_msg.header
+            marker.pose.position.x, marker.pose.position.y = vehicle.x, vehicle.y
+            marker.pose.orientation.z = math.sin(vehicle.heading / 2)
+            marker.pose.orientation.w = math.cos(vehicle.heading / 2)
+            marker.scale.x, marker.scale.y = vehicle.length, vehicle.width
+            marker.color.r, marker.color.g, marker.color.b = ROLE_COLOURS.get(int(vehicle.role), (1.0, 0.0, 1.0))
+            markers.markers.append(marker)
+        return markers

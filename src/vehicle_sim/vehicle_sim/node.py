@@ -41,6 +41,7 @@ class MissingInputError(RuntimeError):
 
 def main(argv: list[str] | None = None) -> int:
     import rclpy
+    from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Header
@@ -92,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
     markers_pub = node.create_publisher(MarkerArray, qos.TOPIC_MARKERS, qos.lockstep_qos())
     inbox: dict = {"plan": None, "commands": {}}
+    vehicle_markers = messages.VehicleMarkers()
 
     def on_plan(msg) -> None:
         inbox["plan"] = msg
@@ -141,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             scene.params.width,
         )
         state_pub.publish(state)
-        markers_pub.publish(messages.vehicle_markers(state))
+        markers_pub.publish(vehicle_markers(state))
 
     def publish_target_lane(t_ns: int) -> None:
         """Before t0 only the target lane exists: AV_LC and the stopped vehicles enter at t0."""
@@ -163,10 +165,10 @@ def main(argv: list[str] | None = None) -> int:
             warm.params.width,
         )
         state_pub.publish(state)
-        markers_pub.publish(messages.vehicle_markers(state))
+        markers_pub.publish(vehicle_markers(state))
 
     status = 0
-    started = time.monotonic()
+    started = time.monotonic()  # reset once the subscribers are there: the factor counts from publishing
     steps = 0
     try:
         wait_for(
@@ -177,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
             ),
             p["startup_timeout"],
         )
+        started = time.monotonic()
         while not warm.done:  # the published end of the warm-up, stamped back from t0 in whole steps
             publish_target_lane(t0_ns - (warm.steps - warm.k) * dt_ns)
             warm.advance()
@@ -246,14 +249,16 @@ def main(argv: list[str] | None = None) -> int:
     except WarmupError as error:
         log.error(str(error))
         status = EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):  # SIGINT from whoever started us
+        log.info("interrupted")
         status = 130
     wall = time.monotonic() - started
-    # reliable delivery of the last messages before exiting: recorders must not miss them
-    from rclpy.duration import Duration
+    if node.context.ok():
+        # reliable delivery of the last messages before exiting: recorders must not miss them
+        from rclpy.duration import Duration
 
-    for publisher in (state_pub, clock_pub, request_pub):
-        publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
+        for publisher in (state_pub, clock_pub, request_pub):
+            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
     simulated = steps * config["dt"]
     collisions = sim.collisions if sim is not None else []  # None: stopped before t0
     log.info(
