@@ -93,6 +93,27 @@ def test_ellipse_contains_the_vehicle_corners_and_distance_matches_dense_referen
     assert np.all(errors >= -1e-3) and np.all(errors <= SETTINGS["constraints"]["safety_margin"])
 
 
+def test_cheap_bound_is_a_lower_bound_and_replaces_only_pairs_beyond_far():
+    from rsu_planner.ellipse import lower_bound
+
+    a, b = semi_axes(5.0, 2.0, SETTINGS["constraints"]["ellipse_scale"])
+    rng = np.random.default_rng(3)
+    x2, y2 = rng.uniform(-12, 12, 400), rng.uniform(-5, 5, 400)
+    h1, h2 = rng.uniform(-0.3, 0.3, 400), rng.uniform(-0.3, 0.3, 400)
+    estimate = ellipse_distance(0, 0, h1, a, b, x2, y2, h2, a, b, points=24, far=np.inf)
+    bound = lower_bound(0, 0, h1, a, b, x2, y2, h2, a, b)
+    apart = estimate >= 0  # bound <= exact <= estimate + 1e-3 (the estimate's own test above)
+    assert np.all(bound[apart] <= estimate[apart] + 1e-3)
+    assert np.all(bound[~apart] < 0)  # an overlap is never hidden
+    side_by_side = (np.abs(x2) < 2) & (np.abs(y2) > 3.4)  # adjacent lanes: circles overlap, boxes do not
+    assert side_by_side.any() and np.all(bound[side_by_side] > 0)
+    with_far = ellipse_distance(0, 0, h1, a, b, x2, y2, h2, a, b, points=24, far=0.3)
+    near = estimate < 0.3
+    assert near.any() and (~near).any()
+    assert np.array_equal(with_far[near], estimate[near])  # every pair that could matter is estimated
+    assert np.all(with_far[~near] >= np.minimum(bound[~near], 0.3) - 1e-12)
+
+
 def test_vectorised_evaluation_equals_scalar_reference(paper_state):
     rng = np.random.default_rng(11)
     decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (10, 4)), 1)

@@ -96,6 +96,32 @@ def test_batch_equals_single_platoons():
         assert np.array_equal(batch.x[c], singles[c].x) and np.array_equal(batch.jerk[c], singles[c].jerk)
 
 
+@pytest.mark.parametrize("reaction_time", [0.05, 0.25, 0.75, 1.0])
+def test_jerks_after_the_run_equal_the_jerks_of_each_step(reaction_time):
+    """platoon.jerks_along (the planner's way) gives every step's jerk bit for bit, delay included."""
+    from vehicle_sim.platoon import Leaders, accelerations, integrate, jerks_along
+
+    drivers = load_drivers(overrides=[f"hv.reaction_time={reaction_time}"])
+    state, params, leader = platoon_at_equilibrium([AV, HV, AV, HV, HV], drivers=drivers)
+    batch = PlatoonState(0.0, *(np.repeat(a[None], 3, axis=0) for a in (state.x, state.v, state.a, state.jerk)))
+    batch.a[:, 0] = [0.5, -1.0, -4.0]  # the leaders' accelerations at t_0 differ from the steady start
+    start, leaders = batch, Leaders(leader, params, batch.x.shape)
+    history = start_history(batch, params, leader, DT)
+    xs, vs, applied, per_step = [], [], [], []
+    for k in range(80):
+        external = np.zeros((3, 5))
+        external[:, 0] = [0.5, -1.0, -4.0] if k < 30 else [0.0, 1.0, 0.0]
+        xs.append(batch.x)
+        vs.append(batch.v)
+        a, jerk = accelerations(batch, params, leaders, history, external)
+        applied.append(a.copy())
+        per_step.append(jerk)
+        batch = integrate(batch, a, jerk, DT)
+    after = jerks_along(start, *(np.stack(z, axis=1) for z in (xs, vs, applied)), params, leaders, DT)
+    assert np.array_equal(after, np.stack(per_step, axis=1))
+    assert np.abs(after[:, :, 1:]).max() > 0.1  # the followers do react
+
+
 def test_vectorised_step_equals_scalar_reference():
     drivers = load_drivers(overrides=["hv.reaction_time=0.75"])  # not a multiple of dt
     state, params, leader = platoon_at_equilibrium([AV, HV, HV, AV, HV, AV], drivers=drivers)

@@ -11,9 +11,13 @@ Distance estimate (`ellipse_distance`): K points spread evenly in parametric ang
 ellipse 1; each is projected onto ellipse 2 by three Newton steps on the parametric angle
 of the foot point (started at the radial projection), giving the point-to-ellipse
 distance, negative inside; the minimum over the K points, and the same with the roles
-swapped, is the estimate. Pairs whose bounding circles are more than `far` apart get the
-bounding-circle gap instead (a lower bound of the true distance). The test suite checks
-the estimate against a dense reference (`ellipse_distance_dense`).
+swapped, is the estimate. Pairs whose lower bound (the larger of the bounding circles'
+gap and the axis-aligned bounding boxes' gap; each ellipse lies inside both) is at least
+`far` get that bound instead. The callers pass far = safety margin + FAR, so a pair that
+could violate the margin is always estimated, and where the bound is used the constraint
+is satisfied by more than FAR either way: feasibility is exactly that of the estimate
+everywhere. The test suite checks the estimate against a dense reference
+(`ellipse_distance_dense`) and the bound against the estimate.
 """
 
 from __future__ import annotations
@@ -23,11 +27,32 @@ import math
 import numpy as np
 
 NEWTON_STEPS = 3
-FAR = 1.0  # m: beyond this bounding-circle gap the cheap lower bound is used (far above any safety margin)
+FAR = 0.25  # m above the safety margin from which the cheap lower bound replaces the estimate
 
 
 def semi_axes(length, width, scale: float) -> tuple[np.ndarray, np.ndarray]:
     return scale * np.asarray(length, float) / 2.0, scale * np.asarray(width, float) / 2.0
+
+
+def _circles_gap(x1, y1, a1, b1, x2, y2, a2, b2):
+    """Gap between the bounding circles (radius = the larger semi-axis); negative when they overlap."""
+    return np.hypot(x2 - x1, y2 - y1) - np.maximum(a1, b1) - np.maximum(a2, b2)
+
+
+def _boxes_gap(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
+    """Gap between the axis-aligned bounding boxes, -inf when they overlap (then it bounds nothing)."""
+    c1, s1, c2, s2 = np.cos(h1), np.sin(h1), np.cos(h2), np.sin(h2)
+    # half-extents of a turned ellipse's box: sqrt(a^2 cos^2 + b^2 sin^2) and sqrt(a^2 sin^2 + b^2 cos^2)
+    gap_x = np.abs(x2 - x1) - np.hypot(a1 * c1, b1 * s1) - np.hypot(a2 * c2, b2 * s2)
+    gap_y = np.abs(y2 - y1) - np.hypot(a1 * s1, b1 * c1) - np.hypot(a2 * s2, b2 * c2)
+    separated = (gap_x > 0.0) | (gap_y > 0.0)
+    return np.where(separated, np.hypot(np.maximum(gap_x, 0.0), np.maximum(gap_y, 0.0)), -np.inf)
+
+
+def lower_bound(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
+    """A lower bound of the distance between two ellipses: the larger of the circles' and boxes' gaps."""
+    circles = _circles_gap(x1, y1, a1, b1, x2, y2, a2, b2)
+    return np.maximum(circles, _boxes_gap(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2))
 
 
 def _point_to_ellipse(u, w, a, b):
@@ -66,9 +91,13 @@ def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, f
     arrays = np.broadcast_arrays(*(np.asarray(v, float) for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)))
     shape = arrays[0].shape
     x1, y1, h1, a1, b1, x2, y2, h2, a2, b2 = (v.ravel() for v in arrays)
-    gap = np.hypot(x2 - x1, y2 - y1) - np.maximum(a1, b1) - np.maximum(a2, b2)
-    result = gap.copy()
-    close = np.flatnonzero(gap < far)
+    # the bound in two stages, each on fewer pairs: circles (cheap) for all, boxes where circles are near
+    result = _circles_gap(x1, y1, a1, b1, x2, y2, a2, b2)
+    near = np.flatnonzero(result < far)
+    if near.size:
+        pick = [v[near] for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
+        result[near] = np.maximum(result[near], _boxes_gap(*pick))
+    close = np.flatnonzero(result < far)
     if close.size:
         pick = [v[close] for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
         forward = _one_way(*pick, points)

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from vehicle_sim.platoon import Leaders, PlatoonState, accelerations, integrate, start_history
+from vehicle_sim.platoon import Leaders, PlatoonState, accelerations, integrate, jerks_along, start_history
 
-from rsu_planner.ellipse import ellipse_distance, semi_axes
+from rsu_planner.ellipse import FAR, ellipse_distance, semi_axes
 from rsu_planner.state import PlanningState
 from rsu_planner.trajectory import Motion, lane_change_motion
 
@@ -82,25 +82,28 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     leader = np.arange(-1, batch.x.shape[1] - 1)
     history = start_history(batch, params, leader, state.dt)
     leaders = Leaders(leader, params, batch.x.shape)
+    start = batch
     external = np.zeros(batch.x.shape)  # column 0's prescribed acceleration (its followers' jerk needs it)
-    # integrate returns new arrays every step, so keeping references is enough; stacked once at the end
-    states = [batch]
+    # integrate returns new arrays every step, so keeping references is enough; stacked once at the end.
+    # The jerks do not feed back into the motion: they are computed for all steps at once afterwards,
+    # which saves about 40 % of the loop (platoon.jerks_along, the same arithmetic as per step)
+    states, applied = [batch], []
     for k in range(steps):
         external[:, 0] = vl_a[:, k]
         # platoon.step without its collision mask: follower collisions come from the spacings below
-        a, jerk = accelerations(batch, params, leaders, history, external)
-        batch = integrate(batch, a, jerk, state.dt)
+        a, _ = accelerations(batch, params, leaders, history, external, jerks=False)
+        applied.append(a)
+        batch = integrate(batch, a, None, state.dt)
         batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1], vl_a[:, k + 1]
         states.append(batch)
-
-    def stacked(name: str) -> np.ndarray:
-        return np.stack([getattr(st, name)[:, 1:] for st in states], axis=1)  # (N, K+1, m)
-
-    out = {name: stacked(name) for name in ("x", "v", "a", "jerk")}
-    # a and jerk of a step are those applied over it: shift so index k holds the values at t_k
-    for name in ("a", "jerk"):
-        out[name][:, :-1] = out[name][:, 1:]
-    return FollowerPrediction(out["x"], out["v"], out["a"], out["jerk"], vl_x, vl_v, k_insert)
+    x = np.stack([st.x for st in states], axis=1)  # (N, K+1, 1 + m)
+    v = np.stack([st.v for st in states], axis=1)
+    a = np.stack(applied, axis=1)  # (N, K, 1 + m): applied over step k, i.e. the values at t_k
+    a[:, :, 0] = vl_a[:, :-1]  # column 0's entries were overwritten in place by the next step's (above)
+    jerk = jerks_along(start, x[:, :-1], v[:, :-1], a, params, leaders, state.dt)
+    # at t_K, the last step's values (nothing is applied from it within the horizon)
+    a, jerk = (np.concatenate([arr, arr[:, -1:]], axis=1)[:, :, 1:] for arr in (a, jerk))
+    return FollowerPrediction(x[:, :, 1:], v[:, :, 1:], a, jerk, vl_x, vl_v, k_insert)
 
 
 def safety_cost(v, v_leader, net_gap, costs: dict):
@@ -202,6 +205,7 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             a_o,
             b_o,
             points=c["ellipse_points"],
+            far=c["safety_margin"] + FAR,  # beyond it the constraint holds by more than FAR
         )
         return c["safety_margin"] - d.min(axis=1)
 

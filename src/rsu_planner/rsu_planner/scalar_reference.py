@@ -49,11 +49,16 @@ def _point_to_ellipse(u, w, a, b):
     return -d if (u / a) ** 2 + (w / b) ** 2 < 1 else d
 
 
-def _ellipse_gap(e1, e2, points, far=FAR):
-    (x1, y1, _, a1, b1), (x2, y2, _, a2, b2) = e1, e2
-    gap = math.hypot(x2 - x1, y2 - y1) - max(a1, b1) - max(a2, b2)
-    if gap >= far:
-        return gap
+def _ellipse_gap(e1, e2, points, far):
+    (x1, y1, h1, a1, b1), (x2, y2, h2, a2, b2) = e1, e2
+    circles = math.hypot(x2 - x1, y2 - y1) - max(a1, b1) - max(a2, b2)
+    half_x = math.hypot(a1 * math.cos(h1), b1 * math.sin(h1)) + math.hypot(a2 * math.cos(h2), b2 * math.sin(h2))
+    half_y = math.hypot(a1 * math.sin(h1), b1 * math.cos(h1)) + math.hypot(a2 * math.sin(h2), b2 * math.cos(h2))
+    gap_x, gap_y = abs(x2 - x1) - half_x, abs(y2 - y1) - half_y
+    separated = gap_x > 0 or gap_y > 0
+    bound = max(circles, math.hypot(max(gap_x, 0.0), max(gap_y, 0.0))) if separated else circles
+    if bound >= far:
+        return bound
     best = math.inf
     for (xa, ya, ha, aa, ba), (xb, yb, hb, ab, bb) in ((e1, e2), (e2, e1)):
         for k in range(points):
@@ -210,22 +215,24 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
     def other(x_front, y, length, width):
         return (x_front - 0.5 * length, y, 0.0, scale * length / 2, scale * width / 2)
 
+    far = margin + FAR  # as in evaluation: the bound stands in only where the margin holds anyway
     worst_leader = worst_follower = worst_obstacle = -math.inf
     for k in range(steps + 1):
         e = lc_ellipse(k)
         worst_leader = max(
             worst_leader,
-            margin - _ellipse_gap(e, other(lead.x[k], d0, state.leader_length, state.leader_width), points),
+            margin - _ellipse_gap(e, other(lead.x[k], d0, state.leader_length, state.leader_width), points, far),
         )
         worst_follower = max(
-            worst_follower, margin - _ellipse_gap(e, other(fx[k][0], d0, params.length[1], params.width[1]), points)
+            worst_follower,
+            margin - _ellipse_gap(e, other(fx[k][0], d0, params.length[1], params.width[1]), points, far),
         )
         for j in range(len(state.obstacle_x)):
             worst_obstacle = max(
                 worst_obstacle,
                 margin
                 - _ellipse_gap(
-                    e, other(state.obstacle_x[j], 0.0, state.obstacle_length[j], state.obstacle_width[j]), points
+                    e, other(state.obstacle_x[j], 0.0, state.obstacle_length[j], state.obstacle_width[j]), points, far
                 ),
             )
     g += [worst_leader, worst_follower, worst_obstacle]

@@ -45,6 +45,28 @@ class PlatoonState:
         return PlatoonState(self.t, self.x.copy(), self.v.copy(), self.a.copy(), self.jerk.copy())
 
 
+def split_lag(lag_steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A delay in steps as whole steps and the fraction between them (the rule both delay readers share)."""
+    whole = np.floor(lag_steps + 1e-9).astype(np.int64)
+    return whole, np.clip(lag_steps - whole, 0.0, 1.0)
+
+
+def delayed_series(series: np.ndarray, before: np.ndarray, lag_steps: np.ndarray) -> np.ndarray:
+    """Values at t_k - tau along axis -2 of `series` (..., K, n), as ReactionHistory reads them.
+
+    `before` (..., n) is the value for every time before t_0 (the steady start); linear
+    interpolation between the two stored steps around t_k - tau, as in the ring buffer.
+    """
+    whole, frac = split_lag(np.asarray(lag_steps, float))
+    padded = np.concatenate([before[..., None, :], series], axis=-2)  # index j + 1 holds step j
+    steps = np.arange(series.shape[-2])[:, None]
+    newer = np.maximum(steps - whole + 1, 0)  # padded index of step k - whole (0: before t_0)
+    older = np.maximum(newer - 1, 0)
+    columns = np.arange(series.shape[-1])
+    newer_value, older_value = padded[..., newer, columns], padded[..., older, columns]
+    return newer_value + frac * (older_value - newer_value)
+
+
 @dataclass
 class ReactionHistory:
     """Ring buffer of the HV drivers' instantaneous LCM responses and their rates.
@@ -69,8 +91,7 @@ class ReactionHistory:
 
     def __post_init__(self) -> None:
         lag = np.broadcast_to(self.reaction_time / self.dt, self.shape).ravel()
-        self._lag_whole = np.floor(lag + 1e-9).astype(np.int64)
-        self._lag_frac = np.clip(lag - self._lag_whole, 0.0, 1.0)
+        self._lag_whole, self._lag_frac = split_lag(lag)
         # flat indices into the (K, M) buffers of the two stored steps around t - tau,
         # [newer, older] per column, for each ring position of the newest entry
         depth, columns = self.response.shape[0], np.arange(lag.size)
@@ -161,11 +182,14 @@ def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray,
     return ReactionHistory.filled(dt, params.reaction_time, lcm, lcm_rate)
 
 
-def accelerations(state, params, leaders: Leaders, history, external_accel=None):
+def accelerations(state, params, leaders: Leaders, history, external_accel=None, jerks: bool = True):
     """Accelerations and jerks at state.t; pushes the HV responses into `history`.
 
     HV: the LCM response to the state at t - tau, and that response's rate; AV: IDM now;
     EXTERNAL: `external_accel` (finite; 0 where not given), jerk 0 (its driver knows it).
+    jerks=False returns (a, None) and leaves the history's rates unset: the jerks do not
+    feed back into the motion, so a caller that keeps every step can get them at once
+    afterwards with `jerks_along` (the planner does; it is the same arithmetic).
     """
     lcm, idm, context = model_responses(state, params, leaders)
     external = 0.0 if external_accel is None else external_accel
@@ -176,13 +200,45 @@ def accelerations(state, params, leaders: Leaders, history, external_accel=None)
     # the newest rate and read the delayed rates.
     history.push(lcm)
     a = np.where(is_hv, history.delayed_response(), np.where(is_av, idm, external))
+    if not jerks:
+        return a, None
     lcm_rate, idm_rate = model_jerks(state, a, params, leaders, context)
     history.set_newest_rate(lcm_rate)
     jerk = np.where(is_hv, history.delayed_rate(), np.where(is_av, idm_rate, 0.0))
     return a, jerk
 
 
-def integrate(state: PlatoonState, a: np.ndarray, jerk: np.ndarray, dt: float) -> PlatoonState:
+def jerks_along(
+    start: PlatoonState, x: np.ndarray, v: np.ndarray, a: np.ndarray, params: DriverParams, leaders: Leaders, dt: float
+) -> np.ndarray:
+    """The jerks `accelerations` would have returned at every step of a run, in one call.
+
+    x, v (..., K, n) are the states at t_0..t_{K-1} and a (..., K, n) the accelerations
+    applied from them (for EXTERNAL vehicles, the prescribed ones); `start` is the state
+    the history was started from (`start_history`), which supplies the HV rates before t_0.
+    Each model's rate is evaluated on its own vehicles' columns only (with this many steps
+    the arithmetic, not numpy's per-call cost, is what counts); elementwise, so the values
+    are those of the per-step path bit for bit (tested).
+    """
+    expanded = Leaders(leaders.leader, params, x.shape)
+    v_l, spacing, a_l = expanded.pick(v, v), expanded.pick(x, np.inf) - x, expanded.pick(a, 0.0)
+    jerk = np.zeros_like(a)
+    hv, av = np.flatnonzero(params.model == HV), np.flatnonzero(params.model == AV)
+    if hv.size:
+        p, cols = params.subset(hv), (Ellipsis, hv)
+        lcm = lcm_parts(v[cols], v_l[cols], spacing[cols], expanded.length[hv], p.lcm)
+        rate = lcm_rate_from(lcm, v[cols], v_l[cols], a[cols], a_l[cols], spacing[cols], p.lcm)
+        _, _, start_context = model_responses(start, params, leaders)
+        before, _ = model_jerks(start, start.a, params, leaders, start_context)  # as start_history fills it
+        jerk[cols] = delayed_series(rate, before[cols], p.reaction_time / dt)
+    if av.size:
+        p, cols = params.subset(av), (Ellipsis, av)
+        idm = idm_parts(v[cols], v_l[cols], spacing[cols], expanded.length[av], p.idm)
+        jerk[cols] = idm_rate_from(idm, v[cols], a[cols], a_l[cols], p.idm)
+    return jerk
+
+
+def integrate(state: PlatoonState, a: np.ndarray, jerk: np.ndarray | None, dt: float) -> PlatoonState:
     """Ballistic step with stopping inside the step (speeds never negative)."""
     v_next = state.v + a * dt
     x_next = state.x + state.v * dt + (0.5 * dt * dt) * a
