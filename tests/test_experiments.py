@@ -75,3 +75,27 @@ def test_macro_table2_random_quick(tmp_path):
     random = run("random", "--quick", "--out", str(tmp_path), cwd=tmp_path)
     assert random.returncode == 0, random.stderr
     assert "4 drawn" in (tmp_path / "random" / "summary.md").read_text()
+
+
+def test_weights_quick_grid_and_reductions(tmp_path):
+    from paretolane.weights_experiment import simplex_grid
+
+    grid = simplex_grid(0.5)
+    assert len(grid) == 6 and all(sum(w) == pytest.approx(1.0) and min(w) >= 0 for w in grid)
+    assert len(simplex_grid(0.1)) == 66
+    with pytest.raises(ValueError, match="divide 1"):
+        simplex_grid(0.3)
+    result = run("weights", "--quick", "--out", str(tmp_path), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    with (tmp_path / "weights" / "weights.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(float(r["w_comfort"]), float(r["w_efficiency"]), float(r["w_safety"])) for r in rows] == grid
+    for r in rows:
+        assert r["status"] == "OK"
+        sel = float(r["sel_j_lc"]) + float(r["sel_j_tf"])
+        base = float(r["base_j_lc"]) + float(r["base_j_tf"])
+        assert float(r["reduction_percent"]) == pytest.approx(100 * (base - sel) / base)
+        assert float(r["base_j_lc"]) <= float(r["sel_j_lc"]) + 1e-12  # the baseline is the leftmost point
+    assert (tmp_path / "weights" / "weights.png").stat().st_size > 500
+    assert "Paper: reduction 12.22 %" in (tmp_path / "weights" / "summary.md").read_text()
+    assert json.loads((tmp_path / "weights" / "metadata.json").read_text())["quick"] is True

@@ -1,4 +1,7 @@
-"""`paretolane experiment scenario | sensitivity`: the paper's §V.B and §V.D (Fig. 14), offline.
+"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights`, offline.
+
+The paper's §V.B, §V.D (Fig. 14, Table 2) and §V.C, randomly drawn scenarios, and the §V.B
+plan over the cost weights the paper does not state (weights_experiment.py).
 
 Each experiment calls the cores (no ROS graph), is deterministic, prints progress, and
 writes CSV + markdown + PNG under runs/experiments/<name>/ with a metadata.json recording
@@ -656,12 +659,20 @@ def random_experiment(args, inputs, out: Path) -> int:
     return 0
 
 
+def weights_experiment(args, inputs, out: Path) -> int:
+    """The §V.B plan over the simplex of the unstated cost weights (its own module)."""
+    from paretolane.weights_experiment import weights_experiment as run
+
+    return run(args, inputs, out)
+
+
 EXPERIMENTS = {
     "scenario": scenario_experiment,
     "sensitivity": sensitivity_experiment,
     "macro": macro_experiment,
     "table2": table2_experiment,
     "random": random_experiment,
+    "weights": weights_experiment,
 }
 
 

@@ -1,0 +1,162 @@
+"""`paretolane experiment weights`: the §V.B plan over the simplex of the unstated cost weights.
+
+The paper gives the normalisers of eq. 19-20 but not w_comfort, w_efficiency, w_safety.
+This experiment plans the default scenario for every weight triple on a grid of the
+simplex (w_comfort + w_efficiency + w_safety = 1; the reduction in % does not change with
+a common scale of the weights, nor with the paper's plain sum instead of our Σ·dt) and
+records what the paper reports: the reduction of total cost of the selected plan over the
+leftmost one, the execution point (wait), duration and final speed, and the ratio
+J_TF / J_LC of the selected point (scale-free: the paper's is 34.00 / 14.11 = 2.41).
+It answers whether some choice of weights reproduces the paper's plan (docs/REPRODUCTION.md).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from paretolane.experiments import PAPER_V_B, _cell_inputs, _run_cells, _write_csv
+
+FULL_STEP = 0.1  # grid step on the simplex: 66 weight triples
+QUICK_STEP = 0.5  # 6 triples (the test suite)
+PAPER_RATIO = PAPER_V_B["j_tf"] / PAPER_V_B["j_lc"]
+PAPER_WAIT = PAPER_V_B["t_start"] - 300.0  # s after t0 = 300 s
+PAPER_DURATION = PAPER_V_B["t_end"] - PAPER_V_B["t_start"]
+NEAR_REDUCTION = 2.0  # percentage points around the paper's 12.22 % that count as "near"
+
+
+def simplex_grid(step: float) -> list[tuple[float, float, float]]:
+    """Weight triples (comfort, efficiency, safety) >= 0 summing to 1, on a grid of `step`."""
+    n = round(1.0 / step)
+    if not math.isclose(n * step, 1.0):
+        raise ValueError(f"the simplex step must divide 1, got {step}")
+    return [(i / n, j / n, (n - i - j) / n) for i in range(n + 1) for j in range(n + 1 - i)]
+
+
+def weights_experiment(args, inputs, out: Path) -> int:
+    """Plan the default scenario for every weight triple of the grid; table, findings and plot."""
+    grid = simplex_grid(QUICK_STEP if args.quick else FULL_STEP)
+    cells = [
+        (
+            f"w = ({c:.1f}, {e:.1f}, {s:.1f})",
+            _cell_inputs(args, [f"costs.w_comfort={c}", f"costs.w_efficiency={e}", f"costs.w_safety={s}"]),
+        )
+        for c, e, s in grid
+    ]
+    print(f"[weights] {len(cells)} weight triples on the simplex", flush=True)
+    rows = []
+    for (c, e, s), (_, cell) in zip(grid, _run_cells(args, cells), strict=True):
+        if "selected" not in cell:
+            rows.append([c, e, s, cell["status"], *[np.nan] * 9])
+            continue
+        (sel_lc, sel_tf), (base_lc, base_tf) = cell["selected"], cell["baseline"]
+        wait, duration, v_end, _ = cell["selected_decisions"]
+        ratio = sel_tf / sel_lc if sel_lc > 0 else np.inf
+        rows.append(
+            [c, e, s, "OK", sel_lc, sel_tf, base_lc, base_tf, cell["improvement"], wait, duration, v_end, ratio]
+        )
+    header = [
+        "w_comfort",
+        "w_efficiency",
+        "w_safety",
+        "status",
+        "sel_j_lc",
+        "sel_j_tf",
+        "base_j_lc",
+        "base_j_tf",
+        "reduction_percent",
+        "wait_s",
+        "duration_s",
+        "v_end_m_s",
+        "j_tf_over_j_lc",
+    ]
+    _write_csv(out / "weights.csv", header, rows)
+    lines = _summary(rows)
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    _plot(rows, out / "weights.png")
+    print("\n".join(lines))
+    return 0
+
+
+def _summary(rows: list[list]) -> list[str]:
+    ok = [r for r in rows if r[3] == "OK"]
+    lines = [
+        "# §V.B over the cost weights (w_comfort, w_efficiency, w_safety)",
+        "",
+        f"Paper: reduction {PAPER_V_B['reduction_percent']} %, wait {PAPER_WAIT:.1f} s, duration "
+        f"{PAPER_DURATION:.1f} s, v_end {PAPER_V_B['v_end']:g} m/s, J_TF / J_LC {PAPER_RATIO:.2f}.",
+        "",
+    ]
+    if not ok:
+        return [*lines, "No weight triple gave a feasible plan."]
+    reduction = np.array([r[8] for r in ok])
+    best = ok[int(np.argmax(reduction))]
+    near = [r for r in ok if abs(r[8] - PAPER_V_B["reduction_percent"]) <= NEAR_REDUCTION]
+    waiting = [r for r in ok if r[9] >= 0.5]
+    long = [r for r in ok if r[10] >= PAPER_DURATION - 0.5]
+    lines += [
+        f"- {len(ok)} of {len(rows)} triples feasible; reduction over the simplex "
+        f"{reduction.min():.2f} .. {reduction.max():.2f} % (median {np.median(reduction):.2f} %).",
+        f"- Largest reduction {best[8]:.2f} % at w = ({best[0]:.1f}, {best[1]:.1f}, {best[2]:.1f}): wait "
+        f"{best[9]:.1f} s, duration {best[10]:.1f} s, v_end {best[11]:.1f} m/s, J_TF / J_LC {best[12]:.2f}.",
+        f"- Within {NEAR_REDUCTION:g} points of the paper's reduction: {len(near)} triples"
+        + (
+            " ("
+            + "; ".join(f"({r[0]:.1f}, {r[1]:.1f}, {r[2]:.1f}): wait {r[9]:.1f} s, {r[10]:.1f} s" for r in near[:6])
+            + (" …" if len(near) > 6 else "")
+            + ")."
+            if near
+            else "."
+        ),
+        f"- Selected plans that wait >= 0.5 s before starting: {len(waiting)}; with a duration >= "
+        f"{PAPER_DURATION - 0.5:.1f} s: {len(long)}.",
+        "",
+        "| w_comfort | w_efficiency | w_safety | reduction % | wait (s) | duration (s) | v_end (m/s) | J_TF / J_LC |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r[3] != "OK":
+            lines.append(f"| {r[0]:.1f} | {r[1]:.1f} | {r[2]:.1f} | {r[3]} | | | | |")
+            continue
+        lines.append(
+            f"| {r[0]:.1f} | {r[1]:.1f} | {r[2]:.1f} | {r[8]:.2f} | {r[9]:.1f} | {r[10]:.1f} | {r[11]:.1f} "
+            f"| {r[12]:.2f} |"
+        )
+    return lines
+
+
+def _plot(rows: list[list], out: Path) -> None:
+    """Two triangles of the simplex, coloured by the reduction and by the selected duration."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = np.array([[r[0], r[1], r[2], r[8], r[10]] for r in rows if r[3] == "OK"], float)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    corners = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, math.sqrt(3) / 2], [0.0, 0.0]])
+    labels = (("comfort", (-0.05, -0.06)), ("efficiency", (0.95, -0.06)), ("safety", (0.45, 0.9)))
+    for ax, column, title, cmap in (
+        (axes[0], 3, "reduction of total cost (%)", "viridis"),
+        (axes[1], 4, "selected duration (s)", "plasma"),
+    ):
+        ax.plot(corners[:, 0], corners[:, 1], color="k", linewidth=0.8)
+        if len(ok):
+            # barycentric (comfort, efficiency, safety) to the plane: each weight pulls towards its corner
+            px = ok[:, 1] + 0.5 * ok[:, 2]
+            py = ok[:, 2] * math.sqrt(3) / 2
+            points = ax.scatter(px, py, c=ok[:, column], cmap=cmap, s=110, edgecolors="k", linewidths=0.3)
+            fig.colorbar(points, ax=ax, label=title)
+        for name, (x, y) in labels:
+            ax.annotate(f"w_{name} = 1", (x, y), fontsize=9)
+        ax.set_title(title)
+        ax.set_aspect("equal")
+        ax.axis("off")
+    fig.suptitle(
+        f"§V.B over the cost weights (paper: {PAPER_V_B['reduction_percent']} %, duration {PAPER_DURATION:.1f} s)"
+    )
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
