@@ -33,6 +33,15 @@
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
+        <discovery_config>
+          <!-- participants announce themselves every 0.5 s instead of 3 s: the simulator,
+               which joins the graph last, waited 2.5 s in most runs to be matched by the
+               others' subscriptions (about 0 s with this); negligible traffic on loopback -->
+          <leaseAnnouncement>
+            <sec>0</sec>
+            <nanosec>500000000</nanosec>
+          </leaseAnnouncement>
+        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator>
             <udpv4>
