@@ -598,6 +598,7 @@ def _table2_plots(rows, headways, out: Path) -> None:
     plt.close(fig)
 
 
+DRAWS_SEED = 7  # the random experiment's draws when no seed is given
 RANDOM_DISTRIBUTIONS = {  # documented in docs/REPRODUCTION.md
     "lane_change.speed": (16.0, 25.0),  # AV_LC's speed at t0, uniform (m/s)
     "lane_change.distance_to_follower": (10.0, 50.0),  # uniform (m)
@@ -608,7 +609,10 @@ RANDOM_DISTRIBUTIONS = {  # documented in docs/REPRODUCTION.md
 
 def random_experiment(args, inputs, out: Path) -> int:
     """Randomly drawn scenarios: the distribution of the improvement and of infeasible cases."""
-    rng = np.random.default_rng(args.seed_draws)
+    # --seed S seeds the draws as well as NSGA-II; --seed-draws varies the draws alone
+    seed = args.seed_draws if args.seed_draws is not None else args.seed if args.seed is not None else DRAWS_SEED
+    rng = np.random.default_rng(seed)
+    print(f"[random] draws seeded with {seed}", flush=True)
     count = 4 if args.quick else args.n
     cells = []
     for k in range(count):
@@ -682,7 +686,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="reduced version (fewer generations and cells)")
     parser.add_argument("--out", type=Path, default=Path("runs/experiments"), help="parent output folder")
     parser.add_argument("--n", type=int, default=40, help="random: scenarios to draw")
-    parser.add_argument("--seed-draws", dest="seed_draws", type=int, default=7, help="random: seed of the draws")
+    parser.add_argument(
+        "--seed-draws",
+        dest="seed_draws",
+        type=int,
+        help=f"random: seed of the draws alone (default: --seed if given, else {DRAWS_SEED})",
+    )
     add_input_arguments(parser)
 
 
