@@ -144,22 +144,30 @@ def test_same_parameters_bit_identical_runs(ros_env, tmp_path):
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
 
 
-def test_planner_node_rejects_malformed_state_and_stays_up(process_group, ros_env):
-    planner = process_group.start("rsu_planner", ["rsu_planner_node"])
-    script = r"""
-import math, sys, time
+PROBE_HEAD = r"""
+import math, time
 import rclpy
-from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, TrafficState, VehicleState
+from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState, VehicleState
 from vehicle_sim import qos
 rclpy.init()
 node = rclpy.create_node("probe")
+def spin(seconds, until=lambda: False):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and not until():
+        rclpy.spin_once(node, timeout_sec=0.05)
+"""  # a probe process's start: the node and a spin helper; the tests append what they send and check
+
+
+def test_planner_node_rejects_malformed_state_and_stays_up(process_group, ros_env):
+    planner = process_group.start("rsu_planner", ["rsu_planner_node"])
+    script = (
+        PROBE_HEAD
+        + r"""
 plans = []
 node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, plans.append, qos.latched_qos())
 state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
 request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
-deadline = time.monotonic() + 20
-while state_pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-    rclpy.spin_once(node, timeout_sec=0.05)
+spin(20, lambda: state_pub.get_subscription_count() >= 1)
 def send(t, speed):
     msg = TrafficState()
     msg.header.stamp.sec = t
@@ -169,22 +177,65 @@ def send(t, speed):
     request.header.stamp.sec = t
     request_pub.publish(request)
 send(300, math.nan)
-deadline = time.monotonic() + 20
-while not plans and time.monotonic() < deadline:
-    rclpy.spin_once(node, timeout_sec=0.05)
+spin(20, lambda: plans)
 print("first", plans[-1].status, plans[-1].reason if plans else "none")
 send(301, 20.0)  # finite but no target-lane traffic
 count = len(plans)
-deadline = time.monotonic() + 20
-while len(plans) == count and time.monotonic() < deadline:
-    rclpy.spin_once(node, timeout_sec=0.05)
+spin(20, lambda: len(plans) > count)
 print("second", plans[-1].status, plans[-1].reason)
 """
+    )
     result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=60)
     assert "first 2 non-finite v for vehicle 0" in result.stdout, result.stdout + result.stderr
     assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
     time.sleep(0.2)
     assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
+
+
+def test_tracker_node_rejects_malformed_plan_and_state_and_stays_up(process_group, ros_env):
+    """NaN plan coefficients, a state with a NaN speed and one without AV_LC are logged and
+    ignored; a valid plan and state then get a finite command for that step."""
+    tracker = process_group.start("mpc_tracker", ["mpc_tracker_node"])
+    script = (
+        PROBE_HEAD
+        + r"""
+commands = []
+node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, commands.append, qos.lockstep_qos())
+plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
+state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
+spin(20, lambda: state_pub.get_subscription_count() >= 1 and plan_pub.get_subscription_count() >= 1)
+def plan(x0):
+    msg = LaneChangePlan(status=0, vehicle_id=0, t0=300.0, t_start=300.0, t_end=304.0, duration=4.0)
+    msg.x_coeffs = [x0, 20.0, 0.0, 0.0, 0.0, 0.0]
+    msg.y_coeffs = [0.0] * 6
+    plan_pub.publish(msg)
+def state(sec, vehicle_id, speed):
+    msg = TrafficState()
+    msg.header.stamp.sec = sec
+    msg.vehicles = [VehicleState(id=vehicle_id, lane=1, role=2, x=-2.5, v=speed, length=5.0, width=2.0)]
+    state_pub.publish(msg)
+plan(math.nan)
+spin(0.5)
+plan(0.0)
+spin(0.5)
+state(300, 0, math.nan)
+state(300, 7, 20.0)
+spin(1.0)
+print("commands after malformed", len(commands))
+state(300, 0, 20.0)
+spin(20, lambda: commands)
+c = commands[0]
+print("command", c.vehicle_id, c.header.stamp.sec, math.isfinite(c.acceleration) and math.isfinite(c.steering_angle))
+"""
+    )
+    result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=90)
+    assert "commands after malformed 0" in result.stdout, result.stdout + result.stderr
+    assert "command 0 300 True" in result.stdout, result.stdout + result.stderr
+    time.sleep(0.2)
+    assert tracker.popen.poll() is None, "tracker went down: " + tracker.log_tail()
+    log = tracker.log_path.read_text()
+    assert "ignored a malformed plan" in log
+    assert "non-finite v for vehicle 0" in log and "vehicle 0 not in the traffic state" in log, log
 
 
 def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
