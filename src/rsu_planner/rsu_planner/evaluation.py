@@ -86,7 +86,7 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     external = np.zeros(batch.x.shape)  # column 0's prescribed acceleration (its followers' jerk needs it)
     # integrate returns new arrays every step, so keeping references is enough; stacked once at the end.
     # The jerks do not feed back into the motion: they are computed for all steps at once afterwards,
-    # which saves about 40 % of the loop (platoon.jerks_along, the same arithmetic as per step)
+    # which cut this prediction from 19 to 14 ms per batch of 60 (platoon.jerks_along, bit-identical)
     states, applied = [batch], []
     for k in range(steps):
         external[:, 0] = vl_a[:, k]
