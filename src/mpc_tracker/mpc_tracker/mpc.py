@@ -19,7 +19,7 @@ and warm-starts from the previous solution shifted by one step.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import osqp
@@ -59,7 +59,6 @@ class LtvMpc:
     previous_solution: np.ndarray | None = None
     fallback_count: int = 0
     steps: int = 0
-    _pattern: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         s = self.settings
@@ -174,15 +173,7 @@ class LtvMpc:
         ref_x = np.stack([ref.x, ref.y, ref.heading, ref.v], axis=1)  # (Np+1, 4)
         ref_u = np.stack([ref.a, ref.steer], axis=1)[:npred]  # (Np, 2)
         A, B = bicycle.linearised(ref.heading[:npred], ref.v[:npred], ref.steer[:npred], self.wheelbase, dt)
-        f = np.stack(
-            [
-                ref.v[:npred] * np.cos(ref.heading[:npred]),
-                ref.v[:npred] * np.sin(ref.heading[:npred]),
-                ref.v[:npred] * np.tan(ref.steer[:npred]) / self.wheelbase,
-                ref.a[:npred],
-            ],
-            axis=1,
-        )
+        f = bicycle.derivative(ref_x[:-1], ref.a[:npred], ref.steer[:npred], self.wheelbase)  # eq. 12 at the reference
         residual = ref_x[:-1] + dt * f - ref_x[1:]
         residual[:, 2] = wrap_angle(residual[:, 2])
         error0 = state - ref_x[0]

@@ -5,17 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from vehicle_sim.plots import pyplot, save_figure
 
 from mpc_tracker.tracking import TrackingLog
 
 
 def plot_tracking(log: TrackingLog, out: Path, title: str = "LTV-MPC tracking") -> Path:
     """x-y path, lateral position, heading, steering and acceleration: reference vs actual."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=False)
     ref, act = log.reference, log.state
     axes[0].plot(ref[:, 0], ref[:, 1], "k--", label="reference")
@@ -32,9 +29,4 @@ def plot_tracking(log: TrackingLog, out: Path, title: str = "LTV-MPC tracking") 
     axes[4].set(ylabel="acceleration (m/s^2)", xlabel="time (s)")
     for ax in axes[1:]:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)

@@ -10,7 +10,6 @@ defaults were chosen (docs/PLANNER.md).
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 from pathlib import Path
 
@@ -18,8 +17,10 @@ import numpy as np
 from rsu_planner.exhaustive import exhaustive_front, hypervolume, reference_point
 from rsu_planner.planner import non_dominated, plan
 from rsu_planner.state import planning_state
+from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import build_scene
 
+from paretolane.experiments import write_csv
 from paretolane.inputs import add_input_arguments, inputs_from_args
 
 
@@ -57,10 +58,7 @@ def main(args: argparse.Namespace) -> int:
         for generation, front in enumerate(fronts, start=1):
             ratio = hypervolume(front, reference) / exhaustive_hv
             rows.append((population, generation, wall * generation / len(fronts), ratio))
-    with (args.out / "convergence.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["population", "generation", "wall_time_s", "hypervolume_ratio"])
-        writer.writerows(rows)
+    write_csv(args.out / "convergence.csv", ["population", "generation", "wall_time_s", "hypervolume_ratio"], rows)
     _plot(rows, args.out / "convergence.png", count, args.step)
     print(f"wrote {args.out / 'convergence.csv'} and {args.out / 'convergence.png'}")
     for population in runs:
@@ -74,11 +72,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _plot(rows, out: Path, count: int, step: float) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
     for population in sorted({r[0] for r in rows}):
         mine = np.array([r[1:] for r in rows if r[0] == population])
@@ -93,6 +87,4 @@ def _plot(rows, out: Path, count: int, step: float) -> None:
     right.set_xlabel("wall time (s, approximate)")
     left.legend(fontsize=8)
     fig.suptitle(f"NSGA-II convergence against the exhaustive front ({count} candidates, step {step})")
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out)

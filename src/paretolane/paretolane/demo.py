@@ -237,16 +237,7 @@ def main(args: argparse.Namespace) -> int:
                 f"{config['name']}: Pareto front ({name} run)",
             )
         trajectories_plot(log, folder / f"trajectories{suffix}.png", f"{config['name']}: {name} plan, closed loop")
-        plan = log.plan
-        tau = np.linspace(0, plan.duration, 61)
-        speed = np.hypot(polyval(np.array(plan.x_coeffs), tau, 1), polyval(np.array(plan.y_coeffs), tau, 1))
-        av_lc_plot(
-            log,
-            costs,
-            folder / f"av_lc{suffix}.png",
-            f"AV_LC and costs per vehicle ({name} plan)",
-            plan_xy=(plan.t_start + tau, None, polyval(np.array(plan.y_coeffs), tau), speed),
-        )
+        av_lc_plot(log, costs, folder / f"av_lc{suffix}.png", f"AV_LC and costs per vehicle ({name} plan)")
     write_report(folder, results, config["name"])
     print((folder / "report.md").read_text())
     print(f"wrote {folder} (runs/latest)")

@@ -29,8 +29,9 @@ from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.state import planning_state
 from rsu_planner.trajectory import lane_change_motion
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.run import run_scene
-from vehicle_sim.scenario import WarmupError, build_scene
+from vehicle_sim.scenario import TARGET_LANE, WarmupError, build_scene
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
@@ -74,25 +75,15 @@ def provenance(args: argparse.Namespace, inputs) -> dict:
     }
 
 
-def offline_run(inputs, result, state, scene):
+def offline_run(inputs, result, state, scene) -> RunLog:
     """The scene run to t0 + horizon with AV_LC on the selected quintic, as a RunLog for the plots."""
-    motion = lane_change_motion(state, result.selected.decisions[None, :])
-    t_start, duration = state.t0 + result.selected.decisions[0], result.selected.decisions[1]
-    xc, yc, v_end = motion.x_coeffs[0], motion.y_coeffs[0], result.selected.decisions[2]
-
-    def at(c, tau, d=0) -> float:
-        return float(np.ravel(polyval(c, tau, d))[0])
-
-    def follow(t):  # the quintic, then lane keeping at v_end (as the planner predicts)
-        tau = min(max(t - t_start, 0.0), duration)
-        after = max(t - t_start - duration, 0.0)
-        if after > 0:
-            return at(xc, tau) + v_end * after, at(yc, tau), v_end, 0.0
-        return at(xc, tau), at(yc, tau), at(xc, tau, 1), at(xc, tau, 2)
-
+    follow, t_start, motion = _prescribed(state, result.selected)
+    duration = result.selected.decisions[1]
+    xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
     run = run_scene(scene, inputs.scenario, t_end=state.t0 + state.steps * state.dt, motion=follow, t_start=t_start)
-    n = len(scene.ids)
-    y = np.where(scene.lanes == 0, inputs.scenario["lane_change"]["lane_width"], 0.0)[None, :].repeat(len(run.t), 0)
+    y = np.where(scene.lanes == TARGET_LANE, inputs.scenario["lane_change"]["lane_width"], 0.0)[None, :].repeat(
+        len(run.t), 0
+    )
     y[:, scene.av_lc] = run.y_av_lc
     lanes = scene.lanes[None, :].repeat(len(run.t), 0)
     plan_info = SimpleNamespace(
@@ -104,7 +95,7 @@ def offline_run(inputs, result, state, scene):
         y_coeffs=list(yc),
         t0=state.t0,
     )
-    log = RunLog(
+    return RunLog(
         run.t,
         run.t,
         scene.ids.copy(),
@@ -119,7 +110,6 @@ def offline_run(inputs, result, state, scene):
         scene.params.length.copy(),
         plan=plan_info,
     )
-    return log, run, n
 
 
 def plan_cell(inputs) -> dict:
@@ -147,7 +137,7 @@ def plan_cell(inputs) -> dict:
     return out
 
 
-def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
+def write_csv(path: Path, header: list[str], rows: list[list]) -> None:
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(header)
@@ -168,7 +158,7 @@ def scenario_experiment(args, inputs, out: Path) -> int:
     radius = float(np.hypot(sel.j_lc, sel.j_tf))
     motion = lane_change_motion(state, sel.decisions[None, :])
     peak_lateral = float(np.max(np.abs(motion.vy[0])))
-    _write_csv(
+    write_csv(
         out / "front.csv",
         ["wait_s", "duration_s", "v_end_m_s", "distance_offset_m", "j_lc", "j_tf"],
         [[*d, *f] for d, f in zip(result.front_decisions.tolist(), result.front_objectives.tolist(), strict=True)],
@@ -180,23 +170,14 @@ def scenario_experiment(args, inputs, out: Path) -> int:
         out / "front.png",
         f"{inputs.scenario['name']}: Pareto front (Fig. 9a)",
     )
-    log, _, _ = offline_run(inputs, result, state, scene)
+    log = offline_run(inputs, result, state, scene)
     desired = {int(v): float(scene.params.desired_speed[j]) for j, v in enumerate(scene.ids)}
     horizon = state.steps * state.dt
     costs = realised_costs(
         log, inputs.planner, inputs.drivers["av"]["desired_speed"], desired, state.t0, state.t0 + horizon
     )
     trajectories_plot(log, out / "trajectories.png", f"{inputs.scenario['name']}: selected plan (Fig. 9b-d)")
-    tau = np.linspace(0, sel.decisions[1], 61)
-    xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
-    speed = np.hypot(polyval(xc, tau, 1), polyval(yc, tau, 1))
-    av_lc_plot(
-        log,
-        costs,
-        out / "av_lc.png",
-        "AV_LC and every vehicle's cost (Fig. 10)",
-        plan_xy=(state.t0 + sel.decisions[0] + tau, None, polyval(yc, tau), speed),
-    )
+    av_lc_plot(log, costs, out / "av_lc.png", "AV_LC and every vehicle's cost (Fig. 10)")
     ours = {
         "radius": radius,
         "j_lc": sel.j_lc,
@@ -260,7 +241,7 @@ def sensitivity_experiment(args, inputs, out: Path) -> int:
         rows.append(
             [parameter, value, cell["status"], *sel, sum(sel), *base, sum(base), cell.get("improvement", np.nan)]
         )
-    _write_csv(
+    write_csv(
         out / "sensitivity.csv",
         [
             "parameter",
@@ -304,11 +285,7 @@ class _Serial:
 
 
 def _overlay(results, out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for ax, parameter, unit in ((axes[0], "speed", "m/s"), (axes[1], "distance", "m")):
         cells = [(v, c) for p, v, c in results if p == parameter and c.get("front")]
@@ -321,13 +298,12 @@ def _overlay(results, out: Path) -> None:
         ax.set(xlabel="J_LC", ylabel="J_TF", title=f"front vs AV_LC's initial {parameter} (stars: selected)")
         ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "fronts.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "fronts.png")
 
 
 def _prescribed(state, choice):
-    """AV_LC's motion t -> (x, y, v, a) for a chosen plan: the quintic, then lane keeping at v_end."""
+    """AV_LC's motion t -> (x, y, v, a) for a chosen plan (the quintic, then lane keeping at v_end, as
+    the planner predicts), its t_start, and the plan's Motion."""
     motion = lane_change_motion(state, choice.decisions[None, :])
     xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
     t_start, duration, v_end = state.t0 + choice.decisions[0], choice.decisions[1], choice.decisions[2]
@@ -342,7 +318,7 @@ def _prescribed(state, choice):
             return at(xc, tau) + v_end * after, at(yc, tau), v_end, 0.0
         return at(xc, tau), at(yc, tau), at(xc, tau, 1), at(xc, tau, 2)
 
-    return follow, t_start, float(motion.x_start[0])
+    return follow, t_start, motion
 
 
 def macro_experiment(args, inputs, out: Path) -> int:
@@ -377,7 +353,8 @@ def macro_experiment(args, inputs, out: Path) -> int:
         if result.selected is None:
             print(f"[macro] {name}: {result.status} {result.reason}", file=sys.stderr)
             return 1
-        follow, t_start, x_start = _prescribed(state, result.selected)
+        follow, t_start, motion = _prescribed(state, result.selected)
+        x_start = float(motion.x_start[0])
         runs[name] = (run_scene(scene, config, t_end_run, motion=follow, t_start=t_start), result, x_start)
         print(f"[macro] {name} ({rule}): decisions {result.selected.decisions.tolist()}", flush=True)
     counterfactual = run_scene(scene, config, t_end_run)  # AV_LC never changes lane
@@ -424,7 +401,7 @@ def macro_experiment(args, inputs, out: Path) -> int:
                 *[round(float(e.time[k]), 2) for _, e in table],
             ]
         )
-    _write_csv(
+    write_csv(
         out / "table1.csv",
         ["vehicle", "existing_distance_m", "proposed_distance_m", "existing_time_s", "proposed_time_s"],
         [r for r in rows if any(v for v in r[1:])],
@@ -518,7 +495,7 @@ def table2_experiment(args, inputs, out: Path) -> int:
                 cell["status"],
             ]
         )
-    _write_csv(
+    write_csv(
         out / "table2.csv",
         [
             "T_s",
@@ -571,11 +548,7 @@ def table2_experiment(args, inputs, out: Path) -> int:
 
 
 def _table2_plots(rows, headways, out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for T in headways:
         mine = [r for r in rows if r[0] == T]
@@ -593,9 +566,7 @@ def _table2_plots(rows, headways, out: Path) -> None:
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "fig12_13.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "fig12_13.png")
 
 
 DRAWS_SEED = 7  # the random experiment's draws when no seed is given
@@ -631,16 +602,12 @@ def random_experiment(args, inputs, out: Path) -> int:
     improvements = [c["improvement"] for _, c in results if "improvement" in c]
     infeasible = sum(1 for _, c in results if c["status"] == "INFEASIBLE")
     rejected = sum(1 for _, c in results if c["status"] == "REJECTED")  # e.g. AV_LC placed alongside a vehicle
-    _write_csv(
+    write_csv(
         out / "random.csv",
         ["draw", "status", "improvement_percent"],
         [[label, c["status"], c.get("improvement", np.nan)] for label, c in results],
     )
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.hist(improvements, bins=20)
     ax.set(
@@ -648,9 +615,7 @@ def random_experiment(args, inputs, out: Path) -> int:
         ylabel="scenarios",
         title=f"{len(improvements)} feasible of {len(results)} drawn scenarios",
     )
-    fig.tight_layout()
-    fig.savefig(out / "improvement_histogram.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "improvement_histogram.png")
     text = (
         f"# Random scenarios\n\n{len(results)} drawn: {infeasible} without a feasible plan, {rejected} rejected "
         f"by the scenario checks; reduction "

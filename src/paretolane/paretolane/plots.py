@@ -6,18 +6,11 @@ import itertools
 from pathlib import Path
 
 import numpy as np
+from rsu_planner.quintic import evaluate as polyval
+from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV
 
 COLOURS = {ROLE_AV: "tab:blue", ROLE_HV: "k", ROLE_AV_LC: "tab:red"}
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def front_plot(
@@ -29,7 +22,7 @@ def front_plot(
     exhaustive: np.ndarray | None = None,
 ) -> Path:
     """Front points (J_LC, J_TF), the tangent circle through the selected point, selected and leftmost."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5.5))
     if exhaustive is not None and len(exhaustive):
         ax.plot(exhaustive[:, 0], exhaustive[:, 1], "s", color="0.7", ms=4, label="exhaustive grid front")
@@ -47,16 +40,12 @@ def front_plot(
     ax.set_ylabel("J_TF (cost of the target-lane followers)")
     ax.set_title(title)
     ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=120)
 
 
 def trajectories_plot(log, out: Path, title: str) -> Path:
     """Position, speed and time headway of the target lane and AV_LC over time (Fig. 9b-d)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     movers = [j for j in range(len(log.ids)) if log.roles[j] in COLOURS]
     order = sorted(movers, key=lambda j: -log.x_front[-1, j])  # every vehicle exists at the end
@@ -78,22 +67,30 @@ def trajectories_plot(log, out: Path, title: str) -> Path:
     axes[0].plot([], [], color="tab:blue", label="AV (IDM)")
     axes[0].plot([], [], color="k", label="HV (LCM)")
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
-def av_lc_plot(log, costs, out: Path, title: str, plan_xy=None) -> Path:
-    """AV_LC's lateral and longitudinal motion, and each vehicle's cost per step (Fig. 10)."""
-    plt = _pyplot()
+PLAN_SAMPLES = 61  # points of the planned quintic drawn over the lane change
+
+
+def av_lc_plot(log, costs, out: Path, title: str) -> Path:
+    """AV_LC's lateral and longitudinal motion, and each vehicle's cost per step (Fig. 10).
+
+    With a plan in `log.plan` (t_start, duration, x_coeffs, y_coeffs) its lateral position
+    and speed are drawn over the recorded ones.
+    """
+    plt = pyplot()
     i = log.column(0)
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     axes[0, 0].plot(log.t, log.y_front[:, i], "r", label="recorded")
     axes[0, 1].plot(log.t, log.v[:, i], "r", label="speed (recorded)")
-    if plan_xy is not None:
-        axes[0, 0].plot(plan_xy[0], plan_xy[2], "k--", label="plan")
-        axes[0, 1].plot(plan_xy[0], plan_xy[3], "k--", label="plan")
+    plan = log.plan
+    if plan is not None and plan.status == 0:
+        tau = np.linspace(0, plan.duration, PLAN_SAMPLES)
+        x_coeffs, y_coeffs = np.array(plan.x_coeffs), np.array(plan.y_coeffs)
+        speed = np.hypot(polyval(x_coeffs, tau, 1), polyval(y_coeffs, tau, 1))
+        axes[0, 0].plot(plan.t_start + tau, polyval(y_coeffs, tau), "k--", label="plan")
+        axes[0, 1].plot(plan.t_start + tau, speed, "k--", label="plan")
     axes[0, 0].set(ylabel="lateral y (m)", title="AV_LC lateral")
     axes[0, 1].set(ylabel="longitudinal speed (m/s)", title="AV_LC longitudinal")
     total_lc = costs.per_step_lc.sum(axis=-1)
@@ -109,7 +106,4 @@ def av_lc_plot(log, costs, out: Path, title: str, plan_xy=None) -> Path:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)

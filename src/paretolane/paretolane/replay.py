@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from rsu_planner.node import SELECTIONS, plan_messages
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
 from vehicle_sim.config_io import EXIT_BAD_INPUT
@@ -26,7 +27,7 @@ from paretolane.runlog import read_run
 from vehicle_sim import messages, qos
 
 STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
-SELECTION_NAMES = {0: "min_norm", 1: "leftmost", 2: "weighted_sum"}
+SELECTION_NAMES = {code: name for name, code in SELECTIONS.items()}  # LaneChangePlan.selection
 PLAN_FIELDS = ("t_start", "t_end", "wait", "duration", "v_end", "distance", "j_lc", "j_tf", "evaluations")
 
 
@@ -71,8 +72,6 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
             "weight": recorded_plan.selection_weight,
         },
     }
-    from rsu_planner.node import plan_messages
-
     state = planning_state(scene, inputs.scenario, settings)
     replanned, _ = plan_messages(plan(state, settings), state, request.vehicle_id, t_ns)
     problems = []

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from rsu_planner.evaluation import safety_cost, weighted_terms
 from rsu_planner.state import follower_weights
-from vehicle_sim.messages import ns_from_stamp
+from vehicle_sim.messages import front_bumper, ns_from_stamp, seconds_from_ns
 from vehicle_sim.scenario import ROLE_AV_LC, ROLE_OBSTACLE, TARGET_LANE
 
 from vehicle_sim import qos
+
+PER_STEP = ("t", "wall", "lanes", "x_front", "y_front", "heading", "v", "a", "jerk")  # RunLog's (k, ...) fields
 
 
 @dataclass
@@ -56,9 +58,8 @@ def read_run(path: Path) -> RunLog:
             elif channel.topic == qos.TOPIC_FRONT:
                 front = decoded
             elif channel.topic == qos.TOPIC_CONTROL:
-                commands.append(
-                    (ns_from_stamp(decoded.header.stamp) / 1e9, decoded.acceleration, decoded.steering_angle)
-                )
+                t_command = seconds_from_ns(ns_from_stamp(decoded.header.stamp))
+                commands.append((t_command, decoded.acceleration, decoded.steering_angle))
     if not states:
         raise ValueError(f"{path}: no {qos.TOPIC_STATE} messages")
     # vehicles may enter during the run (AV_LC and the stopped vehicles at t0): NaN before they exist
@@ -75,10 +76,9 @@ def read_run(path: Path) -> RunLog:
             for name in arrays:
                 arrays[name][row, j] = getattr(vehicle, name)
             length[j], roles[j] = vehicle.length, vehicle.role
-    t = np.array([ns_from_stamp(msg.header.stamp) / 1e9 for _, msg in states])
-    wall = np.array([log_time / 1e9 for log_time, _ in states])
-    x_front = arrays["x"] + 0.5 * length * np.cos(arrays["heading"])
-    y_front = arrays["y"] + 0.5 * length * np.sin(arrays["heading"])
+    t = np.array([seconds_from_ns(ns_from_stamp(msg.header.stamp)) for _, msg in states])
+    wall = np.array([seconds_from_ns(log_time) for log_time, _ in states])
+    x_front, y_front = front_bumper(arrays["x"], arrays["y"], arrays["heading"], length)
     return RunLog(
         t,
         wall,
@@ -128,24 +128,7 @@ def realised_costs(
     costs = settings["costs"]
     first = int(np.flatnonzero(log.t >= t_from - 1e-9)[0])
     if first:  # rows before t_from (e.g. published before t0, without AV_LC) take no part
-        log = RunLog(
-            log.t[first:],
-            log.wall[first:],
-            log.ids,
-            log.roles,
-            log.lanes[first:],
-            log.x_front[first:],
-            log.y_front[first:],
-            log.heading[first:],
-            log.v[first:],
-            log.a[first:],
-            log.jerk[first:],
-            log.length,
-            log.plan,
-            log.front,
-            log.commands,
-            log.counts,
-        )
+        log = replace(log, **{name: getattr(log, name)[first:] for name in PER_STEP})
     window = (log.t >= t_from - 1e-9) & (log.t <= t_to + 1e-9)
     t = log.t[window]
     dt = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 0.1

@@ -16,8 +16,9 @@ import math
 from pathlib import Path
 
 import numpy as np
+from vehicle_sim.plots import pyplot, save_figure
 
-from paretolane.experiments import PAPER_V_B, _cell_inputs, _run_cells, _write_csv
+from paretolane.experiments import PAPER_V_B, _cell_inputs, _run_cells, write_csv
 
 FULL_STEP = 0.1  # grid step on the simplex: 66 weight triples
 QUICK_STEP = 0.5  # 6 triples (the test suite)
@@ -72,7 +73,7 @@ def weights_experiment(args, inputs, out: Path) -> int:
         "v_end_m_s",
         "j_tf_over_j_lc",
     ]
-    _write_csv(out / "weights.csv", header, rows)
+    write_csv(out / "weights.csv", header, rows)
     lines = _summary(rows)
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     _plot(rows, out / "weights.png")
@@ -129,11 +130,7 @@ def _summary(rows: list[list]) -> list[str]:
 
 def _plot(rows: list[list], out: Path) -> None:
     """Two triangles of the simplex, coloured by the reduction and by the selected duration."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     ok = np.array([[r[0], r[1], r[2], r[8], r[10]] for r in rows if r[3] == "OK"], float)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     corners = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, math.sqrt(3) / 2], [0.0, 0.0]])
@@ -157,6 +154,4 @@ def _plot(rows: list[list], out: Path) -> None:
     fig.suptitle(
         f"§V.B over the cost weights (paper: {PAPER_V_B['reduction_percent']} %, duration {PAPER_DURATION:.1f} s)"
     )
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out)

@@ -49,21 +49,21 @@ def plan_messages(result, state, vehicle_id: int, stamp_ns: int):
         return msg, front
     from rsu_planner.trajectory import lane_change_motion
 
-    chosen = result.selected
-    motion = lane_change_motion(state, chosen.decisions[None, :])
+    chosen, k = result.selected, result.selected_index  # the selected plan is row k of the front
+    motion = lane_change_motion(state, result.front_decisions)
     msg.status = LaneChangePlan.STATUS_OK
-    msg.wait, msg.duration, msg.v_end, msg.distance = (float(v) for v in (*chosen.decisions[:3], motion.distance[0]))
+    msg.wait, msg.duration, msg.v_end, msg.distance = (float(v) for v in (*chosen.decisions[:3], motion.distance[k]))
     msg.t_start = state.t0 + msg.wait
     msg.t_end = msg.t_start + msg.duration
-    msg.x_start, msg.y_start = float(motion.x_start[0]), 0.0
-    msg.x_coeffs = [float(c) for c in motion.x_coeffs[0]]
-    msg.y_coeffs = [float(c) for c in motion.y_coeffs[0]]
+    msg.x_start, msg.y_start = float(motion.x_start[k]), 0.0
+    msg.x_coeffs = [float(c) for c in motion.x_coeffs[k]]
+    msg.y_coeffs = [float(c) for c in motion.y_coeffs[k]]
     msg.j_lc, msg.j_tf = float(chosen.j_lc), float(chosen.j_tf)
     front.j_lc = result.front_objectives[:, 0].tolist()
     front.j_tf = result.front_objectives[:, 1].tolist()
-    for k, name in enumerate(DECISION_NAMES[:3]):
-        setattr(front, name, result.front_decisions[:, k].tolist())
-    front.distance = lane_change_motion(state, result.front_decisions).distance.tolist()  # x_end - x_start (m)
+    for column, name in enumerate(DECISION_NAMES[:3]):
+        setattr(front, name, result.front_decisions[:, column].tolist())
+    front.distance = motion.distance.tolist()  # x_end - x_start (m)
     return msg, front
 
 

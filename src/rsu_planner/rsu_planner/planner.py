@@ -92,18 +92,14 @@ def select(objectives: np.ndarray, rule: str, weight: float = 1.0) -> int:
 
 def infeasible_reason(constraints: np.ndarray, state: PlanningState) -> str:
     """Which constraints no candidate satisfied (the binding ones), in words."""
-    violated_by_all = np.all(constraints > 0, axis=0)
-    names = [
-        CONSTRAINTS[k][1].format(leader=state.leader_id, follower=state.follower_ids[0])
-        for k in np.flatnonzero(violated_by_all)
-    ]
+
+    def describe(k: int) -> str:
+        return CONSTRAINTS[k][1].format(leader=state.leader_id, follower=state.follower_ids[0])
+
+    names = [describe(k) for k in np.flatnonzero(np.all(constraints > 0, axis=0))]
     if not names:  # every constraint was met by someone, never all at once: name the most violated
         share = np.mean(constraints > 0, axis=0)
-        names = [
-            CONSTRAINTS[k][1].format(leader=state.leader_id, follower=state.follower_ids[0])
-            for k in np.argsort(-share)[:2]
-            if share[k] > 0
-        ]
+        names = [describe(k) for k in np.argsort(-share)[:2] if share[k] > 0]
         return "no candidate met every constraint; most often violated: " + "; ".join(names)
     return "for every candidate tried: " + "; ".join(names)
 

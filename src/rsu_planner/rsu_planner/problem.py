@@ -18,7 +18,7 @@ from rsu_planner.settings import DECISION_NAMES
 from rsu_planner.state import PlanningState
 
 RESOLUTION = 0.1  # paper §IV.C: the minimum change unit of every decision variable
-STEPS_PER_UNIT = 10  # 1 / RESOLUTION: decisions are k / 10, exact to the last digit
+STEPS_PER_UNIT = round(1 / RESOLUTION)  # decisions are k / 10, exact to the last digit
 
 
 def decision_bounds(settings: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -24,14 +24,20 @@ def quintic_coefficients(p0, v0, a0, p1, v1, a1, duration) -> np.ndarray:
     return np.stack([p0, v0, 0.5 * a0, c3, c4, c5], axis=-1)
 
 
-def evaluate(coefficients: np.ndarray, tau, derivative: int = 0) -> np.ndarray:
-    """The polynomial's `derivative`-th derivative at tau; broadcasts coefficients (..., 6) with tau (..., k)."""
-    c = np.asarray(coefficients, float)
+def _derivative_factors(derivative: int) -> np.ndarray:
+    """p (p-1) ... (p-d+1) for p = 0..5: the factor tau^p gains in the d-th derivative (0 for p < d)."""
     powers = np.arange(6)
     factor = np.ones(6)
     for d in range(derivative):
         factor = factor * np.maximum(powers - d, 0)
-    exponents = np.maximum(powers - derivative, 0)
+    return factor
+
+
+def evaluate(coefficients: np.ndarray, tau, derivative: int = 0) -> np.ndarray:
+    """The polynomial's `derivative`-th derivative at tau; broadcasts coefficients (..., 6) with tau (..., k)."""
+    c = np.asarray(coefficients, float)
+    factor = _derivative_factors(derivative)
+    exponents = np.maximum(np.arange(6) - derivative, 0)
     tau = np.asarray(tau, float)[..., None]
     return np.sum(c[..., None, :] * factor * tau**exponents, axis=-1)
 
@@ -46,10 +52,8 @@ def derivative_table(coefficients: np.ndarray, tau: np.ndarray, derivatives: int
     c = np.asarray(coefficients, float)
     shifted = np.zeros((*c.shape[:-1], derivatives, 6))
     for d in range(derivatives):
-        falling = np.ones(6 - d)
-        for j in range(d):
-            falling = falling * (np.arange(d, 6) - j)
-        shifted[..., d, : 6 - d] = c[..., d:] * falling  # coefficient of tau^(p - d) in the d-th derivative
+        # coefficient of tau^(p - d) in the d-th derivative
+        shifted[..., d, : 6 - d] = c[..., d:] * _derivative_factors(d)[d:]
     return np.einsum("npdj,nkj->npdk", shifted, powers)
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from vehicle_sim.parameters import DriverParams
+from vehicle_sim.parameters import EXTERNAL, DriverParams
 from vehicle_sim.platoon import PlatoonState
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene
@@ -98,7 +98,7 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
     fstate = PlatoonState(t0, *(getattr(state, k)[columns].copy() for k in ("x", "v", "a", "jerk")))
     params = scene.params.subset(columns)
     params.model = params.model.copy()
-    params.model[0] = 2  # EXTERNAL: the virtual leader is prescribed
+    params.model[0] = EXTERNAL  # the virtual leader is prescribed
     obstacles = scene.obstacles
     first_obstacle = scene.leader[i]
     has_stage1_leader = first_obstacle >= 0

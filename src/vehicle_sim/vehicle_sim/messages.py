@@ -34,6 +34,11 @@ def ns_from_stamp(time_msg) -> int:
     return int(time_msg.sec) * NANOSECONDS + int(time_msg.nanosec)
 
 
+def front_bumper(x, y, heading, length) -> tuple[np.ndarray, np.ndarray]:
+    """The front bumper of vehicles whose centre is (x, y): half a length along the heading."""
+    return x + 0.5 * length * np.cos(heading), y + 0.5 * length * np.sin(heading)
+
+
 @dataclass
 class Vehicles:
     """Per-vehicle arrays decoded from a TrafficState."""
@@ -53,11 +58,11 @@ class Vehicles:
 
     @property
     def x_front(self) -> np.ndarray:
-        return self.x + 0.5 * self.length * np.cos(self.heading)
+        return front_bumper(self.x, self.y, self.heading, self.length)[0]
 
     @property
     def y_front(self) -> np.ndarray:
-        return self.y + 0.5 * self.length * np.sin(self.heading)
+        return front_bumper(self.x, self.y, self.heading, self.length)[1]
 
     def index(self, vehicle_id: int) -> int:
         where = np.flatnonzero(self.ids == vehicle_id)

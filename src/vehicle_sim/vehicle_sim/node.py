@@ -119,7 +119,14 @@ def main(argv: list[str] | None = None) -> int:
                 raise MissingInputError(f"no {what} within {timeout:g} s")
             rclpy.spin_once(node, timeout_sec=0.01)
 
-    def publish(t_ns: int, y_lc: float, heading_lc: float) -> None:
+    def publish(t_ns: int, *vehicles) -> None:
+        """/clock, /traffic/state and its markers for one step; `vehicles` as traffic_state_msg takes them."""
+        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
+        state = messages.traffic_state_msg(t_ns, *vehicles)
+        state_pub.publish(state)
+        markers_pub.publish(vehicle_markers(state))
+
+    def publish_scene(t_ns: int, y_lc: float, heading_lc: float) -> None:
         s = sim.state
         lanes = scene.lanes.copy()
         lanes[i] = TARGET_LANE if abs(y_lc) > lane_width / 2 else ORIGIN_LANE
@@ -127,45 +134,23 @@ def main(argv: list[str] | None = None) -> int:
         y[i] = y_lc
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
-        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
-        state = messages.traffic_state_msg(
-            t_ns,
-            scene.ids,
-            lanes,
-            scene.roles,
-            s.x,
-            y,
-            heading,
-            s.v,
-            s.a,
-            s.jerk,
-            scene.params.length,
-            scene.params.width,
-        )
-        state_pub.publish(state)
-        markers_pub.publish(vehicle_markers(state))
+        size = scene.params
+        publish(t_ns, scene.ids, lanes, scene.roles, s.x, y, heading, s.v, s.a, s.jerk, size.length, size.width)
+
+    # before t0 only the target lane exists: AV_LC and the stopped vehicles enter at t0
+    n_target = warm.state.x.shape[0]
+    target_lane = (
+        np.arange(1, n_target + 1),
+        np.full(n_target, TARGET_LANE),
+        np.where(np.array(warm.classes) == AV, ROLE_AV, ROLE_HV),
+    )
+    target_y, target_heading = np.full(n_target, lane_width), np.zeros(n_target)
 
     def publish_target_lane(t_ns: int) -> None:
-        """Before t0 only the target lane exists: AV_LC and the stopped vehicles enter at t0."""
-        n = warm.state.x.shape[0]
-        roles = np.where(np.array(warm.classes) == AV, ROLE_AV, ROLE_HV)
-        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
-        state = messages.traffic_state_msg(
-            t_ns,
-            np.arange(1, n + 1),
-            np.full(n, TARGET_LANE),
-            roles,
-            warm.state.x,
-            np.full(n, lane_width),
-            np.zeros(n),
-            warm.state.v,
-            warm.state.a,
-            warm.state.jerk,
-            warm.params.length,
-            warm.params.width,
+        w = warm.state
+        publish(
+            t_ns, *target_lane, w.x, target_y, target_heading, w.v, w.a, w.jerk, warm.params.length, warm.params.width
         )
-        state_pub.publish(state)
-        markers_pub.publish(vehicle_markers(state))
 
     status = 0
     started = time.monotonic()  # reset once the subscribers are there: the factor counts from publishing
@@ -196,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         while True:
             t_ns = t0_ns + sim.steps_done * dt_ns
             y_lc, heading_lc = (vehicle[1], vehicle[2]) if vehicle is not None else (0.0, 0.0)
-            publish(t_ns, y_lc, heading_lc)
+            publish_scene(t_ns, y_lc, heading_lc)
             if sim.t_start is None and t_ns >= next_request_ns:
                 request_pub.publish(
                     LaneChangeRequest(

@@ -7,6 +7,27 @@ from pathlib import Path
 import numpy as np
 
 
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (files only, no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, out: Path | str, dpi: int = 110) -> Path:
+    """Lay the figure out, write it to `out` (creating its folder) and close it."""
+    plt = pyplot()
+    out = Path(out)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
 def speed_heatmap(
     t: np.ndarray,
     x: np.ndarray,
@@ -21,11 +42,9 @@ def speed_heatmap(
     t (k,), x and v (k, n). `highlight` (a column, e.g. AV_LC) is drawn as a red line;
     `rectangle` ((x0, x1), (t0, t1)) draws Edie's area A.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
+
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(9, 5.5))
     segments, speeds = [], []
@@ -48,9 +67,4 @@ def speed_heatmap(
     ax.set_ylabel("longitudinal position (m)")
     ax.set_title(title)
     fig.colorbar(lines, ax=ax, label="speed (m/s)")
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=120)

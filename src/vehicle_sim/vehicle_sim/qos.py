@@ -2,29 +2,28 @@
 
 from __future__ import annotations
 
+LOCKSTEP_DEPTH = 100  # messages kept per reader: far more than one step ever queues
 
-def lockstep_qos():
-    """Every step's state and command: reliable, kept until read (the simulator waits for them)."""
+
+def _reliable(depth: int, transient_local: bool):
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=100,
+        depth=depth,
         reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE,
     )
+
+
+def lockstep_qos():
+    """Every step's state and command: reliable, kept until read (the simulator waits for them)."""
+    return _reliable(LOCKSTEP_DEPTH, transient_local=False)
 
 
 def latched_qos():
     """Plans, fronts and requests: reliable and transient-local, so late joiners get the last one."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
-    )
+    return _reliable(1, transient_local=True)
 
 
 TOPIC_CLOCK = "/clock"

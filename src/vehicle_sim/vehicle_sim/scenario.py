@@ -265,6 +265,22 @@ class Scene:
         return leader
 
 
+def scene_leaders(
+    n: int, follower: int, obstacles: int, first_obstacle_ahead: int | None, stage1_leader: str
+) -> np.ndarray:
+    """Leaders before the insertion, in scene order [target lane front to back, AV_LC, obstacles].
+
+    Stage 1: AV_LC follows the first stopped vehicle ahead of it (physical), or, as the
+    paper's AV_LC behaves (it accelerates before t_start), the target-lane vehicle ahead of
+    the gap (`stage1_leader: target_leader`). The stopped vehicles have no leader.
+    """
+    if stage1_leader == "target_leader":
+        stage1 = follower - 1
+    else:
+        stage1 = NO_LEADER if first_obstacle_ahead is None else n + 1 + first_obstacle_ahead
+    return np.concatenate([np.arange(-1, n - 1), [stage1], np.full(obstacles, NO_LEADER)])
+
+
 def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Scene:
     """Warm up the target lane (or take `warmed_up`, a finished TargetLaneWarmup's result)
     and place AV_LC and the obstacles at t0 (paper §V.A)."""
@@ -296,10 +312,7 @@ def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Sc
     v = np.concatenate([target.v, [lc["speed"]], np.zeros(k)])
     a = np.concatenate([target.a, np.zeros(1 + k)])
     jerk = np.concatenate([target.jerk, np.zeros(1 + k)])
-    # stage 1: AV_LC follows the first stopped vehicle (physical), or, as the paper's AV_LC
-    # behaves (it accelerates before t_start), the target-lane vehicle ahead of the gap
-    stage1 = follower - 1 if lc["stage1_leader"] == "target_leader" else (n + 1 if k else NO_LEADER)
-    leader = np.concatenate([np.arange(-1, n - 1), [stage1], [NO_LEADER] * k])
+    leader = scene_leaders(n, follower, k, 0 if k else None, lc["stage1_leader"])
     roles = np.array([ROLE_AV if c == AV else ROLE_HV for c in classes] + [ROLE_AV_LC] + [ROLE_OBSTACLE] * k)
     lanes = np.array([TARGET_LANE] * n + [ORIGIN_LANE] * (1 + k))
     ids = np.concatenate([np.arange(1, n + 1), [0], 1000 + np.arange(k)])
@@ -386,11 +399,8 @@ def scene_from_vehicles(
     params.length, params.width = lengths[order].copy(), widths[order].copy()
     obstacles_ahead = [k for k, j in enumerate(own_lane) if x_front[j] > x_front[i_lc]]
     follower = int(np.flatnonzero(target == behind[0])[0])  # its index in the new order
-    if stage1_leader == "target_leader":  # as build_scene's lane_change.stage1_leader
-        stage1 = follower - 1
-    else:
-        stage1 = n + 1 + obstacles_ahead[0] if obstacles_ahead else NO_LEADER
-    leader = np.concatenate([np.arange(-1, n - 1), [stage1], [NO_LEADER] * own_lane.size])
+    first_ahead = obstacles_ahead[0] if obstacles_ahead else None
+    leader = scene_leaders(n, follower, own_lane.size, first_ahead, stage1_leader)
     state = PlatoonState(t, *(q[order].copy() for q in (x_front, v, a, jerk)))
     report = WarmupReport(t, True, float("nan"), float("nan"), float("nan"), float("nan"))
     return Scene(
