@@ -66,19 +66,7 @@ def summarise(name: str, mcap: Path, wall: float, settings: dict, drivers: dict)
     longitudinal = log.x_front[during, i] - polyval(np.array(plan.x_coeffs), tau)
     sim_span = log.t[-1] - log.t[0]
     wall_span = log.wall[-1] - log.wall[0]
-    # the first follower's net gap to its leader: the vehicle ahead of the gap, AV_LC from t_start
     follower = log.column(int(costs.follower_ids[0]))
-    k0 = int(np.argmin(np.abs(log.t - plan.t0)))  # the row at t0 (states before it hold the target lane only)
-    ahead = [
-        j
-        for j in range(len(log.ids))
-        if log.roles[j] in (0, 1)
-        and log.x_front[k0, j] > log.x_front[k0, i]
-        and log.lanes[k0, j] == log.lanes[k0, follower]
-    ]
-    front_of_gap = min(ahead, key=lambda j: log.x_front[k0, j])
-    leader = np.where(log.t >= plan.t_start - 1e-9, i, front_of_gap)
-    gap = (log.x_front[np.arange(len(log.t)), leader] - log.length[leader] - log.x_front[:, follower])[k0:]
     entry.update(
         {
             "status": "OK",
@@ -108,7 +96,7 @@ def summarise(name: str, mcap: Path, wall: float, settings: dict, drivers: dict)
             },
             "first_follower": {
                 "id": int(costs.follower_ids[0]),
-                "min_net_gap_m": float(gap.min()),
+                "min_net_gap_m": float(costs.first_follower_gap.min()),
                 "min_speed_m_s": float(log.v[:, follower].min()),
             },
         }

@@ -33,7 +33,7 @@ from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import TARGET_LANE, WarmupError, build_scene
 
-from paretolane.inputs import add_input_arguments, inputs_from_args
+from paretolane.inputs import add_input_arguments, inputs_from_args, split_overrides
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import RunLog, realised_costs
 
@@ -155,7 +155,7 @@ def scenario_experiment(args, inputs, out: Path) -> int:
         print(f"[scenario] {result.status}: {result.reason}", file=sys.stderr)
         return 1
     sel, base = result.selected, result.baseline
-    radius = float(np.hypot(sel.j_lc, sel.j_tf))
+    radius = sel.norm
     motion = lane_change_motion(state, sel.decisions[None, :])
     peak_lateral = float(np.max(np.abs(motion.vy[0])))
     write_csv(
@@ -329,10 +329,7 @@ def macro_experiment(args, inputs, out: Path) -> int:
 
     config = inputs.scenario
     if config["target_lane"]["vehicles"] < 150 and not args.scenario:  # the default scenario was not meant here
-        config = load_scenario(
-            scenario_file("macro"),
-            args.overrides and [o for o in args.overrides if "." in o and o.split(".")[0] in config],
-        )
+        config = load_scenario(scenario_file("macro"), split_overrides(args.overrides)[0])
     if args.quick:
         config["target_lane"]["vehicles"], config["lane_change"]["front_number"] = 60, 30
         config["lane_change"]["t0"], config["duration"] = 800.0, 1200.0
@@ -361,7 +358,7 @@ def macro_experiment(args, inputs, out: Path) -> int:
     i, f = scene.av_lc, scene.follower
     x0 = scene.state.x[i]
     x_range, t_range = (x0 - rect[0] / 2, x0 + rect[0] / 2), (scene.state.t, scene.state.t + rect[1])
-    lane = [j for j in range(len(scene.ids)) if scene.lanes[j] == 0]
+    lane = [j for j in range(len(scene.ids)) if scene.lanes[j] == TARGET_LANE]
     window = [*lane, i]
     table, summary = [], {}
     for name, (run, result, x_start) in runs.items():

@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from paretolane.processes import ProcessGroup
+from paretolane.processes import NodeProcess, ProcessGroup
 from vehicle_sim import qos
 
 STARTUP_TIMEOUT = 30.0  # s for the recorder to open its file and subscribe
@@ -31,6 +31,18 @@ def _executable(name: str) -> str:
     if path is None:
         raise GraphError(f"entry script {name!r} not found: run inside the environment (source scripts/env.sh)")
     return path
+
+
+def _wait_for_log(group: ProcessGroup, process: NodeProcess, text: str, missing: str) -> None:
+    """Wait until `text` is in the process's log; GraphError if any started process exits first."""
+    deadline = time.monotonic() + STARTUP_TIMEOUT
+    while text not in process.log_path.read_text(errors="replace"):
+        exited = [p for p in group.processes if p.popen.poll() is not None]
+        if exited:
+            raise GraphError(f"node {exited[0].name} exited during start-up:\n{exited[0].log_tail()}")
+        if time.monotonic() > deadline:
+            raise GraphError(f"{missing} within {STARTUP_TIMEOUT:g} s:\n{process.log_tail()}")
+        time.sleep(POLL)
 
 
 def run_graph(
@@ -60,24 +72,13 @@ def run_graph(
                 qos.TOPIC_CONTROL,
             ],
         )
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while "recording" not in recorder.log_path.read_text(errors="replace"):  # its file is open
-            if recorder.popen.poll() is not None or time.monotonic() > deadline:
-                raise GraphError(f"recorder did not start:\n{recorder.log_tail()}")
-            time.sleep(POLL)
+        _wait_for_log(group, recorder, "recording", "recorder did not open its file")  # its file is open
         ros_args = ["--ros-args", "-p", "use_sim_time:=true"]
         planner = [_executable("rsu_planner_node"), *ros_args, "-p", f"selection_rule:={selection_rule}"]
         group.start("rsu_planner", planner + [x for p in planner_parameters for x in ("-p", p)])
         group.start("mpc_tracker", [_executable("mpc_tracker_node"), *ros_args])
         # the simulator starts only once the recorder has discovered every publisher, so nothing is missed
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while "ready:" not in recorder.log_path.read_text(errors="replace"):
-            failed = [p for p in group.processes if p.popen.poll() is not None]
-            if failed:
-                raise GraphError(f"node {failed[0].name} exited during start-up:\n{failed[0].log_tail()}")
-            if time.monotonic() > deadline:
-                raise GraphError(f"recorder did not discover the planner and tracker within {STARTUP_TIMEOUT:g} s")
-            time.sleep(POLL)
+        _wait_for_log(group, recorder, "ready:", "recorder did not discover the planner and tracker")
         sim = group.start(
             "vehicle_sim",
             [
@@ -95,8 +96,8 @@ def run_graph(
                 raise GraphError(
                     f"node {failed[0].name} exited with status {failed[0].popen.returncode}:\n{failed[0].log_tail()}"
                 )
-            if any(p.popen.poll() is not None for p in group.processes if p is not sim):
-                gone = next(p for p in group.processes if p is not sim and p.popen.poll() is not None)
+            gone = next((p for p in group.processes if p is not sim and p.popen.poll() is not None), None)
+            if gone is not None:
                 raise GraphError(f"node {gone.name} stopped unexpectedly:\n{gone.log_tail()}")
             if time.monotonic() > deadline:
                 raise GraphError(f"simulation did not finish within {timeout:g} s")

@@ -49,9 +49,7 @@ def result_dict(result: PlanResult, state: PlanningState) -> dict:
         "selected": choice(result.selected),
         "baseline": choice(result.baseline),
         "improvement_percent": 100 * result.improvement if result.selected else None,
-        "tangent_circle_radius": float(np.hypot(result.selected.j_lc, result.selected.j_tf))
-        if result.selected
-        else None,
+        "tangent_circle_radius": result.selected.norm if result.selected else None,
         "front": {"decisions": result.front_decisions.tolist(), "objectives": result.front_objectives.tolist()},
         "evaluations": result.evaluations,
         "wall_time_s": result.wall_time,
@@ -83,7 +81,7 @@ def print_summary(result: PlanResult, state: PlanningState) -> None:
             f"{c.j_lc:8.3f} {c.j_tf:8.3f} {c.total:8.3f}"
         )
     print(
-        f"tangent circle radius {np.hypot(result.selected.j_lc, result.selected.j_tf):.3f}; "
+        f"tangent circle radius {result.selected.norm:.3f}; "
         f"total cost reduction vs baseline {100 * result.improvement:.2f} %"
     )
 

@@ -21,16 +21,16 @@ from pathlib import Path
 
 from vehicle_sim import qos
 
-# topic -> (type, QoS kind, stamp first)
+# topic -> (type, QoS profile factory, stamp first)
 TOPICS = {
-    qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", "lockstep", True),
-    qos.TOPIC_STATE: ("lc_msgs/msg/TrafficState", "lockstep", True),
-    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", "latched", True),
-    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", "latched", True),
-    qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", "latched", True),
-    qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", "lockstep", True),
-    qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", "latched", True),
-    qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", "lockstep", False),
+    qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", qos.lockstep_qos, True),
+    qos.TOPIC_STATE: ("lc_msgs/msg/TrafficState", qos.lockstep_qos, True),
+    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", qos.latched_qos, True),
+    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", qos.latched_qos, True),
+    qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", qos.latched_qos, True),
+    qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", qos.lockstep_qos, True),
+    qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", qos.latched_qos, True),
+    qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", qos.lockstep_qos, False),
 }
 PRIMITIVES = {
     "bool",
@@ -161,13 +161,12 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
     try:
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         node = Node("paretolane_recorder")
-        for topic, (type_name, kind, _) in TOPICS.items():
-            profile = qos.latched_qos() if kind == "latched" else qos.lockstep_qos()
+        for topic, (type_name, qos_profile, _) in TOPICS.items():
             node.create_subscription(
                 _message_class(type_name),
                 topic,
                 lambda data, topic=topic: recorder.write(topic, data),
-                profile,
+                qos_profile(),
                 raw=True,
             )
         print(f"recording {len(TOPICS)} topics to {out}", flush=True)

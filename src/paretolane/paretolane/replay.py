@@ -135,8 +135,7 @@ def replay(path: Path, rate: float) -> int:
         summary = reader.get_summary()
         for channel in summary.channels.values():
             type_name = summary.schemas[channel.schema_id].name
-            kind = TOPICS.get(channel.topic, (None, "lockstep"))[1]
-            profile = qos.latched_qos() if kind == "latched" else qos.lockstep_qos()
+            profile = TOPICS.get(channel.topic, (None, qos.lockstep_qos))[1]()
             publishers[channel.topic] = node.create_publisher(_message_class(type_name), channel.topic, profile)
         time.sleep(1.0)  # let subscribers discover the publishers
         first_sim = first_wall = None

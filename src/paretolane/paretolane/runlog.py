@@ -107,6 +107,7 @@ class RealisedCosts:
     per_step_lc: np.ndarray  # (k, 3): comfort, efficiency, safety (normalised, weighted)
     per_step_tf: np.ndarray  # (k, m, 3), before the omega weights
     t: np.ndarray
+    first_follower_gap: np.ndarray  # net gap of follower 1 to its leader (AV_LC once inserted), every row from t_from
 
 
 def realised_costs(
@@ -163,7 +164,7 @@ def realised_costs(
         costs,
     )[window]
     # followers
-    tf_terms = []
+    tf_terms, first_gap = [], None
     for rank, j in enumerate(followers):
         if rank == 0:
             ahead_x = np.where(
@@ -173,6 +174,8 @@ def realised_costs(
         else:
             prev = followers[rank - 1]
             ahead_x, ahead_v = log.x_front[:, prev] - log.length[prev], log.v[:, prev]
+        if rank == 0:
+            first_gap = ahead_x - log.x_front[:, j]
         tf_terms.append(
             weighted_terms(
                 np.abs(log.jerk[:, j]),
@@ -184,4 +187,4 @@ def realised_costs(
     tf = np.stack(tf_terms, axis=1)
     j_lc = float(lc_terms.sum() * dt)
     j_tf = float((tf.sum(axis=(0, 2)) * weights).sum() * dt)
-    return RealisedCosts(j_lc, j_tf, log.ids[followers], lc_terms, tf, t)
+    return RealisedCosts(j_lc, j_tf, log.ids[followers], lc_terms, tf, t, first_gap)

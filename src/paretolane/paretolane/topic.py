@@ -45,15 +45,13 @@ def _type_of(node, topic: str, wait: float):
 
 def _qos_for(node, topic: str):
     """Match the publishers' durability so latched topics (the plan) are received too."""
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy
+
+    from vehicle_sim import qos
 
     infos = node.get_publishers_info_by_topic(topic)
     latched = any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-    return QoSProfile(
-        depth=100,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
+    return qos.reliable(qos.LOCKSTEP_DEPTH, transient_local=latched)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -42,6 +42,11 @@ class Choice:
     def total(self) -> float:
         return self.j_lc + self.j_tf
 
+    @property
+    def norm(self) -> float:
+        """|(J_LC, J_TF)|: for the selected point, the radius of the paper's tangent circle."""
+        return float(np.hypot(self.j_lc, self.j_tf))
+
 
 @dataclass
 class PlanResult:

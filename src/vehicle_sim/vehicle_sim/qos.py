@@ -5,7 +5,8 @@ from __future__ import annotations
 LOCKSTEP_DEPTH = 100  # messages kept per reader: far more than one step ever queues
 
 
-def _reliable(depth: int, transient_local: bool):
+def reliable(depth: int, transient_local: bool):
+    """A reliable, keep-last profile; transient-local (late joiners get the last messages) or volatile."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
@@ -18,12 +19,12 @@ def _reliable(depth: int, transient_local: bool):
 
 def lockstep_qos():
     """Every step's state and command: reliable, kept until read (the simulator waits for them)."""
-    return _reliable(LOCKSTEP_DEPTH, transient_local=False)
+    return reliable(LOCKSTEP_DEPTH, transient_local=False)
 
 
 def latched_qos():
     """Plans, fronts and requests: reliable and transient-local, so late joiners get the last one."""
-    return _reliable(1, transient_local=True)
+    return reliable(1, transient_local=True)
 
 
 TOPIC_CLOCK = "/clock"
