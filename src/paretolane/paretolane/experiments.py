@@ -358,7 +358,7 @@ def macro_experiment(args, inputs, out: Path) -> int:
     i, f = scene.av_lc, scene.follower
     x0 = scene.state.x[i]
     x_range, t_range = (x0 - rect[0] / 2, x0 + rect[0] / 2), (scene.state.t, scene.state.t + rect[1])
-    lane = [j for j in range(len(scene.ids)) if scene.lanes[j] == TARGET_LANE]
+    lane = scene.target_lane
     window = [*lane, i]
     table, summary = [], {}
     for name, (run, result, x_start) in runs.items():

@@ -51,7 +51,7 @@ def write_heatmap(config: dict, scene, out: Path, horizon: float) -> int:
     from vehicle_sim.run import run_scene
 
     run = run_scene(scene, config, t_end=scene.state.t + horizon)
-    target = [j for j in range(len(scene.ids)) if scene.lanes[j] == 0] + [scene.av_lc]
+    target = [*scene.target_lane, scene.av_lc]
     path = speed_heatmap(
         run.t,
         run.x[:, target],

@@ -36,6 +36,48 @@ def simplex_grid(step: float) -> list[tuple[float, float, float]]:
     return [(i / n, j / n, (n - i - j) / n) for i in range(n + 1) for j in range(n + 1 - i)]
 
 
+HEADER = (
+    "w_comfort",
+    "w_efficiency",
+    "w_safety",
+    "status",
+    "sel_j_lc",
+    "sel_j_tf",
+    "base_j_lc",
+    "base_j_tf",
+    "reduction_percent",
+    "wait_s",
+    "duration_s",
+    "v_end_m_s",
+    "j_tf_over_j_lc",
+)
+WAITS = 0.5  # s: a selected plan "waits" from this wait on (the paper's is 0.6 s)
+LONG = PAPER_DURATION - 0.5  # s: a duration this long counts as near the paper's 6 s
+NEAR_LISTED = 6  # triples named in the findings line
+
+
+def _row(weights: tuple[float, float, float], cell: dict) -> dict:
+    """One CSV row (HEADER's keys) from a planned cell; NaN where the cell has no plan."""
+    row = dict.fromkeys(HEADER, np.nan)
+    row.update(w_comfort=weights[0], w_efficiency=weights[1], w_safety=weights[2], status=cell["status"])
+    if "selected" in cell:
+        (sel_lc, sel_tf), (base_lc, base_tf) = cell["selected"], cell["baseline"]
+        wait, duration, v_end, _ = cell["selected_decisions"]
+        row.update(
+            status="OK",
+            sel_j_lc=sel_lc,
+            sel_j_tf=sel_tf,
+            base_j_lc=base_lc,
+            base_j_tf=base_tf,
+            reduction_percent=cell["improvement"],
+            wait_s=wait,
+            duration_s=duration,
+            v_end_m_s=v_end,
+            j_tf_over_j_lc=sel_tf / sel_lc if sel_lc > 0 else np.inf,
+        )
+    return row
+
+
 def weights_experiment(args, inputs, out: Path) -> int:
     """Plan the default scenario for every weight triple of the grid; table, findings and plot."""
     grid = simplex_grid(QUICK_STEP if args.quick else FULL_STEP)
@@ -47,33 +89,8 @@ def weights_experiment(args, inputs, out: Path) -> int:
         for c, e, s in grid
     ]
     print(f"[weights] {len(cells)} weight triples on the simplex", flush=True)
-    rows = []
-    for (c, e, s), (_, cell) in zip(grid, _run_cells(args, cells), strict=True):
-        if "selected" not in cell:
-            rows.append([c, e, s, cell["status"], *[np.nan] * 9])
-            continue
-        (sel_lc, sel_tf), (base_lc, base_tf) = cell["selected"], cell["baseline"]
-        wait, duration, v_end, _ = cell["selected_decisions"]
-        ratio = sel_tf / sel_lc if sel_lc > 0 else np.inf
-        rows.append(
-            [c, e, s, "OK", sel_lc, sel_tf, base_lc, base_tf, cell["improvement"], wait, duration, v_end, ratio]
-        )
-    header = [
-        "w_comfort",
-        "w_efficiency",
-        "w_safety",
-        "status",
-        "sel_j_lc",
-        "sel_j_tf",
-        "base_j_lc",
-        "base_j_tf",
-        "reduction_percent",
-        "wait_s",
-        "duration_s",
-        "v_end_m_s",
-        "j_tf_over_j_lc",
-    ]
-    write_csv(out / "weights.csv", header, rows)
+    rows = [_row(weights, cell) for weights, (_, cell) in zip(grid, _run_cells(args, cells), strict=True)]
+    write_csv(out / "weights.csv", list(HEADER), [[row[key] for key in HEADER] for row in rows])
     lines = _summary(rows)
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     _plot(rows, out / "weights.png")
@@ -81,8 +98,12 @@ def weights_experiment(args, inputs, out: Path) -> int:
     return 0
 
 
-def _summary(rows: list[list]) -> list[str]:
-    ok = [r for r in rows if r[3] == "OK"]
+def _weights(r: dict) -> str:
+    return f"({r['w_comfort']:.1f}, {r['w_efficiency']:.1f}, {r['w_safety']:.1f})"
+
+
+def _summary(rows: list[dict]) -> list[str]:
+    ok = [r for r in rows if r["status"] == "OK"]
     lines = [
         "# §V.B over the cost weights (w_comfort, w_efficiency, w_safety)",
         "",
@@ -92,46 +113,42 @@ def _summary(rows: list[list]) -> list[str]:
     ]
     if not ok:
         return [*lines, "No weight triple gave a feasible plan."]
-    reduction = np.array([r[8] for r in ok])
+    reduction = np.array([r["reduction_percent"] for r in ok])
     best = ok[int(np.argmax(reduction))]
-    near = [r for r in ok if abs(r[8] - PAPER_V_B["reduction_percent"]) <= NEAR_REDUCTION]
-    waiting = [r for r in ok if r[9] >= 0.5]
-    long = [r for r in ok if r[10] >= PAPER_DURATION - 0.5]
+    near = [r for r in ok if abs(r["reduction_percent"] - PAPER_V_B["reduction_percent"]) <= NEAR_REDUCTION]
+    named = "; ".join(f"{_weights(r)}: wait {r['wait_s']:.1f} s, {r['duration_s']:.1f} s" for r in near[:NEAR_LISTED])
+    more = " …" if len(near) > NEAR_LISTED else ""
     lines += [
         f"- {len(ok)} of {len(rows)} triples feasible; reduction over the simplex "
         f"{reduction.min():.2f} .. {reduction.max():.2f} % (median {np.median(reduction):.2f} %).",
-        f"- Largest reduction {best[8]:.2f} % at w = ({best[0]:.1f}, {best[1]:.1f}, {best[2]:.1f}): wait "
-        f"{best[9]:.1f} s, duration {best[10]:.1f} s, v_end {best[11]:.1f} m/s, J_TF / J_LC {best[12]:.2f}.",
+        f"- Largest reduction {best['reduction_percent']:.2f} % at w = {_weights(best)}: wait {best['wait_s']:.1f} s, "
+        f"duration {best['duration_s']:.1f} s, v_end {best['v_end_m_s']:.1f} m/s, "
+        f"J_TF / J_LC {best['j_tf_over_j_lc']:.2f}.",
         f"- Within {NEAR_REDUCTION:g} points of the paper's reduction: {len(near)} triples"
-        + (
-            " ("
-            + "; ".join(f"({r[0]:.1f}, {r[1]:.1f}, {r[2]:.1f}): wait {r[9]:.1f} s, {r[10]:.1f} s" for r in near[:6])
-            + (" …" if len(near) > 6 else "")
-            + ")."
-            if near
-            else "."
-        ),
-        f"- Selected plans that wait >= 0.5 s before starting: {len(waiting)}; with a duration >= "
-        f"{PAPER_DURATION - 0.5:.1f} s: {len(long)}.",
+        + (f" ({named}{more})." if near else "."),
+        f"- Selected plans that wait >= {WAITS:g} s before starting: {sum(r['wait_s'] >= WAITS for r in ok)}; "
+        f"with a duration >= {LONG:.1f} s: {sum(r['duration_s'] >= LONG for r in ok)}.",
         "",
         "| w_comfort | w_efficiency | w_safety | reduction % | wait (s) | duration (s) | v_end (m/s) | J_TF / J_LC |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        if r[3] != "OK":
-            lines.append(f"| {r[0]:.1f} | {r[1]:.1f} | {r[2]:.1f} | {r[3]} | | | | |")
+        weights = f"| {r['w_comfort']:.1f} | {r['w_efficiency']:.1f} | {r['w_safety']:.1f} |"
+        if r["status"] != "OK":
+            lines.append(f"{weights} {r['status']} | | | | |")
             continue
         lines.append(
-            f"| {r[0]:.1f} | {r[1]:.1f} | {r[2]:.1f} | {r[8]:.2f} | {r[9]:.1f} | {r[10]:.1f} | {r[11]:.1f} "
-            f"| {r[12]:.2f} |"
+            f"{weights} {r['reduction_percent']:.2f} | {r['wait_s']:.1f} | {r['duration_s']:.1f} | "
+            f"{r['v_end_m_s']:.1f} | {r['j_tf_over_j_lc']:.2f} |"
         )
     return lines
 
 
-def _plot(rows: list[list], out: Path) -> None:
+def _plot(rows: list[dict], out: Path) -> None:
     """Two triangles of the simplex, coloured by the reduction and by the selected duration."""
     plt = pyplot()
-    ok = np.array([[r[0], r[1], r[2], r[8], r[10]] for r in rows if r[3] == "OK"], float)
+    columns = ("w_comfort", "w_efficiency", "w_safety", "reduction_percent", "duration_s")
+    ok = np.array([[r[key] for key in columns] for r in rows if r["status"] == "OK"], float)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     corners = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, math.sqrt(3) / 2], [0.0, 0.0]])
     labels = (("comfort", (-0.05, -0.06)), ("efficiency", (0.95, -0.06)), ("safety", (0.45, 0.9)))

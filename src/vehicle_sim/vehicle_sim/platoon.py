@@ -174,11 +174,16 @@ def model_jerks(state: PlatoonState, a: np.ndarray, params: DriverParams, leader
     )
 
 
-def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float) -> ReactionHistory:
-    """A history as if the platoon had been in `state` forever (steady start)."""
-    leaders = Leaders(leader, params, state.x.shape)
+def _lcm_response_and_rate(state: PlatoonState, params: DriverParams, leaders: Leaders):
+    """Every vehicle's LCM response to `state` and its rate given state.a (what a steady history holds)."""
     lcm, _, context = model_responses(state, params, leaders)
     lcm_rate, _ = model_jerks(state, state.a, params, leaders, context)
+    return lcm, lcm_rate
+
+
+def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float) -> ReactionHistory:
+    """A history as if the platoon had been in `state` forever (steady start)."""
+    lcm, lcm_rate = _lcm_response_and_rate(state, params, Leaders(leader, params, state.x.shape))
     return ReactionHistory.filled(dt, params.reaction_time, lcm, lcm_rate)
 
 
@@ -228,8 +233,7 @@ def jerks_along(
         p, cols = params.subset(hv), (Ellipsis, hv)
         lcm = lcm_parts(v[cols], v_l[cols], spacing[cols], expanded.length[hv], p.lcm)
         rate = lcm_rate_from(lcm, v[cols], v_l[cols], a[cols], a_l[cols], spacing[cols], p.lcm)
-        _, _, start_context = model_responses(start, params, leaders)
-        before, _ = model_jerks(start, start.a, params, leaders, start_context)  # as start_history fills it
+        _, before = _lcm_response_and_rate(start, params, leaders)  # as start_history fills the history
         jerk[cols] = delayed_series(rate, before[cols], p.reaction_time / dt)
     if av.size:
         p, cols = params.subset(av), (Ellipsis, av)

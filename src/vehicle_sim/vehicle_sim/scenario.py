@@ -257,6 +257,11 @@ class Scene:
     def obstacles(self) -> np.ndarray:
         return np.flatnonzero(self.roles == ROLE_OBSTACLE)
 
+    @property
+    def target_lane(self) -> list[int]:
+        """Indices of the target-lane vehicles, front to back."""
+        return np.flatnonzero(self.lanes == TARGET_LANE).tolist()
+
     def leaders_after_insertion(self) -> np.ndarray:
         """The follower follows AV_LC, and AV_LC the target-lane vehicle ahead of it."""
         leader = self.leader.copy()
