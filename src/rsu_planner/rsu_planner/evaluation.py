@@ -94,12 +94,13 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
         a, _ = accelerations(batch, params, leaders, history, external, jerks=False)
         applied.append(a)
         batch = integrate(batch, a, None, state.dt)
-        batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1], vl_a[:, k + 1]
+        # column 0 is prescribed: only its position and speed enter the next step (its
+        # acceleration comes in through `external`, and the stored `a` must stay as applied)
+        batch.x[:, 0], batch.v[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1]
         states.append(batch)
     x = np.stack([st.x for st in states], axis=1)  # (N, K+1, 1 + m)
     v = np.stack([st.v for st in states], axis=1)
     a = np.stack(applied, axis=1)  # (N, K, 1 + m): applied over step k, i.e. the values at t_k
-    a[:, :, 0] = vl_a[:, :-1]  # column 0's entries were overwritten in place by the next step's (above)
     jerk = jerks_along(start, x[:, :-1], v[:, :-1], a, params, leaders, state.dt)
     # at t_K, the last step's values (nothing is applied from it within the horizon)
     a, jerk = (np.concatenate([arr, arr[:, -1:]], axis=1)[:, :, 1:] for arr in (a, jerk))
