@@ -173,7 +173,8 @@ class LtvMpc:
         ref_x = np.stack([ref.x, ref.y, ref.heading, ref.v], axis=1)  # (Np+1, 4)
         ref_u = np.stack([ref.a, ref.steer], axis=1)[:npred]  # (Np, 2)
         A, B = bicycle.linearised(ref.heading[:npred], ref.v[:npred], ref.steer[:npred], self.wheelbase, dt)
-        f = bicycle.derivative(ref_x[:-1], ref.a[:npred], ref.steer[:npred], self.wheelbase)  # eq. 12 at the reference
+        # eq. 12 at the reference points, (Np, 4)
+        f = bicycle.derivative(ref_x[:-1].T, ref.a[:npred], ref.steer[:npred], self.wheelbase).T
         residual = ref_x[:-1] + dt * f - ref_x[1:]
         residual[:, 2] = wrap_angle(residual[:, 2])
         error0 = state - ref_x[0]

@@ -20,9 +20,13 @@ ACCEL, STEER = range(INPUT_SIZE)
 
 
 def derivative(state: np.ndarray, accel, steer, wheelbase: float) -> np.ndarray:
-    """Eq. 12 (with v' = a): time derivative of (x, y, phi, v); state (..., 4), inputs broadcast."""
-    phi, v = state[..., PHI], state[..., V]
-    return np.stack(np.broadcast_arrays(v * np.cos(phi), v * np.sin(phi), v * np.tan(steer) / wheelbase, accel), -1)
+    """Eq. 12 (with v' = a): time derivative of (x, y, phi, v).
+
+    state (4,) with scalar inputs (the plant, every RK4 stage: kept cheap), or (4, k) with
+    inputs (k,) for k points at once (the MPC's reference).
+    """
+    _, _, phi, v = state
+    return np.array([v * np.cos(phi), v * np.sin(phi), v * np.tan(steer) / wheelbase, accel])
 
 
 def step(state: np.ndarray, accel: float, steer: float, wheelbase: float, dt: float) -> np.ndarray:
