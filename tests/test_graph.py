@@ -114,6 +114,13 @@ def test_demo_end_to_end(ros_env, tmp_path):
 
     log = read_run(folder / "run.mcap")  # decodes with the mcap ROS 2 decoder
     assert log.plan.status == 0 and len(log.front.j_lc) > 1
+    for name in ("selected", "baseline"):  # the simulator's account of its wall time is reported
+        phases = report[name]["simulator_wall_time_by_phase_s"]
+        assert set(phases) == {"plan wait", "command wait", "publishing", "stepping"}
+        assert all(seconds > 0 for seconds in phases.values())
+    assert (
+        "simulator wall time (s): plan wait, command wait, publishing, stepping" in (folder / "report.md").read_text()
+    )
 
 
 def test_same_parameters_bit_identical_runs(ros_env, tmp_path):
@@ -142,6 +149,28 @@ def test_same_parameters_bit_identical_runs(ros_env, tmp_path):
         assert getattr(pa, field) == getattr(pb, field), field
     assert list(pa.x_coeffs) == list(pb.x_coeffs) and list(pa.y_coeffs) == list(pb.y_coeffs)
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
+    for run in (first, second):  # the simulator's timing file accounts for every step it published
+        timing = run.timing
+        steps = len(states_a) - 1  # the steps between the first state published and the last
+        assert timing["status"] == 0 and timing["simulated_s"] == pytest.approx(0.1 * steps)
+        assert timing["real_time_factor"] == pytest.approx(timing["simulated_s"] / timing["wall_s"])
+        assert sum(timing["seconds"].values()) <= timing["wall_s"]
+        assert timing["laps"]["plan wait"] == 1 and timing["laps"]["stepping"] == steps
+        commands = read_run(run.mcap).counts["/av_lc/control"]
+        # one wait per stage-2 step; the tracker also answers the last state, which ends the run
+        assert timing["laps"]["command wait"] == commands - 1
+
+
+def test_bench_graph_prints_the_real_time_factor_and_where_the_time_goes(ros_env):
+    bench = [sys.executable, "-m", "paretolane.cli", "bench", "graph", *domain_args(ros_env)]
+    result = subprocess.run([*bench, "--runs", "1"], env=ros_env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "run 1: 16.3 s simulated in" in result.stdout
+    assert "real-time factor: median" in result.stdout and "(target >= 20)" in result.stdout
+    assert "median wall time per run: plan wait" in result.stdout
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+    refused = subprocess.run([*bench, "--runs", "0"], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "--runs 0: must be at least 1" in refused.stderr
 
 
 PROBE_HEAD = r"""

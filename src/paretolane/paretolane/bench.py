@@ -1,9 +1,10 @@
-"""`paretolane bench sim`: vehicle-steps per second of the platoon kernel (macro variant)."""
+"""`paretolane bench sim|mpc|plan|graph`: benchmarks that print their figures (never asserted)."""
 
 from __future__ import annotations
 
 import argparse
 import resource
+import sys
 import time
 from pathlib import Path
 
@@ -159,6 +160,68 @@ def bench_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def bench_graph(args: argparse.Namespace) -> int:
+    """The closed loop over the real node graph, several times: real-time factor and where the wall time goes."""
+    import tempfile
+
+    from vehicle_sim.wall_clock import SIMULATOR_PHASES, WAITING_FOR_COMMAND
+
+    from paretolane.dds import graph_env
+    from paretolane.graph import GraphError, run_graph
+    from paretolane.runlog import read_run
+
+    if args.runs < 1:
+        print(f"paretolane bench graph: --runs {args.runs}: must be at least 1", file=sys.stderr)
+        return 2
+    domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it
+    print(
+        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario, {args.rule} plan, "
+        f"publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20)",
+        flush=True,
+    )
+    factors, seconds, reference = [], {phase: [] for phase in SIMULATOR_PHASES}, None
+    with tempfile.TemporaryDirectory(prefix="paretolane-bench-graph-") as folder:
+        for k in range(args.runs):
+            try:
+                run = run_graph(
+                    Path(folder) / f"run{k}.mcap",
+                    env,
+                    Path(folder) / f"logs{k}",
+                    args.rule,
+                    sim_parameters=[f"publish_lead:={float(args.publish_lead)}"],
+                )
+            except GraphError as error:
+                print(f"paretolane bench graph: {error}", file=sys.stderr)
+                return 1
+            timing, log = run.timing, read_run(run.mcap)
+            trajectory = (log.plan.x_coeffs, log.plan.y_coeffs, log.x_front.tobytes(), log.y_front.tobytes())
+            reference = trajectory if reference is None else reference
+            factors.append(timing["real_time_factor"])
+            for phase in SIMULATOR_PHASES:
+                seconds[phase].append(timing["seconds"].get(phase, 0.0))
+            per_command = timing["seconds"].get(WAITING_FOR_COMMAND, 0.0) / max(
+                timing["laps"].get(WAITING_FOR_COMMAND, 0), 1
+            )
+            print(
+                f"  run {k + 1}: {timing['simulated_s']:.1f} s simulated in {timing['wall_s']:.2f} s: real-time factor "
+                f"{timing['real_time_factor']:.1f}; "
+                + ", ".join(f"{p} {seconds[p][-1]:.2f} s" for p in SIMULATOR_PHASES)
+                + f" ({1e3 * per_command:.2f} ms per command); "
+                + ("same plan and trajectories as run 1" if trajectory == reference else "DIFFERENT from run 1"),
+                flush=True,
+            )
+            if trajectory != reference:
+                print("paretolane bench graph: runs differ: the closed loop is not deterministic", file=sys.stderr)
+                return 1
+    factors = np.array(factors)
+    print(
+        f"real-time factor: median {np.median(factors):.1f}, min {factors.min():.1f}, max {factors.max():.1f} "
+        f"(target >= 20)"
+    )
+    print("median wall time per run: " + ", ".join(f"{p} {np.median(seconds[p]):.2f} s" for p in SIMULATOR_PHASES))
+    return 0
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="bench_command", required=True)
     p_sim = sub.add_parser("sim", help="platoon kernel speed on the macro variant (200 vehicles, 6000 s)")
@@ -180,6 +243,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_plan.add_argument("--runs", type=int, default=5, help="plans to time (>= 5 for p50/p90)")
     p_plan.add_argument("--scalar-candidates", type=int, default=10, help="candidates for the scalar reference")
     p_plan.set_defaults(bench_handler=bench_plan)
+    p_graph = sub.add_parser(
+        "graph", help="closed loop over the real node graph: real-time factor and wall time per phase"
+    )
+    from rsu_planner.node import SELECTIONS
+
+    p_graph.add_argument("--runs", type=int, default=3, help="closed-loop runs (default 3, at least 1)")
+    p_graph.add_argument("--rule", choices=sorted(SELECTIONS), default="min_norm", help="the planner's selection rule")
+    p_graph.add_argument(
+        "--publish-lead", type=float, default=2.0, help="s before t0 from which the simulator publishes (as the demo)"
+    )
+    p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
+    p_graph.set_defaults(bench_handler=bench_graph)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -48,10 +48,12 @@ def main(argv: list[str] | None = None) -> int:
     from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
     from vehicle_sim.scenario import WarmupError
 
+    from paretolane.dds import DdsConfigError
+
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except ConfigError as error:
+    except (ConfigError, DdsConfigError) as error:
         print(f"paretolane {args.command}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except WarmupError as error:

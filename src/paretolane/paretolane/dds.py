@@ -32,6 +32,12 @@ def private_domain_id(salt: int | None = None) -> int:
     return LOWEST_PRIVATE_DOMAIN_ID + (os.getpid() * 7 + (salt or 0)) % span
 
 
+def graph_env(domain_id: int | None) -> tuple[int, dict[str, str]]:
+    """The domain (a private one when None) and the node environment on it (DdsConfigError as node_env)."""
+    domain = private_domain_id() if domain_id is None else domain_id
+    return domain, node_env(domain)
+
+
 def loopback_profile(env: Mapping[str, str]) -> Path | None:
     """The Fast DDS profile file the environment selects, or None when switched off.
 

@@ -21,9 +21,10 @@ from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario
+from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
-from paretolane.dds import DdsConfigError, node_env, private_domain_id
-from paretolane.graph import GraphError, run_graph
+from paretolane.dds import graph_env
+from paretolane.graph import GraphError, GraphRun, run_graph
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import read_run, realised_costs
 
@@ -44,10 +45,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def summarise(name: str, mcap: Path, wall: float, settings: dict, drivers: dict) -> dict:
-    log = read_run(mcap)
+def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
+    log = read_run(run.mcap)
     plan = log.plan
-    entry = {"mcap": mcap.name, "graph_wall_time_s": wall, "messages": log.counts}
+    entry = {
+        "mcap": run.mcap.name,
+        "graph_wall_time_s": run.wall_time,
+        "messages": log.counts,
+        "simulator_wall_time_by_phase_s": run.timing["seconds"],
+    }
     if plan is None or plan.status != 0:
         entry["status"] = "no feasible plan" if plan is not None else "no plan recorded"
         entry["reason"] = plan.reason if plan is not None else ""
@@ -159,6 +165,10 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
         lambda r: f"{r['real_time_factor']['overall']:.1f} / {r['real_time_factor']['excluding_planning']:.1f}",
     )
     row(
+        "simulator wall time (s): " + ", ".join(SIMULATOR_PHASES),
+        lambda r: ", ".join(f"{r['simulator_wall_time_by_phase_s'].get(phase, 0.0):.2f}" for phase in SIMULATOR_PHASES),
+    )
+    row(
         "first follower: smallest net gap to its leader (m), lowest speed (m/s)",
         lambda r: f"{r['first_follower']['min_net_gap_m']:.2f}, {r['first_follower']['min_speed_m_s']:.2f}",
     )
@@ -171,6 +181,7 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it, before any folder is made
     stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
     folder = args.out / stamp
     folder.mkdir(parents=True, exist_ok=True)
@@ -178,12 +189,6 @@ def main(args: argparse.Namespace) -> int:
     if latest.is_symlink() or latest.exists():
         latest.unlink()
     latest.symlink_to(stamp)
-    domain = private_domain_id() if args.domain_id is None else args.domain_id
-    try:
-        env = node_env(domain)
-    except DdsConfigError as error:
-        print(f"paretolane demo: {error}", file=sys.stderr)
-        return 2
     config, drivers, settings = load_scenario(), load_drivers(), load_planner_settings()
     results: dict = {"started": stamp, "domain_id": domain, "scenario": config["name"]}
     print(f"paretolane demo: {config['name']} on ROS_DOMAIN_ID={domain}, output {folder}")
@@ -205,7 +210,7 @@ def main(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             print("paretolane demo: interrupted; every node process stopped", file=sys.stderr)
             return 130
-        results[name] = summarise(name, run.mcap, run.wall_time, settings, drivers)
+        results[name] = summarise(name, run, settings, drivers)
         print(f"[{name}] done in {time.monotonic() - started:.1f} s: {results[name]['status']}", flush=True)
     for name in ("selected", "baseline"):
         entry = results[name]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 import time
@@ -13,6 +14,7 @@ from vehicle_sim import qos
 
 STARTUP_TIMEOUT = 30.0  # s for the recorder to open its file and subscribe
 POLL = 0.05  # s between supervision checks
+TIMING_FILE = "vehicle_sim_timing.json"  # in the run's log folder
 
 
 class GraphError(RuntimeError):
@@ -24,6 +26,7 @@ class GraphRun:
     mcap: Path
     wall_time: float
     logs: Path
+    timing: dict  # the simulator's timing file: real-time factor and wall time per phase (vehicle_sim.wall_clock)
 
 
 def _executable(name: str) -> str:
@@ -86,6 +89,8 @@ def run_graph(
                 "--ros-args",
                 "-p",
                 "expected_subscribers:=3",
+                "-p",
+                f"timing_file:={(log_dir / TIMING_FILE).resolve()}",
                 *[x for p in sim_parameters for x in ("-p", p)],
             ],
         )
@@ -107,4 +112,4 @@ def run_graph(
     # the group is stopped: the recorder has closed the MCAP on SIGINT
     if recorder.popen.returncode != 0:
         raise GraphError(f"recorder exited with status {recorder.popen.returncode}:\n{recorder.log_tail()}")
-    return GraphRun(out_mcap, time.monotonic() - started, log_dir)
+    return GraphRun(out_mcap, time.monotonic() - started, log_dir, json.loads((log_dir / TIMING_FILE).read_text()))

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from paretolane.dds import DdsConfigError, node_env, private_domain_id
+from paretolane.dds import graph_env
 from paretolane.processes import ProcessGroup
 
 TOPIC = "/traffic/state"
@@ -127,12 +127,7 @@ def compare(received: dict[str, Any], expected: dict[str, Any]) -> list[str]:
 
 def run(domain_id: int | None, log_dir: Path | None) -> int:
     """Start talker and listener as separate processes; 0 when the content matches."""
-    domain = private_domain_id() if domain_id is None else domain_id
-    try:
-        env = node_env(domain)
-    except DdsConfigError as error:
-        print(f"paretolane smoke: {error}", file=sys.stderr)
-        return 2
+    domain, env = graph_env(domain_id)  # DdsConfigError: cli.main reports it
     logs = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="paretolane-smoke-"))
     out = logs / "received.json"
     print(f"smoke graph on ROS_DOMAIN_ID={domain}, logs in {logs}")

@@ -9,9 +9,11 @@ stepping itself is vehicle_sim.run.SceneSimulator, the same as every offline run
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -29,6 +31,7 @@ from vehicle_sim.scenario import (
     WarmupError,
     build_scene,
 )
+from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WAITING_FOR_PLAN, PhaseTimer
 
 EXIT_MISSING_INPUT = 3
 ACK_TIMEOUT = 5.0  # s to wait at exit for subscribers to acknowledge the last messages
@@ -69,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
         "wheelbase": declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
         "publish_lead": declare(
             node, "publish_lead", 0.0, "s before t0 from which the (warming-up) target lane is published", 0.0, 3600.0
+        ),
+        "timing_file": declare(
+            node, "timing_file", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"
         ),
     }
     try:
@@ -154,6 +160,7 @@ def main(argv: list[str] | None = None) -> int:
 
     status = 0
     started = time.monotonic()  # reset once the subscribers are there: the factor counts from publishing
+    phases = PhaseTimer()  # where the wall time goes, from publishing start (restarted with `started`)
     steps = 0
     try:
         wait_for(
@@ -165,11 +172,14 @@ def main(argv: list[str] | None = None) -> int:
             p["startup_timeout"],
         )
         started = time.monotonic()
+        phases.restart()
         while not warm.done:  # the published end of the warm-up, stamped back from t0 in whole steps
             publish_target_lane(t0_ns - (warm.steps - warm.k) * dt_ns)
+            phases.lap(PUBLISHING)
             warm.advance()
             steps += 1
             rclpy.spin_once(node, timeout_sec=0.0)
+            phases.lap(STEPPING)
         scene = build_scene(config, drivers, warm.finish())
         log.info(scene.warmup.summary())
         sim = SceneSimulator(scene, config)
@@ -182,6 +192,7 @@ def main(argv: list[str] | None = None) -> int:
             t_ns = t0_ns + sim.steps_done * dt_ns
             y_lc, heading_lc = (vehicle[1], vehicle[2]) if vehicle is not None else (0.0, 0.0)
             publish_scene(t_ns, y_lc, heading_lc)
+            phases.lap(PUBLISHING)
             if sim.t_start is None and t_ns >= next_request_ns:
                 request_pub.publish(
                     LaneChangeRequest(
@@ -192,6 +203,7 @@ def main(argv: list[str] | None = None) -> int:
                     )
                 )
                 plan_t0_ns = t_ns
+                phases.lap(PUBLISHING)
                 wait_for(
                     f"plan on {qos.TOPIC_PLAN} for t0 = {t_ns / 1e9:.2f} s",
                     lambda want=plan_t0_ns: (
@@ -199,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
                     ),
                     p["step_timeout"],
                 )
+                phases.lap(WAITING_FOR_PLAN)
                 plan = inbox["plan"]
                 if plan.status == STATUS_OK:
                     sim.schedule_lane_change(plan.t_start)
@@ -220,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
                     lambda want=t_ns: want in inbox["commands"],
                     p["step_timeout"],
                 )
+                phases.lap(WAITING_FOR_COMMAND)
                 command = inbox["commands"].pop(t_ns)
                 vehicle = bicycle.step(
                     vehicle, command.acceleration, command.steering_angle, p["wheelbase"], config["dt"]
@@ -228,6 +242,7 @@ def main(argv: list[str] | None = None) -> int:
             sim.advance(av_lc)
             steps += 1
             rclpy.spin_once(node, timeout_sec=0.0)
+            phases.lap(STEPPING)
     except MissingInputError as error:
         log.error(f"lockstep stopped: {error}")
         status = EXIT_MISSING_INPUT
@@ -245,11 +260,16 @@ def main(argv: list[str] | None = None) -> int:
         for publisher in (state_pub, clock_pub, request_pub):
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
     simulated = steps * config["dt"]
+    factor = simulated / max(wall, 1e-9)
     collisions = sim.collisions if sim is not None else []  # None: stopped before t0
     log.info(
-        f"simulated {simulated:.1f} s in {wall:.2f} s wall: real-time factor {simulated / max(wall, 1e-9):.1f}; "
+        f"simulated {simulated:.1f} s in {wall:.2f} s wall: real-time factor {factor:.1f}; "
         f"collisions: {len(collisions)}"
     )
+    log.info(f"wall time by phase: {phases.summary()}")
+    if p["timing_file"]:
+        timing = {"status": status, "simulated_s": simulated, "wall_s": wall, "real_time_factor": factor}
+        Path(p["timing_file"]).write_text(json.dumps(timing | phases.as_dict(), indent=2))
     for event in collisions:
         log.error(f"collision at t = {event.t:.1f} s: vehicle {event.follower_id} into {event.leader_id}")
     node.destroy_node()
