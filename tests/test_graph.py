@@ -284,6 +284,30 @@ def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
     assert profile == "ros2" and schemas["/rsu/plan"] == "lc_msgs/msg/LaneChangePlan"
 
 
+@pytest.mark.parametrize(
+    ("executable", "parameter", "named"),
+    [
+        ("vehicle_sim_node", "step_timeout:=0.01", "parameter step_timeout: "),  # below its range 0.1..600
+        ("rsu_planner_node", "selection_rule:=7", "parameter selection_rule: "),  # an integer for a string
+        ("mpc_tracker_node", "hold_after:=abc", "parameter hold_after: "),  # a string for a float
+    ],
+)
+def test_bad_node_parameter_exits_2_naming_it(ros_env, executable, parameter, named):
+    import shutil
+
+    result = subprocess.run(
+        [shutil.which(executable), "--ros-args", "-p", parameter],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2, result.stdout + result.stderr
+    output = result.stdout + result.stderr
+    assert named in output and "Traceback" not in output
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+
+
 def test_infeasible_plan_av_lc_stays_in_lane_and_stops(ros_env, tmp_path):
     """v_max 10 m/s makes every candidate infeasible (AV_LC drives 20 m/s): no lane change."""
     from paretolane.graph import run_graph

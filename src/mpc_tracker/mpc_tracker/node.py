@@ -30,12 +30,12 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
     node = Node("mpc_tracker")
     log = node.get_logger()
-    p = {
-        "mpc_file": declare(node, "mpc_file", "", "tracker parameters YAML ('' = shipped mpc.yaml)"),
-        "overrides": overrides(node, "overrides", "tracker overrides key=value"),
-        "hold_after": declare(node, "hold_after", 120.0, "s of lane-keeping reference after t_end", 0.0, 3600.0),
-    }
     try:
+        p = {
+            "mpc_file": declare(node, "mpc_file", "", "tracker parameters YAML ('' = shipped mpc.yaml)"),
+            "overrides": overrides(node, "overrides", "tracker overrides key=value"),
+            "hold_after": declare(node, "hold_after", 120.0, "s of lane-keeping reference after t_end", 0.0, 3600.0),
+        }
         settings = load_mpc_settings(p["mpc_file"] or None, p["overrides"])
     except ConfigError as error:
         log.error(str(error))

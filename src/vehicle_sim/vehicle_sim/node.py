@@ -56,28 +56,35 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
     node = Node("vehicle_sim")
     log = node.get_logger()
-    p = {
-        "expected_subscribers": declare(
-            node, "expected_subscribers", 0, "wait for this many /traffic/state subscribers", 0, 100
-        ),
-        "startup_timeout": declare(node, "startup_timeout", 30.0, "s to wait for the subscribers", 0.0, 600.0),
-        "step_timeout": declare(node, "step_timeout", 20.0, "s to wait for a step's input (plan, command)", 0.1, 600.0),
-        "tail": declare(node, "tail", 10.0, "s simulated after t_end", 0.0, 600.0),
-        "infeasible_hold": declare(
-            node, "infeasible_hold", 30.0, "s simulated after t0 when no plan is feasible", 0.0, 600.0
-        ),
-        "replan_interval": declare(
-            node, "replan_interval", 1.0, "s between requests while no plan is feasible", 0.1, 60.0
-        ),
-        "wheelbase": declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
-        "publish_lead": declare(
-            node, "publish_lead", 0.0, "s before t0 from which the (warming-up) target lane is published", 0.0, 3600.0
-        ),
-        "timing_file": declare(
-            node, "timing_file", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"
-        ),
-    }
     try:
+        p = {
+            "expected_subscribers": declare(
+                node, "expected_subscribers", 0, "wait for this many /traffic/state subscribers", 0, 100
+            ),
+            "startup_timeout": declare(node, "startup_timeout", 30.0, "s to wait for the subscribers", 0.0, 600.0),
+            "step_timeout": declare(
+                node, "step_timeout", 20.0, "s to wait for a step's input (plan, command)", 0.1, 600.0
+            ),
+            "tail": declare(node, "tail", 10.0, "s simulated after t_end", 0.0, 600.0),
+            "infeasible_hold": declare(
+                node, "infeasible_hold", 30.0, "s simulated after t0 when no plan is feasible", 0.0, 600.0
+            ),
+            "replan_interval": declare(
+                node, "replan_interval", 1.0, "s between requests while no plan is feasible", 0.1, 60.0
+            ),
+            "wheelbase": declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
+            "publish_lead": declare(
+                node,
+                "publish_lead",
+                0.0,
+                "s before t0 from which the (warming-up) target lane is published",
+                0.0,
+                3600.0,
+            ),
+            "timing_file": declare(
+                node, "timing_file", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"
+            ),
+        }
         config, drivers = scenario_and_drivers(node)
         warm = TargetLaneWarmup(config, drivers)
         lead_steps = min(round(p["publish_lead"] / config["dt"]), warm.steps)

@@ -5,20 +5,28 @@ from __future__ import annotations
 
 import contextlib
 
+from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import load_scenario
 
 
 def declare(node, name: str, default, description: str, low=None, high=None):
-    """Declare a parameter with a description (and a range for numbers); return its value."""
+    """Declare a parameter with a description (and a range for numbers); return its value.
+
+    A value out of range or of the wrong type raises ConfigError naming the parameter.
+    """
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
     descriptor = ParameterDescriptor(description=description)
     if isinstance(default, float) and low is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
     elif isinstance(default, int) and not isinstance(default, bool) and low is not None:
         descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
-    return node.declare_parameter(name, default, descriptor).value
+    try:
+        return node.declare_parameter(name, default, descriptor).value
+    except (InvalidParameterValueException, InvalidParameterTypeException) as error:
+        raise ConfigError(f"parameter {name}: {error.args[0]}") from None
 
 
 def overrides(node, name: str, description: str) -> list[str]:
