@@ -27,7 +27,9 @@ fi
 # symlink-installed, so editing them needs no rebuild).
 mapfile -d '' build_inputs < <(find src -type f \( -name package.xml -o -name CMakeLists.txt \
   -o -name '*.msg' -o -name setup.py -o -name setup.cfg -o -path '*/resource/*' \) -print0 | sort -z)
-src_hash=$(hash_of requirements.txt "${build_inputs[@]}")
+# the config files are installed as data files: a new or removed one needs a build, an edit does not
+config_names=$(find src -path '*/config/*.yaml' | sort)
+src_hash=$( (hash_of requirements.txt "${build_inputs[@]}"; echo "$config_names") | sha256sum | cut -c1-16)
 if [ ! -f "ros_ws/install/.build-$src_hash" ]; then
   echo "[setup] building ros_ws with colcon"
   # shellcheck disable=SC1091

@@ -7,6 +7,7 @@ import re
 import shutil
 import xml.etree.ElementTree as ET
 
+import pytest
 import yaml
 from conftest import REPO_ROOT
 
@@ -84,3 +85,29 @@ def test_interfaces_importable_with_constants():
     assert plan.STATUS_OK != plan.STATUS_INFEASIBLE
     assert hasattr(TrafficState(), "header") and hasattr(ControlCommand(), "steering_angle")
     assert hasattr(LaneChangeRequest(), "t0") and hasattr(ParetoFront(), "selected_index")
+
+
+@pytest.mark.parametrize(
+    ("package", "module", "file_name"),
+    [
+        ("vehicle_sim", "vehicle_sim.node", "vehicle_sim_node.yaml"),
+        ("rsu_planner", "rsu_planner.node", "rsu_planner_node.yaml"),
+        ("mpc_tracker", "mpc_tracker.node", "mpc_tracker_node.yaml"),
+    ],
+)
+def test_node_parameter_files_are_shipped_and_hold_the_schema_defaults(package, module, file_name):
+    """Each node declares its own parameters from its YAML file: the file must be installed,
+    valid against the node's schema, and list every parameter at the schema's default."""
+    import importlib
+    from importlib import resources
+    from pathlib import Path
+
+    import yaml
+    from vehicle_sim.config_io import defaults, load_config
+
+    schema = importlib.import_module(module).NODE_PARAMETERS
+    path = Path(str(resources.files(package) / "config" / file_name))
+    assert set(yaml.safe_load(path.read_text())) == set(schema)  # every parameter, nothing else
+    assert load_config(schema, path) == defaults(schema)
+    installed = REPO_ROOT / "ros_ws" / "install" / package / "share" / package / "config" / file_name
+    assert installed.is_file()

@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.ros_shell import declare, overrides, spin_until_stopped
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from vehicle_sim.ros_shell import declare_parameters, overrides, spin_until_stopped
 
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
@@ -19,6 +19,11 @@ from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim import messages, qos
 
 STATUS_OK = 0
+# the node's own ROS parameters; their values are in config/mpc_tracker_node.yaml
+NODE_PARAMETERS = {
+    "mpc_file": Field(str, "", "", "tracker parameters YAML ('' = the shipped mpc.yaml)"),
+    "hold_after": Field(float, 120.0, "s", "lane-keeping reference kept after t_end", 0.0, 3600.0),
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,11 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     node = Node("mpc_tracker")
     log = node.get_logger()
     try:
-        p = {
-            "mpc_file": declare(node, "mpc_file", "", "tracker parameters YAML ('' = shipped mpc.yaml)"),
-            "overrides": overrides(node, "overrides", "tracker overrides key=value"),
-            "hold_after": declare(node, "hold_after", 120.0, "s of lane-keeping reference after t_end", 0.0, 3600.0),
-        }
+        p = declare_parameters(node, NODE_PARAMETERS, "mpc_tracker", "mpc_tracker_node.yaml")
+        p["overrides"] = overrides(node, "overrides", "tracker overrides key=value")
         settings = load_mpc_settings(p["mpc_file"] or None, p["overrides"])
     except ConfigError as error:
         log.error(str(error))

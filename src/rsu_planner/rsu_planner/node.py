@@ -13,8 +13,8 @@ import sys
 import traceback
 
 import numpy as np
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
-from vehicle_sim.ros_shell import declare, overrides, scenario_and_drivers, spin_until_stopped
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from vehicle_sim.ros_shell import declare_parameters, overrides, scenario_and_drivers, spin_until_stopped
 from vehicle_sim.scenario import SceneInputError
 
 from rsu_planner.planner import STATUS_OK, plan
@@ -25,6 +25,17 @@ from vehicle_sim import messages, qos
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}
+# the node's own ROS parameters; their values are in config/rsu_planner_node.yaml
+NODE_PARAMETERS = {
+    "planner_file": Field(str, "", "", "planner settings YAML ('' = the shipped planner.yaml)"),
+    "selection_rule": Field(
+        str,
+        "",
+        "",
+        "the front point published: min_norm, leftmost or weighted_sum ('' = the file's)",
+        choices=("", *SELECTIONS),
+    ),
+}
 
 
 def plan_messages(result, state, vehicle_id: int, stamp_ns: int):
@@ -80,11 +91,11 @@ def main(argv: list[str] | None = None) -> int:
     log = node.get_logger()
     try:
         config, drivers = scenario_and_drivers(node)
-        planner_file = declare(node, "planner_file", "", "planner settings YAML ('' = shipped)")
+        p = declare_parameters(node, NODE_PARAMETERS, "rsu_planner", "rsu_planner_node.yaml")
         planner_overrides = overrides(node, "planner_overrides", "planner overrides key=value")
-        rule = declare(node, "selection_rule", "", "min_norm | leftmost | weighted_sum ('' = the file's)")
+        rule = p["selection_rule"]
         settings = load_planner_settings(
-            planner_file or None, planner_overrides + ([f"selection.rule={rule}"] if rule else [])
+            p["planner_file"] or None, planner_overrides + ([f"selection.rule={rule}"] if rule else [])
         )
     except ConfigError as error:
         log.error(str(error))

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from vehicle_sim import messages, qos
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
 from vehicle_sim.parameters import AV
-from vehicle_sim.ros_shell import declare, scenario_and_drivers
+from vehicle_sim.ros_shell import declare_parameters, scenario_and_drivers
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import (
     ORIGIN_LANE,
@@ -36,6 +36,22 @@ from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WA
 EXIT_MISSING_INPUT = 3
 ACK_TIMEOUT = 5.0  # s to wait at exit for subscribers to acknowledge the last messages
 STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
+# the node's own ROS parameters; their values are in config/vehicle_sim_node.yaml
+NODE_PARAMETERS = {
+    "expected_subscribers": Field(
+        int, 0, "", "wait for this many /traffic/state subscribers before publishing", 0, 100
+    ),
+    "startup_timeout": Field(float, 30.0, "s", "time to wait for those subscribers", 0.0, 600.0),
+    "step_timeout": Field(float, 20.0, "s", "time to wait for a step's input (plan, command)", 0.1, 600.0),
+    "tail": Field(float, 10.0, "s", "time simulated after t_end", 0.0, 600.0),
+    "infeasible_hold": Field(float, 30.0, "s", "time simulated after t0 while no plan is feasible", 0.0, 600.0),
+    "replan_interval": Field(float, 1.0, "s", "time between requests while no plan is feasible", 0.1, 60.0),
+    "wheelbase": Field(float, 2.8, "m", "AV_LC's wheelbase in the bicycle model (the plant)", 0.5, 10.0),
+    "publish_lead": Field(
+        float, 0.0, "s", "time before t0 from which the warming-up target lane is published", 0.0, 3600.0
+    ),
+    "timing_file": Field(str, "", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"),
+}
 
 
 class MissingInputError(RuntimeError):
@@ -57,34 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     node = Node("vehicle_sim")
     log = node.get_logger()
     try:
-        p = {
-            "expected_subscribers": declare(
-                node, "expected_subscribers", 0, "wait for this many /traffic/state subscribers", 0, 100
-            ),
-            "startup_timeout": declare(node, "startup_timeout", 30.0, "s to wait for the subscribers", 0.0, 600.0),
-            "step_timeout": declare(
-                node, "step_timeout", 20.0, "s to wait for a step's input (plan, command)", 0.1, 600.0
-            ),
-            "tail": declare(node, "tail", 10.0, "s simulated after t_end", 0.0, 600.0),
-            "infeasible_hold": declare(
-                node, "infeasible_hold", 30.0, "s simulated after t0 when no plan is feasible", 0.0, 600.0
-            ),
-            "replan_interval": declare(
-                node, "replan_interval", 1.0, "s between requests while no plan is feasible", 0.1, 60.0
-            ),
-            "wheelbase": declare(node, "wheelbase", 2.8, "AV_LC's wheelbase for the bicycle model (m)", 0.5, 10.0),
-            "publish_lead": declare(
-                node,
-                "publish_lead",
-                0.0,
-                "s before t0 from which the (warming-up) target lane is published",
-                0.0,
-                3600.0,
-            ),
-            "timing_file": declare(
-                node, "timing_file", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"
-            ),
-        }
+        p = declare_parameters(node, NODE_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml")
         config, drivers = scenario_and_drivers(node)
         warm = TargetLaneWarmup(config, drivers)
         lead_steps = min(round(p["publish_lead"] / config["dt"]), warm.steps)

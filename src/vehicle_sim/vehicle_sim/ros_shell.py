@@ -4,8 +4,11 @@ parameters, and spinning until Ctrl-C or SIGINT."""
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
 
-from vehicle_sim.config_io import ConfigError
+from vehicle_sim.config_io import ConfigError, Field, load_config
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import load_scenario
 
@@ -27,6 +30,22 @@ def declare(node, name: str, default, description: str, low=None, high=None):
         return node.declare_parameter(name, default, descriptor).value
     except (InvalidParameterValueException, InvalidParameterTypeException) as error:
         raise ConfigError(f"parameter {name}: {error.args[0]}") from None
+
+
+def declare_parameters(node, schema: Mapping[str, Field], package: str, file_name: str) -> dict:
+    """Declare a node's own parameters from its shipped YAML file (`package`/config/`file_name`).
+
+    The file holds the defaults (validated against `schema`, as every parameter file is);
+    the schema gives each parameter's unit, meaning and range for its descriptor. A value
+    given on the command line is checked again (choices; ROS checks the ranges).
+    """
+    values = load_config(schema, Path(str(resources.files(package) / "config" / file_name)))
+    declared = {}
+    for name, field in schema.items():
+        unit = f" ({field.unit})" if field.unit else ""
+        value = declare(node, name, values[name], field.help + unit, field.minimum, field.maximum)
+        declared[name] = field.check(value, f"parameter {name}")
+    return declared
 
 
 def overrides(node, name: str, description: str) -> list[str]:

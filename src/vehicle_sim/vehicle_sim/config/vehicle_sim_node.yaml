@@ -1,0 +1,12 @@
+# vehicle_sim node: its own ROS parameters (--ros-args -p name:=value overrides each).
+# Ranges and meanings: NODE_PARAMETERS in vehicle_sim/node.py. The scenario and driver
+# parameters come from scenario_file / drivers_file (scenario_default.yaml, drivers.yaml).
+expected_subscribers: 0     # wait for this many /traffic/state subscribers before publishing (-), 0..100
+startup_timeout: 30.0       # time to wait for those subscribers (s), 0..600
+step_timeout: 20.0          # time to wait for a step's input, the plan or a command, before exit status 3 (s), 0.1..600
+tail: 10.0                  # time simulated after t_end (s), 0..600
+infeasible_hold: 30.0       # time simulated after t0 while no plan is feasible (s), 0..600
+replan_interval: 1.0        # time between lane-change requests while no plan is feasible (s), 0.1..60
+wheelbase: 2.8              # AV_LC's wheelbase in the bicycle model, the plant (m), 0.5..10
+publish_lead: 0.0           # time before t0 from which the warming-up target lane is published (s), 0..3600
+timing_file: ""             # write the real-time factor and wall time per phase here as JSON ("" = none)
