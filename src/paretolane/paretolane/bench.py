@@ -244,7 +244,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_plan.add_argument("--scalar-candidates", type=int, default=10, help="candidates for the scalar reference")
     p_plan.set_defaults(bench_handler=bench_plan)
     p_graph = sub.add_parser(
-        "graph", help="closed loop over the real node graph: real-time factor and wall time per phase"
+        "graph",
+        help="closed loop over the real node graph: real-time factor and wall time per phase",
+        description=(
+            "Start the recorder, rsu_planner, mpc_tracker and vehicle_sim as processes on a private ROS domain "
+            "(loopback DDS) RUNS times on the paper's scenario; print per run the simulator's real-time factor "
+            "from publishing start to t_end + 10 s and where its wall time went, check that every run gave the "
+            "same plan and trajectories (exit 1 if not), then the median, min and max. Figures are printed, "
+            "never asserted; the recordings go to a temporary folder."
+        ),
     )
     from rsu_planner.node import SELECTIONS
 
