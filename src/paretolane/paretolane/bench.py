@@ -162,9 +162,10 @@ def bench_plan(args: argparse.Namespace) -> int:
 
 def bench_graph(args: argparse.Namespace) -> int:
     """The closed loop over the real node graph, several times: real-time factor and where the wall time goes."""
+    import shutil
     import tempfile
 
-    from vehicle_sim.wall_clock import SIMULATOR_PHASES, WAITING_FOR_COMMAND
+    from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
     from paretolane.dds import graph_env
     from paretolane.graph import GraphError, run_graph
@@ -179,40 +180,35 @@ def bench_graph(args: argparse.Namespace) -> int:
         f"publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20)",
         flush=True,
     )
+    folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails
     factors, seconds, reference = [], {phase: [] for phase in SIMULATOR_PHASES}, None
-    with tempfile.TemporaryDirectory(prefix="paretolane-bench-graph-") as folder:
-        for k in range(args.runs):
-            try:
-                run = run_graph(
-                    Path(folder) / f"run{k}.mcap",
-                    env,
-                    Path(folder) / f"logs{k}",
-                    args.rule,
-                    sim_parameters=[f"publish_lead:={float(args.publish_lead)}"],
-                )
-            except GraphError as error:
-                print(f"paretolane bench graph: {error}", file=sys.stderr)
-                return 1
-            timing, log = run.timing, read_run(run.mcap)
-            trajectory = (log.plan.x_coeffs, log.plan.y_coeffs, log.x_front.tobytes(), log.y_front.tobytes())
-            reference = trajectory if reference is None else reference
-            factors.append(timing["real_time_factor"])
-            for phase in SIMULATOR_PHASES:
-                seconds[phase].append(timing["seconds"].get(phase, 0.0))
-            per_command = timing["seconds"].get(WAITING_FOR_COMMAND, 0.0) / max(
-                timing["laps"].get(WAITING_FOR_COMMAND, 0), 1
+    for k in range(args.runs):
+        try:
+            run = run_graph(
+                folder / f"run{k + 1}.mcap",
+                env,
+                folder / f"logs{k + 1}",
+                args.rule,
+                sim_parameters=[f"publish_lead:={float(args.publish_lead)}"],
             )
-            print(
-                f"  run {k + 1}: {timing['simulated_s']:.1f} s simulated in {timing['wall_s']:.2f} s: real-time factor "
-                f"{timing['real_time_factor']:.1f}; "
-                + ", ".join(f"{p} {seconds[p][-1]:.2f} s" for p in SIMULATOR_PHASES)
-                + f" ({1e3 * per_command:.2f} ms per command); "
-                + ("same plan and trajectories as run 1" if trajectory == reference else "DIFFERENT from run 1"),
-                flush=True,
-            )
-            if trajectory != reference:
-                print("paretolane bench graph: runs differ: the closed loop is not deterministic", file=sys.stderr)
-                return 1
+        except GraphError as error:
+            print(f"paretolane bench graph: {error}\nlogs and recordings kept in {folder}", file=sys.stderr)
+            return 1
+        log = read_run(run.mcap)
+        trajectory = (log.plan.x_coeffs, log.plan.y_coeffs, log.x_front.tobytes(), log.y_front.tobytes())
+        reference = trajectory if reference is None else reference
+        factors.append(run.timing["real_time_factor"])
+        for phase in SIMULATOR_PHASES:
+            seconds[phase].append(run.timing["seconds"].get(phase, 0.0))
+        print(
+            f"  run {k + 1}: {_timing_line(run.timing)}; "
+            + ("same plan and trajectories as run 1" if trajectory == reference else "DIFFERENT from run 1"),
+            flush=True,
+        )
+        if trajectory != reference:
+            print(f"paretolane bench graph: the runs differ; recordings kept in {folder}", file=sys.stderr)
+            return 1
+    shutil.rmtree(folder)
     factors = np.array(factors)
     print(
         f"real-time factor: median {np.median(factors):.1f}, min {factors.min():.1f}, max {factors.max():.1f} "
@@ -220,6 +216,19 @@ def bench_graph(args: argparse.Namespace) -> int:
     )
     print("median wall time per run: " + ", ".join(f"{p} {np.median(seconds[p]):.2f} s" for p in SIMULATOR_PHASES))
     return 0
+
+
+def _timing_line(timing: dict) -> str:
+    """One run's figures from the simulator's timing file."""
+    from vehicle_sim.wall_clock import SIMULATOR_PHASES, WAITING_FOR_COMMAND
+
+    commands = max(timing["laps"].get(WAITING_FOR_COMMAND, 0), 1)
+    per_command = timing["seconds"].get(WAITING_FOR_COMMAND, 0.0) / commands
+    phases = ", ".join(f"{p} {timing['seconds'].get(p, 0.0):.2f} s" for p in SIMULATOR_PHASES)
+    return (
+        f"{timing['simulated_s']:.1f} s simulated in {timing['wall_s']:.2f} s: real-time factor "
+        f"{timing['real_time_factor']:.1f}; {phases} ({1e3 * per_command:.2f} ms per command)"
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
