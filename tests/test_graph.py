@@ -161,6 +161,19 @@ def test_same_parameters_bit_identical_runs(ros_env, tmp_path):
         assert timing["laps"]["command wait"] == commands - 1
 
 
+def test_demo_refuses_bad_options_before_starting_anything(ros_env, tmp_path):
+    demo = [sys.executable, "-m", "paretolane.cli", "demo", "--out", str(tmp_path / "runs"), *domain_args(ros_env)]
+    for option, value, message in (
+        ("--publish-lead", "-1", "argument --publish-lead: -1.0 out of range; allowed [0, 3600] s"),  # the node's range
+        ("--publish-lead", "soon", "argument --publish-lead: 'soon' is not a float"),
+        ("--timeout", "0", "argument --timeout: 0.0 out of range; allowed [1, 86400] s"),
+    ):
+        result = subprocess.run([*demo, option, value], env=ros_env, capture_output=True, text=True, timeout=60)
+        assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert not (tmp_path / "runs").exists()  # no run folder, no process
+    assert_none_left(ros_env["ROS_DOMAIN_ID"])
+
+
 def test_bench_graph_prints_the_real_time_factor_and_where_the_time_goes(ros_env):
     bench = [sys.executable, "-m", "paretolane.cli", "bench", "graph", *domain_args(ros_env)]
     result = subprocess.run([*bench, "--runs", "1"], env=ros_env, capture_output=True, text=True, timeout=300)

@@ -267,8 +267,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     p_graph.add_argument("--runs", type=int, default=3, help="closed-loop runs (default 3, at least 1)")
     p_graph.add_argument("--rule", choices=sorted(SELECTIONS), default="min_norm", help="the planner's selection rule")
+    from vehicle_sim.node import NODE_PARAMETERS
+
+    from paretolane.inputs import field_type
+
     p_graph.add_argument(
-        "--publish-lead", type=float, default=2.0, help="s before t0 from which the simulator publishes (as the demo)"
+        "--publish-lead",
+        type=field_type(NODE_PARAMETERS["publish_lead"]),
+        default=2.0,
+        help="s before t0 from which the simulator publishes (as the demo)",
     )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_graph.set_defaults(bench_handler=bench_graph)

@@ -19,16 +19,20 @@ from pathlib import Path
 import numpy as np
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
+from vehicle_sim.config_io import Field
+from vehicle_sim.node import NODE_PARAMETERS
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario
 from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
 from paretolane.dds import graph_env
 from paretolane.graph import GraphError, GraphRun, run_graph
+from paretolane.inputs import field_type
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import read_run, realised_costs
 
 RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
+RUN_TIMEOUT = Field(float, 600.0, "s", "wall time allowed for each closed-loop run", 1.0, 86400.0)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,10 +40,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, default=Path("runs"), help="parent folder of the run folder (default runs/)"
     )
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
-    parser.add_argument("--timeout", type=float, default=600.0, help="s allowed for each closed-loop run")
+    parser.add_argument(
+        "--timeout",
+        type=field_type(RUN_TIMEOUT),
+        default=RUN_TIMEOUT.default,
+        help="s allowed for each closed-loop run",
+    )
     parser.add_argument(
         "--publish-lead",
-        type=float,
+        type=field_type(NODE_PARAMETERS["publish_lead"]),
         default=2.0,
         help="s before t0 from which the simulator publishes the (target-lane) traffic",
     )
