@@ -165,7 +165,7 @@ def test_demo_refuses_bad_options_before_starting_anything(ros_env, tmp_path):
     demo = [sys.executable, "-m", "paretolane.cli", "demo", "--out", str(tmp_path / "runs"), *domain_args(ros_env)]
     for option, value, message in (
         ("--publish-lead", "-1", "argument --publish-lead: -1.0 out of range; allowed [0, 3600] s"),  # the node's range
-        ("--publish-lead", "soon", "argument --publish-lead: 'soon' is not a float"),
+        ("--publish-lead", "soon", "argument --publish-lead: expected float, got 'soon'"),
         ("--timeout", "0", "argument --timeout: 0.0 out of range; allowed [1, 86400] s"),
     ):
         result = subprocess.run([*demo, option, value], env=ros_env, capture_output=True, text=True, timeout=60)
@@ -183,7 +183,7 @@ def test_bench_graph_prints_the_real_time_factor_and_where_the_time_goes(ros_env
     assert "median wall time per run: plan wait" in result.stdout
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
     refused = subprocess.run([*bench, "--runs", "0"], env=ros_env, capture_output=True, text=True, timeout=60)
-    assert refused.returncode == 2 and "--runs 0: must be at least 1" in refused.stderr
+    assert refused.returncode == 2 and "argument --runs: 0 out of range; allowed [1, inf]" in refused.stderr
 
 
 PROBE_HEAD = r"""

@@ -171,9 +171,6 @@ def bench_graph(args: argparse.Namespace) -> int:
     from paretolane.graph import GraphError, run_graph
     from paretolane.runlog import read_run
 
-    if args.runs < 1:
-        print(f"paretolane bench graph: --runs {args.runs}: must be at least 1", file=sys.stderr)
-        return 2
     domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it
     print(
         f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario, {args.rule} plan, "
@@ -232,25 +229,31 @@ def _timing_line(timing: dict) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from paretolane.options import at_least
+
     sub = parser.add_subparsers(dest="bench_command", required=True)
     p_sim = sub.add_parser("sim", help="platoon kernel speed on the macro variant (200 vehicles, 6000 s)")
-    p_sim.add_argument("--steps", type=int, help="steps to run (default: the whole 6000 s)")
-    p_sim.add_argument("--reference-steps", type=int, default=2000, help="steps for the scalar reference")
+    p_sim.add_argument("--steps", type=at_least(int, 1), help="steps to run (default: the whole 6000 s)")
+    p_sim.add_argument("--reference-steps", type=at_least(int, 1), default=2000, help="steps for the scalar reference")
     p_sim.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sim.add_argument("--progress", action="store_true", help="print progress every 10 %%")
     p_sim.set_defaults(bench_handler=bench_sim)
     p_mpc = sub.add_parser("mpc", help="LTV-MPC tracking figures and solve times on the reference lane change")
     p_mpc.add_argument("--mpc-file", type=Path, help="tracker parameters (default: the shipped mpc.yaml)")
     p_mpc.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    p_mpc.add_argument("--duration", type=float, default=10.0, help="seconds to track (the manoeuvre is 6 s)")
+    p_mpc.add_argument(
+        "--duration", type=at_least(float, 0.1), default=10.0, help="seconds to track (the manoeuvre is 6 s)"
+    )
     p_mpc.add_argument("--plot", type=Path, help="write reference vs actual PNG here")
     p_mpc.set_defaults(bench_handler=bench_mpc)
     from paretolane.inputs import add_input_arguments
 
     p_plan = sub.add_parser("plan", help="planner latency, evaluation split and vectorised/scalar ratio")
     add_input_arguments(p_plan)
-    p_plan.add_argument("--runs", type=int, default=5, help="plans to time (>= 5 for p50/p90)")
-    p_plan.add_argument("--scalar-candidates", type=int, default=10, help="candidates for the scalar reference")
+    p_plan.add_argument("--runs", type=at_least(int, 1), default=5, help="plans to time (>= 5 for p50/p90)")
+    p_plan.add_argument(
+        "--scalar-candidates", type=at_least(int, 1), default=10, help="candidates for the scalar reference"
+    )
     p_plan.set_defaults(bench_handler=bench_plan)
     p_graph = sub.add_parser(
         "graph",
@@ -265,11 +268,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     from rsu_planner.node import SELECTIONS
 
-    p_graph.add_argument("--runs", type=int, default=3, help="closed-loop runs (default 3, at least 1)")
+    p_graph.add_argument("--runs", type=at_least(int, 1), default=3, help="closed-loop runs (default 3)")
     p_graph.add_argument("--rule", choices=sorted(SELECTIONS), default="min_norm", help="the planner's selection rule")
     from vehicle_sim.node import NODE_PARAMETERS
 
-    from paretolane.inputs import field_type
+    from paretolane.options import field_type
 
     p_graph.add_argument(
         "--publish-lead",

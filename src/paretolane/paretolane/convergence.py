@@ -16,19 +16,23 @@ from pathlib import Path
 import numpy as np
 from rsu_planner.exhaustive import exhaustive_front, hypervolume, reference_point
 from rsu_planner.planner import non_dominated, plan
+from rsu_planner.problem import RESOLUTION
 from rsu_planner.state import planning_state
 from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import build_scene
 
 from paretolane.experiments import write_csv
 from paretolane.inputs import add_input_arguments, inputs_from_args
+from paretolane.options import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input_arguments(parser)
-    parser.add_argument("--populations", type=int, nargs="+", default=[20, 40, 60, 100], help="population sizes")
-    parser.add_argument("--generations", type=int, default=40, help="generations per run")
-    parser.add_argument("--step", type=float, default=0.5, help="exhaustive grid step")
+    parser.add_argument(
+        "--populations", type=at_least(int, 2), nargs="+", default=[20, 40, 60, 100], help="population sizes"
+    )
+    parser.add_argument("--generations", type=at_least(int, 1), default=40, help="generations per run")
+    parser.add_argument("--step", type=at_least(float, RESOLUTION), default=0.5, help="exhaustive grid step")
     parser.add_argument("--out", type=Path, default=Path("runs/studies/convergence"), help="output folder")
 
 

@@ -27,7 +27,7 @@ from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
 from paretolane.dds import graph_env
 from paretolane.graph import GraphError, GraphRun, run_graph
-from paretolane.inputs import field_type
+from paretolane.options import field_type
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import read_run, realised_costs
 

@@ -28,12 +28,13 @@ from rsu_planner.planner import plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.state import planning_state
 from rsu_planner.trajectory import lane_change_motion
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+from vehicle_sim.config_io import ConfigError
 from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import TARGET_LANE, WarmupError, build_scene
 
 from paretolane.inputs import add_input_arguments, inputs_from_args, split_overrides
+from paretolane.options import at_least
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import RunLog, realised_costs
 
@@ -644,10 +645,10 @@ EXPERIMENTS = {
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", choices=sorted(EXPERIMENTS), help="which experiment")
-    parser.add_argument("--jobs", type=int, default=1, help="parallel processes for independent cells")
+    parser.add_argument("--jobs", type=at_least(int, 1), default=1, help="parallel processes for independent cells")
     parser.add_argument("--quick", action="store_true", help="reduced version (fewer generations and cells)")
     parser.add_argument("--out", type=Path, default=Path("runs/experiments"), help="parent output folder")
-    parser.add_argument("--n", type=int, default=40, help="random: scenarios to draw")
+    parser.add_argument("--n", type=at_least(int, 1), default=40, help="random: scenarios to draw")
     parser.add_argument(
         "--seed-draws",
         dest="seed_draws",
@@ -658,9 +659,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    if args.jobs < 1:
-        print("paretolane experiment: --jobs must be >= 1", file=sys.stderr)
-        return EXIT_BAD_INPUT
     if args.quick:
         args.overrides = [*QUICK_SOLVER, *args.overrides]
     inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them

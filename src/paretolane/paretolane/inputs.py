@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rsu_planner.settings import PLANNER_SCHEMA, load_planner_settings
-from vehicle_sim.config_io import ConfigError, Field
+from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
 from vehicle_sim.scenario import load_scenario, scenario_file
 
@@ -22,26 +22,6 @@ class Inputs:
     scenario: dict
     drivers: dict
     planner: dict
-
-
-def field_type(field: Field):
-    """An argparse `type` that converts and checks a value as the parameter file's Field does.
-
-    So that an option mirroring a node parameter (e.g. --publish-lead) is refused before any
-    process starts, with the node's own range: "argument --publish-lead: -1.0 out of range ...".
-    """
-
-    def convert(text: str):
-        try:
-            value = field.kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a {field.kind.__name__}") from None
-        try:
-            return field.check(value, "value")
-        except ConfigError as error:
-            raise argparse.ArgumentTypeError(str(error).removeprefix("value: ")) from None
-
-    return convert
 
 
 def add_input_arguments(parser: argparse.ArgumentParser, planner: bool = True) -> None:

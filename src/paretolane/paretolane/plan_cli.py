@@ -9,11 +9,13 @@ from pathlib import Path
 
 import numpy as np
 from rsu_planner.planner import PlanResult, plan
+from rsu_planner.problem import RESOLUTION
 from rsu_planner.settings import DECISION_NAMES
 from rsu_planner.state import PlanningState, planning_state
 from vehicle_sim.scenario import build_scene
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
+from paretolane.options import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -22,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", type=Path, help="write the front with the tangent circle (Fig. 9a) as PNG")
     parser.add_argument(
         "--exhaustive",
-        type=float,
+        type=at_least(float, RESOLUTION),
         metavar="STEP",
         help="also evaluate the full decision grid at STEP and compare hypervolumes",
     )

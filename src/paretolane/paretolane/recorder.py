@@ -19,6 +19,7 @@ import sys
 import time
 from pathlib import Path
 
+from paretolane.options import at_least
 from vehicle_sim import qos
 
 # topic -> (type, QoS profile factory, stamp first)
@@ -202,7 +203,9 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="MCAP file to write")
-    parser.add_argument("--duration", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    parser.add_argument(
+        "--duration", type=at_least(float, 0.0), help="stop after this many seconds (default: until Ctrl-C)"
+    )
     parser.add_argument(
         "--ready-when",
         nargs="*",

@@ -13,6 +13,7 @@ from vehicle_sim.scenario import (
 )
 
 from paretolane.inputs import add_input_arguments, scenario_and_drivers_from_args
+from paretolane.options import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -22,7 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--heatmap", dest="out", type=Path, help="also run from t0 and write a Fig. 11 speed heatmap PNG"
     )
-    parser.add_argument("--horizon", type=float, default=40.0, help="seconds after t0 to run with --heatmap")
+    parser.add_argument(
+        "--horizon", type=at_least(float, 0.1), default=40.0, help="seconds after t0 to run with --heatmap"
+    )
 
 
 def main(args: argparse.Namespace) -> int:

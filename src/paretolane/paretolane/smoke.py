@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from paretolane.dds import graph_env
+from paretolane.options import at_least
 from paretolane.processes import ProcessGroup
 
 TOPIC = "/traffic/state"
@@ -154,10 +155,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_run.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_run.add_argument("--log-dir", type=Path, help="where process logs go (default: a temp dir)")
     p_talk = sub.add_parser("talk", help="publish the known TrafficState repeatedly")
-    p_talk.add_argument("--duration", type=float, default=LISTEN_TIMEOUT, help="seconds to publish")
+    p_talk.add_argument("--duration", type=at_least(float, 0.1), default=LISTEN_TIMEOUT, help="seconds to publish")
     p_listen = sub.add_parser("listen", help="receive one TrafficState and write it as JSON")
     p_listen.add_argument("--out", type=Path, required=True, help="JSON output file")
-    p_listen.add_argument("--timeout", type=float, default=LISTEN_TIMEOUT, help="seconds to wait")
+    p_listen.add_argument("--timeout", type=at_least(float, 0.1), default=LISTEN_TIMEOUT, help="seconds to wait")
 
 
 def main(args: argparse.Namespace) -> int:

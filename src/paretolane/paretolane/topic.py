@@ -13,6 +13,7 @@ import sys
 import time
 
 from paretolane.msg_convert import field_value, message_to_dict, to_yaml
+from paretolane.options import at_least
 
 DISCOVERY_WAIT = 1.5  # s to let discovery settle before reading the graph
 
@@ -125,11 +126,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ):
         p = sub.add_parser(name, help=text)
         p.add_argument("topic")
-        p.add_argument("--wait", type=float, default=5.0, help="s to wait for the topic to appear")
+        p.add_argument("--wait", type=at_least(float, 0.0), default=5.0, help="s to wait for the topic to appear")
         if name == "echo":
             p.add_argument("--once", action="store_true", help="print one message and exit")
             p.add_argument("--field", help="print only this field, e.g. vehicles.0.v")
-            p.add_argument("--timeout", type=float, default=0.0, help="give up after this many seconds (0: never)")
+            p.add_argument(
+                "--timeout", type=at_least(float, 0.0), default=0.0, help="give up after this many seconds (0: never)"
+            )
         if name == "hz":
-            p.add_argument("--window", type=float, default=1.0, help="s per rate report")
-            p.add_argument("--reports", type=int, default=5, help="reports before exiting")
+            p.add_argument("--window", type=at_least(float, 0.01), default=1.0, help="s per rate report")
+            p.add_argument("--reports", type=at_least(int, 1), default=5, help="reports before exiting")
