@@ -75,12 +75,13 @@ def run_graph(
                 qos.TOPIC_CONTROL,
             ],
         )
-        _wait_for_log(group, recorder, "recording", "recorder did not open its file")  # its file is open
+        # the planner and tracker start beside the recorder (they publish only once the simulator
+        # asks); the simulator starts once the recorder has opened its file and seen their publishers
         ros_args = ["--ros-args", "-p", "use_sim_time:=true"]
         planner = [_executable("rsu_planner_node"), *ros_args, "-p", f"selection_rule:={selection_rule}"]
         group.start("rsu_planner", planner + [x for p in planner_parameters for x in ("-p", p)])
         group.start("mpc_tracker", [_executable("mpc_tracker_node"), *ros_args])
-        # the simulator starts only once the recorder has discovered every publisher, so nothing is missed
+        _wait_for_log(group, recorder, "recording", "recorder did not open its file")
         _wait_for_log(group, recorder, "ready:", "recorder did not discover the planner and tracker")
         sim = group.start(
             "vehicle_sim",
