@@ -280,6 +280,37 @@ print("command", c.vehicle_id, c.header.stamp.sec, math.isfinite(c.acceleration)
     assert "non-finite v for vehicle 0" in log and "vehicle 0 not in the traffic state" in log, log
 
 
+def test_simulator_ignores_a_malformed_plan_and_acts_on_the_next(process_group, ros_env):
+    # the simulator alone: it warms up, asks for a plan at t0 = 300 s and waits for one
+    sim = process_group.start(
+        "vehicle_sim",
+        ["vehicle_sim_node", "--ros-args", "-p", "step_timeout:=20.0", "-p", "infeasible_hold:=0.5"],
+    )
+    script = (
+        PROBE_HEAD
+        + r"""
+requests = []
+node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, requests.append, qos.latched_qos())
+plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
+spin(30, lambda: requests and plan_pub.get_subscription_count() >= 1)
+t0 = requests[-1].t0
+bad = LaneChangePlan(status=LaneChangePlan.STATUS_OK, vehicle_id=requests[-1].vehicle_id, t0=t0)
+bad.t_start, bad.t_end = math.nan, t0 + 5.0  # "feasible" with a NaN execution point
+plan_pub.publish(bad)
+spin(1.0)
+plan_pub.publish(LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, reason="probe", t0=t0))
+print("sent for t0", t0)
+"""
+    )
+    result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=90)
+    assert "sent for t0 300.0" in result.stdout, result.stdout + result.stderr
+    assert sim.popen.wait(timeout=60) == 0, sim.log_tail()  # held 0.5 s after the infeasible answer, then done
+    log = sim.log_path.read_text()
+    assert "ignored a malformed plan: non-finite t_start nan or t_end 305.0" in log, log
+    assert "no feasible plan at t = 300.0 s: probe; AV_LC keeps its lane" in log, log
+    assert "Traceback" not in log
+
+
 def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
     from paretolane.graph import GraphError, run_graph
 

@@ -18,7 +18,6 @@ from mpc_tracker.reference import reference_from_quintic
 from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim import messages, qos
 
-STATUS_OK = 0
 # the node's own ROS parameters; their values are in config/mpc_tracker_node.yaml
 NODE_PARAMETERS = {
     "mpc_file": Field(str, "", "", "tracker parameters YAML ('' = the shipped mpc.yaml)"),
@@ -47,13 +46,13 @@ def main(argv: list[str] | None = None) -> int:
     active: dict = {"plan": None, "reference": None, "mpc": None, "latest_state": None}
 
     def on_plan(msg) -> None:
-        if msg.status != STATUS_OK:
+        problem = messages.plan_problem(msg)
+        if problem is not None:
+            log.warning(f"ignored a malformed plan: {problem}")
+            return
+        if msg.status != messages.PLAN_STATUS_OK:
             active.update(plan=None, reference=None, mpc=None)
             log.info(f"plan status {msg.status}: {msg.reason}; nothing to track")
-            return
-        coefficients = np.array([*msg.x_coeffs, *msg.y_coeffs], float)
-        if not np.all(np.isfinite(coefficients)) or not (np.isfinite(msg.t_start) and msg.t_end > msg.t_start):
-            log.warning("ignored a malformed plan")
             return
         reference = reference_from_quintic(
             np.array(msg.x_coeffs),

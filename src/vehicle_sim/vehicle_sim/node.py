@@ -35,7 +35,6 @@ from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WA
 
 EXIT_MISSING_INPUT = 3
 ACK_TIMEOUT = 5.0  # s to wait at exit for subscribers to acknowledge the last messages
-STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
 # the node's own ROS parameters; their values are in config/vehicle_sim_node.yaml
 NODE_PARAMETERS = {
     "expected_subscribers": Field(
@@ -98,7 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     vehicle_markers = messages.VehicleMarkers()
 
     def on_plan(msg) -> None:
-        inbox["plan"] = msg
+        problem = messages.plan_problem(msg)
+        if problem is None:
+            inbox["plan"] = msg
+        else:
+            log.warning(f"ignored a malformed plan: {problem}")
 
     def on_command(msg) -> None:
         if (
@@ -209,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 phases.lap(WAITING_FOR_PLAN)
                 plan = inbox["plan"]
-                if plan.status == STATUS_OK:
+                if plan.status == messages.PLAN_STATUS_OK:
                     sim.schedule_lane_change(plan.t_start)
                     stop_ns = messages.ns_from_seconds(plan.t_end + p["tail"])
                     log.info(
