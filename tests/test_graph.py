@@ -200,11 +200,16 @@ def spin(seconds, until=lambda: False):
 """  # a probe process's start: the node and a spin helper; the tests append what they send and check
 
 
+def run_probe(body: str, env: dict[str, str], timeout: float) -> subprocess.CompletedProcess:
+    """A probe process: PROBE_HEAD, then `body` (what it sends and prints)."""
+    return subprocess.run(
+        [sys.executable, "-c", PROBE_HEAD + body], env=env, capture_output=True, text=True, timeout=timeout
+    )
+
+
 def test_planner_node_rejects_malformed_state_and_stays_up(process_group, ros_env):
     planner = process_group.start("rsu_planner", ["rsu_planner_node"])
-    script = (
-        PROBE_HEAD
-        + r"""
+    probe = r"""
 plans = []
 node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, plans.append, qos.latched_qos())
 state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
@@ -226,8 +231,7 @@ count = len(plans)
 spin(20, lambda: len(plans) > count)
 print("second", plans[-1].status, plans[-1].reason)
 """
-    )
-    result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=60)
+    result = run_probe(probe, ros_env, timeout=60)
     assert "first 2 non-finite v for vehicle 0" in result.stdout, result.stdout + result.stderr
     assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
     time.sleep(0.2)
@@ -238,9 +242,7 @@ def test_tracker_node_rejects_malformed_plan_and_state_and_stays_up(process_grou
     """NaN plan coefficients, a state with a NaN speed and one without AV_LC are logged and
     ignored; a valid plan and state then get a finite command for that step."""
     tracker = process_group.start("mpc_tracker", ["mpc_tracker_node"])
-    script = (
-        PROBE_HEAD
-        + r"""
+    probe = r"""
 commands = []
 node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, commands.append, qos.lockstep_qos())
 plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
@@ -269,8 +271,7 @@ spin(20, lambda: commands)
 c = commands[0]
 print("command", c.vehicle_id, c.header.stamp.sec, math.isfinite(c.acceleration) and math.isfinite(c.steering_angle))
 """
-    )
-    result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=90)
+    result = run_probe(probe, ros_env, timeout=90)
     assert "commands after malformed 0" in result.stdout, result.stdout + result.stderr
     assert "command 0 300 True" in result.stdout, result.stdout + result.stderr
     time.sleep(0.2)
@@ -286,9 +287,7 @@ def test_simulator_ignores_a_malformed_plan_and_acts_on_the_next(process_group, 
         "vehicle_sim",
         ["vehicle_sim_node", "--ros-args", "-p", "step_timeout:=20.0", "-p", "infeasible_hold:=0.5"],
     )
-    script = (
-        PROBE_HEAD
-        + r"""
+    probe = r"""
 requests = []
 node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, requests.append, qos.latched_qos())
 plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
@@ -301,8 +300,7 @@ spin(1.0)
 plan_pub.publish(LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, reason="probe", t0=t0))
 print("sent for t0", t0)
 """
-    )
-    result = subprocess.run([sys.executable, "-c", script], env=ros_env, capture_output=True, text=True, timeout=90)
+    result = run_probe(probe, ros_env, timeout=90)
     assert "sent for t0 300.0" in result.stdout, result.stdout + result.stderr
     assert sim.popen.wait(timeout=60) == 0, sim.log_tail()  # held 0.5 s after the infeasible answer, then done
     log = sim.log_path.read_text()
