@@ -297,7 +297,12 @@ bad = LaneChangePlan(status=LaneChangePlan.STATUS_OK, vehicle_id=requests[-1].ve
 bad.t_start, bad.t_end = math.nan, t0 + 5.0  # "feasible" with a NaN execution point
 plan_pub.publish(bad)
 spin(1.0)
-plan_pub.publish(LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, reason="probe", t0=t0))
+stranger = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, vehicle_id=requests[-1].vehicle_id + 1000, t0=t0)
+plan_pub.publish(stranger)
+spin(1.0)
+answer = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, reason="probe", t0=t0)
+answer.vehicle_id = requests[-1].vehicle_id
+plan_pub.publish(answer)
 print("sent for t0", t0)
 """
     result = run_probe(probe, ros_env, timeout=90)
@@ -305,6 +310,7 @@ print("sent for t0", t0)
     assert sim.popen.wait(timeout=60) == 0, sim.log_tail()  # held 0.5 s after the infeasible answer, then done
     log = sim.log_path.read_text()
     assert "ignored a malformed plan: non-finite t_start nan or t_end 305.0" in log, log
+    assert "ignored a malformed plan: it is for vehicle 1000, AV_LC is 0" in log, log  # another vehicle's
     assert "no feasible plan at t = 300.0 s: probe; AV_LC keeps its lane" in log, log
     assert "Traceback" not in log
 

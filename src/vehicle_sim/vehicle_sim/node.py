@@ -98,6 +98,8 @@ def main(argv: list[str] | None = None) -> int:
 
     def on_plan(msg) -> None:
         problem = messages.plan_problem(msg)
+        if problem is None and scene is not None and msg.vehicle_id != scene.ids[i]:
+            problem = f"it is for vehicle {msg.vehicle_id}, AV_LC is {scene.ids[i]}"
         if problem is None:
             inbox["plan"] = msg
         else:
