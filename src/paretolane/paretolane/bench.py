@@ -229,7 +229,12 @@ def _timing_line(timing: dict) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from paretolane.options import at_least
+    from rsu_planner.node import SELECTIONS
+    from vehicle_sim.node import NODE_PARAMETERS
+
+    from paretolane.demo import PUBLISH_LEAD
+    from paretolane.inputs import add_input_arguments
+    from paretolane.options import at_least, field_type
 
     sub = parser.add_subparsers(dest="bench_command", required=True)
     p_sim = sub.add_parser("sim", help="platoon kernel speed on the macro variant (200 vehicles, 6000 s)")
@@ -246,8 +251,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     p_mpc.add_argument("--plot", type=Path, help="write reference vs actual PNG here")
     p_mpc.set_defaults(bench_handler=bench_mpc)
-    from paretolane.inputs import add_input_arguments
-
     p_plan = sub.add_parser("plan", help="planner latency, evaluation split and vectorised/scalar ratio")
     add_input_arguments(p_plan)
     p_plan.add_argument("--runs", type=at_least(int, 1), default=5, help="plans to time (>= 5 for p50/p90)")
@@ -266,18 +269,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             "never asserted; the recordings go to a temporary folder."
         ),
     )
-    from rsu_planner.node import SELECTIONS
-
     p_graph.add_argument("--runs", type=at_least(int, 1), default=3, help="closed-loop runs (default 3)")
     p_graph.add_argument("--rule", choices=sorted(SELECTIONS), default="min_norm", help="the planner's selection rule")
-    from vehicle_sim.node import NODE_PARAMETERS
-
-    from paretolane.options import field_type
-
     p_graph.add_argument(
         "--publish-lead",
         type=field_type(NODE_PARAMETERS["publish_lead"]),
-        default=2.0,
+        default=PUBLISH_LEAD,
         help="s before t0 from which the simulator publishes (as the demo)",
     )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")

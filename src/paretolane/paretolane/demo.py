@@ -32,6 +32,7 @@ from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import read_run, realised_costs
 
 RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
+PUBLISH_LEAD = 2.0  # s before t0 from which the demo's simulator publishes (the Fig. 9 plots start there)
 RUN_TIMEOUT = Field(float, 600.0, "s", "wall time allowed for each closed-loop run", 1.0, 86400.0)
 
 
@@ -49,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--publish-lead",
         type=field_type(NODE_PARAMETERS["publish_lead"]),
-        default=2.0,
+        default=PUBLISH_LEAD,
         help="s before t0 from which the simulator publishes the (target-lane) traffic",
     )
 

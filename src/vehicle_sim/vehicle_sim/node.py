@@ -160,8 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     status = 0
-    started = time.monotonic()  # reset once the subscribers are there: the factor counts from publishing
-    phases = PhaseTimer()  # where the wall time goes, from publishing start (restarted with `started`)
+    phases = PhaseTimer()  # where the wall time goes; restarted once the subscribers are there
     steps = 0
     try:
         wait_for(
@@ -172,8 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             ),
             p["startup_timeout"],
         )
-        started = time.monotonic()
-        phases.restart()
+        phases.restart()  # the real-time factor counts from publishing start
         while not warm.done:  # the published end of the warm-up, stamped back from t0 in whole steps
             publish_target_lane(t0_ns - (warm.steps - warm.k) * dt_ns)
             phases.lap(PUBLISHING)
@@ -253,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):  # SIGINT from whoever started us
         log.info("interrupted")
         status = 130
-    wall = time.monotonic() - started
+    wall = phases.elapsed()
     if node.context.ok():
         # reliable delivery of the last messages before exiting: recorders must not miss them
         from rclpy.duration import Duration

@@ -22,11 +22,19 @@ class PhaseTimer:
 
     seconds: dict[str, float] = field(default_factory=dict)
     laps: dict[str, int] = field(default_factory=dict)
-    _last: float = field(default_factory=time.perf_counter, repr=False)
+    _start: float = field(default_factory=time.perf_counter, repr=False)
+    _last: float = field(default=0.0, repr=False)
+
+    def __post_init__(self) -> None:
+        self._last = self._start
 
     def restart(self) -> None:
-        """Forget what has passed since the last lap (e.g. the wait for subscribers)."""
-        self._last = time.perf_counter()
+        """Count from now: forget what has passed (e.g. the wait for subscribers)."""
+        self._start = self._last = time.perf_counter()
+
+    def elapsed(self) -> float:
+        """Wall time (s) since creation or the last restart, lapped or not."""
+        return time.perf_counter() - self._start
 
     def lap(self, phase: str) -> None:
         """Charge the time since the previous lap (or restart) to `phase`."""
