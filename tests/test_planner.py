@@ -228,3 +228,29 @@ def test_safety_form_ttc_hand_computed():
     from rsu_planner.scalar_reference import _safety
 
     assert _safety(25.0, 20.0, 20.0, costs) == pytest.approx(0.25)
+
+
+def test_split_evaluation_equals_one_process_bit_for_bit(paper_state):
+    """Shares of a batch evaluated by worker processes give exactly the whole batch's rows,
+    and a plan with workers is the plan without; a worker that dies is replaced by this process."""
+    from rsu_planner.parallel import SplitEvaluator
+
+    rng = np.random.default_rng(3)
+    decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (61, 4)), 1)  # an odd size: unequal shares
+    whole = evaluate(paper_state, decisions, SETTINGS)
+    quick = load_planner_settings(overrides=["solver.population=20", "solver.generations=6"])
+    alone = plan(paper_state, quick)
+    with SplitEvaluator(3) as evaluator:
+        evaluator.bind(paper_state, SETTINGS)
+        objectives, constraints = evaluator(decisions)
+        assert np.array_equal(objectives, whole.objectives) and np.array_equal(constraints, whole.constraints)
+        shared = plan(paper_state, quick, evaluator=evaluator)
+        assert np.array_equal(shared.front_objectives, alone.front_objectives)
+        assert np.array_equal(shared.front_decisions, alone.front_decisions)
+        evaluator._workers[0].kill()  # a crashed worker: its share is evaluated here from then on
+        evaluator._workers[0].join()
+        objectives, constraints = evaluator(decisions)
+        assert np.array_equal(objectives, whole.objectives) and np.array_equal(constraints, whole.constraints)
+        assert evaluator.processes == 2
+    with pytest.raises(ValueError, match="out of range"):
+        SplitEvaluator(0)

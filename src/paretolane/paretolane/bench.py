@@ -102,6 +102,7 @@ def bench_mpc(args: argparse.Namespace) -> int:
 def bench_plan(args: argparse.Namespace) -> int:
     """Plan latency on the paper's default scenario, evaluation split, vectorised/scalar ratio."""
     from rsu_planner.evaluation import evaluate
+    from rsu_planner.parallel import SplitEvaluator
     from rsu_planner.planner import plan
     from rsu_planner.scalar_reference import evaluate_scalar
     from rsu_planner.state import planning_state
@@ -112,15 +113,19 @@ def bench_plan(args: argparse.Namespace) -> int:
     inputs = inputs_from_args(args)
     state = planning_state(build_scene(inputs.scenario, inputs.drivers), inputs.scenario, inputs.planner)
     solver = inputs.planner["solver"]
-    print(f"plan: population {solver['population']}, {solver['generations']} generations, {args.runs} runs")
+    print(
+        f"plan: population {solver['population']}, {solver['generations']} generations, {args.runs} runs, "
+        f"evaluation in {args.processes} process(es)"
+    )
     walls, evals, eval_times = [], [], []
     result = None
-    for run in range(args.runs):
-        result = plan(state, inputs.planner)
-        walls.append(result.wall_time)
-        evals.append(result.evaluations)
-        eval_times.append(result.evaluation_time)
-        print(f"  run {run + 1}: {result.wall_time:.3f} s, front {len(result.front_objectives)}", flush=True)
+    with SplitEvaluator(args.processes) as evaluator:
+        for run in range(args.runs):
+            result = plan(state, inputs.planner, evaluator=evaluator if args.processes > 1 else None)
+            walls.append(result.wall_time)
+            evals.append(result.evaluations)
+            eval_times.append(result.evaluation_time)
+            print(f"  run {run + 1}: {result.wall_time:.3f} s, front {len(result.front_objectives)}", flush=True)
     walls, eval_times = np.array(walls), np.array(eval_times)
     print(
         f"plan latency p50 {np.percentile(walls, 50):.3f} s, p90 {np.percentile(walls, 90):.3f} s (target p50 <= 1 s)"
@@ -229,6 +234,7 @@ def _timing_line(timing: dict) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rsu_planner.node import NODE_PARAMETERS as PLANNER_NODE_PARAMETERS
     from rsu_planner.node import SELECTIONS
     from vehicle_sim.node import NODE_PARAMETERS
 
@@ -256,6 +262,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_plan.add_argument("--runs", type=at_least(int, 1), default=5, help="plans to time (>= 5 for p50/p90)")
     p_plan.add_argument(
         "--scalar-candidates", type=at_least(int, 1), default=10, help="candidates for the scalar reference"
+    )
+    p_plan.add_argument(
+        "--processes",
+        type=field_type(PLANNER_NODE_PARAMETERS["evaluation_processes"]),
+        default=1,
+        help="processes sharing each population's evaluation, as the planner node's evaluation_processes "
+        "(default 1: this one only)",
     )
     p_plan.set_defaults(bench_handler=bench_plan)
     p_graph = sub.add_parser(

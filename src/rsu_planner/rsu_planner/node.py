@@ -17,6 +17,7 @@ from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
 from vehicle_sim.ros_shell import declare_parameters, overrides, scenario_and_drivers, spin_until_stopped
 from vehicle_sim.scenario import SceneInputError
 
+from rsu_planner.parallel import MAX_PROCESSES, SplitEvaluator
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import DECISION_NAMES, load_planner_settings
@@ -34,6 +35,9 @@ NODE_PARAMETERS = {
         "",
         "the front point published: min_norm, leftmost or weighted_sum ('' = the file's)",
         choices=("", *SELECTIONS),
+    ),
+    "evaluation_processes": Field(
+        int, 2, "", "processes that share each population's evaluation (1 = this one only)", 1, MAX_PROCESSES
     ),
 }
 
@@ -101,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         log.error(str(error))
         rclpy.try_shutdown()
         return EXIT_BAD_INPUT
+    # started now, so that its workers are warm (imported) when the first request comes
+    evaluator = SplitEvaluator(p["evaluation_processes"])
     plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
     front_pub = node.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
     path_pub = node.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
@@ -132,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
                 answer(request, LaneChangePlan.STATUS_INVALID_INPUT, str(error))
                 continue
             try:
-                result = plan(state, settings)
+                result = plan(state, settings, evaluator=evaluator)
                 plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns)
             except Exception as error:
                 answer(request, LaneChangePlan.STATUS_ERROR, f"planner failed: {error}")
@@ -178,7 +184,10 @@ def main(argv: list[str] | None = None) -> int:
 
     node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos())
     node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, on_request, qos.latched_qos())
-    spin_until_stopped(node)
+    try:
+        spin_until_stopped(node)
+    finally:
+        evaluator.close()
     return 0
 
 

@@ -22,6 +22,7 @@ from pymoo.optimize import minimize
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from rsu_planner.evaluation import CONSTRAINTS
+from rsu_planner.parallel import SplitEvaluator
 from rsu_planner.problem import STEPS_PER_UNIT, LaneChangeProblem
 from rsu_planner.state import PlanningState
 
@@ -109,11 +110,16 @@ def infeasible_reason(constraints: np.ndarray, state: PlanningState) -> str:
     return "for every candidate tried: " + "; ".join(names)
 
 
-def plan(state: PlanningState, settings: dict, keep_history: bool = False) -> PlanResult:
-    """Run NSGA-II (fixed seed) and pick the selected and baseline plans from the feasible front."""
+def plan(
+    state: PlanningState, settings: dict, keep_history: bool = False, evaluator: SplitEvaluator | None = None
+) -> PlanResult:
+    """Run NSGA-II (fixed seed) and pick the selected and baseline plans from the feasible front.
+
+    `evaluator` shares each population's evaluation with worker processes (the same result).
+    """
     started = time.perf_counter()
     solver = settings["solver"]
-    problem = LaneChangeProblem(state, settings)
+    problem = LaneChangeProblem(state, settings, evaluator)
     algorithm = NSGA2(
         pop_size=solver["population"],
         sampling=IntegerRandomSampling(),

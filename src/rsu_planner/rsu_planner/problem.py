@@ -14,6 +14,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from rsu_planner.evaluation import CONSTRAINTS, evaluate
+from rsu_planner.parallel import SplitEvaluator
 from rsu_planner.settings import DECISION_NAMES
 from rsu_planner.state import PlanningState
 
@@ -30,18 +31,24 @@ def decision_bounds(settings: dict) -> tuple[np.ndarray, np.ndarray]:
 class LaneChangeProblem(Problem):
     """Minimise (J_LC, J_TF) subject to G <= 0 over integer-coded decisions."""
 
-    def __init__(self, state: PlanningState, settings: dict):
+    def __init__(self, state: PlanningState, settings: dict, evaluator: SplitEvaluator | None = None):
         low, high = decision_bounds(settings)
         super().__init__(n_var=len(DECISION_NAMES), n_obj=2, n_ieq_constr=len(CONSTRAINTS), xl=low, xu=high, vtype=int)
         self.state = state
         self.settings = settings
+        self.evaluator = evaluator  # None: every row in this process
+        if evaluator is not None:
+            evaluator.bind(state, settings)
         self.evaluations = 0
         self.evaluation_time = 0.0
 
     def _evaluate(self, x, out, *args, **kwargs):
         started = time.perf_counter()
-        result = evaluate(self.state, np.asarray(x, float) / STEPS_PER_UNIT, self.settings)
+        decisions = np.asarray(x, float) / STEPS_PER_UNIT
+        if self.evaluator is None:
+            result = evaluate(self.state, decisions, self.settings)
+            out["F"], out["G"] = result.objectives, result.constraints
+        else:
+            out["F"], out["G"] = self.evaluator(decisions)
         self.evaluation_time += time.perf_counter() - started
         self.evaluations += len(x)
-        out["F"] = result.objectives
-        out["G"] = result.constraints

@@ -167,6 +167,7 @@ def traffic_state_msg(t_ns: int, ids, lanes, roles, x_front, y, heading, v, a, j
     return msg
 
 
+BOX_HEIGHT, BOX_CENTRE_HEIGHT = 1.5, 0.75  # m: the vehicles' boxes in the markers
 ROLE_COLOURS = {
     0: (0.1, 0.1, 0.1),
     1: (0.12, 0.47, 0.71),
@@ -176,31 +177,63 @@ ROLE_COLOURS = {
 
 
 class VehicleMarkers:
-    """visualization_msgs/MarkerArray: one box per vehicle, coloured by role (HV, AV, AV_LC, stopped).
+    """visualization_msgs/MarkerArray of the vehicles as boxes coloured by role (HV, AV, AV_LC, stopped).
 
-    The Marker objects are kept per vehicle id and only their stamp, pose and colour are
-    updated each step: building ~20 Markers from scratch every step was the largest cost of
-    the simulator's publishing (publish() serialises at once, so reuse is safe).
+    AV_LC is a CUBE with its heading; every other vehicle drives straight along its lane, so
+    the vehicles of one role and size are one CUBE_LIST (a point per vehicle). One Marker
+    per vehicle made the markers the largest cost of the simulator's publishing (about
+    0.25 ms a step to serialise ~20 of them); these are a few. Markers and points are kept
+    and refilled each step (publish() serialises at once, so reuse is safe).
     """
 
     def __init__(self) -> None:
-        self._markers: dict[int, object] = {}
+        self._lists: dict[tuple[int, float, float], object] = {}  # (role, length, width) -> CUBE_LIST
+        self._points: dict[tuple[int, float, float], list] = {}  # the Points each list has used
+        self._av_lc = None
 
     def __call__(self, state_msg):
+        from geometry_msgs.msg import Point
         from visualization_msgs.msg import Marker, MarkerArray
 
-        markers = MarkerArray()
+        from lc_msgs.msg import VehicleState
+
+        for marker in self._lists.values():
+            marker.points = []
+        av_lc = None
         for vehicle in state_msg.vehicles:
-            marker = self._markers.get(vehicle.id)
+            if vehicle.role == VehicleState.ROLE_AV_LC:
+                av_lc = self._av_lc = self._av_lc or _box(Marker(), Marker.CUBE, "av_lc", 0, vehicle.role)
+                av_lc.pose.position.x, av_lc.pose.position.y = vehicle.x, vehicle.y
+                av_lc.pose.orientation.z = math.sin(vehicle.heading / 2)
+                av_lc.pose.orientation.w = math.cos(vehicle.heading / 2)
+                av_lc.scale.x, av_lc.scale.y = vehicle.length, vehicle.width
+                continue
+            key = (int(vehicle.role), vehicle.length, vehicle.width)
+            marker = self._lists.get(key)
             if marker is None:
-                marker = self._markers[vehicle.id] = Marker()
-                marker.ns, marker.id, marker.type, marker.action = "vehicles", int(vehicle.id), Marker.CUBE, Marker.ADD
-                marker.pose.position.z, marker.scale.z, marker.color.a = 0.75, 1.5, 1.0
+                marker = self._lists[key] = _box(Marker(), Marker.CUBE_LIST, "vehicles", len(self._lists), key[0])
+                marker.scale.x, marker.scale.y = vehicle.length, vehicle.width
+                self._points[key] = []
+            pool = self._points[key]
+            if len(marker.points) == len(pool):
+                pool.append(Point(z=BOX_CENTRE_HEIGHT))
+            point = pool[len(marker.points)]
+            point.x, point.y = vehicle.x, vehicle.y
+            marker.points.append(point)
+        markers = MarkerArray()
+        for marker in (*self._lists.values(), *([av_lc] if av_lc is not None else [])):
             marker.header = state_msg.header
-            marker.pose.position.x, marker.pose.position.y = vehicle.x, vehicle.y
-            marker.pose.orientation.z = math.sin(vehicle.heading / 2)
-            marker.pose.orientation.w = math.cos(vehicle.heading / 2)
-            marker.scale.x, marker.scale.y = vehicle.length, vehicle.width
-            marker.color.r, marker.color.g, marker.color.b = ROLE_COLOURS.get(int(vehicle.role), (1.0, 0.0, 1.0))
             markers.markers.append(marker)
         return markers
+
+
+def _box(marker, kind: int, namespace: str, marker_id: int, role: int):
+    """A box marker's fixed fields: type, namespace and id, height, the role's opaque colour."""
+    marker.ns, marker.id, marker.type, marker.action = namespace, marker_id, kind, marker.ADD
+    marker.scale.z, marker.color.a = BOX_HEIGHT, 1.0
+    marker.color.r, marker.color.g, marker.color.b = ROLE_COLOURS.get(role, (1.0, 0.0, 1.0))
+    if kind == marker.CUBE:
+        marker.pose.position.z = BOX_CENTRE_HEIGHT
+    else:  # a list's points carry the positions; its pose is the identity
+        marker.pose.orientation.w = 1.0
+    return marker

@@ -119,18 +119,23 @@ def main(argv: list[str] | None = None) -> int:
     node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
     node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, on_command, qos.lockstep_qos())
 
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+
     def wait_for(what: str, ready, timeout: float) -> None:
         deadline = time.monotonic() + timeout
         while not ready():
             if time.monotonic() > deadline:
                 raise MissingInputError(f"no {what} within {timeout:g} s")
-            rclpy.spin_once(node, timeout_sec=0.01)
+            executor.spin_once(timeout_sec=0.01)
 
     def publish(t_ns: int, *vehicles) -> None:
         """/clock, /traffic/state and its markers for one step; `vehicles` as traffic_state_msg takes them."""
-        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
         state = messages.traffic_state_msg(t_ns, *vehicles)
         state_pub.publish(state)
+        clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
         markers_pub.publish(vehicle_markers(state))
 
     def publish_scene(t_ns: int, y_lc: float, heading_lc: float) -> None:
@@ -177,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
             phases.lap(PUBLISHING)
             warm.advance()
             steps += 1
-            rclpy.spin_once(node, timeout_sec=0.0)
+            executor.spin_once(timeout_sec=0.0)
             phases.lap(STEPPING)
         scene = build_scene(config, drivers, warm.finish())
         log.info(scene.warmup.summary())
@@ -240,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
                 av_lc = (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), command.acceleration)
             sim.advance(av_lc)
             steps += 1
-            rclpy.spin_once(node, timeout_sec=0.0)
+            executor.spin_once(timeout_sec=0.0)
             phases.lap(STEPPING)
     except MissingInputError as error:
         log.error(f"lockstep stopped: {error}")

@@ -3,3 +3,4 @@
 # planner_file (the shipped planner.yaml) and `planner_overrides`.
 planner_file: ""            # planner settings YAML ("" = the shipped planner.yaml)
 selection_rule: ""          # the front point published: min_norm, leftmost or weighted_sum ("" = the file's)
+evaluation_processes: 2     # processes sharing each population's evaluation (1-16; 1 = the node alone); same plan for any value
