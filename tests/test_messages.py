@@ -71,3 +71,24 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
         assert cube.pose.orientation.z == pytest.approx(math.sin(0.05))
         assert cube.pose.position.x == pytest.approx(state.vehicles[3].x)
         assert all(m.header.stamp.sec == step + 1 for m in drawn)
+
+
+def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
+    """publish_time is the sim-time stamp: a Header's or /clock's first field, a MarkerArray's
+    first marker's (the replay paces by it; with the receive time a replay waited for ever)."""
+    from paretolane.recorder import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, TOPICS, header_stamp_ns
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from vehicle_sim import messages, qos
+
+    stamp_ns = 300 * 10**9 + 100_000_000
+    clock = serialize_message(Clock(clock=messages.stamp(stamp_ns)))
+    assert header_stamp_ns(clock, STAMP_FIRST) == stamp_ns
+    markers = MarkerArray(markers=[Marker(), Marker()])
+    for marker in markers.markers:
+        marker.header.stamp = messages.stamp(stamp_ns)
+    assert header_stamp_ns(serialize_message(markers), STAMP_OF_FIRST_ELEMENT) == stamp_ns
+    assert header_stamp_ns(serialize_message(MarkerArray()), STAMP_OF_FIRST_ELEMENT) is None
+    assert TOPICS[qos.TOPIC_MARKERS][2] == STAMP_OF_FIRST_ELEMENT

@@ -97,29 +97,34 @@ def test_batch_equals_single_platoons():
 
 
 @pytest.mark.parametrize("reaction_time", [0.05, 0.25, 0.75, 1.0])
-def test_jerks_after_the_run_equal_the_jerks_of_each_step(reaction_time):
-    """platoon.jerks_along (the planner's way) gives every step's jerk bit for bit, delay included."""
-    from vehicle_sim.platoon import Leaders, accelerations, integrate, jerks_along
+def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
+    """platoon.run_with_prescribed_leader (the planner's whole horizon in one call) gives the
+    positions, speeds, accelerations and jerks of platoon.step, step after step, bit for bit."""
+    from vehicle_sim.platoon import run_with_prescribed_leader
 
     drivers = load_drivers(overrides=[f"hv.reaction_time={reaction_time}"])
     state, params, leader = platoon_at_equilibrium([AV, HV, AV, HV, HV], drivers=drivers)
     batch = PlatoonState(0.0, *(np.repeat(a[None], 3, axis=0) for a in (state.x, state.v, state.a, state.jerk)))
     batch.a[:, 0] = [0.5, -1.0, -4.0]  # the leaders' accelerations at t_0 differ from the steady start
-    start, leaders = batch, Leaders(leader, params, batch.x.shape)
-    history = start_history(batch, params, leader, DT)
-    xs, vs, applied, per_step = [], [], [], []
-    for k in range(80):
+    steps = 80
+    lead_a = np.where(np.arange(steps + 1)[None, :] < 30, batch.a[:, :1], [[0.0], [1.0], [0.0]])
+    lead_v = batch.v[:, :1] + DT * np.concatenate([np.zeros((3, 1)), np.cumsum(lead_a[:, :-1], axis=1)], axis=1)
+    lead_x = batch.x[:, :1] + DT * np.concatenate([np.zeros((3, 1)), np.cumsum(lead_v[:, :-1], axis=1)], axis=1)
+    stepped, history = batch, start_history(batch, params, leader, DT)
+    xs, vs, accels, jerks = [stepped.x], [stepped.v], [], []
+    for k in range(steps):
         external = np.zeros((3, 5))
-        external[:, 0] = [0.5, -1.0, -4.0] if k < 30 else [0.0, 1.0, 0.0]
-        xs.append(batch.x)
-        vs.append(batch.v)
-        a, jerk = accelerations(batch, params, leaders, history, external)
-        applied.append(a.copy())
-        per_step.append(jerk)
-        batch = integrate(batch, a, jerk, DT)
-    after = jerks_along(start, *(np.stack(z, axis=1) for z in (xs, vs, applied)), params, leaders, DT)
-    assert np.array_equal(after, np.stack(per_step, axis=1))
-    assert np.abs(after[:, :, 1:]).max() > 0.1  # the followers do react
+        external[:, 0] = lead_a[:, k]
+        stepped, _ = step(stepped, params, leader, history, DT, external)
+        stepped.x[:, 0], stepped.v[:, 0] = lead_x[:, k + 1], lead_v[:, k + 1]
+        xs.append(stepped.x)
+        vs.append(stepped.v)
+        accels.append(stepped.a)
+        jerks.append(stepped.jerk)
+    run = run_with_prescribed_leader(batch, params, leader, DT, lead_x, lead_v, lead_a)
+    for got, want in zip(run, (xs, vs, accels, jerks), strict=True):
+        assert np.array_equal(got, np.stack(want, axis=1))
+    assert np.abs(run[3][:, :, 1:]).max() > 0.1  # the followers do react
 
 
 def test_vectorised_step_equals_scalar_reference():

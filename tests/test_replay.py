@@ -47,8 +47,8 @@ def test_invariant_check_catches_a_collision():
     log = read_run(DATA / "paper_default_selected.mcap")
     inputs = Inputs(load_scenario(), load_drivers(), load_planner_settings())
     assert invariants(log, inputs) == []
-    j = log.column(12)
-    log.x_front[50, j] = log.x_front[50, log.column(11)] - 1.0  # vehicle 12 inside vehicle 11
+    j, k = log.column(12), int(np.flatnonzero(np.isclose(log.t, 305.0))[0])
+    log.x_front[k, j] = log.x_front[k, log.column(11)] - 1.0  # vehicle 12 inside vehicle 11
     assert any("collision at t = 305.0 s: vehicle 12 into 11" in p for p in invariants(log, inputs))
 
 
@@ -95,7 +95,8 @@ def test_replay_republishes_recorded_messages(ros_env):
         assert replay.returncode == 0, replay.stderr
         out, err = listener.communicate(timeout=40)
         assert listener.returncode == 0, err
-        assert "sec: 30" in out  # a stamp near t = 300 s
+        sec = int(out.split("sec:")[1].split()[0])
+        assert 298 <= sec <= 320  # a stamp of the recorded run (publishing from t0 - 2 s = 298 s)
     finally:
         if listener.poll() is None:
             listener.kill()

@@ -3,9 +3,9 @@
 Profile `ros2`; one schema per type named `pkg/msg/Type`, encoding `ros2msg`, data = the
 type's .msg text followed by each dependency's text under a line of 80 '=' and
 `MSG: pkg/Type` (as rosbag2 writes it); messages `cdr`, exactly the bytes received.
-log_time = receive time (wall clock, ns); publish_time = the message's header stamp (sim
-time) where the stamp is the first field (every stamped project type and /clock), else
-the receive time. SIGINT/SIGTERM close the file cleanly; the chunks written before an
+log_time = receive time (wall clock, ns); publish_time = the message's stamp (sim time):
+its first field (every stamped project type and /clock), or for a MarkerArray its first
+marker's (the receive time only for an empty one). SIGINT/SIGTERM close the file cleanly; the chunks written before an
 abrupt kill remain readable.
 """
 
@@ -22,16 +22,19 @@ from pathlib import Path
 from paretolane.options import at_least
 from vehicle_sim import qos
 
-# topic -> (type, QoS profile factory, stamp first)
+# where the sim-time stamp is in a message's CDR bytes (after the 4-byte encapsulation header)
+STAMP_FIRST = 4  # the first field is a builtin_interfaces/Time (a Header's stamp, or /clock's)
+STAMP_OF_FIRST_ELEMENT = 8  # a sequence of stamped messages (MarkerArray): after its uint32 length
+# topic -> (type, QoS profile factory, where its stamp is)
 TOPICS = {
-    qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", qos.lockstep_qos, True),
-    qos.TOPIC_STATE: ("lc_msgs/msg/TrafficState", qos.lockstep_qos, True),
-    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", qos.latched_qos, True),
-    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", qos.latched_qos, True),
-    qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", qos.latched_qos, True),
-    qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", qos.lockstep_qos, True),
-    qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", qos.latched_qos, True),
-    qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", qos.lockstep_qos, False),
+    qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", qos.lockstep_qos, STAMP_FIRST),
+    qos.TOPIC_STATE: ("lc_msgs/msg/TrafficState", qos.lockstep_qos, STAMP_FIRST),
+    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", qos.lockstep_qos, STAMP_FIRST),
+    qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", qos.lockstep_qos, STAMP_OF_FIRST_ELEMENT),
 }
 PRIMITIVES = {
     "bool",
@@ -93,12 +96,17 @@ def ros2msg_schema(type_name: str) -> bytes:
     return "\n".join(part.rstrip("\n") for part in parts).encode() + b"\n"
 
 
-def header_stamp_ns(data: bytes) -> int | None:
-    """The first field's builtin_interfaces/Time from CDR bytes (little or big endian)."""
-    if len(data) < 12:
+def header_stamp_ns(data: bytes, offset: int = STAMP_FIRST) -> int | None:
+    """The builtin_interfaces/Time at `offset` of CDR bytes (little or big endian); None if absent.
+
+    STAMP_OF_FIRST_ELEMENT: a sequence's first element's stamp, None for an empty sequence.
+    """
+    if len(data) < offset + 8:
         return None
     endian = "<" if data[1] == 1 else ">"
-    sec, nanosec = struct.unpack_from(f"{endian}iI", data, 4)
+    if offset == STAMP_OF_FIRST_ELEMENT and struct.unpack_from(f"{endian}I", data, STAMP_FIRST)[0] == 0:
+        return None
+    sec, nanosec = struct.unpack_from(f"{endian}iI", data, offset)
     return sec * 1_000_000_000 + nanosec
 
 
@@ -113,17 +121,17 @@ class McapRecorder:
         self._stream = path.open("wb")
         self.writer = Writer(self._stream, chunk_size=64 * 1024)
         self.writer.start(profile="ros2", library="paretolane-recorder")
-        self.channels, self.stamp_first, self.counts = {}, {}, {}
-        for topic, (type_name, _, stamp_first) in topics.items():
+        self.channels, self.stamp_at, self.counts = {}, {}, {}
+        for topic, (type_name, _, stamp_at) in topics.items():
             schema = self.writer.register_schema(type_name, "ros2msg", ros2msg_schema(type_name))
             self.channels[topic] = self.writer.register_channel(topic, "cdr", schema)
-            self.stamp_first[topic] = stamp_first
+            self.stamp_at[topic] = stamp_at
             self.counts[topic] = 0
         self.closed = False
 
     def write(self, topic: str, data: bytes, log_time: int | None = None) -> None:
         log_time = time.time_ns() if log_time is None else log_time
-        stamp = header_stamp_ns(data) if self.stamp_first[topic] else None
+        stamp = header_stamp_ns(data, self.stamp_at[topic])
         self.writer.add_message(
             self.channels[topic], log_time, data, stamp if stamp is not None else log_time, sequence=self.counts[topic]
         )
@@ -145,7 +153,7 @@ def _message_class(type_name: str):
 
 def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
@@ -170,18 +178,20 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
                 qos_profile(),
                 raw=True,
             )
+        executor = SingleThreadedExecutor(context=node.context)  # one for the run: spin_once(node) rebuilds it
+        executor.add_node(node)
         print(f"recording {len(TOPICS)} topics to {out}", flush=True)
         deadline = None if duration is None else time.monotonic() + duration
         waiting = list(ready_topics)
         while not stopping["flag"] and (deadline is None or time.monotonic() < deadline):
-            rclpy.spin_once(node, timeout_sec=0.02 if waiting else 0.1)
+            executor.spin_once(timeout_sec=0.02 if waiting else 0.1)
             # discovery is pairwise: say when this recorder sees the publishers it must not miss
             if waiting and all(node.count_publishers(topic) >= 1 for topic in waiting):
                 print(f"ready: publishers seen on {', '.join(waiting)}", flush=True)
                 waiting = []
         drained = sum(recorder.counts.values())
         for _ in range(DRAIN_ROUNDS):  # messages already delivered to this process are written too
-            rclpy.spin_once(node, timeout_sec=DRAIN_WAIT)
+            executor.spin_once(timeout_sec=DRAIN_WAIT)
             total = sum(recorder.counts.values())
             if total == drained:
                 break

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from vehicle_sim.platoon import Leaders, PlatoonState, accelerations, integrate, jerks_along, start_history
+from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
 
 from rsu_planner.ellipse import FAR, ellipse_distance, semi_axes
 from rsu_planner.state import PlanningState
@@ -78,30 +78,9 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     f0 = state.followers
     batch = PlatoonState(f0.t, *(np.repeat(getattr(f0, k)[None, :], n, axis=0) for k in ("x", "v", "a", "jerk")))
     batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, 0], vl_v[:, 0], vl_a[:, 0]
-    params = state.follower_params
+    # the simulator's step, compiled, for every candidate and step at once (column 0 prescribed)
     leader = np.arange(-1, batch.x.shape[1] - 1)
-    history = start_history(batch, params, leader, state.dt)
-    leaders = Leaders(leader, params, batch.x.shape)
-    start = batch
-    external = np.zeros(batch.x.shape)  # column 0's prescribed acceleration (its followers' jerk needs it)
-    # integrate returns new arrays every step, so keeping references is enough; stacked once at the end.
-    # The jerks do not feed back into the motion: they are computed for all steps at once afterwards,
-    # which cut this prediction from 19 to 14 ms per batch of 60 (platoon.jerks_along, bit-identical)
-    states, applied = [batch], []
-    for k in range(steps):
-        external[:, 0] = vl_a[:, k]
-        # platoon.step without its collision mask: follower collisions come from the spacings below
-        a, _ = accelerations(batch, params, leaders, history, external, jerks=False)
-        applied.append(a)
-        batch = integrate(batch, a, None, state.dt)
-        # column 0 is prescribed: only its position and speed enter the next step (its
-        # acceleration comes in through `external`, and the stored `a` must stay as applied)
-        batch.x[:, 0], batch.v[:, 0] = vl_x[:, k + 1], vl_v[:, k + 1]
-        states.append(batch)
-    x = np.stack([st.x for st in states], axis=1)  # (N, K+1, 1 + m)
-    v = np.stack([st.v for st in states], axis=1)
-    a = np.stack(applied, axis=1)  # (N, K, 1 + m): applied over step k, i.e. the values at t_k
-    jerk = jerks_along(start, x[:, :-1], v[:, :-1], a, params, leaders, state.dt)
+    x, v, a, jerk = run_with_prescribed_leader(batch, state.follower_params, leader, state.dt, vl_x, vl_v, vl_a)
     # at t_K, the last step's values (nothing is applied from it within the horizon)
     a, jerk = (np.concatenate([arr, arr[:, -1:]], axis=1)[:, :, 1:] for arr in (a, jerk))
     return FollowerPrediction(x[:, :, 1:], v[:, :, 1:], a, jerk, vl_x, vl_v, k_insert)

@@ -22,7 +22,7 @@ from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import DECISION_NAMES, load_planner_settings
 from rsu_planner.state import planning_state
-from vehicle_sim import messages, qos
+from vehicle_sim import kernels, messages, qos
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}
@@ -105,8 +105,9 @@ def main(argv: list[str] | None = None) -> int:
         log.error(str(error))
         rclpy.try_shutdown()
         return EXIT_BAD_INPUT
-    # started now, so that its workers are warm (imported) when the first request comes
+    # started now, so that its workers are warm (imported, compiled) when the first request comes
     evaluator = SplitEvaluator(p["evaluation_processes"])
+    kernels.warm_up()
     plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
     front_pub = node.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
     path_pub = node.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())

@@ -21,6 +21,7 @@ import numpy as np
 
 from rsu_planner.evaluation import evaluate
 from rsu_planner.state import PlanningState
+from vehicle_sim import kernels
 
 MAX_PROCESSES = 16
 
@@ -28,6 +29,7 @@ MAX_PROCESSES = 16
 def _serve(connection: Connection) -> None:
     """Worker loop: ("bind", state, settings) keeps a problem; ("evaluate", decisions) answers (F, G)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent stops us
+    kernels.warm_up()  # compiled before the first batch comes
     state = settings = None
     while True:
         try:

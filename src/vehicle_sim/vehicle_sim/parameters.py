@@ -12,7 +12,9 @@ import numpy as np
 from vehicle_sim.car_following import IdmParams, LcmParams
 from vehicle_sim.config_io import Field, load_config
 
-HV, AV, EXTERNAL = 0, 1, 2  # model codes; EXTERNAL: driven from outside (AV_LC, obstacles)
+# model codes; EXTERNAL: driven from outside (AV_LC, obstacles); defined with the compiled step
+from vehicle_sim.kernels import AV, EXTERNAL, HV
+
 MODEL_NAMES = {HV: "HV", AV: "AV", EXTERNAL: "external"}
 
 _POS = 1e-6  # smallest positive value accepted where zero would divide
@@ -97,6 +99,29 @@ class DriverParams:
             self.s1,
             self.delta,
         )
+
+    @cached_property
+    def kernel_table(self) -> np.ndarray:
+        """(kernels.PARAMETER_ROWS, n): the parameters as the compiled step reads them, row kernels.P_*."""
+        from vehicle_sim import kernels
+
+        rows = {
+            kernels.P_MAX_ACCEL: self.max_accel,
+            kernels.P_DESIRED_SPEED: self.desired_speed,
+            kernels.P_DECEL: self.decel,
+            kernels.P_LEADER_DECEL: self.leader_decel,
+            kernels.P_REACTION_TIME: self.reaction_time,
+            kernels.P_COMFORT_DECEL: self.comfort_decel,
+            kernels.P_TIME_HEADWAY: self.time_headway,
+            kernels.P_JAM_DISTANCE: self.jam_distance,
+            kernels.P_S1: self.s1,
+            kernels.P_DELTA: self.delta,
+            kernels.P_ROOT_AB: self.idm.root_ab,
+        }
+        table = np.empty((kernels.PARAMETER_ROWS, self.count))
+        for row, values in rows.items():
+            table[row] = values
+        return table
 
     @property
     def count(self) -> int:

@@ -9,7 +9,9 @@ Integration: ballistic, step dt (0.1 s by default):
     x(t+dt) = x + v dt + a dt^2 / 2,   v(t+dt) = v + a dt,
 with a vehicle that would reverse stopping inside the step instead (x += -v^2/(2a),
 v = 0), so speeds never go negative. Accelerations at t come from the state at t (AV,
-IDM) or from the state at t - tau (HV, LCM; see ReactionHistory).
+IDM) or from the state at t - tau (HV, LCM; see ReactionHistory). The arithmetic of a
+step is compiled (vehicle_sim.kernels.step_rows); this module keeps the state, the
+history and the topology, and hands their arrays to it.
 """
 
 from __future__ import annotations
@@ -18,15 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vehicle_sim.car_following import (
-    idm_acceleration_from,
-    idm_parts,
-    idm_rate_from,
-    lcm_acceleration_from,
-    lcm_parts,
-    lcm_rate_from,
-)
-from vehicle_sim.parameters import AV, HV, DriverParams
+from vehicle_sim import kernels
+from vehicle_sim.car_following import lcm_acceleration, lcm_jerk
+from vehicle_sim.parameters import DriverParams
 
 NO_LEADER = -1
 
@@ -49,22 +45,6 @@ def split_lag(lag_steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A delay in steps as whole steps and the fraction between them (the rule both delay readers share)."""
     whole = np.floor(lag_steps + 1e-9).astype(np.int64)
     return whole, np.clip(lag_steps - whole, 0.0, 1.0)
-
-
-def delayed_series(series: np.ndarray, before: np.ndarray, lag_steps: np.ndarray) -> np.ndarray:
-    """Values at t_k - tau along axis -2 of `series` (..., K, n), as ReactionHistory reads them.
-
-    `before` (..., n) is the value for every time before t_0 (the steady start); linear
-    interpolation between the two stored steps around t_k - tau, as in the ring buffer.
-    """
-    whole, frac = split_lag(np.asarray(lag_steps, float))
-    padded = np.concatenate([before[..., None, :], series], axis=-2)  # index j + 1 holds step j
-    steps = np.arange(series.shape[-2])[:, None]
-    newer = np.maximum(steps - whole + 1, 0)  # padded index of step k - whole (0: before t_0)
-    older = np.maximum(newer - 1, 0)
-    columns = np.arange(series.shape[-1])
-    newer_value, older_value = padded[..., newer, columns], padded[..., older, columns]
-    return newer_value + frac * (older_value - newer_value)
 
 
 @dataclass
@@ -118,8 +98,9 @@ class ReactionHistory:
         if rate is not None:
             self.response_rate[self.newest] = rate.ravel()
 
-    def set_newest_rate(self, rate: np.ndarray) -> None:
-        self.response_rate[self.newest] = rate.ravel()
+    def kernel_arrays(self) -> tuple:
+        """(response, response_rate, newest, flat read indices, lag fractions) as the compiled step takes them."""
+        return self.response, self.response_rate, self.newest, self._flat, self._lag_frac
 
     def _at_lag(self, buffer: np.ndarray) -> np.ndarray:
         newer, older = np.take(buffer, self._flat[self.newest])
@@ -147,6 +128,11 @@ class Leaders:
         if not self.one_topology:
             self.index = np.broadcast_to(self.index, shape)
         self.length = np.where(self.has, params.length[self.index], 0.0)
+        # what the compiled step reads: (rows, n) leader index (-1: none) and leader length
+        n = shape[-1] if len(shape) else 1
+        self.rows_index = np.ascontiguousarray(np.broadcast_to(np.where(self.has, leader, -1), shape).reshape(-1, n))
+        self.rows_index = self.rows_index.astype(np.int64, copy=False)
+        self.rows_length = np.ascontiguousarray(np.broadcast_to(self.length, shape).reshape(-1, n), dtype=float)
 
     def pick(self, values: np.ndarray, missing) -> np.ndarray:
         """values[..., leader[..., i]] with `missing` (a value or an array) where there is no leader."""
@@ -154,109 +140,84 @@ class Leaders:
         return np.where(self.has, picked, missing)
 
 
-def model_responses(state: PlatoonState, params: DriverParams, leaders: Leaders):
-    """Instantaneous LCM and IDM responses of every vehicle to `state`, and their parts."""
+def lcm_response_and_rate(state: PlatoonState, params: DriverParams, leaders: Leaders):
+    """Every vehicle's LCM response to `state` and its rate given state.a (what a steady history holds)."""
     spacing = leaders.pick(state.x, np.inf) - state.x
     v_l = leaders.pick(state.v, state.v)  # no leader: own speed, relative speed 0
-    lcm = lcm_parts(state.v, v_l, spacing, leaders.length, params.lcm)
-    idm = idm_parts(state.v, v_l, spacing, leaders.length, params.idm)
-    responses = lcm_acceleration_from(lcm, state.v, params.lcm), idm_acceleration_from(idm, params.idm)
-    return (*responses, (v_l, spacing, lcm, idm))
-
-
-def model_jerks(state: PlatoonState, a: np.ndarray, params: DriverParams, leaders: Leaders, context):
-    """Rates of the LCM and IDM responses, given the accelerations `a` at state.t."""
-    v_l, spacing, lcm, idm = context
-    a_l = leaders.pick(a, 0.0)
-    return (
-        lcm_rate_from(lcm, state.v, v_l, a, a_l, spacing, params.lcm),
-        idm_rate_from(idm, state.v, a, a_l, params.idm),
-    )
-
-
-def _lcm_response_and_rate(state: PlatoonState, params: DriverParams, leaders: Leaders):
-    """Every vehicle's LCM response to `state` and its rate given state.a (what a steady history holds)."""
-    lcm, _, context = model_responses(state, params, leaders)
-    lcm_rate, _ = model_jerks(state, state.a, params, leaders, context)
-    return lcm, lcm_rate
+    a_l = leaders.pick(state.a, 0.0)
+    response = lcm_acceleration(state.v, v_l, spacing, leaders.length, params.lcm)
+    return response, lcm_jerk(state.v, v_l, state.a, a_l, spacing, leaders.length, params.lcm)
 
 
 def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float) -> ReactionHistory:
     """A history as if the platoon had been in `state` forever (steady start)."""
-    lcm, lcm_rate = _lcm_response_and_rate(state, params, Leaders(leader, params, state.x.shape))
+    lcm, lcm_rate = lcm_response_and_rate(state, params, Leaders(leader, params, state.x.shape))
     return ReactionHistory.filled(dt, params.reaction_time, lcm, lcm_rate)
 
 
-def accelerations(state, params, leaders: Leaders, history, external_accel=None, jerks: bool = True):
-    """Accelerations and jerks at state.t; pushes the HV responses into `history`.
+def _rows(values, shape: tuple[int, ...]) -> np.ndarray:
+    """`values` broadcast to the state's shape as a C-contiguous float (rows, n) array."""
+    return np.ascontiguousarray(np.broadcast_to(values, shape), dtype=float).reshape(-1, shape[-1])
+
+
+def model_codes(params: DriverParams) -> np.ndarray:
+    return np.ascontiguousarray(params.model, dtype=np.int64)
+
+
+def advance(state, params, leaders: Leaders, history: ReactionHistory, dt: float, external_accel=None) -> PlatoonState:
+    """One step of the compiled kernel: the state at t + dt, with the a and jerk applied over it.
 
     HV: the LCM response to the state at t - tau, and that response's rate; AV: IDM now;
     EXTERNAL: `external_accel` (finite; 0 where not given), jerk 0 (its driver knows it).
-    jerks=False returns (a, None) and leaves the history's rates unset: the jerks do not
-    feed back into the motion, so a caller that keeps every step can get them at once
-    afterwards with `jerks_along` (the planner does; it is the same arithmetic).
     """
-    lcm, idm, context = model_responses(state, params, leaders)
-    external = 0.0 if external_accel is None else external_accel
-    is_hv = params.model == HV
-    is_av = params.model == AV
-    # The rate of the newest response needs a(t), which for an HV with tau < dt depends on
-    # that newest response: push it first, read the delayed accelerations, then fill in
-    # the newest rate and read the delayed rates.
-    history.push(lcm)
-    a = np.where(is_hv, history.delayed_response(), np.where(is_av, idm, external))
-    if not jerks:
-        return a, None
-    lcm_rate, idm_rate = model_jerks(state, a, params, leaders, context)
-    history.set_newest_rate(lcm_rate)
-    jerk = np.where(is_hv, history.delayed_rate(), np.where(is_av, idm_rate, 0.0))
-    return a, jerk
-
-
-def jerks_along(
-    start: PlatoonState, x: np.ndarray, v: np.ndarray, a: np.ndarray, params: DriverParams, leaders: Leaders, dt: float
-) -> np.ndarray:
-    """The jerks `accelerations` would have returned at every step of a run, in one call.
-
-    x, v (..., K, n) are the states at t_0..t_{K-1} and a (..., K, n) the accelerations
-    applied from them (for EXTERNAL vehicles, the prescribed ones); `start` is the state
-    the history was started from (`start_history`), which supplies the HV rates before t_0.
-    Each model's rate is evaluated on its own vehicles' columns only (with this many steps
-    the arithmetic, not numpy's per-call cost, is what counts); elementwise, so the values
-    are those of the per-step path bit for bit (tested).
-    """
-    expanded = Leaders(leaders.leader, params, x.shape)
-    v_l, spacing, a_l = expanded.pick(v, v), expanded.pick(x, np.inf) - x, expanded.pick(a, 0.0)
-    jerk = np.zeros_like(a)
-    hv, av = np.flatnonzero(params.model == HV), np.flatnonzero(params.model == AV)
-    if hv.size:
-        p, cols = params.subset(hv), (Ellipsis, hv)
-        lcm = lcm_parts(v[cols], v_l[cols], spacing[cols], expanded.length[hv], p.lcm)
-        rate = lcm_rate_from(lcm, v[cols], v_l[cols], a[cols], a_l[cols], spacing[cols], p.lcm)
-        _, before = _lcm_response_and_rate(start, params, leaders)  # as start_history fills the history
-        jerk[cols] = delayed_series(rate, before[cols], p.reaction_time / dt)
-    if av.size:
-        p, cols = params.subset(av), (Ellipsis, av)
-        idm = idm_parts(v[cols], v_l[cols], spacing[cols], expanded.length[av], p.idm)
-        jerk[cols] = idm_rate_from(idm, v[cols], a[cols], a_l[cols], p.idm)
-    return jerk
-
-
-def integrate(state: PlatoonState, a: np.ndarray, jerk: np.ndarray | None, dt: float) -> PlatoonState:
-    """Ballistic step with stopping inside the step (speeds never negative)."""
-    v_next = state.v + a * dt
-    x_next = state.x + state.v * dt + (0.5 * dt * dt) * a
-    stops = v_next < 0.0
-    if stops.any():  # rare: a vehicle that would reverse stops where v = 0, v^2 / (2|a|) on
-        x_next[stops] = state.x[stops] - state.v[stops] ** 2 / (2.0 * a[stops])
-        v_next[stops] = 0.0
-    return PlatoonState(state.t + dt, x_next, v_next, a, jerk)
+    shape = state.x.shape
+    external = np.zeros(shape) if external_accel is None else external_accel
+    x, v, a, jerk, history.newest = kernels.step_rows(
+        _rows(state.x, shape),
+        _rows(state.v, shape),
+        leaders.rows_index,
+        leaders.rows_length,
+        model_codes(params),
+        params.kernel_table,
+        _rows(external, shape),
+        *history.kernel_arrays(),
+        dt,
+    )
+    return PlatoonState(state.t + dt, x.reshape(shape), v.reshape(shape), a.reshape(shape), jerk.reshape(shape))
 
 
 def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray, leaders: Leaders | None = None) -> np.ndarray:
     """Mask of vehicles whose front-to-front spacing to their leader is <= the leader's length."""
     leaders = Leaders(leader, params, x.shape) if leaders is None else leaders
     return leaders.pick(x, np.inf) - x <= leaders.length
+
+
+def run_with_prescribed_leader(
+    start: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float, lead_x, lead_v, lead_a
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """K steps from `start` (M, n), column 0 prescribed by lead_x, lead_v, lead_a (M, K+1): the
+    planner's prediction of a population, in one compiled call.
+
+    Returns x, v (M, K+1, n) at t_0..t_K and a, jerk (M, K, n) at t_0..t_(K-1), equal bit for
+    bit to K calls of `step` with the prescription set after each (tested). The history
+    starts steady (`start_history`); column 0 must be EXTERNAL.
+    """
+    history = start_history(start, params, leader, dt)
+    leaders = Leaders(leader, params, start.x.shape)
+    x, v, a, jerk, history.newest = kernels.run_prescribed_leader(
+        _rows(start.x, start.x.shape),
+        _rows(start.v, start.x.shape),
+        leaders.rows_index,
+        leaders.rows_length,
+        model_codes(params),
+        params.kernel_table,
+        *history.kernel_arrays(),
+        dt,
+        lead_x,
+        lead_v,
+        lead_a,
+    )
+    return x, v, a, jerk
 
 
 def step(state, params, leader, history, dt, external_accel=None):
@@ -266,6 +227,5 @@ def step(state, params, leader, history, dt, external_accel=None):
     topology does not change: it saves the gathers' set-up every step).
     """
     leaders = leader if isinstance(leader, Leaders) else Leaders(leader, params, state.x.shape)
-    a, jerk = accelerations(state, params, leaders, history, external_accel)
-    nxt = integrate(state, a, jerk, dt)
+    nxt = advance(state, params, leaders, history, dt, external_accel)
     return nxt, collisions(nxt.x, params, leaders.leader, leaders)

@@ -1,0 +1,319 @@
+"""Compiled (numba) car-following and platoon step: the one implementation of the models.
+
+Every array entry point of vehicle_sim (the simulator's `platoon.step`, the warm-up, the
+planner's predictions of a whole population) runs these functions; the plain-Python
+references beside them (`car_following.*_scalar`, `reference.ScalarPlatoon`) are tested
+equal to them. Compiled, a step of a population of platoons is one call instead of some
+seventy numpy calls, which is what a step of 60 x 5 vehicles used to cost.
+
+Formulas (paper §III.A, with the corrections documented in docs/MODELS.md):
+  LCM (eq. 1-2):  a = A [1 - v/v_d - exp(1 - s/s*)],  s* = v^2/(2b) - v_l^2/(2B) + v tau + l_l + s_jam
+  IDM (eq. 5-6):  a = A [1 - (v/v0)^delta - (s*/(s - l_l))^2],
+                  s* = s_jam + s1 sqrt(v/v0) + max(0, v T + v dv/(2 sqrt(A b)))
+and their exact time derivatives (eq. 3-4 and 7-8 corrected) for the jerks.
+
+Conventions: `spacing` is front-to-front (m), inf without a leader (then v_l = v).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, vectorize
+
+LCM_EXPONENT_CAP = 50.0  # largest exponent of eq. 1's exp(1 - s/s*) that is evaluated
+# model codes (vehicle_sim.parameters re-exports them): HV (LCM with reaction delay), AV (IDM), EXTERNAL
+HV, AV, EXTERNAL = 0, 1, 2
+# rows of the per-vehicle parameter table the step reads (DriverParams.kernel_table builds it)
+P_MAX_ACCEL, P_DESIRED_SPEED, P_DECEL, P_LEADER_DECEL, P_REACTION_TIME = 0, 1, 2, 3, 4
+P_COMFORT_DECEL, P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9, 10
+PARAMETER_ROWS = 11
+_FLOAT = "float64"
+_CACHE = True  # compiled code is cached beside the module (__pycache__), so only the first run compiles
+
+
+# ---------------------------------------------------------------- LCM (eq. 1-4)
+
+
+@njit(cache=_CACHE)
+def lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, reaction_time, jam_distance):
+    """Eq. 2 plus a standstill gap: s* = v^2/(2b) - v_l^2/(2B) + v tau + l_leader + s_jam (m)."""
+    return (
+        v * v / (2.0 * decel) - v_leader * v_leader / (2.0 * leader_decel) + v * reaction_time + leader_length
+    ) + jam_distance
+
+
+# The compiled code may evaluate both sides of a condition (no side effects, as far as the
+# compiler knows), so every branch is kept free of 0/0, inf - inf and 0 * inf: numpy would
+# warn about them even where the result is not used. Hence the "safe" operands below.
+
+
+@njit(cache=_CACHE)
+def _lcm_exp_term(spacing, s_star):
+    """exp(1 - s/s*), 0 where s* <= 0 (its limit as s* -> 0+) or without a leader; the
+    exponent is capped past a collision (spacing < 0), where it has no bound."""
+    safe_s_star = s_star if s_star > 0.0 else 1.0
+    term = math.exp(min(1.0 - spacing / safe_s_star, LCM_EXPONENT_CAP))
+    return term if s_star > 0.0 else 0.0
+
+
+@njit(cache=_CACHE)
+def lcm_response(v, v_leader, spacing, leader_length, lcm):
+    """Eq. 1: the response A [1 - v/v_d - exp(1 - s/s*)] to the state it is given (the delay is
+    the caller's); lcm = (A, v_d, b, B, tau, s_jam) as LcmParams orders them."""
+    max_accel, desired_speed, decel, leader_decel, tau, jam = lcm
+    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, tau, jam)
+    return max_accel * (1.0 - v / desired_speed - _lcm_exp_term(spacing, s_star))
+
+
+@njit(cache=_CACHE)
+def lcm_rate(v, v_leader, a, a_leader, spacing, leader_length, lcm):
+    """Exact time derivative of eq. 1's response (eq. 3-4 corrected):
+    A[-a/v_d + e (s' s* - s s*') / s*^2], s' = v_l - v, s*' = v a/b - v_l a_l/B + a tau."""
+    max_accel, desired_speed, decel, leader_decel, tau, jam = lcm
+    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, tau, jam)
+    exp_term = _lcm_exp_term(spacing, s_star)
+    safe_s_star = s_star if s_star > 0.0 else 1.0
+    finite_spacing = spacing if exp_term > 0.0 else 0.0  # no leader: exp_term is 0, and no 0 * inf
+    s_star_rate = v * a / decel - v_leader * a_leader / leader_decel + a * tau
+    ratio_rate = ((v_leader - v) * safe_s_star - finite_spacing * s_star_rate) / (safe_s_star * safe_s_star)
+    return max_accel * (-a / desired_speed + exp_term * ratio_rate)
+
+
+# ---------------------------------------------------------------- IDM (eq. 5-8)
+
+
+@njit(cache=_CACHE)
+def idm_desired_gap(v, v_leader, desired_speed, time_headway, jam_distance, s1, root_ab):
+    """Eq. 6 with the approach rate dv = v - v_l: s* = s_jam + s1 sqrt(v/v0) + max(0, v T + v dv / (2 sqrt(A b)))."""
+    speed_ratio = max(v, 0.0) / desired_speed
+    dynamic = v * time_headway + v * (v - v_leader) / root_ab
+    return jam_distance + s1 * math.sqrt(speed_ratio) + max(dynamic, 0.0)
+
+
+@njit(cache=_CACHE)
+def idm_response(v, v_leader, spacing, leader_length, idm):
+    """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader;
+    idm = (A, v0, T, s_jam, s1, delta, 2 sqrt(A b))."""
+    max_accel, desired_speed, time_headway, jam, s1, delta, root_ab = idm
+    speed_ratio = max(v, 0.0) / desired_speed
+    ratio = 0.0
+    if spacing < math.inf:  # (not isfinite: compiled, it raises "invalid" on inf)
+        ratio = idm_desired_gap(v, v_leader, desired_speed, time_headway, jam, s1, root_ab) / (spacing - leader_length)
+    return max_accel * (1.0 - speed_ratio ** (delta - 1.0) * speed_ratio - ratio * ratio)
+
+
+@njit(cache=_CACHE)
+def idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm):
+    """Exact time derivative of eq. 5 (eq. 7-8 corrected):
+    A[-delta (v/v0)^(delta-1) a/v0 - 2 (s*/g) (s*' + (s*/g) dv) / g], g' = -dv,
+    s*' = s1 a / (2 sqrt(v v0)) + [dynamic > 0] (a T + (a dv + v (a - a_l)) / (2 sqrt(A b)));
+    the s1 term's rate is taken as 0 at v = 0 (a standing vehicle)."""
+    max_accel, desired_speed, time_headway, jam, s1, delta, root_ab = idm
+    speed_ratio = max(v, 0.0) / desired_speed
+    free = delta * speed_ratio ** (delta - 1.0) * a / desired_speed
+    if not spacing < math.inf:  # no leader (isfinite, compiled, raises "invalid" on inf)
+        return max_accel * (-free)
+    approach_rate = v - v_leader
+    dynamic = v * time_headway + v * approach_rate / root_ab
+    s_star = jam + s1 * math.sqrt(speed_ratio) + max(dynamic, 0.0)
+    gap = spacing - leader_length
+    ratio = s_star / gap
+    s1_rate = s1 * a / (2.0 * math.sqrt((v if v > 0.0 else 1.0) * desired_speed)) if v > 0.0 else 0.0
+    dynamic_rate = a * time_headway + (a * approach_rate + v * (a - a_leader)) / root_ab if dynamic > 0.0 else 0.0
+    return max_accel * (-free - 2.0 * ratio * (s1_rate + dynamic_rate + ratio * approach_rate) / gap)
+
+
+# ---------------------------------------------------------------- arrays of any shape (numpy ufuncs)
+
+
+def _signature(arguments: int) -> list[str]:
+    return [f"{_FLOAT}({', '.join([_FLOAT] * arguments)})"]
+
+
+@vectorize(_signature(10), cache=_CACHE)
+def lcm_response_array(v, v_leader, spacing, leader_length, max_accel, desired_speed, decel, leader_decel, tau, jam):
+    """`lcm_response` broadcast over arrays; the parameters as LcmParams orders them."""
+    return lcm_response(v, v_leader, spacing, leader_length, (max_accel, desired_speed, decel, leader_decel, tau, jam))
+
+
+@vectorize(_signature(12), cache=_CACHE)
+def lcm_rate_array(
+    v, v_leader, a, a_leader, spacing, leader_length, max_accel, desired_speed, decel, leader_decel, tau, jam
+):
+    """`lcm_rate` broadcast over arrays."""
+    lcm = (max_accel, desired_speed, decel, leader_decel, tau, jam)
+    return lcm_rate(v, v_leader, a, a_leader, spacing, leader_length, lcm)
+
+
+@vectorize(_signature(11), cache=_CACHE)
+def idm_response_array(
+    v, v_leader, spacing, leader_length, max_accel, desired_speed, time_headway, jam, s1, delta, root_ab
+):
+    """`idm_response` broadcast over arrays; parameters (A, v0, T, s_jam, s1, delta, 2 sqrt(A b))."""
+    idm = (max_accel, desired_speed, time_headway, jam, s1, delta, root_ab)
+    return idm_response(v, v_leader, spacing, leader_length, idm)
+
+
+@vectorize(_signature(13), cache=_CACHE)
+def idm_rate_array(
+    v, v_leader, a, a_leader, spacing, leader_length, max_accel, desired_speed, time_headway, jam, s1, delta, root_ab
+):
+    """`idm_rate` broadcast over arrays."""
+    idm = (max_accel, desired_speed, time_headway, jam, s1, delta, root_ab)
+    return idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm)
+
+
+# ---------------------------------------------------------------- one step of many platoons
+
+
+@njit(cache=_CACHE)
+def _delayed(buffer, flat, lag_frac, column):
+    """The value at t - tau: linear between the two stored steps around it (see platoon.ReactionHistory)."""
+    size = buffer.shape[1]
+    newer = buffer[flat[0, column] // size, flat[0, column] % size]
+    older = buffer[flat[1, column] // size, flat[1, column] % size]
+    return newer + lag_frac[column] * (older - newer)
+
+
+@njit(cache=_CACHE)
+def _lcm_of(p, i):
+    """Vehicle i's LCM parameters from the table, in lcm_response's order."""
+    return (
+        p[P_MAX_ACCEL, i],
+        p[P_DESIRED_SPEED, i],
+        p[P_DECEL, i],
+        p[P_LEADER_DECEL, i],
+        p[P_REACTION_TIME, i],
+        p[P_JAM_DISTANCE, i],
+    )
+
+
+@njit(cache=_CACHE)
+def _idm_of(p, i):
+    """Vehicle i's IDM parameters from the table, in idm_response's order."""
+    return (
+        p[P_MAX_ACCEL, i],
+        p[P_DESIRED_SPEED, i],
+        p[P_TIME_HEADWAY, i],
+        p[P_JAM_DISTANCE, i],
+        p[P_S1, i],
+        p[P_DELTA, i],
+        p[P_ROOT_AB, i],
+    )
+
+
+@njit(cache=_CACHE)
+def _neighbour(x, v, leader, r, i):
+    """(spacing, leader speed, leader index or -1) of vehicle i in row r; inf and its own speed without a leader."""
+    j = leader[r, i]
+    if j < 0:
+        return math.inf, v[r, i], -1
+    return x[r, j] - x[r, i], v[r, j], j
+
+
+@njit(cache=_CACHE)
+def step_rows(x, v, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt):
+    """One ballistic step of M platoons of n vehicles; returns (x, v, a, jerk) at t + dt / t and the new `newest`.
+
+    x, v, external (M, n); leader (M, n) leader index or -1; leader_length (M, n); model (n,);
+    p (PARAMETER_ROWS, n); response, response_rate (D, M n) the HV history ring buffers and
+    flat (D, 2, M n), lag_frac (M n) their delayed-read indices (platoon.ReactionHistory).
+
+    HV: the LCM response to the state at t - tau and that response's rate; AV: IDM now;
+    EXTERNAL: `external` (its follower's jerk needs it), jerk 0. Every vehicle's LCM
+    response and rate enter the history (one topology of readers for every model).
+    Integration: x += v dt + a dt^2/2, v += a dt; a vehicle that would reverse stops where
+    v = 0, v^2/(2|a|) on.
+    """
+    rows, n = x.shape
+    depth = response.shape[0]
+    newest = (newest + 1) % depth
+    a = np.empty((rows, n))
+    jerk = np.empty((rows, n))
+    for r in range(rows):
+        for i in range(n):
+            spacing, v_l, _ = _neighbour(x, v, leader, r, i)
+            response[newest, r * n + i] = lcm_response(v[r, i], v_l, spacing, leader_length[r, i], _lcm_of(p, i))
+            if model[i] == AV:
+                a[r, i] = idm_response(v[r, i], v_l, spacing, leader_length[r, i], _idm_of(p, i))
+            elif model[i] != HV:
+                a[r, i] = external[r, i]
+        for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
+            if model[i] == HV:
+                a[r, i] = _delayed(response, flat[newest], lag_frac, r * n + i)
+        for i in range(n):  # rates need every vehicle's acceleration at t, its leader's included
+            spacing, v_l, j = _neighbour(x, v, leader, r, i)
+            a_l = a[r, j] if j >= 0 else 0.0
+            length = leader_length[r, i]
+            response_rate[newest, r * n + i] = lcm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _lcm_of(p, i))
+            if model[i] == AV:
+                jerk[r, i] = idm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _idm_of(p, i))
+            elif model[i] != HV:
+                jerk[r, i] = 0.0
+        for i in range(n):
+            if model[i] == HV:
+                jerk[r, i] = _delayed(response_rate, flat[newest], lag_frac, r * n + i)
+    x_next = np.empty((rows, n))
+    v_next = np.empty((rows, n))
+    half_dt2 = 0.5 * dt * dt
+    for r in range(rows):
+        for i in range(n):
+            v_next[r, i] = v[r, i] + a[r, i] * dt
+            x_next[r, i] = x[r, i] + v[r, i] * dt + half_dt2 * a[r, i]
+            if v_next[r, i] < 0.0:
+                x_next[r, i] = x[r, i] - v[r, i] * v[r, i] / (2.0 * a[r, i])
+                v_next[r, i] = 0.0
+    return x_next, v_next, a, jerk, newest
+
+
+@njit(cache=_CACHE)
+def run_prescribed_leader(
+    x, v, leader, leader_length, model, p, response, response_rate, newest, flat, lag_frac, dt, lead_x, lead_v, lead_a
+):
+    """K steps of M platoons whose column 0 is prescribed: lead_x, lead_v, lead_a (M, K+1).
+
+    Column 0 is EXTERNAL: its acceleration enters its follower's jerk; after every step
+    its position and speed are set from the prescription. Returns x, v (M, K+1, n) at
+    t_0..t_K and a, jerk (M, K, n), the values at t_0..t_(K-1), as `step_rows` gives them.
+    """
+    rows, n = x.shape
+    steps = lead_x.shape[1] - 1
+    xs = np.empty((rows, steps + 1, n))
+    vs = np.empty((rows, steps + 1, n))
+    accels = np.empty((rows, steps, n))
+    jerks = np.empty((rows, steps, n))
+    xs[:, 0, :] = x
+    vs[:, 0, :] = v
+    external = np.zeros((rows, n))
+    for k in range(steps):
+        external[:, 0] = lead_a[:, k]
+        x, v, a, jerk, newest = step_rows(
+            x, v, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
+        )
+        x[:, 0] = lead_x[:, k + 1]
+        v[:, 0] = lead_v[:, k + 1]
+        xs[:, k + 1, :] = x
+        vs[:, k + 1, :] = v
+        accels[:, k, :] = a
+        jerks[:, k, :] = jerk
+    return xs, vs, accels, jerks, newest
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the step and the prescribed-leader run for the array
+    types every caller passes, so that a process's first real call is not its slowest: the
+    planner calls this at start-up, before any request can come."""
+    rows, n, depth = 1, 2, 3
+    x, v = np.array([[20.0, 0.0]]), np.full((rows, n), 10.0)
+    leader = np.array([[-1, 0]], dtype=np.int64)
+    length = np.array([[0.0, 5.0]])
+    model = np.array([EXTERNAL, HV], dtype=np.int64)
+    p = np.ones((PARAMETER_ROWS, n))
+    response, rate = np.zeros((depth, rows * n)), np.zeros((depth, rows * n))
+    flat = np.zeros((depth, 2, rows * n), dtype=np.int64)
+    lag_frac = np.zeros(rows * n)
+    step_rows(x, v, leader, length, model, p, np.zeros((rows, n)), response, rate, 0, flat, lag_frac, 0.1)
+    lead = np.zeros((rows, 2))
+    run_prescribed_leader(x, v, leader, length, model, p, response, rate, 0, flat, lag_frac, 0.1, lead, lead, lead)
