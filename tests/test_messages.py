@@ -76,9 +76,10 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
 def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
     """publish_time is the sim-time stamp: a Header's or /clock's first field, a MarkerArray's
     first marker's (the replay paces by it; with the receive time a replay waited for ever)."""
-    from paretolane.recorder import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, TOPICS, header_stamp_ns
+    from paretolane.recorder import TOPICS
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
+    from vehicle_sim.messages import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
     from visualization_msgs.msg import Marker, MarkerArray
 
     from vehicle_sim import messages, qos

@@ -76,20 +76,19 @@ def main(argv: list[str] | None = None) -> int:
         if plan is None:
             return
         try:
-            vehicles = messages.vehicles_from_msg(msg)
-            k = vehicles.index(plan.vehicle_id)
+            av_lc = messages.vehicle_from_msg(msg, plan.vehicle_id)  # arrays of one vehicle
         except ValueError as error:
             log.warning(f"ignored a traffic state: {error}")
             return
-        t_ns = vehicles.t_ns
+        t_ns = av_lc.t_ns
         t = messages.seconds_from_ns(t_ns)
         if t < plan.t_start - 1e-9 or t_ns in answered:
             return
         answered.add(t_ns)
         mpc = active["mpc"]
         if mpc.steps == 0:  # stage switch: continue from IDM's acceleration
-            mpc.take_over(float(vehicles.a[k]))
-        state = np.array([vehicles.x_front[k], vehicles.y_front[k], vehicles.heading[k], vehicles.v[k]])
+            mpc.take_over(float(av_lc.a[0]))
+        state = np.array([av_lc.x_front[0], av_lc.y_front[0], av_lc.heading[0], av_lc.v[0]])
         window = active["reference"].window(t, settings["prediction_horizon"] + 1, settings["sample_time"])
         result = mpc.control(state, window)
         if result.fallback:

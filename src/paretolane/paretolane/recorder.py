@@ -14,17 +14,15 @@ from __future__ import annotations
 import argparse
 import os
 import signal
-import struct
 import sys
 import time
 from pathlib import Path
 
+from vehicle_sim.messages import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
+
 from paretolane.options import at_least
 from vehicle_sim import qos
 
-# where the sim-time stamp is in a message's CDR bytes (after the 4-byte encapsulation header)
-STAMP_FIRST = 4  # the first field is a builtin_interfaces/Time (a Header's stamp, or /clock's)
-STAMP_OF_FIRST_ELEMENT = 8  # a sequence of stamped messages (MarkerArray): after its uint32 length
 # topic -> (type, QoS profile factory, where its stamp is)
 TOPICS = {
     qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", qos.lockstep_qos, STAMP_FIRST),
@@ -94,20 +92,6 @@ def ros2msg_schema(type_name: str) -> bytes:
         parts.append(f"{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{text}")
         queue.extend(_dependencies(dep_package, text))
     return "\n".join(part.rstrip("\n") for part in parts).encode() + b"\n"
-
-
-def header_stamp_ns(data: bytes, offset: int = STAMP_FIRST) -> int | None:
-    """The builtin_interfaces/Time at `offset` of CDR bytes (little or big endian); None if absent.
-
-    STAMP_OF_FIRST_ELEMENT: a sequence's first element's stamp, None for an empty sequence.
-    """
-    if len(data) < offset + 8:
-        return None
-    endian = "<" if data[1] == 1 else ">"
-    if offset == STAMP_OF_FIRST_ELEMENT and struct.unpack_from(f"{endian}I", data, STAMP_FIRST)[0] == 0:
-        return None
-    sec, nanosec = struct.unpack_from(f"{endian}iI", data, offset)
-    return sec * 1_000_000_000 + nanosec
 
 
 class McapRecorder:

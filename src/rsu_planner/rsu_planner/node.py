@@ -87,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
     from rclpy.node import Node
+    from rclpy.serialization import deserialize_message
 
     from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
 
@@ -111,7 +112,9 @@ def main(argv: list[str] | None = None) -> int:
     plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
     front_pub = node.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
     path_pub = node.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
-    states: dict[int, object] = {}
+    # the recent states, serialized: each step's costs the planner no more than its stamp;
+    # only the one a request plans from is deserialized
+    states: dict[int, bytes] = {}
     pending: list = []
 
     def answer(request, status: int, reason: str) -> None:
@@ -128,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
             pending.remove(request)
             try:
                 scene = messages.scene_from_message(
-                    states[t_ns],
+                    deserialize_message(states[t_ns], TrafficState),
                     request.vehicle_id,
                     request.target_lane,
                     drivers,
@@ -169,8 +172,12 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 log.warning(f"INFEASIBLE at t0 = {state.t0:.1f} s: {result.reason}")
 
-    def on_state(msg) -> None:
-        states[messages.ns_from_stamp(msg.header.stamp)] = msg
+    def on_state(data: bytes) -> None:
+        stamp_ns = messages.header_stamp_ns(data)
+        if stamp_ns is None:
+            log.warning(f"ignored a traffic state of {len(data)} bytes: too short for its header")
+            return
+        states[stamp_ns] = data
         while len(states) > STATE_MEMORY:
             states.pop(next(iter(states)))
         if pending:
@@ -183,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         pending.append(msg)
         try_plan()
 
-    node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos())
+    node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos(), raw=True)
     node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, on_request, qos.latched_qos())
     try:
         spin_until_stopped(node)

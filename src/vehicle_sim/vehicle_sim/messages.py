@@ -8,6 +8,7 @@ uses front bumpers (x_front = x + length/2 cos(heading)).
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,26 @@ def stamp(ns: int):
 
 def ns_from_stamp(time_msg) -> int:
     return int(time_msg.sec) * NANOSECONDS + int(time_msg.nanosec)
+
+
+# where the sim-time stamp is in a message's CDR bytes (after the 4-byte encapsulation header)
+STAMP_FIRST = 4  # the first field is a builtin_interfaces/Time (a Header's stamp, or /clock's)
+STAMP_OF_FIRST_ELEMENT = 8  # a sequence of stamped messages (MarkerArray): after its uint32 length
+
+
+def header_stamp_ns(data: bytes, offset: int = STAMP_FIRST) -> int | None:
+    """The builtin_interfaces/Time at `offset` of serialized (CDR) bytes, little or big endian.
+
+    None if the bytes are too short, or for STAMP_OF_FIRST_ELEMENT an empty sequence: what a
+    node that keeps messages serialized (the recorder, the planner's states) reads unparsed.
+    """
+    if len(data) < offset + 8:
+        return None
+    endian = "<" if data[1] == 1 else ">"
+    if offset == STAMP_OF_FIRST_ELEMENT and struct.unpack_from(f"{endian}I", data, STAMP_FIRST)[0] == 0:
+        return None
+    sec, nanosec = struct.unpack_from(f"{endian}iI", data, offset)
+    return sec * NANOSECONDS + nanosec
 
 
 def front_bumper(x, y, heading, length) -> tuple[np.ndarray, np.ndarray]:
@@ -78,14 +99,29 @@ def vehicles_from_msg(msg) -> Vehicles:
     """Decode a TrafficState; ValueError naming the problem if it is malformed."""
     if len(msg.vehicles) > MAX_VEHICLES:
         raise ValueError(f"oversized TrafficState: {len(msg.vehicles)} vehicles > {MAX_VEHICLES}")
-    columns = {name: np.array([getattr(vehicle, name) for vehicle in msg.vehicles]) for name in FIELDS}
+    return _decoded(msg.header.stamp, msg.vehicles)
+
+
+def vehicle_from_msg(msg, vehicle_id: int) -> Vehicles:
+    """One vehicle of a TrafficState, checked as `vehicles_from_msg` checks every one (what
+    the tracker needs each step; decoding the whole state cost it about 70 us a step)."""
+    if len(msg.vehicles) > MAX_VEHICLES:
+        raise ValueError(f"oversized TrafficState: {len(msg.vehicles)} vehicles > {MAX_VEHICLES}")
+    found = [vehicle for vehicle in msg.vehicles if vehicle.id == vehicle_id]
+    if len(found) != 1:
+        raise ValueError(f"vehicle {vehicle_id} not in the traffic state")
+    return _decoded(msg.header.stamp, found)
+
+
+def _decoded(stamp, vehicle_list) -> Vehicles:
+    columns = {name: np.array([getattr(vehicle, name) for vehicle in vehicle_list]) for name in FIELDS}
     for name in ("x", "y", "heading", "v", "a", "jerk", "length", "width"):
         values = columns[name].astype(float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             raise ValueError(f"non-finite {name} for vehicle {int(columns['id'][bad[0]])}")
     return Vehicles(
-        ns_from_stamp(msg.header.stamp),
+        ns_from_stamp(stamp),
         columns["id"].astype(np.int64),
         columns["lane"].astype(np.int64),
         columns["role"].astype(np.int64),
