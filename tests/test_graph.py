@@ -181,6 +181,7 @@ def test_bench_graph_prints_the_real_time_factor_and_where_the_time_goes(ros_env
     assert "run 1: 16.3 s simulated in" in result.stdout
     assert "real-time factor: median" in result.stdout and "(target >= 20)" in result.stdout
     assert "median wall time per run: plan wait" in result.stdout
+    assert "machine speed: the fixed Python loop took" in result.stdout
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
     refused = subprocess.run([*bench, "--runs", "0"], env=ros_env, capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "argument --runs: 0 out of range; allowed [1, inf]" in refused.stderr

@@ -182,6 +182,8 @@ def bench_graph(args: argparse.Namespace) -> int:
         f"publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20)",
         flush=True,
     )
+    reference_before = cpu_reference()
+    print(f"machine speed: a fixed Python loop takes {1e3 * reference_before:.0f} ms (lower is faster)", flush=True)
     folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails
     factors, seconds, reference = [], {phase: [] for phase in SIMULATOR_PHASES}, None
     for k in range(args.runs):
@@ -217,7 +219,29 @@ def bench_graph(args: argparse.Namespace) -> int:
         f"(target >= 20)"
     )
     print("median wall time per run: " + ", ".join(f"{p} {np.median(seconds[p]):.2f} s" for p in SIMULATOR_PHASES))
+    print(
+        f"machine speed: the fixed Python loop took {1e3 * reference_before:.0f} ms before the runs, "
+        f"{1e3 * cpu_reference():.0f} ms after"
+    )
     return 0
+
+
+CPU_REFERENCE_LOOPS = 2_000_000  # a fixed plain-Python workload, about 0.1-0.2 s here
+
+
+def cpu_reference() -> float:
+    """Seconds a fixed plain-Python loop takes (best of 3): how fast this machine is right now.
+
+    This VM's speed moves by a third within minutes (other guests); printed beside the
+    real-time factors so that runs from different moments can be compared."""
+    times = []
+    for _ in range(3):
+        started = time.perf_counter()
+        total = 0
+        for i in range(CPU_REFERENCE_LOOPS):
+            total += i * i
+        times.append(time.perf_counter() - started)
+    return min(times)
 
 
 def _timing_line(timing: dict) -> str:
