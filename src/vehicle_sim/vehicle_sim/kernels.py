@@ -169,7 +169,7 @@ def idm_rate_array(
 
 
 @njit(cache=_CACHE)
-def _delayed(buffer, flat, lag_frac, column):
+def delayed(buffer, flat, lag_frac, column):
     """The value at t - tau: linear between the two stored steps around it (see platoon.ReactionHistory)."""
     size = buffer.shape[1]
     newer = buffer[flat[0, column] // size, flat[0, column] % size]
@@ -242,7 +242,7 @@ def step_rows(x, v, leader, leader_length, model, p, external, response, respons
                 a[r, i] = external[r, i]
         for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
             if model[i] == HV:
-                a[r, i] = _delayed(response, flat[newest], lag_frac, r * n + i)
+                a[r, i] = delayed(response, flat[newest], lag_frac, r * n + i)
         for i in range(n):  # rates need every vehicle's acceleration at t, its leader's included
             spacing, v_l, j = _neighbour(x, v, leader, r, i)
             a_l = a[r, j] if j >= 0 else 0.0
@@ -254,7 +254,7 @@ def step_rows(x, v, leader, leader_length, model, p, external, response, respons
                 jerk[r, i] = 0.0
         for i in range(n):
             if model[i] == HV:
-                jerk[r, i] = _delayed(response_rate, flat[newest], lag_frac, r * n + i)
+                jerk[r, i] = delayed(response_rate, flat[newest], lag_frac, r * n + i)
     x_next = np.empty((rows, n))
     v_next = np.empty((rows, n))
     half_dt2 = 0.5 * dt * dt

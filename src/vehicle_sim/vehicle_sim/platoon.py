@@ -56,7 +56,9 @@ class ReactionHistory:
     stored steps around t - tau. Before enough history exists the oldest entry is used
     (the platoon is assumed to have been in that state before t = 0).
 
-    Storage is flat, (K, M) with M = the state's size, so a delayed read is one gather.
+    Storage is flat, (K, M) with M = the state's size; `_flat` holds, for each ring position
+    of the newest entry, the flat indices of the two stored steps every column reads
+    (kernels.delayed).
     """
 
     dt: float
@@ -102,19 +104,15 @@ class ReactionHistory:
         """(response, response_rate, newest, flat read indices, lag fractions) as the compiled step takes them."""
         return self.response, self.response_rate, self.newest, self._flat, self._lag_frac
 
-    def _at_lag(self, buffer: np.ndarray) -> np.ndarray:
-        newer, older = np.take(buffer, self._flat[self.newest])
-        return (newer + self._lag_frac * (older - newer)).reshape(self.shape)
-
-    def delayed_response(self) -> np.ndarray:
-        """The response at t - tau per vehicle, t being the newest entry's time."""
-        return self._at_lag(self.response)
-
-    def delayed_rate(self) -> np.ndarray:
-        return self._at_lag(self.response_rate)
-
     def delayed(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.delayed_response(), self.delayed_rate()
+        """The response and its rate at t - tau per vehicle, t being the newest entry's time,
+        read as the compiled step reads them (for inspection and tests)."""
+        flat = self._flat[self.newest]
+        columns = range(self._lag_frac.size)
+        return tuple(
+            np.array([kernels.delayed(buffer, flat, self._lag_frac, c) for c in columns]).reshape(self.shape)
+            for buffer in (self.response, self.response_rate)
+        )
 
 
 class Leaders:
