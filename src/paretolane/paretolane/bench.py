@@ -121,7 +121,7 @@ def bench_plan(args: argparse.Namespace) -> int:
     result = None
     with SplitEvaluator(args.processes) as evaluator:
         for run in range(args.runs):
-            result = plan(state, inputs.planner, evaluator=evaluator if args.processes > 1 else None)
+            result = plan(state, inputs.planner, evaluator=evaluator)
             walls.append(result.wall_time)
             evals.append(result.evaluations)
             eval_times.append(result.evaluation_time)

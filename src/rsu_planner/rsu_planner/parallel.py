@@ -26,6 +26,11 @@ from vehicle_sim import kernels
 MAX_PROCESSES = 16
 
 
+def _evaluated(state: PlanningState, decisions: np.ndarray, settings: dict) -> tuple[np.ndarray, np.ndarray]:
+    result = evaluate(state, decisions, settings)
+    return result.objectives, result.constraints
+
+
 def _serve(connection: Connection) -> None:
     """Worker loop: ("bind", state, settings) keeps a problem; ("evaluate", decisions) answers (F, G)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent stops us
@@ -39,8 +44,7 @@ def _serve(connection: Connection) -> None:
         if request[0] == "bind":
             _, state, settings = request
         elif request[0] == "evaluate":
-            result = evaluate(state, request[1], settings)
-            connection.send((result.objectives, result.constraints))
+            connection.send(_evaluated(state, request[1], settings))
         else:
             return
 
@@ -95,8 +99,7 @@ class SplitEvaluator:
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
     def _local(self, decisions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        result = evaluate(self.state, decisions, self.settings)
-        return result.objectives, result.constraints
+        return _evaluated(self.state, decisions, self.settings)
 
     def _send(self, connection: Connection, message: tuple) -> bool:
         try:

@@ -13,7 +13,7 @@ import time
 import numpy as np
 from pymoo.core.problem import Problem
 
-from rsu_planner.evaluation import CONSTRAINTS, evaluate
+from rsu_planner.evaluation import CONSTRAINTS
 from rsu_planner.parallel import SplitEvaluator
 from rsu_planner.settings import DECISION_NAMES
 from rsu_planner.state import PlanningState
@@ -36,19 +36,13 @@ class LaneChangeProblem(Problem):
         super().__init__(n_var=len(DECISION_NAMES), n_obj=2, n_ieq_constr=len(CONSTRAINTS), xl=low, xu=high, vtype=int)
         self.state = state
         self.settings = settings
-        self.evaluator = evaluator  # None: every row in this process
-        if evaluator is not None:
-            evaluator.bind(state, settings)
+        self.evaluator = SplitEvaluator(1) if evaluator is None else evaluator  # 1: every row here
+        self.evaluator.bind(state, settings)
         self.evaluations = 0
         self.evaluation_time = 0.0
 
     def _evaluate(self, x, out, *args, **kwargs):
         started = time.perf_counter()
-        decisions = np.asarray(x, float) / STEPS_PER_UNIT
-        if self.evaluator is None:
-            result = evaluate(self.state, decisions, self.settings)
-            out["F"], out["G"] = result.objectives, result.constraints
-        else:
-            out["F"], out["G"] = self.evaluator(decisions)
+        out["F"], out["G"] = self.evaluator(np.asarray(x, float) / STEPS_PER_UNIT)
         self.evaluation_time += time.perf_counter() - started
         self.evaluations += len(x)

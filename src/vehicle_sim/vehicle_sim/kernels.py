@@ -27,8 +27,8 @@ LCM_EXPONENT_CAP = 50.0  # largest exponent of eq. 1's exp(1 - s/s*) that is eva
 HV, AV, EXTERNAL = 0, 1, 2
 # rows of the per-vehicle parameter table the step reads (DriverParams.kernel_table builds it)
 P_MAX_ACCEL, P_DESIRED_SPEED, P_DECEL, P_LEADER_DECEL, P_REACTION_TIME = 0, 1, 2, 3, 4
-P_COMFORT_DECEL, P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9, 10
-PARAMETER_ROWS = 11
+P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9  # IDM's b enters through 2 sqrt(A b)
+PARAMETER_ROWS = 10
 _FLOAT = "float64"
 _CACHE = True  # compiled code is cached beside the module (__pycache__), so only the first run compiles
 
@@ -85,11 +85,11 @@ def lcm_rate(v, v_leader, a, a_leader, spacing, leader_length, lcm):
 
 
 @njit(cache=_CACHE)
-def idm_desired_gap(v, v_leader, desired_speed, time_headway, jam_distance, s1, root_ab):
-    """Eq. 6 with the approach rate dv = v - v_l: s* = s_jam + s1 sqrt(v/v0) + max(0, v T + v dv / (2 sqrt(A b)))."""
-    speed_ratio = max(v, 0.0) / desired_speed
+def idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam_distance, s1, root_ab):
+    """Eq. 6 with the approach rate dv = v - v_l: (s*, its dynamic term) where
+    s* = s_jam + s1 sqrt(v/v0) + max(0, dynamic), dynamic = v T + v dv / (2 sqrt(A b))."""
     dynamic = v * time_headway + v * (v - v_leader) / root_ab
-    return jam_distance + s1 * math.sqrt(speed_ratio) + max(dynamic, 0.0)
+    return jam_distance + s1 * math.sqrt(speed_ratio) + max(dynamic, 0.0), dynamic
 
 
 @njit(cache=_CACHE)
@@ -100,7 +100,8 @@ def idm_response(v, v_leader, spacing, leader_length, idm):
     speed_ratio = max(v, 0.0) / desired_speed
     ratio = 0.0
     if spacing < math.inf:  # (not isfinite: compiled, it raises "invalid" on inf)
-        ratio = idm_desired_gap(v, v_leader, desired_speed, time_headway, jam, s1, root_ab) / (spacing - leader_length)
+        s_star, _ = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
+        ratio = s_star / (spacing - leader_length)
     return max_accel * (1.0 - speed_ratio ** (delta - 1.0) * speed_ratio - ratio * ratio)
 
 
@@ -116,8 +117,7 @@ def idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm):
     if not spacing < math.inf:  # no leader (isfinite, compiled, raises "invalid" on inf)
         return max_accel * (-free)
     approach_rate = v - v_leader
-    dynamic = v * time_headway + v * approach_rate / root_ab
-    s_star = jam + s1 * math.sqrt(speed_ratio) + max(dynamic, 0.0)
+    s_star, dynamic = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
     gap = spacing - leader_length
     ratio = s_star / gap
     s1_rate = s1 * a / (2.0 * math.sqrt((v if v > 0.0 else 1.0) * desired_speed)) if v > 0.0 else 0.0

@@ -59,7 +59,7 @@ class MissingInputError(RuntimeError):
 
 def main(argv: list[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Header
@@ -119,9 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
     node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, on_command, qos.lockstep_qos())
 
-    from rclpy.executors import SingleThreadedExecutor
-
-    executor = SingleThreadedExecutor(context=node.context)
+    executor = SingleThreadedExecutor(context=node.context)  # one for the run: spin_once(node) rebuilds it
     executor.add_node(node)
 
     def wait_for(what: str, ready, timeout: float) -> None:

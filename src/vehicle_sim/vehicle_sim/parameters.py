@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vehicle_sim import kernels
 from vehicle_sim.car_following import IdmParams, LcmParams
 from vehicle_sim.config_io import Field, load_config
 
@@ -103,15 +104,12 @@ class DriverParams:
     @cached_property
     def kernel_table(self) -> np.ndarray:
         """(kernels.PARAMETER_ROWS, n): the parameters as the compiled step reads them, row kernels.P_*."""
-        from vehicle_sim import kernels
-
         rows = {
             kernels.P_MAX_ACCEL: self.max_accel,
             kernels.P_DESIRED_SPEED: self.desired_speed,
             kernels.P_DECEL: self.decel,
             kernels.P_LEADER_DECEL: self.leader_decel,
             kernels.P_REACTION_TIME: self.reaction_time,
-            kernels.P_COMFORT_DECEL: self.comfort_decel,
             kernels.P_TIME_HEADWAY: self.time_headway,
             kernels.P_JAM_DISTANCE: self.jam_distance,
             kernels.P_S1: self.s1,

@@ -67,18 +67,17 @@ class ReactionHistory:
     response_rate: np.ndarray  # (K, M)
     shape: tuple[int, ...]  # the state's shape (..., n)
     newest: int = 0  # index of the most recent entry
-    _lag_whole: np.ndarray = field(init=False, repr=False)
     _lag_frac: np.ndarray = field(init=False, repr=False)
     _flat: np.ndarray = field(init=False, repr=False)  # (K, 2, M)
 
     def __post_init__(self) -> None:
         lag = np.broadcast_to(self.reaction_time / self.dt, self.shape).ravel()
-        self._lag_whole, self._lag_frac = split_lag(lag)
+        lag_whole, self._lag_frac = split_lag(lag)
         # flat indices into the (K, M) buffers of the two stored steps around t - tau,
         # [newer, older] per column, for each ring position of the newest entry
         depth, columns = self.response.shape[0], np.arange(lag.size)
         newest = np.arange(depth)[:, None]
-        newer = (newest - self._lag_whole[None, :]) % depth
+        newer = (newest - lag_whole[None, :]) % depth
         self._flat = np.stack([newer, (newer - 1) % depth], axis=1) * lag.size + columns
 
     @classmethod
