@@ -22,7 +22,7 @@ def ros_env(tmp_path: Path) -> dict[str, str]:
 @pytest.fixture
 def process_group(ros_env: dict[str, str], tmp_path: Path):
     """A ProcessGroup stopped at teardown; asserts no started process is left running."""
-    from paretolane.processes import ProcessGroup
+    from paretolane.processes import ProcessGroup, group_alive
 
     group = ProcessGroup(ros_env, tmp_path / "logs")
     try:
@@ -31,16 +31,4 @@ def process_group(ros_env: dict[str, str], tmp_path: Path):
         group.stop()
         for process in group.processes:
             assert process.popen.poll() is not None, f"{process.name} still running"
-            assert not _group_alive(process.popen.pid), f"{process.name}'s group left processes"
-
-
-def _group_alive(pgid: int) -> bool:
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[2]) == pgid and fields[0] != "Z":
-                return True
-    return False
+            assert not group_alive(process.popen.pid), f"{process.name}'s group left processes"

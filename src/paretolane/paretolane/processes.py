@@ -14,6 +14,10 @@ from pathlib import Path
 # How long a process gets to exit after SIGINT, then after SIGTERM, before SIGKILL (s).
 STOP_GRACE_SIGINT = 5.0
 STOP_GRACE_SIGTERM = 2.0
+# How long a group's remaining members get to exit after its leader has been reaped (s).
+STOP_GRACE_GROUP = 2.0
+# How often stop() looks again whether processes have exited (s).
+STOP_POLL_INTERVAL = 0.05
 
 
 @dataclass
@@ -78,13 +82,19 @@ class ProcessGroup:
                 _signal_group(process.popen.pid, sig)
             deadline = time.monotonic() + grace
             while time.monotonic() < deadline and any(p.popen.poll() is None for p in alive):
-                time.sleep(0.05)
+                time.sleep(STOP_POLL_INTERVAL)
         for process in self.processes:
             if process.popen.poll() is None:
                 _signal_group(process.popen.pid, signal.SIGKILL)
             process.popen.wait()
-            # children left in the group (none expected) get the same treatment
-            _signal_group(process.popen.pid, signal.SIGKILL)
+        for process in self.processes:
+            # a node's helpers (the planner's evaluation worker, multiprocessing's resource
+            # tracker) exit when their parent has gone, a moment after it: wait for that, then
+            # kill what is left of the group and wait until it is gone
+            pgid = process.popen.pid
+            if not _wait_group_gone(pgid, STOP_GRACE_GROUP):
+                _signal_group(pgid, signal.SIGKILL)
+                _wait_group_gone(pgid, STOP_GRACE_SIGTERM)
 
     def __enter__(self) -> ProcessGroup:
         return self
@@ -96,3 +106,26 @@ class ProcessGroup:
 def _signal_group(pgid: int, sig: int) -> None:
     with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(pgid, sig)
+
+
+def group_alive(pgid: int) -> bool:
+    """Whether any process of group `pgid` is still running (zombies, already dead, do not count)."""
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                # fields after the command's closing parenthesis: state, ppid, pgrp, ...
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:  # exited while we looked
+                continue
+            if int(fields[2]) == pgid and fields[0] != "Z":
+                return True
+    return False
+
+
+def _wait_group_gone(pgid: int, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while group_alive(pgid):
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(STOP_POLL_INTERVAL)
+    return True
