@@ -137,9 +137,10 @@ def _message_class(type_name: str):
 
 def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
+    from vehicle_sim.lean_executor import LeanExecutor
 
     stopping = {"flag": False}
 
@@ -162,7 +163,7 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
                 qos_profile(),
                 raw=True,
             )
-        executor = SingleThreadedExecutor(context=node.context)  # one for the run: spin_once(node) rebuilds it
+        executor = LeanExecutor(context=node.context)  # one for the run, its wait set reused (lean_executor)
         executor.add_node(node)
         print(f"recording {len(TOPICS)} topics to {out}", flush=True)
         deadline = None if duration is None else time.monotonic() + duration

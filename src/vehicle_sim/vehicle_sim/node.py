@@ -59,7 +59,7 @@ class MissingInputError(RuntimeError):
 
 def main(argv: list[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Header
@@ -67,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
     from vehicle_sim import bicycle
+    from vehicle_sim.lean_executor import LeanExecutor
 
     rclpy.init(args=argv)
     node = Node("vehicle_sim")
@@ -119,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
     node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, on_command, qos.lockstep_qos())
 
-    executor = SingleThreadedExecutor(context=node.context)  # one for the run: spin_once(node) rebuilds it
+    executor = LeanExecutor(context=node.context)  # one for the run, its wait set reused (lean_executor)
     executor.add_node(node)
 
     def wait_for(what: str, ready, timeout: float) -> None:

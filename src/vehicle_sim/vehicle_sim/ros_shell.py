@@ -70,7 +70,9 @@ def spin_until_stopped(node) -> None:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from vehicle_sim.lean_executor import LeanExecutor
+
     with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
-        rclpy.spin(node)
+        rclpy.spin(node, LeanExecutor(context=node.context))
     node.destroy_node()
     rclpy.try_shutdown()

@@ -1,0 +1,103 @@
+"""LeanExecutor serves subscriptions (in order), parameter services and Ctrl-C like rclpy's own."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+SERVES = r"""
+import time
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter_client import AsyncParameterClient
+from std_msgs.msg import String
+from vehicle_sim.lean_executor import LeanExecutor
+rclpy.init()
+served = rclpy.create_node("served")
+served.declare_parameter("answer", 42)
+received, raw = [], []
+served.create_subscription(String, "probe", lambda m: received.append(m.data), 10)
+served.create_subscription(String, "probe", raw.append, 10, raw=True)
+lean = LeanExecutor(context=served.context)
+lean.add_node(served)
+client_node = rclpy.create_node("client")
+publisher = client_node.create_publisher(String, "probe", 10)
+standard = SingleThreadedExecutor(context=client_node.context)
+standard.add_node(client_node)
+deadline = time.monotonic() + 20
+while publisher.get_subscription_count() < 2 and time.monotonic() < deadline:
+    time.sleep(0.05)
+for k in range(5):
+    publisher.publish(String(data=f"m{k}"))
+while (len(received) < 5 or len(raw) < 5) and time.monotonic() < deadline:
+    lean.spin_once(timeout_sec=0.1)
+print("received", received)
+print("raw bytes", all(isinstance(r, bytes) for r in raw), len(raw))
+client = AsyncParameterClient(client_node, "served")
+client.wait_for_services(timeout_sec=10)
+future = client.get_parameters(["answer"])
+while not future.done() and time.monotonic() < deadline:
+    lean.spin_once(timeout_sec=0.05)  # serves the request
+    standard.spin_once(timeout_sec=0.05)  # takes the response
+print("answer", future.result().values[0].integer_value if future.done() else None)
+started = time.monotonic()
+lean.spin_once(timeout_sec=0.3)
+print("idle wait", time.monotonic() - started >= 0.25)
+"""
+
+
+def test_lean_executor_serves_subscriptions_in_order_and_parameter_services(ros_env):
+    result = subprocess.run([sys.executable, "-c", SERVES], env=ros_env, capture_output=True, text=True, timeout=90)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "received ['m0', 'm1', 'm2', 'm3', 'm4']" in result.stdout
+    assert "raw bytes True 5" in result.stdout
+    assert "answer 42" in result.stdout
+    assert "idle wait True" in result.stdout  # a timeout with nothing to do waits, it does not spin
+
+
+STOPS = r"""
+import contextlib
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from vehicle_sim.lean_executor import LeanExecutor
+rclpy.init()
+node = rclpy.create_node("stops")
+print("spinning", flush=True)
+with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+    rclpy.spin(node, LeanExecutor(context=node.context))  # no timeout: only Ctrl-C wakes it
+print("stopped", flush=True)
+"""
+
+
+def test_lean_executor_wakes_on_ctrl_c(ros_env):
+    process = subprocess.Popen(
+        [sys.executable, "-c", STOPS], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    try:
+        assert process.stdout.readline().strip() == "spinning"
+        time.sleep(0.5)
+        process.send_signal(signal.SIGINT)
+        output, _ = process.communicate(timeout=20)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 0, output
+    assert "stopped" in output
+
+
+def test_lean_executor_refuses_timers(ros_env):
+    body = (
+        "import rclpy\nfrom vehicle_sim.lean_executor import LeanExecutor\nrclpy.init()\n"
+        "node = rclpy.create_node('timed')\nnode.create_timer(1.0, lambda: None)\n"
+        "LeanExecutor(context=node.context).add_node(node)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", body], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert result.returncode != 0
+    assert "LeanExecutor does not serve timers; node timed has one" in result.stderr
