@@ -35,7 +35,7 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
     """Every vehicle is drawn once: AV_LC as a CUBE with its heading, the others as one
     CUBE_LIST per role and size, each in its role's colour; the markers are refilled each step."""
     import numpy as np
-    from vehicle_sim.messages import ROLE_COLOURS, VehicleMarkers, traffic_state_msg
+    from vehicle_sim.messages import ROLE_COLOURS, VehicleMarkers, state_columns, traffic_state_msg
     from visualization_msgs.msg import Marker
 
     roles = np.array([0, 1, 0, 2, 3, 0])
@@ -45,8 +45,7 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
     markers = VehicleMarkers()
     for step in range(2):
         x = np.arange(n) * 30.0 + step
-        state = traffic_state_msg(
-            10**9 * (step + 1),
+        columns = state_columns(
             np.arange(1, n + 1),
             np.zeros(n),
             roles,
@@ -59,7 +58,8 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
             length,
             np.full(n, 2.0),
         )
-        drawn = markers(state).markers
+        state = traffic_state_msg(10**9 * (step + 1), columns)
+        drawn = markers(10**9 * (step + 1), columns).markers
         lists = [m for m in drawn if m.type == Marker.CUBE_LIST]
         (cube,) = [m for m in drawn if m.type == Marker.CUBE]
         assert sum(len(m.points) for m in lists) == n - 1  # everyone but AV_LC, once
@@ -70,7 +70,7 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
         assert len(long_hv) == 1 and long_hv[0].points[0].x == pytest.approx(state.vehicles[5].x)
         assert cube.pose.orientation.z == pytest.approx(math.sin(0.05))
         assert cube.pose.position.x == pytest.approx(state.vehicles[3].x)
-        assert all(m.header.stamp.sec == step + 1 for m in drawn)
+        assert all(m.header.stamp.sec == step + 1 and m.header.frame_id == "road" for m in drawn)
 
 
 def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
@@ -93,3 +93,78 @@ def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
     assert header_stamp_ns(serialize_message(markers), STAMP_OF_FIRST_ELEMENT) == stamp_ns
     assert header_stamp_ns(serialize_message(MarkerArray()), STAMP_OF_FIRST_ELEMENT) is None
     assert TOPICS[qos.TOPIC_MARKERS][2] == STAMP_OF_FIRST_ELEMENT
+
+
+def _random_state(rng, frame_id: str, n: int):
+    from vehicle_sim.state_cdr import FLOAT_FIELDS
+
+    from lc_msgs.msg import TrafficState, VehicleState
+
+    columns = {"id": rng.integers(0, 2**32, n), "lane": rng.integers(-128, 128, n), "role": rng.integers(0, 256, n)}
+    columns |= {name: rng.normal(size=n) for name in FLOAT_FIELDS}
+    msg = TrafficState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 301, 500_000_000, frame_id
+    integers = {"id", "lane", "role"}
+    msg.vehicles = [
+        VehicleState(**{k: (int if k in integers else float)(v[i]) for k, v in columns.items()}) for i in range(n)
+    ]
+    return columns, msg
+
+
+@pytest.mark.parametrize("frame_id", ["road", "", "a", "abcd", "abcdefgh"])  # every alignment of the vehicles
+@pytest.mark.parametrize("n", [0, 1, 2, 7])
+def test_traffic_state_cdr_equals_rclpy_serialization(frame_id, n):
+    """numpy's CDR bytes are rclpy's (its padding bytes aside, which rclpy leaves unset) and
+    read back the same; rclpy's bytes decode to the same columns."""
+    import numpy as np
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from lc_msgs.msg import TrafficState
+    from vehicle_sim import state_cdr
+
+    columns, msg = _random_state(np.random.default_rng(n), frame_id, n)
+    reference = bytes(serialize_message(msg))
+    encoded = state_cdr.encode(301_500_000_000, frame_id, columns)
+    assert len(encoded) == len(reference)
+    back = deserialize_message(encoded, TrafficState)
+    assert back.header == msg.header and back.vehicles == msg.vehicles
+    for data in (reference, encoded):
+        t_ns, frame, decoded = state_cdr.decode(data, 100)
+        assert t_ns == 301_500_000_000 and frame == frame_id
+        assert all(np.array_equal(decoded[name], columns[name]) for name in state_cdr.FIELDS)
+
+
+def test_traffic_state_cdr_big_endian_and_malformed_bytes():
+    import numpy as np
+    from rclpy.serialization import serialize_message
+    from vehicle_sim.messages import vehicle_from_cdr, vehicles_from_cdr
+
+    from vehicle_sim import state_cdr
+
+    columns, msg = _random_state(np.random.default_rng(3), "road", 3)
+    little = bytes(serialize_message(msg))
+    big = bytearray(b"\x00\x00\x00\x00") + little[4:]  # swap every field's bytes by hand
+    for offset, size in [(4, 4), (8, 4), (12, 4), (24, 4)]:
+        big[offset : offset + size] = big[offset : offset + size][::-1]
+    for k in range(3):
+        start = 4 + 24 + 72 * k
+        big[start : start + 4] = big[start : start + 4][::-1]
+        for f in range(8):
+            at = start + 8 + 8 * f
+            big[at : at + 8] = big[at : at + 8][::-1]
+    _, _, decoded = state_cdr.decode(bytes(big), 100)
+    assert all(np.array_equal(decoded[name], columns[name]) for name in state_cdr.FIELDS)
+    with pytest.raises(ValueError, match="malformed TrafficState: 10 bytes, too short for its header"):
+        vehicles_from_cdr(little[:10])
+    with pytest.raises(ValueError, match="3 vehicles need 244"):
+        vehicles_from_cdr(little[:-1])
+    with pytest.raises(ValueError, match="oversized TrafficState: 3 vehicles > 2"):
+        state_cdr.decode(little, 2)
+    with pytest.raises(ValueError, match="vehicle 7 not in the traffic state"):
+        vehicle_from_cdr(little, 7)
+    columns["v"][1] = np.nan
+    msg.vehicles[1].v = float("nan")
+    with pytest.raises(ValueError, match=f"non-finite v for vehicle {int(columns['id'][1])}"):
+        vehicles_from_cdr(bytes(serialize_message(msg)))
+    one = vehicle_from_cdr(bytes(serialize_message(msg)), int(columns["id"][2]))  # only its own fields checked
+    assert one.ids.tolist() == [int(columns["id"][2])] and one.v[0] == columns["v"][2]

@@ -70,13 +70,13 @@ def main(argv: list[str] | None = None) -> int:
 
     answered: set[int] = set()
 
-    def on_state(msg) -> None:
-        active["latest_state"] = msg
+    def on_state(data: bytes) -> None:
+        active["latest_state"] = data
         plan = active["plan"]
         if plan is None:
             return
         try:
-            av_lc = messages.vehicle_from_msg(msg, plan.vehicle_id)  # arrays of one vehicle
+            av_lc = messages.vehicle_from_cdr(data, plan.vehicle_id)  # arrays of one vehicle
         except ValueError as error:
             log.warning(f"ignored a traffic state: {error}")
             return
@@ -94,11 +94,12 @@ def main(argv: list[str] | None = None) -> int:
         if result.fallback:
             log.warning(f"t = {t:.2f} s: {result.status}")
         command = ControlCommand(vehicle_id=plan.vehicle_id, acceleration=result.accel, steering_angle=result.steer)
-        command.header.stamp = msg.header.stamp
+        command.header.stamp = messages.stamp(t_ns)
         control_pub.publish(command)
 
     node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
-    node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos())
+    # serialized: the tracker reads AV_LC's fields from the bytes (vehicle_sim.state_cdr)
+    node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos(), raw=True)
     spin_until_stopped(node)
     return 0
 

@@ -57,8 +57,8 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
     t_ns = messages.ns_from_seconds(request.t0)
     if t_ns not in states:
         return [f"no recorded traffic state at the request's t0 = {request.t0:.2f} s"]
-    scene = messages.scene_from_message(
-        states[t_ns],
+    scene = messages.scene_from_state(
+        messages.vehicles_from_msg(states[t_ns]),
         request.vehicle_id,
         request.target_lane,
         inputs.drivers,

@@ -87,7 +87,6 @@ def main(argv: list[str] | None = None) -> int:
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
     from rclpy.node import Node
-    from rclpy.serialization import deserialize_message
 
     from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
 
@@ -130,8 +129,8 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             pending.remove(request)
             try:
-                scene = messages.scene_from_message(
-                    deserialize_message(states[t_ns], TrafficState),
+                scene = messages.scene_from_state(
+                    messages.vehicles_from_cdr(states[t_ns]),
                     request.vehicle_id,
                     request.target_lane,
                     drivers,

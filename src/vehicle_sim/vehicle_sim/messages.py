@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vehicle_sim import state_cdr
+from vehicle_sim.scenario import ROLE_AV_LC
+
 NANOSECONDS = 1_000_000_000
 MAX_VEHICLES = 10_000  # a TrafficState with more vehicles is rejected as oversized
 
@@ -92,48 +95,53 @@ class Vehicles:
         return int(where[0])
 
 
-FIELDS = ("id", "lane", "role", "x", "y", "heading", "v", "a", "jerk", "length", "width")
+FIELDS = state_cdr.FIELDS  # a VehicleState's fields, in message order
+FLOATS = state_cdr.FLOAT_FIELDS
 
 
 def vehicles_from_msg(msg) -> Vehicles:
-    """Decode a TrafficState; ValueError naming the problem if it is malformed."""
+    """Decode a TrafficState message object; ValueError naming the problem if it is malformed."""
     if len(msg.vehicles) > MAX_VEHICLES:
         raise ValueError(f"oversized TrafficState: {len(msg.vehicles)} vehicles > {MAX_VEHICLES}")
-    return _decoded(msg.header.stamp, msg.vehicles)
+    columns = {name: np.array([getattr(vehicle, name) for vehicle in msg.vehicles]) for name in FIELDS}
+    return _checked(ns_from_stamp(msg.header.stamp), columns)
 
 
-def vehicle_from_msg(msg, vehicle_id: int) -> Vehicles:
-    """One vehicle of a TrafficState, checked as `vehicles_from_msg` checks every one (what
-    the tracker needs each step; decoding the whole state cost it about 70 us a step)."""
-    if len(msg.vehicles) > MAX_VEHICLES:
-        raise ValueError(f"oversized TrafficState: {len(msg.vehicles)} vehicles > {MAX_VEHICLES}")
-    found = [vehicle for vehicle in msg.vehicles if vehicle.id == vehicle_id]
-    if len(found) != 1:
+def vehicles_from_cdr(data: bytes) -> Vehicles:
+    """Decode a TrafficState's serialized (CDR) bytes; ValueError naming the problem if malformed."""
+    t_ns, _, columns = state_cdr.decode(data, MAX_VEHICLES)
+    return _checked(t_ns, columns)
+
+
+def vehicle_from_cdr(data: bytes, vehicle_id: int) -> Vehicles:
+    """One vehicle of a TrafficState's CDR bytes, checked as `vehicles_from_cdr` checks every one
+    (what the tracker needs each step)."""
+    t_ns, _, columns = state_cdr.decode(data, MAX_VEHICLES)
+    where = np.flatnonzero(columns["id"] == vehicle_id)
+    if where.size != 1:
         raise ValueError(f"vehicle {vehicle_id} not in the traffic state")
-    return _decoded(msg.header.stamp, found)
+    return _checked(t_ns, {name: values[where] for name, values in columns.items()})
 
 
-def _decoded(stamp, vehicle_list) -> Vehicles:
-    columns = {name: np.array([getattr(vehicle, name) for vehicle in vehicle_list]) for name in FIELDS}
-    for name in ("x", "y", "heading", "v", "a", "jerk", "length", "width"):
+def _checked(t_ns: int, columns: dict[str, np.ndarray]) -> Vehicles:
+    for name in FLOATS:
         values = columns[name].astype(float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             raise ValueError(f"non-finite {name} for vehicle {int(columns['id'][bad[0]])}")
     return Vehicles(
-        ns_from_stamp(stamp),
+        t_ns,
         columns["id"].astype(np.int64),
         columns["lane"].astype(np.int64),
         columns["role"].astype(np.int64),
-        *(columns[name].astype(float) for name in ("x", "y", "heading", "v", "a", "jerk", "length", "width")),
+        *(columns[name].astype(float) for name in FLOATS),
     )
 
 
-def scene_from_message(msg, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle"):
-    """A vehicle_sim Scene from a TrafficState (validated; ValueError or SceneInputError naming the problem)."""
+def scene_from_state(v: Vehicles, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle"):
+    """A vehicle_sim Scene from a decoded TrafficState (validated; ValueError or SceneInputError naming the problem)."""
     from vehicle_sim.scenario import scene_from_vehicles
 
-    v = vehicles_from_msg(msg)
     return scene_from_vehicles(
         seconds_from_ns(v.t_ns),
         v.ids,
@@ -175,31 +183,46 @@ def plan_problem(msg) -> str | None:
     return None
 
 
-def traffic_state_msg(t_ns: int, ids, lanes, roles, x_front, y, heading, v, a, jerk, length, width):
-    """A TrafficState from per-vehicle arrays (x_front is converted to the centre)."""
+def state_columns(ids, lanes, roles, x_front, y, heading, v, a, jerk, length, width) -> dict[str, np.ndarray]:
+    """A TrafficState's per-vehicle columns (FIELDS) from the core's arrays: the front bumper
+    (x_front, y) is converted to the centre."""
+    heading = np.asarray(heading, float)
+    length = np.asarray(length, float)
+    return {
+        "id": np.asarray(ids),
+        "lane": np.asarray(lanes),
+        "role": np.asarray(roles),
+        "x": np.asarray(x_front, float) - 0.5 * length * np.cos(heading),
+        "y": np.asarray(y, float) - 0.5 * length * np.sin(heading),
+        "heading": heading,
+        "v": np.asarray(v, float),
+        "a": np.asarray(a, float),
+        "jerk": np.asarray(jerk, float),
+        "length": length,
+        "width": np.asarray(width, float),
+    }
+
+
+STATE_FRAME = "road"  # frame_id of every TrafficState and marker
+
+
+def traffic_state_cdr(t_ns: int, columns: dict[str, np.ndarray]) -> bytes:
+    """The serialized TrafficState (what the simulator publishes) of `state_columns`."""
+    return state_cdr.encode(t_ns, STATE_FRAME, columns)
+
+
+def traffic_state_msg(t_ns: int, columns: dict[str, np.ndarray]):
+    """The same TrafficState as a message object (the reference `traffic_state_cdr` is tested against)."""
     from lc_msgs.msg import TrafficState, VehicleState
 
     msg = TrafficState()
     msg.header.stamp = stamp(t_ns)
-    msg.header.frame_id = "road"
-    vehicles = []
-    for k in range(len(ids)):
-        vehicles.append(
-            VehicleState(
-                id=int(ids[k]),
-                lane=int(lanes[k]),
-                role=int(roles[k]),
-                x=float(x_front[k] - 0.5 * length[k] * math.cos(heading[k])),
-                y=float(y[k] - 0.5 * length[k] * math.sin(heading[k])),
-                heading=float(heading[k]),
-                v=float(v[k]),
-                a=float(a[k]),
-                jerk=float(jerk[k]),
-                length=float(length[k]),
-                width=float(width[k]),
-            )
-        )
-    msg.vehicles = vehicles
+    msg.header.frame_id = STATE_FRAME
+    integers = {"id", "lane", "role"}
+    msg.vehicles = [
+        VehicleState(**{name: (int if name in integers else float)(columns[name][k]) for name in FIELDS})
+        for k in range(len(columns["id"]))
+    ]
     return msg
 
 
@@ -227,38 +250,40 @@ class VehicleMarkers:
         self._points: dict[tuple[int, float, float], list] = {}  # the Points each list has used
         self._av_lc = None
 
-    def __call__(self, state_msg):
+    def __call__(self, t_ns: int, columns: dict[str, np.ndarray]):
+        """The MarkerArray of one step's `state_columns`, stamped t_ns in the road frame."""
         from geometry_msgs.msg import Point
+        from std_msgs.msg import Header
         from visualization_msgs.msg import Marker, MarkerArray
-
-        from lc_msgs.msg import VehicleState
 
         for marker in self._lists.values():
             marker.points = []
+        header = Header(stamp=stamp(t_ns), frame_id=STATE_FRAME)
         av_lc = None
-        for vehicle in state_msg.vehicles:
-            if vehicle.role == VehicleState.ROLE_AV_LC:
-                av_lc = self._av_lc = self._av_lc or _box(Marker(), Marker.CUBE, "av_lc", 0, vehicle.role)
-                av_lc.pose.position.x, av_lc.pose.position.y = vehicle.x, vehicle.y
-                av_lc.pose.orientation.z = math.sin(vehicle.heading / 2)
-                av_lc.pose.orientation.w = math.cos(vehicle.heading / 2)
-                av_lc.scale.x, av_lc.scale.y = vehicle.length, vehicle.width
+        rows = zip(*(columns[name].tolist() for name in ("role", "x", "y", "heading", "length", "width")), strict=True)
+        for role, x, y, heading, length, width in rows:
+            if role == ROLE_AV_LC:
+                av_lc = self._av_lc = self._av_lc or _box(Marker(), Marker.CUBE, "av_lc", 0, role)
+                av_lc.pose.position.x, av_lc.pose.position.y = x, y
+                av_lc.pose.orientation.z = math.sin(heading / 2)
+                av_lc.pose.orientation.w = math.cos(heading / 2)
+                av_lc.scale.x, av_lc.scale.y = length, width
                 continue
-            key = (int(vehicle.role), vehicle.length, vehicle.width)
+            key = (role, length, width)
             marker = self._lists.get(key)
             if marker is None:
-                marker = self._lists[key] = _box(Marker(), Marker.CUBE_LIST, "vehicles", len(self._lists), key[0])
-                marker.scale.x, marker.scale.y = vehicle.length, vehicle.width
+                marker = self._lists[key] = _box(Marker(), Marker.CUBE_LIST, "vehicles", len(self._lists), role)
+                marker.scale.x, marker.scale.y = length, width
                 self._points[key] = []
             pool = self._points[key]
             if len(marker.points) == len(pool):
                 pool.append(Point(z=BOX_CENTRE_HEIGHT))
             point = pool[len(marker.points)]
-            point.x, point.y = vehicle.x, vehicle.y
+            point.x, point.y = x, y
             marker.points.append(point)
         markers = MarkerArray()
         for marker in (*self._lists.values(), *([av_lc] if av_lc is not None else [])):
-            marker.header = state_msg.header
+            marker.header = header
             markers.markers.append(marker)
         return markers
 

@@ -131,11 +131,15 @@ def main(argv: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.01)
 
     def publish(t_ns: int, *vehicles) -> None:
-        """/clock, /traffic/state and its markers for one step; `vehicles` as traffic_state_msg takes them."""
-        state = messages.traffic_state_msg(t_ns, *vehicles)
-        state_pub.publish(state)
+        """/traffic/state, /clock and the markers for one step; `vehicles` as state_columns takes them.
+
+        The state goes first and as CDR bytes written by numpy: the tracker answers it while
+        the rest is published.
+        """
+        columns = messages.state_columns(*vehicles)
+        state_pub.publish(messages.traffic_state_cdr(t_ns, columns))
         clock_pub.publish(Clock(clock=messages.stamp(t_ns)))
-        markers_pub.publish(vehicle_markers(state))
+        markers_pub.publish(vehicle_markers(t_ns, columns))
 
     def publish_scene(t_ns: int, y_lc: float, heading_lc: float) -> None:
         s = sim.state

@@ -1,0 +1,118 @@
+"""lc_msgs/TrafficState as its CDR bytes, written and read with numpy (no message objects).
+
+The simulator publishes a TrafficState every step and the tracker reads one every step;
+building ~20 VehicleState objects and having rclpy convert them took ~0.2 ms a step on
+each side of the loop's critical path, these take a few microseconds. The bytes are
+exactly what rclpy's serialize_message gives (tested), so any subscriber, tool or
+recording sees an ordinary TrafficState.
+
+Layout (plain CDR, XCDR1, as rmw_fastrtps_cpp writes it): a 4-byte encapsulation header
+(0x00 0x01 little endian, 0x00 0x00 big endian; two option bytes), then, aligned relative
+to the byte after it: header.stamp (int32 sec, uint32 nanosec), header.frame_id (uint32
+length with its NUL, the characters, NUL), the vehicles' uint32 count (aligned to 4),
+then per VehicleState: uint32 id, int8 lane, uint8 role, eight float64 aligned to 8.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ENCAPSULATION = 4  # bytes before the payload; alignment counts from its end
+CDR_LITTLE_ENDIAN = b"\x00\x01\x00\x00"
+CDR_BIG_ENDIAN_ID = 0x00
+INTEGER_FIELDS = (("id", "u4"), ("lane", "i1"), ("role", "u1"))
+FLOAT_FIELDS = ("x", "y", "heading", "v", "a", "jerk", "length", "width")
+FIELDS = tuple(name for name, _ in INTEGER_FIELDS) + FLOAT_FIELDS
+FIRST_FLOAT_ALIGNED = 8  # offset of x in a VehicleState that starts 8-aligned
+FIRST_FLOAT_MISALIGNED = 12  # ... that starts at 4 mod 8 (id, lane, role, then padding to 8)
+FLOAT_SIZE = 8
+
+
+def _record(endian: str, float_offset: int) -> np.dtype:
+    """One VehicleState: its integers at 0, 4, 5 and its floats from `float_offset`."""
+    names = [name for name, _ in INTEGER_FIELDS] + list(FLOAT_FIELDS)
+    formats = [endian + kind for _, kind in INTEGER_FIELDS] + [endian + "f8"] * len(FLOAT_FIELDS)
+    offsets = [0, 4, 5] + [float_offset + FLOAT_SIZE * k for k in range(len(FLOAT_FIELDS))]
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": offsets[-1] + FLOAT_SIZE})
+
+
+RECORDS = {
+    (endian, offset): _record(endian, offset)
+    for endian in "<>"
+    for offset in (FIRST_FLOAT_ALIGNED, FIRST_FLOAT_MISALIGNED)
+}
+
+
+def _align(offset: int, size: int) -> int:
+    return -(-offset // size) * size
+
+
+def _first_vehicle(frame_id_bytes: int) -> int:
+    """Payload offset of the first VehicleState for a frame_id of that many characters."""
+    count_at = _align(8 + 4 + frame_id_bytes + 1, 4)
+    return count_at + 4
+
+
+def encode(t_ns: int, frame_id: str, columns: dict[str, np.ndarray]) -> bytes:
+    """The CDR bytes of a TrafficState (little endian) from per-vehicle columns named as FIELDS."""
+    frame = frame_id.encode()
+    n = len(columns["id"])
+    first = _first_vehicle(len(frame))
+    head = np.zeros(first, np.uint8)
+    sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+    head[0:12].view("<i4")[:] = (sec, nanosec, len(frame) + 1)
+    head[12 : 12 + len(frame)] = np.frombuffer(frame, np.uint8)
+    head[first - 4 : first].view("<u4")[0] = n
+    if n == 0:
+        return CDR_LITTLE_ENDIAN + head.tobytes()
+    if first % FLOAT_SIZE == 0:
+        records = np.zeros(n, RECORDS["<", FIRST_FLOAT_ALIGNED])
+        for name in FIELDS:
+            records[name] = columns[name]
+        body = records.tobytes()
+    else:  # the first vehicle starts at 4 mod 8: its floats sit 4 bytes further, the rest are aligned
+        first_record = np.zeros(1, RECORDS["<", FIRST_FLOAT_MISALIGNED])
+        rest = np.zeros(n - 1, RECORDS["<", FIRST_FLOAT_ALIGNED])
+        for name in FIELDS:
+            first_record[name] = columns[name][:1]
+            rest[name] = columns[name][1:]
+        body = first_record.tobytes() + rest.tobytes()
+    return CDR_LITTLE_ENDIAN + head.tobytes() + body
+
+
+def decode(data: bytes, max_vehicles: int) -> tuple[int, str, dict[str, np.ndarray]]:
+    """(stamp in ns, frame_id, columns) of a TrafficState's CDR bytes; ValueError naming what is wrong."""
+    size = len(data)
+    if size < ENCAPSULATION + 12:
+        raise ValueError(f"malformed TrafficState: {size} bytes, too short for its header")
+    endian = ">" if data[1] == CDR_BIG_ENDIAN_ID else "<"
+    payload = memoryview(data)[ENCAPSULATION:]
+    sec, nanosec = np.frombuffer(payload, endian + "i4", 2, 0)
+    frame_length = int(np.frombuffer(payload, endian + "u4", 1, 8)[0])
+    first = _first_vehicle(max(frame_length - 1, 0))
+    if frame_length < 1 or first > len(payload):
+        raise ValueError(f"malformed TrafficState: frame_id length {frame_length} in {size} bytes")
+    frame_id = bytes(payload[12 : 12 + frame_length - 1]).decode(errors="replace")
+    n = int(np.frombuffer(payload, endian + "u4", 1, first - 4)[0])
+    if n > max_vehicles:
+        raise ValueError(f"oversized TrafficState: {n} vehicles > {max_vehicles}")
+    aligned = RECORDS[endian, FIRST_FLOAT_ALIGNED]
+    if n == 0:
+        parts = [np.zeros(0, aligned)]
+    elif first % FLOAT_SIZE == 0:
+        parts = [_records(payload, aligned, n, first, size)]
+    else:
+        misaligned = RECORDS[endian, FIRST_FLOAT_MISALIGNED]
+        parts = [
+            _records(payload, misaligned, 1, first, size),
+            _records(payload, aligned, n - 1, first + misaligned.itemsize, size),
+        ]
+    columns = {name: np.concatenate([part[name] for part in parts]) for name in FIELDS}
+    return int(sec) * 1_000_000_000 + int(nanosec), frame_id, columns
+
+
+def _records(payload: memoryview, dtype: np.dtype, count: int, offset: int, size: int) -> np.ndarray:
+    needed = offset + count * dtype.itemsize
+    if needed > len(payload):
+        raise ValueError(f"malformed TrafficState: {size} bytes, {count} vehicles need {needed + ENCAPSULATION}")
+    return np.frombuffer(payload, dtype, count, offset)
