@@ -49,6 +49,8 @@ print("answer", future.result().values[0].integer_value if future.done() else No
 started = time.monotonic()
 lean.spin_once(timeout_sec=0.3)
 print("idle wait", time.monotonic() - started >= 0.25)
+import os
+print("timer slack", open(f"/proc/{os.getpid()}/timerslack_ns").read().strip())
 """
 
 
@@ -59,6 +61,7 @@ def test_lean_executor_serves_subscriptions_in_order_and_parameter_services(ros_
     assert "raw bytes True 5" in result.stdout
     assert "answer 42" in result.stdout
     assert "idle wait True" in result.stdout  # a timeout with nothing to do waits, it does not spin
+    assert "timer slack 1\n" in result.stdout  # zero-timeout waits end at once (TIMER_SLACK_NS)
 
 
 STOPS = r"""

@@ -69,6 +69,7 @@ class LtvMpc:
         self.u_min = np.array([b["accel_min"], -b["steer_max"]])
         self.u_max = np.array([b["accel_max"], b["steer_max"]])
         self.du_max = np.array([b["jerk_max"] * self.dt, b["steer_rate_max"] * self.dt])
+        self._du_max_flat = np.tile(self.du_max, self.nc)  # per input of the control horizon
         self.n_var = self.np_ * NX + self.nc * NU + 1
         self._build_pattern()
 
@@ -161,7 +162,9 @@ class LtvMpc:
         nu_total = self.nc * NU
         D = sparse.eye(nu_total) - sparse.eye(nu_total, k=-NU)
         R = sparse.diags(np.tile(r, self.nc))
-        self._D, self._R = D.tocsc(), R
+        # q's input part is 2 D' R D's constant: with R diagonal and D first differences it is
+        # 2 (w - w shifted by one input), w = r * constant, elementwise (no sparse products per step)
+        self._increment_weights = np.tile(r, self.nc)
         u_block = D.T @ R @ D + sparse.diags(np.tile(s, self.nc))
         P = sparse.block_diag([sparse.diags(np.tile(q, self.np_)), u_block, sparse.diags([w["slack"]])])
         return sparse.triu(2.0 * P).tocsc()
@@ -192,16 +195,16 @@ class LtvMpc:
         upper[bounds] = (self.u_max - ref_u[:nc]).ravel()
         previous = ref_u[0] if self.previous_command is None else self.previous_command
         increments_const = np.vstack([ref_u[0] - previous, np.diff(ref_u[:nc], axis=0)])  # (Nc, 2)
-        inc = self._increment_rows + np.arange(nc * NU * 2)
-        du_const = np.repeat(increments_const.ravel(), 2)
-        du_max = np.repeat(np.tile(self.du_max, nc), 2)
-        upper_rows, lower_rows = inc[0::2], inc[1::2]
-        upper[upper_rows] = (du_max - du_const)[0::2]
-        lower[lower_rows] = (-du_max - du_const)[1::2]
+        du_const = increments_const.ravel()
+        increments = slice(self._increment_rows, self._increment_rows + nc * NU * 2)
+        upper[increments][0::2] = self._du_max_flat - du_const  # upper row of each pair
+        lower[increments][1::2] = -self._du_max_flat - du_const  # lower row
         lower[-1] = 0.0
         q = np.zeros(self.n_var)
-        u_cols = slice(self.np_ * NX, self.np_ * NX + nc * NU)
-        q[u_cols] = 2.0 * (self._D.T @ (self._R @ increments_const.ravel()))
+        weighted = self._increment_weights * du_const
+        gradient = weighted.copy()
+        gradient[:-NU] -= weighted[NU:]
+        q[self.np_ * NX : self.np_ * NX + nc * NU] = 2.0 * gradient
         return values[self._csc_order], lower, upper, q, ref_u
 
     def control(self, state: np.ndarray, ref: Reference) -> MpcResult:

@@ -17,13 +17,20 @@ multi-threaded use.
 
 from __future__ import annotations
 
+import ctypes
 import inspect
+import sys
 
 from rclpy.executors import Executor, ExternalShutdownException, ShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
 NANOSECONDS = 1_000_000_000
+# Linux lets a thread's timed wait end up to its timer slack (50 us by default) late; rmw's
+# wait with a zero timeout is a timed wait, and cost ~105 us here with the default, ~35 us
+# with 1 ns. Set for the thread that creates the executor (the one that spins it).
+TIMER_SLACK_NS = 1
+PR_SET_TIMERSLACK = 29  # prctl option, linux/prctl.h
 
 
 class LeanExecutor(Executor):
@@ -31,6 +38,7 @@ class LeanExecutor(Executor):
 
     def __init__(self, *, context=None) -> None:
         super().__init__(context=context)
+        _set_timer_slack(TIMER_SLACK_NS)
         self._wait_set = None
         self._wait_set_size: tuple[int, ...] | None = None
 
@@ -86,6 +94,11 @@ class LeanExecutor(Executor):
             self._wait_set = _rclpy.WaitSet(subscriptions, guards, 0, 0, services, events, self._context.handle)
             self._wait_set_size = size
         return self._wait_set
+
+
+def _set_timer_slack(nanoseconds: int) -> None:
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_TIMERSLACK, nanoseconds, 0, 0, 0)
 
 
 def _run_subscription(subscription: Subscription) -> None:

@@ -124,17 +124,18 @@ def vehicle_from_cdr(data: bytes, vehicle_id: int) -> Vehicles:
 
 
 def _checked(t_ns: int, columns: dict[str, np.ndarray]) -> Vehicles:
-    for name in FLOATS:
-        values = columns[name].astype(float)
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise ValueError(f"non-finite {name} for vehicle {int(columns['id'][bad[0]])}")
+    floats = np.array([columns[name] for name in FLOATS], float).reshape(len(FLOATS), -1)  # (8, n)
+    bad = ~np.isfinite(floats)
+    if bad.any():
+        field = np.flatnonzero(bad.any(axis=1))[0]  # the first field in message order, its first vehicle
+        vehicle = np.flatnonzero(bad[field])[0]
+        raise ValueError(f"non-finite {FLOATS[field]} for vehicle {int(columns['id'][vehicle])}")
     return Vehicles(
         t_ns,
-        columns["id"].astype(np.int64),
-        columns["lane"].astype(np.int64),
-        columns["role"].astype(np.int64),
-        *(columns[name].astype(float) for name in FLOATS),
+        np.asarray(columns["id"], np.int64),
+        np.asarray(columns["lane"], np.int64),
+        np.asarray(columns["role"], np.int64),
+        *floats,
     )
 
 
