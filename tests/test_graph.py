@@ -237,6 +237,20 @@ print("second", plans[-1].status, plans[-1].reason)
     assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
     time.sleep(0.2)
     assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
+    assert "warm-up plan: " in planner.log_path.read_text()  # the first request met a warm planner
+
+
+def test_planner_node_without_a_buildable_scenario_skips_its_warm_up_plan(process_group):
+    """The warm-up plan uses the node's own scenario; one it cannot build is logged, not fatal."""
+    overlapping = "overrides:=[lane_change.distance_to_follower=1.0]"  # AV_LC alongside its follower
+    planner = process_group.start("rsu_planner", ["rsu_planner_node", "--ros-args", "-p", overlapping])
+    deadline = time.monotonic() + 60
+    while "warm-up plan skipped: lane_change.distance_to_follower" not in planner.log_path.read_text():
+        assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
+        assert time.monotonic() < deadline, planner.log_tail()
+        time.sleep(0.1)
+    time.sleep(0.5)
+    assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
 
 
 def test_tracker_node_rejects_malformed_plan_and_state_and_stays_up(process_group, ros_env):

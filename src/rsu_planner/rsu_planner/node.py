@@ -39,7 +39,26 @@ NODE_PARAMETERS = {
     "evaluation_processes": Field(
         int, 2, "", "processes that share each population's evaluation (1 = this one only)", 1, MAX_PROCESSES
     ),
+    "warm_up_plan": Field(bool, True, "", "plan once on the configured scenario at start, unpublished"),
 }
+
+
+def warm_up_plan(config: dict, drivers: dict, settings: dict, evaluator: SplitEvaluator, log) -> None:
+    """One plan on the node's own scenario at start, published nowhere.
+
+    A process's first plan pays for lazy imports, first calls into compiled code and fresh
+    memory (here 0.32-0.38 s against 0.22-0.29 s for the next ones, 2026-12-12); after this
+    the first request is planned at the speed of every later one. A scenario this cannot
+    build is only logged: requests carry their own state.
+    """
+    from vehicle_sim.scenario import WarmupError, build_scene
+
+    try:
+        result = plan(planning_state(build_scene(config, drivers), config, settings), settings, evaluator=evaluator)
+    except (ConfigError, WarmupError, SceneInputError, ValueError) as error:
+        log.warning(f"warm-up plan skipped: {error}")
+        return
+    log.info(f"warm-up plan: {result.wall_time:.2f} s, {result.evaluations} evaluations")
 
 
 def plan_messages(result, state, vehicle_id: int, stamp_ns: int):
@@ -108,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     # started now, so that its workers are warm (imported, compiled) when the first request comes
     evaluator = SplitEvaluator(p["evaluation_processes"])
     kernels.warm_up()
+    if p["warm_up_plan"]:
+        warm_up_plan(config, drivers, settings, evaluator, log)
     plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
     front_pub = node.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
     path_pub = node.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
