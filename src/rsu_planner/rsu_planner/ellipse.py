@@ -25,8 +25,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 NEWTON_STEPS = 3
+NEWTON_MIN_SLOPE = 1e-12  # |dh| below this is replaced by it (a flat spot of the foot-point equation)
 FAR = 0.25  # m above the safety margin from which the cheap lower bound replaces the estimate
 
 
@@ -55,35 +57,44 @@ def lower_bound(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
     return np.maximum(circles, _boxes_gap(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2))
 
 
-def _point_to_ellipse(u, w, a, b):
-    """Signed distance from points (u, w), in the ellipse's own frame, to the ellipse (a, b)."""
-    t = np.arctan2(w * a, u * b)  # radial projection's parametric angle
+@njit(cache=True)
+def _point_to_ellipse(u: float, w: float, a: float, b: float) -> float:
+    """Signed distance from the point (u, w), in the ellipse's own frame, to the ellipse (a, b)."""
+    t = math.atan2(w * a, u * b)  # radial projection's parametric angle
     k = a * a - b * b
     for _ in range(NEWTON_STEPS):
-        sin, cos = np.sin(t), np.cos(t)
+        sin, cos = math.sin(t), math.cos(t)
         h = k * sin * cos - u * a * sin + w * b * cos
         dh = k * (cos * cos - sin * sin) - u * a * cos - w * b * sin
-        t = t - h / np.where(np.abs(dh) > 1e-12, dh, 1e-12)
-    foot_u, foot_w = a * np.cos(t), b * np.sin(t)
-    distance = np.hypot(u - foot_u, w - foot_w)
-    inside = (u / a) ** 2 + (w / b) ** 2 < 1.0
-    return np.where(inside, -distance, distance)
+        t = t - h / (dh if abs(dh) > NEWTON_MIN_SLOPE else NEWTON_MIN_SLOPE)
+    distance = math.hypot(u - a * math.cos(t), w - b * math.sin(t))
+    return -distance if (u / a) * (u / a) + (w / b) * (w / b) < 1.0 else distance
 
 
-def _one_way(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points):
-    """min over K points on ellipse 1 of their signed distance to ellipse 2; inputs (P,), result (P,)."""
-    phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
-    cos_phi, sin_phi = np.cos(phi), np.sin(phi)
-    local_u = a1[:, None] * cos_phi
-    local_w = b1[:, None] * sin_phi
-    c1, s1 = np.cos(h1)[:, None], np.sin(h1)[:, None]
-    px = x1[:, None] + c1 * local_u - s1 * local_w
-    py = y1[:, None] + s1 * local_u + c1 * local_w
-    c2, s2 = np.cos(h2)[:, None], np.sin(h2)[:, None]
-    dx, dy = px - x2[:, None], py - y2[:, None]
-    u = c2 * dx + s2 * dy
-    w = -s2 * dx + c2 * dy
-    return _point_to_ellipse(u, w, a2[:, None], b2[:, None]).min(axis=1)
+@njit(cache=True)
+def _one_way(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi) -> float:
+    """min over the K points (cos_phi, sin_phi) on ellipse 1 of their signed distance to ellipse 2."""
+    c1, s1, c2, s2 = math.cos(h1), math.sin(h1), math.cos(h2), math.sin(h2)
+    best = math.inf
+    for k in range(cos_phi.size):
+        local_u, local_w = a1 * cos_phi[k], b1 * sin_phi[k]
+        dx = x1 + c1 * local_u - s1 * local_w - x2
+        dy = y1 + s1 * local_u + c1 * local_w - y2
+        best = min(best, _point_to_ellipse(c2 * dx + s2 * dy, -s2 * dx + c2 * dy, a2, b2))
+    return best
+
+
+@njit(cache=True)
+def _estimates(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi) -> np.ndarray:
+    """The estimate of every pair (1-d arrays): both ways, the smaller. Compiled: per pair it is
+    2 K Newton projections of a few scalars each, which numpy ran as ~40 array operations
+    per ellipse pair batch (about 45 % of a candidate's evaluation)."""
+    out = np.empty(x1.size)
+    for i in range(x1.size):
+        forward = _one_way(x1[i], y1[i], h1[i], a1[i], b1[i], x2[i], y2[i], h2[i], a2[i], b2[i], cos_phi, sin_phi)
+        backward = _one_way(x2[i], y2[i], h2[i], a2[i], b2[i], x1[i], y1[i], h1[i], a1[i], b1[i], cos_phi, sin_phi)
+        out[i] = min(forward, backward)
+    return out
 
 
 def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
@@ -99,10 +110,9 @@ def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, f
         result[near] = np.maximum(result[near], _boxes_gap(*pick))
     close = np.flatnonzero(result < far)
     if close.size:
+        phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
         pick = [v[close] for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
-        forward = _one_way(*pick, points)
-        backward = _one_way(*pick[5:], *pick[:5], points)
-        result[close] = np.minimum(forward, backward)
+        result[close] = _estimates(*pick, np.cos(phi), np.sin(phi))
     return result.reshape(shape)
 
 
