@@ -248,7 +248,8 @@ def main(argv: list[str] | None = None) -> int:
                 av_lc = (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), command.acceleration)
             sim.advance(av_lc)
             steps += 1
-            executor.spin_once(timeout_sec=0.0)
+            if av_lc is None:  # a step that waited for its command has spun while it waited
+                executor.spin_once(timeout_sec=0.0)
             phases.lap(STEPPING)
     except MissingInputError as error:
         log.error(f"lockstep stopped: {error}")
