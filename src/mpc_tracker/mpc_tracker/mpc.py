@@ -162,8 +162,9 @@ class LtvMpc:
         nu_total = self.nc * NU
         D = sparse.eye(nu_total) - sparse.eye(nu_total, k=-NU)
         R = sparse.diags(np.tile(r, self.nc))
-        # q's input part is 2 D' R D's constant: with R diagonal and D first differences it is
-        # 2 (w - w shifted by one input), w = r * constant, elementwise (no sparse products per step)
+        # the cost's linear input term is 2 D' R c for the increments' constant part c; with R
+        # diagonal (weights r) and D first differences that is 2 (w_j - w_(j+1)), w = r c,
+        # computed elementwise in _step_data (no sparse products per step)
         self._increment_weights = np.tile(r, self.nc)
         u_block = D.T @ R @ D + sparse.diags(np.tile(s, self.nc))
         P = sparse.block_diag([sparse.diags(np.tile(q, self.np_)), u_block, sparse.diags([w["slack"]])])
