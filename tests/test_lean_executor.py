@@ -46,9 +46,11 @@ while not future.done() and time.monotonic() < deadline:
     lean.spin_once(timeout_sec=0.05)  # serves the request
     standard.spin_once(timeout_sec=0.05)  # takes the response
 print("answer", future.result().values[0].integer_value if future.done() else None)
-started = time.monotonic()
-lean.spin_once(timeout_sec=0.3)
-print("idle wait", time.monotonic() - started >= 0.25)
+started, calls = time.monotonic(), 0
+while time.monotonic() - started < 0.5:  # nothing left to do: each call waits out its timeout
+    lean.spin_once(timeout_sec=0.1)
+    calls += 1
+print("idle wait", calls <= 20)  # a spin that returned at once would make thousands of calls
 import os
 print("timer slack", open(f"/proc/{os.getpid()}/timerslack_ns").read().strip())
 """
