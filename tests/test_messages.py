@@ -79,7 +79,7 @@ def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
     from paretolane.recorder import TOPICS
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
-    from vehicle_sim.messages import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
+    from vehicle_sim.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
     from visualization_msgs.msg import Marker, MarkerArray
 
     from vehicle_sim import messages, qos
@@ -96,18 +96,13 @@ def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
 
 
 def _random_state(rng, frame_id: str, n: int):
+    from vehicle_sim.messages import traffic_state_msg
     from vehicle_sim.state_cdr import FLOAT_FIELDS
-
-    from lc_msgs.msg import TrafficState, VehicleState
 
     columns = {"id": rng.integers(0, 2**32, n), "lane": rng.integers(-128, 128, n), "role": rng.integers(0, 256, n)}
     columns |= {name: rng.normal(size=n) for name in FLOAT_FIELDS}
-    msg = TrafficState()
-    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 301, 500_000_000, frame_id
-    integers = {"id", "lane", "role"}
-    msg.vehicles = [
-        VehicleState(**{k: (int if k in integers else float)(v[i]) for k, v in columns.items()}) for i in range(n)
-    ]
+    msg = traffic_state_msg(301_500_000_000, columns)
+    msg.header.frame_id = frame_id
     return columns, msg
 
 

@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from vehicle_sim.messages import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
+from vehicle_sim.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
 
 from paretolane.options import at_least
 from vehicle_sim import qos

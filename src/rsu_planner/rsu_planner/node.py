@@ -22,7 +22,7 @@ from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import DECISION_NAMES, load_planner_settings
 from rsu_planner.state import planning_state
-from vehicle_sim import kernels, messages, qos
+from vehicle_sim import kernels, messages, qos, state_cdr
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}
@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
                 log.warning(f"INFEASIBLE at t0 = {state.t0:.1f} s: {result.reason}")
 
     def on_state(data: bytes) -> None:
-        stamp_ns = messages.header_stamp_ns(data)
+        stamp_ns = state_cdr.header_stamp_ns(data)
         if stamp_ns is None:
             log.warning(f"ignored a traffic state of {len(data)} bytes: too short for its header")
             return

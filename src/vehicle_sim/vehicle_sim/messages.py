@@ -8,15 +8,14 @@ uses front bumpers (x_front = x + length/2 cos(heading)).
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import dataclass
 
 import numpy as np
 
 from vehicle_sim import state_cdr
 from vehicle_sim.scenario import ROLE_AV_LC
+from vehicle_sim.state_cdr import NANOSECONDS
 
-NANOSECONDS = 1_000_000_000
 MAX_VEHICLES = 10_000  # a TrafficState with more vehicles is rejected as oversized
 
 
@@ -36,26 +35,6 @@ def stamp(ns: int):
 
 def ns_from_stamp(time_msg) -> int:
     return int(time_msg.sec) * NANOSECONDS + int(time_msg.nanosec)
-
-
-# where the sim-time stamp is in a message's CDR bytes (after the 4-byte encapsulation header)
-STAMP_FIRST = 4  # the first field is a builtin_interfaces/Time (a Header's stamp, or /clock's)
-STAMP_OF_FIRST_ELEMENT = 8  # a sequence of stamped messages (MarkerArray): after its uint32 length
-
-
-def header_stamp_ns(data: bytes, offset: int = STAMP_FIRST) -> int | None:
-    """The builtin_interfaces/Time at `offset` of serialized (CDR) bytes, little or big endian.
-
-    None if the bytes are too short, or for STAMP_OF_FIRST_ELEMENT an empty sequence: what a
-    node that keeps messages serialized (the recorder, the planner's states) reads unparsed.
-    """
-    if len(data) < offset + 8:
-        return None
-    endian = "<" if data[1] == 1 else ">"
-    if offset == STAMP_OF_FIRST_ELEMENT and struct.unpack_from(f"{endian}I", data, STAMP_FIRST)[0] == 0:
-        return None
-    sec, nanosec = struct.unpack_from(f"{endian}iI", data, offset)
-    return sec * NANOSECONDS + nanosec
 
 
 def front_bumper(x, y, heading, length) -> tuple[np.ndarray, np.ndarray]:
@@ -88,15 +67,10 @@ class Vehicles:
     def y_front(self) -> np.ndarray:
         return front_bumper(self.x, self.y, self.heading, self.length)[1]
 
-    def index(self, vehicle_id: int) -> int:
-        where = np.flatnonzero(self.ids == vehicle_id)
-        if where.size != 1:
-            raise ValueError(f"vehicle {vehicle_id} not in the traffic state")
-        return int(where[0])
-
 
 FIELDS = state_cdr.FIELDS  # a VehicleState's fields, in message order
 FLOATS = state_cdr.FLOAT_FIELDS
+INTEGERS = state_cdr.INTEGERS
 
 
 def vehicles_from_msg(msg) -> Vehicles:
@@ -219,9 +193,8 @@ def traffic_state_msg(t_ns: int, columns: dict[str, np.ndarray]):
     msg = TrafficState()
     msg.header.stamp = stamp(t_ns)
     msg.header.frame_id = STATE_FRAME
-    integers = {"id", "lane", "role"}
     msg.vehicles = [
-        VehicleState(**{name: (int if name in integers else float)(columns[name][k]) for name in FIELDS})
+        VehicleState(**{name: (int if name in INTEGERS else float)(columns[name][k]) for name in FIELDS})
         for k in range(len(columns["id"]))
     ]
     return msg

@@ -1,10 +1,12 @@
-"""lc_msgs/TrafficState as its CDR bytes, written and read with numpy (no message objects).
+"""CDR bytes read and written without message objects: any stamped message's stamp, and
+lc_msgs/TrafficState whole (numpy).
 
 The simulator publishes a TrafficState every step and the tracker reads one every step;
 building ~20 VehicleState objects and having rclpy convert them took ~0.2 ms a step on
 each side of the loop's critical path, these take a few microseconds. The bytes are
 exactly what rclpy's serialize_message gives (tested), so any subscriber, tool or
-recording sees an ordinary TrafficState.
+recording sees an ordinary TrafficState. Nodes that keep messages serialized (the
+recorder, the planner's recent states) read only their stamps (`header_stamp_ns`).
 
 Layout (plain CDR, XCDR1, as rmw_fastrtps_cpp writes it): a 4-byte encapsulation header
 (0x00 0x01 little endian, 0x00 0x00 big endian; two option bytes), then, aligned relative
@@ -15,22 +17,48 @@ then per VehicleState: uint32 id, int8 lane, uint8 role, eight float64 aligned t
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
+NANOSECONDS = 1_000_000_000
 ENCAPSULATION = 4  # bytes before the payload; alignment counts from its end
 CDR_LITTLE_ENDIAN = b"\x00\x01\x00\x00"
 CDR_BIG_ENDIAN_ID = 0x00
 INTEGER_FIELDS = (("id", "u4"), ("lane", "i1"), ("role", "u1"))
 FLOAT_FIELDS = ("x", "y", "heading", "v", "a", "jerk", "length", "width")
-FIELDS = tuple(name for name, _ in INTEGER_FIELDS) + FLOAT_FIELDS
+INTEGERS = tuple(name for name, _ in INTEGER_FIELDS)
+FIELDS = INTEGERS + FLOAT_FIELDS  # a VehicleState's fields, in message order
 FIRST_FLOAT_ALIGNED = 8  # offset of x in a VehicleState that starts 8-aligned
 FIRST_FLOAT_MISALIGNED = 12  # ... that starts at 4 mod 8 (id, lane, role, then padding to 8)
 FLOAT_SIZE = 8
+# where the sim-time stamp is in a message's CDR bytes (after the encapsulation header)
+STAMP_FIRST = ENCAPSULATION  # the first field is a builtin_interfaces/Time (a Header's stamp, or /clock's)
+STAMP_OF_FIRST_ELEMENT = ENCAPSULATION + 4  # a sequence of stamped messages (MarkerArray): after its length
+
+
+def _endian(data: bytes) -> str:
+    """numpy/struct byte order of CDR bytes, from the encapsulation header."""
+    return ">" if data[1] == CDR_BIG_ENDIAN_ID else "<"
+
+
+def header_stamp_ns(data: bytes, offset: int = STAMP_FIRST) -> int | None:
+    """The builtin_interfaces/Time at `offset` of serialized (CDR) bytes, little or big endian.
+
+    None if the bytes are too short, or for STAMP_OF_FIRST_ELEMENT an empty sequence.
+    """
+    if len(data) < offset + 8:
+        return None
+    endian = _endian(data)
+    if offset == STAMP_OF_FIRST_ELEMENT and struct.unpack_from(f"{endian}I", data, STAMP_FIRST)[0] == 0:
+        return None
+    sec, nanosec = struct.unpack_from(f"{endian}iI", data, offset)
+    return sec * NANOSECONDS + nanosec
 
 
 def _record(endian: str, float_offset: int) -> np.dtype:
     """One VehicleState: its integers at 0, 4, 5 and its floats from `float_offset`."""
-    names = [name for name, _ in INTEGER_FIELDS] + list(FLOAT_FIELDS)
+    names = list(FIELDS)
     formats = [endian + kind for _, kind in INTEGER_FIELDS] + [endian + "f8"] * len(FLOAT_FIELDS)
     offsets = [0, 4, 5] + [float_offset + FLOAT_SIZE * k for k in range(len(FLOAT_FIELDS))]
     return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": offsets[-1] + FLOAT_SIZE})
@@ -59,7 +87,7 @@ def encode(t_ns: int, frame_id: str, columns: dict[str, np.ndarray]) -> bytes:
     n = len(columns["id"])
     first = _first_vehicle(len(frame))
     head = np.zeros(first, np.uint8)
-    sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+    sec, nanosec = divmod(int(t_ns), NANOSECONDS)
     head[0:12].view("<i4")[:] = (sec, nanosec, len(frame) + 1)
     head[12 : 12 + len(frame)] = np.frombuffer(frame, np.uint8)
     head[first - 4 : first].view("<u4")[0] = n
@@ -85,9 +113,8 @@ def decode(data: bytes, max_vehicles: int) -> tuple[int, str, dict[str, np.ndarr
     size = len(data)
     if size < ENCAPSULATION + 12:
         raise ValueError(f"malformed TrafficState: {size} bytes, too short for its header")
-    endian = ">" if data[1] == CDR_BIG_ENDIAN_ID else "<"
+    endian = _endian(data)
     payload = memoryview(data)[ENCAPSULATION:]
-    sec, nanosec = np.frombuffer(payload, endian + "i4", 2, 0)
     frame_length = int(np.frombuffer(payload, endian + "u4", 1, 8)[0])
     first = _first_vehicle(max(frame_length - 1, 0))
     if frame_length < 1 or first > len(payload):
@@ -108,7 +135,7 @@ def decode(data: bytes, max_vehicles: int) -> tuple[int, str, dict[str, np.ndarr
             _records(payload, aligned, n - 1, first + misaligned.itemsize, size),
         ]
     columns = {name: np.concatenate([part[name] for part in parts]) for name in FIELDS}
-    return int(sec) * 1_000_000_000 + int(nanosec), frame_id, columns
+    return header_stamp_ns(data), frame_id, columns
 
 
 def _records(payload: memoryview, dtype: np.dtype, count: int, offset: int, size: int) -> np.ndarray:
