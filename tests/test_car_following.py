@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from vehicle_sim.car_following import IdmParams, LcmParams
 
@@ -132,3 +132,68 @@ def test_vectorised_kernels_equal_scalar_reference(v, v_l, s, s1, tau):
     )
     out = cf.idm_acceleration(np.array([v, v]), np.array([v_l, v_l]), np.array([s, np.inf]), 5.0, idm)
     assert np.all(np.isfinite(out))
+
+
+# ---------------------------------------------------------------- ACC (IDM + CAH, Kesting et al. 2010)
+
+COOLNESS = 0.99
+
+
+def test_acc_hand_computed_cut_in():
+    """The demo's cut-in: vehicle 11 (AV, 25 m/s) gets AV_LC (20 m/s, a = 0) 15 m ahead (net gap).
+
+    IDM: s* = 2 + 40 + 125 / (2 sqrt(0.73 * 1.67)) = 98.606 m, a = 0.73 (1 - (25/31)^4 - (98.606/15)^2)
+    = -31.12 m/s^2. CAH (second case, a~ = min(0, 0.73) = 0): -(25 - 20)^2 / (2 * 15) = -0.8333.
+    ACC: 0.01 (-31.125) + 0.99 (-0.8333 + 1.67 tanh((-31.125 + 0.8333) / 1.67)) = -2.7895 m/s^2.
+    """
+    spacing = 15.0 + 5.0
+    a_idm = float(cf.idm_acceleration(25.0, 20.0, spacing, 5.0, IDM))
+    assert a_idm == pytest.approx(-31.1248, abs=1e-4)
+    assert cf.cah_acceleration_scalar(25.0, 20.0, 0.0, 15.0, 0.73) == pytest.approx(-25 / 30)
+    expected = 0.01 * a_idm + 0.99 * (-25 / 30 + 1.67 * math.tanh((a_idm + 25 / 30) / 1.67))
+    assert expected == pytest.approx(-2.7895, abs=1e-4)
+    assert float(cf.acc_acceleration(25.0, 20.0, 0.0, spacing, 5.0, IDM, COOLNESS)) == pytest.approx(
+        expected, rel=1e-12
+    )
+    assert float(cf.acc_acceleration(25.0, 20.0, 0.0, spacing, 5.0, IDM, 0.0)) == a_idm  # c = 0: IDM exactly
+    # the leader stops first (v_l (v - v_l) <= -2 s a~): first case v^2 a~ / (v_l^2 - 2 s a~)
+    assert cf.cah_acceleration_scalar(20.0, 10.0, -2.0, 30.0, 0.73) == pytest.approx(400 * -2 / (100 + 120))
+
+
+@pytest.mark.parametrize("v", [5.0, 15.0, 25.0])
+def test_acc_equals_idm_in_steady_following(v):
+    gap = cf.idm_equilibrium_gap(v, IDM)
+    for spacing in (gap + 5.0, 1.3 * gap + 5.0, 3 * gap + 5.0):  # at and beyond the equilibrium: IDM >= CAH
+        idm = float(cf.idm_acceleration(v, v, spacing, 5.0, IDM))
+        assert float(cf.acc_acceleration(v, v, 0.0, spacing, 5.0, IDM, COOLNESS)) == idm
+    assert abs(float(cf.acc_acceleration(v, v, 0.0, gap + 5.0, 5.0, IDM, COOLNESS))) < 1e-12
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    v=st.floats(1.0, 30.0),
+    dv=st.floats(-8.0, 8.0),
+    a=st.floats(-4.0, 2.0),
+    a_l=st.floats(-4.0, 2.0),
+    seen=st.floats(-4.0, 1.0),
+    s=st.floats(8.0, 150.0),
+)
+def test_acc_jerk_matches_finite_difference_and_scalar_reference(v, dv, a, a_l, seen, s):
+    """d/dt of the ACC acceleration along the motion, the CAH's leader acceleration held."""
+    v_l = max(v + dv, 0.0)
+    gap = s - 5.0
+    dynamic = v * 1.6 + v * (v - v_l) / (2 * math.sqrt(0.73 * 1.67))
+    a_eff = min(seen, 0.73)
+    switch = v_l * (v - v_l) + 2 * gap * a_eff  # the CAH's two cases meet where this is 0
+    assume(abs(dynamic) > 1e-3 and abs(switch) > 1e-2 and abs(v - v_l) > 1e-3)
+
+    def accel(v_, v_l_, s_, _length, _p):
+        return cf.acc_acceleration(v_, v_l_, seen, s_, 5.0, IDM, COOLNESS)
+
+    fd = float(_finite_difference(accel, v, v_l, a, a_l, s, IDM))
+    got = float(cf.acc_jerk(v, v_l, a, a_l, seen, s, 5.0, IDM, COOLNESS))
+    assert got == pytest.approx(fd, rel=1e-4, abs=1e-5)
+    assert got == pytest.approx(cf.acc_jerk_scalar(v, v_l, a, a_l, seen, s, 5.0, IDM, COOLNESS), rel=1e-9, abs=1e-9)
+    assert float(accel(v, v_l, s, 5.0, IDM)) == pytest.approx(
+        cf.acc_acceleration_scalar(v, v_l, seen, s, 5.0, IDM, COOLNESS), rel=1e-12, abs=1e-12
+    )

@@ -12,6 +12,7 @@ from rsu_planner.settings import load_planner_settings
 from rsu_planner.state import follower_weights, planning_state
 from rsu_planner.trajectory import lane_change_motion, natural_distance
 from vehicle_sim.config_io import ConfigError
+from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import build_scene, load_scenario
 
 SETTINGS = load_planner_settings()
@@ -67,11 +68,32 @@ def test_constraint_cases_name_the_right_constraint(paper_state):
     assert "collision_obstacle" in violated(paper_state, [0.0, 6.0, 23.0, 14.0])
     # over the jerk limit: 15 m/s in 3 s with a short distance
     assert "jerk" in violated(paper_state, [0.0, 3.0, 15.0, -9.0])
-    # cuts in too close to vehicle 11: late, slow and short
-    assert {"collision_follower", "follower_collision"} <= violated(paper_state, [3.0, 3.0, 15.0, -15.0])
+    # cuts in too close to vehicle 11: late, slow and short (vehicle 11 brakes at its 9 m/s^2 bound)
+    assert {"collision_follower", "follower_collision", "follower_decel"} <= violated(
+        paper_state, [1.5, 3.0, 15.0, -15.0]
+    )
     # into vehicle 10: fast and short
     assert "collision_leader" in violated(paper_state, [0.0, 4.0, 29.0, -4.0])
     assert violated(paper_state, [0.0, 6.0, 26.0, 0.0]) == set()
+
+
+def test_follower_decel_constraint_binds_on_idm_followers_and_is_off_at_inf():
+    """Paper mode's IDM follower brakes at its 9 m/s^2 bound on the cut-in: the realistic
+    constraint (4 m/s^2) rejects that plan, follower_decel_max = inf (the paper) accepts it;
+    the ACC follower of the realistic mode is predicted to brake by 2.79 m/s^2 only."""
+    config = load_scenario()
+    idm_state = planning_state(build_scene(config, load_drivers(overrides=["av.model=idm"])), config, SETTINGS)
+    paper = load_planner_settings(overrides=["constraints.follower_decel_max=inf"])
+    decision = np.array([[0.0, 6.0, 26.0, 0.0]])
+    assert violated(idm_state, decision[0]) == {"follower_decel"}
+    assert violated(idm_state, decision[0], paper) == set()
+    idm_eval = evaluate(idm_state, decision, SETTINGS)
+    assert idm_eval.followers.a.min() == pytest.approx(-9.0)  # clipped at emergency_decel
+    g = idm_eval.constraints[0, CONSTRAINT_NAMES.index("follower_decel")]
+    assert g == pytest.approx(9.0 - 4.0)
+    acc_eval = evaluate(planning_state(build_scene(config), config, SETTINGS), decision, SETTINGS)
+    # IDM + CAH at the cut-in (v 25, v_l 20, net gap 15 m, leader's a 0): -2.7895 m/s^2
+    assert acc_eval.followers.a.min() == pytest.approx(-2.7895, abs=2e-3)
 
 
 def test_ellipse_contains_the_vehicle_corners_and_distance_matches_dense_reference():
@@ -122,8 +144,9 @@ def test_vectorised_evaluation_equals_scalar_reference(paper_state):
     for i, decision in enumerate(decisions):
         j_lc, j_tf, g = evaluate_scalar(paper_state, decision, SETTINGS)
         g = np.array(g)
-        if batch.constraints[i, -1] > 0:  # a follower collides: past it the dynamics amplify rounding
-            assert g[-1] > 0
+        collides = CONSTRAINT_NAMES.index("follower_collision")
+        if batch.constraints[i, collides] > 0:  # a follower collides: past it the dynamics amplify rounding
+            assert g[collides] > 0
             continue
         checked += 1
         assert j_lc == pytest.approx(batch.objectives[i, 0], abs=1e-9, rel=1e-12)
@@ -254,3 +277,47 @@ def test_split_evaluation_equals_one_process_bit_for_bit(paper_state):
         assert evaluator.processes == 2
     with pytest.raises(ValueError, match="out of range"):
         SplitEvaluator(0)
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("hv.emergency_decel=3", "hv.emergency_decel: 3 m/s^2 is below hv.hard_braking_decel 4.5 m/s^2"),
+        ("av.coolness=1.5", "av.coolness: 1.5 out of range; allowed [0, 1]"),
+        ("av.model=gipps", "av.model: 'gipps' not allowed; allowed one of 'idm', 'acc'"),
+        ("constraints.follower_decel_max=-1", "constraints.follower_decel_max: -1.0 out of range"),
+    ],
+)
+def test_bounds_and_models_bad_input_exit_2(override, message):
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "plan", "--set", override], capture_output=True, text=True
+    )
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+
+
+def test_modes_give_the_realistic_and_paper_plans(tmp_path):
+    """`plan --mode paper`: IDM followers, no follower constraint, so the selected plan makes
+    vehicle 11 brake at its 9 m/s^2 bound; the default realistic mode keeps every follower's
+    predicted deceleration within follower_decel_max (4 m/s^2)."""
+    import json
+    import subprocess
+    import sys
+
+    def run(mode: str) -> dict:
+        out = tmp_path / f"{mode}.json"
+        result = subprocess.run(
+            [sys.executable, "-m", "paretolane.cli", "plan", "--mode", mode, "--json", str(out)],
+            capture_output=True,
+            text=True,
+        )
+        assert result.returncode == 0, result.stderr
+        return json.loads(out.read_text())
+
+    realistic, paper = run("realistic"), run("paper")
+    assert realistic["status"] == paper["status"] == "OK"
+    for choice in ("selected", "baseline"):
+        assert realistic[choice]["predicted_min_follower_accel_m_s2"] >= -4.0
+        assert paper[choice]["predicted_min_follower_accel_m_s2"] == pytest.approx(-9.0)

@@ -103,7 +103,8 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
     from vehicle_sim.platoon import run_with_prescribed_leader
 
     drivers = load_drivers(overrides=[f"hv.reaction_time={reaction_time}"])
-    state, params, leader = platoon_at_equilibrium([AV, HV, AV, HV, HV], drivers=drivers)
+    # an ACC vehicle right behind the prescribed leader: it reads the leader's latest acceleration
+    state, params, leader = platoon_at_equilibrium([AV, AV, HV, AV, HV], drivers=drivers)
     batch = PlatoonState(0.0, *(np.repeat(a[None], 3, axis=0) for a in (state.x, state.v, state.a, state.jerk)))
     batch.a[:, 0] = [0.5, -1.0, -4.0]  # the leaders' accelerations at t_0 differ from the steady start
     steps = 80
@@ -116,11 +117,12 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
         external = np.zeros((3, 5))
         external[:, 0] = lead_a[:, k]
         stepped, _ = step(stepped, params, leader, history, DT, external)
-        stepped.x[:, 0], stepped.v[:, 0] = lead_x[:, k + 1], lead_v[:, k + 1]
+        accels.append(stepped.a.copy())
+        jerks.append(stepped.jerk)
+        # as the simulator sets AV_LC's: position, speed and acceleration at the end of the step
+        stepped.x[:, 0], stepped.v[:, 0], stepped.a[:, 0] = lead_x[:, k + 1], lead_v[:, k + 1], lead_a[:, k + 1]
         xs.append(stepped.x)
         vs.append(stepped.v)
-        accels.append(stepped.a)
-        jerks.append(stepped.jerk)
     run = run_with_prescribed_leader(batch, params, leader, DT, lead_x, lead_v, lead_a)
     for got, want in zip(run, (xs, vs, accels, jerks), strict=True):
         assert np.array_equal(got, np.stack(want, axis=1))
@@ -163,5 +165,49 @@ def test_random_parameters_give_finite_nonnegative_speeds(tau, headway, s1, brak
         assert np.all(state.v >= 0.0)
 
 
-def test_models_codes_distinct():
-    assert len({HV, AV, EXTERNAL}) == 3
+@pytest.mark.parametrize("av_model", ["idm", "acc"])
+def test_cut_in_bounded_at_emergency_decel_and_logged(av_model):
+    """The demo's cut-in on its own: an AV at 25 m/s gets a 20 m/s leader 15 m ahead (net).
+    IDM demands -31.12 m/s^2 and is clipped to -9 (jerk 0 while clipped), an emergency and a
+    hard braking event; ACC brakes by 2.79 m/s^2, no event. The scalar reference agrees."""
+    from vehicle_sim.braking import EMERGENCY, HARD, BrakingMonitor
+
+    drivers = load_drivers(overrides=[f"av.model={av_model}"])
+    params = driver_params([EXTERNAL, AV], drivers)
+    state = PlatoonState(0.0, np.array([20.0, 0.0]), np.array([20.0, 25.0]), np.zeros(2), np.zeros(2))
+    leader = np.array([-1, 0])
+    history = start_history(state, params, leader, DT)
+    reference = ScalarPlatoon(state.x, state.v, state.a, params, leader, DT)
+    monitor = BrakingMonitor([10, 11], [False, True], params.hard_braking_decel, params.emergency_decel)
+    external = np.array([0.0, 0.0])
+    first = None
+    for _ in range(30):
+        state, _ = step(state, params, leader, history, DT, external)
+        reference.step(external)
+        monitor.update(state.t, state.a, state.demand)
+        first = state.copy() if first is None else first
+        assert state.a[1] == pytest.approx(reference.a[1], abs=1e-9) and state.v[1] == pytest.approx(reference.v[1])
+        assert state.jerk[1] == pytest.approx(reference.jerk[1], abs=1e-9)
+        assert state.a[1] >= -9.0
+    if av_model == "idm":
+        assert first.demand[1] == pytest.approx(-31.1248, abs=1e-4) and first.a[1] == -9.0 and first.jerk[1] == 0.0
+        assert monitor.count(EMERGENCY) == 1 and monitor.count(HARD) == 1
+        assert monitor.events[0].vehicle_id == 11 and monitor.events[0].peak_demand == pytest.approx(-31.1248, 1e-4)
+    else:
+        assert first.a[1] == first.demand[1] == pytest.approx(-2.7895, abs=1e-4)
+        assert monitor.events == []
+
+
+def test_braking_monitor_episodes():
+    """One event per episode and kind; demand known: emergency by demand, else by the bound."""
+    from vehicle_sim.braking import BrakingMonitor, events_from_arrays
+
+    monitor = BrakingMonitor([1, 2], [True, True], [4.5, 4.5], [9.0, 9.0])
+    for t, applied, demand in ((0.1, [-5, 0], [-5, 0]), (0.2, [-9, 0], [-12, 0]), (0.3, [-1, -5], [-1, -5])):
+        monitor.update(t, np.array(applied, float), np.array(demand, float))
+    described = [(e.kind, e.vehicle_id, e.t_start, e.t_end, e.peak_demand) for e in monitor.events]
+    assert described == [("hard", 1, 0.1, 0.2, -12.0), ("emergency", 1, 0.2, 0.2, -12.0), ("hard", 2, 0.3, 0.3, -5.0)]
+    from_log = events_from_arrays(
+        np.array([0.1, 0.2]), np.array([[-9.0, -4.0], [-3.0, -4.6]]), [1, 2], [True, False], [4.5, 4.5], [9.0, 9.0]
+    )
+    assert [(e.kind, e.vehicle_id) for e in from_log] == [("hard", 1), ("emergency", 1)]

@@ -27,9 +27,11 @@ from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
 from paretolane.dds import graph_env
 from paretolane.graph import GraphError, GraphRun, run_graph
+from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
 from paretolane.options import field_type
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import read_run, realised_costs
+from paretolane.safety import run_safety
 
 RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
 PUBLISH_LEAD = 2.0  # s before t0 from which the demo's simulator publishes (the Fig. 9 plots start there)
@@ -48,6 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="s allowed for each closed-loop run",
     )
     parser.add_argument(
+        "--mode",
+        choices=sorted(MODES),
+        default=DEFAULT_MODE,
+        help="realistic (default): AVs on ACC and the follower-deceleration constraint; paper: IDM as printed",
+    )
+    parser.add_argument(
         "--publish-lead",
         type=field_type(NODE_PARAMETERS["publish_lead"]),
         default=PUBLISH_LEAD,
@@ -60,6 +68,7 @@ def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
     plan = log.plan
     entry = {
         "mcap": run.mcap.name,
+        "safety": run_safety(log, drivers, plan.t0 if plan is not None else log.t[0]),
         "graph_wall_time_s": run.wall_time,
         "messages": log.counts,
         "simulator_wall_time_by_phase_s": run.timing["seconds"],
@@ -121,6 +130,11 @@ def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
     return entry
 
 
+def settings_followers(results: dict) -> int:
+    """How many followers the report lists one by one (the planner's m)."""
+    return int(results.get("followers_listed", 3))
+
+
 def write_report(folder: Path, results: dict, scenario_name: str) -> None:
     sel, base = results["selected"], results["baseline"]
     if sel.get("status") == "OK" and base.get("status") == "OK":
@@ -134,7 +148,7 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
     }
     (folder / "report.json").write_text(json.dumps(public, indent=2, default=float))
     lines = [
-        f"# ParetoLane demo: {scenario_name}",
+        f"# ParetoLane demo: {scenario_name} ({results.get('mode', DEFAULT_MODE)} mode)",
         "",
         f"Run at {results['started']} on ROS_DOMAIN_ID {results['domain_id']}.",
         "",
@@ -182,12 +196,31 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
         "first follower: smallest net gap to its leader (m), lowest speed (m/s)",
         lambda r: f"{r['first_follower']['min_net_gap_m']:.2f}, {r['first_follower']['min_speed_m_s']:.2f}",
     )
+    ids = list(sel.get("safety", {}).get("followers", {}))
+    for vehicle in ids[: settings_followers(results)]:
+        row(
+            f"follower {vehicle}: min acceleration (m/s^2), max abs jerk (m/s^3)",
+            lambda r, v=vehicle: "{min_accel_m_s2:.2f}, {max_abs_jerk_m_s3:.1f}".format(**r["safety"]["followers"][v]),
+        )
+    row("every follower: min acceleration (m/s^2)", lambda r: f"{r['safety']['min_follower_accel_m_s2']:.2f}")
+    row(
+        "hard / emergency braking events, collisions",
+        lambda r: "{hard_braking_events} / {emergency_braking_events}, {collisions}".format(**r["safety"]),
+    )
+    for name, entry in (("selected", sel), ("baseline", base)):
+        for text in entry.get("safety", {}).get("events", []):
+            lines.append(f"- {name}: {text}")
     lines += [
         "",
         "Plots: front.png (Fig. 9a), trajectories.png (Fig. 9b-d), av_lc.png (Fig. 10), and *_baseline.png.",
         "",
     ]
     (folder / "report.md").write_text("\n".join(lines))
+
+
+def node_list(values: list[str]) -> str:
+    """A string-array ROS parameter value on the command line: ['a=1', 'b=2']."""
+    return "[" + ", ".join(f"'{v}'" for v in values) + "]"
 
 
 def main(args: argparse.Namespace) -> int:
@@ -199,9 +232,19 @@ def main(args: argparse.Namespace) -> int:
     if latest.is_symlink() or latest.exists():
         latest.unlink()
     latest.symlink_to(stamp)
-    config, drivers, settings = load_scenario(), load_drivers(), load_planner_settings()
-    results: dict = {"started": stamp, "domain_id": domain, "scenario": config["name"]}
-    print(f"paretolane demo: {config['name']} on ROS_DOMAIN_ID={domain}, output {folder}")
+    driver_overrides, planner_overrides = mode_overrides(args.mode)
+    config, drivers = load_scenario(), load_drivers(overrides=driver_overrides)
+    settings = load_planner_settings(overrides=planner_overrides)
+    results: dict = {
+        "started": stamp,
+        "domain_id": domain,
+        "scenario": config["name"],
+        "mode": args.mode,
+        "followers_listed": settings["followers"],
+    }
+    print(f"paretolane demo: {config['name']} ({args.mode} mode) on ROS_DOMAIN_ID={domain}, output {folder}")
+    drivers_param = [f"driver_overrides:={node_list(driver_overrides)}"] if driver_overrides else []
+    planner_param = [f"planner_overrides:={node_list(planner_overrides)}"] if planner_overrides else []
     for name, rule, filename in RUNS:
         print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)
         started = time.monotonic()
@@ -212,7 +255,8 @@ def main(args: argparse.Namespace) -> int:
                 folder / "logs" / name,
                 rule,
                 timeout=args.timeout,
-                sim_parameters=[f"publish_lead:={float(args.publish_lead)}"],
+                sim_parameters=[f"publish_lead:={float(args.publish_lead)}", *drivers_param],
+                planner_parameters=drivers_param + planner_param,
             )
         except GraphError as error:
             print(f"paretolane demo: {error}", file=sys.stderr)
@@ -239,7 +283,12 @@ def main(args: argparse.Namespace) -> int:
                 folder / f"front{suffix}.png",
                 f"{config['name']}: Pareto front ({name} run)",
             )
-        trajectories_plot(log, folder / f"trajectories{suffix}.png", f"{config['name']}: {name} plan, closed loop")
+        trajectories_plot(
+            log,
+            folder / f"trajectories{suffix}.png",
+            f"{config['name']}: {name} plan, closed loop ({args.mode} mode)",
+            entry["safety"]["marks"],
+        )
         av_lc_plot(log, costs, folder / f"av_lc{suffix}.png", f"AV_LC and costs per vehicle ({name} plan)")
     write_report(folder, results, config["name"])
     print((folder / "report.md").read_text())

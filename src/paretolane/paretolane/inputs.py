@@ -16,6 +16,8 @@ from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
 from vehicle_sim.scenario import load_scenario, scenario_file
 
+from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
+
 
 @dataclass
 class Inputs:
@@ -25,13 +27,20 @@ class Inputs:
 
 
 def add_input_arguments(parser: argparse.ArgumentParser, planner: bool = True) -> None:
-    """--scenario | --macro, --drivers, --set; with planner: also --planner and --seed."""
+    """--scenario | --macro, --drivers, --mode, --set; with planner: also --planner and --seed."""
     parser.add_argument("--scenario", type=Path, help="scenario YAML (default: the paper's default scenario)")
     parser.add_argument("--macro", action="store_true", help="use the shipped macro variant (200 vehicles)")
     parser.add_argument("--drivers", type=Path, help="driver parameters YAML (default: the shipped drivers.yaml)")
     if planner:
         parser.add_argument("--planner", type=Path, help="planner settings YAML (default: the shipped planner.yaml)")
         parser.add_argument("--seed", type=int, help="NSGA-II seed (solver.seed)")
+    parser.add_argument(
+        "--mode",
+        choices=sorted(MODES),
+        default=DEFAULT_MODE,
+        help="realistic (default): AVs on ACC, follower-deceleration constraint; "
+        "paper: IDM as printed, no follower constraint (both bounded at emergency_decel)",
+    )
     keys = "scenario, drivers (hv.*, av.*) or planner" if planner else "scenario or drivers (hv.*, av.*)"
     parser.add_argument(
         "--set",
@@ -43,8 +52,10 @@ def add_input_arguments(parser: argparse.ArgumentParser, planner: bool = True) -
     )
 
 
-def split_overrides(overrides: list[str]) -> tuple[list[str], list[str], list[str]]:
-    scenario, drivers, planner = [], [], []
+def split_overrides(overrides: list[str], mode: str = DEFAULT_MODE) -> tuple[list[str], list[str], list[str]]:
+    """(scenario, drivers, planner) overrides: the mode's first, then the user's."""
+    scenario = []
+    drivers, planner = mode_overrides(mode)
     for text in overrides:
         first = text.split("=", 1)[0].split(".", 1)[0].strip()
         (drivers if first in DRIVER_SCHEMA else planner if first in PLANNER_SCHEMA else scenario).append(text)
@@ -54,6 +65,7 @@ def split_overrides(overrides: list[str]) -> tuple[list[str], list[str], list[st
 def scenario_and_drivers_from_args(args: argparse.Namespace) -> tuple[dict, dict]:
     """(scenario, drivers) for commands without a planner; planner keys are an error there."""
     scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
+    driver_overrides = mode_overrides(args.mode)[0] + driver_overrides
     if planner_overrides:
         raise ConfigError(f"planner keys have no effect here: {', '.join(planner_overrides)}")
     return _scenario(args, scenario_overrides), load_drivers(args.drivers, driver_overrides)
@@ -61,7 +73,7 @@ def scenario_and_drivers_from_args(args: argparse.Namespace) -> tuple[dict, dict
 
 def inputs_from_args(args: argparse.Namespace) -> Inputs:
     """Load and validate all three; raises vehicle_sim.config_io.ConfigError on bad input."""
-    scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides)
+    scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides, args.mode)
     if getattr(args, "seed", None) is not None:
         planner_overrides.append(f"solver.seed={args.seed}")
     return Inputs(

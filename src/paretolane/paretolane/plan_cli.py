@@ -30,11 +30,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def result_dict(result: PlanResult, state: PlanningState) -> dict:
+def predicted_follower_braking(state: PlanningState, settings: dict, decisions) -> float:
+    """The most negative acceleration any of the m followers is predicted to apply (m/s^2)."""
+    from rsu_planner.evaluation import evaluate
+
+    return float(evaluate(state, np.asarray(decisions, float)[None, :], settings).followers.a.min())
+
+
+def result_dict(result: PlanResult, state: PlanningState, settings: dict) -> dict:
     def choice(c):
         if c is None:
             return None
         return {
+            "predicted_min_follower_accel_m_s2": predicted_follower_braking(state, settings, c.decisions),
             "decisions": dict(zip(DECISION_NAMES, map(float, c.decisions), strict=True)),
             "t_start": state.t0 + float(c.decisions[0]),
             "t_end": state.t0 + float(c.decisions[0] + c.decisions[1]),
@@ -59,7 +67,7 @@ def result_dict(result: PlanResult, state: PlanningState) -> dict:
     }
 
 
-def print_summary(result: PlanResult, state: PlanningState) -> None:
+def print_summary(result: PlanResult, state: PlanningState, settings: dict) -> None:
     print(f"status {result.status}" + (f": {result.reason}" if result.reason else ""))
     print(
         f"evaluations {result.evaluations}, wall {result.wall_time:.3f} s "
@@ -86,6 +94,11 @@ def print_summary(result: PlanResult, state: PlanningState) -> None:
         f"tangent circle radius {result.selected.norm:.3f}; "
         f"total cost reduction vs baseline {100 * result.improvement:.2f} %"
     )
+    braking = [predicted_follower_braking(state, settings, c.decisions) for c in (result.selected, result.baseline)]
+    print(
+        f"predicted strongest follower braking: selected {braking[0]:.2f}, baseline {braking[1]:.2f} m/s^2 "
+        f"(follower_decel_max {settings['constraints']['follower_decel_max']:g})"
+    )
 
 
 def plot_front(
@@ -108,8 +121,8 @@ def main(args: argparse.Namespace) -> int:
         f"{s['generations']} generations, seed {s['seed']}"
     )
     result = plan(state, inputs.planner)
-    print_summary(result, state)
-    data = result_dict(result, state)
+    print_summary(result, state, inputs.planner)
+    data = result_dict(result, state, inputs.planner)
     exhaustive = None
     if args.exhaustive:
         from rsu_planner.exhaustive import exhaustive_front, hypervolume, reference_point

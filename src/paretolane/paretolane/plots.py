@@ -43,8 +43,16 @@ def front_plot(
     return save_figure(fig, out, dpi=120)
 
 
-def trajectories_plot(log, out: Path, title: str) -> Path:
-    """Position, speed and time headway of the target lane and AV_LC over time (Fig. 9b-d)."""
+EVENT_STYLE = {  # marker, colour, label of safety.run_safety's marks on the speed panel
+    "hard": ("v", "tab:orange", "hard braking"),
+    "emergency": ("X", "tab:red", "emergency braking"),
+    "collision": ("*", "m", "collision"),
+}
+
+
+def trajectories_plot(log, out: Path, title: str, marks=()) -> Path:
+    """Position, speed and time headway of the target lane and AV_LC over time (Fig. 9b-d);
+    `marks` [kind, vehicle id, t] (safety.run_safety) are drawn on the speed traces."""
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     movers = [j for j in range(len(log.ids)) if log.roles[j] in COLOURS]
@@ -63,6 +71,13 @@ def trajectories_plot(log, out: Path, title: str) -> Path:
     axes[2].set(ylabel="time headway to the vehicle ahead (s)", xlabel="time (s)", ylim=(0, 8))
     for ax in axes:
         ax.grid(True, alpha=0.3)
+    for kind in EVENT_STYLE:
+        points = [(t, log.v[np.argmin(np.abs(log.t - t)), log.column(v)]) for k, v, t in marks if k == kind]
+        if points:
+            marker, colour, label = EVENT_STYLE[kind]
+            axes[1].plot(*zip(*points, strict=True), marker, color=colour, ms=9, ls="", label=label)
+    if marks:
+        axes[1].legend(fontsize=8)
     axes[0].plot([], [], color="tab:red", label="AV_LC")
     axes[0].plot([], [], color="tab:blue", label="AV (IDM)")
     axes[0].plot([], [], color="k", label="HV (LCM)")

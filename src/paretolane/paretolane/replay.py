@@ -10,7 +10,6 @@ checks invariants over the whole log.
 from __future__ import annotations
 
 import argparse
-import itertools
 import sys
 import time
 from pathlib import Path
@@ -24,6 +23,7 @@ from vehicle_sim.scenario import ROLE_AV, ROLE_HV
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.runlog import read_run
+from paretolane.safety import class_thresholds, collision_pairs, run_safety, safety_line
 from vehicle_sim import messages, qos
 
 STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
@@ -95,16 +95,16 @@ def invariants(log, inputs) -> list[str]:
     steps = np.diff(np.rint(log.t * 1e9).astype(np.int64))
     if not np.all(steps == round(dt * 1e9)):
         problems.append(f"sim time not monotonic at dt = {dt} s (steps {sorted(set(steps.tolist()))[:4]} ns)")
-    movers = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV) or log.ids[j] == 0]
-    for k in range(len(log.t)):
-        for lane in set(log.lanes[k, movers].tolist()):
-            members = sorted((j for j in movers if log.lanes[k, j] == lane), key=lambda j: -log.x_front[k, j])
-            for ahead, behind in itertools.pairwise(members):
-                gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
-                if gap <= 0:
-                    problems.append(
-                        f"collision at t = {log.t[k]:.1f} s: vehicle {log.ids[behind]} into {log.ids[ahead]}"
-                    )
+    for t, behind, ahead in collision_pairs(log):
+        problems.append(f"collision at t = {t:.1f} s: vehicle {behind} into {ahead}")
+    _, emergency = class_thresholds(log.roles, inputs.drivers)
+    modelled = np.isin(log.roles, (ROLE_HV, ROLE_AV))
+    beyond = modelled[None, :] & (log.a < -emergency[None, :] - 1e-9)
+    for k, j in zip(*np.nonzero(beyond), strict=True):
+        problems.append(
+            f"vehicle {log.ids[j]} braked at {log.a[k, j]:.2f} m/s^2 at t = {log.t[k]:.1f} s, beyond its "
+            f"emergency_decel {emergency[j]:g} m/s^2"
+        )
     limits = inputs.planner["constraints"]
     i = log.column(0)
     if log.plan is not None and log.plan.status == 0:
@@ -179,4 +179,14 @@ def main(args: argparse.Namespace) -> int:
     print("plan reproduced exactly" if not problems else "plan NOT reproduced:\n  " + "\n  ".join(problems))
     broken = invariants(log, inputs)
     print(f"invariants over {len(log.t)} steps: " + ("all hold" if not broken else "\n  " + "\n  ".join(broken)))
+    t0 = log.plan.t0 if log.plan is not None else log.t[0]
+    safety = run_safety(log, inputs.drivers, t0)
+    print(f"safety from t0 = {t0:.1f} s: {safety_line(safety)}")
+    for vehicle, figures in safety["followers"].items():
+        print(
+            f"  follower {vehicle}: min acceleration {figures['min_accel_m_s2']:.2f} m/s^2, "
+            f"max |jerk| {figures['max_abs_jerk_m_s3']:.1f} m/s^3"
+        )
+    for text in safety["events"]:
+        print(f"  {text}")
     return 0 if not problems and not broken else 1

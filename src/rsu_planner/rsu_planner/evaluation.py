@@ -29,6 +29,7 @@ CONSTRAINTS = (
     ("collision_follower", "too close to vehicle {follower} (target-lane follower)"),
     ("collision_obstacle", "too close to the stopped vehicles in AV_LC's lane"),
     ("follower_collision", "a target-lane follower would collide"),
+    ("follower_decel", "a target-lane follower would brake harder than follower_decel_max"),
 )
 CONSTRAINT_NAMES = tuple(name for name, _ in CONSTRAINTS)
 
@@ -199,6 +200,8 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             clearance(state.obstacle_x[k], 0.0, state.obstacle_length[k], state.obstacle_width[k]),
         )
     g_followers = (ahead_len - spacing).max(axis=(1, 2))
+    # the followers' applied decelerations over the horizon (the last sample repeats the one before)
+    g_decel = (-followers.a).max(axis=(1, 2)) - c["follower_decel_max"]
     return np.stack(
         [
             worst(c["v_min"] - speed),
@@ -211,6 +214,7 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             g_follower,
             g_obstacle,
             g_followers,
+            g_decel,
         ],
         axis=1,
     )

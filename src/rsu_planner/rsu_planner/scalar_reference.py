@@ -52,6 +52,8 @@ def _point_to_ellipse(u, w, a, b):
 def _ellipse_gap(e1, e2, points, far):
     (x1, y1, h1, a1, b1), (x2, y2, h2, a2, b2) = e1, e2
     circles = math.hypot(x2 - x1, y2 - y1) - max(a1, b1) - max(a2, b2)
+    if circles >= far:  # as ellipse_distance: the boxes are looked at only where the circles are near
+        return circles
     half_x = math.hypot(a1 * math.cos(h1), b1 * math.sin(h1)) + math.hypot(a2 * math.cos(h2), b2 * math.sin(h2))
     half_y = math.hypot(a1 * math.sin(h1), b1 * math.cos(h1)) + math.hypot(a2 * math.sin(h2), b2 * math.cos(h2))
     gap_x, gap_y = abs(x2 - x1) - half_x, abs(y2 - y1) - half_y
@@ -242,4 +244,6 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
             ahead_x = virtual[k][0] if i == 0 else fx[k][i - 1]
             worst_spacing = max(worst_spacing, params.length[i] - (ahead_x - fx[k][i]))
     g.append(worst_spacing)
+    # the followers' braking over the horizon (every step's applied acceleration)
+    g.append(max(-fa[k][i] for k in range(steps) for i in range(m)) - limits["follower_decel_max"])
     return j_lc, j_tf, g

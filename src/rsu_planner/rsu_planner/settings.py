@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from importlib import resources
 from pathlib import Path
 
@@ -42,6 +43,15 @@ PLANNER_SCHEMA = {
         "ellipse_scale": Field(float, 2**0.5, "", "semi-axes / half dimensions", 0.5, 5.0),
         "ellipse_points": Field(int, 24, "", "boundary samples per ellipse", 8, 1024),
         "safety_margin": Field(float, 0.05, "m", "required ellipse clearance", 0.0, 20.0),
+        "follower_decel_max": Field(
+            float,
+            4.0,
+            "m/s^2",
+            "largest predicted follower deceleration (inf: none, the paper)",
+            0.0,
+            math.inf,
+            allow_infinite=True,
+        ),
     },
     "solver": {
         "population": Field(int, 60, "", "NSGA-II population", 4, 10000),

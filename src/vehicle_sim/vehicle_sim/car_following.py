@@ -1,4 +1,6 @@
-"""Car-following models of the paper, §III.A: LCM for human drivers, IDM for AVs.
+"""Car-following models of the paper, §III.A: LCM for human drivers, IDM for AVs, and the
+ACC model (IDM + constant-acceleration heuristic, Kesting, Treiber & Helbing 2010) for AVs
+that should not over-react to a cut-in.
 
 The array functions here broadcast over any shapes and run the compiled kernels of
 vehicle_sim.kernels (the one implementation, which the platoon step also runs). A plain
@@ -22,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from vehicle_sim import kernels
-from vehicle_sim.kernels import LCM_EXPONENT_CAP
+from vehicle_sim.kernels import CAH_GAP_FLOOR, LCM_EXPONENT_CAP
 
 Array = Any  # np.ndarray of any shape, or a float
 
@@ -122,6 +124,30 @@ def idm_jerk(v, v_leader, a, a_leader, spacing, leader_length, p: IdmParams):
     return kernels.idm_rate_array(v, v_leader, a, a_leader, spacing, leader_length, *_idm_arguments(p))
 
 
+def acc_acceleration(v, v_leader, a_leader, spacing, leader_length, p: IdmParams, coolness):
+    """ACC (Kesting, Treiber & Helbing 2010, "Enhanced intelligent driver model to access the
+    impact of driving strategies on traffic capacity", Phil. Trans. R. Soc. A 368, eq. 2.3-2.5).
+
+    a_CAH = v^2 a~ / (v_l^2 - 2 s a~) if v_l (v - v_l) <= -2 s a~, else a~ - (v - v_l)^2 [v > v_l] / (2 s),
+    a~ = min(a_l, A), s the net gap; a_ACC = a_IDM if a_IDM >= a_CAH, else
+    (1 - c) a_IDM + c [a_CAH + b tanh((a_IDM - a_CAH) / b)]. With c = 0.99 (the paper's value)
+    a vehicle cut in on at a reasonable time to collision brakes by a few m/s^2 where IDM
+    asks for tens; in steady following a_ACC = a_IDM. `a_leader` is the leader's latest
+    acceleration (in the simulator: the one it applied over the last step).
+    """
+    return kernels.acc_response_array(
+        v, v_leader, a_leader, spacing, leader_length, *_idm_arguments(p), p.comfort_decel, coolness
+    )
+
+
+def acc_jerk(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p: IdmParams, coolness):
+    """Time derivative of `acc_acceleration` along the motion (v' = a, v_l' = a_leader_now,
+    s' = v_l - v) with the CAH's leader acceleration a~ held constant, as the heuristic assumes."""
+    return kernels.acc_rate_array(
+        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, *_idm_arguments(p), p.comfort_decel, coolness
+    )
+
+
 # ---------------------------------------------------------------- scalar references
 
 
@@ -180,6 +206,65 @@ def idm_jerk_scalar(
     dynamic_rate = a * p.time_headway + (a * dv + v * (a - a_leader)) / root_ab if dynamic > 0 else 0.0
     ratio = s_star / gap
     return p.max_accel * (-free - 2 * ratio * (s1_rate + dynamic_rate + ratio * dv) / gap)
+
+
+def cah_acceleration_scalar(v: float, v_leader: float, a_leader: float, gap: float, max_accel: float) -> float:
+    """One vehicle, plain math: the constant-acceleration heuristic (Kesting et al. 2010, eq. 2.3)."""
+    s = max(gap, CAH_GAP_FLOOR)
+    a_eff = min(a_leader, max_accel)
+    if v_leader * (v - v_leader) <= -2 * s * a_eff and v_leader**2 - 2 * s * a_eff > 0:
+        return v * v * a_eff / (v_leader**2 - 2 * s * a_eff)
+    return a_eff - max(v - v_leader, 0.0) ** 2 / (2 * s)
+
+
+def acc_acceleration_scalar(
+    v: float, v_leader: float, a_leader: float, spacing: float, leader_length: float, p: IdmParams, coolness: float
+) -> float:
+    """One vehicle, plain math: reference for `acc_acceleration`."""
+    a_idm = idm_acceleration_scalar(v, v_leader, spacing, leader_length, p)
+    if not math.isfinite(spacing):
+        return a_idm
+    a_cah = cah_acceleration_scalar(v, v_leader, a_leader, spacing - leader_length, p.max_accel)
+    if a_idm >= a_cah:
+        return a_idm
+    b = p.comfort_decel
+    return (1 - coolness) * a_idm + coolness * (a_cah + b * math.tanh((a_idm - a_cah) / b))
+
+
+def acc_jerk_scalar(
+    v: float,
+    v_leader: float,
+    a: float,
+    a_leader_now: float,
+    a_leader: float,
+    spacing: float,
+    leader_length: float,
+    p: IdmParams,
+    coolness: float,
+) -> float:
+    """One vehicle, plain math: reference for `acc_jerk`."""
+    rate_idm = idm_jerk_scalar(v, v_leader, a, a_leader_now, spacing, leader_length, p)
+    if not math.isfinite(spacing):
+        return rate_idm
+    gap = spacing - leader_length
+    a_idm = idm_acceleration_scalar(v, v_leader, spacing, leader_length, p)
+    a_cah = cah_acceleration_scalar(v, v_leader, a_leader, gap, p.max_accel)
+    if a_idm >= a_cah:
+        return rate_idm
+    s = max(gap, CAH_GAP_FLOOR)
+    s_rate = v_leader - v if gap > CAH_GAP_FLOOR else 0.0
+    a_eff = min(a_leader, p.max_accel)
+    if v_leader * (v - v_leader) <= -2 * s * a_eff and v_leader**2 - 2 * s * a_eff > 0:
+        d = v_leader**2 - 2 * s * a_eff
+        d_rate = 2 * v_leader * a_leader_now - 2 * s_rate * a_eff
+        rate_cah = (2 * v * a * a_eff * d - v * v * a_eff * d_rate) / d**2
+    elif v > v_leader:
+        dv = v - v_leader
+        rate_cah = -(dv * (a - a_leader_now) / s - dv * dv * s_rate / (2 * s * s))
+    else:
+        rate_cah = 0.0
+    sech2 = 1 - math.tanh((a_idm - a_cah) / p.comfort_decel) ** 2
+    return (1 - coolness) * rate_idm + coolness * (rate_cah + sech2 * (rate_idm - rate_cah))
 
 
 # ---------------------------------------------------------------- equilibria

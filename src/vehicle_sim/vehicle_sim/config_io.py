@@ -36,6 +36,7 @@ class Field:
     minimum: float | None = None
     maximum: float | None = None
     choices: tuple[Any, ...] | None = None
+    allow_infinite: bool = False  # a float that may be inf (e.g. a bound that is off)
 
     def describe_range(self) -> str:
         if self.choices is not None:
@@ -49,7 +50,7 @@ class Field:
             value = float(value)
         if not isinstance(value, self.kind) or (self.kind is not bool and isinstance(value, bool)):
             raise ConfigError(f"{where}: expected {self.kind.__name__}, got {value!r}")
-        if self.kind is float and not math.isfinite(value):
+        if self.kind is float and not math.isfinite(value) and not (self.allow_infinite and value == math.inf):
             raise ConfigError(f"{where}: {value!r} is not finite; allowed {self.describe_range()}")
         if self.choices is not None and value not in self.choices:
             raise ConfigError(f"{where}: {value!r} not allowed; allowed {self.describe_range()}")

@@ -10,7 +10,14 @@ Formulas (paper §III.A, with the corrections documented in docs/MODELS.md):
   LCM (eq. 1-2):  a = A [1 - v/v_d - exp(1 - s/s*)],  s* = v^2/(2b) - v_l^2/(2B) + v tau + l_l + s_jam
   IDM (eq. 5-6):  a = A [1 - (v/v0)^delta - (s*/(s - l_l))^2],
                   s* = s_jam + s1 sqrt(v/v0) + max(0, v T + v dv/(2 sqrt(A b)))
+  ACC (Kesting, Treiber & Helbing 2010, eq. 2.3-2.5): IDM blended with the constant-
+                  acceleration heuristic where IDM brakes harder than the CAH, coolness c
 and their exact time derivatives (eq. 3-4 and 7-8 corrected) for the jerks.
+
+Physical bound: every modelled vehicle's applied acceleration is the model's demand clipped
+to [-emergency_decel, A] (SUMO bounds every car-following model by the vType's
+emergencyDecel the same way); while clipped its jerk is 0. The demand is returned beside
+the applied value so that callers can log emergency braking.
 
 Conventions: `spacing` is front-to-front (m), inf without a leader (then v_l = v).
 """
@@ -28,7 +35,9 @@ HV, AV, EXTERNAL = 0, 1, 2
 # rows of the per-vehicle parameter table the step reads (DriverParams.kernel_table builds it)
 P_MAX_ACCEL, P_DESIRED_SPEED, P_DECEL, P_LEADER_DECEL, P_REACTION_TIME = 0, 1, 2, 3, 4
 P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9  # IDM's b enters through 2 sqrt(A b)
-PARAMETER_ROWS = 10
+P_COMFORT_DECEL, P_COOLNESS, P_EMERGENCY_DECEL = 10, 11, 12  # ACC's b and c (c = 0: plain IDM); the bound
+PARAMETER_ROWS = 13
+CAH_GAP_FLOOR = 0.01  # m: the CAH's 1/s terms are evaluated at no smaller net gap (past a collision s <= 0)
 _FLOAT = "float64"
 _CACHE = True  # compiled code is cached beside the module (__pycache__), so only the first run compiles
 
@@ -125,6 +134,84 @@ def idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm):
     return max_accel * (-free - 2.0 * ratio * (s1_rate + dynamic_rate + ratio * approach_rate) / gap)
 
 
+# ---------------------------------------------------------------- ACC: IDM + constant-acceleration heuristic
+
+
+@njit(cache=_CACHE)
+def cah_response(v, v_leader, a_leader, gap, max_accel):
+    """Constant-acceleration heuristic (Kesting, Treiber & Helbing 2010, eq. 2.3): the
+    acceleration that avoids a crash if the leader keeps its acceleration a~ = min(a_l, A):
+    v^2 a~ / (v_l^2 - 2 s a~) where the leader would stop first (v_l (v - v_l) <= -2 s a~),
+    else a~ - (v - v_l)^2 [v > v_l] / (2 s); s = net gap (floored at CAH_GAP_FLOOR)."""
+    s = max(gap, CAH_GAP_FLOOR)
+    a_eff = min(a_leader, max_accel)
+    stop_first = v_leader * v_leader - 2.0 * s * a_eff  # > 0 when the first case is defined
+    if v_leader * (v - v_leader) <= -2.0 * s * a_eff and stop_first > 0.0:
+        return v * v * a_eff / stop_first
+    closing = max(v - v_leader, 0.0)
+    return a_eff - closing * closing / (2.0 * s)
+
+
+@njit(cache=_CACHE)
+def cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, max_accel):
+    """Time derivative of `cah_response` along the motion (v' = a, v_l' = a_leader_now,
+    s' = v_l - v), the leader's acceleration a~ held constant: the heuristic's own assumption."""
+    s = max(gap, CAH_GAP_FLOOR)
+    s_rate = (v_leader - v) if gap > CAH_GAP_FLOOR else 0.0
+    a_eff = min(a_leader, max_accel)
+    stop_first = v_leader * v_leader - 2.0 * s * a_eff
+    if v_leader * (v - v_leader) <= -2.0 * s * a_eff and stop_first > 0.0:
+        stop_rate = 2.0 * v_leader * a_leader_now - 2.0 * s_rate * a_eff
+        return (2.0 * v * a * a_eff * stop_first - v * v * a_eff * stop_rate) / (stop_first * stop_first)
+    closing = v - v_leader
+    if closing <= 0.0:
+        return 0.0
+    return -(closing * (a - a_leader_now) / s - closing * closing * s_rate / (2.0 * s * s))
+
+
+@njit(cache=_CACHE)
+def acc_blend(a_idm, a_cah, coolness, comfort_decel):
+    """Eq. 2.5 of Kesting et al. 2010: IDM where it brakes no harder than the CAH, else
+    (1 - c) a_IDM + c [a_CAH + b tanh((a_IDM - a_CAH) / b)]."""
+    if a_idm >= a_cah:
+        return a_idm
+    return (1.0 - coolness) * a_idm + coolness * (a_cah + comfort_decel * math.tanh((a_idm - a_cah) / comfort_decel))
+
+
+@njit(cache=_CACHE)
+def acc_blend_rate(a_idm, a_cah, rate_idm, rate_cah, coolness, comfort_decel):
+    """Time derivative of `acc_blend` given the rates of its two inputs."""
+    if a_idm >= a_cah:
+        return rate_idm
+    sech2 = 1.0 - math.tanh((a_idm - a_cah) / comfort_decel) ** 2
+    return (1.0 - coolness) * rate_idm + coolness * (rate_cah + sech2 * (rate_idm - rate_cah))
+
+
+@njit(cache=_CACHE)
+def acc_response(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
+    """An AV's demand: IDM (eq. 5), or with coolness c > 0 the ACC blend of IDM and the CAH;
+    `a_leader` is the leader's latest acceleration (the CAH's input)."""
+    a_idm = idm_response(v, v_leader, spacing, leader_length, idm)
+    if coolness <= 0.0 or not spacing < math.inf:  # no leader: nothing to anticipate
+        return a_idm
+    a_cah = cah_response(v, v_leader, a_leader, spacing - leader_length, idm[0])
+    return acc_blend(a_idm, a_cah, coolness, comfort_decel)
+
+
+@njit(cache=_CACHE)
+def acc_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
+    """Time derivative of `acc_response` along the motion, given the vehicle's own applied
+    acceleration `a` and its leader's `a_leader_now` (IDM: eq. 7-8 corrected)."""
+    rate_idm = idm_rate(v, v_leader, a, a_leader_now, spacing, leader_length, idm)
+    if coolness <= 0.0 or not spacing < math.inf:
+        return rate_idm
+    gap = spacing - leader_length
+    a_idm = idm_response(v, v_leader, spacing, leader_length, idm)
+    a_cah = cah_response(v, v_leader, a_leader, gap, idm[0])
+    rate_cah = cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, idm[0])
+    return acc_blend_rate(a_idm, a_cah, rate_idm, rate_cah, coolness, comfort_decel)
+
+
 # ---------------------------------------------------------------- arrays of any shape (numpy ufuncs)
 
 
@@ -163,6 +250,39 @@ def idm_rate_array(
     """`idm_rate` broadcast over arrays."""
     idm = (max_accel, desired_speed, time_headway, jam, s1, delta, root_ab)
     return idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm)
+
+
+@vectorize(_signature(14), cache=_CACHE)
+def acc_response_array(
+    v, v_leader, a_leader, spacing, leader_length, max_accel, desired_speed, time_headway, jam, s1, delta, root_ab, b, c
+):
+    """`acc_response` broadcast over arrays; IDM's parameters, then b and the coolness c."""
+    idm = (max_accel, desired_speed, time_headway, jam, s1, delta, root_ab)
+    return acc_response(v, v_leader, a_leader, spacing, leader_length, idm, b, c)
+
+
+@vectorize(_signature(16), cache=_CACHE)
+def acc_rate_array(
+    v,
+    v_leader,
+    a,
+    a_leader_now,
+    a_leader,
+    spacing,
+    leader_length,
+    max_accel,
+    desired_speed,
+    time_headway,
+    jam,
+    s1,
+    delta,
+    root_ab,
+    b,
+    c,
+):
+    """`acc_rate` broadcast over arrays."""
+    idm = (max_accel, desired_speed, time_headway, jam, s1, delta, root_ab)
+    return acc_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, b, c)
 
 
 # ---------------------------------------------------------------- one step of many platoons
@@ -214,47 +334,82 @@ def _neighbour(x, v, leader, r, i):
 
 
 @njit(cache=_CACHE)
-def step_rows(x, v, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt):
-    """One ballistic step of M platoons of n vehicles; returns (x, v, a, jerk) at t + dt / t and the new `newest`.
+def av_response(v, v_leader, a_leader, spacing, leader_length, p, i):
+    """Vehicle i's AV demand from the table: IDM, or ACC with coolness > 0."""
+    return acc_response(
+        v, v_leader, a_leader, spacing, leader_length, _idm_of(p, i), p[P_COMFORT_DECEL, i], p[P_COOLNESS, i]
+    )
 
-    x, v, external (M, n); leader (M, n) leader index or -1; leader_length (M, n); model (n,);
-    p (PARAMETER_ROWS, n); response, response_rate (D, M n) the HV history ring buffers and
-    flat (D, 2, M n), lag_frac (M n) their delayed-read indices (platoon.ReactionHistory).
 
-    HV: the LCM response to the state at t - tau and that response's rate; AV: IDM now;
-    EXTERNAL: `external` (its follower's jerk needs it), jerk 0. Every vehicle's LCM
-    response and rate enter the history (one topology of readers for every model).
-    Integration: x += v dt + a dt^2/2, v += a dt; a vehicle that would reverse stops where
-    v = 0, v^2/(2|a|) on.
+@njit(cache=_CACHE)
+def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i):
+    """Time derivative of `av_response`."""
+    idm = _idm_of(p, i)
+    return acc_rate(
+        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, p[P_COMFORT_DECEL, i], p[P_COOLNESS, i]
+    )
+
+
+@njit(cache=_CACHE)
+def bounded(demand, p, i):
+    """The applied acceleration: the demand clipped to [-emergency_decel, A]."""
+    return min(max(demand, -p[P_EMERGENCY_DECEL, i]), p[P_MAX_ACCEL, i])
+
+
+@njit(cache=_CACHE)
+def step_rows(
+    x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
+):
+    """One ballistic step of M platoons of n vehicles; returns (x, v) at t + dt, (a, jerk,
+    demand) at t and the new `newest`.
+
+    x, v, a_now (M, n) the state (a_now: each vehicle's latest acceleration, the ACC's view of
+    its leader); leader (M, n) leader index or -1; leader_length (M, n); model (n,);
+    p (PARAMETER_ROWS, n); external (M, n); response, response_rate (D, M n) the HV history
+    ring buffers and flat (D, 2, M n), lag_frac (M n) their delayed-read indices
+    (platoon.ReactionHistory).
+
+    HV: the LCM response to the state at t - tau and that response's rate; AV: IDM or ACC
+    now; EXTERNAL: `external` (its follower's jerk needs it), jerk 0. HV and AV demands are
+    clipped to [-emergency_decel, A] (`bounded`), with jerk 0 while clipped; `demand` is the
+    unclipped value. Every vehicle's LCM response and rate enter the history (one topology
+    of readers for every model). Integration: x += v dt + a dt^2/2, v += a dt; a vehicle that
+    would reverse stops where v = 0, v^2/(2|a|) on.
     """
     rows, n = x.shape
     depth = response.shape[0]
     newest = (newest + 1) % depth
     a = np.empty((rows, n))
     jerk = np.empty((rows, n))
+    demand = np.empty((rows, n))
     for r in range(rows):
         for i in range(n):
-            spacing, v_l, _ = _neighbour(x, v, leader, r, i)
+            spacing, v_l, j = _neighbour(x, v, leader, r, i)
             response[newest, r * n + i] = lcm_response(v[r, i], v_l, spacing, leader_length[r, i], _lcm_of(p, i))
             if model[i] == AV:
-                a[r, i] = idm_response(v[r, i], v_l, spacing, leader_length[r, i], _idm_of(p, i))
+                a_l = a_now[r, j] if j >= 0 else 0.0
+                demand[r, i] = av_response(v[r, i], v_l, a_l, spacing, leader_length[r, i], p, i)
             elif model[i] != HV:
-                a[r, i] = external[r, i]
+                demand[r, i] = external[r, i]
         for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
             if model[i] == HV:
-                a[r, i] = delayed(response, flat[newest], lag_frac, r * n + i)
+                demand[r, i] = delayed(response, flat[newest], lag_frac, r * n + i)
+            a[r, i] = demand[r, i] if model[i] != HV and model[i] != AV else bounded(demand[r, i], p, i)
         for i in range(n):  # rates need every vehicle's acceleration at t, its leader's included
             spacing, v_l, j = _neighbour(x, v, leader, r, i)
             a_l = a[r, j] if j >= 0 else 0.0
             length = leader_length[r, i]
             response_rate[newest, r * n + i] = lcm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _lcm_of(p, i))
             if model[i] == AV:
-                jerk[r, i] = idm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _idm_of(p, i))
+                a_seen = a_now[r, j] if j >= 0 else 0.0
+                jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i)
             elif model[i] != HV:
                 jerk[r, i] = 0.0
         for i in range(n):
             if model[i] == HV:
                 jerk[r, i] = delayed(response_rate, flat[newest], lag_frac, r * n + i)
+            if (model[i] == HV or model[i] == AV) and a[r, i] != demand[r, i]:
+                jerk[r, i] = 0.0  # held at the bound
     x_next = np.empty((rows, n))
     v_next = np.empty((rows, n))
     half_dt2 = 0.5 * dt * dt
@@ -265,18 +420,34 @@ def step_rows(x, v, leader, leader_length, model, p, external, response, respons
             if v_next[r, i] < 0.0:
                 x_next[r, i] = x[r, i] - v[r, i] * v[r, i] / (2.0 * a[r, i])
                 v_next[r, i] = 0.0
-    return x_next, v_next, a, jerk, newest
+    return x_next, v_next, a, jerk, demand, newest
 
 
 @njit(cache=_CACHE)
 def run_prescribed_leader(
-    x, v, leader, leader_length, model, p, response, response_rate, newest, flat, lag_frac, dt, lead_x, lead_v, lead_a
+    x,
+    v,
+    a_now,
+    leader,
+    leader_length,
+    model,
+    p,
+    response,
+    response_rate,
+    newest,
+    flat,
+    lag_frac,
+    dt,
+    lead_x,
+    lead_v,
+    lead_a,
 ):
     """K steps of M platoons whose column 0 is prescribed: lead_x, lead_v, lead_a (M, K+1).
 
     Column 0 is EXTERNAL: its acceleration enters its follower's jerk; after every step
-    its position and speed are set from the prescription. Returns x, v (M, K+1, n) at
-    t_0..t_K and a, jerk (M, K, n), the values at t_0..t_(K-1), as `step_rows` gives them.
+    its position, speed and acceleration are set from the prescription. Returns x, v
+    (M, K+1, n) at t_0..t_K and a, jerk (M, K, n), the values at t_0..t_(K-1), as
+    `step_rows` gives them.
     """
     rows, n = x.shape
     steps = lead_x.shape[1] - 1
@@ -289,8 +460,8 @@ def run_prescribed_leader(
     external = np.zeros((rows, n))
     for k in range(steps):
         external[:, 0] = lead_a[:, k]
-        x, v, a, jerk, newest = step_rows(
-            x, v, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
+        x, v, a, jerk, _, newest = step_rows(
+            x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
         )
         x[:, 0] = lead_x[:, k + 1]
         v[:, 0] = lead_v[:, k + 1]
@@ -298,6 +469,8 @@ def run_prescribed_leader(
         vs[:, k + 1, :] = v
         accels[:, k, :] = a
         jerks[:, k, :] = jerk
+        a_now = a.copy()
+        a_now[:, 0] = lead_a[:, k + 1]
     return xs, vs, accels, jerks, newest
 
 
@@ -314,6 +487,7 @@ def warm_up() -> None:
     response, rate = np.zeros((depth, rows * n)), np.zeros((depth, rows * n))
     flat = np.zeros((depth, 2, rows * n), dtype=np.int64)
     lag_frac = np.zeros(rows * n)
-    step_rows(x, v, leader, length, model, p, np.zeros((rows, n)), response, rate, 0, flat, lag_frac, 0.1)
+    a = np.zeros((rows, n))
+    step_rows(x, v, a, leader, length, model, p, np.zeros((rows, n)), response, rate, 0, flat, lag_frac, 0.1)
     lead = np.zeros((rows, 2))
-    run_prescribed_leader(x, v, leader, length, model, p, response, rate, 0, flat, lag_frac, 0.1, lead, lead, lead)
+    run_prescribed_leader(x, v, a, leader, length, model, p, response, rate, 0, flat, lag_frac, 0.1, lead, lead, lead)

@@ -270,9 +270,10 @@ def main(argv: list[str] | None = None) -> int:
     simulated = steps * config["dt"]
     factor = simulated / max(wall, 1e-9)
     collisions = sim.collisions if sim is not None else []  # None: stopped before t0
+    braking = sim.braking.events if sim is not None else []
     log.info(
         f"simulated {simulated:.1f} s in {wall:.2f} s wall: real-time factor {factor:.1f}; "
-        f"collisions: {len(collisions)}"
+        f"collisions: {len(collisions)}; braking events: {len(braking)}"
     )
     log.info(f"wall time by phase: {phases.summary()}")
     if p["timing_file"]:
@@ -280,6 +281,8 @@ def main(argv: list[str] | None = None) -> int:
         Path(p["timing_file"]).write_text(json.dumps(timing | phases.as_dict(), indent=2))
     for event in collisions:
         log.error(f"collision at t = {event.t:.1f} s: vehicle {event.follower_id} into {event.leader_id}")
+    for event in braking:
+        log.warning(event.describe())
     node.destroy_node()
     rclpy.try_shutdown()
     return status

@@ -11,7 +11,7 @@ import numpy as np
 
 from vehicle_sim import kernels
 from vehicle_sim.car_following import IdmParams, LcmParams
-from vehicle_sim.config_io import Field, load_config
+from vehicle_sim.config_io import ConfigError, Field, load_config
 
 # model codes; EXTERNAL: driven from outside (AV_LC, obstacles); defined with the compiled step
 from vehicle_sim.kernels import AV, EXTERNAL, HV
@@ -19,6 +19,25 @@ from vehicle_sim.kernels import AV, EXTERNAL, HV
 MODEL_NAMES = {HV: "HV", AV: "AV", EXTERNAL: "external"}
 
 _POS = 1e-6  # smallest positive value accepted where zero would divide
+AV_MODELS = ("idm", "acc")  # av.model: IDM as the paper prints it, or ACC (IDM + CAH, Kesting et al. 2010)
+
+
+def _bounds(kind: str) -> dict:
+    """The physical-bound keys every driver class has (SUMO's passenger-car vType values)."""
+    return {
+        "emergency_decel": Field(
+            float, 9.0, "m/s^2", f"{kind}: largest deceleration the vehicle can apply (SUMO emergencyDecel)", 1.0, 15.0
+        ),
+        "hard_braking_decel": Field(
+            float,
+            4.5,
+            "m/s^2",
+            f"{kind}: applied deceleration above which braking is logged as hard (SUMO decel)",
+            0.5,
+            15.0,
+        ),
+    }
+
 
 DRIVER_SCHEMA = {
     "hv": {
@@ -37,8 +56,13 @@ DRIVER_SCHEMA = {
         ),
         "length": Field(float, 5.0, "m", "vehicle length", 1.0, 30.0),
         "width": Field(float, 2.0, "m", "vehicle width", 0.5, 4.0),
+        **_bounds("HV"),
     },
     "av": {
+        "model": Field(
+            str, "acc", "", "car-following model: idm (eq. 5-6 as printed) or acc (IDM + CAH)", choices=AV_MODELS
+        ),
+        "coolness": Field(float, 0.99, "-", "ACC coolness factor c (Kesting et al. 2010); 0 = IDM", 0.0, 1.0),
         "max_accel": Field(float, 0.73, "m/s^2", "IDM A, maximum acceleration", _POS, 20.0),
         "desired_speed": Field(float, 31.0, "m/s", "IDM v0", 1.0, 70.0),
         "comfort_decel": Field(float, 1.67, "m/s^2", "IDM b, comfortable deceleration", _POS, 20.0),
@@ -48,6 +72,7 @@ DRIVER_SCHEMA = {
         "delta": Field(float, 4.0, "-", "IDM acceleration exponent", 1.0, 10.0),
         "length": Field(float, 5.0, "m", "vehicle length", 1.0, 30.0),
         "width": Field(float, 2.0, "m", "vehicle width", 0.5, 4.0),
+        **_bounds("AV"),
     },
 }
 
@@ -57,8 +82,16 @@ def default_drivers_file() -> Path:
 
 
 def load_drivers(path: Path | str | None = None, overrides: tuple[str, ...] | list[str] = ()) -> dict:
-    """Driver parameters from `path` (default: the shipped drivers.yaml) and overrides."""
-    return load_config(DRIVER_SCHEMA, default_drivers_file() if path is None else path, overrides)
+    """Driver parameters from `path` (default: the shipped drivers.yaml) and overrides, validated."""
+    drivers = load_config(DRIVER_SCHEMA, default_drivers_file() if path is None else path, overrides)
+    for kind in DRIVER_SCHEMA:
+        bounds = drivers[kind]
+        if bounds["emergency_decel"] < bounds["hard_braking_decel"]:
+            raise ConfigError(
+                f"{kind}.emergency_decel: {bounds['emergency_decel']:g} m/s^2 is below "
+                f"{kind}.hard_braking_decel {bounds['hard_braking_decel']:g} m/s^2; allowed >= it"
+            )
+    return drivers
 
 
 @dataclass
@@ -82,6 +115,9 @@ class DriverParams:
     jam_distance: np.ndarray  # IDM s_jam for AVs, LCM standstill gap for HVs
     s1: np.ndarray
     delta: np.ndarray
+    coolness: np.ndarray  # ACC's c; 0: IDM (and for non-AVs)
+    emergency_decel: np.ndarray  # bound of the applied deceleration (m/s^2)
+    hard_braking_decel: np.ndarray  # applied deceleration logged as hard braking (m/s^2)
 
     @cached_property
     def lcm(self) -> LcmParams:
@@ -115,6 +151,9 @@ class DriverParams:
             kernels.P_S1: self.s1,
             kernels.P_DELTA: self.delta,
             kernels.P_ROOT_AB: self.idm.root_ab,
+            kernels.P_COMFORT_DECEL: self.comfort_decel,
+            kernels.P_COOLNESS: self.coolness,
+            kernels.P_EMERGENCY_DECEL: self.emergency_decel,
         }
         table = np.empty((kernels.PARAMETER_ROWS, self.count))
         for row, values in rows.items():
@@ -177,4 +216,12 @@ def driver_params(models: list[int] | np.ndarray, drivers: dict) -> DriverParams
         jam_distance=pick(hv["jam_distance"], av["jam_distance"]),
         s1=np.full(models.shape, av["s1"]),
         delta=np.full(models.shape, av["delta"]),
+        coolness=np.where(is_hv, 0.0, av_coolness(drivers)),
+        emergency_decel=pick(hv["emergency_decel"], av["emergency_decel"]),
+        hard_braking_decel=pick(hv["hard_braking_decel"], av["hard_braking_decel"]),
     )
+
+
+def av_coolness(drivers: dict) -> float:
+    """The AV class's ACC coolness, 0 (plain IDM) with av.model = idm."""
+    return drivers["av"]["coolness"] if drivers["av"]["model"] == "acc" else 0.0

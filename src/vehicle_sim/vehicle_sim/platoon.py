@@ -29,16 +29,22 @@ NO_LEADER = -1
 
 @dataclass
 class PlatoonState:
-    """Positions (m), speeds (m/s), accelerations (m/s^2) and jerks (m/s^3), shape (..., n)."""
+    """Positions (m), speeds (m/s), accelerations (m/s^2) and jerks (m/s^3), shape (..., n).
+
+    `demand`: after a step, the acceleration each model asked for before the physical bound
+    (equal to `a` where the bound did not act); None before any step.
+    """
 
     t: float
     x: np.ndarray
     v: np.ndarray
     a: np.ndarray
     jerk: np.ndarray
+    demand: np.ndarray | None = None
 
     def copy(self) -> PlatoonState:
-        return PlatoonState(self.t, self.x.copy(), self.v.copy(), self.a.copy(), self.jerk.copy())
+        demand = None if self.demand is None else self.demand.copy()
+        return PlatoonState(self.t, self.x.copy(), self.v.copy(), self.a.copy(), self.jerk.copy(), demand)
 
 
 def split_lag(lag_steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -164,14 +170,16 @@ def model_codes(params: DriverParams) -> np.ndarray:
 def advance(state, params, leaders: Leaders, history: ReactionHistory, dt: float, external_accel=None) -> PlatoonState:
     """One step of the compiled kernel: the state at t + dt, with the a and jerk applied over it.
 
-    HV: the LCM response to the state at t - tau, and that response's rate; AV: IDM now;
+    HV: the LCM response to the state at t - tau, and that response's rate; AV: IDM or ACC
+    now (ACC sees its leader's `state.a`); both bounded to [-emergency_decel, A];
     EXTERNAL: `external_accel` (finite; 0 where not given), jerk 0 (its driver knows it).
     """
     shape = state.x.shape
     external = np.zeros(shape) if external_accel is None else external_accel
-    x, v, a, jerk, history.newest = kernels.step_rows(
+    x, v, a, jerk, demand, history.newest = kernels.step_rows(
         _rows(state.x, shape),
         _rows(state.v, shape),
+        _rows(state.a, shape),
         leaders.rows_index,
         leaders.rows_length,
         model_codes(params),
@@ -180,7 +188,7 @@ def advance(state, params, leaders: Leaders, history: ReactionHistory, dt: float
         *history.kernel_arrays(),
         dt,
     )
-    return PlatoonState(state.t + dt, x.reshape(shape), v.reshape(shape), a.reshape(shape), jerk.reshape(shape))
+    return PlatoonState(state.t + dt, *(q.reshape(shape) for q in (x, v, a, jerk)), demand=demand.reshape(shape))
 
 
 def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray, leaders: Leaders | None = None) -> np.ndarray:
@@ -204,6 +212,7 @@ def run_with_prescribed_leader(
     x, v, a, jerk, history.newest = kernels.run_prescribed_leader(
         _rows(start.x, start.x.shape),
         _rows(start.v, start.x.shape),
+        _rows(start.a, start.x.shape),
         leaders.rows_index,
         leaders.rows_length,
         model_codes(params),

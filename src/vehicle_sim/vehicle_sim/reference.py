@@ -9,7 +9,14 @@ from __future__ import annotations
 import math
 from dataclasses import fields
 
-from vehicle_sim.car_following import idm_acceleration_scalar, idm_jerk_scalar, lcm_acceleration_scalar, lcm_jerk_scalar
+from vehicle_sim.car_following import (
+    acc_acceleration_scalar,
+    acc_jerk_scalar,
+    idm_acceleration_scalar,
+    idm_jerk_scalar,
+    lcm_acceleration_scalar,
+    lcm_jerk_scalar,
+)
 from vehicle_sim.parameters import AV, HV, DriverParams
 
 
@@ -24,6 +31,7 @@ class ScalarPlatoon:
     def __init__(self, x, v, a, params: DriverParams, leader, dt: float):
         self.x, self.v, self.a = list(map(float, x)), list(map(float, v)), list(map(float, a))
         self.jerk = [0.0] * len(self.x)
+        self.demand = list(self.a)
         self.p = params
         self.leader = [int(j) for j in leader]
         self.dt = dt
@@ -46,9 +54,18 @@ class ScalarPlatoon:
         spacing, v_l, length = self._leader_view(i)
         return lcm_acceleration_scalar(self.v[i], v_l, spacing, length, self.lcm[i])
 
-    def _idm(self, i: int) -> float:
+    def _leader_accel(self, i: int, accel) -> float:
+        j = self.leader[i]
+        return accel[j] if j >= 0 else 0.0
+
+    def _av(self, i: int) -> float:
+        """IDM, or ACC with coolness > 0 (it sees the leader's acceleration before this step)."""
         spacing, v_l, length = self._leader_view(i)
-        return idm_acceleration_scalar(self.v[i], v_l, spacing, length, self.idm[i])
+        coolness = float(self.p.coolness[i])
+        if coolness <= 0 or not math.isfinite(spacing):
+            return idm_acceleration_scalar(self.v[i], v_l, spacing, length, self.idm[i])
+        a_l = self._leader_accel(i, self.a)
+        return acc_acceleration_scalar(self.v[i], v_l, a_l, spacing, length, self.idm[i], coolness)
 
     def _response_rate(self, i: int, accel) -> float:
         """d/dt of the LCM response of vehicle i, given everyone's accelerations."""
@@ -57,11 +74,18 @@ class ScalarPlatoon:
         a_l = accel[j] if j >= 0 else 0.0
         return lcm_jerk_scalar(self.v[i], v_l, accel[i], a_l, spacing, length, self.lcm[i])
 
-    def _idm_rate(self, i: int, accel) -> float:
-        j = self.leader[i]
+    def _av_rate(self, i: int, accel) -> float:
         spacing, v_l, length = self._leader_view(i)
-        a_l = accel[j] if j >= 0 else 0.0
-        return idm_jerk_scalar(self.v[i], v_l, accel[i], a_l, spacing, length, self.idm[i])
+        a_l = self._leader_accel(i, accel)
+        coolness = float(self.p.coolness[i])
+        if coolness <= 0 or not math.isfinite(spacing):
+            return idm_jerk_scalar(self.v[i], v_l, accel[i], a_l, spacing, length, self.idm[i])
+        a_seen = self._leader_accel(i, self.a)
+        return acc_jerk_scalar(self.v[i], v_l, accel[i], a_l, a_seen, spacing, length, self.idm[i], coolness)
+
+    def _bounded(self, i: int, demand: float) -> float:
+        """The physical bound: [-emergency_decel, A]."""
+        return min(max(demand, -float(self.p.emergency_decel[i])), float(self.p.max_accel[i]))
 
     def _delayed(self, i: int, past: list[float]) -> float:
         """The value at t - tau_i, interpolated between the two stored steps around it."""
@@ -76,25 +100,30 @@ class ScalarPlatoon:
         n = len(self.x)
         for i in range(n):
             self.history[i] = [*self.history[i][1:], self._response(i)]
-        accel = []
+        demand = []
         for i in range(n):
             model = self.p.model[i]
             if model == HV:
-                accel.append(self._delayed(i, self.history[i]))
+                demand.append(self._delayed(i, self.history[i]))
             elif model == AV:
-                accel.append(self._idm(i))
+                demand.append(self._av(i))
             else:
-                accel.append(float(external_accel[i]))
+                demand.append(float(external_accel[i]))
+        modelled = [self.p.model[i] in (HV, AV) for i in range(n)]
+        accel = [self._bounded(i, d) if modelled[i] else d for i, d in enumerate(demand)]
         jerk = []
         for i in range(n):
             self.rate_history[i] = [*self.rate_history[i][1:], self._response_rate(i, accel)]
             model = self.p.model[i]
-            if model == HV:
+            if modelled[i] and accel[i] != demand[i]:
+                jerk.append(0.0)  # held at the bound
+            elif model == HV:
                 jerk.append(self._delayed(i, self.rate_history[i]))
             elif model == AV:
-                jerk.append(self._idm_rate(i, accel))
+                jerk.append(self._av_rate(i, accel))
             else:
                 jerk.append(0.0)
+        self.demand = demand
         for i in range(n):
             a, v, dt = accel[i], self.v[i], self.dt
             if v + a * dt < 0:

@@ -14,9 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vehicle_sim.braking import BrakingEvent, BrakingMonitor
 from vehicle_sim.parameters import AV, EXTERNAL
 from vehicle_sim.platoon import PlatoonState, start_history, step
-from vehicle_sim.scenario import Scene
+from vehicle_sim.scenario import ROLE_AV, ROLE_HV, Scene
 
 Motion = Callable[[float], tuple[float, float, float, float]]  # t -> x, y, v, a
 
@@ -40,6 +41,7 @@ class Trajectories:
     y_av_lc: np.ndarray
     insertion_time: float | None
     collisions: list[CollisionEvent] = field(default_factory=list)
+    braking: list[BrakingEvent] = field(default_factory=list)
 
 
 class SceneSimulator:
@@ -61,6 +63,12 @@ class SceneSimulator:
         self.t_start: float | None = None  # set when a lane change is scheduled
         self.insertion_time: float | None = None
         self.collisions: list[CollisionEvent] = []
+        self.braking = BrakingMonitor(
+            scene.ids,
+            np.isin(scene.roles, (ROLE_HV, ROLE_AV)),
+            scene.params.hard_braking_decel,
+            scene.params.emergency_decel,
+        )
         self._seen: set[tuple[int, int]] = set()
         self._external = np.zeros(self.state.x.shape[0])
 
@@ -95,6 +103,7 @@ class SceneSimulator:
         self.state, collided = step(self.state, self.params, self.leader, self.history, self.dt, self._external)
         self.steps_done += 1
         self.state.t = self.t
+        self.braking.update(self.state.t, self.state.a, self.state.demand)
         if stage2:  # the step began at or after t_start: AV_LC's motion came from outside
             if av_lc is None:
                 raise ValueError(f"AV_LC's motion is needed at t = {self.state.t:.2f} s (stage 2)")
@@ -147,4 +156,5 @@ def run_scene(
             record((k + 1) // record_every)
     out.insertion_time = sim.insertion_time
     out.collisions = sim.collisions
+    out.braking = sim.braking.events
     return out

@@ -30,6 +30,8 @@ constraints:
   ellipse_scale: 1.41421356   # ellipse semi-axes = scale * (length/2, width/2): sqrt(2) puts the corners on it
   ellipse_points: 24          # boundary samples per ellipse (-): over-estimates by <= 3.5 cm, inside safety_margin
   safety_margin: 0.05         # clearance required between collision ellipses (m); covers the estimate's <= 2 cm sampling error
+  follower_decel_max: 4.0     # largest deceleration any of the m followers may be predicted to apply (m/s^2); below SUMO's
+                              # 4.5 hard-braking decel, in the spirit of Autoware's expected_rear_deceleration; .inf = the paper
 solver:
   population: 60              # NSGA-II population size (-); chosen by `paretolane study convergence`
   generations: 20             # NSGA-II generations (-): 99 % of the exhaustive hypervolume from generation 7
