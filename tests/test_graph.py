@@ -97,6 +97,12 @@ def test_demo_end_to_end(ros_env, tmp_path):
         assert run["status"] == "OK"
         assert run["tracking"]["lateral_max_m"] < 0.15
         assert run["first_follower"]["min_net_gap_m"] > 0
+        # the realistic mode: no target-lane vehicle brakes beyond follower_decel_max (4 m/s^2);
+        # vehicle 11's ACC brakes by 2.79 at the cut-in (IDM, before the bound: -31.12)
+        safety = run["safety"]
+        assert -4.0 <= safety["min_follower_accel_m_s2"] < -2.5 and len(safety["followers"]) == 10
+        assert safety["min_accel_any_vehicle_m_s2"] >= -9.0
+        assert safety["hard_braking_events"] == safety["emergency_braking_events"] == safety["collisions"] == 0
         profile, schemas, counts = mcap_summary(folder / run["mcap"])
         assert profile == "ros2"
         assert (
@@ -118,9 +124,9 @@ def test_demo_end_to_end(ros_env, tmp_path):
         phases = report[name]["simulator_wall_time_by_phase_s"]
         assert set(phases) == {"plan wait", "command wait", "publishing", "stepping"}
         assert all(seconds > 0 for seconds in phases.values())
-    assert (
-        "simulator wall time (s): plan wait, command wait, publishing, stepping" in (folder / "report.md").read_text()
-    )
+    report_md = (folder / "report.md").read_text()
+    assert "simulator wall time (s): plan wait, command wait, publishing, stepping" in report_md
+    assert "(realistic mode)" in report_md and "follower 11: min acceleration (m/s^2)" in report_md
 
 
 def test_same_parameters_bit_identical_runs(ros_env, tmp_path):

@@ -36,6 +36,45 @@ def test_logs_decode_with_the_mcap_reader():
     assert log.counts["/av_lc/control"] > 0 and log.counts["/rsu/pareto_front"] == 1
 
 
+@pytest.mark.parametrize("log", LOGS, ids=[p.name for p in LOGS])
+def test_recorded_demo_followers_brake_within_the_bound(log: Path):
+    """The committed demo runs (realistic mode): every target-lane follower of AV_LC brakes by no
+    more than follower_decel_max, no braking event, no collision; fails if the cut-in over-reaction
+    (vehicle 11 at -31 m/s^2) comes back."""
+    from paretolane.runlog import read_run
+    from paretolane.safety import run_safety
+    from rsu_planner.settings import load_planner_settings
+    from vehicle_sim.parameters import load_drivers
+
+    run = read_run(log)
+    safety = run_safety(run, load_drivers(), run.plan.t0)
+    bound = load_planner_settings()["constraints"]["follower_decel_max"]
+    assert set(safety["followers"]) == set(range(11, 21))
+    assert safety["min_follower_accel_m_s2"] >= -bound and safety["min_accel_any_vehicle_m_s2"] >= -9.0
+    assert (safety["hard_braking_events"], safety["emergency_braking_events"], safety["collisions"]) == (0, 0, 0)
+
+
+def test_invariant_check_catches_emergency_overreach_and_safety_counts_events():
+    """A log in which vehicle 11 brakes at -31 m/s^2 (the pre-bound demo) fails the invariants
+    and is counted as one hard and one emergency braking event."""
+    from paretolane.inputs import Inputs
+    from paretolane.replay import invariants
+    from paretolane.runlog import read_run
+    from paretolane.safety import run_safety
+    from rsu_planner.settings import load_planner_settings
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.scenario import load_scenario
+
+    log = read_run(DATA / "paper_default_selected.mcap")
+    j, k = log.column(11), int(np.flatnonzero(np.isclose(log.t, 300.1))[0])
+    log.a[k, j], log.a[k + 1, j] = -31.12, -9.0
+    inputs = Inputs(load_scenario(), load_drivers(), load_planner_settings())
+    assert any("vehicle 11 braked at -31.12 m/s^2 at t = 300.1 s" in p for p in invariants(log, inputs))
+    safety = run_safety(log, inputs.drivers, 300.0)
+    assert (safety["hard_braking_events"], safety["emergency_braking_events"]) == (1, 1)
+    assert safety["followers"][11]["min_accel_m_s2"] == -31.12
+
+
 def test_invariant_check_catches_a_collision():
     from paretolane.inputs import Inputs
     from paretolane.replay import invariants

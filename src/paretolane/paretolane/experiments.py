@@ -34,9 +34,11 @@ from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import TARGET_LANE, WarmupError, build_scene
 
 from paretolane.inputs import add_input_arguments, inputs_from_args, split_overrides
+from paretolane.modes import DEFAULT_MODE
 from paretolane.options import at_least
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import RunLog, realised_costs
+from paretolane.safety import run_safety, safety_line
 
 QUICK_SOLVER = ["solver.population=20", "solver.generations=6"]
 PAPER_V_B = {
@@ -76,10 +78,11 @@ def provenance(args: argparse.Namespace, inputs) -> dict:
     }
 
 
-def offline_run(inputs, result, state, scene) -> RunLog:
-    """The scene run to t0 + horizon with AV_LC on the selected quintic, as a RunLog for the plots."""
-    follow, t_start, motion = _prescribed(state, result.selected)
-    duration = result.selected.decisions[1]
+def offline_run(inputs, choice, state, scene) -> RunLog:
+    """The scene run to t0 + horizon with AV_LC on a chosen plan's quintic, as a RunLog for the
+    plots and the safety figures."""
+    follow, t_start, motion = _prescribed(state, choice)
+    duration = choice.decisions[1]
     xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
     run = run_scene(scene, inputs.scenario, t_end=state.t0 + state.steps * state.dt, motion=follow, t_start=t_start)
     y = np.where(scene.lanes == TARGET_LANE, inputs.scenario["lane_change"]["lane_width"], 0.0)[None, :].repeat(
@@ -113,6 +116,14 @@ def offline_run(inputs, result, state, scene) -> RunLog:
     )
 
 
+def plan_safety(inputs, result, state, scene) -> dict:
+    """run_safety of the selected and the baseline plan, each run offline with AV_LC on its quintic."""
+    return {
+        name: run_safety(offline_run(inputs, choice, state, scene), inputs.drivers, state.t0)
+        for name, choice in (("selected", result.selected), ("baseline", result.baseline))
+    }
+
+
 def plan_cell(inputs) -> dict:
     """One planning cell: scene, plan, and the figures the experiments tabulate (picklable)."""
     scene = build_scene(inputs.scenario, inputs.drivers)
@@ -134,8 +145,28 @@ def plan_cell(inputs) -> dict:
             selected_decisions=result.selected.decisions.tolist(),
             baseline_decisions=result.baseline.decisions.tolist(),
             improvement=100 * result.improvement,
+            safety=plan_safety(inputs, result, state, scene),
         )
     return out
+
+
+def safety_summary(cells: list[dict]) -> list[str]:
+    """Markdown lines: over every planned cell, the strongest follower braking and the event
+    counts, for the selected and the baseline plans (each run offline on its quintic)."""
+    lines = ["", "Safety, each plan run offline with AV_LC on its quintic (every target-lane follower):", ""]
+    for name in ("selected", "baseline"):
+        runs = [cell["safety"][name] for cell in cells if "safety" in cell]
+        if not runs:
+            continue
+        worst = min(r["min_follower_accel_m_s2"] for r in runs)
+        counts = [
+            sum(r[key] for r in runs) for key in ("hard_braking_events", "emergency_braking_events", "collisions")
+        ]
+        lines.append(
+            f"- {name}: strongest follower braking {worst:.2f} m/s^2 over {len(runs)} cells; hard braking events "
+            f"{counts[0]}, emergency braking events {counts[1]}, collisions {counts[2]}"
+        )
+    return lines
 
 
 def write_csv(path: Path, header: list[str], rows: list[list]) -> None:
@@ -171,13 +202,19 @@ def scenario_experiment(args, inputs, out: Path) -> int:
         out / "front.png",
         f"{inputs.scenario['name']}: Pareto front (Fig. 9a)",
     )
-    log = offline_run(inputs, result, state, scene)
+    log = offline_run(inputs, sel, state, scene)
+    safety = plan_safety(inputs, result, state, scene)
     desired = {int(v): float(scene.params.desired_speed[j]) for j, v in enumerate(scene.ids)}
     horizon = state.steps * state.dt
     costs = realised_costs(
         log, inputs.planner, inputs.drivers["av"]["desired_speed"], desired, state.t0, state.t0 + horizon
     )
-    trajectories_plot(log, out / "trajectories.png", f"{inputs.scenario['name']}: selected plan (Fig. 9b-d)")
+    trajectories_plot(
+        log,
+        out / "trajectories.png",
+        f"{inputs.scenario['name']}: selected plan (Fig. 9b-d, {args.mode} mode)",
+        safety["selected"]["marks"],
+    )
     av_lc_plot(log, costs, out / "av_lc.png", "AV_LC and every vehicle's cost (Fig. 10)")
     ours = {
         "radius": radius,
@@ -196,6 +233,8 @@ def scenario_experiment(args, inputs, out: Path) -> int:
         "baseline": {"j_lc": base.j_lc, "j_tf": base.j_tf, "total": base.total, "decisions": base.decisions.tolist()},
         "selected_decisions": sel.decisions.tolist(),
         "planner_wall_time_s": result.wall_time,
+        "mode": args.mode,
+        "safety": safety,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     lines = ["# Scenario study (paper §V.B)", "", "| quantity | ours | paper |", "|---|---|---|"]
@@ -215,6 +254,10 @@ def scenario_experiment(args, inputs, out: Path) -> int:
         "",
         f"Baseline (leftmost): J_LC {base.j_lc:.2f}, J_TF {base.j_tf:.2f}, total {base.total:.2f}.",
         "Costs are sums times dt (seconds), a tenth of the paper's plain sums; see docs/PLANNER.md.",
+        "",
+        f"Mode {args.mode}. Safety (offline run on each plan's quintic):",
+        f"- selected: {safety_line(safety['selected'])}",
+        f"- baseline: {safety_line(safety['baseline'])}",
         "",
     ]
     (out / "summary.md").write_text("\n".join(lines))
@@ -267,6 +310,7 @@ def sensitivity_experiment(args, inputs, out: Path) -> int:
     ]
     for r in rows:
         lines.append(f"| {r[0]} | {r[1]:g} | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} | {r[8]:.2f} | {r[9]:.2f} |")
+    lines += safety_summary([cell for _, _, cell in results])
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
@@ -379,6 +423,7 @@ def macro_experiment(args, inputs, out: Path) -> int:
             "ttt_without_lc_s": ttt.without_lane_change,
             "ttt_difference_s": ttt.difference,
             "decisions": result.selected.decisions.tolist(),
+            "safety": trajectories_safety(run, scene),
         }
         table.append((name, edie))
         speed_heatmap(
@@ -420,12 +465,35 @@ def macro_experiment(args, inputs, out: Path) -> int:
         f"| flow (veh/h) | {e['flow_veh_h']:.2f} | {p['flow_veh_h']:.2f} | 1469.61 | 1475.49 |",
         f"| space-mean speed (m/s) | {e['speed_m_s']:.2f} | {p['speed_m_s']:.2f} | 24.13 | 24.20 |",
         f"| TTT difference, rear 20 (s) | {e['ttt_difference_s']:.2f} | {p['ttt_difference_s']:.2f} | 28.71 | 25.58 |",
+        f"| strongest follower braking (m/s^2) | {e['safety']['min_follower_accel_m_s2']:.2f} "
+        f"| {p['safety']['min_follower_accel_m_s2']:.2f} | - | - |",
+        f"| hard / emergency braking events, collisions | {_events(e['safety'])} | {_events(p['safety'])} | - | - |",
+        "",
+        f"Mode {args.mode}.",
         "",
     ]
     (out / "summary.md").write_text("\n".join(lines))
     print("\n".join(lines))
     print(f"[macro] done in {time.monotonic() - started:.1f} s")
     return 0
+
+
+def trajectories_safety(run, scene) -> dict:
+    """Braking and collisions of an offline run (run_scene's Trajectories) from t0, for the
+    target-lane vehicles behind AV_LC."""
+    from vehicle_sim.braking import EMERGENCY, HARD
+
+    behind = [j for j in scene.target_lane if scene.state.x[j] < scene.state.x[scene.av_lc]]
+    return {
+        "min_follower_accel_m_s2": float(run.a[:, behind].min()),
+        "hard_braking_events": sum(e.kind == HARD for e in run.braking),
+        "emergency_braking_events": sum(e.kind == EMERGENCY for e in run.braking),
+        "collisions": len(run.collisions),
+    }
+
+
+def _events(safety: dict) -> str:
+    return "{hard_braking_events} / {emergency_braking_events}, {collisions}".format(**safety)
 
 
 def _run_cells(args, cells) -> list[tuple]:
@@ -537,6 +605,7 @@ def table2_experiment(args, inputs, out: Path) -> int:
         f"Selected total <= baseline total in every cell: {'yes' if improved else 'no'}.",
         f"Total cost rises with s1 at every T: existing {'yes' if rises(5) else 'no'}, "
         f"proposed {'yes' if rises(8) else 'no'}; rises with T at every s1 (both): {'yes' if rises_with_t else 'no'}.",
+        *safety_summary([cell for _, cell in results]),
         "",
     ]
     (out / "summary.md").write_text("\n".join(lines))
@@ -615,11 +684,15 @@ def random_experiment(args, inputs, out: Path) -> int:
     )
     save_figure(fig, out / "improvement_histogram.png")
     text = (
-        f"# Random scenarios\n\n{len(results)} drawn: {infeasible} without a feasible plan, {rejected} rejected "
-        f"by the scenario checks; reduction "
-        f"median {np.median(improvements):.2f} %, range {min(improvements):.2f} .. {max(improvements):.2f} %\n"
-        if improvements
-        else "# Random scenarios\n\nno feasible scenario\n"
+        (
+            f"# Random scenarios\n\n{len(results)} drawn: {infeasible} without a feasible plan, {rejected} rejected "
+            f"by the scenario checks; reduction "
+            f"median {np.median(improvements):.2f} %, range {min(improvements):.2f} .. {max(improvements):.2f} %\n"
+            if improvements
+            else "# Random scenarios\n\nno feasible scenario\n"
+        )
+        + "\n".join(safety_summary([cell for _, cell in results]))
+        + "\n"
     )
     (out / "summary.md").write_text(text)
     print(text)
@@ -662,7 +735,7 @@ def main(args: argparse.Namespace) -> int:
     if args.quick:
         args.overrides = [*QUICK_SOLVER, *args.overrides]
     inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them
-    out = args.out / args.name
+    out = args.out / (args.name if args.mode == DEFAULT_MODE else f"{args.name}-{args.mode}")
     out.mkdir(parents=True, exist_ok=True)
     (out / "metadata.json").write_text(json.dumps(provenance(args, inputs), indent=2, default=str))
     return EXPERIMENTS[args.name](args, inputs, out)

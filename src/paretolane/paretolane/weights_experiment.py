@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from vehicle_sim.plots import pyplot, save_figure
 
-from paretolane.experiments import PAPER_V_B, _cell_inputs, _run_cells, write_csv
+from paretolane.experiments import PAPER_V_B, _cell_inputs, _run_cells, safety_summary, write_csv
 
 FULL_STEP = 0.1  # grid step on the simplex: 66 weight triples
 QUICK_STEP = 0.5  # 6 triples (the test suite)
@@ -89,9 +89,10 @@ def weights_experiment(args, inputs, out: Path) -> int:
         for c, e, s in grid
     ]
     print(f"[weights] {len(cells)} weight triples on the simplex", flush=True)
-    rows = [_row(weights, cell) for weights, (_, cell) in zip(grid, _run_cells(args, cells), strict=True)]
+    results = _run_cells(args, cells)
+    rows = [_row(weights, cell) for weights, (_, cell) in zip(grid, results, strict=True)]
     write_csv(out / "weights.csv", list(HEADER), [[row[key] for key in HEADER] for row in rows])
-    lines = _summary(rows)
+    lines = _summary(rows) + safety_summary([cell for _, cell in results])
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     _plot(rows, out / "weights.png")
     print("\n".join(lines))
