@@ -184,7 +184,7 @@ def test_bench_graph_prints_the_real_time_factor_and_where_the_time_goes(ros_env
     bench = [sys.executable, "-m", "paretolane.cli", "bench", "graph", *domain_args(ros_env)]
     result = subprocess.run([*bench, "--runs", "1"], env=ros_env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "run 1: 16.3 s simulated in" in result.stdout
+    assert "run 1: 15.6 s simulated in" in result.stdout  # 2 s lead + the 3.6 s lane change + 10 s tail
     assert "real-time factor: median" in result.stdout and "(target >= 20)" in result.stdout
     assert "median wall time per run: plan wait" in result.stdout
     assert "machine speed: the fixed Python loop took" in result.stdout
