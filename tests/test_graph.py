@@ -268,9 +268,12 @@ commands = []
 node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, commands.append, qos.lockstep_qos())
 plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
 state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
+request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
 spin(20, lambda: state_pub.get_subscription_count() >= 1 and plan_pub.get_subscription_count() >= 1)
+spin(20, lambda: request_pub.get_subscription_count() >= 1)
+request_pub.publish(LaneChangeRequest(request_id=7, vehicle_id=0, target_lane=0, t0=300.0))
 def plan(x0):
-    msg = LaneChangePlan(status=0, vehicle_id=0, t0=300.0, t_start=300.0, t_end=304.0, duration=4.0)
+    msg = LaneChangePlan(status=0, request_id=7, vehicle_id=0, t0=300.0, t_start=300.0, t_end=304.0, duration=4.0)
     msg.x_coeffs = [x0, 20.0, 0.0, 0.0, 0.0, 0.0]
     msg.y_coeffs = [0.0] * 6
     plan_pub.publish(msg)
@@ -298,7 +301,7 @@ print("command", c.vehicle_id, c.header.stamp.sec, math.isfinite(c.acceleration)
     time.sleep(0.2)
     assert tracker.popen.poll() is None, "tracker went down: " + tracker.log_tail()
     log = tracker.log_path.read_text()
-    assert "ignored a malformed plan" in log
+    assert "ignored plan: non-finite quintic coefficients" in log
     assert "non-finite v for vehicle 0" in log and "vehicle 0 not in the traffic state" in log, log
 
 
@@ -313,16 +316,18 @@ requests = []
 node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, requests.append, qos.latched_qos())
 plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
 spin(30, lambda: requests and plan_pub.get_subscription_count() >= 1)
-t0 = requests[-1].t0
-bad = LaneChangePlan(status=LaneChangePlan.STATUS_OK, vehicle_id=requests[-1].vehicle_id, t0=t0)
+t0, asked, vehicle = requests[-1].t0, requests[-1].request_id, requests[-1].vehicle_id
+bad = LaneChangePlan(status=LaneChangePlan.STATUS_OK, request_id=asked, vehicle_id=vehicle, t0=t0)
 bad.t_start, bad.t_end = math.nan, t0 + 5.0  # "feasible" with a NaN execution point
 plan_pub.publish(bad)
 spin(1.0)
-stranger = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, vehicle_id=requests[-1].vehicle_id + 1000, t0=t0)
+stranger = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, request_id=asked, vehicle_id=vehicle + 1000, t0=t0)
 plan_pub.publish(stranger)
+stale = LaneChangePlan(status=LaneChangePlan.STATUS_INVALID_INPUT, request_id=asked - 1, vehicle_id=vehicle, t0=t0)
+plan_pub.publish(stale)  # the same vehicle and t0, but the answer to an earlier request
 spin(1.0)
-answer = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, reason="probe", t0=t0)
-answer.vehicle_id = requests[-1].vehicle_id
+answer = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, reason="probe", t0=t0, request_id=asked)
+answer.vehicle_id = vehicle
 plan_pub.publish(answer)
 print("sent for t0", t0)
 """
@@ -330,8 +335,9 @@ print("sent for t0", t0)
     assert "sent for t0 300.0" in result.stdout, result.stdout + result.stderr
     assert sim.popen.wait(timeout=60) == 0, sim.log_tail()  # held 0.5 s after the infeasible answer, then done
     log = sim.log_path.read_text()
-    assert "ignored a malformed plan: non-finite t_start nan or t_end 305.0" in log, log
-    assert "ignored a malformed plan: it is for vehicle 1000, AV_LC is 0" in log, log  # another vehicle's
+    assert "ignored plan: non-finite t_start (t_start = nan)" in log, log
+    assert "ignored plan for another vehicle (vehicle 1000)" in log, log
+    assert "ignored plan for another request" in log, log
     assert "no feasible plan at t = 300.0 s: probe; AV_LC keeps its lane" in log, log
     assert "Traceback" not in log
 

@@ -18,17 +18,66 @@ def plan(**fields):
 
 
 def test_plan_problem_accepts_usable_plans_and_names_what_is_wrong():
-    from vehicle_sim.messages import plan_problem
+    from vehicle_sim.validation import plan_problem
 
-    assert plan_problem(plan()) is None
-    assert plan_problem(plan(status=LaneChangePlan.STATUS_INFEASIBLE, t_start=math.nan)) is None  # nothing to act on
-    assert plan_problem(plan(t0=math.inf)) == "non-finite t0 inf"
-    assert plan_problem(plan(t_start=math.nan)) == "non-finite t_start nan or t_end 304.3"
-    assert plan_problem(plan(t_start=299.0)).startswith("times out of order")  # before its own t0
-    assert plan_problem(plan(t_end=300.0)).startswith("times out of order")  # no duration
+    def cause(**fields):
+        problem = plan_problem(plan(**fields))
+        return None if problem is None else problem[0]
+
+    assert cause() is None
+    assert cause(status=LaneChangePlan.STATUS_INFEASIBLE, t_start=math.nan) is None  # nothing to act on
+    assert cause(t0=math.inf) == "non-finite t0"
+    assert cause(t0=1e300) == "t0 out of range"  # it once crashed the planner (ns overflow)
+    assert cause(t0=-1.0) == "t0 out of range"
+    assert cause(t_start=math.nan) == "non-finite t_start"
+    assert cause(t_start=299.0) == "plan times out of order"  # before its own t0
+    assert cause(t_end=300.0) == "plan times out of order"  # no duration
+    assert cause(t0=0.0, t_start=0.0, t_end=1e5) == "plan too long"  # it once made the tracker allocate 73 TiB
+    assert cause(t_start=1000.0, t_end=1004.0) == "plan wait too long"
     bad = plan()
     bad.y_coeffs = [0.0, 0.0, 0.0, math.nan, 0.0, 0.0]
-    assert plan_problem(bad) == "non-finite quintic coefficients"
+    assert plan_problem(bad)[0] == "non-finite quintic coefficients"
+    bad.y_coeffs = [0.0, 0.0, 0.0, 1e9, 0.0, 0.0]
+    assert plan_problem(bad)[0] == "quintic coefficients out of range"
+    bad.y_coeffs = [0.0, 0.0, 0.0, 10.0, 0.0, 0.0]  # 10 tau^3: 795 m sideways at t_end
+    assert plan_problem(bad)[0] == "plan ends off the road"
+
+
+def test_request_and_command_problems():
+    from vehicle_sim.validation import command_problem, request_problem
+
+    from lc_msgs.msg import ControlCommand, LaneChangeRequest
+
+    assert request_problem(LaneChangeRequest(t0=300.0, target_lane=0)) is None
+    assert request_problem(LaneChangeRequest(t0=1e300, target_lane=0))[0] == "t0 out of range"
+    assert request_problem(LaneChangeRequest(t0=math.nan, target_lane=0))[0] == "non-finite t0"
+    assert request_problem(LaneChangeRequest(t0=300.0, target_lane=7))[0] == "unknown target lane"
+    assert command_problem(ControlCommand(acceleration=1.0, steering_angle=0.01)) is None
+    assert command_problem(ControlCommand(acceleration=math.inf))[0] == "non-finite control command"
+    assert command_problem(ControlCommand(acceleration=1e4))[0] == "control command out of range"
+
+
+def test_rejections_log_each_cause_once_then_at_powers_of_ten():
+    from vehicle_sim.rejections import Rejections
+
+    lines = []
+    rejections = Rejections(lines.append)
+    for _ in range(250):
+        rejections.reject("plan: non-finite t0", "t0 = nan")
+    rejections.reject("request: unknown target lane")
+    assert lines == [
+        "ignored plan: non-finite t0 (t0 = nan)",
+        "ignored plan: non-finite t0 (t0 = nan) [10 so far]",
+        "ignored plan: non-finite t0 (t0 = nan) [100 so far]",
+        "ignored request: unknown target lane",
+    ]
+    assert rejections.total == 251 and "plan: non-finite t0: 250" in rejections.summary()
+    from vehicle_sim.rejections import kind_of
+
+    assert (
+        kind_of("non-finite v for vehicle 12") == kind_of("non-finite v for vehicle 7") == "non-finite v for vehicle N"
+    )
+    assert kind_of("t0 = 1e+300 s, allowed [0, 1e+06] s") == "t0 = N s, allowed [N, N] s"
 
 
 def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():

@@ -9,6 +9,7 @@ uint8 SELECTION_LEFTMOST = 1     # minimum J_LC ("existing algorithm" baseline)
 uint8 SELECTION_WEIGHTED_SUM = 2 # minimum of J_LC + w * J_TF
 
 std_msgs/Header header
+uint64 request_id        # the LaneChangeRequest this plan answers (nodes act only on the answer to their request)
 uint8 status
 string reason            # human-readable reason for a status other than OK
 uint32 vehicle_id        # id of AV_LC

@@ -1,5 +1,6 @@
 # Scenario event: a vehicle must change lane; the RSU plans for it.
 std_msgs/Header header   # stamp = simulation time at which the request is made
+uint64 request_id        # unique per request (a random per-run prefix and a counter); the plan echoes it
 uint32 vehicle_id        # id of AV_LC
 int8 target_lane         # lane index AV_LC must move to
 float64 t0               # decision time (s, simulation time)

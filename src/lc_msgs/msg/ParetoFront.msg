@@ -1,5 +1,6 @@
 # Non-dominated set of the planner's last NSGA-II run (paper Fig. 9a).
 std_msgs/Header header
+uint64 request_id        # the LaneChangeRequest this front answers
 uint32 vehicle_id        # id of AV_LC
 float64[] j_lc           # per member: cost of AV_LC (dimensionless)
 float64[] j_tf           # per member: cost of the target-lane followers (dimensionless)

@@ -14,6 +14,7 @@ import traceback
 
 import numpy as np
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from vehicle_sim.rejections import Rejections, kind_of
 from vehicle_sim.ros_shell import declare_parameters, overrides, scenario_and_drivers, spin_until_stopped
 from vehicle_sim.scenario import SceneInputError
 
@@ -22,9 +23,10 @@ from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import DECISION_NAMES, load_planner_settings
 from rsu_planner.state import planning_state
-from vehicle_sim import kernels, messages, qos, state_cdr
+from vehicle_sim import kernels, messages, qos, state_cdr, validation
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
+MAX_PENDING = 100  # requests waiting for their state; one more is answered INVALID_INPUT
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}
 # the node's own ROS parameters; their values are in config/rsu_planner_node.yaml
 NODE_PARAMETERS = {
@@ -61,12 +63,13 @@ def warm_up_plan(config: dict, drivers: dict, settings: dict, evaluator: SplitEv
     log.info(f"warm-up plan: {result.wall_time:.2f} s, {result.evaluations} evaluations")
 
 
-def plan_messages(result, state, vehicle_id: int, stamp_ns: int):
-    """(LaneChangePlan, ParetoFront) from a PlanResult."""
+def plan_messages(result, state, vehicle_id: int, stamp_ns: int, request_id: int = 0):
+    """(LaneChangePlan, ParetoFront) from a PlanResult, answering request `request_id`."""
     from lc_msgs.msg import LaneChangePlan, ParetoFront
 
     msg = LaneChangePlan()
     msg.header.stamp = messages.stamp(stamp_ns)
+    msg.request_id = request_id
     msg.vehicle_id = vehicle_id
     msg.t0 = state.t0
     msg.selection = SELECTIONS[result.rule]
@@ -76,6 +79,7 @@ def plan_messages(result, state, vehicle_id: int, stamp_ns: int):
     msg.reason = result.reason
     front = ParetoFront()
     front.header.stamp = msg.header.stamp
+    front.request_id = request_id
     front.vehicle_id = vehicle_id
     front.selected_index, front.baseline_index = result.selected_index, result.baseline_index
     if result.selected is None:
@@ -136,12 +140,15 @@ def main(argv: list[str] | None = None) -> int:
     # only the one a request plans from is deserialized
     states: dict[int, bytes] = {}
     pending: list = []
+    rejections = Rejections(log.warning)
 
-    def answer(request, status: int, reason: str) -> None:
-        msg = LaneChangePlan(status=status, reason=reason, vehicle_id=request.vehicle_id, t0=request.t0)
+    def answer(request, status: int, reason: str, cause: str) -> None:
+        msg = LaneChangePlan(
+            status=status, reason=reason, vehicle_id=request.vehicle_id, t0=request.t0, request_id=request.request_id
+        )
         msg.header.stamp = request.header.stamp
         plan_pub.publish(msg)
-        log.warning(f"request at t0 = {request.t0:.2f} s: {reason}")
+        rejections.reject(f"request: {cause}", f"request {request.request_id}, t0 = {request.t0:.6g} s: {reason}")
 
     def try_plan() -> None:
         for request in list(pending):
@@ -159,13 +166,13 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 state = planning_state(scene, config, settings)
             except (ValueError, SceneInputError) as error:
-                answer(request, LaneChangePlan.STATUS_INVALID_INPUT, str(error))
+                answer(request, LaneChangePlan.STATUS_INVALID_INPUT, str(error), kind_of(str(error)))
                 continue
             try:
                 result = plan(state, settings, evaluator=evaluator)
-                plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns)
+                plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
             except Exception as error:
-                answer(request, LaneChangePlan.STATUS_ERROR, f"planner failed: {error}")
+                answer(request, LaneChangePlan.STATUS_ERROR, f"planner failed: {error}", "planner failed")
                 log.error(traceback.format_exc())
                 continue
             if not node.context.ok():  # SIGINT arrived while planning: nothing left to publish on
@@ -195,8 +202,10 @@ def main(argv: list[str] | None = None) -> int:
     def on_state(data: bytes) -> None:
         stamp_ns = state_cdr.header_stamp_ns(data)
         if stamp_ns is None:
-            log.warning(f"ignored a traffic state of {len(data)} bytes: too short for its header")
+            rejections.reject("traffic state too short for its header", f"{len(data)} bytes")
             return
+        if states and stamp_ns < next(reversed(states)):  # time went back: a new simulation run
+            states.clear()
         states[stamp_ns] = data
         while len(states) > STATE_MEMORY:
             states.pop(next(iter(states)))
@@ -204,11 +213,14 @@ def main(argv: list[str] | None = None) -> int:
             try_plan()
 
     def on_request(msg) -> None:
-        if not np.isfinite(msg.t0):
-            log.warning("ignored a request with a non-finite t0")
-            return
-        pending.append(msg)
-        try_plan()
+        problem = validation.request_problem(msg)
+        if problem is not None:
+            answer(msg, LaneChangePlan.STATUS_INVALID_INPUT, problem[1], problem[0])
+        elif len(pending) >= MAX_PENDING:
+            answer(msg, LaneChangePlan.STATUS_INVALID_INPUT, f"{MAX_PENDING} requests already wait", "queue full")
+        else:
+            pending.append(msg)
+            try_plan()
 
     node.create_subscription(TrafficState, qos.TOPIC_STATE, on_state, qos.lockstep_qos(), raw=True)
     node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, on_request, qos.latched_qos())
@@ -216,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
         spin_until_stopped(node)
     finally:
         evaluator.close()
+        print(f"rsu_planner: rejected messages: {rejections.summary()}", file=sys.stderr)
     return 0
 
 

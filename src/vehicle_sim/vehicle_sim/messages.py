@@ -135,29 +135,6 @@ def scene_from_state(v: Vehicles, av_lc_id: int, target_lane: int, drivers: dict
     )
 
 
-PLAN_STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
-PLAN_TIME_TOLERANCE = 1e-9  # s: a plan may not start before its t0 by more than rounding
-
-
-def plan_problem(msg) -> str | None:
-    """What is wrong with a LaneChangePlan a node would act on, or None when it is usable.
-
-    Every plan needs a finite t0; a feasible one (STATUS_OK) also finite, ordered times
-    t0 <= t_start < t_end and finite quintic coefficients.
-    """
-    if not math.isfinite(msg.t0):
-        return f"non-finite t0 {msg.t0}"
-    if msg.status != PLAN_STATUS_OK:
-        return None
-    if not (math.isfinite(msg.t_start) and math.isfinite(msg.t_end)):
-        return f"non-finite t_start {msg.t_start} or t_end {msg.t_end}"
-    if not msg.t0 - PLAN_TIME_TOLERANCE <= msg.t_start < msg.t_end:
-        return f"times out of order: t0 {msg.t0}, t_start {msg.t_start}, t_end {msg.t_end}"
-    if not all(math.isfinite(c) for c in (*msg.x_coeffs, *msg.y_coeffs)):
-        return "non-finite quintic coefficients"
-    return None
-
-
 def state_columns(ids, lanes, roles, x_front, y, heading, v, a, jerk, length, width) -> dict[str, np.ndarray]:
     """A TrafficState's per-vehicle columns (FIELDS) from the core's arrays: the front bumper
     (x_front, y) is converted to the centre."""

@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import json
 import math
+import secrets
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from vehicle_sim import messages, qos
+from vehicle_sim import messages, qos, validation
 from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
 from vehicle_sim.parameters import AV
+from vehicle_sim.rejections import Rejections
 from vehicle_sim.ros_shell import declare_parameters, scenario_and_drivers
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import (
@@ -34,6 +36,8 @@ from vehicle_sim.scenario import (
 from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WAITING_FOR_PLAN, PhaseTimer
 
 EXIT_MISSING_INPUT = 3
+REQUEST_PREFIX_BITS, REQUEST_COUNTER_BITS = 47, 16  # request id = random run prefix, then a counter
+MAX_COMMANDS_WAITING = 1000  # commands kept for steps not yet reached; more are rejected
 ACK_TIMEOUT = 5.0  # s to wait at exit for subscribers to acknowledge the last messages
 # the node's own ROS parameters; their values are in config/vehicle_sim_node.yaml
 NODE_PARAMETERS = {
@@ -94,30 +98,37 @@ def main(argv: list[str] | None = None) -> int:
     state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
     request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
     markers_pub = node.create_publisher(MarkerArray, qos.TOPIC_MARKERS, qos.lockstep_qos())
-    inbox: dict = {"plan": None, "commands": {}}
+    # the answer to the outstanding request only; commands by stamp, from the current step on
+    inbox: dict = {"plan": None, "request_id": None, "commands": {}, "now_ns": 0}
     vehicle_markers = messages.VehicleMarkers()
+    rejections = Rejections(log.warning)
+    run_prefix = secrets.randbits(REQUEST_PREFIX_BITS) << REQUEST_COUNTER_BITS  # unique across runs
+    requests_made = 0
 
     def on_plan(msg) -> None:
-        problem = messages.plan_problem(msg)
-        if problem is None and scene is not None and msg.vehicle_id != scene.ids[i]:
-            problem = f"it is for vehicle {msg.vehicle_id}, AV_LC is {scene.ids[i]}"
-        if problem is None:
-            inbox["plan"] = msg
+        problem = validation.plan_problem(msg)
+        if problem is not None:
+            rejections.reject(f"plan: {problem[0]}", problem[1])
+        elif msg.request_id != inbox["request_id"]:
+            rejections.reject("plan for another request", f"request {msg.request_id}")
+        elif scene is None or msg.vehicle_id != scene.ids[i]:
+            rejections.reject("plan for another vehicle", f"vehicle {msg.vehicle_id}")
         else:
-            log.warning(f"ignored a malformed plan: {problem}")
+            inbox["plan"] = msg
 
     def on_command(msg) -> None:
-        if (
-            scene is not None
-            and msg.vehicle_id == scene.ids[i]
-            and math.isfinite(msg.acceleration)
-            and math.isfinite(msg.steering_angle)
-        ):
-            inbox["commands"][messages.ns_from_stamp(msg.header.stamp)] = msg
+        problem = validation.command_problem(msg)
+        t_ns = messages.ns_from_stamp(msg.header.stamp)
+        if problem is not None:
+            rejections.reject(f"command: {problem[0]}", problem[1])
+        elif scene is None or msg.vehicle_id != scene.ids[i]:
+            rejections.reject("command for another vehicle", f"vehicle {msg.vehicle_id}")
+        elif t_ns < inbox["now_ns"] or len(inbox["commands"]) >= MAX_COMMANDS_WAITING:
+            rejections.reject("command for a past or far step", f"stamp {t_ns} ns")
         else:
-            log.warning("ignored a malformed or foreign control command")
+            inbox["commands"][t_ns] = msg
 
-    node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.latched_qos())
+    node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, on_plan, qos.plan_reader_qos())
     node.create_subscription(ControlCommand, qos.TOPIC_CONTROL, on_command, qos.lockstep_qos())
 
     executor = LeanExecutor(context=node.context)  # one for the run, its wait set reused (lean_executor)
@@ -193,34 +204,34 @@ def main(argv: list[str] | None = None) -> int:
         i = scene.av_lc
         next_request_ns = t0_ns
         stop_ns = t0_ns + messages.ns_from_seconds(p["infeasible_hold"])
-        plan_t0_ns = None
         vehicle = None  # AV_LC's bicycle state (front bumper x, y, heading, speed) in stage 2
         while True:
             t_ns = t0_ns + sim.steps_done * dt_ns
             y_lc, heading_lc = (vehicle[1], vehicle[2]) if vehicle is not None else (0.0, 0.0)
             publish_scene(t_ns, y_lc, heading_lc)
             phases.lap(PUBLISHING)
+            inbox["now_ns"] = t_ns
             if sim.t_start is None and t_ns >= next_request_ns:
+                requests_made += 1
+                inbox.update(plan=None, request_id=run_prefix + requests_made)
                 request_pub.publish(
                     LaneChangeRequest(
                         header=Header(stamp=messages.stamp(t_ns)),
+                        request_id=inbox["request_id"],
                         vehicle_id=int(scene.ids[i]),
                         target_lane=TARGET_LANE,
                         t0=messages.seconds_from_ns(t_ns),
                     )
                 )
-                plan_t0_ns = t_ns
                 phases.lap(PUBLISHING)
                 wait_for(
-                    f"plan on {qos.TOPIC_PLAN} for t0 = {t_ns / 1e9:.2f} s",
-                    lambda want=plan_t0_ns: (
-                        inbox["plan"] is not None and messages.ns_from_seconds(inbox["plan"].t0) == want
-                    ),
+                    f"plan on {qos.TOPIC_PLAN} for request {inbox['request_id']} at t0 = {t_ns / 1e9:.2f} s",
+                    lambda: inbox["plan"] is not None,
                     p["step_timeout"],
                 )
                 phases.lap(WAITING_FOR_PLAN)
                 plan = inbox["plan"]
-                if plan.status == messages.PLAN_STATUS_OK:
+                if plan.status == validation.PLAN_STATUS_OK:
                     sim.schedule_lane_change(plan.t_start)
                     stop_ns = messages.ns_from_seconds(plan.t_end + p["tail"])
                     log.info(
@@ -242,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 phases.lap(WAITING_FOR_COMMAND)
                 command = inbox["commands"].pop(t_ns)
+                for stale in [stamp for stamp in inbox["commands"] if stamp < t_ns]:
+                    del inbox["commands"][stale]
                 vehicle = bicycle.step(
                     vehicle, command.acceleration, command.steering_angle, p["wheelbase"], config["dt"]
                 )
@@ -283,6 +296,8 @@ def main(argv: list[str] | None = None) -> int:
         log.error(f"collision at t = {event.t:.1f} s: vehicle {event.follower_id} into {event.leader_id}")
     for event in braking:
         log.warning(event.describe())
+    if rejections.total:
+        log.warning(f"rejected messages: {rejections.summary()}")
     node.destroy_node()
     rclpy.try_shutdown()
     return status

@@ -27,6 +27,13 @@ def latched_qos():
     return reliable(1, transient_local=True)
 
 
+def plan_reader_qos():
+    """A node that acts on plans reads them with a deep history (still transient-local): a flood
+    of plans it will ignore (other requests, malformed) must not displace the answer it waits for
+    before it is read. Compatible with the depth-1 latched writer."""
+    return reliable(LOCKSTEP_DEPTH, transient_local=True)
+
+
 TOPIC_CLOCK = "/clock"
 TOPIC_STATE = "/traffic/state"
 TOPIC_REQUEST = "/rsu/lane_change_request"

@@ -7,7 +7,16 @@ every cause's total, which a node logs when it stops.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
+
+_NUMBER = re.compile(r"(?<![A-Za-z_\d.])[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|\b(nan|inf)\b")  # not t0's 0
+
+
+def kind_of(text: str) -> str:
+    """A cause from an error text: its numbers as N, so that "vehicle 7 ..." and "vehicle 9 ..."
+    count as one cause and a flood of distinct values cannot flood the log."""
+    return _NUMBER.sub("N", text)
 
 
 class Rejections:
