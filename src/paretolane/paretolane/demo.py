@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
-from vehicle_sim.config_io import Field
+from vehicle_sim.config_io import ConfigError, Field
 from vehicle_sim.node import NODE_PARAMETERS
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario
@@ -227,11 +227,14 @@ def main(args: argparse.Namespace) -> int:
     domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it, before any folder is made
     stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
     folder = args.out / stamp
-    folder.mkdir(parents=True, exist_ok=True)
-    latest = args.out / "latest"
-    if latest.is_symlink() or latest.exists():
-        latest.unlink()
-    latest.symlink_to(stamp)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        latest = args.out / "latest"
+        if latest.is_symlink() or latest.exists():
+            latest.unlink()
+        latest.symlink_to(stamp)
+    except OSError as error:
+        raise ConfigError(f"--out {args.out}: cannot create the run folder there ({error.strerror})") from None
     driver_overrides, planner_overrides = mode_overrides(args.mode)
     config, drivers = load_scenario(), load_drivers(overrides=driver_overrides)
     settings = load_planner_settings(overrides=planner_overrides)

@@ -14,7 +14,7 @@ from pathlib import Path
 from rsu_planner.settings import PLANNER_SCHEMA, load_planner_settings
 from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
-from vehicle_sim.scenario import load_scenario, scenario_file
+from vehicle_sim.scenario import SCENARIO_SCHEMA, load_scenario, scenario_file
 
 from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
 
@@ -58,6 +58,11 @@ def split_overrides(overrides: list[str], mode: str = DEFAULT_MODE) -> tuple[lis
     drivers, planner = mode_overrides(mode)
     for text in overrides:
         first = text.split("=", 1)[0].split(".", 1)[0].strip()
+        if first not in DRIVER_SCHEMA and first not in PLANNER_SCHEMA and first not in SCENARIO_SCHEMA:
+            raise ConfigError(
+                f"override {text!r}: unknown key {first!r}; allowed top-level keys: scenario "
+                f"{', '.join(SCENARIO_SCHEMA)}; drivers {', '.join(DRIVER_SCHEMA)}; planner {', '.join(PLANNER_SCHEMA)}"
+            )
         (drivers if first in DRIVER_SCHEMA else planner if first in PLANNER_SCHEMA else scenario).append(text)
     return scenario, drivers, planner
 

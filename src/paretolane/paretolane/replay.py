@@ -22,7 +22,7 @@ from vehicle_sim.config_io import EXIT_BAD_INPUT
 from vehicle_sim.scenario import ROLE_AV, ROLE_HV
 
 from paretolane.inputs import add_input_arguments, inputs_from_args
-from paretolane.runlog import read_run
+from paretolane.runlog import read_run, unreadable_mcap_as_config_error
 from paretolane.safety import class_thresholds, collision_pairs, run_safety, safety_line
 from vehicle_sim import messages, qos
 
@@ -165,9 +165,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.file.is_dir():
+        print(f"paretolane replay: {args.file} is a directory, not an MCAP file", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not args.file.is_file():
         print(f"paretolane replay: {args.file} not found", file=sys.stderr)
         return EXIT_BAD_INPUT
+    with unreadable_mcap_as_config_error(args.file):
+        return _main(args)
+
+
+def _main(args: argparse.Namespace) -> int:
     if not args.check:
         if args.rate <= 0:
             print("paretolane replay: --rate must be > 0", file=sys.stderr)

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import struct
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from rsu_planner.evaluation import safety_cost, weighted_terms
 from rsu_planner.state import follower_weights
+from vehicle_sim.config_io import ConfigError
 from vehicle_sim.messages import front_bumper, ns_from_stamp, seconds_from_ns
 from vehicle_sim.scenario import ROLE_AV_LC, ROLE_OBSTACLE, TARGET_LANE
 
@@ -41,6 +44,18 @@ class RunLog:
         return int(np.flatnonzero(self.ids == vehicle_id)[0])
 
 
+@contextmanager
+def unreadable_mcap_as_config_error(path: Path):
+    """A truncated, corrupt or empty MCAP file becomes one ConfigError naming the file (exit 2)."""
+    from mcap.exceptions import McapError
+
+    try:
+        yield
+    except (McapError, OSError, EOFError, struct.error) as error:
+        detail = str(error) or "the file ends before its records do"
+        raise ConfigError(f"{path}: not a readable MCAP file ({type(error).__name__}: {detail})") from None
+
+
 def read_run(path: Path) -> RunLog:
     """Decode a run's MCAP with the mcap reader and the ROS 2 decoder."""
     from mcap.reader import make_reader
@@ -61,7 +76,7 @@ def read_run(path: Path) -> RunLog:
                 t_command = seconds_from_ns(ns_from_stamp(decoded.header.stamp))
                 commands.append((t_command, decoded.acceleration, decoded.steering_angle))
     if not states:
-        raise ValueError(f"{path}: no {qos.TOPIC_STATE} messages")
+        raise ConfigError(f"{path}: no {qos.TOPIC_STATE} messages")
     # vehicles may enter during the run (AV_LC and the stopped vehicles at t0): NaN before they exist
     ids = np.array(sorted({v.id for _, msg in states for v in msg.vehicles}))
     k, n = len(states), len(ids)

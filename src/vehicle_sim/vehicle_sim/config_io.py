@@ -105,12 +105,18 @@ def load_config(schema: Schema, path: Path | str | None = None, overrides: Seque
     if path is not None:
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text())
+            data = yaml.safe_load(path.read_text(encoding="utf-8"))
         except OSError as error:
             raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
+        except UnicodeDecodeError as error:
+            raise ConfigError(f"{path}: not UTF-8 text (byte {error.start}); a parameter file is YAML") from None
         except yaml.YAMLError as error:
             raise ConfigError(f"{path}: not valid YAML ({error})") from None
-        merge(schema, config, data or {}, str(path))
+        if data is None:  # a user who passes a file means its contents: an empty one is a mistake
+            raise ConfigError(
+                f"{path}: empty; a parameter file holds a mapping of keys (see --schema or the shipped file)"
+            )
+        merge(schema, config, data, str(path))
     for text in overrides:
         keys, value = parse_override(text)
         nested: Any = value
