@@ -259,7 +259,7 @@ def _timing_line(timing: dict) -> str:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from rsu_planner.node import NODE_PARAMETERS as PLANNER_NODE_PARAMETERS
-    from rsu_planner.node import SELECTIONS
+    from rsu_planner.plan_message import SELECTIONS
     from vehicle_sim.node import NODE_PARAMETERS
 
     from paretolane.demo import PUBLISH_LEAD

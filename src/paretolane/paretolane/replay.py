@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rsu_planner.node import SELECTIONS, plan_messages
+from rsu_planner.plan_message import SELECTIONS, plan_messages
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
 from vehicle_sim.config_io import EXIT_BAD_INPUT

@@ -1,0 +1,50 @@
+"""The planner's answer as lc_msgs messages: a LaneChangePlan and its ParetoFront from a PlanResult."""
+
+from __future__ import annotations
+
+from rsu_planner.settings import DECISION_NAMES
+from vehicle_sim import messages
+
+SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}  # LaneChangePlan.SELECTION_*
+
+
+def plan_messages(result, state, vehicle_id: int, stamp_ns: int, request_id: int = 0):
+    """(LaneChangePlan, ParetoFront) from a PlanResult, answering request `request_id`."""
+    from lc_msgs.msg import LaneChangePlan, ParetoFront
+
+    msg = LaneChangePlan()
+    msg.header.stamp = messages.stamp(stamp_ns)
+    msg.request_id = request_id
+    msg.vehicle_id = vehicle_id
+    msg.t0 = state.t0
+    msg.selection = SELECTIONS[result.rule]
+    msg.selection_weight = float(result.weight)
+    msg.planner_wall_time = float(result.wall_time)
+    msg.evaluations = int(result.evaluations)
+    msg.reason = result.reason
+    front = ParetoFront()
+    front.header.stamp = msg.header.stamp
+    front.request_id = request_id
+    front.vehicle_id = vehicle_id
+    front.selected_index, front.baseline_index = result.selected_index, result.baseline_index
+    if result.selected is None:
+        msg.status = LaneChangePlan.STATUS_INFEASIBLE
+        return msg, front
+    from rsu_planner.trajectory import lane_change_motion
+
+    chosen, k = result.selected, result.selected_index  # the selected plan is row k of the front
+    motion = lane_change_motion(state, result.front_decisions)
+    msg.status = LaneChangePlan.STATUS_OK
+    msg.wait, msg.duration, msg.v_end, msg.distance = (float(v) for v in (*chosen.decisions[:3], motion.distance[k]))
+    msg.t_start = state.t0 + msg.wait
+    msg.t_end = msg.t_start + msg.duration
+    msg.x_start, msg.y_start = float(motion.x_start[k]), 0.0
+    msg.x_coeffs = [float(c) for c in motion.x_coeffs[k]]
+    msg.y_coeffs = [float(c) for c in motion.y_coeffs[k]]
+    msg.j_lc, msg.j_tf = float(chosen.j_lc), float(chosen.j_tf)
+    front.j_lc = result.front_objectives[:, 0].tolist()
+    front.j_tf = result.front_objectives[:, 1].tolist()
+    for column, name in enumerate(DECISION_NAMES[:3]):
+        setattr(front, name, result.front_decisions[:, column].tolist())
+    front.distance = motion.distance.tolist()  # x_end - x_start (m)
+    return msg, front

@@ -1,0 +1,112 @@
+"""What the RSU decides, without ROS: traffic states and requests in, plans to publish out.
+
+The rsu_planner node holds one `PlannerService` and only moves messages: each callback
+hands the service what arrived and publishes the `Answer`s it returns. Messages are lc_msgs
+objects (they import without rclpy); states stay CDR bytes until a request plans from one.
+Every request is answered once: INVALID_INPUT with the reason when it or its state is
+unusable (at once for a bad request, when its state comes for a bad state), INFEASIBLE or
+OK with the plan, ERROR if the planner itself failed.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from vehicle_sim.rejections import Rejections, kind_of
+from vehicle_sim.scenario import SceneInputError
+
+from rsu_planner.plan_message import plan_messages
+from rsu_planner.planner import PlanResult, plan
+from rsu_planner.state import planning_state
+from vehicle_sim import messages, state_cdr, validation
+
+STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
+MAX_PENDING = 100  # requests waiting for their state; one more is answered INVALID_INPUT
+
+
+@dataclass
+class Answer:
+    """A plan to publish, with its front and the planner's result (None for a refusal)."""
+
+    plan: object  # lc_msgs/LaneChangePlan
+    front: object | None = None  # lc_msgs/ParetoFront
+    result: PlanResult | None = None
+
+
+class PlannerService:
+    """The RSU's protocol: recent states by stamp, pending requests, one answer per request."""
+
+    def __init__(self, config: dict, drivers: dict, settings: dict, evaluator, warn: Callable[[str], None], error=None):
+        self.config, self.drivers, self.settings, self.evaluator = config, drivers, settings, evaluator
+        self.error = error if error is not None else warn
+        self.states: dict[int, bytes] = {}  # stamp (ns) -> serialized TrafficState, oldest first
+        self.pending: list = []
+        self.rejections = Rejections(warn)
+
+    def on_state(self, data: bytes) -> list[Answer]:
+        stamp_ns = state_cdr.header_stamp_ns(data)
+        if stamp_ns is None:
+            self.rejections.reject("traffic state too short for its header", f"{len(data)} bytes")
+            return []
+        if self.states and stamp_ns < next(reversed(self.states)):  # time went back: a new simulation run
+            self.states.clear()
+        self.states[stamp_ns] = data
+        while len(self.states) > STATE_MEMORY:
+            self.states.pop(next(iter(self.states)))
+        return self._plan_pending() if self.pending else []
+
+    def on_request(self, msg) -> list[Answer]:
+        problem = validation.request_problem(msg)
+        if problem is not None:
+            return [self._refuse(msg, problem[1], problem[0])]
+        if len(self.pending) >= MAX_PENDING:
+            return [self._refuse(msg, f"{MAX_PENDING} requests already wait for their state", "queue full")]
+        self.pending.append(msg)
+        return self._plan_pending()
+
+    def _refuse(self, request, reason: str, cause: str, status: int | None = None) -> Answer:
+        from lc_msgs.msg import LaneChangePlan
+
+        msg = LaneChangePlan(
+            status=LaneChangePlan.STATUS_INVALID_INPUT if status is None else status,
+            reason=reason,
+            vehicle_id=request.vehicle_id,
+            t0=request.t0,
+            request_id=request.request_id,
+        )
+        msg.header.stamp = request.header.stamp
+        self.rejections.reject(f"request: {cause}", f"request {request.request_id}, t0 = {request.t0:.6g} s: {reason}")
+        return Answer(msg)
+
+    def _plan_pending(self) -> list[Answer]:
+        answers = []
+        for request in list(self.pending):
+            t_ns = messages.ns_from_seconds(request.t0)
+            if t_ns in self.states:
+                self.pending.remove(request)
+                answers.append(self._plan(request, t_ns))
+        return answers
+
+    def _plan(self, request, t_ns: int) -> Answer:
+        from lc_msgs.msg import LaneChangePlan
+
+        try:
+            scene = messages.scene_from_state(
+                messages.vehicles_from_cdr(self.states[t_ns]),
+                request.vehicle_id,
+                request.target_lane,
+                self.drivers,
+                self.config["lane_change"]["stage1_leader"],
+            )
+            state = planning_state(scene, self.config, self.settings)
+        except (ValueError, SceneInputError) as error:
+            return self._refuse(request, str(error), kind_of(str(error)))
+        try:
+            result = plan(state, self.settings, evaluator=self.evaluator)
+            plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
+        except Exception as error:  # the planner's own failure: answered, logged, the node stays up
+            self.error(traceback.format_exc())
+            return self._refuse(request, f"planner failed: {error}", "planner failed", LaneChangePlan.STATUS_ERROR)
+        return Answer(plan_msg, front_msg, result)
