@@ -474,3 +474,58 @@ def test_mid_run_failure_or_ctrl_c_stops_every_node_and_keeps_the_recording(
     profile, schemas, counts = mcap_summary(sim_log.parent.parent.parent / "run.mcap")  # closed on SIGINT
     assert profile == "ros2" and schemas["/traffic/state"] == "lc_msgs/msg/TrafficState"
     assert counts["/traffic/state"] > 0
+
+
+HOSTILE_FLOOD = r"""
+import random
+rng = random.Random(14)
+state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
+request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
+plan_pub = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
+command_pub = node.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
+spin(30, lambda: state_pub.get_subscription_count() >= 2 and plan_pub.get_subscription_count() >= 1)
+values = [math.nan, math.inf, -math.inf, 1e300, -1e300, 0.0, 300.0, 1e12, -5.0]
+for k in range(300):
+    t = rng.choice(values)
+    request_pub.publish(LaneChangeRequest(request_id=rng.getrandbits(64), vehicle_id=rng.choice([0, 7]),
+                                          target_lane=rng.choice([0, 1, 5, -3]), t0=t))
+    plan = LaneChangePlan(status=rng.choice([0, 1, 2, 3, 200]), request_id=rng.getrandbits(64), vehicle_id=0,
+                          t0=t, t_start=rng.choice(values), t_end=rng.choice(values))
+    plan.x_coeffs = [rng.choice(values) for _ in range(6)]
+    plan.y_coeffs = [rng.choice(values) for _ in range(6)]
+    plan_pub.publish(plan)
+    state = TrafficState()
+    state.header.stamp.sec = rng.randrange(0, 2**31)
+    state.vehicles = [VehicleState(id=rng.choice([0, 1]), role=rng.choice([0, 2, 9]), x=rng.choice(values),
+                                   v=rng.choice(values), length=rng.choice(values), width=1.0) for _ in range(3)]
+    state_pub.publish(state)
+    command = ControlCommand(vehicle_id=0, acceleration=rng.choice(values), steering_angle=rng.choice(values))
+    command.header.stamp.sec = rng.randrange(0, 400)
+    command_pub.publish(command)
+    spin(0.002)
+spin(2.0)
+print("flooded")
+"""
+
+
+def test_one_planner_and_tracker_serve_three_runs_after_a_hostile_flood(process_group, ros_env):
+    """Planner and tracker start once; a probe floods every topic they read with 300 hostile
+    messages each (NaN/inf/1e300 times, 1e12 s plans, unknown lanes and roles, random ids);
+    then the simulator runs the closed loop three times in a row, each to its end."""
+    planner = process_group.start("rsu_planner", ["rsu_planner_node", "--ros-args", "-p", "use_sim_time:=true"])
+    tracker = process_group.start("mpc_tracker", ["mpc_tracker_node", "--ros-args", "-p", "use_sim_time:=true"])
+    flood = run_probe(HOSTILE_FLOOD, ros_env, timeout=120)
+    assert "flooded" in flood.stdout, flood.stdout + flood.stderr
+    for run in range(3):
+        sim = process_group.start(
+            f"vehicle_sim_{run}", ["vehicle_sim_node", "--ros-args", "-p", "expected_subscribers:=2"]
+        )
+        assert sim.popen.wait(timeout=120) == 0, sim.log_tail()
+        log = sim.log_path.read_text()
+        assert "plan: t_start 300.0 s" in log and "collisions: 0" in log, log
+    for node in (planner, tracker):
+        assert node.popen.poll() is None, f"{node.name} went down: " + node.log_tail()
+    planner_log, tracker_log = planner.log_path.read_text(), tracker.log_path.read_text()
+    assert "ignored request: t0 out of range" in planner_log and "Traceback" not in planner_log
+    assert "ignored plan: plan too long" in tracker_log or "ignored plan: t0 out of range" in tracker_log
+    assert "Traceback" not in tracker_log

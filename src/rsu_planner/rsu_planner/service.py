@@ -10,6 +10,7 @@ OK with the plan, ERROR if the planner itself failed.
 
 from __future__ import annotations
 
+import copy
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -81,12 +82,17 @@ class PlannerService:
         return Answer(msg)
 
     def _plan_pending(self) -> list[Answer]:
-        answers = []
+        """Answer every pending request whose state has come; requests for the same vehicle,
+        lane and t0 share one plan (the same inputs give the same plan), each with its own id."""
+        answers, planned = [], {}
         for request in list(self.pending):
             t_ns = messages.ns_from_seconds(request.t0)
             if t_ns in self.states:
                 self.pending.remove(request)
-                answers.append(self._plan(request, t_ns))
+                key = (t_ns, request.vehicle_id, request.target_lane)
+                if key not in planned:
+                    planned[key] = self._plan(request, t_ns)
+                answers.append(_readdressed(planned[key], request))
         return answers
 
     def _plan(self, request, t_ns: int) -> Answer:
@@ -110,3 +116,14 @@ class PlannerService:
             self.error(traceback.format_exc())
             return self._refuse(request, f"planner failed: {error}", "planner failed", LaneChangePlan.STATUS_ERROR)
         return Answer(plan_msg, front_msg, result)
+
+
+def _readdressed(answer: Answer, request) -> Answer:
+    """The same answer for another request of the same vehicle, lane and t0: its own request id."""
+    if answer.plan.request_id == request.request_id:
+        return answer
+    plan, front = copy.copy(answer.plan), copy.copy(answer.front)
+    plan.request_id = request.request_id
+    if front is not None:
+        front.request_id = request.request_id
+    return Answer(plan, front, answer.result)

@@ -1,0 +1,189 @@
+"""The planner's and the tracker's protocols without DDS (rsu_planner.service, mpc_tracker.service):
+request ids, stale answers, new runs, and hostile messages of every type (seeded, property-based)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mpc_tracker.service import TrackerService
+from mpc_tracker.settings import load_mpc_settings
+from rsu_planner.service import MAX_PENDING, PlannerService
+from rsu_planner.settings import load_planner_settings
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.scenario import TARGET_LANE, build_scene, load_scenario
+
+from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
+from vehicle_sim import messages
+
+CONFIG, DRIVERS = load_scenario(), load_drivers()
+SMALL = load_planner_settings(overrides=["solver.population=20", "solver.generations=3"])  # protocol, not quality
+SCENE = build_scene(CONFIG, DRIVERS)
+T0_NS = messages.ns_from_seconds(SCENE.state.t)
+
+
+def state_bytes(t_ns: int = T0_NS, x_shift: float = 0.0) -> bytes:
+    """The default scene at t0 as the simulator serializes it (optionally moved along the road)."""
+    s, p = SCENE.state, SCENE.params
+    y = np.where(SCENE.lanes == TARGET_LANE, 3.5, 0.0)
+    columns = messages.state_columns(
+        SCENE.ids, SCENE.lanes, SCENE.roles, s.x + x_shift, y, np.zeros_like(s.x), s.v, s.a, s.jerk, p.length, p.width
+    )
+    return messages.traffic_state_cdr(t_ns, columns)
+
+
+def request(request_id: int, t0: float = SCENE.state.t, vehicle_id: int = 0, target_lane: int = 0):
+    return LaneChangeRequest(request_id=request_id, vehicle_id=vehicle_id, target_lane=target_lane, t0=t0)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return PlannerService(CONFIG, DRIVERS, SMALL, None, lambda _: None)
+
+
+def test_planner_answers_with_the_request_id_and_refuses_bad_requests_at_once(planner):
+    assert planner.on_state(state_bytes()) == []
+    [answer] = planner.on_request(request(41))
+    assert answer.plan.request_id == 41 == answer.front.request_id and answer.plan.status == LaneChangePlan.STATUS_OK
+    for bad, cause in ((request(42, t0=1e300), "t0 out of range"), (request(43, target_lane=9), "unknown target")):
+        [refusal] = planner.on_request(bad)
+        assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and refusal.plan.request_id == bad.request_id
+        assert refusal.front is None and any(cause in key for key in planner.rejections.counts)
+    [other] = planner.on_request(request(44, vehicle_id=99))  # no such AV_LC in the state
+    assert other.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "no AV_LC with id 99" in other.plan.reason
+
+
+def test_planner_waits_for_the_state_and_forgets_an_old_run(planner):
+    later = T0_NS + 10**9
+    assert planner.on_request(request(50, t0=later / 1e9)) == []  # its state has not come yet
+    [answer] = planner.on_state(state_bytes(later))
+    assert answer.plan.request_id == 50
+    # a new run: its clock starts again below the last stamp; the old run's states are gone
+    planner.on_state(state_bytes(T0_NS - 2 * 10**9, x_shift=100.0))
+    assert list(planner.states) == [T0_NS - 2 * 10**9]
+
+
+def test_requests_for_the_same_state_share_one_plan():
+    service = PlannerService(CONFIG, DRIVERS, SMALL, None, lambda _: None)
+    assert service.on_request(request(1)) == [] and service.on_request(request(2)) == []
+    first, second = service.on_state(state_bytes())
+    assert (first.plan.request_id, second.plan.request_id) == (1, 2) and first.result is second.result
+    assert first.plan.x_coeffs.tolist() == second.plan.x_coeffs.tolist() and second.front.request_id == 2
+
+
+def test_planner_queue_is_bounded():
+    service = PlannerService(CONFIG, DRIVERS, SMALL, None, lambda _: None)
+    for k in range(MAX_PENDING):  # for states that never come
+        assert service.on_request(request(k, t0=100.0 + k)) == []
+    [refusal] = service.on_request(request(999, t0=50.0))
+    assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "already wait" in refusal.plan.reason
+
+
+def plan_msg(request_id: int, status: int = LaneChangePlan.STATUS_OK, t_start: float = 300.0, **fields):
+    msg = LaneChangePlan(status=status, request_id=request_id, vehicle_id=0, t0=300.0, t_start=t_start)
+    msg.t_end = t_start + 4.0
+    x0 = float(SCENE.state.x[SCENE.av_lc])
+    msg.x_coeffs, msg.y_coeffs = [x0, 20.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.547, -0.205, 0.0205]
+    for name, value in fields.items():
+        setattr(msg, name, value)
+    return msg
+
+
+def tracker() -> TrackerService:
+    return TrackerService(load_mpc_settings(), 120.0, lambda _: None, lambda _: None)
+
+
+def test_tracker_tracks_the_answer_to_the_latest_request_once():
+    service = tracker()
+    assert service.on_plan(plan_msg(7)) == []  # before its request: kept until the request comes
+    assert service.on_state(state_bytes()) == []
+    [command] = service.on_request(request(7))  # the kept plan is taken; the state at t_start is answered
+    assert command.header.stamp.sec == 300 and math.isfinite(command.acceleration)
+    assert service.on_state(state_bytes()) == []  # each stamp once
+    assert service.on_plan(plan_msg(7, status=LaneChangePlan.STATUS_INFEASIBLE)) == []
+    assert service.plan is not None  # the same request's answer again does not replace what is tracked
+    assert service.on_plan(plan_msg(6, status=LaneChangePlan.STATUS_INVALID_INPUT)) == []  # an older request's
+    assert service.plan is not None and service.plan.request_id == 7
+
+
+def test_tracker_serves_a_second_and_third_run():
+    """The tracker's answered stamps once made a second simulator run wait for ever."""
+    service = tracker()
+    for run in range(3):
+        service.on_state(state_bytes(T0_NS - 10**9))  # each run starts again before t0
+        service.on_request(request(100 + run))
+        service.on_plan(plan_msg(100 + run))
+        [command] = service.on_state(state_bytes())
+        assert command.header.stamp.sec == 300, run
+        service.on_state(state_bytes(T0_NS + 10**8))
+
+
+FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.sampled_from([0.0, 300.0, 1e300, -1e300])
+IDS = st.integers(0, 2**64 - 1) | st.sampled_from([0, 1, 7])
+
+
+@st.composite
+def hostile_request(draw):
+    return LaneChangeRequest(
+        request_id=draw(IDS),
+        vehicle_id=draw(st.integers(0, 2**32 - 1) | st.just(0)),
+        target_lane=draw(st.integers(-128, 127)),
+        t0=draw(FLOATS | st.just(300.0)),
+    )
+
+
+@st.composite
+def hostile_plan(draw):
+    msg = LaneChangePlan(
+        status=draw(st.integers(0, 255) | st.just(0)),
+        request_id=draw(IDS),
+        vehicle_id=draw(st.integers(0, 2**32 - 1) | st.just(0)),
+        t0=draw(FLOATS),
+        t_start=draw(FLOATS),
+        t_end=draw(FLOATS),
+    )
+    msg.x_coeffs = draw(st.lists(FLOATS, min_size=6, max_size=6))
+    msg.y_coeffs = draw(st.lists(FLOATS, min_size=6, max_size=6))
+    return msg
+
+
+@st.composite
+def hostile_state(draw):
+    good = state_bytes()
+    kind = draw(st.sampled_from(["truncate", "flip", "random", "empty", "good"]))
+    if kind == "truncate":
+        return good[: draw(st.integers(0, len(good) - 1))]
+    if kind == "flip":
+        at = draw(st.integers(0, len(good) - 1))
+        return good[:at] + bytes([good[at] ^ draw(st.integers(1, 255))]) + good[at + 1 :]
+    if kind == "random":
+        return draw(st.binary(max_size=400))
+    return b"" if kind == "empty" else good
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.one_of(hostile_request(), hostile_plan(), hostile_state()), min_size=1, max_size=12))
+def test_hostile_messages_never_raise_and_every_request_is_answered(messages_in):
+    """Whatever arrives, nothing escapes either service, and every request is answered exactly
+    once: at once, or when the state of its t0 arrives (fed at the end for every pending t0)."""
+    planner_service = PlannerService(CONFIG, DRIVERS, SMALL, None, lambda _: None)
+    tracker_service = tracker()
+    asked, answered = [], []
+    for msg in messages_in:
+        if isinstance(msg, LaneChangeRequest):
+            asked.append(msg.request_id)
+            answered += [a.plan.request_id for a in planner_service.on_request(msg)]
+            tracker_service.on_request(msg)
+        elif isinstance(msg, LaneChangePlan):
+            tracker_service.on_plan(msg)
+        else:
+            answered += [a.plan.request_id for a in planner_service.on_state(msg)]
+            tracker_service.on_state(msg)
+    for pending in list(planner_service.pending):  # their states come: each is answered
+        answered += [
+            a.plan.request_id for a in planner_service.on_state(state_bytes(messages.ns_from_seconds(pending.t0)))
+        ]
+    assert sorted(answered) == sorted(asked)
