@@ -95,13 +95,22 @@ def test_analytic_jerk_matches_finite_difference(v, dv, a, a_l, s, s1):
     v_l = max(v + dv, 0.0)
     idm = IdmParams(**{**IDM_VALUES, "s1": s1})
     dynamic = v * 1.6 + v * (v - v_l) / (2 * math.sqrt(0.73 * 1.67))
-    if abs(dynamic) < 1e-3:  # the max(0, .) kink: derivative undefined there
-        return
+    assume(abs(dynamic) >= 1e-3)  # the max(0, .) kink: derivative undefined there
     fd = _finite_difference(cf.idm_acceleration, v, v_l, a, a_l, s, idm)
     assert float(cf.idm_jerk(v, v_l, a, a_l, s, 5.0, idm)) == pytest.approx(float(fd), rel=1e-4, abs=1e-5)
-    s_star = cf.lcm_desired_spacing(v, v_l, 5.0, LCM)
-    if abs(s_star) < 1e-2:
-        return
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    v=st.floats(1.0, 30.0),
+    dv=st.floats(-8.0, 8.0),
+    a=st.floats(-4.0, 2.0),
+    a_l=st.floats(-4.0, 2.0),
+    s=st.floats(12.0, 150.0),
+)
+def test_lcm_analytic_jerk_matches_finite_difference(v, dv, a, a_l, s):
+    v_l = max(v + dv, 0.0)
+    assume(abs(cf.lcm_desired_spacing(v, v_l, 5.0, LCM)) >= 1e-2)  # s* -> 0: the exp term's kink
     fd = _finite_difference(cf.lcm_acceleration, v, v_l, a, a_l, s, LCM)
     assert float(cf.lcm_jerk(v, v_l, a, a_l, s, 5.0, LCM)) == pytest.approx(float(fd), rel=1e-4, abs=1e-5)
 

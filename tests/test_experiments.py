@@ -61,10 +61,15 @@ def test_macro_table2_random_quick(tmp_path):
     macro = run("macro", "--quick", "--out", str(tmp_path), cwd=tmp_path)
     assert macro.returncode == 0, macro.stderr
     summary = json.loads((tmp_path / "macro" / "summary.json").read_text())
+    with (tmp_path / "macro" / "table1.csv").open() as handle:
+        table1 = list(csv.DictReader(handle))
     for name in ("existing", "proposed"):
         s = summary[name]
-        assert s["flow_veh_h"] == pytest.approx(s["density_veh_km"] * s["speed_m_s"] * 3.6)  # Edie: q = k v
-        assert s["ttt_difference_s"] == pytest.approx(s["ttt_with_lc_s"] - s["ttt_without_lc_s"])
+        # the summary's totals are the per-vehicle rows of table1.csv, summed
+        assert s["distance_m"] == pytest.approx(sum(float(r[f"{name}_distance_m"]) for r in table1), abs=0.1)
+        assert s["time_s"] == pytest.approx(sum(float(r[f"{name}_time_s"]) for r in table1), abs=0.1)
+        assert s["ttt_with_lc_s"] > s["ttt_without_lc_s"]  # the 20 m/s AV_LC delays the rear vehicles
+        assert s["safety"]["collisions"] == 0 and s["safety"]["emergency_braking_events"] == 0
     assert (tmp_path / "macro" / "heatmap_proposed.png").exists() and (tmp_path / "macro" / "table1.csv").exists()
     table2 = run("table2", "--quick", "--jobs", "2", "--out", str(tmp_path), cwd=tmp_path)
     assert table2.returncode == 0, table2.stderr
@@ -92,10 +97,22 @@ def test_weights_quick_grid_and_reductions(tmp_path):
     assert [(float(r["w_comfort"]), float(r["w_efficiency"]), float(r["w_safety"])) for r in rows] == grid
     for r in rows:
         assert r["status"] == "OK"
-        sel = float(r["sel_j_lc"]) + float(r["sel_j_tf"])
-        base = float(r["base_j_lc"]) + float(r["base_j_tf"])
-        assert float(r["reduction_percent"]) == pytest.approx(100 * (base - sel) / base)
         assert float(r["base_j_lc"]) <= float(r["sel_j_lc"]) + 1e-12  # the baseline is the leftmost point
+    # one cell against `paretolane plan` with the same weights and solver: another path to the same plan
+    cell = next(r for r in rows if (float(r["w_comfort"]), float(r["w_safety"])) == (0.5, 0.5))
+    weights = ["costs.w_comfort=0.5", "costs.w_efficiency=0.0", "costs.w_safety=0.5"]
+    solver = ["solver.population=20", "solver.generations=6"]
+    plan = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "plan", "--json", str(tmp_path / "p.json")]
+        + [a for k in weights + solver for a in ("--set", k)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert plan.returncode == 0, plan.stderr
+    planned = json.loads((tmp_path / "p.json").read_text())
+    assert float(cell["reduction_percent"]) == pytest.approx(planned["improvement_percent"], abs=1e-6)
+    assert float(cell["sel_j_lc"]) == pytest.approx(planned["selected"]["j_lc"], abs=1e-6)
     assert (tmp_path / "weights" / "weights.png").stat().st_size > 500
     assert "Paper: reduction 12.22 %" in (tmp_path / "weights" / "summary.md").read_text()
     assert json.loads((tmp_path / "weights" / "metadata.json").read_text())["quick"] is True

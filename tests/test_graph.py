@@ -159,7 +159,7 @@ def test_same_parameters_bit_identical_runs(ros_env, tmp_path):
         timing = run.timing
         steps = len(states_a) - 1  # the steps between the first state published and the last
         assert timing["status"] == 0 and timing["simulated_s"] == pytest.approx(0.1 * steps)
-        assert timing["real_time_factor"] == pytest.approx(timing["simulated_s"] / timing["wall_s"])
+        assert timing["simulated_s"] / timing["real_time_factor"] <= run.wall_time  # within the graph's run
         assert sum(timing["seconds"].values()) <= timing["wall_s"]
         assert timing["laps"]["plan wait"] == 1 and timing["laps"]["stepping"] == steps
         commands = read_run(run.mcap).counts["/av_lc/control"]
@@ -529,3 +529,35 @@ def test_one_planner_and_tracker_serve_three_runs_after_a_hostile_flood(process_
     assert "ignored request: t0 out of range" in planner_log and "Traceback" not in planner_log
     assert "ignored plan: plan too long" in tracker_log or "ignored plan: t0 out of range" in tracker_log
     assert "Traceback" not in tracker_log
+
+
+def wait_for_text(process, text: str, timeout: float = 60.0) -> str:
+    """The process's log once it holds `text`; fails naming the log if the process exits first."""
+    deadline = time.monotonic() + timeout
+    while text not in (log := process.log_path.read_text(errors="replace")):
+        assert process.popen.poll() is None, f"{process.name} exited:\n{log}"
+        assert time.monotonic() < deadline, f"no {text!r} in {process.name}'s log:\n{log}"
+        time.sleep(0.05)
+    return log
+
+
+def test_simulator_without_a_planner_exits_3_naming_the_missing_plan(process_group):
+    sim = process_group.start("vehicle_sim", ["vehicle_sim_node", "--ros-args", "-p", "step_timeout:=0.5"])
+    assert sim.popen.wait(timeout=120) == 3, sim.log_tail()
+    log = sim.log_path.read_text()
+    assert "lockstep stopped: no plan on /rsu/plan for request" in log and "at t0 = 300.00 s within 0.5 s" in log, log
+
+
+def test_sigterm_closes_the_recording_cleanly(process_group, tmp_path):
+    import signal
+
+    from mcap.reader import make_reader
+
+    out = tmp_path / "sigterm.mcap"
+    recorder = process_group.start("recorder", [sys.executable, "-m", "paretolane.cli", "record", "--out", str(out)])
+    wait_for_text(recorder, "recording")
+    os.kill(recorder.popen.pid, signal.SIGTERM)
+    assert recorder.popen.wait(timeout=30) == 0, recorder.log_tail()
+    with out.open("rb") as stream:
+        summary = make_reader(stream).get_summary()  # written at close: the file is complete
+    assert summary is not None and summary.statistics.message_count == 0

@@ -73,20 +73,25 @@ def test_linearised_error_model_is_second_order_accurate():
 
 
 def test_reference_lane_change_tracking_targets():
+    """Deterministic figures (2026-12-15): lateral RMS 0.0053 m, max 0.0080 m, heading 0.025 deg,
+    speed RMS 0.016 m/s; the bounds are 1.5x those. The lateral weight 200 -> 2 (a bug once
+    planted) doubles the lateral error (RMS 0.0107, max 0.015 m) and fails here."""
     log = track(lane_change_reference(), np.array([0.0, 0.0, 0.0, 20.0]), SETTINGS, 6.0)
     lateral = log.lateral_error
-    assert np.sqrt(np.mean(lateral**2)) <= 0.05 and np.max(np.abs(lateral)) <= 0.15
-    assert np.degrees(np.max(np.abs(log.heading_error))) <= 1.0
-    assert np.sqrt(np.mean(log.speed_error**2)) <= 0.2
+    assert np.sqrt(np.mean(lateral**2)) <= 0.008 and np.max(np.abs(lateral)) <= 0.012
+    assert np.degrees(np.max(np.abs(log.heading_error))) <= 0.0375
+    assert np.sqrt(np.mean(log.speed_error**2)) <= 0.024
     assert not log.fallback.any()
     bounds_respected(log)
 
 
-def test_offset_converges_within_two_seconds_without_violating_bounds():
+def test_offset_decays_within_half_a_second_without_violating_bounds():
+    """A 0.3 m, 2 deg start offset: 0.019 m of error left after 0.5 s (bound 0.03 m; with the
+    planted lateral-weight bug 0.204 m), 0.008 m after 1 s."""
     start = np.array([0.0, 0.3, np.radians(2.0), 20.0])
     log = track(lane_change_reference(), start, SETTINGS, 6.0)
-    after_two_seconds = log.t >= 2.0
-    assert np.all(np.abs(log.lateral_error[after_two_seconds]) < 0.05)
+    assert np.all(np.abs(log.lateral_error[log.t >= 0.5]) < 0.03)
+    assert np.all(np.abs(log.lateral_error[log.t >= 1.0]) < 0.012)
     bounds_respected(log)
 
 

@@ -70,6 +70,9 @@ def test_dockerfile_installs_the_pinned_requirements():
 
 
 def test_interfaces_importable_with_constants():
+    from rclpy.serialization import deserialize_message, serialize_message
+    from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE
+
     from lc_msgs.msg import (
         ControlCommand,
         LaneChangePlan,
@@ -79,12 +82,22 @@ def test_interfaces_importable_with_constants():
         VehicleState,
     )
 
-    assert {VehicleState.ROLE_HV, VehicleState.ROLE_AV, VehicleState.ROLE_AV_LC} == {0, 1, 2}
-    plan = LaneChangePlan()
-    assert len(plan.x_coeffs) == 6 and len(plan.y_coeffs) == 6
-    assert plan.STATUS_OK != plan.STATUS_INFEASIBLE
-    assert hasattr(TrafficState(), "header") and hasattr(ControlCommand(), "steering_angle")
-    assert hasattr(LaneChangeRequest(), "t0") and hasattr(ParetoFront(), "selected_index")
+    # the core's role codes are the message's (they are written into every TrafficState)
+    roles = (VehicleState.ROLE_HV, VehicleState.ROLE_AV, VehicleState.ROLE_AV_LC, VehicleState.ROLE_OBSTACLE)
+    assert roles == (ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE)
+    # every generated type serializes and reads back equal, fixed-size arrays included
+    plan = LaneChangePlan(request_id=2**63 + 5, status=LaneChangePlan.STATUS_INFEASIBLE, reason="r", t0=300.0)
+    plan.x_coeffs = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    state = TrafficState(vehicles=[VehicleState(id=3, lane=-1, role=2, x=1.5, width=2.0)])
+    messages = (
+        plan,
+        state,
+        ControlCommand(vehicle_id=1, acceleration=-2.5, steering_angle=0.1),
+        LaneChangeRequest(request_id=7, vehicle_id=0, target_lane=0, t0=300.0),
+        ParetoFront(request_id=7, j_lc=[1.0, 2.0], j_tf=[3.0, 4.0], selected_index=1, baseline_index=-1),
+    )
+    for msg in messages:
+        assert deserialize_message(serialize_message(msg), type(msg)) == msg, type(msg).__name__
 
 
 @pytest.mark.parametrize(

@@ -224,8 +224,11 @@ def test_plan_cli_json_plot_exhaustive(tmp_path):
     assert result.returncode == 0, result.stderr
     data = json.loads(out_json.read_text())
     assert data["status"] == "OK" and data["selected"]["total"] <= data["baseline"]["total"] + 1e-12
-    assert data["tangent_circle_radius"] == pytest.approx(np.hypot(data["selected"]["j_lc"], data["selected"]["j_tf"]))
-    assert data["exhaustive"]["hypervolume_ratio"] > 0
+    front = np.array(data["front"]["objectives"])
+    assert data["tangent_circle_radius"] == pytest.approx(np.hypot(front[:, 0], front[:, 1]).min())  # nearest point
+    assert data["selected"]["j_lc"] >= front[:, 0].min() == pytest.approx(data["baseline"]["j_lc"])
+    # 20 x 6 against the step-1.5 grid: 0.554 (2026-12-15); a solver that only samples gets far less
+    assert data["exhaustive"]["hypervolume_ratio"] >= 0.5
     assert "hypervolume NSGA-II / exhaustive" in result.stdout and "tangent circle radius" in result.stdout
     assert out_png.read_bytes()[:4] == b"\x89PNG"
 

@@ -114,7 +114,8 @@ def test_prescribed_lane_change_makes_follower_react_and_collision_reported():
     run = run_scene(scene, config, t_end=320.0, motion=motion, t_start=300.5)
     assert run.insertion_time == pytest.approx(300.5)
     follower = scene.follower
-    assert run.v[:, follower].min() < 24.0  # vehicle 11 slows for the slower AV_LC ahead
+    # vehicle 11 (ACC, 25 m/s) slows for the 20 m/s AV_LC ahead, below its leader's speed, to 17.62 m/s
+    assert run.v[:, follower].min() == pytest.approx(17.62, abs=0.01)
     assert not run.collisions
 
     x11 = scene.state.x[follower]
@@ -130,7 +131,8 @@ def test_edie_reproduces_papers_table1_totals():
     result = edie_from_totals(3061.68, 126.90, 500.0, 15.0)
     assert result.flow == pytest.approx(1469.61, abs=0.01)
     assert result.speed == pytest.approx(24.13, abs=0.005)
-    assert result.flow == pytest.approx(result.density * result.speed * 3.6)  # q = k v
+    # the paper's Table 1: t(A) = 126.90 s in 500 m x 15 s -> k = 126.90 / 7500 m s * 1000 = 16.92 veh/km
+    assert result.density == pytest.approx(16.92, abs=0.005)
 
 
 def test_edie_from_trajectories_and_travel_time():
@@ -189,8 +191,10 @@ def test_rear_travel_time_rises_when_a_slow_vehicle_cuts_in():
     rear = np.arange(scene.follower, scene.av_lc)  # vehicles 11..20
     section = x0 + 200.0
     result = rear_travel_time(with_lc.t, with_lc.x, without.t, without.x, rear, section, 300.0)
-    assert np.isfinite(result.with_lane_change) and np.isfinite(result.without_lane_change)
-    assert result.difference > 1.0
+    # undisturbed, every rear vehicle keeps 25 m/s: crossing time = (section - x_i) / 25
+    undisturbed = float(np.sum((section - scene.state.x[rear]) / 25.0))
+    assert result.without_lane_change == pytest.approx(undisturbed, rel=1e-4)
+    assert result.difference == pytest.approx(19.66, abs=0.01)  # the 20 m/s AV_LC delays the ten (2026-12-15)
 
 
 def test_scene_from_vehicles_round_trip_plans_the_same():

@@ -187,3 +187,16 @@ def test_hostile_messages_never_raise_and_every_request_is_answered(messages_in)
             a.plan.request_id for a in planner_service.on_state(state_bytes(messages.ns_from_seconds(pending.t0)))
         ]
     assert sorted(answered) == sorted(asked)
+
+
+def test_a_state_of_more_than_10000_vehicles_is_refused_naming_its_size():
+    n = messages.MAX_VEHICLES + 1
+    zeros = np.zeros(n)
+    columns = messages.state_columns(
+        np.arange(n), np.zeros(n, int), np.zeros(n, int), zeros, zeros, zeros, zeros, zeros, zeros, zeros + 5, zeros + 2
+    )
+    service = PlannerService(CONFIG, DRIVERS, SMALL, None, lambda _: None)
+    service.on_state(messages.traffic_state_cdr(T0_NS, columns))
+    [refusal] = service.on_request(request(5))
+    assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT
+    assert "10001" in refusal.plan.reason and "10000" in refusal.plan.reason, refusal.plan.reason

@@ -8,6 +8,7 @@ reason for it (logged, written to its timing file, reported by the demo and `ben
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 # the simulator node's phases: publishing clock, state, markers and requests; waiting for
@@ -22,23 +23,24 @@ class PhaseTimer:
 
     seconds: dict[str, float] = field(default_factory=dict)
     laps: dict[str, int] = field(default_factory=dict)
-    _start: float = field(default_factory=time.perf_counter, repr=False)
+    clock: Callable[[], float] = field(default=time.perf_counter, repr=False)  # s; tests drive their own
+    _start: float = field(default=0.0, repr=False)
     _last: float = field(default=0.0, repr=False)
 
     def __post_init__(self) -> None:
-        self._last = self._start
+        self._start = self._last = self.clock()
 
     def restart(self) -> None:
         """Count from now: forget what has passed (e.g. the wait for subscribers)."""
-        self._start = self._last = time.perf_counter()
+        self._start = self._last = self.clock()
 
     def elapsed(self) -> float:
         """Wall time (s) since creation or the last restart, lapped or not."""
-        return time.perf_counter() - self._start
+        return self.clock() - self._start
 
     def lap(self, phase: str) -> None:
         """Charge the time since the previous lap (or restart) to `phase`."""
-        now = time.perf_counter()
+        now = self.clock()
         self.seconds[phase] = self.seconds.get(phase, 0.0) + now - self._last
         self.laps[phase] = self.laps.get(phase, 0) + 1
         self._last = now
