@@ -80,10 +80,12 @@ def test_macro_table2_random_quick(tmp_path):
     random = run("random", "--quick", "--out", str(tmp_path), cwd=tmp_path)
     assert random.returncode == 0, random.stderr
     assert "4 drawn" in (tmp_path / "random" / "summary.md").read_text()
+    for name in ("macro", "table2", "random"):  # a quick summary says it is a smoke run, first
+        assert (tmp_path / name / "summary.md").read_text().startswith("**Smoke run** (`--quick`")
 
 
 def test_weights_quick_grid_and_reductions(tmp_path):
-    from paretolane.weights_experiment import simplex_grid
+    from paretolane.experiments.weights import simplex_grid
 
     grid = simplex_grid(0.5)
     assert len(grid) == 6 and all(sum(w) == pytest.approx(1.0) and min(w) >= 0 for w in grid)

@@ -124,3 +124,32 @@ def test_node_parameter_files_are_shipped_and_hold_the_schema_defaults(package, 
     assert load_config(schema, path) == defaults(schema)
     installed = REPO_ROOT / "ros_ws" / "install" / package / "share" / package / "config" / file_name
     assert installed.is_file()
+
+
+ROSDEP_KEYS = {  # import name -> the rosdep key package.xml must declare for it
+    "numpy": "python3-numpy",
+    "numba": "python3-numba",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib",
+    "pymoo": "python3-pymoo-pip",
+    "osqp": "python3-osqp-pip",
+    "mcap": "python3-mcap-pip",
+    "mcap_ros2": "python3-mcap-ros2-support-pip",
+}
+
+
+@pytest.mark.parametrize("package", ["vehicle_sim", "rsu_planner", "mpc_tracker", "paretolane"])
+def test_package_xml_declares_every_third_party_import(package):
+    """What a package's modules import from PyPI is in its package.xml (rosdep install pulls it);
+    the -pip keys are defined in config/rosdep.yaml."""
+    imported = set()
+    for module in (REPO_ROOT / "src" / package / package).glob("*.py"):
+        imported |= set(re.findall(r"^\s*(?:import|from)\s+([A-Za-z_0-9]+)", module.read_text(), re.MULTILINE))
+    declared = set(
+        re.findall(r"<exec_depend>([^<]+)</exec_depend>", (REPO_ROOT / "src" / package / "package.xml").read_text())
+    )
+    missing = {name: key for name, key in ROSDEP_KEYS.items() if name in imported and key not in declared}
+    assert not missing, f"{package}/package.xml lacks {missing}"
+    defined = (REPO_ROOT / "config" / "rosdep.yaml").read_text()
+    assert all(f"{key}:" in defined for key in declared if key.endswith("-pip"))

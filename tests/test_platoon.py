@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from vehicle_sim.parameters import AV, EXTERNAL, HV, driver_params, idm_params, lcm_params, load_drivers
 from vehicle_sim.platoon import PlatoonState, ReactionHistory, collisions, start_history, step
-from vehicle_sim.reference import ScalarPlatoon
+from vehicle_sim.scalar_platoon import ScalarPlatoon
 
 from vehicle_sim import car_following as cf
 

@@ -14,8 +14,11 @@
   <exec_depend>vehicle_sim</exec_depend>
   <exec_depend>rsu_planner</exec_depend>
   <exec_depend>mpc_tracker</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 from vehicle_sim.platoon import Leaders, start_history, step
-from vehicle_sim.reference import ScalarPlatoon
+from vehicle_sim.scalar_platoon import ScalarPlatoon
 from vehicle_sim.scenario import load_scenario, scenario_file, warm_up
 
 

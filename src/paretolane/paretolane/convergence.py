@@ -21,7 +21,7 @@ from rsu_planner.state import planning_state
 from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import build_scene
 
-from paretolane.experiments import write_csv
+from paretolane.experiments.common import write_csv
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.options import at_least
 

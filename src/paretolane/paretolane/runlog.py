@@ -19,7 +19,7 @@ from vehicle_sim import qos
 PER_STEP = ("t", "wall", "lanes", "x_front", "y_front", "heading", "v", "a", "jerk")  # RunLog's (k, ...) fields
 
 
-@dataclass
+@dataclass(kw_only=True)
 class RunLog:
     """Every recorded TrafficState as arrays (k steps x n vehicles, ordered by id), plus the plan."""
 
@@ -95,26 +95,26 @@ def read_run(path: Path) -> RunLog:
     wall = np.array([seconds_from_ns(log_time) for log_time, _ in states])
     x_front, y_front = front_bumper(arrays["x"], arrays["y"], arrays["heading"], length)
     return RunLog(
-        t,
-        wall,
-        ids,
-        roles,
-        arrays["lane"].astype(int),
-        x_front,
-        y_front,
-        arrays["heading"],
-        arrays["v"],
-        arrays["a"],
-        arrays["jerk"],
-        length,
-        plan,
-        front,
-        commands,
-        counts,
+        t=t,
+        wall=wall,
+        ids=ids,
+        roles=roles,
+        lanes=arrays["lane"].astype(int),
+        x_front=x_front,
+        y_front=y_front,
+        heading=arrays["heading"],
+        v=arrays["v"],
+        a=arrays["a"],
+        jerk=arrays["jerk"],
+        length=length,
+        plan=plan,
+        front=front,
+        commands=commands,
+        counts=counts,
     )
 
 
-@dataclass
+@dataclass(kw_only=True)
 class RealisedCosts:
     j_lc: float
     j_tf: float
@@ -202,4 +202,12 @@ def realised_costs(
     tf = np.stack(tf_terms, axis=1)
     j_lc = float(lc_terms.sum() * dt)
     j_tf = float((tf.sum(axis=(0, 2)) * weights).sum() * dt)
-    return RealisedCosts(j_lc, j_tf, log.ids[followers], lc_terms, tf, t, first_gap)
+    return RealisedCosts(
+        j_lc=j_lc,
+        j_tf=j_tf,
+        follower_ids=log.ids[followers],
+        per_step_lc=lc_terms,
+        per_step_tf=tf,
+        t=t,
+        first_follower_gap=first_gap,
+    )

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from vehicle_sim.reference import ScalarPlatoon
+from vehicle_sim.scalar_platoon import ScalarPlatoon
 
 from rsu_planner.ellipse import FAR
 from rsu_planner.state import PlanningState

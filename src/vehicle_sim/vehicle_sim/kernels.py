@@ -2,7 +2,7 @@
 
 Every array entry point of vehicle_sim (the simulator's `platoon.step`, the warm-up, the
 planner's predictions of a whole population) runs these functions; the plain-Python
-references beside them (`car_following.*_scalar`, `reference.ScalarPlatoon`) are tested
+references beside them (`car_following.*_scalar`, `scalar_platoon.ScalarPlatoon`) are tested
 equal to them. Compiled, a step of a population of platoons is one call instead of some
 seventy numpy calls, which is what a step of 60 x 5 vehicles used to cost.
 

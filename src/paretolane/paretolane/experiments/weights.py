@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from vehicle_sim.plots import pyplot, save_figure
 
-from paretolane.experiments import PAPER_V_B, _cell_inputs, _run_cells, safety_summary, write_csv
+from paretolane.experiments.common import PAPER_V_B, cell_inputs, run_cells, safety_summary, write_csv
 
 FULL_STEP = 0.1  # grid step on the simplex: 66 weight triples
 QUICK_STEP = 0.5  # 6 triples (the test suite)
@@ -84,12 +84,12 @@ def weights_experiment(args, inputs, out: Path) -> int:
     cells = [
         (
             f"w = ({c:.1f}, {e:.1f}, {s:.1f})",
-            _cell_inputs(args, [f"costs.w_comfort={c}", f"costs.w_efficiency={e}", f"costs.w_safety={s}"]),
+            cell_inputs(args, [f"costs.w_comfort={c}", f"costs.w_efficiency={e}", f"costs.w_safety={s}"]),
         )
         for c, e, s in grid
     ]
     print(f"[weights] {len(cells)} weight triples on the simplex", flush=True)
-    results = _run_cells(args, cells)
+    results = run_cells(args, cells)
     rows = [_row(weights, cell) for weights, (_, cell) in zip(grid, results, strict=True)]
     write_csv(out / "weights.csv", list(HEADER), [[row[key] for key in HEADER] for row in rows])
     lines = _summary(rows) + safety_summary([cell for _, cell in results])

@@ -1,0 +1,69 @@
+"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights`, offline.
+
+The paper's §V.B, §V.D (Fig. 14, Table 2) and §V.C, randomly drawn scenarios, and the §V.B
+plan over the cost weights the paper does not state (experiments.weights).
+
+Each experiment calls the cores (no ROS graph), is deterministic, prints progress, and
+writes CSV + markdown + PNG under runs/experiments/<name>/ with a metadata.json recording
+the parameters, seed, package versions and git revision. --jobs N runs independent cells
+in parallel processes (results identical for any N); --quick is the reduced version the
+test suite runs.
+
+One module per experiment; experiments.common holds what they share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from paretolane.experiments.common import QUICK_NOTE, QUICK_SOLVER, provenance
+from paretolane.experiments.macro import macro_experiment
+from paretolane.experiments.random_draws import DRAWS_SEED, random_experiment
+from paretolane.experiments.scenario import scenario_experiment
+from paretolane.experiments.sensitivity import sensitivity_experiment
+from paretolane.experiments.table2 import table2_experiment
+from paretolane.experiments.weights import weights_experiment
+from paretolane.inputs import add_input_arguments, inputs_from_args
+from paretolane.modes import DEFAULT_MODE
+from paretolane.options import at_least
+
+EXPERIMENTS = {
+    "scenario": scenario_experiment,
+    "sensitivity": sensitivity_experiment,
+    "macro": macro_experiment,
+    "table2": table2_experiment,
+    "random": random_experiment,
+    "weights": weights_experiment,
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", choices=sorted(EXPERIMENTS), help="which experiment")
+    parser.add_argument("--jobs", type=at_least(int, 1), default=1, help="parallel processes for independent cells")
+    parser.add_argument("--quick", action="store_true", help="reduced version (fewer generations and cells)")
+    parser.add_argument("--out", type=Path, default=Path("runs/experiments"), help="parent output folder")
+    parser.add_argument("--n", type=at_least(int, 1), default=40, help="random: scenarios to draw")
+    parser.add_argument(
+        "--seed-draws",
+        dest="seed_draws",
+        type=int,
+        help=f"random: seed of the draws alone (default: --seed if given, else {DRAWS_SEED})",
+    )
+    add_input_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.quick:
+        args.overrides = [*QUICK_SOLVER, *args.overrides]
+    inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them
+    out = args.out / (args.name if args.mode == DEFAULT_MODE else f"{args.name}-{args.mode}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metadata.json").write_text(json.dumps(provenance(args, inputs), indent=2, default=str))
+    status = EXPERIMENTS[args.name](args, inputs, out)
+    summary = out / "summary.md"
+    if args.quick and summary.exists():  # a reader of the summary alone must not take it for the result
+        summary.write_text(QUICK_NOTE + "\n\n" + summary.read_text())
+        print(QUICK_NOTE)
+    return status

@@ -1,0 +1,254 @@
+"""What the experiments share: cells run in parallel, a plan run offline, safety figures,
+provenance, CSV writing, progress."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from importlib import metadata
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+from rsu_planner.planner import plan
+from rsu_planner.quintic import evaluate as polyval
+from rsu_planner.state import planning_state
+from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.config_io import ConfigError
+from vehicle_sim.run import run_scene
+from vehicle_sim.scenario import TARGET_LANE, WarmupError, build_scene
+
+from paretolane.inputs import inputs_from_args
+from paretolane.runlog import RunLog
+from paretolane.safety import run_safety
+
+QUICK_SOLVER = ["solver.population=20", "solver.generations=6"]
+
+QUICK_NOTE = (
+    "**Smoke run** (`--quick`: NSGA-II population 20 for 6 generations, fewer cells): it checks that the "
+    "experiment runs, its figures are not the experiment's result; run without --quick for those."
+)
+
+PAPER_V_B = {
+    "radius": 36.81,
+    "j_lc": 14.11,
+    "j_tf": 34.00,
+    "total": 48.11,
+    "reduction_percent": 12.22,
+    "t_start": 300.6,
+    "t_end": 306.6,
+    "v_end": 26.0,
+    "peak_lateral_speed": 1.1,
+}
+
+PROGRESS_WIDTH = 30  # characters of the bar on a terminal
+
+
+def provenance(args: argparse.Namespace, inputs) -> dict:
+    root = Path(__file__).resolve()
+    try:
+        revision = (
+            subprocess.run(
+                ["git", "rev-parse", "HEAD"], cwd=root.parent, capture_output=True, text=True, timeout=10
+            ).stdout.strip()
+            or "unknown"
+        )
+    except OSError:
+        revision = "unknown"
+    versions = {name: metadata.version(name) for name in ("numpy", "scipy", "pymoo", "osqp", "matplotlib")}
+    return {
+        "command": sys.argv,
+        "git_revision": revision,
+        "versions": versions,
+        "quick": args.quick,
+        "jobs": args.jobs,
+        "scenario": inputs.scenario,
+        "drivers": inputs.drivers,
+        "planner": inputs.planner,
+    }
+
+
+def write_csv(path: Path, header: list[str], rows: list[list]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+class SerialPool:
+    """ProcessPoolExecutor's interface, run in this process (--jobs 1)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, function, *args):
+        return SimpleNamespace(result=lambda: function(*args))
+
+
+def progress(done: int, total: int, text: str, elapsed: float) -> None:
+    """A bar with ETA on a terminal; one plain line per cell elsewhere (CI logs)."""
+    eta = elapsed / done * (total - done)
+    if sys.stdout.isatty():
+        filled = round(PROGRESS_WIDTH * done / total)
+        bar = "#" * filled + "-" * (PROGRESS_WIDTH - filled)
+        end = "\n" if done == total else ""
+        print(f"\r  [{bar}] {done}/{total} {elapsed:.0f} s, ETA {eta:.0f} s  {text[:40]:40}", end=end, flush=True)
+    else:
+        print(f"  [{done}/{total}] {text} ({elapsed:.1f} s, ETA {eta:.0f} s)", flush=True)
+
+
+def run_cells(args, cells) -> list[tuple]:
+    """Plan every (label, inputs) cell, in parallel with --jobs; results in cell order."""
+    results, started = [], time.monotonic()
+    with ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else SerialPool() as pool:
+        futures = [pool.submit(plan_cell, cell_inputs) for _, cell_inputs in cells]
+        for k, ((label, _), future) in enumerate(zip(cells, futures, strict=True), start=1):
+            try:
+                cell = future.result()
+            except (ConfigError, WarmupError) as error:
+                cell = {"status": "REJECTED", "reason": str(error), "front": []}
+            results.append((label, cell))
+            progress(k, len(cells), f"{label}: {cell['status']}", time.monotonic() - started)
+    return results
+
+
+def cell_inputs(args, overrides: list[str]):
+    cell_args = argparse.Namespace(**vars(args))
+    cell_args.overrides = [*args.overrides, *overrides]
+    return inputs_from_args(cell_args)
+
+
+def plan_cell(inputs) -> dict:
+    """One planning cell: scene, plan, and the figures the experiments tabulate (picklable)."""
+    scene = build_scene(inputs.scenario, inputs.drivers)
+    state = planning_state(scene, inputs.scenario, inputs.planner)
+    result = plan(state, inputs.planner)
+    out = {
+        "status": result.status,
+        "reason": result.reason,
+        "front": result.front_objectives.tolist(),
+        "front_decisions": result.front_decisions.tolist(),
+        "wall_time": result.wall_time,
+        "headway_av": scene.warmup.mean_headway_av,
+        "headway_hv": scene.warmup.mean_headway_hv,
+    }
+    if result.selected is not None:
+        out.update(
+            selected=[result.selected.j_lc, result.selected.j_tf],
+            baseline=[result.baseline.j_lc, result.baseline.j_tf],
+            selected_decisions=result.selected.decisions.tolist(),
+            baseline_decisions=result.baseline.decisions.tolist(),
+            improvement=100 * result.improvement,
+            safety=plan_safety(inputs, result, state, scene),
+        )
+    return out
+
+
+def plan_safety(inputs, result, state, scene) -> dict:
+    """run_safety of the selected and the baseline plan, each run offline with AV_LC on its quintic."""
+    return {
+        name: run_safety(offline_run(inputs, choice, state, scene), inputs.drivers, state.t0)
+        for name, choice in (("selected", result.selected), ("baseline", result.baseline))
+    }
+
+
+def safety_summary(cells: list[dict]) -> list[str]:
+    """Markdown lines: over every planned cell, the strongest follower braking and the event
+    counts, for the selected and the baseline plans (each run offline on its quintic)."""
+    lines = ["", "Safety, each plan run offline with AV_LC on its quintic (every target-lane follower):", ""]
+    for name in ("selected", "baseline"):
+        runs = [cell["safety"][name] for cell in cells if "safety" in cell]
+        if not runs:
+            continue
+        worst = min(r["min_follower_accel_m_s2"] for r in runs)
+        counts = [
+            sum(r[key] for r in runs) for key in ("hard_braking_events", "emergency_braking_events", "collisions")
+        ]
+        lines.append(
+            f"- {name}: strongest follower braking {worst:.2f} m/s^2 over {len(runs)} cells; hard braking events "
+            f"{counts[0]}, emergency braking events {counts[1]}, collisions {counts[2]}"
+        )
+    return lines
+
+
+def offline_run(inputs, choice, state, scene) -> RunLog:
+    """The scene run to t0 + horizon with AV_LC on a chosen plan's quintic, as a RunLog for the
+    plots and the safety figures."""
+    follow, t_start, motion = prescribed_motion(state, choice)
+    duration = choice.decisions[1]
+    xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
+    run = run_scene(scene, inputs.scenario, t_end=state.t0 + state.steps * state.dt, motion=follow, t_start=t_start)
+    y = np.where(scene.lanes == TARGET_LANE, inputs.scenario["lane_change"]["lane_width"], 0.0)[None, :].repeat(
+        len(run.t), 0
+    )
+    y[:, scene.av_lc] = run.y_av_lc
+    lanes = scene.lanes[None, :].repeat(len(run.t), 0)
+    plan_info = SimpleNamespace(
+        status=0,
+        t_start=t_start,
+        t_end=t_start + duration,
+        duration=duration,
+        x_coeffs=list(xc),
+        y_coeffs=list(yc),
+        t0=state.t0,
+    )
+    return RunLog(
+        t=run.t,
+        wall=run.t,
+        ids=scene.ids.copy(),
+        roles=scene.roles.copy(),
+        lanes=lanes,
+        x_front=run.x,
+        y_front=y,
+        heading=np.zeros_like(run.x),
+        v=run.v,
+        a=run.a,
+        jerk=run.jerk,
+        length=scene.params.length.copy(),
+        plan=plan_info,
+    )
+
+
+def prescribed_motion(state, choice):
+    """AV_LC's motion t -> (x, y, v, a) for a chosen plan (the quintic, then lane keeping at v_end, as
+    the planner predicts), its t_start, and the plan's Motion."""
+    motion = lane_change_motion(state, choice.decisions[None, :])
+    xc, yc = motion.x_coeffs[0], motion.y_coeffs[0]
+    t_start, duration, v_end = state.t0 + choice.decisions[0], choice.decisions[1], choice.decisions[2]
+
+    def at(c, tau, d=0) -> float:
+        return float(np.ravel(polyval(c, tau, d))[0])
+
+    def follow(t):
+        tau = min(max(t - t_start, 0.0), duration)
+        after = max(t - t_start - duration, 0.0)
+        if after > 0:
+            return at(xc, tau) + v_end * after, at(yc, tau), v_end, 0.0
+        return at(xc, tau), at(yc, tau), at(xc, tau, 1), at(xc, tau, 2)
+
+    return follow, t_start, motion
+
+
+def trajectories_safety(run, scene) -> dict:
+    """Braking and collisions of an offline run (run_scene's Trajectories) from t0, for the
+    target-lane vehicles behind AV_LC."""
+    from vehicle_sim.braking import EMERGENCY, HARD
+
+    behind = [j for j in scene.target_lane if scene.state.x[j] < scene.state.x[scene.av_lc]]
+    return {
+        "min_follower_accel_m_s2": float(run.a[:, behind].min()),
+        "hard_braking_events": sum(e.kind == HARD for e in run.braking),
+        "emergency_braking_events": sum(e.kind == EMERGENCY for e in run.braking),
+        "collisions": len(run.collisions),
+    }
+
+
+def event_counts(safety: dict) -> str:
+    return "{hard_braking_events} / {emergency_braking_events}, {collisions}".format(**safety)
