@@ -79,7 +79,7 @@ def trajectories_plot(log, out: Path, title: str, marks=()) -> Path:
     if marks:
         axes[1].legend(fontsize=8)
     axes[0].plot([], [], color="tab:red", label="AV_LC")
-    axes[0].plot([], [], color="tab:blue", label="AV (IDM)")
+    axes[0].plot([], [], color="tab:blue", label="AV (ACC, or IDM in paper mode)")
     axes[0].plot([], [], color="k", label="HV (LCM)")
     axes[0].legend(fontsize=8)
     return save_figure(fig, out)

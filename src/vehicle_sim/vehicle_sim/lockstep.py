@@ -1,0 +1,262 @@
+"""The simulator's side of the lockstep, without ROS: what to publish, what to wait for, when to step.
+
+The vehicle_sim node holds one `Lockstep` and runs it as
+
+    while True:
+        publish(lockstep.outbox())          # this step's state, and a lane-change request if one is due
+        while lockstep.waiting_for():        # the plan answering the request, or this step's command
+            spin, handing plans and commands to lockstep.on_plan / on_command, until it is there
+            or lockstep.timed_out(now) raises MissingInputError naming it
+        if not lockstep.advance():           # the run is over
+            break
+
+Before t0 only the target lane exists (its warm-up, published from t0 - publish_lead);
+AV_LC and the stopped vehicles enter at t0, where the request is made. A plan counts only
+if it answers the outstanding request (`request_id`) for AV_LC; an OK plan schedules the
+lane change and the run ends `tail` after t_end; otherwise AV_LC keeps its lane, asks again
+every `replan_interval`, and the run ends `infeasible_hold` after t0. From t_start on,
+every step waits for the command stamped with its state and drives AV_LC's bicycle model
+with it. The stepping itself is vehicle_sim.run.SceneSimulator, as in every offline run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from vehicle_sim import bicycle, messages, validation
+from vehicle_sim.parameters import AV
+from vehicle_sim.rejections import Rejections
+from vehicle_sim.run import SceneSimulator
+from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
+
+REQUEST_PREFIX_BITS, REQUEST_COUNTER_BITS = 47, 16  # request id = random run prefix, then a counter
+MAX_COMMANDS_WAITING = 1000  # commands kept for steps not yet reached; more are rejected
+
+
+class MissingInputError(RuntimeError):
+    """A step's input (the plan, a command) did not come within the step timeout."""
+
+
+@dataclass
+class Request:
+    """A lane-change request to publish (lc_msgs/LaneChangeRequest's fields)."""
+
+    request_id: int
+    vehicle_id: int
+    target_lane: int
+    t_ns: int  # its stamp and t0
+
+
+@dataclass
+class Outbox:
+    """What one step publishes: the TrafficState's columns at t_ns, and a request if one is due."""
+
+    t_ns: int
+    columns: dict[str, np.ndarray]
+    request: Request | None = None
+
+
+@dataclass
+class Timing:
+    """The node parameters the protocol needs (vehicle_sim_node.yaml)."""
+
+    publish_lead: float  # s before t0 from which the target lane is published
+    tail: float  # s simulated after t_end
+    infeasible_hold: float  # s simulated after t0 while no plan is feasible
+    replan_interval: float  # s between requests while no plan is feasible
+    step_timeout: float  # s to wait for a step's input
+    wheelbase: float  # m, AV_LC's bicycle plant
+
+
+class Lockstep:
+    """One simulator run, from the end of the unpublished warm-up to the last step."""
+
+    def __init__(
+        self,
+        config: dict,
+        drivers: dict,
+        timing: Timing,
+        request_prefix: int,
+        info: Callable[[str], None],
+        warn: Callable[[str], None],
+    ):
+        self.config, self.drivers, self.timing = config, drivers, timing
+        self.info, self.rejections = info, Rejections(warn)
+        self.warn = warn
+        self.warm = TargetLaneWarmup(config, drivers)  # WarmupError / ConfigError: the node's exit 2
+        lead_steps = min(round(timing.publish_lead / config["dt"]), self.warm.steps)
+        while self.warm.k < self.warm.steps - lead_steps:  # the warm-up at full speed, unpublished
+            self.warm.advance()
+        self.dt_ns = messages.ns_from_seconds(config["dt"])
+        self.t0_ns = messages.ns_from_seconds(self.warm.steps * config["dt"])
+        self.lane_width = config["lane_change"]["lane_width"]
+        n = self.warm.state.x.shape[0]
+        self._target_lane = (
+            np.arange(1, n + 1),
+            np.full(n, TARGET_LANE),
+            np.where(np.array(self.warm.classes) == AV, ROLE_AV, ROLE_HV),
+        )
+        self.scene = self.sim = None  # built at t0, when AV_LC and the stopped vehicles enter
+        self.request_prefix, self.requests_made = request_prefix, 0
+        self.request_id: int | None = None  # the outstanding request
+        self.plan = None  # its answer, once it came
+        self.commands: dict[int, object] = {}  # by stamp, from the current step on
+        self.vehicle = None  # AV_LC's bicycle state (front bumper x, y, heading, speed) in stage 2
+        self.next_request_ns = self.t0_ns
+        self.stop_ns = self.t0_ns + messages.ns_from_seconds(timing.infeasible_hold)
+        self.steps = 0  # steps taken since the first one published
+        self.t_ns = self.t0_ns - (self.warm.steps - self.warm.k) * self.dt_ns
+        self._waiting_since: tuple[str, float] | None = None
+        self._enter_at_t0()  # nothing of the warm-up published (publish_lead 0): the scene starts now
+
+    def _enter_at_t0(self) -> None:
+        """At t0 AV_LC and the stopped vehicles enter, where the scenario places them."""
+        if self.warm.done and self.sim is None:
+            self.scene = build_scene(self.config, self.drivers, self.warm.finish())
+            self.info(self.scene.warmup.summary())
+            self.sim = SceneSimulator(self.scene, self.config)
+
+    # ------------------------------------------------------------------ what to publish
+
+    def outbox(self) -> Outbox:
+        """This step's state; at t0 and every replan_interval without a plan, a request too."""
+        if self.sim is None:
+            return Outbox(self.t_ns, self._target_lane_columns())
+        request = None
+        if self.sim.t_start is None and self.t_ns >= self.next_request_ns and self.plan_needed():
+            self.requests_made += 1
+            self.request_id, self.plan = self.request_prefix + self.requests_made, None
+            av_lc_id = int(self.scene.ids[self.scene.av_lc])
+            request = Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns)
+        return Outbox(self.t_ns, self._scene_columns(), request)
+
+    def plan_needed(self) -> bool:
+        """No request is outstanding for this step yet."""
+        return self.request_id is None or self.plan is not None
+
+    def _target_lane_columns(self) -> dict[str, np.ndarray]:
+        w, n = self.warm.state, self.warm.state.x.shape[0]
+        y, heading = np.full(n, self.lane_width), np.zeros(n)
+        p = self.warm.params
+        return messages.state_columns(*self._target_lane, w.x, y, heading, w.v, w.a, w.jerk, p.length, p.width)
+
+    def _scene_columns(self) -> dict[str, np.ndarray]:
+        scene, s, i = self.scene, self.sim.state, self.scene.av_lc
+        y_lc, heading_lc = (self.vehicle[1], self.vehicle[2]) if self.vehicle is not None else (0.0, 0.0)
+        lanes = scene.lanes.copy()
+        lanes[i] = TARGET_LANE if abs(y_lc) > self.lane_width / 2 else ORIGIN_LANE
+        y = np.where(scene.lanes == TARGET_LANE, self.lane_width, 0.0)
+        y[i] = y_lc
+        heading = np.zeros_like(s.x)
+        heading[i] = heading_lc
+        size = scene.params
+        return messages.state_columns(
+            scene.ids, lanes, scene.roles, s.x, y, heading, s.v, s.a, s.jerk, size.length, size.width
+        )
+
+    # ------------------------------------------------------------------ what to wait for
+
+    def waiting_for(self) -> str | None:
+        """The input this step still needs, in words, or None."""
+        if self.sim is None:
+            return None
+        if self.request_id is not None and self.plan is None:
+            t0 = self.t_ns / 1e9
+            return f"plan on /rsu/plan for request {self.request_id} at t0 = {t0:.2f} s"
+        if self.t_ns < self.stop_ns and self._in_stage2() and self.t_ns not in self.commands:
+            return f"control command on /av_lc/control for t = {self.t_ns / 1e9:.2f} s"
+        return None
+
+    def timed_out(self, now: float) -> None:
+        """Raise MissingInputError when what this step waits for has not come within step_timeout
+        of the first call for it; `now` is any monotonic clock in seconds."""
+        what = self.waiting_for()
+        if what is None:
+            self._waiting_since = None
+            return
+        if self._waiting_since is None or self._waiting_since[0] != what:
+            self._waiting_since = (what, now)
+        elif now - self._waiting_since[1] > self.timing.step_timeout:
+            raise MissingInputError(f"no {what} within {self.timing.step_timeout:g} s")
+
+    def _in_stage2(self) -> bool:
+        return self.sim.in_stage2(messages.seconds_from_ns(self.t_ns))
+
+    # ------------------------------------------------------------------ what arrives
+
+    def on_plan(self, msg) -> None:
+        problem = validation.plan_problem(msg)
+        if problem is not None:
+            self.rejections.reject(f"plan: {problem[0]}", problem[1])
+        elif self.request_id is None or msg.request_id != self.request_id:
+            self.rejections.reject("plan for another request", f"request {msg.request_id}")
+        elif msg.vehicle_id != self.scene.ids[self.scene.av_lc]:
+            self.rejections.reject("plan for another vehicle", f"vehicle {msg.vehicle_id}")
+        elif self.plan is None:
+            self.plan = msg
+            self._take(msg)
+
+    def _take(self, plan) -> None:
+        if plan.status == validation.PLAN_STATUS_OK:
+            self.sim.schedule_lane_change(plan.t_start)
+            self.stop_ns = messages.ns_from_seconds(plan.t_end + self.timing.tail)
+            self.info(f"plan: t_start {plan.t_start:.1f} s, t_end {plan.t_end:.1f} s, v_end {plan.v_end:.1f} m/s")
+        else:
+            self.next_request_ns = self.t_ns + messages.ns_from_seconds(self.timing.replan_interval)
+            self.warn(f"no feasible plan at t = {self.t_ns / 1e9:.1f} s: {plan.reason}; AV_LC keeps its lane")
+
+    def on_command(self, msg) -> None:
+        problem = validation.command_problem(msg)
+        t_ns = messages.ns_from_stamp(msg.header.stamp)
+        if problem is not None:
+            self.rejections.reject(f"command: {problem[0]}", problem[1])
+        elif self.scene is None or msg.vehicle_id != self.scene.ids[self.scene.av_lc]:
+            self.rejections.reject("command for another vehicle", f"vehicle {msg.vehicle_id}")
+        elif t_ns < self.t_ns or len(self.commands) >= MAX_COMMANDS_WAITING:
+            self.rejections.reject("command for a past or far step", f"stamp {t_ns} ns")
+        else:
+            self.commands[t_ns] = msg
+
+    # ------------------------------------------------------------------ stepping
+
+    def advance(self) -> bool:
+        """Take this step (its inputs are there); False when the run is over instead."""
+        if self.waiting_for() is not None:
+            raise RuntimeError(f"advance() while waiting for the {self.waiting_for()}")
+        if self.sim is None:
+            self.warm.advance()
+            self._enter_at_t0()
+        else:
+            if self.t_ns >= self.stop_ns:
+                return False
+            self.sim.advance(self._av_lc_motion())
+        self.steps += 1
+        self.t_ns += self.dt_ns
+        return True
+
+    def _av_lc_motion(self):
+        """AV_LC's (x, y, v, a) at the end of this step from the command, in stage 2; else None."""
+        if not self._in_stage2():
+            return None
+        i = self.scene.av_lc
+        if self.vehicle is None:
+            self.vehicle = np.array([self.sim.state.x[i], 0.0, 0.0, self.sim.state.v[i]])
+        command = self.commands.pop(self.t_ns)
+        for stale in [stamp for stamp in self.commands if stamp < self.t_ns]:
+            del self.commands[stale]
+        self.vehicle = bicycle.step(
+            self.vehicle, command.acceleration, command.steering_angle, self.timing.wheelbase, self.config["dt"]
+        )
+        return self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.acceleration
+
+    @property
+    def collisions(self) -> list:
+        return self.sim.collisions if self.sim is not None else []  # none: stopped before t0
+
+    @property
+    def braking(self) -> list:
+        return self.sim.braking.events if self.sim is not None else []
