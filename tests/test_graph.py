@@ -197,7 +197,7 @@ PROBE_HEAD = r"""
 import math, time
 import rclpy
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState, VehicleState
-from vehicle_sim import qos
+from lc_ros import qos
 rclpy.init()
 node = rclpy.create_node("probe")
 def spin(seconds, until=lambda: False):
@@ -410,10 +410,10 @@ def test_infeasible_plan_av_lc_stays_in_lane_and_stops(ros_env, tmp_path):
 
 def test_publishing_before_t0_leaves_the_run_from_t0_unchanged(ros_env, tmp_path):
     """publish_lead 1.5 s: the target lane is published from 298.5 s; from t0 on, the run equals the committed log."""
+    from lc_ros.messages import ns_from_stamp
     from mcap.reader import make_reader
     from paretolane.graph import run_graph
     from paretolane.runlog import read_run
-    from vehicle_sim.messages import ns_from_stamp
 
     run = run_graph(
         tmp_path / "lead.mcap", ros_env, tmp_path / "logs", "min_norm", sim_parameters=["publish_lead:=1.5"]

@@ -17,7 +17,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import String
-from vehicle_sim.lean_executor import LeanExecutor
+from lc_ros.lean_executor import LeanExecutor
 rclpy.init()
 served = rclpy.create_node("served")
 served.declare_parameter("answer", 42)
@@ -70,7 +70,7 @@ STOPS = r"""
 import contextlib
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from vehicle_sim.lean_executor import LeanExecutor
+from lc_ros.lean_executor import LeanExecutor
 rclpy.init()
 node = rclpy.create_node("stops")
 print("spinning", flush=True)
@@ -99,7 +99,7 @@ def test_lean_executor_wakes_on_ctrl_c(ros_env):
 
 def test_lean_executor_refuses_timers(ros_env):
     body = (
-        "import rclpy\nfrom vehicle_sim.lean_executor import LeanExecutor\nrclpy.init()\n"
+        "import rclpy\nfrom lc_ros.lean_executor import LeanExecutor\nrclpy.init()\n"
         "node = rclpy.create_node('timed')\nnode.create_timer(1.0, lambda: None)\n"
         "LeanExecutor(context=node.context).add_node(node)\n"
     )

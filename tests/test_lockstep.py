@@ -11,7 +11,7 @@ from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import load_scenario
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan
-from vehicle_sim import messages
+from lc_ros import messages
 
 PREFIX = 5 << 16
 TIMING = Timing(publish_lead=0.3, tail=0.5, infeasible_hold=1.0, replan_interval=0.4, step_timeout=2.0, wheelbase=2.8)

@@ -1,4 +1,4 @@
-"""Message checks shared by the nodes (vehicle_sim.messages), on real lc_msgs messages."""
+"""Message checks shared by the nodes (lc_ros.messages), on real lc_msgs messages."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def plan(**fields):
 
 
 def test_plan_problem_accepts_usable_plans_and_names_what_is_wrong():
-    from vehicle_sim.validation import plan_problem
+    from lc_ros.validation import plan_problem
 
     def cause(**fields):
         problem = plan_problem(plan(**fields))
@@ -44,7 +44,7 @@ def test_plan_problem_accepts_usable_plans_and_names_what_is_wrong():
 
 
 def test_request_and_command_problems():
-    from vehicle_sim.validation import command_problem, request_problem
+    from lc_ros.validation import command_problem, request_problem
 
     from lc_msgs.msg import ControlCommand, LaneChangeRequest
 
@@ -58,7 +58,7 @@ def test_request_and_command_problems():
 
 
 def test_rejections_log_each_cause_once_then_at_powers_of_ten():
-    from vehicle_sim.rejections import Rejections
+    from lc_ros.rejections import Rejections
 
     lines = []
     rejections = Rejections(lines.append)
@@ -72,7 +72,7 @@ def test_rejections_log_each_cause_once_then_at_powers_of_ten():
         "ignored request: unknown target lane",
     ]
     assert rejections.total == 251 and "plan: non-finite t0: 250" in rejections.summary()
-    from vehicle_sim.rejections import kind_of
+    from lc_ros.rejections import kind_of
 
     assert (
         kind_of("non-finite v for vehicle 12") == kind_of("non-finite v for vehicle 7") == "non-finite v for vehicle N"
@@ -84,7 +84,7 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
     """Every vehicle is drawn once: AV_LC as a CUBE with its heading, the others as one
     CUBE_LIST per role and size, each in its role's colour; the markers are refilled each step."""
     import numpy as np
-    from vehicle_sim.messages import ROLE_COLOURS, VehicleMarkers, state_columns, traffic_state_msg
+    from lc_ros.messages import ROLE_COLOURS, VehicleMarkers, state_columns, traffic_state_msg
     from visualization_msgs.msg import Marker
 
     roles = np.array([0, 1, 0, 2, 3, 0])
@@ -125,13 +125,13 @@ def test_vehicle_markers_one_box_per_vehicle_coloured_by_role():
 def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
     """publish_time is the sim-time stamp: a Header's or /clock's first field, a MarkerArray's
     first marker's (the replay paces by it; with the receive time a replay waited for ever)."""
+    from lc_ros.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
     from paretolane.recorder import TOPICS
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
-    from vehicle_sim.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
     from visualization_msgs.msg import Marker, MarkerArray
 
-    from vehicle_sim import messages, qos
+    from lc_ros import messages, qos
 
     stamp_ns = 300 * 10**9 + 100_000_000
     clock = serialize_message(Clock(clock=messages.stamp(stamp_ns)))
@@ -145,8 +145,8 @@ def test_recorder_takes_each_messages_sim_time_stamp_markers_included():
 
 
 def _random_state(rng, frame_id: str, n: int):
-    from vehicle_sim.messages import traffic_state_msg
-    from vehicle_sim.state_cdr import FLOAT_FIELDS
+    from lc_ros.messages import traffic_state_msg
+    from lc_ros.state_cdr import FLOAT_FIELDS
 
     columns = {"id": rng.integers(0, 2**32, n), "lane": rng.integers(-128, 128, n), "role": rng.integers(0, 256, n)}
     columns |= {name: rng.normal(size=n) for name in FLOAT_FIELDS}
@@ -164,7 +164,7 @@ def test_traffic_state_cdr_equals_rclpy_serialization(frame_id, n):
     from rclpy.serialization import deserialize_message, serialize_message
 
     from lc_msgs.msg import TrafficState
-    from vehicle_sim import state_cdr
+    from lc_ros import state_cdr
 
     columns, msg = _random_state(np.random.default_rng(n), frame_id, n)
     reference = bytes(serialize_message(msg))
@@ -180,10 +180,10 @@ def test_traffic_state_cdr_equals_rclpy_serialization(frame_id, n):
 
 def test_traffic_state_cdr_big_endian_and_malformed_bytes():
     import numpy as np
+    from lc_ros.messages import vehicle_from_cdr, vehicles_from_cdr
     from rclpy.serialization import serialize_message
-    from vehicle_sim.messages import vehicle_from_cdr, vehicles_from_cdr
 
-    from vehicle_sim import state_cdr
+    from lc_ros import state_cdr
 
     columns, msg = _random_state(np.random.default_rng(3), "road", 3)
     little = bytes(serialize_message(msg))

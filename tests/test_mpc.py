@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from lc_ros.config_io import ConfigError
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
 from mpc_tracker.settings import load_mpc_settings
 from mpc_tracker.tracking import track
 from rsu_planner.quintic import evaluate, lateral_coefficients, quintic_coefficients
-from vehicle_sim.config_io import ConfigError
 
 from vehicle_sim import bicycle
 

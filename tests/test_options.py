@@ -7,8 +7,8 @@ import subprocess
 import sys
 
 import pytest
+from lc_ros.config_io import Field
 from paretolane.options import at_least, field_type
-from vehicle_sim.config_io import Field
 
 
 def parse(option_type, text: str):

@@ -116,7 +116,7 @@ def test_node_parameter_files_are_shipped_and_hold_the_schema_defaults(package, 
     from pathlib import Path
 
     import yaml
-    from vehicle_sim.config_io import defaults, load_config
+    from lc_ros.config_io import defaults, load_config
 
     schema = importlib.import_module(module).NODE_PARAMETERS
     path = Path(str(resources.files(package) / "config" / file_name))

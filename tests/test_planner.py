@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from lc_ros.config_io import ConfigError
 from rsu_planner.ellipse import ellipse_distance, ellipse_distance_dense, semi_axes
 from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate, safety_cost, weighted_terms
 from rsu_planner.planner import STATUS_INFEASIBLE, STATUS_OK, non_dominated, plan, select
@@ -11,7 +12,6 @@ from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings
 from rsu_planner.state import follower_weights, planning_state
 from rsu_planner.trajectory import lane_change_motion, natural_distance
-from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import build_scene, load_scenario
 

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 import pytest
-from vehicle_sim.config_io import ConfigError
+from lc_ros.config_io import ConfigError
 from vehicle_sim.metrics import (
     crossing_times,
     edie_from_totals,

@@ -17,7 +17,7 @@ from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import TARGET_LANE, build_scene, load_scenario
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
-from vehicle_sim import messages
+from lc_ros import messages
 
 CONFIG, DRIVERS = load_scenario(), load_drivers()
 SMALL = load_planner_settings(overrides=["solver.population=20", "solver.generations=3"])  # protocol, not quality

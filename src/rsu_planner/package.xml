@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>lc_msgs</exec_depend>
+  <exec_depend>lc_ros</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>vehicle_sim</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

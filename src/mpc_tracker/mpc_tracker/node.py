@@ -12,14 +12,14 @@ from __future__ import annotations
 import sys
 
 import rclpy
+from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped
 from rclpy.node import Node
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
-from vehicle_sim.ros_shell import declare_parameters, overrides, spin_until_stopped
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
+from lc_ros import qos
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
-from vehicle_sim import qos
 
 # the node's own ROS parameters; their values are in config/mpc_tracker_node.yaml
 NODE_PARAMETERS = {
@@ -40,7 +40,7 @@ class MpcTrackerNode(Node):
         self.control_pub = self.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
         self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.latched_qos())
         self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.plan_reader_qos())
-        # serialized: the tracker reads AV_LC's fields from the bytes (vehicle_sim.state_cdr)
+        # serialized: the tracker reads AV_LC's fields from the bytes (lc_ros.state_cdr)
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
 
     def on_request(self, msg) -> None:

@@ -13,11 +13,11 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from vehicle_sim.rejections import Rejections, kind_of
+from lc_ros.rejections import Rejections, kind_of
 
+from lc_ros import messages, state_cdr, validation
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
-from vehicle_sim import messages, state_cdr, validation
 
 EARLY_PLANS = 100  # plans kept while their request has not been seen
 

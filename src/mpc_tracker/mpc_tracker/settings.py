@@ -5,7 +5,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from vehicle_sim.config_io import Field, load_config
+from lc_ros.config_io import Field, load_config
 
 _POS = 1e-9
 
@@ -48,7 +48,7 @@ def default_mpc_file() -> Path:
 def load_mpc_settings(path: Path | str | None = None, overrides=()) -> dict:
     settings = load_config(MPC_SCHEMA, default_mpc_file() if path is None else path, overrides)
     if settings["control_horizon"] > settings["prediction_horizon"]:
-        from vehicle_sim.config_io import ConfigError
+        from lc_ros.config_io import ConfigError
 
         raise ConfigError(
             f"control_horizon: {settings['control_horizon']} > prediction_horizon "

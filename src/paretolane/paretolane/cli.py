@@ -45,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run a command. Bad input (ConfigError) exits 2 and an unsteady warm-up 1, both with
     the message and the command's name: one place for every command."""
-    from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError
+    from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
     from vehicle_sim.scenario import WarmupError
 
     from paretolane.dds import DdsConfigError

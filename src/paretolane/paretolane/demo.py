@@ -17,9 +17,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
+from lc_ros.config_io import ConfigError, Field
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
-from vehicle_sim.config_io import ConfigError, Field
 from vehicle_sim.node import NODE_PARAMETERS
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario

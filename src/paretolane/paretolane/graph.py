@@ -9,8 +9,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from lc_ros import qos
 from paretolane.processes import NodeProcess, ProcessGroup
-from vehicle_sim import qos
 
 STARTUP_TIMEOUT = 30.0  # s for the recorder to open its file and subscribe
 POLL = 0.05  # s between supervision checks

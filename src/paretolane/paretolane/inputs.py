@@ -11,8 +11,8 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from lc_ros.config_io import ConfigError
 from rsu_planner.settings import PLANNER_SCHEMA, load_planner_settings
-from vehicle_sim.config_io import ConfigError
 from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
 from vehicle_sim.scenario import SCENARIO_SCHEMA, load_scenario, scenario_file
 
@@ -77,7 +77,7 @@ def scenario_and_drivers_from_args(args: argparse.Namespace) -> tuple[dict, dict
 
 
 def inputs_from_args(args: argparse.Namespace) -> Inputs:
-    """Load and validate all three; raises vehicle_sim.config_io.ConfigError on bad input."""
+    """Load and validate all three; raises lc_ros.config_io.ConfigError on bad input."""
     scenario_overrides, driver_overrides, planner_overrides = split_overrides(args.overrides, args.mode)
     if getattr(args, "seed", None) is not None:
         planner_overrides.append(f"solver.seed={args.seed}")

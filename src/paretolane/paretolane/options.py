@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from vehicle_sim.config_io import ConfigError, Field
+from lc_ros.config_io import ConfigError, Field
 
 
 def field_type(field: Field):

@@ -18,10 +18,10 @@ import sys
 import time
 from pathlib import Path
 
-from vehicle_sim.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
+from lc_ros.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
 
+from lc_ros import qos
 from paretolane.options import at_least
-from vehicle_sim import qos
 
 # topic -> (type, QoS profile factory, where its stamp is)
 TOPICS = {
@@ -137,10 +137,10 @@ def _message_class(type_name: str):
 
 def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
     import rclpy
+    from lc_ros.lean_executor import LeanExecutor
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
-    from vehicle_sim.lean_executor import LeanExecutor
 
     stopping = {"flag": False}
 

@@ -15,16 +15,16 @@ import time
 from pathlib import Path
 
 import numpy as np
+from lc_ros.config_io import EXIT_BAD_INPUT
 from rsu_planner.plan_message import SELECTIONS, plan_messages
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
-from vehicle_sim.config_io import EXIT_BAD_INPUT
-from vehicle_sim.scenario import ROLE_AV, ROLE_HV
+from vehicle_sim.scenario import ROLE_AV, ROLE_HV, scene_from_state
 
+from lc_ros import messages, qos
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.runlog import read_run, unreadable_mcap_as_config_error
 from paretolane.safety import class_thresholds, collision_pairs, run_safety, safety_line
-from vehicle_sim import messages, qos
 
 STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
 SELECTION_NAMES = {code: name for name, code in SELECTIONS.items()}  # LaneChangePlan.selection
@@ -57,7 +57,7 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
     t_ns = messages.ns_from_seconds(request.t0)
     if t_ns not in states:
         return [f"no recorded traffic state at the request's t0 = {request.t0:.2f} s"]
-    scene = messages.scene_from_state(
+    scene = scene_from_state(
         messages.vehicles_from_msg(states[t_ns]),
         request.vehicle_id,
         request.target_lane,

@@ -8,13 +8,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from lc_ros.config_io import ConfigError
+from lc_ros.messages import front_bumper, ns_from_stamp, seconds_from_ns
 from rsu_planner.evaluation import safety_cost, weighted_terms
 from rsu_planner.state import follower_weights
-from vehicle_sim.config_io import ConfigError
-from vehicle_sim.messages import front_bumper, ns_from_stamp, seconds_from_ns
 from vehicle_sim.scenario import ROLE_AV_LC, ROLE_OBSTACLE, TARGET_LANE
 
-from vehicle_sim import qos
+from lc_ros import qos
 
 PER_STEP = ("t", "wall", "lanes", "x_front", "y_front", "heading", "v", "a", "jerk")  # RunLog's (k, ...) fields
 

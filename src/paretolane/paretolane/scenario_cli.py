@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 import yaml
-from vehicle_sim.config_io import schema_yaml
+from lc_ros.config_io import schema_yaml
 from vehicle_sim.scenario import (
     SCENARIO_SCHEMA,
     build_scene,

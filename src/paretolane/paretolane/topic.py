@@ -48,7 +48,7 @@ def _qos_for(node, topic: str):
     """Match the publishers' durability so latched topics (the plan) are received too."""
     from rclpy.qos import DurabilityPolicy
 
-    from vehicle_sim import qos
+    from lc_ros import qos
 
     infos = node.get_publishers_info_by_topic(topic)
     latched = any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)

@@ -15,13 +15,15 @@ import sys
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped
 from nav_msgs.msg import Path
 from rclpy.node import Node
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
-from vehicle_sim.ros_shell import declare_parameters, overrides, scenario_and_drivers, spin_until_stopped
+from vehicle_sim.node_inputs import scenario_and_drivers
 from vehicle_sim.scenario import SceneInputError
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
+from lc_ros import qos
 from rsu_planner.parallel import MAX_PROCESSES, SplitEvaluator
 from rsu_planner.plan_message import SELECTIONS
 from rsu_planner.planner import STATUS_OK, plan
@@ -29,7 +31,7 @@ from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.service import Answer, PlannerService
 from rsu_planner.settings import load_planner_settings
 from rsu_planner.state import planning_state
-from vehicle_sim import kernels, qos
+from vehicle_sim import kernels
 
 PATH_POSES = 31  # poses of the nav_msgs/Path drawn along a plan
 # the node's own ROS parameters; their values are in config/rsu_planner_node.yaml

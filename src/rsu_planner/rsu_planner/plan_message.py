@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from lc_ros import messages
 from rsu_planner.settings import DECISION_NAMES
-from vehicle_sim import messages
 
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}  # LaneChangePlan.SELECTION_*
 

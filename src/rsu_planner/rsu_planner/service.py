@@ -15,13 +15,13 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from vehicle_sim.rejections import Rejections, kind_of
-from vehicle_sim.scenario import SceneInputError
+from lc_ros.rejections import Rejections, kind_of
+from vehicle_sim.scenario import SceneInputError, scene_from_state
 
+from lc_ros import messages, state_cdr, validation
 from rsu_planner.plan_message import plan_messages
 from rsu_planner.planner import PlanResult, plan
 from rsu_planner.state import planning_state
-from vehicle_sim import messages, state_cdr, validation
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
 MAX_PENDING = 100  # requests waiting for their state; one more is answered INVALID_INPUT
@@ -99,7 +99,7 @@ class PlannerService:
         from lc_msgs.msg import LaneChangePlan
 
         try:
-            scene = messages.scene_from_state(
+            scene = scene_from_state(
                 messages.vehicles_from_cdr(self.states[t_ns]),
                 request.vehicle_id,
                 request.target_lane,

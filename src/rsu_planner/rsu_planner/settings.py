@@ -6,7 +6,7 @@ import math
 from importlib import resources
 from pathlib import Path
 
-from vehicle_sim.config_io import ConfigError, Field, load_config
+from lc_ros.config_io import ConfigError, Field, load_config
 
 DECISION_NAMES = ("wait", "duration", "v_end", "distance_offset")
 SELECTION_RULES = ("min_norm", "leftmost", "weighted_sum")

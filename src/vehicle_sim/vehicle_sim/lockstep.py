@@ -26,10 +26,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from lc_ros.rejections import Rejections
 
-from vehicle_sim import bicycle, messages, validation
+from lc_ros import messages, validation
+from vehicle_sim import bicycle
 from vehicle_sim.parameters import AV
-from vehicle_sim.rejections import Rejections
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
 

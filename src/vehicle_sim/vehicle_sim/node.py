@@ -17,6 +17,9 @@ import time
 from pathlib import Path
 
 import rclpy
+from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from lc_ros.lean_executor import LeanExecutor
+from lc_ros.ros_shell import declare_parameters
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -25,11 +28,9 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
-from vehicle_sim import messages, qos
-from vehicle_sim.config_io import EXIT_BAD_INPUT, ConfigError, Field
-from vehicle_sim.lean_executor import LeanExecutor
+from lc_ros import messages, qos
 from vehicle_sim.lockstep import REQUEST_COUNTER_BITS, REQUEST_PREFIX_BITS, Lockstep, MissingInputError, Outbox, Timing
-from vehicle_sim.ros_shell import declare_parameters, scenario_and_drivers
+from vehicle_sim.node_inputs import scenario_and_drivers
 from vehicle_sim.scenario import WarmupError
 from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WAITING_FOR_PLAN, PhaseTimer
 

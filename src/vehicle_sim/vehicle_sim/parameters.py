@@ -8,10 +8,10 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from lc_ros.config_io import ConfigError, Field, load_config
 
 from vehicle_sim import kernels
 from vehicle_sim.car_following import IdmParams, LcmParams
-from vehicle_sim.config_io import ConfigError, Field, load_config
 
 # model codes; EXTERNAL: driven from outside (AV_LC, obstacles); defined with the compiled step
 from vehicle_sim.kernels import AV, EXTERNAL, HV

@@ -16,8 +16,8 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from lc_ros.config_io import ConfigError, Field, load_config
 
-from vehicle_sim.config_io import ConfigError, Field, load_config
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
 
@@ -410,4 +410,25 @@ def scene_from_vehicles(
     report = WarmupReport(t, True, float("nan"), float("nan"), float("nan"), float("nan"))
     return Scene(
         state, params, classes, ids[order].copy(), roles[order].copy(), lanes[order].copy(), n, follower, leader, report
+    )
+
+
+def scene_from_state(v, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle") -> Scene:
+    """A Scene from a decoded TrafficState (lc_ros.messages.Vehicles: t_ns and per-vehicle arrays),
+    validated; ValueError or SceneInputError naming the problem."""
+    return scene_from_vehicles(
+        v.t_ns / 1e9,
+        v.ids,
+        v.lanes,
+        v.roles,
+        v.x_front,
+        v.v,
+        v.a,
+        v.jerk,
+        v.length,
+        v.width,
+        av_lc_id,
+        target_lane,
+        drivers,
+        stage1_leader,
     )

@@ -14,11 +14,11 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+from lc_ros.config_io import ConfigError
 from rsu_planner.planner import plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.state import planning_state
 from rsu_planner.trajectory import lane_change_motion
-from vehicle_sim.config_io import ConfigError
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import TARGET_LANE, WarmupError, build_scene
 

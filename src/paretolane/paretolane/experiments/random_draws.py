@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from vehicle_sim.config_io import ConfigError
+from lc_ros.config_io import ConfigError
 from vehicle_sim.plots import pyplot, save_figure
 
 from paretolane.experiments.common import (

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle_sim import state_cdr
-from vehicle_sim.scenario import ROLE_AV_LC
-from vehicle_sim.state_cdr import NANOSECONDS
+from lc_ros import state_cdr
+from lc_ros.state_cdr import NANOSECONDS
+
+ROLE_AV_LC = 2  # lc_msgs/VehicleState.ROLE_AV_LC
 
 MAX_VEHICLES = 10_000  # a TrafficState with more vehicles is rejected as oversized
 
@@ -110,28 +111,6 @@ def _checked(t_ns: int, columns: dict[str, np.ndarray]) -> Vehicles:
         np.asarray(columns["lane"], np.int64),
         np.asarray(columns["role"], np.int64),
         *floats,
-    )
-
-
-def scene_from_state(v: Vehicles, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle"):
-    """A vehicle_sim Scene from a decoded TrafficState (validated; ValueError or SceneInputError naming the problem)."""
-    from vehicle_sim.scenario import scene_from_vehicles
-
-    return scene_from_vehicles(
-        seconds_from_ns(v.t_ns),
-        v.ids,
-        v.lanes,
-        v.roles,
-        v.x_front,
-        v.v,
-        v.a,
-        v.jerk,
-        v.length,
-        v.width,
-        av_lc_id,
-        target_lane,
-        drivers,
-        stage1_leader,
     )
 
 

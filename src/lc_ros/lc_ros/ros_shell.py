@@ -1,5 +1,5 @@
-"""Small pieces every node shell uses: declared parameters, the shared scenario/driver
-parameters, and spinning until Ctrl-C or SIGINT."""
+"""Small pieces every node shell uses: parameters declared from a schema, string-array
+overrides, and spinning until Ctrl-C or SIGINT."""
 
 from __future__ import annotations
 
@@ -8,9 +8,7 @@ from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 
-from vehicle_sim.config_io import ConfigError, Field, load_config
-from vehicle_sim.parameters import load_drivers
-from vehicle_sim.scenario import load_scenario
+from lc_ros.config_io import ConfigError, Field, load_config
 
 
 def declare(node, name: str, default, description: str, low=None, high=None):
@@ -53,24 +51,12 @@ def overrides(node, name: str, description: str) -> list[str]:
     return [text for text in declare(node, name, [""], description) if text]
 
 
-def scenario_and_drivers(node) -> tuple[dict, dict]:
-    """Declare scenario_file, drivers_file, overrides, driver_overrides; load both (ConfigError on bad input)."""
-    scenario_file = declare(node, "scenario_file", "", "scenario YAML ('' = the paper's default)")
-    drivers_file = declare(node, "drivers_file", "", "driver parameters YAML ('' = shipped)")
-    scenario_overrides = overrides(node, "overrides", "scenario overrides key=value")
-    driver_overrides = overrides(node, "driver_overrides", "driver overrides key=value")
-    return (
-        load_scenario(scenario_file or None, scenario_overrides),
-        load_drivers(drivers_file or None, driver_overrides),
-    )
-
-
 def spin_until_stopped(node) -> None:
     """Spin until Ctrl-C / SIGINT (from the process group that started us), then clean up."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from vehicle_sim.lean_executor import LeanExecutor
+    from lc_ros.lean_executor import LeanExecutor
 
     with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
         rclpy.spin(node, LeanExecutor(context=node.context))

@@ -25,7 +25,7 @@ from rclpy.executors import Executor, ExternalShutdownException, ShutdownExcepti
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
-from vehicle_sim.state_cdr import NANOSECONDS
+from lc_ros.state_cdr import NANOSECONDS
 
 # Linux lets a thread's timed wait end up to its timer slack (50 us by default) late; rmw's
 # wait with a zero timeout is a timed wait, and cost ~105 us here with the default, ~35 us
