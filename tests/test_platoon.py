@@ -211,3 +211,8 @@ def test_braking_monitor_episodes():
         np.array([0.1, 0.2]), np.array([[-9.0, -4.0], [-3.0, -4.6]]), [1, 2], [True, False], [4.5, 4.5], [9.0, 9.0]
     )
     assert [(e.kind, e.vehicle_id) for e in from_log] == [("hard", 1), ("emergency", 1)]
+    assert (
+        from_log[1].describe()
+        == "emergency braking of vehicle 1 at t = 0.1-0.1 s: applied (a log holds no demand) -9.00 m/s^2"
+    )
+    assert monitor.events[1].describe() == "emergency braking of vehicle 1 at t = 0.2-0.2 s: demanded -12.00 m/s^2"

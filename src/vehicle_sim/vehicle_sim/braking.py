@@ -27,11 +27,13 @@ class BrakingEvent:
     t_start: float  # s, first step of the episode
     t_end: float  # s, last step of the episode
     peak_demand: float  # m/s^2, most negative acceleration the model asked for (a log: applied)
+    demand_known: bool = True  # False for events read from a log, which holds applied values only
 
     def describe(self) -> str:
+        what = "demanded" if self.demand_known else "applied (a log holds no demand)"
         return (
             f"{self.kind} braking of vehicle {self.vehicle_id} at t = {self.t_start:.1f}-{self.t_end:.1f} s: "
-            f"demanded {self.peak_demand:.2f} m/s^2"
+            f"{what} {self.peak_demand:.2f} m/s^2"
         )
 
 
@@ -49,6 +51,7 @@ class BrakingMonitor:
     def update(self, t: float, applied: np.ndarray, demand: np.ndarray | None = None) -> None:
         """One step's applied accelerations and, where known, the models' demands (n,)."""
         applied = np.asarray(applied, float)
+        known = demand is not None
         if demand is None:
             emergency = applied <= -self.emergency + AT_BOUND
             demand = applied
@@ -61,7 +64,7 @@ class BrakingMonitor:
                 key = (kind, int(column))
                 event = self._open.get(key)
                 if event is None:
-                    event = BrakingEvent(kind, int(self.ids[column]), t, t, float(demand[column]))
+                    event = BrakingEvent(kind, int(self.ids[column]), t, t, float(demand[column]), known)
                     self._open[key] = event
                     self.events.append(event)
                 event.t_end, event.peak_demand = t, min(event.peak_demand, float(demand[column]))
