@@ -241,8 +241,9 @@ print("second", plans[-1].status, plans[-1].reason)
     result = run_probe(probe, ros_env, timeout=60)
     assert "first 2 non-finite v for vehicle 0" in result.stdout, result.stdout + result.stderr
     assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
-    time.sleep(0.2)
+    # the answer to the last message came after every one before it was handled: alive now is enough
     assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
+    assert "Traceback" not in planner.log_path.read_text()
     assert "warm-up plan: " in planner.log_path.read_text()  # the first request met a warm planner
 
 
@@ -255,7 +256,14 @@ def test_planner_node_without_a_buildable_scenario_skips_its_warm_up_plan(proces
         assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
         assert time.monotonic() < deadline, planner.log_tail()
         time.sleep(0.1)
-    time.sleep(0.5)
+    # it goes on to serve: its request subscription is there once its set-up has finished
+    probe = r"""
+request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
+spin(60, lambda: request_pub.get_subscription_count() >= 1)
+print("served", request_pub.get_subscription_count())
+"""
+    result = run_probe(probe, process_group.env, timeout=90)
+    assert "served 1" in result.stdout, result.stdout + result.stderr
     assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
 
 
@@ -298,9 +306,9 @@ print("command", c.vehicle_id, c.header.stamp.sec, math.isfinite(c.acceleration)
     result = run_probe(probe, ros_env, timeout=90)
     assert "commands after malformed 0" in result.stdout, result.stdout + result.stderr
     assert "command 0 300 True" in result.stdout, result.stdout + result.stderr
-    time.sleep(0.2)
-    assert tracker.popen.poll() is None, "tracker went down: " + tracker.log_tail()
+    assert tracker.popen.poll() is None, "tracker went down: " + tracker.log_tail()  # it answered the last one
     log = tracker.log_path.read_text()
+    assert "Traceback" not in log
     assert "ignored plan: non-finite quintic coefficients" in log
     assert "non-finite v for vehicle 0" in log and "vehicle 0 not in the traffic state" in log, log
 

@@ -110,3 +110,19 @@ def test_topic_list_info_echo_against_a_running_talker(process_group, ros_env):
     assert echo.returncode == 0 and echo.stdout.startswith("22.0")
     missing = run("info", "/nothing/here", "--wait", "0.5")
     assert missing.returncode == 1 and "topic /nothing/here not found" in missing.stderr
+
+
+def test_smoke_run_starts_both_processes_and_checks_the_content(tmp_path: Path):
+    """`paretolane smoke run`: its own talker and listener processes on a private domain."""
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "smoke", "run"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "TrafficState with 3 vehicles received intact across processes" in result.stdout
