@@ -130,11 +130,6 @@ def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
     return entry
 
 
-def settings_followers(results: dict) -> int:
-    """How many followers the report lists one by one (the planner's m)."""
-    return int(results.get("followers_listed", 3))
-
-
 def write_report(folder: Path, results: dict, scenario_name: str) -> None:
     sel, base = results["selected"], results["baseline"]
     if sel.get("status") == "OK" and base.get("status") == "OK":
@@ -197,7 +192,7 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
         lambda r: f"{r['first_follower']['min_net_gap_m']:.2f}, {r['first_follower']['min_speed_m_s']:.2f}",
     )
     ids = list(sel.get("safety", {}).get("followers", {}))
-    for vehicle in ids[: settings_followers(results)]:
+    for vehicle in ids[: results["followers_listed"]]:  # the planner's m followers, one row each
         row(
             f"follower {vehicle}: min acceleration (m/s^2), max abs jerk (m/s^3)",
             lambda r, v=vehicle: "{min_accel_m_s2:.2f}, {max_abs_jerk_m_s3:.1f}".format(**r["safety"]["followers"][v]),
