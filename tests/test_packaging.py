@@ -103,9 +103,9 @@ def test_interfaces_importable_with_constants():
 @pytest.mark.parametrize(
     ("package", "module", "file_name"),
     [
-        ("vehicle_sim", "vehicle_sim.node", "vehicle_sim_node.yaml"),
-        ("rsu_planner", "rsu_planner.node", "rsu_planner_node.yaml"),
-        ("mpc_tracker", "mpc_tracker.node", "mpc_tracker_node.yaml"),
+        ("vehicle_sim", "vehicle_sim.node_parameters", "vehicle_sim_node.yaml"),
+        ("rsu_planner", "rsu_planner.node_parameters", "rsu_planner_node.yaml"),
+        ("mpc_tracker", "mpc_tracker.node_parameters", "mpc_tracker_node.yaml"),
     ],
 )
 def test_node_parameter_files_are_shipped_and_hold_the_schema_defaults(package, module, file_name):

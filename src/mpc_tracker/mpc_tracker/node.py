@@ -12,20 +12,15 @@ from __future__ import annotations
 import sys
 
 import rclpy
-from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
 from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped
 from rclpy.node import Node
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
 from lc_ros import qos
+from mpc_tracker.node_parameters import NODE_PARAMETERS
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
-
-# the node's own ROS parameters; their values are in config/mpc_tracker_node.yaml
-NODE_PARAMETERS = {
-    "mpc_file": Field(str, "", "", "tracker parameters YAML ('' = the shipped mpc.yaml)"),
-    "hold_after": Field(float, 120.0, "s", "lane-keeping reference kept after t_end", 0.0, 3600.0),
-}
 
 
 class MpcTrackerNode(Node):

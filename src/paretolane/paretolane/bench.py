@@ -258,9 +258,9 @@ def _timing_line(timing: dict) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from rsu_planner.node import NODE_PARAMETERS as PLANNER_NODE_PARAMETERS
+    from rsu_planner.node_parameters import NODE_PARAMETERS as PLANNER_NODE_PARAMETERS
     from rsu_planner.plan_message import SELECTIONS
-    from vehicle_sim.node import NODE_PARAMETERS
+    from vehicle_sim.node_parameters import NODE_PARAMETERS
 
     from paretolane.demo import PUBLISH_LEAD
     from paretolane.inputs import add_input_arguments

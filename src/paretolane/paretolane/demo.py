@@ -20,7 +20,7 @@ import numpy as np
 from lc_ros.config_io import ConfigError, Field
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
-from vehicle_sim.node import NODE_PARAMETERS
+from vehicle_sim.node_parameters import NODE_PARAMETERS
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario
 from vehicle_sim.wall_clock import SIMULATOR_PHASES

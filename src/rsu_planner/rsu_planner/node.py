@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
 from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped
 from nav_msgs.msg import Path
 from rclpy.node import Node
@@ -24,8 +24,8 @@ from vehicle_sim.scenario import SceneInputError
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
 from lc_ros import qos
-from rsu_planner.parallel import MAX_PROCESSES, SplitEvaluator
-from rsu_planner.plan_message import SELECTIONS
+from rsu_planner.node_parameters import NODE_PARAMETERS
+from rsu_planner.parallel import SplitEvaluator
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.service import Answer, PlannerService
@@ -34,21 +34,6 @@ from rsu_planner.state import planning_state
 from vehicle_sim import kernels
 
 PATH_POSES = 31  # poses of the nav_msgs/Path drawn along a plan
-# the node's own ROS parameters; their values are in config/rsu_planner_node.yaml
-NODE_PARAMETERS = {
-    "planner_file": Field(str, "", "", "planner settings YAML ('' = the shipped planner.yaml)"),
-    "selection_rule": Field(
-        str,
-        "",
-        "",
-        "the front point published: min_norm, leftmost or weighted_sum ('' = the file's)",
-        choices=("", *SELECTIONS),
-    ),
-    "evaluation_processes": Field(
-        int, 2, "", "processes that share each population's evaluation (1 = this one only)", 1, MAX_PROCESSES
-    ),
-    "warm_up_plan": Field(bool, True, "", "plan once on the configured scenario at start, unpublished"),
-}
 
 
 def warm_up_plan(config: dict, drivers: dict, settings: dict, evaluator: SplitEvaluator, log) -> None:

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import rclpy
-from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError, Field
+from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
 from lc_ros.lean_executor import LeanExecutor
 from lc_ros.ros_shell import declare_parameters
 from rclpy.duration import Duration
@@ -31,28 +31,13 @@ from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, Traff
 from lc_ros import messages, qos
 from vehicle_sim.lockstep import REQUEST_COUNTER_BITS, REQUEST_PREFIX_BITS, Lockstep, MissingInputError, Outbox, Timing
 from vehicle_sim.node_inputs import scenario_and_drivers
+from vehicle_sim.node_parameters import NODE_PARAMETERS
 from vehicle_sim.scenario import WarmupError
 from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WAITING_FOR_PLAN, PhaseTimer
 
 EXIT_MISSING_INPUT = 3
 SPIN_WAIT = 0.01  # s each spin waits for an input the step needs
 ACK_TIMEOUT = 5.0  # s to wait at exit for subscribers to acknowledge the last messages
-# the node's own ROS parameters; their values are in config/vehicle_sim_node.yaml
-NODE_PARAMETERS = {
-    "expected_subscribers": Field(
-        int, 0, "", "wait for this many /traffic/state subscribers before publishing", 0, 100
-    ),
-    "startup_timeout": Field(float, 30.0, "s", "time to wait for those subscribers", 0.0, 600.0),
-    "step_timeout": Field(float, 20.0, "s", "time to wait for a step's input (plan, command)", 0.1, 600.0),
-    "tail": Field(float, 10.0, "s", "time simulated after t_end", 0.0, 600.0),
-    "infeasible_hold": Field(float, 30.0, "s", "time simulated after t0 while no plan is feasible", 0.0, 600.0),
-    "replan_interval": Field(float, 1.0, "s", "time between requests while no plan is feasible", 0.1, 60.0),
-    "wheelbase": Field(float, 2.8, "m", "AV_LC's wheelbase in the bicycle model (the plant)", 0.5, 10.0),
-    "publish_lead": Field(
-        float, 0.0, "s", "time before t0 from which the warming-up target lane is published", 0.0, 3600.0
-    ),
-    "timing_file": Field(str, "", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"),
-}
 
 
 class VehicleSimNode(Node):

@@ -1,5 +1,5 @@
 # mpc_tracker node: its own ROS parameters (--ros-args -p name:=value overrides each).
-# Ranges and meanings: NODE_PARAMETERS in mpc_tracker/node.py; the controller itself is
+# Ranges and meanings: NODE_PARAMETERS in mpc_tracker/node_parameters.py; the controller itself is
 # configured in mpc_file (the shipped mpc.yaml) and `overrides`.
 mpc_file: ""                # tracker parameters YAML ("" = the shipped mpc.yaml)
 hold_after: 120.0           # lane-keeping reference kept after t_end (s), 0..3600

@@ -1,5 +1,5 @@
 # rsu_planner node: its own ROS parameters (--ros-args -p name:=value overrides each).
-# Meanings: NODE_PARAMETERS in rsu_planner/node.py; the planner itself is configured in
+# Meanings: NODE_PARAMETERS in rsu_planner/node_parameters.py; the planner itself is configured in
 # planner_file (the shipped planner.yaml) and `planner_overrides`.
 planner_file: ""            # planner settings YAML ("" = the shipped planner.yaml)
 selection_rule: ""          # the front point published: min_norm, leftmost or weighted_sum ("" = the file's)

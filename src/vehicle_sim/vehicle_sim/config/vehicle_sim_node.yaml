@@ -1,5 +1,5 @@
 # vehicle_sim node: its own ROS parameters (--ros-args -p name:=value overrides each).
-# Ranges and meanings: NODE_PARAMETERS in vehicle_sim/node.py. The scenario and driver
+# Ranges and meanings: NODE_PARAMETERS in vehicle_sim/node_parameters.py. The scenario and driver
 # parameters come from scenario_file / drivers_file (scenario_default.yaml, drivers.yaml).
 expected_subscribers: 0     # wait for this many /traffic/state subscribers before publishing (-), 0..100
 startup_timeout: 30.0       # time to wait for those subscribers (s), 0..600

@@ -1,0 +1,26 @@
+"""The rsu_planner node's own ROS parameters: schema (unit, meaning, range) for
+`lc_ros.ros_shell.declare_parameters`; the defaults are in config/rsu_planner_node.yaml. ROS-free, so
+that tools can check an option against a node's range without importing the node."""
+
+from __future__ import annotations
+
+from lc_ros.config_io import Field
+
+from rsu_planner.parallel import MAX_PROCESSES
+from rsu_planner.plan_message import SELECTIONS
+
+# their values are in config/rsu_planner_node.yaml
+NODE_PARAMETERS = {
+    "planner_file": Field(str, "", "", "planner settings YAML ('' = the shipped planner.yaml)"),
+    "selection_rule": Field(
+        str,
+        "",
+        "",
+        "the front point published: min_norm, leftmost or weighted_sum ('' = the file's)",
+        choices=("", *SELECTIONS),
+    ),
+    "evaluation_processes": Field(
+        int, 2, "", "processes that share each population's evaluation (1 = this one only)", 1, MAX_PROCESSES
+    ),
+    "warm_up_plan": Field(bool, True, "", "plan once on the configured scenario at start, unpublished"),
+}

@@ -1,0 +1,24 @@
+"""The vehicle_sim node's own ROS parameters: schema (unit, meaning, range) for
+`lc_ros.ros_shell.declare_parameters`; the defaults are in config/vehicle_sim_node.yaml. ROS-free, so
+that tools can check an option against a node's range without importing the node."""
+
+from __future__ import annotations
+
+from lc_ros.config_io import Field
+
+# their values are in config/vehicle_sim_node.yaml
+NODE_PARAMETERS = {
+    "expected_subscribers": Field(
+        int, 0, "", "wait for this many /traffic/state subscribers before publishing", 0, 100
+    ),
+    "startup_timeout": Field(float, 30.0, "s", "time to wait for those subscribers", 0.0, 600.0),
+    "step_timeout": Field(float, 20.0, "s", "time to wait for a step's input (plan, command)", 0.1, 600.0),
+    "tail": Field(float, 10.0, "s", "time simulated after t_end", 0.0, 600.0),
+    "infeasible_hold": Field(float, 30.0, "s", "time simulated after t0 while no plan is feasible", 0.0, 600.0),
+    "replan_interval": Field(float, 1.0, "s", "time between requests while no plan is feasible", 0.1, 60.0),
+    "wheelbase": Field(float, 2.8, "m", "AV_LC's wheelbase in the bicycle model (the plant)", 0.5, 10.0),
+    "publish_lead": Field(
+        float, 0.0, "s", "time before t0 from which the warming-up target lane is published", 0.0, 3600.0
+    ),
+    "timing_file": Field(str, "", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"),
+}
