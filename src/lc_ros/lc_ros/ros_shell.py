@@ -51,6 +51,19 @@ def overrides(node, name: str, description: str) -> list[str]:
     return [text for text in declare(node, name, [""], description) if text]
 
 
+def start_node(node_class, name: str, errors: tuple[type[Exception], ...] = (ConfigError,)):
+    """`node_class()` after rclpy.init, or None once the reason it could not start (bad
+    parameters or input: `errors`) is logged and rclpy shut down; the caller exits 2."""
+    import rclpy
+
+    try:
+        return node_class()
+    except errors as error:
+        rclpy.logging.get_logger(name).error(str(error))
+        rclpy.try_shutdown()
+        return None
+
+
 def spin_until_stopped(node) -> None:
     """Spin until Ctrl-C / SIGINT (from the process group that started us), then clean up."""
     import rclpy

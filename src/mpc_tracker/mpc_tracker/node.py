@@ -12,8 +12,8 @@ from __future__ import annotations
 import sys
 
 import rclpy
-from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
-from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped
+from lc_ros.config_io import EXIT_BAD_INPUT
+from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped, start_node
 from rclpy.node import Node
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
@@ -54,11 +54,8 @@ class MpcTrackerNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
-    try:
-        node = MpcTrackerNode()
-    except ConfigError as error:
-        rclpy.logging.get_logger("mpc_tracker").error(str(error))
-        rclpy.try_shutdown()
+    node = start_node(MpcTrackerNode, "mpc_tracker")
+    if node is None:
         return EXIT_BAD_INPUT
     spin_until_stopped(node)
     print(f"mpc_tracker: rejected messages: {node.service.rejections.summary()}", file=sys.stderr)

@@ -37,12 +37,12 @@ def predicted_follower_braking(state: PlanningState, settings: dict, decisions) 
     return float(evaluate(state, np.asarray(decisions, float)[None, :], settings).followers.a.min())
 
 
-def result_dict(result: PlanResult, state: PlanningState, settings: dict) -> dict:
+def result_dict(result: PlanResult, state: PlanningState, braking: dict[str, float]) -> dict:
     def choice(c):
         if c is None:
             return None
         return {
-            "predicted_min_follower_accel_m_s2": predicted_follower_braking(state, settings, c.decisions),
+            "predicted_min_follower_accel_m_s2": braking["selected" if c is result.selected else "baseline"],
             "decisions": dict(zip(DECISION_NAMES, map(float, c.decisions), strict=True)),
             "t_start": state.t0 + float(c.decisions[0]),
             "t_end": state.t0 + float(c.decisions[0] + c.decisions[1]),
@@ -67,7 +67,7 @@ def result_dict(result: PlanResult, state: PlanningState, settings: dict) -> dic
     }
 
 
-def print_summary(result: PlanResult, state: PlanningState, settings: dict) -> None:
+def print_summary(result: PlanResult, state: PlanningState, braking: dict[str, float], limit: float) -> None:
     print(f"status {result.status}" + (f": {result.reason}" if result.reason else ""))
     print(
         f"evaluations {result.evaluations}, wall {result.wall_time:.3f} s "
@@ -94,10 +94,9 @@ def print_summary(result: PlanResult, state: PlanningState, settings: dict) -> N
         f"tangent circle radius {result.selected.norm:.3f}; "
         f"total cost reduction vs baseline {100 * result.improvement:.2f} %"
     )
-    braking = [predicted_follower_braking(state, settings, c.decisions) for c in (result.selected, result.baseline)]
     print(
-        f"predicted strongest follower braking: selected {braking[0]:.2f}, baseline {braking[1]:.2f} m/s^2 "
-        f"(follower_decel_max {settings['constraints']['follower_decel_max']:g})"
+        f"predicted strongest follower braking: selected {braking['selected']:.2f}, baseline "
+        f"{braking['baseline']:.2f} m/s^2 (follower_decel_max {limit:g})"
     )
 
 
@@ -121,8 +120,12 @@ def main(args: argparse.Namespace) -> int:
         f"{s['generations']} generations, seed {s['seed']}"
     )
     result = plan(state, inputs.planner)
-    print_summary(result, state, inputs.planner)
-    data = result_dict(result, state, inputs.planner)
+    braking = {}
+    if result.selected is not None:
+        for name, choice in (("selected", result.selected), ("baseline", result.baseline)):
+            braking[name] = predicted_follower_braking(state, inputs.planner, choice.decisions)
+    print_summary(result, state, braking, inputs.planner["constraints"]["follower_decel_max"])
+    data = result_dict(result, state, braking)
     exhaustive = None
     if args.exhaustive:
         from rsu_planner.exhaustive import exhaustive_front, hypervolume, reference_point

@@ -16,7 +16,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
-from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped
+from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped, start_node
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from vehicle_sim.node_inputs import scenario_and_drivers
@@ -121,11 +121,8 @@ class RsuPlannerNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
-    try:
-        node = RsuPlannerNode()
-    except ConfigError as error:
-        rclpy.logging.get_logger("rsu_planner").error(str(error))
-        rclpy.try_shutdown()
+    node = start_node(RsuPlannerNode, "rsu_planner")
+    if node is None:
         return EXIT_BAD_INPUT
     try:
         spin_until_stopped(node)

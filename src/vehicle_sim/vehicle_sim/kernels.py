@@ -469,7 +469,7 @@ def run_prescribed_leader(
         vs[:, k + 1, :] = v
         accels[:, k, :] = a
         jerks[:, k, :] = jerk
-        a_now = a.copy()
+        a_now = a  # fresh from step_rows; accels[:, k] holds its own copy
         a_now[:, 0] = lead_a[:, k + 1]
     return xs, vs, accels, jerks, newest
 

@@ -128,16 +128,12 @@ class Lockstep:
         if self.sim is None:
             return Outbox(self.t_ns, self._target_lane_columns())
         request = None
-        if self.sim.t_start is None and self.t_ns >= self.next_request_ns and self.plan_needed():
+        if self.sim.t_start is None and self.t_ns >= self.next_request_ns:
             self.requests_made += 1
             self.request_id, self.plan = self.request_prefix + self.requests_made, None
             av_lc_id = int(self.scene.ids[self.scene.av_lc])
             request = Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns)
         return Outbox(self.t_ns, self._scene_columns(), request)
-
-    def plan_needed(self) -> bool:
-        """No request is outstanding for this step yet."""
-        return self.request_id is None or self.plan is not None
 
     def _target_lane_columns(self) -> dict[str, np.ndarray]:
         w, n = self.warm.state, self.warm.state.x.shape[0]

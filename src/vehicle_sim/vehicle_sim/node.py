@@ -19,7 +19,7 @@ from pathlib import Path
 import rclpy
 from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
 from lc_ros.lean_executor import LeanExecutor
-from lc_ros.ros_shell import declare_parameters
+from lc_ros.ros_shell import declare_parameters, start_node
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -154,11 +154,8 @@ def run_status(node: VehicleSimNode) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv)
-    try:
-        node = VehicleSimNode()
-    except (ConfigError, WarmupError) as error:
-        rclpy.logging.get_logger("vehicle_sim").error(str(error))
-        rclpy.try_shutdown()
+    node = start_node(VehicleSimNode, "vehicle_sim", (ConfigError, WarmupError))
+    if node is None:
         return EXIT_BAD_INPUT
     status = run_status(node)
     node.report(status)
