@@ -75,6 +75,10 @@ def test_equilibria_hold_zero_acceleration():
     ) / 25 == pytest.approx(3.35, abs=0.005)
 
 
+# a follower's and its leader's speeds and accelerations, as the finite-difference tests draw them
+MOTION = dict(v=st.floats(1.0, 30.0), dv=st.floats(-8.0, 8.0), a=st.floats(-4.0, 2.0), a_l=st.floats(-4.0, 2.0))
+
+
 def _finite_difference(model, v, v_l, a, a_l, s, params, h=1e-6):
     """d/dt of the model response along the motion (v' = a, v_l' = a_l, s' = v_l - v)."""
     ahead = model(v + a * h, v_l + a_l * h, s + (v_l - v) * h, 5.0, params)
@@ -84,10 +88,7 @@ def _finite_difference(model, v, v_l, a, a_l, s, params, h=1e-6):
 
 @settings(max_examples=200, deadline=None)
 @given(
-    v=st.floats(1.0, 30.0),
-    dv=st.floats(-8.0, 8.0),
-    a=st.floats(-4.0, 2.0),
-    a_l=st.floats(-4.0, 2.0),
+    **MOTION,
     s=st.floats(12.0, 150.0),
     s1=st.floats(0.0, 15.0),
 )
@@ -102,10 +103,7 @@ def test_analytic_jerk_matches_finite_difference(v, dv, a, a_l, s, s1):
 
 @settings(max_examples=200, deadline=None)
 @given(
-    v=st.floats(1.0, 30.0),
-    dv=st.floats(-8.0, 8.0),
-    a=st.floats(-4.0, 2.0),
-    a_l=st.floats(-4.0, 2.0),
+    **MOTION,
     s=st.floats(12.0, 150.0),
 )
 def test_lcm_analytic_jerk_matches_finite_difference(v, dv, a, a_l, s):
@@ -180,10 +178,7 @@ def test_acc_equals_idm_in_steady_following(v):
 
 @settings(max_examples=300, deadline=None)
 @given(
-    v=st.floats(1.0, 30.0),
-    dv=st.floats(-8.0, 8.0),
-    a=st.floats(-4.0, 2.0),
-    a_l=st.floats(-4.0, 2.0),
+    **MOTION,
     seen=st.floats(-4.0, 1.0),
     s=st.floats(8.0, 150.0),
 )

@@ -72,6 +72,12 @@ def provenance(args: argparse.Namespace, inputs) -> dict:
     }
 
 
+def write_summary(out: Path, text: str) -> None:
+    """summary.md of an experiment, and the same text on the terminal."""
+    (out / "summary.md").write_text(text)
+    print(text.rstrip("\n"))
+
+
 def write_csv(path: Path, header: list[str], rows: list[list]) -> None:
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)

@@ -18,6 +18,7 @@ from paretolane.experiments.common import (
     prescribed_motion,
     trajectories_safety,
     write_csv,
+    write_summary,
 )
 from paretolane.inputs import split_overrides
 
@@ -129,7 +130,6 @@ def macro_experiment(args, inputs, out: Path) -> int:
         f"Mode {args.mode}.",
         "",
     ]
-    (out / "summary.md").write_text("\n".join(lines))
-    print("\n".join(lines))
+    write_summary(out, "\n".join(lines))
     print(f"[macro] done in {time.monotonic() - started:.1f} s")
     return 0

@@ -18,6 +18,7 @@ from paretolane.experiments.common import (
     offline_run,
     plan_safety,
     write_csv,
+    write_summary,
 )
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import realised_costs
@@ -108,7 +109,6 @@ def scenario_experiment(args, inputs, out: Path) -> int:
         f"- baseline: {safety_line(safety['baseline'])}",
         "",
     ]
-    (out / "summary.md").write_text("\n".join(lines))
-    print("\n".join(lines))
+    write_summary(out, "\n".join(lines))
     print(f"[scenario] done in {time.monotonic() - started:.1f} s")
     return 0

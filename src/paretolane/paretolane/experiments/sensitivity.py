@@ -13,6 +13,7 @@ from paretolane.experiments.common import (
     run_cells,
     safety_summary,
     write_csv,
+    write_summary,
 )
 
 
@@ -61,8 +62,7 @@ def sensitivity_experiment(args, inputs, out: Path) -> int:
     for r in rows:
         lines.append(f"| {r[0]} | {r[1]:g} | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} | {r[8]:.2f} | {r[9]:.2f} |")
     lines += safety_summary([cell for _, _, cell in results])
-    (out / "summary.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_summary(out, "\n".join(lines) + "\n")
     return 0
 
 
