@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, vectorize
+from numba import config, njit, vectorize
 
 LCM_EXPONENT_CAP = 50.0  # largest exponent of eq. 1's exp(1 - s/s*) that is evaluated
 # model codes (vehicle_sim.parameters re-exports them): HV (LCM with reaction delay), AV (IDM), EXTERNAL
@@ -215,17 +215,21 @@ def acc_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm
 # ---------------------------------------------------------------- arrays of any shape (numpy ufuncs)
 
 
-def _signature(arguments: int) -> list[str]:
-    return [f"{_FLOAT}({', '.join([_FLOAT] * arguments)})"]
+def _ufunc(arguments: int):
+    """numba's float64 ufunc of `arguments` inputs; numpy's (slow, same values) when numba's JIT is
+    off (NUMBA_DISABLE_JIT, which `@vectorize` ignores: it cannot type the plain-Python callees)."""
+    if config.DISABLE_JIT:
+        return lambda function: np.vectorize(function, otypes=[np.float64])
+    return vectorize([f"{_FLOAT}({', '.join([_FLOAT] * arguments)})"], cache=_CACHE)
 
 
-@vectorize(_signature(10), cache=_CACHE)
+@_ufunc(10)
 def lcm_response_array(v, v_leader, spacing, leader_length, max_accel, desired_speed, decel, leader_decel, tau, jam):
     """`lcm_response` broadcast over arrays; the parameters as LcmParams orders them."""
     return lcm_response(v, v_leader, spacing, leader_length, (max_accel, desired_speed, decel, leader_decel, tau, jam))
 
 
-@vectorize(_signature(12), cache=_CACHE)
+@_ufunc(12)
 def lcm_rate_array(
     v, v_leader, a, a_leader, spacing, leader_length, max_accel, desired_speed, decel, leader_decel, tau, jam
 ):
@@ -234,7 +238,7 @@ def lcm_rate_array(
     return lcm_rate(v, v_leader, a, a_leader, spacing, leader_length, lcm)
 
 
-@vectorize(_signature(11), cache=_CACHE)
+@_ufunc(11)
 def idm_response_array(
     v, v_leader, spacing, leader_length, max_accel, desired_speed, time_headway, jam, s1, delta, root_ab
 ):
@@ -243,7 +247,7 @@ def idm_response_array(
     return idm_response(v, v_leader, spacing, leader_length, idm)
 
 
-@vectorize(_signature(13), cache=_CACHE)
+@_ufunc(13)
 def idm_rate_array(
     v, v_leader, a, a_leader, spacing, leader_length, max_accel, desired_speed, time_headway, jam, s1, delta, root_ab
 ):
@@ -252,7 +256,7 @@ def idm_rate_array(
     return idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm)
 
 
-@vectorize(_signature(14), cache=_CACHE)
+@_ufunc(14)
 def acc_response_array(
     v, v_leader, a_leader, spacing, leader_length, max_accel, desired_speed, time_headway, jam, s1, delta, root_ab, b, c
 ):
@@ -261,7 +265,7 @@ def acc_response_array(
     return acc_response(v, v_leader, a_leader, spacing, leader_length, idm, b, c)
 
 
-@vectorize(_signature(16), cache=_CACHE)
+@_ufunc(16)
 def acc_rate_array(
     v,
     v_leader,
