@@ -14,11 +14,11 @@ cd "$(dirname "$0")/.."
 MODULES=(
   "src/mpc_tracker/mpc_tracker/mpc.py|tests/test_mpc.py||off"
   "src/rsu_planner/rsu_planner/ellipse.py|tests/test_planner.py|ellipse or cheap_bound or vectorised_evaluation or constraint_cases|on"
-  "src/vehicle_sim/vehicle_sim/car_following.py|tests/test_car_following.py||off"
+  "src/vehicle_sim/vehicle_sim/car_following.py|tests/test_car_following.py||on"
   "src/rsu_planner/rsu_planner/quintic.py|tests/test_mpc.py tests/test_planner.py|quintic or derivative_table or stage_switch or motion_continuous or vectorised_evaluation or cost_terms|on"
   "src/rsu_planner/rsu_planner/evaluation.py|tests/test_planner.py|not cli and not modes and not bad_input|on"
   "src/vehicle_sim/vehicle_sim/kernels.py|tests/test_car_following.py tests/test_platoon.py||off"
-  "src/vehicle_sim/vehicle_sim/platoon.py|tests/test_platoon.py||off"
+  "src/vehicle_sim/vehicle_sim/platoon.py|tests/test_platoon.py||on"
 )
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
 # results) are not mutated; every other mutmut 2 mutation type is.
@@ -38,9 +38,9 @@ for entry in "${MODULES[@]}"; do
   if [ ${#selected[@]} -gt 0 ] && [[ ! " ${selected[*]} " =~ " $module " ]]; then continue; fi
   runner="python -m pytest -x -q -p no:cacheprovider $files"
   [ -n "$keyword" ] && runner="$runner -k '$keyword'"
-  # the scalar-reference tests hold the compiled kernels equal to plain Python, so the
-  # vehicle models are mutated as Python (no compile per mutant); the planner's tests
-  # are too slow without numba
+  # jit off for the compiled kernels themselves (the scalar-reference tests hold them equal
+  # to plain Python; no compile per mutant); on for modules without compiled code, whose
+  # mutants leave the kernels' on-disk cache valid (and the planner's tests need the speed)
   [ "$jit" = off ] && runner="env NUMBA_DISABLE_JIT=1 $runner"
   # mutmut 2 counts only exit status 1 as a failing test run: a mutant that breaks the
   # import (pytest's 2) would pass for a survivor, so every failure is made a 1
