@@ -43,6 +43,24 @@ class Reference:
         )
 
 
+def reference_from_samples(t, x, y, vx, vy, ax, ay, wheelbase: float) -> Reference:
+    """A reference from sampled motion: heading = atan2(y', x') (eq. 9), speed = |(x', y')|,
+    acceleration = d speed / dt, steering angle atan(l kappa) from the path curvature
+    kappa = (x' y'' - y' x'') / speed^3."""
+    speed = np.hypot(vx, vy)
+    safe = np.maximum(speed, 1e-6)
+    curvature = (vx * ay - vy * ax) / safe**3
+    return Reference(
+        t=np.asarray(t, float),
+        x=np.asarray(x, float),
+        y=np.asarray(y, float),
+        heading=np.arctan2(vy, vx),
+        v=speed,
+        a=(vx * ax + vy * ay) / safe,
+        steer=np.arctan(wheelbase * curvature),
+    )
+
+
 def reference_from_quintic(
     x_coeffs: np.ndarray,
     y_coeffs: np.ndarray,
@@ -52,29 +70,20 @@ def reference_from_quintic(
     wheelbase: float,
     hold_after: float = 0.0,
 ) -> Reference:
-    """Sample the plan x(tau), y(tau), tau = t - t_start (eq. 9), at dt from t_start to t_end + hold_after.
-
-    heading = atan2(y', x') (eq. 9); speed = |(x', y')|; acceleration = d speed / dt;
-    steering angle from the path curvature kappa = (x' y'' - y' x'') / speed^3 as atan(l kappa).
-    """
+    """Sample the plan x(tau), y(tau), tau = t - t_start (eq. 9), at dt from t_start to t_end + hold_after;
+    past t_end, lane keeping at the final speed and heading (no acceleration, no steering)."""
     steps = round((t_end + hold_after - t_start) / dt)
     tau = np.minimum(dt * np.arange(steps + 1), t_end - t_start)
     after = dt * np.arange(steps + 1) - tau  # time past t_end: lane keeping
     dx, ddx = polynomial.polyder(x_coeffs, 1), polynomial.polyder(x_coeffs, 2)
     dy, ddy = polynomial.polyder(y_coeffs, 1), polynomial.polyder(y_coeffs, 2)
     vx, vy = polynomial.polyval(tau, dx), polynomial.polyval(tau, dy)
-    ax, ay = polynomial.polyval(tau, ddx), polynomial.polyval(tau, ddy)
-    speed = np.hypot(vx, vy)
-    safe = np.maximum(speed, 1e-6)
-    curvature = (vx * ay - vy * ax) / safe**3
-    heading = np.arctan2(vy, vx)
     moving = after > 0
-    return Reference(
-        t=t_start + dt * np.arange(steps + 1),
-        x=polynomial.polyval(tau, x_coeffs) + speed * after * np.cos(heading),
-        y=polynomial.polyval(tau, y_coeffs) + speed * after * np.sin(heading),
-        heading=heading,
-        v=speed,
-        a=np.where(moving, 0.0, (vx * ax + vy * ay) / safe),
-        steer=np.where(moving, 0.0, np.arctan(wheelbase * curvature)),
-    )
+    ax, ay = (np.where(moving, 0.0, polynomial.polyval(tau, d)) for d in (ddx, ddy))
+    ref = reference_from_samples(
+        t_start + dt * np.arange(steps + 1),
+        polynomial.polyval(tau, x_coeffs) + vx * after,
+        polynomial.polyval(tau, y_coeffs) + vy * after,
+        vx, vy, ax, ay, wheelbase,
+    )  # fmt: skip
+    return ref

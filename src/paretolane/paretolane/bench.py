@@ -1,4 +1,4 @@
-"""`paretolane bench sim|mpc|plan|graph`: benchmarks that print their figures (never asserted)."""
+"""`paretolane bench sim|mpc|plan|replan|graph|link`: benchmarks that print their figures (never asserted)."""
 
 from __future__ import annotations
 
@@ -316,6 +316,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_graph.set_defaults(bench_handler=bench_graph)
+    p_replan = sub.add_parser(
+        "replan",
+        help="receding-horizon replan latency and warm-start front quality on the paper's scenario",
+        description=(
+            "Run the offline closed loop with the receding-horizon RSU RUNS times; print each replan's latency "
+            "(p50, p90; evaluation vs the rest) and, for the first run, the warm front's hypervolume against a "
+            "cold full plan from the same state. Figures are printed, never asserted."
+        ),
+    )
+    add_input_arguments(p_replan)
+    p_replan.add_argument("--runs", type=at_least(int, 1), default=3, help="closed-loop runs (default 3)")
+    p_replan.add_argument("--interval", type=at_least(float, 0.1), default=0.5, help="replan interval (s of sim time)")
+    p_replan.add_argument("--duration", type=at_least(float, 1.0), default=10.0, help="s simulated from t0")
+    p_replan.set_defaults(bench_handler=bench_replan)
     p_link = sub.add_parser(
         "link",
         help="bytes per message of each topic, bandwidth at 10 Hz, plan delivery on loopback and across namespaces",
@@ -333,3 +347,56 @@ def bench_link(args: argparse.Namespace) -> int:
 
 def main(args: argparse.Namespace) -> int:
     return args.bench_handler(args)
+
+
+def bench_replan(args: argparse.Namespace) -> int:
+    """Receding-horizon replans on the paper's default scenario: latency, its split, warm vs cold front."""
+    from mpc_tracker.settings import load_mpc_settings
+    from rsu_planner.exhaustive import hypervolume, reference_point
+    from rsu_planner.planner import plan
+    from vehicle_sim.scenario import build_scene
+
+    from paretolane.closed_loop import receding_run
+    from paretolane.inputs import inputs_from_args
+
+    inputs = inputs_from_args(args)
+    settings = {**inputs.planner, "replan": {**inputs.planner["replan"], "interval": args.interval}}
+    r = settings["replan"]
+    print(
+        f"replan: every {r['interval']:g} s of sim time, {r['generations']} generations from a warm start "
+        f"({100 * r['fresh_share']:.0f} % fresh), population {settings['solver']['population']}; {args.runs} runs"
+    )
+    scene = build_scene(inputs.scenario, inputs.drivers)
+    walls, evaluation, ratios, cold_walls, phases = [], [], [], [], []
+    for run in range(args.runs):
+        _, planner = receding_run(scene, inputs.scenario, settings, load_mpc_settings(), scene.state.t + args.duration)
+        replans = [d for d in planner.log[1:] if d.result is not None]
+        for d in replans:
+            walls.append(d.wall_time)
+            evaluation.append(d.result.evaluation_time)
+            phases.append(f"{d.t - scene.state.t:.1f} s {d.phase}")
+            if run == 0:  # the warm front against a cold full plan from the same state
+                state, phase_settings = d.planned_from
+                cold = plan(state, phase_settings)
+                cold_walls.append(cold.wall_time)
+                reference = reference_point(cold.front_objectives, d.result.front_objectives)
+                cold_hv = hypervolume(cold.front_objectives, reference)
+                ratios.append(hypervolume(d.result.front_objectives, reference) / cold_hv if cold_hv else float("nan"))
+        print(f"  run {run + 1}: {len(replans)} replans, p50 {1e3 * np.median([d.wall_time for d in replans]):.0f} ms")
+    if not walls:
+        print("no replan happened (the manoeuvre ended before the first replan)")
+        return 1
+    walls, evaluation = np.array(walls), np.array(evaluation)
+    for label, ratio, cold in zip(phases, ratios, cold_walls, strict=False):
+        print(f"  at {label}: warm / cold hypervolume {100 * ratio:.1f} % (cold plan {1e3 * cold:.0f} ms)")
+    print(
+        f"replan latency p50 {1e3 * np.percentile(walls, 50):.0f} ms, p90 {1e3 * np.percentile(walls, 90):.0f} ms "
+        f"(target p50 <= 100 ms); evaluation {1e3 * np.mean(evaluation):.0f} ms, the rest (state, optimiser, "
+        f"checks) {1e3 * np.mean(walls - evaluation):.0f} ms per replan"
+    )
+    print(
+        f"warm / cold hypervolume: min {100 * np.nanmin(ratios):.1f} %, median {100 * np.nanmedian(ratios):.1f} % "
+        f"(target >= 98 %); cold plan p50 {1e3 * np.median(cold_walls):.0f} ms (target <= 100 ms)"
+    )
+    print(f"machine: fixed Python loop {1e3 * cpu_reference():.0f} ms (docs/PERFORMANCE.md)")
+    return 0

@@ -6,6 +6,9 @@ the LTV-MPC (`mpc_tracker.mpc.LtvMpc`) along the plan's reference
 (`mpc_tracker.reference.reference_from_quintic`), which takes over from IDM's acceleration
 at the switch, as `mpc_tracker.service.TrackerService` and `vehicle_sim.lockstep.Lockstep`
 do. Campaigns run this thousands of times; the node graph test holds the graph to it.
+`receding_run` is the same loop with the receding-horizon RSU (`rsu_planner.receding`)
+replanning every `replan.interval` of sim time from what it observes, each decision taking
+effect `replan.latency` after the state it was made from.
 """
 
 from __future__ import annotations
@@ -15,56 +18,175 @@ from types import SimpleNamespace
 
 import numpy as np
 from mpc_tracker.mpc import LtvMpc
-from mpc_tracker.reference import reference_from_quintic
+from mpc_tracker.reference import reference_from_quintic, reference_from_samples
+from rsu_planner.receding import ABORT, BRAKE, CANCEL, DONE, PLAN, QUINTIC, SWITCH, RecedingPlanner
+from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
 from vehicle_sim.run import SceneSimulator
-from vehicle_sim.scenario import TARGET_LANE
+from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
 
 from paretolane.runlog import RunLog
 from vehicle_sim import bicycle
 
 
-def closed_loop_run(scene, config: dict, state, decisions, mpc_settings: dict, t_end: float) -> RunLog:
+class TrackedRun:
+    """The loop both runs share: the simulator stepped with AV_LC, from its lane-change start,
+    as the bicycle plant driven by the MPC along `reference`; every step recorded."""
+
+    def __init__(self, scene, config: dict, mpc_settings: dict, t_end: float):
+        self.scene, self.config, self.s = scene, config, mpc_settings
+        self.sim = SceneSimulator(scene, config)
+        self.mpc = LtvMpc(mpc_settings)
+        self.steps = round((t_end - self.sim.t0) / config["dt"])
+        n = scene.state.x.shape[0]
+        self.x, self.v, self.a, self.jerk = (np.empty((self.steps + 1, n)) for _ in range(4))
+        self.y_av_lc, self.heading = np.zeros(self.steps + 1), np.zeros(self.steps + 1)
+        self.vehicle = None  # AV_LC's bicycle state (front x, y, heading, speed) from t_start
+        self.command = (0.0, 0.0)  # the last (acceleration, steering angle)
+        self.record(0)
+
+    def record(self, k: int) -> None:
+        s = self.sim.state
+        self.x[k], self.v[k], self.a[k], self.jerk[k] = s.x, s.v, s.a, s.jerk
+        self.y_av_lc[k] = self.sim.y_av_lc
+        self.heading[k] = 0.0 if self.vehicle is None else self.vehicle[2]
+
+    def step(self, k: int, reference) -> None:
+        """Step k -> k + 1: the tracker and the plant in stage 2 (from IDM's state at the switch)."""
+        sim, s = self.sim, self.s
+        av_lc = None
+        if sim.in_stage2():
+            i = self.scene.av_lc
+            if self.vehicle is None:  # the switch: from IDM's state and acceleration
+                self.vehicle = np.array([sim.state.x[i], 0.0, 0.0, sim.state.v[i]])
+                self.mpc.take_over(float(sim.state.a[i]))
+            command = self.mpc.control(
+                self.vehicle, reference.window(sim.t, s["prediction_horizon"] + 1, s["sample_time"])
+            )
+            self.command = (command.accel, command.steer)
+            self.vehicle = bicycle.step(self.vehicle, command.accel, command.steer, s["wheelbase"], self.config["dt"])
+            av_lc = (self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.accel)
+        sim.advance(av_lc)
+        self.record(k + 1)
+
+    def log(self, plan) -> RunLog:
+        t = self.sim.t0 + self.config["dt"] * np.arange(self.steps + 1)
+        return scene_log(
+            self.scene, self.config, t, self.x, self.v, self.a, self.jerk, self.y_av_lc, plan, self.heading
+        )
+
+
+def closed_loop_run(
+    scene, config: dict, state, decisions, mpc_settings: dict, t_end: float, arm=None, follow_after: bool = False
+) -> RunLog:
     """The scene from its t0 to t_end with AV_LC tracking the plan of `decisions` (wait,
-    duration, v_end, offset) as planned from `state`; every vehicle's arrays as a RunLog."""
+    duration, v_end, offset) as planned from `state`; every vehicle's arrays as a RunLog.
+    `arm(sim, t_start)`, if given, sets up a fault once the execution point is known. After
+    t_end AV_LC keeps the plan's lane and speed (the node graph's tracker holds it), or, with
+    `follow_after`, follows the vehicle ahead on IDM (`SceneSimulator.finish_lane_change`)."""
     decisions = np.asarray(decisions, float)
     motion = lane_change_motion(state, decisions[None, :])
     t_start, duration = state.t0 + decisions[0], decisions[1]
-    dt, horizon = config["dt"], mpc_settings["prediction_horizon"]
     reference = reference_from_quintic(
         motion.x_coeffs[0], motion.y_coeffs[0], t_start, t_start + duration, mpc_settings["sample_time"],
         mpc_settings["wheelbase"], hold_after=t_end - t_start - duration,
     )  # fmt: skip
-    mpc = LtvMpc(mpc_settings)
-    sim = SceneSimulator(scene, config)
+    run = TrackedRun(scene, config, mpc_settings, t_end)
+    sim = run.sim
     sim.schedule_lane_change(t_start)
-    i = scene.av_lc
-    steps = round((t_end - sim.t0) / dt)
-    n = scene.state.x.shape[0]
-    x, v, a, jerk = (np.empty((steps + 1, n)) for _ in range(4))
-    y_av_lc, heading = np.zeros(steps + 1), np.zeros(steps + 1)
-    vehicle = None  # AV_LC's bicycle state (front x, y, heading, speed) from t_start
+    if arm is not None:
+        arm(sim, t_start)
+    for k in range(run.steps):
+        if follow_after and not sim.finished and sim.t >= t_start + duration - 1e-9:
+            sim.finish_lane_change(config["lane_change"]["lane_width"])
+        run.step(k, reference)
+    return run.log(plan_record(state.t0, t_start, duration, motion))
 
-    def record(k: int) -> None:
-        x[k], v[k], a[k], jerk[k] = sim.state.x, sim.state.v, sim.state.a, sim.state.jerk
-        y_av_lc[k] = sim.y_av_lc
-        heading[k] = 0.0 if vehicle is None else vehicle[2]
 
-    record(0)
-    for k in range(steps):
-        av_lc = None
-        if sim.in_stage2():
-            if vehicle is None:  # the switch: from IDM's state and acceleration
-                vehicle = np.array([sim.state.x[i], 0.0, 0.0, sim.state.v[i]])
-                mpc.take_over(float(sim.state.a[i]))
-            command = mpc.control(vehicle, reference.window(sim.t, horizon + 1, mpc_settings["sample_time"]))
-            vehicle = bicycle.step(vehicle, command.accel, command.steer, mpc_settings["wheelbase"], dt)
-            av_lc = (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), command.accel)
-        sim.advance(av_lc)
-        record(k + 1)
-    t = sim.t0 + dt * np.arange(steps + 1)
-    plan = plan_record(state.t0, t_start, duration, motion)
-    return scene_log(scene, config, t, x, v, a, jerk, y_av_lc, plan, heading)
+def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str):
+    """What the RSU observes of the simulated world now: every vehicle's state and size (AV_LC
+    reported in its origin lane: the lane it changes from), no driver parameters."""
+    lanes = scene.lanes.copy()
+    lanes[scene.av_lc] = ORIGIN_LANE
+    s = sim.state
+    p = scene.params
+    return scene_from_vehicles(
+        sim.t, scene.ids, lanes, scene.roles, s.x, s.v, s.a, s.jerk, p.length, p.width,
+        int(scene.ids[scene.av_lc]), TARGET_LANE, drivers, stage1_leader,
+    )  # fmt: skip
+
+
+def lateral_state(vehicle, accel: float, steer: float, wheelbase: float) -> tuple[float, float, float]:
+    """(y, y', y'') of the kinematic bicycle (eq. 12) under the held inputs."""
+    _, y, phi, v = vehicle
+    yaw_rate = v * math.tan(steer) / wheelbase
+    return float(y), v * math.sin(phi), accel * math.sin(phi) + v * yaw_rate * math.cos(phi)
+
+
+def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end: float, arm=None):
+    """The scene from its t0 to t_end under the receding-horizon RSU: (RunLog, RecedingPlanner).
+
+    The first plan is the plan-once RSU's (cold, at t0); from then on every `replan.interval`
+    the planner sees the observed state and decides, and its decision acts `replan.latency`
+    later: a new reference for the tracker (no reset: the command continues), a new
+    execution point, a cancel (AV_LC keeps its lane on IDM) or an abort (the tracker steers
+    back along the return path while the longitudinal reference is IDM's behind the stopped
+    vehicles; at its end AV_LC is on IDM in its lane again). Past the active plan's t_end AV_LC
+    follows the vehicle ahead on IDM (`follow_after`). `arm` as in `closed_loop_run`,
+    with the first plan's execution point."""
+    r = settings["replan"]
+    dt, sample, wheelbase = config["dt"], mpc_settings["sample_time"], mpc_settings["wheelbase"]
+    drivers, stage1_leader = prediction_drivers(settings), config["lane_change"]["stage1_leader"]
+    planner = RecedingPlanner(config, settings)
+    run = TrackedRun(scene, config, mpc_settings, t_end)
+    sim = run.sim
+    first = planner.start(observed_scene(scene, sim, drivers, stage1_leader))
+    reference = current = abort_end = None
+
+    def use(plan) -> None:
+        nonlocal reference, abort_end, current
+        current = plan
+        if plan.kind != QUINTIC:  # a return (abort) or braking behind the leader: sampled motion
+            reference = reference_from_samples(*plan.samples, wheelbase)
+            abort_end = plan.t_end if plan.aborting else None
+            return
+        reference = reference_from_quintic(
+            plan.x_coeffs, plan.y_coeffs, plan.t_start, plan.t_end, sample, wheelbase, hold_after=t_end - plan.t_end
+        )
+        if not sim.in_stage2():
+            sim.schedule_lane_change(plan.t_start)
+
+    if first.plan is not None:
+        use(first.plan)
+        if arm is not None:
+            arm(sim, first.plan.t_start)
+    every = round(r["interval"] / dt) if r["interval"] > 0 else 0
+    delay = round(r["latency"] / dt)
+    pending: list[tuple[int, object]] = []  # (step at which it acts, decision)
+    for k in range(run.steps):
+        if every and k > 0 and k % every == 0 and planner.phase != DONE:
+            lateral = (0.0, 0.0, 0.0) if run.vehicle is None else lateral_state(run.vehicle, *run.command, wheelbase)
+            pending.append((k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader), lateral)))
+        while pending and pending[0][0] <= k:
+            decision = pending.pop(0)[1]
+            if decision.action in (PLAN, SWITCH, ABORT, BRAKE):
+                use(decision.plan)
+            elif decision.action == CANCEL and not sim.in_stage2():
+                sim.cancel_lane_change()
+                reference = current = None
+        arrived = current is not None and not current.aborting and sim.t >= current.t_end - 1e-9
+        if arrived and sim.in_stage2():  # car following in the target lane from here on
+            sim.finish_lane_change(config["lane_change"]["lane_width"])
+        if abort_end is not None and sim.t >= abort_end - 1e-9:  # back in its lane: IDM again
+            sim.end_lane_change()
+            run.vehicle, reference, abort_end, current = None, None, None, None
+        run.step(k, reference)
+    last = next((d.plan for d in reversed(planner.log) if d.plan is not None and d.plan.kind == QUINTIC), None)
+    plan = None
+    if last is not None:
+        motion = SimpleNamespace(x_coeffs=[last.x_coeffs], y_coeffs=[last.y_coeffs])
+        plan = plan_record(last.t_plan, last.t_start, last.t_end - last.t_start, motion)
+    return run.log(plan), planner
 
 
 def plan_record(t0: float, t_start: float, duration: float, motion) -> SimpleNamespace:

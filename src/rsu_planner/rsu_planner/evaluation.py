@@ -122,7 +122,11 @@ def weighted_terms(comfort, efficiency, safety, costs: dict) -> np.ndarray:
 
 def evaluate(state: PlanningState, decisions: np.ndarray, settings: dict) -> Evaluation:
     """Objectives and constraints of decisions (N, 4) = [wait, duration, v_end, distance_offset]."""
-    motion = lane_change_motion(state, decisions)
+    return evaluate_motion(state, lane_change_motion(state, decisions), settings)
+
+
+def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Evaluation:
+    """Objectives and constraints of AV_LC's sampled motions (a lane change's, or an abort's)."""
     followers = predict_followers(state, motion)
     costs = settings["costs"]
     n, k_all = motion.x.shape

@@ -21,6 +21,7 @@ from pymoo.operators.sampling.rnd import IntegerRandomSampling
 from pymoo.optimize import minimize
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
+from rsu_planner import lean_nsga2
 from rsu_planner.evaluation import CONSTRAINTS
 from rsu_planner.parallel import SplitEvaluator
 from rsu_planner.problem import STEPS_PER_UNIT, LaneChangeProblem
@@ -54,6 +55,7 @@ class PlanResult:
     status: str
     reason: str
     front_decisions: np.ndarray  # (P, 4), sorted by J_LC
+    population: np.ndarray  # (pop, 4): the last population's decisions (a replan's warm start)
     front_objectives: np.ndarray  # (P, 2)
     selected: Choice | None
     baseline: Choice | None
@@ -111,28 +113,50 @@ def infeasible_reason(constraints: np.ndarray, state: PlanningState) -> str:
 
 
 def plan(
-    state: PlanningState, settings: dict, keep_history: bool = False, evaluator: SplitEvaluator | None = None
+    state: PlanningState,
+    settings: dict,
+    keep_history: bool = False,
+    evaluator: SplitEvaluator | None = None,
+    initial: np.ndarray | None = None,
+    generations: int | None = None,
+    optimizer: str = "pymoo",
 ) -> PlanResult:
     """Run NSGA-II (fixed seed) and pick the selected and baseline plans from the feasible front.
 
     `evaluator` shares each population's evaluation with worker processes (the same result).
+    `initial` (population rows of [wait, duration, v_end, distance_offset]) replaces the random
+    first population: a warm start; `generations` overrides the solver's. `optimizer`: `pymoo`
+    (pymoo's NSGA2 and `minimize`, the plan at t0) or `lean` (`lean_nsga2`: the same algorithm
+    on plain arrays, the replans).
     """
     started = time.perf_counter()
     solver = settings["solver"]
     problem = LaneChangeProblem(state, settings, evaluator)
-    algorithm = NSGA2(
-        pop_size=solver["population"],
-        sampling=IntegerRandomSampling(),
-        crossover=SBX(prob=1.0, eta=SBX_ETA, vtype=float, repair=RoundingRepair()),
-        mutation=PM(prob=1.0, eta=PM_ETA, vtype=float, repair=RoundingRepair()),
-        eliminate_duplicates=True,
-    )
+    coded = None
+    if initial is not None:
+        coded = np.rint(np.asarray(initial, float) * STEPS_PER_UNIT).astype(int)[:, problem.free]
+        coded = np.clip(coded, problem.xl, problem.xu)
+    n_gen = solver["generations"] if generations is None else generations
     history: list[np.ndarray] = []
-    extra = {"callback": _FrontRecorder(history)} if keep_history else {}
-    result = minimize(problem, algorithm, ("n_gen", solver["generations"]), seed=solver["seed"], verbose=False, **extra)
-    population = result.pop
-    X = population.get("X").astype(float) / STEPS_PER_UNIT
-    F, G = population.get("F"), population.get("G")
+    if optimizer == "lean":
+        if keep_history:
+            raise ValueError("keep_history needs the pymoo optimizer")
+        Xc, F, G = lean_nsga2.minimize(
+            problem.evaluate_coded, problem.xl, problem.xu, solver["population"], n_gen, solver["seed"], coded,
+            SBX_ETA, PM_ETA,
+        )  # fmt: skip
+    else:
+        algorithm = NSGA2(
+            pop_size=solver["population"],
+            sampling=IntegerRandomSampling() if coded is None else coded,
+            crossover=SBX(prob=1.0, eta=SBX_ETA, vtype=float, repair=RoundingRepair()),
+            mutation=PM(prob=1.0, eta=PM_ETA, vtype=float, repair=RoundingRepair()),
+            eliminate_duplicates=True,
+        )
+        extra = {"callback": _FrontRecorder(history)} if keep_history else {}
+        result = minimize(problem, algorithm, ("n_gen", n_gen), seed=solver["seed"], verbose=False, **extra)
+        Xc, F, G = result.pop.get("X"), result.pop.get("F"), result.pop.get("G")
+    X = problem.full(Xc).astype(float) / STEPS_PER_UNIT
     feasible = np.all(G <= 0, axis=1)
     rule, weight = settings["selection"]["rule"], settings["selection"]["weight"]
     common = dict(
@@ -148,6 +172,7 @@ def plan(
             STATUS_INFEASIBLE,
             infeasible_reason(G, state),
             np.empty((0, 4)),
+            X,
             np.empty((0, 2)),
             None,
             None,
@@ -170,6 +195,7 @@ def plan(
         STATUS_OK,
         "",
         Xf,
+        X,
         Ff,
         Choice(Xf[chosen], *Ff[chosen]),
         Choice(Xf[base], *Ff[base]),

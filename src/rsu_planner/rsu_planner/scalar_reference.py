@@ -94,19 +94,20 @@ def _terms(comfort, efficiency, safety, costs):
 def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[float, float, list[float]]:
     """(J_LC, J_TF, constraints) of one decision [wait, duration, v_end, distance_offset]."""
     wait, duration, v_end, offset = (float(d) for d in decision)
-    dt, steps, d0 = state.dt, state.steps, state.lane_width
+    dt, steps, d_end = state.dt, state.steps, state.end_y
+    y0, vy0, ay0 = (float(q) for q in state.lateral)
     costs, limits = settings["costs"], settings["constraints"]
     k_start = round(wait / dt)
     k_end = k_start + round(duration / dt)
     s1 = state.stage1
     x0, v0, a0 = float(s1.x[k_start]), float(s1.v[k_start]), float(s1.a[k_start])
     distance = duration * (v0 + v_end) / 2 + duration**2 * a0 / 12 + offset
-    cx, cy = _quintic(x0, v0, a0, x0 + distance, v_end, 0.0, duration), _quintic(0, 0, 0, d0, 0, 0, duration)
+    cx, cy = _quintic(x0, v0, a0, x0 + distance, v_end, 0.0, duration), _quintic(y0, vy0, ay0, d_end, 0, 0, duration)
     # AV_LC, per step: x, y, vx, vy, ax, ay, jx, jy
     lc = []
     for k in range(steps + 1):
         if k < k_start:
-            lc.append((s1.x[k], 0.0, s1.v[k], 0.0, s1.a[k], 0.0, s1.jerk[k], 0.0))
+            lc.append((s1.x[k], y0, s1.v[k], 0.0, s1.a[k], 0.0, s1.jerk[k], 0.0))
         elif k <= k_end:
             tau = min((k - k_start) * dt, duration)
             x, y = _poly(cx, tau, 0), _poly(cy, tau, 0)
@@ -124,7 +125,7 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
             )
         else:
             after = (k - k_end) * dt
-            lc.append((_poly(cx, duration, 0) + v_end * after, d0, v_end, 0.0, 0.0, 0.0, 0.0, 0.0))
+            lc.append((_poly(cx, duration, 0) + v_end * after, d_end, v_end, 0.0, 0.0, 0.0, 0.0, 0.0))
     # insertion step
     rule = state.insertion_rule
     if rule == "t0":
@@ -224,11 +225,12 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
         e = lc_ellipse(k)
         worst_leader = max(
             worst_leader,
-            margin - _ellipse_gap(e, other(lead.x[k], d0, state.leader_length, state.leader_width), points, far),
+            margin
+            - _ellipse_gap(e, other(lead.x[k], state.lane_width, state.leader_length, state.leader_width), points, far),
         )
         worst_follower = max(
             worst_follower,
-            margin - _ellipse_gap(e, other(fx[k][0], d0, params.length[1], params.width[1]), points, far),
+            margin - _ellipse_gap(e, other(fx[k][0], state.lane_width, params.length[1], params.width[1]), points, far),
         )
         for j in range(len(state.obstacle_x)):
             worst_obstacle = max(

@@ -26,6 +26,17 @@ PREDICTION_SCHEMA = {
     for kind, keys in DRIVER_SCHEMA.items()
 }
 
+RSS_PHASES = ("prepare", "execution", "cancel")  # new plans before / after t_start; the active plan
+RSS_SCHEMA = {
+    "rear_reaction_time": Field(float, 0.5, "s", "rear vehicle's reaction time", 0.0, 10.0),
+    "rear_safety_time_margin": Field(float, 0.0, "s", "added to the reaction time", 0.0, 10.0),
+    "rear_decel": Field(float, 4.0, "m/s^2", "rear vehicle's expected braking", 0.1, 15.0),
+    "front_decel": Field(float, 4.0, "m/s^2", "front vehicle's possible braking", 0.1, 15.0),
+    "longitudinal_distance_min": Field(float, 2.0, "m", "least net gap", 0.0, 100.0),
+    "longitudinal_velocity_delta_time": Field(float, 0.0, "s", "extra gap per m/s", 0.0, 10.0),
+    "lateral_distance_max": Field(float, 2.0, "m", "lateral distance within which a pair counts", 0.0, 20.0),
+}
+
 PLANNER_SCHEMA = {
     "followers": Field(int, 3, "", "m, followers in J_TF", 1, 20),
     "settle_time": Field(float, 4.0, "s", "prediction after the latest t_end", 0.0, 60.0),
@@ -73,6 +84,23 @@ PLANNER_SCHEMA = {
         "seed": Field(int, 1, "", "random seed", 0, 2**31 - 1),
     },
     "prediction": PREDICTION_SCHEMA,
+    "replan": {
+        "interval": Field(float, 0.0, "s", "sim time between replans (0: plan once, the paper)", 0.0, 60.0),
+        "latency": Field(float, 0.1, "s", "sim time from a replan's state to its use", 0.0, 5.0),
+        "generations": Field(int, 6, "", "NSGA-II generations per replan", 1, 10000),
+        "optimizer": Field(str, "lean", "", "NSGA-II of the replans", choices=("lean", "pymoo")),
+        "fresh_share": Field(float, 0.3, "", "share of random members in a warm start", 0.0, 1.0),
+        "switch_margin": Field(float, 0.05, "", "relative cost gain that replaces a good plan", 0.0, 1.0),
+        "unsafe_hysteresis": Field(int, 2, "", "failed RSS checks in a row that end a plan", 1, 100),
+        "min_duration": Field(float, 1.0, "s", "shortest remaining duration of a replan", 0.1, 20.0),
+        "abort_max_offset": Field(float, 1.75, "m", "largest lateral offset an abort starts from", 0.0, 10.0),
+        "abort_durations": Field(list, [2.0, 3.0, 4.0], "s", "return durations tried, in order"),
+        "abort_min_gap": Field(float, 1.0, "m", "least predicted gap to the stopped vehicles", 0.0, 100.0),
+    },
+    "safety_check": {
+        "lookahead": Field(float, 3.0, "s", "predicted time checked", 0.0, 30.0),
+        **{phase: RSS_SCHEMA for phase in RSS_PHASES},
+    },
     "selection": {
         "rule": Field(str, "min_norm", "", "selection rule", choices=SELECTION_RULES),
         "weight": Field(float, 1.0, "", "weighted_sum weight of J_TF", 0.0, 1e6),
@@ -99,6 +127,15 @@ def load_planner_settings(path: Path | str | None = None, overrides=()) -> dict:
     c = settings["constraints"]
     if c["v_min"] >= c["v_max"]:
         raise ConfigError(f"constraints.v_min {c['v_min']} must be below v_max {c['v_max']}")
+    durations = settings["replan"]["abort_durations"]
+    if not durations or not all(isinstance(d, (int, float)) and 0 < d <= 20 for d in durations):
+        raise ConfigError(f"replan.abort_durations: expected a list of durations in (0, 20] s, got {durations!r}")
+    r = settings["replan"]
+    if 0 < r["interval"] < r["latency"]:
+        raise ConfigError(
+            f"replan.interval: {r['interval']:g} s is shorter than replan.latency {r['latency']:g} s; "
+            "allowed >= it (or 0)"
+        )
     for kind, values in settings["prediction"].items():
         if values["emergency_decel"] < values["hard_braking_decel"]:
             raise ConfigError(

@@ -9,11 +9,11 @@ reaction histories are taken as steady before t0 (the target lane is warmed up).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from vehicle_sim.parameters import EXTERNAL, DriverParams
-from vehicle_sim.platoon import PlatoonState
+from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
+from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene, as_observed
 
@@ -61,6 +61,16 @@ class PlanningState:
     obstacle_x: np.ndarray  # front bumpers (m,) (standing)
     obstacle_length: np.ndarray
     obstacle_width: np.ndarray
+    # [target-lane leader (EXTERNAL), AV_LC (its own car-following model, as the RSU knows it)]
+    av_lc_params: DriverParams | None = None
+    # AV_LC's lateral state at t0 (y, y', y'') and where its lateral quintic ends: (0, 0, 0) and
+    # lane_width for a lane change planned before it starts; else a replan from mid-manoeuvre
+    lateral: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    target_y: float | None = None  # None: the target lane centre (lane_width); 0.0: back (an abort)
+
+    @property
+    def end_y(self) -> float:
+        return self.lane_width if self.target_y is None else self.target_y
 
     @property
     def times(self) -> np.ndarray:
@@ -81,6 +91,27 @@ def follower_weights(v_followers: np.ndarray, x_followers: np.ndarray, v_lc: flo
     return sigma / total
 
 
+def predict_scene(scene: Scene, config: dict, steps: int) -> Track:
+    """Every vehicle's x, v, a, jerk (K+1, n) with no lane change, as `run_scene` simulates it,
+    in one compiled call: column 0 (the frontmost target-lane vehicle, driven from outside)
+    holds its speed, AV_LC drives on IDM behind its leader, the stopped vehicles stand.
+    Falls back to `run_scene` for a scene whose column 0 is driven by a model or that has noise."""
+    params = scene.params.subset(slice(None))
+    params.model = params.model.copy()
+    params.model[scene.av_lc] = AV
+    s, dt = scene.state, config["dt"]
+    if params.model[0] != EXTERNAL or np.any(params.noise_sigma > 0):
+        run = run_scene(scene, config, t_end=s.t + steps * dt)
+        return Track(run.x, run.v, run.a, run.jerk)
+    start = PlatoonState(s.t, *(q[None, :].copy() for q in (s.x, s.v, s.a, s.jerk)))
+    k = np.arange(steps + 1)
+    lead_x, lead_v = (s.x[0] + s.v[0] * dt * k)[None, :], np.full((1, steps + 1), s.v[0])
+    x, v, a, jerk = run_with_prescribed_leader(start, params, scene.leader, dt, lead_x, lead_v, np.zeros_like(lead_x))
+    # row k as run_scene records it: the state after step k, with the a and jerk applied over it
+    a, jerk = (np.concatenate([q0[None, :], q[0]], axis=0) for q0, q in ((s.a, a), (s.jerk, jerk)))
+    return Track(x[0], v[0], a, jerk)
+
+
 def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
     """The planner's view of `scene` at its t0, with the candidate-independent predictions.
 
@@ -97,7 +128,7 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
     m = min(settings["followers"], int(np.sum(scene.lanes == scene.lanes[f])) - f)
     followers = np.arange(f, f + m)
     # one run without a lane change: AV_LC on IDM behind the obstacles, the target lane undisturbed
-    run = run_scene(scene, config, t_end=t0 + steps * dt)
+    run = predict_scene(scene, config, steps)
     leader_col = f - 1
     columns = np.concatenate([[leader_col], followers])
     state = scene.state
@@ -105,6 +136,8 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
     params = scene.params.subset(columns)
     params.model = params.model.copy()
     params.model[0] = EXTERNAL  # the virtual leader is prescribed
+    own = scene.params.subset([leader_col, i])
+    own.model = np.array([EXTERNAL, AV], dtype=own.model.dtype)
     obstacles = scene.obstacles
     first_obstacle = scene.leader[i]
     has_stage1_leader = first_obstacle >= 0
@@ -135,4 +168,5 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
         obstacle_x=state.x[obstacles].copy(),
         obstacle_length=scene.params.length[obstacles].copy(),
         obstacle_width=scene.params.width[obstacles].copy(),
+        av_lc_params=own,
     )

@@ -4,6 +4,8 @@ Stage 1 (t0 .. t_start): the shared IDM prediction. Stage 2 (t_start .. t_end): 
 x(tau), y(tau), tau = t - t_start, continuous in position, speed and acceleration with
 stage 1 and ending with acceleration 0 (eq. 10, with x''(t_start) = a_start). After t_end:
 lane keeping on the target lane centre at v_end (what the tracker's reference does).
+A replan from mid-manoeuvre (wait 0) starts both quintics from AV_LC's current state: the
+lateral one from (y, y', y'') of `PlanningState.lateral` to `PlanningState.end_y`.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rsu_planner.quintic import derivative_table, lateral_coefficients, quintic_coefficients
+from rsu_planner.quintic import derivative_table, quintic_coefficients
 from rsu_planner.state import PlanningState
 
 
@@ -65,19 +67,20 @@ def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
     x_start, v_start, a_start = s1.x[k_start], s1.v[k_start], s1.a[k_start]
     distance = natural_distance(v_start, a_start, v_end, duration) + offset
     x_coeffs = quintic_coefficients(x_start, v_start, a_start, x_start + distance, v_end, 0.0, duration)
-    y_coeffs = lateral_coefficients(state.lane_width, duration)
+    y0, vy0, ay0 = state.lateral
+    y_coeffs = quintic_coefficients(y0, vy0, ay0, state.end_y, 0.0, 0.0, duration)
     k = np.arange(state.steps + 1)
     tau = np.clip((k[None, :] - k_start[:, None]) * dt, 0.0, duration[:, None])
     before = k[None, :] < k_start[:, None]
     after_time = np.maximum((k[None, :] - k_end[:, None]) * dt, 0.0)
-    table = derivative_table(np.stack([x_coeffs, np.broadcast_to(y_coeffs, x_coeffs.shape)], axis=1), tau)
+    table = derivative_table(np.stack([x_coeffs, y_coeffs], axis=1), tau)
     px, py = table[:, 0], table[:, 1]  # (N, 4, K+1): position, speed, acceleration, jerk
     after = after_time > 0
     x = np.where(before, s1.x[None, :], px[:, 0] + np.where(after, v_end[:, None] * after_time, 0.0))
     vx = np.where(before, s1.v[None, :], np.where(after, v_end[:, None], px[:, 1]))
     ax = np.where(before, s1.a[None, :], np.where(after, 0.0, px[:, 2]))
     jx = np.where(before, s1.jerk[None, :], np.where(after, 0.0, px[:, 3]))
-    y = np.where(before, 0.0, np.where(after, state.lane_width, py[:, 0]))
+    y = np.where(before, y0, np.where(after, state.end_y, py[:, 0]))
     vy = np.where(before | after, 0.0, py[:, 1])
     ay = np.where(before | after, 0.0, py[:, 2])
     jy = np.where(before | after, 0.0, py[:, 3])

@@ -62,6 +62,7 @@ class SceneSimulator:
         self.history = start_history(self.state, self.params, self.leader, self.dt)
         self.y_av_lc = 0.0
         self.t_start: float | None = None  # set when a lane change is scheduled
+        self.finished = False  # AV_LC arrived and follows on its own model (finish_lane_change)
         self.insertion_time: float | None = None
         self.collisions: list[CollisionEvent] = []
         self.braking = BrakingMonitor(
@@ -73,6 +74,12 @@ class SceneSimulator:
         self._seen: set[tuple[int, int]] = set()
         self._external = np.zeros(self.state.x.shape[0])
         self.noise = AccelerationNoise.of(self.params, self.dt, config["seed"])
+        self.prescribed: dict[int, tuple[float, Callable[[float], float]]] = {}  # index -> (from, t -> accel)
+
+    def prescribe(self, index: int, accel: Callable[[float], float], start: float) -> None:
+        """From `start` on, drive vehicle `index` by the acceleration accel(t) instead of its
+        driver model (a fault scenario: e.g. hard braking); integrated as every vehicle, never reversing."""
+        self.prescribed[index] = (start, accel)
 
     @property
     def t(self) -> float:
@@ -81,10 +88,37 @@ class SceneSimulator:
     def schedule_lane_change(self, t_start: float) -> None:
         self.t_start = t_start
 
+    def cancel_lane_change(self) -> None:
+        """Drop a scheduled lane change that has not started: AV_LC stays on IDM in its lane."""
+        if self.in_stage2():
+            raise ValueError(f"AV_LC's lane change started at {self.t_start:.2f} s: abort it, not cancel")
+        self.t_start = None
+        self.insertion_time = None
+        self.leader = self.scene.leader.copy()
+
+    def end_lane_change(self) -> None:
+        """AV_LC is back in its own lane (an aborted lane change): IDM behind its own leader again,
+        the follower behind the vehicle ahead of the gap."""
+        self.t_start = None
+        self.insertion_time = None
+        self.leader = self.scene.leader.copy()
+        self.params.model[self.scene.av_lc] = AV
+        self.y_av_lc = 0.0
+
+    def finish_lane_change(self, lane_width: float) -> None:
+        """AV_LC has arrived in the target lane: from now on it follows the vehicle ahead of the
+        gap on its own car-following model (IDM), its motion no longer comes from outside."""
+        if self.insertion_time is None:
+            self.leader = self.scene.leaders_after_insertion()
+            self.insertion_time = self.t
+        self.params.model[self.scene.av_lc] = AV
+        self.y_av_lc = lane_width
+        self.finished = True
+
     def in_stage2(self, t: float | None = None) -> bool:
         """Whether AV_LC's motion comes from outside at time t (default: now)."""
         t = self.t if t is None else t
-        return self.t_start is not None and t >= self.t_start - 1e-9
+        return self.t_start is not None and t >= self.t_start - 1e-9 and not self.finished
 
     def advance(
         self, av_lc: tuple[float, float, float, float] | Callable[[float], tuple] | None = None
@@ -104,6 +138,10 @@ class SceneSimulator:
             self._external[:] = self.noise.value
         # a prescribed AV_LC's acceleration enters its follower's jerk: pass it on
         self._external[i] = self.state.a[i] if self.params.model[i] == EXTERNAL else 0.0
+        for j, (start, accel) in self.prescribed.items():
+            if t >= start - 1e-9:
+                self.params.model[j] = EXTERNAL
+                self._external[j] = accel(t)
         self.state, collided = step(self.state, self.params, self.leader, self.history, self.dt, self._external)
         if self.noise is not None:
             unclipped = (self.params.noise_sigma > 0) & (self.state.a == self.state.demand)

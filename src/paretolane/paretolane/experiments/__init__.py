@@ -1,8 +1,9 @@
-"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights | mismatch`, offline.
+"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights | mismatch | faults`.
 
 The paper's §V.B, §V.D (Fig. 14, Table 2) and §V.C, randomly drawn scenarios, and the §V.B
 plan over the cost weights the paper does not state (experiments.weights), and the
-plan-once RSU against drivers who are not its model (experiments.mismatch).
+plan-once RSU against drivers who are not its model (experiments.mismatch), and the
+plan-once against the receding-horizon RSU on deterministic faults (experiments.faults).
 
 Each experiment calls the cores (no ROS graph), is deterministic, prints progress, and
 writes CSV + markdown + PNG under runs/experiments/<name>/ with a metadata.json recording
@@ -21,6 +22,7 @@ from pathlib import Path
 
 from paretolane.experiments.common import QUICK_NOTE, QUICK_SOLVER, provenance
 from paretolane.experiments.executors import EXECUTORS
+from paretolane.experiments.faults import faults_experiment
 from paretolane.experiments.macro import macro_experiment
 from paretolane.experiments.mismatch import DRAWS, MISMATCH_SEED, mismatch_experiment
 from paretolane.experiments.random_draws import DRAWS_SEED, RANDOM_DRAWS, random_experiment
@@ -40,6 +42,7 @@ EXPERIMENTS = {
     "random": random_experiment,
     "weights": weights_experiment,
     "mismatch": mismatch_experiment,
+    "faults": faults_experiment,
 }
 
 

@@ -60,6 +60,45 @@ prediction:                   # the RSU's own nominal driver model: what it assu
     delta: 4.0                # exponent (-)
     emergency_decel: 9.0      # (m/s^2)
     hard_braking_decel: 4.5   # (m/s^2)
+replan:                       # the receding-horizon RSU (docs/PLANNER.md); interval 0 = plan once, the paper
+  interval: 0.0               # sim time between replans while a lane change is active (s); 0 = plan once
+  latency: 0.1                # sim time from the state a replan uses to the time it acts (s): fixed, deterministic
+  generations: 6              # NSGA-II generations per warm-started replan (-): `paretolane bench replan` (docs/PLANNER.md)
+  optimizer: lean             # lean: NSGA-II on arrays with pymoo's operators (rsu_planner.lean_nsga2); pymoo: its NSGA2
+  fresh_share: 0.3            # share of a replan's first population drawn at random, the rest the last one moved (-)
+  switch_margin: 0.05         # a feasible, safe new plan replaces a good active one if it costs this much less (-)
+  unsafe_hysteresis: 2        # failed RSS checks in a row after which the active plan is given up (-)
+  min_duration: 1.0           # shortest remaining duration of a replan during the lane change (s)
+  abort_max_offset: 1.75      # largest lateral offset from the origin lane centre an abort starts from (m)
+  abort_durations: [2.0, 3.0, 4.0]  # durations of the return to the origin lane, tried in order (s)
+  abort_min_gap: 1.0          # least predicted net gap to the stopped vehicles on the way back (m)
+safety_check:                 # RSS-style longitudinal check (Autoware's lane-change safety check, after RSS);
+                              # Autoware's own sets are for urban speeds: at 25 m/s its execution set asks 75 m
+  lookahead: 3.0              # predicted time of a plan checked, from the observed state (s)
+  prepare:                    # a new plan before the lane change starts
+    rear_reaction_time: 0.5   # rear vehicle's reaction time (s)
+    rear_safety_time_margin: 0.0  # added to the reaction time (s)
+    rear_decel: 4.0           # braking the rear vehicle is expected to apply (m/s^2): follower_decel_max
+    front_decel: 4.0          # braking the front vehicle may apply (m/s^2)
+    longitudinal_distance_min: 2.0  # least net gap (m)
+    longitudinal_velocity_delta_time: 0.0  # extra gap per m/s of the faster vehicle (s), Autoware's default 0
+    lateral_distance_max: 2.0 # lateral distance within which a pair is checked (m)
+  execution:                  # a new plan during the lane change
+    rear_reaction_time: 0.5   # (s)
+    rear_safety_time_margin: 0.0  # (s)
+    rear_decel: 4.0           # (m/s^2)
+    front_decel: 4.0          # (m/s^2)
+    longitudinal_distance_min: 2.0  # (m)
+    longitudinal_velocity_delta_time: 0.0  # (s)
+    lateral_distance_max: 2.0 # (m)
+  cancel:                     # the active plan (looser, as Autoware's allow_loose_check_for_cancel) and an abort
+    rear_reaction_time: 0.3   # (s)
+    rear_safety_time_margin: 0.0  # (s)
+    rear_decel: 6.0           # (m/s^2)
+    front_decel: 6.0          # (m/s^2)
+    longitudinal_distance_min: 1.0  # (m)
+    longitudinal_velocity_delta_time: 0.0  # (s)
+    lateral_distance_max: 2.0 # (m)
 selection:
   rule: min_norm              # min_norm (tangent circle) | leftmost (baseline) | weighted_sum
   weight: 1.0                 # weighted_sum: minimise J_LC + weight * J_TF (weight 0 = leftmost)

@@ -1,0 +1,115 @@
+"""`experiment faults`: deterministic faults on the paper's scenario, plan-once RSU against receding horizon.
+
+Each fault makes the world differ from what the RSU predicts at t0 in one way:
+
+- `aggressive_follower`: vehicle 11, the first target-lane follower, drives faster and closer
+  than the RSU's nominal model (desired speed 35 m/s, twice the maximum acceleration, half
+  the time headway or reaction time);
+- `leader_brakes`: vehicle 10, ahead of the gap, brakes at 6 m/s^2 for 2 s from 1 s after the
+  first plan's t_start, then holds its speed.
+
+Every arm starts from the same first plan (the plan-once RSU's) and runs the offline closed
+loop (simulator step, MPC, bicycle): `plan_once` tracks it and then holds its lane and final
+speed (what the node graph does today); `plan_once_follow` follows the vehicle ahead on IDM
+after t_end; `receding` replans every 0.5 s (`replan.*`), switching, cancelling or aborting by
+the RSS check, and follows on IDM after t_end. Reported per run: the
+collisions, min TTC and min net gap of every pair from t0, the hardest braking, and the
+receding RSU's replans, switches, cancels and aborts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+
+import numpy as np
+from mpc_tracker.settings import load_mpc_settings
+from rsu_planner.planner import plan
+from rsu_planner.receding import ABORT, BRAKE, CANCEL, SWITCH
+from rsu_planner.state import planning_state
+from vehicle_sim.parameters import HV, DriverParams
+from vehicle_sim.scenario import ROLE_OBSTACLE, build_scene
+
+from paretolane.closed_loop import closed_loop_run, receding_run
+from paretolane.experiments.common import write_csv
+from paretolane.safety import run_safety
+
+REPLAN_INTERVAL = 0.5  # s: the issue's default cadence
+BRAKING = (1.0, 6.0, 2.0)  # leader_brakes: s after t_start, m/s^2, s
+
+
+def aggressive_follower(scene):
+    """Vehicle 11 faster and closer than the nominal model: (a changed copy of the scene, no arm)."""
+    params = DriverParams(**{f.name: getattr(scene.params, f.name).copy() for f in fields(DriverParams)})
+    j = scene.follower
+    params.desired_speed[j] = 35.0
+    params.max_accel[j] *= 2.0
+    if params.model[j] == HV:
+        params.reaction_time[j] *= 0.5
+    else:
+        params.time_headway[j] *= 0.5
+    return replace(scene, params=params), None
+
+
+def leader_brakes(scene):
+    """Vehicle 10 brakes hard one second into the lane change: (the scene, its arm)."""
+    after, decel, duration = BRAKING
+
+    def arm(sim, t_start):
+        begin = t_start + after
+        sim.prescribe(scene.follower - 1, lambda t: -decel if t < begin + duration - 1e-9 else 0.0, begin)
+
+    return scene, arm
+
+
+FAULTS = {"aggressive_follower": aggressive_follower, "leader_brakes": leader_brakes}
+
+HEADER = ["fault", "arm", "collisions", "min_ttc_s", "min_net_gap_m", "min_accel_m_s2", "replans", "switches",
+          "cancels", "aborts", "brakes", "replan_p50_ms"]  # fmt: skip
+
+
+def run_fault(name: str, config: dict, drivers: dict, settings: dict, mpc: dict) -> list[list]:
+    """Both arms on one fault: a CSV row each."""
+    scene, arm = FAULTS[name](build_scene(config, drivers))
+    state = planning_state(scene, config, settings)
+    t_end = state.t0 + state.steps * state.dt
+    rows = []
+    result = plan(state, settings)
+    if result.selected is not None:
+        for arm_name, follow in (("plan_once", False), ("plan_once_follow", True)):
+            log = closed_loop_run(scene, config, state, result.selected.decisions, mpc, t_end, arm, follow)
+            rows.append([name, arm_name, *_measures(log, drivers, state.t0), 0, 0, 0, 0, 0, ""])
+    receding = {**settings, "replan": {**settings["replan"], "interval": REPLAN_INTERVAL}}
+    log, planner = receding_run(scene, config, receding, mpc, t_end, arm)
+    actions = [d.action for d in planner.log]
+    walls = [d.wall_time * 1e3 for d in planner.log[1:] if d.result is not None]
+    rows.append(
+        [name, "receding", *_measures(log, drivers, state.t0), len(walls), actions.count(SWITCH),
+         actions.count(CANCEL), actions.count(ABORT), actions.count(BRAKE), f"{np.median(walls):.0f}" if walls else ""]
+    )  # fmt: skip
+    return rows
+
+
+def _measures(log, drivers: dict, t0: float) -> list:
+    safety = run_safety(log, drivers, t0)
+    moving = log.roles != ROLE_OBSTACLE
+    ttc, gap = safety["min_ttc_s"], safety["min_net_gap_m"]
+    return [
+        safety["collisions"],
+        "" if ttc is None else f"{ttc:.2f}",
+        "" if gap is None else f"{gap:.2f}",
+        f"{log.a[:, moving].min():.2f}",
+    ]
+
+
+def faults_experiment(args, inputs, out) -> int:
+    mpc = load_mpc_settings()
+    rows = []
+    for k, name in enumerate(FAULTS):
+        print(f"[faults] {k + 1}/{len(FAULTS)} {name}", flush=True)
+        rows += run_fault(name, inputs.scenario, inputs.drivers, inputs.planner, mpc)
+    write_csv(out / "faults.csv", HEADER, rows)
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    (out / "summary.md").write_text("# Faults: plan once against receding horizon\n\n" + "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0

@@ -1,0 +1,175 @@
+"""The receding-horizon RSU: replans from mid-manoeuvre, the RSS check, the closed loop, faults."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from lc_ros.config_io import ConfigError
+from mpc_tracker.settings import load_mpc_settings
+from paretolane.closed_loop import receding_run
+from paretolane.experiments.faults import FAULTS, run_fault
+from rsu_planner.evaluation import evaluate
+from rsu_planner.exhaustive import hypervolume, reference_point
+from rsu_planner.lean_nsga2 import rank_and_crowding, survivors
+from rsu_planner.planner import STATUS_OK, plan
+from rsu_planner.quintic import evaluate as polyval
+from rsu_planner.receding import DONE, EXECUTE, PREPARE, RecedingPlanner, abort_motion
+from rsu_planner.safety_check import RssParams, check_gaps, required_gap, rss_distance
+from rsu_planner.scalar_reference import evaluate_scalar
+from rsu_planner.settings import load_planner_settings, prediction_overrides
+from rsu_planner.state import planning_state, predict_scene
+from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.run import run_scene
+from vehicle_sim.scenario import build_scene, load_scenario
+
+DRIVERS = load_drivers()
+SETTINGS = load_planner_settings(overrides=prediction_overrides(DRIVERS))
+CONFIG = load_scenario()
+RSS = RssParams(0.5, 0.2, 4.0, 6.0, 2.0, 0.1, 2.0)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene(CONFIG, DRIVERS)
+
+
+@pytest.fixture(scope="module")
+def state(scene):
+    return planning_state(scene, CONFIG, SETTINGS)
+
+
+def test_rss_distance_hand_computed():
+    # rear 20 m/s, front 15 m/s: 20 * 0.7 + 400 / 8 - 225 / 12 = 14 + 50 - 18.75
+    assert rss_distance(15.0, 20.0, RSS) == pytest.approx(45.25)
+    # the floor: 2 m + 0.1 s * 20 m/s = 4 m beats a negative RSS distance (front much faster)
+    assert required_gap(30.0, 5.0, RSS) == pytest.approx(max(5 * 0.7 + 25 / 8 - 900 / 12, 2.0 + 0.1 * 30))
+    follower = (np.array([0.0]), np.array([20.0]), 5.0)  # front bumper 0 m, 20 m/s
+    # AV_LC (15 m/s, 5 m long) with its rear 40 m ahead of the follower's front: 40 < 45.25
+    unsafe = check_gaps(3.5, 45.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS)
+    assert not unsafe.safe and unsafe.margin == pytest.approx(40.0 - 45.25) and "follower" in unsafe.reason
+    assert check_gaps(3.5, 51.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS).safe
+    # laterally farther than lateral_distance_max: not checked
+    assert check_gaps(0.0, 45.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS).margin == np.inf
+
+
+def test_fixed_wait_replan_keeps_it_and_warm_start_is_used(state):
+    settings = {**SETTINGS, "decisions": {**SETTINGS["decisions"], "wait": [0.0, 0.0]}}
+    cold = plan(state, settings)
+    assert cold.status == STATUS_OK and np.all(cold.front_decisions[:, 0] == 0.0)
+    warm = plan(state, settings, initial=cold.population, generations=1)
+    assert warm.evaluations < cold.evaluations
+    # one generation from the finished population is at least as good as that population's front
+    best_cold = min(c.sum() for c in cold.front_objectives)
+    assert min(c.sum() for c in warm.front_objectives) <= best_cold + 1e-12
+
+
+def test_replan_mid_manoeuvre_starts_from_the_current_state(state):
+    lateral = np.array([1.2, 0.6, -0.3])  # y, y', y'' mid-manoeuvre
+    mid = replace(state, lateral=lateral)
+    decisions = np.array([[0.0, 3.0, 24.0, 2.0], [0.0, 4.5, 20.0, -3.0]])
+    m = lane_change_motion(mid, decisions)
+    s1 = mid.stage1
+    assert np.allclose(m.y[:, 0], 1.2) and np.allclose(m.vy[:, 0], 0.6) and np.allclose(m.ay[:, 0], -0.3)
+    assert np.allclose(m.x[:, 0], s1.x[0]) and np.allclose(m.vx[:, 0], s1.v[0]) and np.allclose(m.ax[:, 0], s1.a[0])
+    k_end = m.k_end
+    assert np.allclose(m.y[np.arange(2), k_end], mid.lane_width) and np.allclose(m.vy[np.arange(2), k_end], 0.0)
+    # the scalar reference agrees from a mid-manoeuvre start too
+    batch = evaluate(mid, decisions, SETTINGS)
+    for row, decision in enumerate(decisions):
+        j_lc, j_tf, g = evaluate_scalar(mid, decision, SETTINGS)
+        assert j_lc == pytest.approx(batch.objectives[row, 0], rel=1e-12, abs=1e-9)
+        assert j_tf == pytest.approx(batch.objectives[row, 1], rel=1e-12, abs=1e-9)
+        assert np.allclose(g, batch.constraints[row], atol=1e-9)
+
+
+def test_stage1_replan_is_continuous_at_the_switch(state):
+    m = lane_change_motion(state, np.array([[1.3, 4.0, 26.0, 0.0]]))
+    k = int(m.k_start[0])
+    # the quintic starts where IDM's stage 1 is at t_start, in position, speed and acceleration
+    assert m.x[0, k] == state.stage1.x[k] and m.vx[0, k] == state.stage1.v[k] and m.ax[0, k] == state.stage1.a[k]
+
+
+def test_active_plan_judged_as_planned_not_refitted(scene, state):
+    planner = RecedingPlanner(CONFIG, SETTINGS)
+    first = planner.start(scene)
+    active = first.plan
+    later = planning_state(scene, CONFIG, planner.phase_settings(True, 0.0))
+    later = replace(later, t0=active.t_start + 1.0)  # as if observed 1 s into the lane change
+    own = planner.active_state(later)
+    continued = lane_change_motion(own, planner.continued_decisions(own)[None, :])
+    tau = 1.0 + later.dt * np.arange(20)
+    # the rest of the active quintic is the continued one, in both axes
+    assert np.allclose(continued.x[0, :20], polyval(active.x_coeffs, tau), atol=1e-6)
+    assert np.allclose(continued.y[0, :20], polyval(active.y_coeffs, tau), atol=1e-9)
+
+
+def test_abort_motion_returns_to_the_lane_centre(state):
+    returning = replace(state, lateral=np.array([1.0, 0.8, 0.0]), target_y=0.0)
+    m = abort_motion(returning, 3.0)
+    k = round(3.0 / state.dt)
+    assert m.y[0, 0] == pytest.approx(1.0) and m.vy[0, 0] == pytest.approx(0.8)
+    assert m.y[0, k] == pytest.approx(0.0, abs=1e-12) and np.all(m.y[0, k:] == 0.0)
+    assert np.array_equal(m.x[0], state.stage1.x)  # longitudinally IDM behind its own leader
+
+
+def test_nominal_receding_run_keeps_the_plan_and_does_not_collide(scene):
+    settings = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5}}
+    log, planner = receding_run(scene, CONFIG, settings, load_mpc_settings(), scene.state.t + 12.0)
+    actions = [d.action for d in planner.log]
+    assert actions[0] == "plan" and planner.switches == 0 and "cancel" not in actions and "abort" not in actions
+    assert planner.phase == DONE and [d.phase for d in planner.log[:2]] == [PREPARE, EXECUTE]
+    assert log.a.min() >= -3.0 and np.nanmin(log.v) >= 0.0  # the nominal run brakes at most -2.79 m/s^2
+    # same inputs, same decisions (deterministic)
+    _, again = receding_run(scene, CONFIG, settings, load_mpc_settings(), scene.state.t + 12.0)
+    assert [(d.t, d.action, d.plan.revision) for d in again.log] == [
+        (d.t, d.action, d.plan.revision) for d in planner.log
+    ]
+
+
+def test_leader_braking_fault_collides_without_car_following_after_the_plan():
+    rows = {row[1]: row for row in run_fault("leader_brakes", CONFIG, DRIVERS, SETTINGS, load_mpc_settings())}
+    assert set(rows) == {"plan_once", "plan_once_follow", "receding"}
+    assert rows["plan_once"][2] > 0  # holding v_end into a braking vehicle: the physics gap this issue closes
+    assert rows["plan_once_follow"][2] == 0
+    assert sorted(FAULTS) == ["aggressive_follower", "leader_brakes"]
+
+
+def test_replan_settings_validated():
+    with pytest.raises(ConfigError, match=r"replan\.interval"):
+        load_planner_settings(overrides=["replan.interval=0.05", "replan.latency=0.1"])
+    with pytest.raises(ConfigError, match=r"replan\.abort_durations"):
+        load_planner_settings(overrides=["replan.abort_durations=[]"])
+
+
+def test_one_compiled_prediction_equals_the_scene_simulation(scene):
+    steps = 150
+    run = run_scene(scene, CONFIG, t_end=scene.state.t + steps * CONFIG["dt"])
+    fast = predict_scene(scene, CONFIG, steps)
+    for name in ("x", "v", "a", "jerk"):
+        assert np.array_equal(getattr(run, name), getattr(fast, name)), name
+
+
+def test_lean_nsga2_matches_pymoo_front_quality_and_is_deterministic(state):
+    pymoo_result = plan(state, SETTINGS)
+    lean = plan(state, SETTINGS, optimizer="lean")
+    again = plan(state, SETTINGS, optimizer="lean")
+    assert np.array_equal(lean.front_objectives, again.front_objectives)
+    assert lean.evaluations == pymoo_result.evaluations  # the same budget: 20 generations of 60
+    reference = reference_point(pymoo_result.front_objectives, lean.front_objectives)
+    ratio = hypervolume(lean.front_objectives, reference) / hypervolume(pymoo_result.front_objectives, reference)
+    assert ratio >= 0.97  # measured 0.989 on this scenario (docs/PLANNER.md)
+    assert lean.status == STATUS_OK and lean.selected.total <= 1.1 * pymoo_result.selected.total
+
+
+def test_survival_keeps_feasible_fronts_then_least_violation():
+    F = np.array([[1.0, 4.0], [2.0, 2.0], [4.0, 1.0], [3.0, 3.0], [0.0, 0.0], [0.5, 0.5]])
+    cv = np.array([0.0, 0.0, 0.0, 0.0, 2.0, 1.0])
+    # the three non-dominated feasible points, the dominated feasible one, then by violation
+    # (the two extremes have infinite crowding distance and come first, in index order)
+    assert survivors(F, cv, 6).tolist() == [0, 2, 1, 3, 5, 4]
+    assert survivors(F, cv, 2).tolist() == [0, 2]
+    rank, crowding = rank_and_crowding(F, cv)
+    assert rank[:4].tolist() == [0, 0, 0, 1] and np.isinf(crowding[[0, 2]]).all() and crowding[4] == 0
