@@ -201,3 +201,86 @@ def test_acc_jerk_matches_finite_difference_and_scalar_reference(v, dv, a, a_l, 
     assert float(accel(v, v_l, s, 5.0, IDM)) == pytest.approx(
         cf.acc_acceleration_scalar(v, v_l, seen, s, 5.0, IDM, COOLNESS), rel=1e-12, abs=1e-12
     )
+
+
+def test_scalar_references_at_their_branches_hand_computed():
+    """The plain-Python references where their branches meet (found by mutation testing:
+    the kernels' equality tests never drew these points)."""
+    idm = IdmParams(**IDM_VALUES)
+    # free road: no interaction term, and the jerk is the free term's alone
+    assert cf.idm_acceleration_scalar(20.0, 0.0, math.inf, 5.0, idm) == pytest.approx(0.73 * (1 - (20 / 31) ** 4))
+    free_rate = 4 * (20 / 31) ** 3 * 0.5 / 31
+    assert cf.idm_jerk_scalar(20.0, 0.0, 0.5, 0.0, math.inf, 5.0, idm) == pytest.approx(-0.73 * free_rate)
+    # LCM with s* = 0 exactly (standing, no standstill gap): no exponential term, no division
+    lcm0 = LcmParams(**{**LCM_VALUES, "jam_distance": 0.0})
+    assert cf.lcm_acceleration_scalar(0.0, 0.0, 2.0, 0.0, lcm0) == pytest.approx(5.0)
+    assert cf.lcm_jerk_scalar(0.0, 0.0, 0.3, 0.0, 2.0, 0.0, lcm0) == pytest.approx(-5.0 * 0.3 / 33)
+    # s* = 0.5 m (0 < s* < 1): the exponential term applies
+    small = LcmParams(**{**LCM_VALUES, "jam_distance": 0.0, "decel": 1e12})
+    s_star = 0.5 + 0.25 / 2e12
+    assert cf.lcm_acceleration_scalar(0.5, 0.0, 2.0, 0.0, small) == pytest.approx(
+        5.0 * (1 - 0.5 / 33 - math.exp(1 - 2.0 / s_star))
+    )
+    e = math.exp(1 - 2.0 / s_star)
+    rate = 0.5 * 0.3 / 1e12 + 0.3 * 1.0
+    assert cf.lcm_jerk_scalar(0.5, 0.0, 0.3, 0.0, 2.0, 0.0, small) == pytest.approx(
+        5.0 * (-0.3 / 33 + e * ((0.0 - 0.5) * s_star - 2.0 * rate) / s_star**2)
+    )
+    # CAH (Kesting et al. 2010, eq. 2.3) on both sides of its conditions
+    cah = cf.cah_acceleration_scalar
+    assert cah(10.0, 20.0, 1.0, 30.0, 2.0) == pytest.approx(100 / 340)  # v_l (v - v_l) <= -2 s a: first branch
+    assert cah(10.0, 20.0, 1.0, 100.0, 2.0) == pytest.approx(100 / 200)  # the boundary belongs to it
+    assert cah(0.1, 0.5, 1.0, 0.1, 2.0) == pytest.approx(0.01 / 0.05)  # v_l^2 - 2 s a = 0.05 > 0
+    assert cah(0.5, 1.0, 0.2, 1.0, 2.0) == pytest.approx(0.25 * 0.2 / 0.6)  # v_l^2 - 2 s a = 0.6 < 1
+    assert cah(0.0, 1.0, 0.5, 1.0, 2.0) == pytest.approx(0.5)  # v_l^2 = 2 s a: the second branch, no 0/0
+    assert cah(20.0, 10.0, 3.0, 50.0, 2.0) == pytest.approx(2.0 - 100 / 100)  # faster follower, a capped at A
+
+
+def test_parameter_sets_are_immutable():
+    from dataclasses import FrozenInstanceError
+
+    for params in (LcmParams(**LCM_VALUES), IdmParams(**IDM_VALUES)):
+        with pytest.raises(FrozenInstanceError):
+            params.max_accel = 1.0
+
+
+def test_acc_jerk_in_the_cah_branch_matches_the_derivative_along_the_motion():
+    """ACC blending in the CAH's first branch at a point where v_l^3 - 2 s a < 0 < v_l^2 - 2 s a."""
+    idm = IdmParams(**IDM_VALUES)
+    v, v_l, a, a_l_now, a_l, gap, length, c = 0.1, 0.5, -0.2, 0.1, 1.0, 0.1, 5.0, 0.99
+
+    def accel(t):  # along the motion: the speeds change at a and a_l_now, the gap at v_l - v
+        return cf.acc_acceleration_scalar(
+            v + a * t,
+            v_l + a_l_now * t,
+            a_l,
+            gap + length + (v_l - v) * t + 0.5 * (a_l_now - a) * t * t,
+            length,
+            idm,
+            c,
+        )
+
+    h = 1e-6
+    numeric = (accel(h) - accel(-h)) / (2 * h)
+    analytic = cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, gap + length, length, idm, c)
+    assert analytic == pytest.approx(numeric, rel=1e-5)
+    assert cf.idm_acceleration_scalar(v, v_l, gap + length, length, idm) < cf.cah_acceleration_scalar(
+        v, v_l, a_l, gap, idm.max_accel
+    )  # the blend is active here
+
+
+def test_acc_jerk_at_the_cah_boundary_takes_the_first_branch():
+    """At v_l (v - v_l) = -2 s a exactly (eq. 2.3's '<='), moving into the first branch: the
+    rate is the one-sided derivative from that side (dyadic numbers: the equality is exact)."""
+    idm = IdmParams(**IDM_VALUES)
+    v, v_l, a, a_l_now, a_l, gap, length, c = 0.25, 1.0, -1.0, 0.0, 0.5, 0.75, 5.0, 0.99
+    assert v_l * (v - v_l) == -2 * gap * a_l
+
+    def accel(t):
+        s = gap + (v_l - v) * t + 0.5 * (a_l_now - a) * t * t
+        return cf.acc_acceleration_scalar(v + a * t, v_l + a_l_now * t, a_l, s + length, length, idm, c)
+
+    h = 1e-6
+    forward = (-3 * accel(0.0) + 4 * accel(h) - accel(2 * h)) / (2 * h)
+    analytic = cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, gap + length, length, idm, c)
+    assert analytic == pytest.approx(forward, rel=1e-4)
