@@ -379,6 +379,8 @@ def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
         ("vehicle_sim_node", "step_timeout:=0.01", "parameter step_timeout: "),  # below its range 0.1..600
         ("rsu_planner_node", "selection_rule:=7", "parameter selection_rule: "),  # an integer for a string
         ("mpc_tracker_node", "hold_after:=abc", "parameter hold_after: "),  # a string for a float
+        ("vehicle_sim_node", "receding_interval:=0.05", "receding_interval: 0.05 s is shorter than"),  # < latency
+        ("rsu_planner_node", "planner_overrides:=['replan.interval=0.05']", "replan.interval: 0.05 s is shorter"),
     ],
 )
 def test_bad_node_parameter_exits_2_naming_it(ros_env, executable, parameter, named):
@@ -611,3 +613,49 @@ def test_drawn_drivers_are_recorded_and_the_rsu_plans_with_its_own_model(ros_env
     )
     assert check.returncode == 0, check.stdout + check.stderr
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
+
+
+def test_receding_horizon_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
+    """Vehicle 10 brakes hard one second into the lane change: the receding-horizon RSU over the
+    real graph makes the offline loop's decisions (plan, keeps, a switch, a brake) and drives the
+    same trajectories; no collision; replay --check re-derives every recorded answer."""
+    from mpc_tracker.settings import load_mpc_settings
+    from paretolane.closed_loop import receding_run
+    from paretolane.demo import node_list
+    from paretolane.graph import run_graph
+    from paretolane.inputs import planner_with_prediction
+    from paretolane.runlog import read_run
+    from paretolane.safety import run_safety
+    from rsu_planner.settings import load_planner_settings
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.scenario import build_scene, load_scenario
+
+    from vehicle_sim import faults
+
+    drivers = load_drivers()
+    planner_overrides = planner_with_prediction(["replan.interval=0.5"], drivers)
+    run = run_graph(
+        tmp_path / "rh.mcap", ros_env, tmp_path / "logs", "min_norm",
+        sim_parameters=["receding_interval:=0.5", "receding_latency:=0.1", "overrides:=['fault.kind=leader_brakes']"],
+        planner_parameters=[f"planner_overrides:={node_list(planner_overrides)}"],
+    )  # fmt: skip
+    log = read_run(run.mcap)
+    config = load_scenario(overrides=["fault.kind=leader_brakes"])
+    scene = build_scene(config, drivers)
+    offline, planner = receding_run(
+        scene, config, load_planner_settings(overrides=planner_overrides), load_mpc_settings(), log.t[-1],
+        lambda sim, t_start: faults.arm(sim, config["fault"], t_start),
+    )  # fmt: skip
+    assert [(p.action, p.revision) for p in log.plans] == [(d.action, d.plan.revision) for d in planner.log]
+    assert {"switch", "brake"} <= {p.action for p in log.plans}
+    k0 = int(np.flatnonzero(log.t >= offline.t[0] - 1e-9)[0])
+    columns = [list(log.ids).index(v) for v in offline.ids]
+    assert np.array_equal(log.x_front[k0:][:, columns], offline.x_front)
+    assert np.allclose(log.y_front[k0:][:, columns], offline.y_front, atol=1e-9)
+    assert run_safety(log, drivers, 300.0)["collisions"] == 0
+    check = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "replay", str(run.mcap), "--check"],
+        env=ros_env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert check.returncode == 0, check.stdout + check.stderr
+    assert f"{len(log.plans)} plans (receding horizon" in check.stdout and "reproduced exactly" in check.stdout

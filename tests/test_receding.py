@@ -15,7 +15,7 @@ from rsu_planner.exhaustive import hypervolume, reference_point
 from rsu_planner.lean_nsga2 import rank_and_crowding, survivors
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
-from rsu_planner.receding import DONE, EXECUTE, PREPARE, RecedingPlanner, abort_motion
+from rsu_planner.receding import EXECUTE, PREPARE, RecedingPlanner, abort_motion
 from rsu_planner.safety_check import RssParams, check_gaps, required_gap, rss_distance
 from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
@@ -120,7 +120,10 @@ def test_nominal_receding_run_keeps_the_plan_and_does_not_collide(scene):
     log, planner = receding_run(scene, CONFIG, settings, load_mpc_settings(), scene.state.t + 12.0)
     actions = [d.action for d in planner.log]
     assert actions[0] == "plan" and planner.switches == 0 and "cancel" not in actions and "abort" not in actions
-    assert planner.phase == DONE and [d.phase for d in planner.log[:2]] == [PREPARE, EXECUTE]
+    assert [d.phase for d in planner.log[:2]] == [PREPARE, EXECUTE]
+    # replans stop when AV_LC has arrived and follows on IDM in the target lane
+    assert planner.log[-1].t < planner.active.t_end <= planner.log[-1].t + 0.5
+    assert log.y_front[-1, log.column(0)] == CONFIG["lane_change"]["lane_width"]
     assert log.a.min() >= -3.0 and np.nanmin(log.v) >= 0.0  # the nominal run brakes at most -2.79 m/s^2
     # same inputs, same decisions (deterministic)
     _, again = receding_run(scene, CONFIG, settings, load_mpc_settings(), scene.state.t + 12.0)

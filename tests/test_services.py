@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from lc_ros.config_io import ConfigError
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
 from rsu_planner.service import MAX_PENDING, PlannerService
@@ -200,3 +201,50 @@ def test_a_state_of_more_than_10000_vehicles_is_refused_naming_its_size():
     [refusal] = service.on_request(request(5))
     assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT
     assert "10001" in refusal.plan.reason and "10000" in refusal.plan.reason, refusal.plan.reason
+
+
+def replan(request_id: int, t0: float, latency: float = 0.1):
+    msg = request(request_id, t0=t0)
+    msg.replan, msg.latency = True, latency
+    return msg
+
+
+def test_receding_planner_service_replans_and_refuses_the_past():
+    settings = load_planner_settings(overrides=["replan.interval=0.5", "solver.population=20", "solver.generations=3"])
+    service = PlannerService(CONFIG, settings, None, lambda _: None)
+    service.on_state(state_bytes())
+    [first] = service.on_request(request(1))
+    assert first.plan.status == LaneChangePlan.STATUS_OK and first.plan.revision == 1 and first.plan.action == "plan"
+    assert first.plan.follow_after and first.front is not None
+    later = T0_NS + messages.ns_from_seconds(0.5)
+    for stamp in (later - messages.ns_from_seconds(0.1), later):  # the state before gives the heading rate
+        service.on_state(state_bytes(stamp, x_shift=10.0))
+    [again] = service.on_request(replan(2, later / 1e9))
+    assert again.plan.request_id == 2 and again.plan.effective_time == pytest.approx(300.6)
+    assert again.plan.status in (
+        LaneChangePlan.STATUS_OK,
+        LaneChangePlan.STATUS_CANCELLED,
+        LaneChangePlan.STATUS_ABORTED,
+    )
+    assert again.result is not None and again.result.evaluations > 0  # a replan ran
+    [past] = service.on_request(replan(3, SCENE.state.t))  # a state older than the last replan's
+    assert past.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "not after the last one" in past.plan.reason
+    with pytest.raises(ConfigError, match=r"replan\.interval"):
+        load_planner_settings(overrides=["replan.interval=0.05"])
+
+
+def test_tracker_waits_for_a_replan_answer_and_switches_without_a_new_mpc():
+    service = tracker()
+    assert service.on_state(state_bytes()) == [] and service.on_request(request(7)) == []
+    [_] = service.on_plan(plan_msg(7, revision=1, follow_after=True))  # answers the state at 300.0 s
+    mpc = service.mpc
+    service.on_request(replan(8, 300.1, latency=0.1))  # its answer applies from 300.2 s
+    after = T0_NS + messages.ns_from_seconds(0.1)
+    assert len(service.on_state(state_bytes(after))) == 1  # 300.1: still the current plan
+    waiting = T0_NS + messages.ns_from_seconds(0.2)
+    assert service.on_state(state_bytes(waiting)) == []  # 300.2: needs the answer first
+    new = plan_msg(8, revision=2, action="switch", follow_after=True, t_start=300.1)
+    [late] = service.on_plan(new)  # the waiting state is answered with the new reference
+    assert late.header.stamp.nanosec == 200_000_000 and service.plan.revision == 2 and service.mpc is mpc
+    end = T0_NS + messages.ns_from_seconds(4.2)
+    assert service.on_state(state_bytes(end)) == []  # past t_end with follow_after: AV_LC follows on its own

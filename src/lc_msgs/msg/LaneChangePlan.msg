@@ -3,6 +3,8 @@ uint8 STATUS_OK = 0           # a feasible plan was found
 uint8 STATUS_INFEASIBLE = 1   # no candidate satisfied the constraints; see reason
 uint8 STATUS_INVALID_INPUT = 2  # the traffic state or request could not be used; see reason
 uint8 STATUS_ERROR = 3        # the planner failed unexpectedly; see reason
+uint8 STATUS_CANCELLED = 4    # receding horizon: the lane change is dropped before it began; AV_LC keeps its lane
+uint8 STATUS_ABORTED = 5      # receding horizon: AV_LC returns to its lane along this plan's quintics
 
 uint8 SELECTION_MIN_NORM = 0     # front point closest to the origin (paper's tangent circle)
 uint8 SELECTION_LEFTMOST = 1     # minimum J_LC ("existing algorithm" baseline)
@@ -32,3 +34,8 @@ uint8 selection          # one of SELECTION_*
 float64 selection_weight # w of SELECTION_WEIGHTED_SUM (unused otherwise)
 float64 planner_wall_time  # wall-clock time the planner took (s)
 uint32 evaluations       # candidate trajectories evaluated
+# The receding-horizon RSU (planner.yaml replan.interval > 0); a plan-once RSU leaves these at their defaults
+uint32 revision          # 1 for a manoeuvre's first plan, +1 for each new one; a replan that keeps the plan repeats it
+string action            # the replan's decision: plan, keep, switch, cancel, abort, brake, finish, none ("": plan once)
+float64 effective_time   # sim time from which this answer applies (s): t0 + the request's latency
+bool follow_after        # from t_end AV_LC follows the vehicle ahead on its own car-following model (no commands)

@@ -4,3 +4,5 @@ uint64 request_id        # unique per request (a random per-run prefix and a cou
 uint32 vehicle_id        # id of AV_LC
 int8 target_lane         # lane index AV_LC must move to
 float64 t0               # decision time (s, simulation time)
+bool replan              # a replan of this vehicle's active lane change from the state at t0 (receding horizon)
+float64 latency          # a replan's answer applies at t0 + latency (s of sim time); the simulator waits for it there

@@ -21,6 +21,8 @@ MAX_ACCELERATION = 50.0  # m/s^2: |acceleration| of a control command (a car's t
 MAX_STEERING = math.pi / 2  # rad: |steering angle| of a control command
 LANES = (0, 1)  # lane indices of the two-lane scene (TARGET_LANE, ORIGIN_LANE)
 PLAN_STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
+PLAN_STATUS_ABORTED = 5  # lc_msgs/LaneChangePlan.STATUS_ABORTED: quintics like an OK plan
+MAX_REPLAN_LATENCY = 5.0  # s: planner.yaml's replan.latency range
 PLAN_TIME_TOLERANCE = 1e-9  # s: a plan may not start before its t0 by more than rounding
 
 Problem = tuple[str, str] | None  # (cause, detail)
@@ -35,20 +37,23 @@ def _time_problem(name: str, t: float) -> Problem:
 
 
 def request_problem(msg) -> Problem:
-    """A LaneChangeRequest: t0 within [0, MAX_SIM_TIME], a target lane of the scene."""
+    """A LaneChangeRequest: t0 within [0, MAX_SIM_TIME], a target lane of the scene, a replan's
+    latency finite within [0, MAX_REPLAN_LATENCY]."""
     problem = _time_problem("t0", msg.t0)
     if problem is not None:
         return problem
     if msg.target_lane not in LANES:
         return "unknown target lane", f"target_lane = {msg.target_lane}, allowed {LANES}"
+    if not (math.isfinite(msg.latency) and 0.0 <= msg.latency <= MAX_REPLAN_LATENCY):
+        return "replan latency out of range", f"latency = {msg.latency} s, allowed [0, {MAX_REPLAN_LATENCY:g}] s"
     return None
 
 
 def plan_problem(msg) -> Problem:
-    """A LaneChangePlan: t0 in range; a feasible one (STATUS_OK) also ordered times t0 <= t_start
+    """A LaneChangePlan: t0 in range; one to follow (STATUS_OK, STATUS_ABORTED) also ordered times t0 <= t_start
     < t_end within MAX_PLAN_WAIT and MAX_PLAN_DURATION, and bounded finite coefficients."""
     problem = _time_problem("t0", msg.t0)
-    if problem is not None or msg.status != PLAN_STATUS_OK:
+    if problem is not None or msg.status not in (PLAN_STATUS_OK, PLAN_STATUS_ABORTED):
         return problem
     for name in ("t_start", "t_end"):
         problem = _time_problem(name, getattr(msg, name))

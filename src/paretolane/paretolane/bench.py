@@ -177,11 +177,17 @@ def bench_graph(args: argparse.Namespace) -> int:
     from paretolane.runlog import read_run
 
     domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it
+    replanning = f", replanning every {args.replan_interval:g} s (receding horizon)" if args.replan_interval > 0 else ""
     print(
-        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario, {args.rule} plan, "
-        f"publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20)",
+        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario, {args.rule} plan"
+        f"{replanning}, publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20"
+        f"{'; >= 10 replanning' if replanning else ''})",
         flush=True,
     )
+    sim_parameters, planner_parameters = [f"publish_lead:={float(args.publish_lead)}"], []
+    if args.replan_interval > 0:
+        sim_parameters.append(f"receding_interval:={args.replan_interval}")
+        planner_parameters.append(f"planner_overrides:=['replan.interval={args.replan_interval}']")
     reference_before = cpu_reference()
     print(f"machine speed: a fixed Python loop takes {1e3 * reference_before:.0f} ms (lower is faster)", flush=True)
     folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails
@@ -193,7 +199,8 @@ def bench_graph(args: argparse.Namespace) -> int:
                 env,
                 folder / f"logs{k + 1}",
                 args.rule,
-                sim_parameters=[f"publish_lead:={float(args.publish_lead)}"],
+                sim_parameters=sim_parameters,
+                planner_parameters=planner_parameters,
             )
         except GraphError as error:
             print(f"paretolane bench graph: {error}\nlogs and recordings kept in {folder}", file=sys.stderr)
@@ -313,6 +320,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=field_type(NODE_PARAMETERS["publish_lead"]),
         default=PUBLISH_LEAD,
         help="s before t0 from which the simulator publishes (as the demo)",
+    )
+    p_graph.add_argument(
+        "--replan-interval",
+        type=field_type(NODE_PARAMETERS["receding_interval"]),
+        default=0.0,
+        help="s of sim time between receding-horizon replans (default 0: plan once, the paper)",
     )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_graph.set_defaults(bench_handler=bench_graph)

@@ -18,13 +18,14 @@ from types import SimpleNamespace
 
 import numpy as np
 from mpc_tracker.mpc import LtvMpc
-from mpc_tracker.reference import reference_from_quintic, reference_from_samples
-from rsu_planner.receding import ABORT, BRAKE, CANCEL, DONE, PLAN, QUINTIC, SWITCH, RecedingPlanner
+from mpc_tracker.reference import reference_from_quintic
+from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPlanner, lateral_from_states
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
 
+from lc_ros import messages
 from paretolane.runlog import RunLog
 from vehicle_sim import bicycle
 
@@ -49,7 +50,7 @@ class TrackedRun:
         s = self.sim.state
         self.x[k], self.v[k], self.a[k], self.jerk[k] = s.x, s.v, s.a, s.jerk
         self.y_av_lc[k] = self.sim.y_av_lc
-        self.heading[k] = 0.0 if self.vehicle is None else self.vehicle[2]
+        self.heading[k] = 0.0 if self.vehicle is None or self.sim.finished else self.vehicle[2]
 
     def step(self, k: int, reference) -> None:
         """Step k -> k + 1: the tracker and the plant in stage 2 (from IDM's state at the switch)."""
@@ -60,9 +61,9 @@ class TrackedRun:
             if self.vehicle is None:  # the switch: from IDM's state and acceleration
                 self.vehicle = np.array([sim.state.x[i], 0.0, 0.0, sim.state.v[i]])
                 self.mpc.take_over(float(sim.state.a[i]))
-            command = self.mpc.control(
-                self.vehicle, reference.window(sim.t, s["prediction_horizon"] + 1, s["sample_time"])
-            )
+            # the tracker sees what a TrafficState carries: x, y, heading and the longitudinal speed
+            seen = np.array([*self.vehicle[:3], sim.state.v[i]])
+            command = self.mpc.control(seen, reference.window(sim.t, s["prediction_horizon"] + 1, s["sample_time"]))
             self.command = (command.accel, command.steer)
             self.vehicle = bicycle.step(self.vehicle, command.accel, command.steer, s["wheelbase"], self.config["dt"])
             av_lc = (self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.accel)
@@ -110,20 +111,14 @@ def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str
     lanes[scene.av_lc] = ORIGIN_LANE
     s = sim.state
     p = scene.params
+    t = messages.seconds_from_ns(messages.ns_from_seconds(sim.t))  # the stamp a TrafficState carries
     return scene_from_vehicles(
-        sim.t, scene.ids, lanes, scene.roles, s.x, s.v, s.a, s.jerk, p.length, p.width,
+        t, scene.ids, lanes, scene.roles, s.x, s.v, s.a, s.jerk, p.length, p.width,
         int(scene.ids[scene.av_lc]), TARGET_LANE, drivers, stage1_leader,
     )  # fmt: skip
 
 
-def lateral_state(vehicle, accel: float, steer: float, wheelbase: float) -> tuple[float, float, float]:
-    """(y, y', y'') of the kinematic bicycle (eq. 12) under the held inputs."""
-    _, y, phi, v = vehicle
-    yaw_rate = v * math.tan(steer) / wheelbase
-    return float(y), v * math.sin(phi), accel * math.sin(phi) + v * yaw_rate * math.cos(phi)
-
-
-def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end: float, arm=None):
+def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end: float, arm=None, first_plan=None):
     """The scene from its t0 to t_end under the receding-horizon RSU: (RunLog, RecedingPlanner).
 
     The first plan is the plan-once RSU's (cold, at t0); from then on every `replan.interval`
@@ -133,26 +128,24 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
     back along the return path while the longitudinal reference is IDM's behind the stopped
     vehicles; at its end AV_LC is on IDM in its lane again). Past the active plan's t_end AV_LC
     follows the vehicle ahead on IDM (`follow_after`). `arm` as in `closed_loop_run`,
-    with the first plan's execution point."""
+    with the first plan's execution point; `first_plan`: the plan-once RSU's PlanResult from
+    this scene, if made already (the same as the planner would make)."""
     r = settings["replan"]
     dt, sample, wheelbase = config["dt"], mpc_settings["sample_time"], mpc_settings["wheelbase"]
     drivers, stage1_leader = prediction_drivers(settings), config["lane_change"]["stage1_leader"]
     planner = RecedingPlanner(config, settings)
     run = TrackedRun(scene, config, mpc_settings, t_end)
     sim = run.sim
-    first = planner.start(observed_scene(scene, sim, drivers, stage1_leader))
-    reference = current = abort_end = None
+    first = planner.start(observed_scene(scene, sim, drivers, stage1_leader), first_plan)
+    reference = current = abort_end = executed = None
 
     def use(plan) -> None:
         nonlocal reference, abort_end, current
         current = plan
-        if plan.kind != QUINTIC:  # a return (abort) or braking behind the leader: sampled motion
-            reference = reference_from_samples(*plan.samples, wheelbase)
-            abort_end = plan.t_end if plan.aborting else None
-            return
         reference = reference_from_quintic(
             plan.x_coeffs, plan.y_coeffs, plan.t_start, plan.t_end, sample, wheelbase, hold_after=t_end - plan.t_end
         )
+        abort_end = plan.t_end if plan.aborting else None
         if not sim.in_stage2():
             sim.schedule_lane_change(plan.t_start)
 
@@ -164,8 +157,10 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
     delay = round(r["latency"] / dt)
     pending: list[tuple[int, object]] = []  # (step at which it acts, decision)
     for k in range(run.steps):
-        if every and k > 0 and k % every == 0 and planner.phase != DONE:
-            lateral = (0.0, 0.0, 0.0) if run.vehicle is None else lateral_state(run.vehicle, *run.command, wheelbase)
+        if every and k > 0 and k % every == 0 and first.plan is not None and not sim.finished:
+            i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
+            lateral = lateral_from_states(run.y_av_lc[k], run.heading[k], sim.state.v[i], sim.state.a[i],
+                                          run.heading[k - 1], dt)  # fmt: skip
             pending.append((k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader), lateral)))
         while pending and pending[0][0] <= k:
             decision = pending.pop(0)[1]
@@ -181,11 +176,12 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
             sim.end_lane_change()
             run.vehicle, reference, abort_end, current = None, None, None, None
         run.step(k, reference)
-    last = next((d.plan for d in reversed(planner.log) if d.plan is not None and d.plan.kind == QUINTIC), None)
+        if executed is None and run.vehicle is not None:
+            executed = current
     plan = None
-    if last is not None:
-        motion = SimpleNamespace(x_coeffs=[last.x_coeffs], y_coeffs=[last.y_coeffs])
-        plan = plan_record(last.t_plan, last.t_start, last.t_end - last.t_start, motion)
+    if executed is not None:  # the log's plan: the one the lane change started on (its t_start)
+        motion = SimpleNamespace(x_coeffs=[executed.x_coeffs], y_coeffs=[executed.y_coeffs])
+        plan = plan_record(executed.t_plan, executed.t_start, executed.t_end - executed.t_start, motion)
     return run.log(plan), planner
 
 

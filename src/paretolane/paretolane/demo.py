@@ -37,6 +37,10 @@ from paretolane.runlog import read_run, realised_costs
 from paretolane.safety import run_safety, ssm_text
 
 RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
+# the third run: the receding-horizon RSU against a fault of the world (docs/PLANNER.md, ROBUSTNESS.md)
+RECEDING = ("receding", "min_norm", "receding.mcap")
+RECEDING_FAULT = "leader_brakes"  # vehicle 10 brakes at 6 m/s^2 one second into the lane change
+RECEDING_INTERVAL = 0.5  # s of sim time between replans
 PUBLISH_LEAD = 2.0  # s before t0 from which the demo's simulator publishes (the Fig. 9 plots start there)
 RUN_TIMEOUT = Field(float, 600.0, "s", "wall time allowed for each closed-loop run", 1.0, 86400.0)
 
@@ -76,8 +80,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
     log = read_run(run.mcap)
     plan = log.plan
+    replans = [p.action for p in log.plans[1:] if getattr(p, "action", "")]
     entry = {
         "mcap": run.mcap.name,
+        "replans": {action: replans.count(action) for action in sorted(set(replans))},
         "safety": run_safety(log, drivers, plan.t0 if plan is not None else log.t[0]),
         "graph_wall_time_s": run.wall_time,
         "messages": log.counts,
@@ -216,12 +222,43 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
     for name, entry in (("selected", sel), ("baseline", base)):
         for text in entry.get("safety", {}).get("events", []):
             lines.append(f"- {name}: {text}")
+    lines += receding_report(results.get("receding"))
     lines += [
         "",
-        "Plots: front.png (Fig. 9a), trajectories.png (Fig. 9b-d), av_lc.png (Fig. 10), and *_baseline.png.",
+        "Plots: front.png (Fig. 9a), trajectories.png (Fig. 9b-d), av_lc.png (Fig. 10), and *_baseline.png; "
+        "trajectories_receding.png.",
         "",
     ]
     (folder / "report.md").write_text("\n".join(lines))
+
+
+def receding_report(entry: dict | None) -> list[str]:
+    """The receding-horizon run's section of report.md."""
+    if not entry or "safety" not in entry:
+        return []
+    once = entry.get("plan_once_offline")
+    rh = entry["safety"]
+
+    def figures(s):
+        if s is None:
+            return "-", "-", "-"
+        ttc = "-" if s["min_ttc_s"] is None else f"{s['min_ttc_s']:.2f}"
+        gap = "-" if s["min_net_gap_m"] is None else f"{s['min_net_gap_m']:.2f}"
+        return str(s["collisions"]), ttc, gap
+
+    a, b = figures(once), figures(rh)
+    replans = ", ".join(f"{k} {v}" for k, v in entry.get("replans", {}).items()) or "-"
+    return [
+        "",
+        f"## Receding horizon: vehicle 10 brakes at 6 m/s^2 one second into the lane change ({entry['mcap']})",
+        "",
+        "| | plan once (offline closed loop, same fault) | receding horizon, every 0.5 s (node graph) |",
+        "|---|---|---|",
+        f"| collisions | {a[0]} | {b[0]} |",
+        f"| min TTC (s) | {a[1]} | {b[1]} |",
+        f"| min net gap (m) | {a[2]} | {b[2]} |",
+        f"| replans by decision | - | {replans} |",
+    ]
 
 
 def node_list(values: list[str]) -> str:
@@ -255,6 +292,14 @@ def main(args: argparse.Namespace) -> int:
     print(f"paretolane demo: {config['name']} ({args.mode} mode) on ROS_DOMAIN_ID={domain}, output {folder}")
     drivers_param = [f"driver_overrides:={node_list(driver_overrides)}"] if driver_overrides else []
     planner_param = [f"planner_overrides:={node_list(planner_overrides)}"] if planner_overrides else []
+    receding = (  # the third run's simulator and planner parameters
+        [
+            f"receding_interval:={RECEDING_INTERVAL}",
+            f"receding_latency:={settings['replan']['latency']}",
+            f"overrides:={node_list([f'fault.kind={RECEDING_FAULT}'])}",
+        ],
+        [f"planner_overrides:={node_list([*planner_overrides, f'replan.interval={RECEDING_INTERVAL}'])}"],
+    )
     hosts = TwoHosts() if args.hosts == "ns" else contextlib.nullcontext()
     try:
         pair = hosts.__enter__()
@@ -266,7 +311,9 @@ def main(args: argparse.Namespace) -> int:
         rsu, vehicle = pair
         print(f"two hosts: rsu_planner in {rsu.name} ({rsu.address}), the rest in {vehicle.name} ({vehicle.address})")
     try:
-        status = run_both(args, folder, env, results, settings, drivers, drivers_param, planner_param, placement)
+        status = run_both(
+            args, folder, env, results, settings, drivers, drivers_param, planner_param, placement, receding
+        )
     finally:
         hosts.__exit__(None, None, None)
     if status is not None:
@@ -274,9 +321,11 @@ def main(args: argparse.Namespace) -> int:
     return finish(args, folder, results, config)
 
 
-def run_both(args, folder, env, results, settings, drivers, drivers_param, planner_param, placement):
-    """The selected and the baseline closed loop; an exit status if one failed, else None."""
-    for name, rule, filename in RUNS:
+def run_both(args, folder, env, results, settings, drivers, drivers_param, planner_param, placement, receding):
+    """The selected and the baseline closed loop, then the receding-horizon run on a fault
+    (`receding`: its simulator and planner parameters); an exit status if one failed, else None."""
+    for name, rule, filename in (*RUNS, RECEDING):
+        extra_sim, planner_parameters = receding if name == "receding" else ([], planner_param)
         print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)
         started = time.monotonic()
         try:
@@ -286,8 +335,8 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
                 folder / "logs" / name,
                 rule,
                 timeout=args.timeout,
-                sim_parameters=[f"publish_lead:={float(args.publish_lead)}", *drivers_param],
-                planner_parameters=planner_param,
+                sim_parameters=[f"publish_lead:={float(args.publish_lead)}", *drivers_param, *extra_sim],
+                planner_parameters=planner_parameters,
                 placement=placement,
             )
         except GraphError as error:
@@ -297,12 +346,29 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
             print("paretolane demo: interrupted; every node process stopped", file=sys.stderr)
             return 130
         results[name] = summarise(name, run, settings, drivers)
+        if name == "receding":  # the plan-once RSU on the same fault, offline (the same code as the graph)
+            from mpc_tracker.settings import load_mpc_settings
+
+            from paretolane.experiments.faults import plan_once_safety
+
+            config = load_scenario(overrides=[f"fault.kind={RECEDING_FAULT}"])
+            results[name]["plan_once_offline"] = plan_once_safety(
+                RECEDING_FAULT, config, drivers, settings, load_mpc_settings()
+            )
         print(f"[{name}] done in {time.monotonic() - started:.1f} s: {results[name]['status']}", flush=True)
     return None
 
 
 def finish(args, folder, results, config) -> int:
     """Plots, report.json and report.md of both runs; the demo's exit status."""
+    receding = results.get("receding", {})
+    if receding.get("status") == "OK":
+        trajectories_plot(
+            receding["_log"],
+            folder / "trajectories_receding.png",
+            f"{config['name']}: receding horizon, vehicle 10 brakes one second into the lane change",
+            receding["safety"]["marks"],
+        )
     for name in ("selected", "baseline"):
         entry = results[name]
         if entry.get("status") != "OK":

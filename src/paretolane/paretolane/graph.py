@@ -36,16 +36,24 @@ def _executable(name: str) -> str:
     return path
 
 
-def _wait_for_log(group: ProcessGroup, process: NodeProcess, text: str, missing: str) -> None:
-    """Wait until `text` is in the process's log; GraphError if any started process exits first."""
+def _wait_for_log(group: ProcessGroup, process: NodeProcess, text: str, missing: str, finish_first=False) -> None:
+    """Wait until `text` is in the process's log; GraphError if any started process exits first.
+
+    With `finish_first`, another process's exit is reported once `text` is there (or the wait
+    timed out): the recorder opens its file before a failed start is reported, so that the
+    failed run still leaves a readable recording."""
     deadline = time.monotonic() + STARTUP_TIMEOUT
+    exited: list[NodeProcess] = []
     while text not in process.log_path.read_text(errors="replace"):
         exited = [p for p in group.processes if p.popen.poll() is not None]
-        if exited:
-            raise GraphError(f"node {exited[0].name} exited during start-up:\n{exited[0].log_tail()}")
+        if exited and (not finish_first or process in exited):
+            break
         if time.monotonic() > deadline:
             raise GraphError(f"{missing} within {STARTUP_TIMEOUT:g} s:\n{process.log_tail()}")
         time.sleep(POLL)
+    exited = exited or [p for p in group.processes if p.popen.poll() is not None]
+    if exited:
+        raise GraphError(f"node {exited[0].name} exited during start-up:\n{exited[0].log_tail()}")
 
 
 def run_graph(
@@ -92,7 +100,7 @@ def run_graph(
         planner = [_executable("rsu_planner_node"), *ros_args, "-p", f"selection_rule:={selection_rule}"]
         start("rsu_planner", planner + [x for p in planner_parameters for x in ("-p", p)])
         start("mpc_tracker", [_executable("mpc_tracker_node"), *ros_args])
-        _wait_for_log(group, recorder, "recording", "recorder did not open its file")
+        _wait_for_log(group, recorder, "recording", "recorder did not open its file", finish_first=True)
         _wait_for_log(group, recorder, "ready:", "recorder did not discover the planner and tracker")
         sim = start(
             "vehicle_sim",

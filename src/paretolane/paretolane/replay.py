@@ -3,8 +3,9 @@
 Replay republishes every recorded message (the CDR bytes as recorded) on its topic, paced
 by the recorded sim time (publish_time) divided by --rate, so live tools and nodes can
 consume a log. --check needs no ROS graph: it re-runs the planner core on the recorded
-request and traffic state and requires the recorded plan to be reproduced exactly, and
-checks invariants over the whole log.
+request and traffic state and requires the recorded plan to be reproduced exactly (a
+receding-horizon log: every replan, through the planner's own service), and checks
+invariants over the whole log.
 """
 
 from __future__ import annotations
@@ -85,6 +86,60 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
     for name in ("x_coeffs", "y_coeffs"):
         if list(getattr(replanned, name)) != list(getattr(recorded_plan, name)):
             problems.append(f"plan.{name} differ")
+    return problems
+
+
+RECEDING_FIELDS = ("status", "revision", "action", "t0", "t_start", "t_end", "v_end", "effective_time")
+
+
+def replan_requests(path: Path) -> list:
+    """The recorded replan requests (a receding-horizon run), in order."""
+    return [d for topic, _, d in _decoded(path, {qos.TOPIC_REQUEST}) if getattr(d, "replan", False)]
+
+
+def reproduce_receding(path: Path, inputs, replans: list) -> list[str]:
+    """A receding-horizon log: the recorded traffic states and requests fed, in recorded order,
+    to a PlannerService with the run's replan interval and latency (from its requests); every
+    answer must equal the recorded one (status, revision, action, times, quintics)."""
+    from rsu_planner.service import PlannerService
+
+    interval = replans[1].t0 - replans[0].t0 if len(replans) > 1 else inputs.scenario["dt"]
+    recorded, first = {}, None
+    for _topic, _, decoded in _decoded(path, {qos.TOPIC_PLAN}):
+        recorded[decoded.request_id] = decoded
+        first = decoded if first is None else first
+    settings = {
+        **inputs.planner,
+        "replan": {**inputs.planner["replan"], "interval": interval, "latency": replans[0].latency},
+        "selection": {**inputs.planner["selection"], "rule": SELECTION_NAMES[first.selection]},
+    }
+    warnings: list[str] = []
+    service = PlannerService(inputs.scenario, settings, None, warnings.append)
+    answers = []
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with path.open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages(topics=[qos.TOPIC_STATE, qos.TOPIC_REQUEST]):
+            if channel.topic == qos.TOPIC_STATE:
+                answers += service.on_state(message.data)
+            else:
+                answers += service.on_request(decoded)
+    problems = []
+    for answer in answers:
+        mine, theirs = answer.plan, recorded.get(answer.plan.request_id)
+        if theirs is None:
+            problems.append(f"request {mine.request_id}: no recorded answer")
+            continue
+        for name in RECEDING_FIELDS:
+            if getattr(mine, name) != getattr(theirs, name):
+                was, now = getattr(theirs, name), getattr(mine, name)
+                problems.append(f"request {mine.request_id} {name}: recorded {was!r}, replanned {now!r}")
+        if list(mine.x_coeffs) != list(theirs.x_coeffs) or list(mine.y_coeffs) != list(theirs.y_coeffs):
+            problems.append(f"request {mine.request_id}: quintics differ")
+    if len(answers) != len(recorded):
+        problems.append(f"{len(recorded)} plans recorded, {len(answers)} replanned")
     return problems
 
 
@@ -183,8 +238,13 @@ def _main(args: argparse.Namespace) -> int:
         return replay(args.file, args.rate)
     inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
     log = read_run(args.file)
-    problems = reproduce_plan(args.file, inputs)
-    print("plan reproduced exactly" if not problems else "plan NOT reproduced:\n  " + "\n  ".join(problems))
+    replans = replan_requests(args.file)
+    if replans:
+        problems = reproduce_receding(args.file, inputs, replans)
+        what = f"{len(log.plans)} plans (receding horizon, {len(replans)} replans)"
+    else:
+        problems, what = reproduce_plan(args.file, inputs), "plan"
+    print(f"{what} reproduced exactly" if not problems else f"{what} NOT reproduced:\n  " + "\n  ".join(problems[:20]))
     broken = invariants(log, inputs)
     print(f"invariants over {len(log.t)} steps: " + ("all hold" if not broken else "\n  " + "\n  ".join(broken)))
     t0 = log.plan.t0 if log.plan is not None else log.t[0]

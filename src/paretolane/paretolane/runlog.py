@@ -36,7 +36,8 @@ class RunLog:
     jerk: np.ndarray
     length: np.ndarray  # (n,)
     width: np.ndarray  # (n,)
-    plan: object | None = None
+    plan: object | None = None  # the first plan of the (last) manoeuvre; a replan's answers are in `plans`
+    plans: list = field(default_factory=list)  # every /rsu/plan message, in order
     front: object | None = None
     commands: list = field(default_factory=list)  # (t, accel, steer)
     drivers: dict | None = None  # vehicle id -> {parameter: value}, the simulator's true drivers
@@ -63,7 +64,7 @@ def read_run(path: Path) -> RunLog:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    states, plan, front, commands, counts, drivers = [], None, None, [], {}, None
+    states, plan, front, commands, counts, drivers, plans = [], None, None, [], {}, None, []
     with Path(path).open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages():
@@ -71,7 +72,9 @@ def read_run(path: Path) -> RunLog:
             if channel.topic == qos.TOPIC_STATE:
                 states.append((message.log_time, decoded))
             elif channel.topic == qos.TOPIC_PLAN:
-                plan = decoded
+                plans.append(decoded)
+                if getattr(decoded, "action", "") in ("", "plan"):  # a manoeuvre's first plan, not a replan
+                    plan = decoded
             elif channel.topic == qos.TOPIC_FRONT:
                 front = decoded
             elif channel.topic == qos.TOPIC_DRIVERS:
@@ -117,6 +120,7 @@ def read_run(path: Path) -> RunLog:
         length=length,
         width=width,
         plan=plan,
+        plans=plans,
         front=front,
         commands=commands,
         counts=counts,

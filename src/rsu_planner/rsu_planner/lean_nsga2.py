@@ -55,8 +55,9 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int) -> np.ndarray:
     return ordered[:size]
 
 
-def tournament(F, cv, rank, crowding, n_select: int, rng: np.random.Generator) -> np.ndarray:
-    """Winners of n_select binary tournaments among random permutations (pymoo's selection)."""
+def tournament(F, cv, crowding, n_select: int, rng: np.random.Generator) -> np.ndarray:
+    """Winners of n_select binary tournaments among random permutations (pymoo's selection,
+    its NSGA-II default `comp_by_dom_and_crowding`: violation, then dominance, then crowding)."""
     n = len(F)
     perms = np.concatenate([rng.permutation(n) for _ in range(int(np.ceil(2 * n_select / n)))])[: 2 * n_select]
     a, b = perms.reshape(n_select, 2).T
@@ -67,15 +68,14 @@ def tournament(F, cv, rank, crowding, n_select: int, rng: np.random.Generator) -
     b_dominates = np.all(F[b] <= F[a], axis=1) & np.any(F[b] < F[a], axis=1)
     by_crowding = np.where(crowding[a] > crowding[b], a, np.where(crowding[b] > crowding[a], b, np.where(coin, a, b)))
     by_dominance = np.where(a_dominates, a, np.where(b_dominates, b, by_crowding))
-    del rank  # the dominance tournament (pymoo's default for NSGA-II) does not use it
     return np.where(either_infeasible, by_cv, by_dominance)
 
 
 def offspring(X, F, cv, xl, xu, eta_c: float, eta_m: float, count: int, rng: np.random.Generator) -> np.ndarray:
     """`count` children by tournament, SBX and polynomial mutation, rounded to the integer grid."""
-    rank, crowding = rank_and_crowding(F, cv)
+    _, crowding = rank_and_crowding(F, cv)
     matings = int(np.ceil(count / 2))
-    parents = tournament(F, cv, rank, crowding, 2 * matings, rng).reshape(matings, 2).T
+    parents = tournament(F, cv, crowding, 2 * matings, rng).reshape(matings, 2).T
     Xp = X[parents].astype(float)  # (2, matings, n_var)
     n_var = X.shape[1]
     children = cross_sbx(

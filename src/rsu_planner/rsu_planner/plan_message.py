@@ -48,3 +48,37 @@ def plan_messages(result, state, vehicle_id: int, stamp_ns: int, request_id: int
         setattr(front, name, result.front_decisions[:, column].tolist())
     front.distance = motion.distance.tolist()  # x_end - x_start (m)
     return msg, front
+
+
+def decision_message(decision, vehicle_id: int, stamp_ns: int, request_id: int, effective_time: float, rule: str):
+    """The receding-horizon RSU's answer to a replan: the active plan after `decision` (as it
+    was made: its own t0 and quintics), STATUS_ABORTED for a return path, STATUS_CANCELLED
+    without one; revision, action and effective time of the answer."""
+    from lc_msgs.msg import LaneChangePlan
+
+    msg = LaneChangePlan()
+    msg.header.stamp = messages.stamp(stamp_ns)
+    msg.request_id, msg.vehicle_id = request_id, vehicle_id
+    msg.action, msg.reason, msg.effective_time, msg.follow_after = (
+        decision.action,
+        decision.reason,
+        effective_time,
+        True,
+    )
+    msg.selection = SELECTIONS[rule]
+    msg.planner_wall_time = float(decision.wall_time)
+    msg.evaluations = int(decision.result.evaluations) if decision.result is not None else 0
+    a = decision.plan
+    if a is None:
+        msg.status, msg.t0 = LaneChangePlan.STATUS_CANCELLED, messages.seconds_from_ns(stamp_ns)
+        return msg
+    msg.status = LaneChangePlan.STATUS_ABORTED if a.aborting else LaneChangePlan.STATUS_OK
+    msg.revision = a.revision
+    msg.t0, msg.t_start, msg.t_end = a.t_plan, a.t_start, a.t_end
+    msg.wait, msg.duration, msg.v_end = a.t_start - a.t_plan, a.t_end - a.t_start, float(a.decisions[2])
+    msg.x_coeffs = [float(c) for c in a.x_coeffs]
+    msg.y_coeffs = [float(c) for c in a.y_coeffs]
+    msg.x_start, msg.y_start = msg.x_coeffs[0], msg.y_coeffs[0]
+    msg.distance = float(sum(c * msg.duration**k for k, c in enumerate(msg.x_coeffs[1:], start=1)))
+    msg.j_lc, msg.j_tf = a.j_lc, a.j_tf
+    return msg

@@ -26,6 +26,7 @@ controller, bounded at its emergency deceleration), the safest motion left.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 
@@ -61,8 +62,9 @@ class ActivePlan:
     y_coeffs: np.ndarray
     j_lc: float
     j_tf: float
-    kind: str = QUINTIC  # QUINTIC: the plan's quintics; RETURN (an abort) or FOLLOW (braking): `samples`
-    samples: tuple | None = None  # (t, x, y, vx, vy, ax, ay) of a RETURN or FOLLOW motion
+    # QUINTIC: a lane change; RETURN (an abort) and FOLLOW (braking): the lateral quintic with the
+    # longitudinal one between AV_LC's IDM states now and at t_end (what a plan message carries)
+    kind: str = QUINTIC
 
     @property
     def aborting(self) -> bool:
@@ -116,11 +118,12 @@ class RecedingPlanner:
 
     # ------------------------------------------------------------------ entry points
 
-    def start(self, scene: Scene) -> Decision:
-        """The first (cold) plan at the scene's t0, as the plan-once RSU makes it."""
+    def start(self, scene: Scene, result: PlanResult | None = None) -> Decision:
+        """The first (cold) plan at the scene's t0, as the plan-once RSU makes it (or `result`,
+        that plan made already from the same scene and settings)."""
         started = time.perf_counter()
         state = planning_state(scene, self.config, self.settings)
-        result = plan(state, self.settings)
+        result = plan(state, self.settings) if result is None else result
         self._keep_population(result, state.t0)
         self.last_planned_from = (state, self.settings)
         if result.status != STATUS_OK:
@@ -315,12 +318,11 @@ class RecedingPlanner:
 
     def _sampled_plan(self, state: PlanningState, motion: Motion, duration: float, ev: Evaluation, kind: str):
         self.revision += 1
-        samples = (state.times, motion.x[0], motion.y[0], motion.vx[0], motion.vy[0], motion.ax[0], motion.ay[0])
         return ActivePlan(
             self.revision, state.t0, state.t0, state.t0 + duration,
             np.array([0.0, duration, float(motion.vx[0, -1]), 0.0]),
             motion.x_coeffs[0], motion.y_coeffs[0], *(float(j) for j in ev.objectives[0]),
-            kind=kind, samples=samples,
+            kind=kind,
         )  # fmt: skip
 
     # ------------------------------------------------------------------ bookkeeping
@@ -407,6 +409,13 @@ def follow_motion(state: PlanningState, duration: float) -> Motion:
     following = Track(x[0, :, 1], v[0, :, 1], a[0], jerk[0])
     motion = abort_motion(replace(state, stage1=following, target_y=state.lane_width), duration)
     return motion
+
+
+def lateral_from_states(y: float, heading: float, vx: float, ax: float, heading_before: float, dt: float):
+    """AV_LC's (y, y', y'') from what two consecutive traffic states carry: y' = x' tan(phi) and
+    y'' = x'' tan(phi) + x' phi' / cos^2(phi), phi' from the heading's change over dt."""
+    yaw_rate = (heading - heading_before) / dt
+    return float(y), vx * math.tan(heading), ax * math.tan(heading) + vx * yaw_rate / math.cos(heading) ** 2
 
 
 def _since(started: float) -> float:

@@ -11,16 +11,19 @@ OK with the plan, ERROR if the planner itself failed.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 from lc_ros.rejections import Rejections, kind_of
-from vehicle_sim.scenario import SceneInputError, scene_from_state
+from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, SceneInputError, scene_from_state
 
 from lc_ros import messages, state_cdr, validation
-from rsu_planner.plan_message import plan_messages
+from rsu_planner.plan_message import decision_message, plan_messages
 from rsu_planner.planner import PlanResult, plan
+from rsu_planner.receding import RecedingPlanner, lateral_from_states
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.state import planning_state
 
@@ -47,6 +50,8 @@ class PlannerService:
         self.states: dict[int, bytes] = {}  # stamp (ns) -> serialized TrafficState, oldest first
         self.pending: list = []
         self.rejections = Rejections(warn)
+        self.receding = settings["replan"]["interval"] > 0  # replans: one RecedingPlanner per vehicle
+        self.manoeuvres: dict[int, RecedingPlanner] = {}
 
     def on_state(self, data: bytes) -> list[Answer]:
         stamp_ns = state_cdr.header_stamp_ns(data)
@@ -55,6 +60,7 @@ class PlannerService:
             return []
         if self.states and stamp_ns < next(reversed(self.states)):  # time went back: a new simulation run
             self.states.clear()
+            self.manoeuvres.clear()
         self.states[stamp_ns] = data
         while len(self.states) > STATE_MEMORY:
             self.states.pop(next(iter(self.states)))
@@ -101,23 +107,78 @@ class PlannerService:
         from lc_msgs.msg import LaneChangePlan
 
         try:
+            vehicles = messages.vehicles_from_cdr(self.states[t_ns])
+            if self.receding:  # the lane it changes from, also once it is past the lane line
+                vehicles = _in_origin_lane(vehicles, request.vehicle_id, request.target_lane)
             scene = scene_from_state(
-                messages.vehicles_from_cdr(self.states[t_ns]),
+                vehicles,
                 request.vehicle_id,
                 request.target_lane,
                 self.drivers,
                 self.config["lane_change"]["stage1_leader"],
             )
             state = planning_state(scene, self.config, self.settings)
+            if self.receding:
+                self._check_replan(request, t_ns)
         except (ValueError, SceneInputError) as error:
             return self._refuse(request, str(error), kind_of(str(error)))
         try:
+            if self.receding:
+                return self._receding(request, t_ns, scene, state, vehicles)
             result = plan(state, self.settings, evaluator=self.evaluator)
             plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
         except Exception as error:  # the planner's own failure: answered, logged, the node stays up
             self.error(traceback.format_exc())
             return self._refuse(request, f"planner failed: {error}", "planner failed", LaneChangePlan.STATUS_ERROR)
         return Answer(plan_msg, front_msg, result)
+
+    def _check_replan(self, request, t_ns: int) -> None:
+        """A replan needs a state after the manoeuvre's last decision and the state one step before."""
+        if not request.replan or request.vehicle_id not in self.manoeuvres:
+            return
+        last = self.manoeuvres[request.vehicle_id].log[-1].t
+        if request.t0 <= last:
+            raise SceneInputError(f"replan from t0 = {request.t0:.2f} s, not after the last one at {last:.2f} s")
+        if t_ns - messages.ns_from_seconds(self.config["dt"]) not in self.states:
+            raise SceneInputError(f"no traffic state one step before t0 = {request.t0:.2f} s (AV_LC's heading rate)")
+
+    def _receding(self, request, t_ns: int, scene, state, vehicles) -> Answer:
+        """A first request starts the vehicle's manoeuvre (the plan-once RSU's plan); a replan
+        request updates it from the observed state (rsu_planner.receding)."""
+        key = request.vehicle_id
+        effective = request.t0 + request.latency
+        if not request.replan or key not in self.manoeuvres:
+            planner = self.manoeuvres[key] = RecedingPlanner(self.config, self.settings)
+            result = plan(state, self.settings, evaluator=self.evaluator)
+            planner.start(scene, result)
+            plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
+            plan_msg.revision = planner.active.revision if planner.active is not None else 0
+            plan_msg.action, plan_msg.effective_time, plan_msg.follow_after = planner.log[-1].action, effective, True
+            return Answer(plan_msg, front_msg, result)
+        before = self.states[t_ns - messages.ns_from_seconds(self.config["dt"])]
+        i = int(np.flatnonzero(vehicles.ids == request.vehicle_id)[0])
+        previous = messages.vehicles_from_cdr(before)
+        j = int(np.flatnonzero(previous.ids == request.vehicle_id)[0])
+        lateral = lateral_from_states(
+            vehicles.y_front[i],
+            vehicles.heading[i],
+            vehicles.v[i],
+            vehicles.a[i],
+            previous.heading[j],
+            self.config["dt"],
+        )
+        decision = self.manoeuvres[key].update(scene, lateral)
+        msg = decision_message(
+            decision, request.vehicle_id, t_ns, request.request_id, effective, self.settings["selection"]["rule"]
+        )
+        return Answer(msg, None, decision.result)
+
+
+def _in_origin_lane(vehicles, vehicle_id: int, target_lane: int):
+    """The decoded state with the changing vehicle in the lane it changes from (the other one)."""
+    lanes = vehicles.lanes.copy()
+    lanes[vehicles.ids == vehicle_id] = ORIGIN_LANE if target_lane == TARGET_LANE else TARGET_LANE
+    return dataclasses.replace(vehicles, lanes=lanes)
 
 
 def _readdressed(answer: Answer, request) -> Answer:

@@ -26,10 +26,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from lc_ros.config_io import ConfigError
 from lc_ros.rejections import Rejections
 
 from lc_ros import messages, validation
-from vehicle_sim import bicycle
+from vehicle_sim import bicycle, faults
 from vehicle_sim.parameters import AV
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
@@ -50,6 +51,8 @@ class Request:
     vehicle_id: int
     target_lane: int
     t_ns: int  # its stamp and t0
+    replan: bool = False  # a receding-horizon replan of the active lane change
+    latency: float = 0.0  # s: a replan's answer applies at t0 + latency
 
 
 @dataclass
@@ -72,6 +75,8 @@ class Timing:
     replan_interval: float  # s between requests while no plan is feasible
     step_timeout: float  # s to wait for a step's input
     wheelbase: float  # m, AV_LC's bicycle plant
+    receding_interval: float = 0.0  # s between replan requests while a lane change is active (0: plan once)
+    receding_latency: float = 0.1  # s from a replan's state to the step its answer applies at
 
 
 class Lockstep:
@@ -86,6 +91,11 @@ class Lockstep:
         info: Callable[[str], None],
         warn: Callable[[str], None],
     ):
+        if 0 < timing.receding_interval < timing.receding_latency:
+            raise ConfigError(
+                f"receding_interval: {timing.receding_interval:g} s is shorter than receding_latency "
+                f"{timing.receding_latency:g} s; allowed >= it (or 0)"
+            )
         self.config, self.drivers, self.timing = config, drivers, timing
         self.info, self.rejections = info, Rejections(warn)
         self.warn = warn
@@ -114,6 +124,11 @@ class Lockstep:
         self.t_ns = self.t0_ns - (self.warm.steps - self.warm.k) * self.dt_ns
         self._waiting_since: tuple[str, float] | None = None
         self._drivers_published = False
+        self.replan_ns: int | None = None  # the next replan request's time, once a lane change is active
+        self.replan: tuple[int, int] | None = None  # (request id, stamp its answer applies at)
+        self.replan_answer = None
+        self.revision = 0  # of the plan in use
+        self.abort_end_ns: int | None = None
         self._enter_at_t0()  # nothing of the warm-up published (publish_lead 0): the scene starts now
 
     def _enter_at_t0(self) -> None:
@@ -130,10 +145,17 @@ class Lockstep:
         if self.sim is None:
             return Outbox(self.t_ns, self._target_lane_columns())
         request = None
-        if self.sim.t_start is None and self.t_ns >= self.next_request_ns:
+        av_lc_id = int(self.scene.ids[self.scene.av_lc])
+        if self.replan_ns is not None and self.t_ns >= self.replan_ns and not self.sim.finished:
+            self.requests_made += 1
+            request_id = self.request_prefix + self.requests_made
+            latency_ns = messages.ns_from_seconds(self.timing.receding_latency)
+            self.replan, self.replan_answer = (request_id, self.t_ns + latency_ns), None
+            self.replan_ns += messages.ns_from_seconds(self.timing.receding_interval)
+            request = Request(request_id, av_lc_id, TARGET_LANE, self.t_ns, True, self.timing.receding_latency)
+        elif self.replan_ns is None and self.sim.t_start is None and self.t_ns >= self.next_request_ns:
             self.requests_made += 1
             self.request_id, self.plan = self.request_prefix + self.requests_made, None
-            av_lc_id = int(self.scene.ids[self.scene.av_lc])
             request = Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns)
         drivers = None
         if not self._drivers_published:  # the true drivers, for the recording (drawn ones too)
@@ -149,7 +171,8 @@ class Lockstep:
 
     def _scene_columns(self) -> dict[str, np.ndarray]:
         scene, s, i = self.scene, self.sim.state, self.scene.av_lc
-        y_lc, heading_lc = (self.vehicle[1], self.vehicle[2]) if self.vehicle is not None else (0.0, 0.0)
+        tracked = self.vehicle is not None and not self.sim.finished  # arrived: on its lane's centre, IDM
+        y_lc, heading_lc = (self.vehicle[1], self.vehicle[2]) if tracked else (self.sim.y_av_lc, 0.0)
         lanes = scene.lanes.copy()
         lanes[i] = TARGET_LANE if abs(y_lc) > self.lane_width / 2 else ORIGIN_LANE
         y = np.where(scene.lanes == TARGET_LANE, self.lane_width, 0.0)
@@ -170,6 +193,9 @@ class Lockstep:
         if self.request_id is not None and self.plan is None:
             t0 = self.t_ns / 1e9
             return f"plan on /rsu/plan for request {self.request_id} at t0 = {t0:.2f} s"
+        if self.replan is not None and self.t_ns >= self.replan[1] and self.replan_answer is None:
+            return f"replan answer on /rsu/plan for request {self.replan[0]} at t = {self.t_ns / 1e9:.2f} s"
+        self._receding_events()  # what applies at this step decides whether it needs a command
         if self.t_ns < self.stop_ns and self._in_stage2() and self.t_ns not in self.commands:
             return f"control command on /av_lc/control for t = {self.t_ns / 1e9:.2f} s"
         return None
@@ -195,6 +221,11 @@ class Lockstep:
         problem = validation.plan_problem(msg)
         if problem is not None:
             self.rejections.reject(f"plan: {problem[0]}", problem[1])
+        elif self.replan is not None and msg.request_id == self.replan[0]:
+            if msg.vehicle_id != self.scene.ids[self.scene.av_lc]:
+                self.rejections.reject("plan for another vehicle", f"vehicle {msg.vehicle_id}")
+            elif self.replan_answer is None:
+                self.replan_answer = msg
         elif self.request_id is None or msg.request_id != self.request_id:
             self.rejections.reject("plan for another request", f"request {msg.request_id}")
         elif msg.vehicle_id != self.scene.ids[self.scene.av_lc]:
@@ -207,6 +238,10 @@ class Lockstep:
         if plan.status == validation.PLAN_STATUS_OK:
             self.sim.schedule_lane_change(plan.t_start)
             self.stop_ns = messages.ns_from_seconds(plan.t_end + self.timing.tail)
+            self.revision = plan.revision
+            faults.arm(self.sim, self.config["fault"], plan.t_start)
+            if self.timing.receding_interval > 0:  # replans from now on, every interval
+                self.replan_ns = self.t_ns + messages.ns_from_seconds(self.timing.receding_interval)
             self.info(f"plan: t_start {plan.t_start:.1f} s, t_end {plan.t_end:.1f} s, v_end {plan.v_end:.1f} m/s")
         else:
             self.next_request_ns = self.t_ns + messages.ns_from_seconds(self.timing.replan_interval)
@@ -234,12 +269,45 @@ class Lockstep:
             self.warm.advance()
             self._enter_at_t0()
         else:
+            self._receding_events()
             if self.t_ns >= self.stop_ns:
                 return False
             self.sim.advance(self._av_lc_motion())
         self.steps += 1
         self.t_ns += self.dt_ns
         return True
+
+    def _receding_events(self) -> None:
+        """Before this step (as `paretolane.closed_loop.receding_run` orders them): a replan's
+        answer that applies now, AV_LC's arrival (car following from t_end) or the end of a return."""
+        from lc_msgs.msg import LaneChangePlan
+
+        if self.replan is not None and self.t_ns >= self.replan[1]:
+            answer, self.replan, self.replan_answer = self.replan_answer, None, None
+            t = messages.seconds_from_ns(self.t_ns)
+            if answer.status == LaneChangePlan.STATUS_CANCELLED:
+                if self.plan is not None and not self._in_stage2():
+                    self.sim.cancel_lane_change()
+                    self.info(f"t = {t:.1f} s: lane change cancelled ({answer.reason})")
+                self.plan = None
+                self.stop_ns = max(self.stop_ns, self.t_ns + messages.ns_from_seconds(self.timing.infeasible_hold))
+            elif answer.revision != self.revision:
+                self.plan, self.revision = answer, answer.revision
+                if not self._in_stage2():
+                    self.sim.schedule_lane_change(answer.t_start)
+                self.abort_end_ns = (
+                    messages.ns_from_seconds(answer.t_end) if answer.status == LaneChangePlan.STATUS_ABORTED else None
+                )
+                self.stop_ns = messages.ns_from_seconds(answer.t_end + self.timing.tail)
+                self.info(f"t = {t:.1f} s: revision {answer.revision} ({answer.action}), t_end {answer.t_end:.1f} s")
+        if self.replan_ns is None or self.plan is None:
+            return
+        arrived = self.abort_end_ns is None and self.t_ns >= messages.ns_from_seconds(self.plan.t_end)
+        if arrived and self._in_stage2():  # car following in the target lane from here on
+            self.sim.finish_lane_change(self.lane_width)
+        if self.abort_end_ns is not None and self.t_ns >= self.abort_end_ns:  # back in its lane: IDM again
+            self.sim.end_lane_change()
+            self.vehicle, self.abort_end_ns, self.plan = None, None, None
 
     def _av_lc_motion(self):
         """AV_LC's (x, y, v, a) at the end of this step from the command, in stage 2; else None."""

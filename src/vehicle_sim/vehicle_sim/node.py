@@ -83,6 +83,8 @@ class VehicleSimNode(Node):
                     vehicle_id=r.vehicle_id,
                     target_lane=r.target_lane,
                     t0=messages.seconds_from_ns(r.t_ns),
+                    replan=r.replan,
+                    latency=r.latency,
                 )
             )
 
@@ -111,7 +113,7 @@ class VehicleSimNode(Node):
                 lockstep.timed_out(time.monotonic())
                 self.executor_.spin_once(timeout_sec=SPIN_WAIT)
                 if lockstep.waiting_for() != what:
-                    phases.lap(WAITING_FOR_PLAN if what.startswith("plan") else WAITING_FOR_COMMAND)
+                    phases.lap(WAITING_FOR_PLAN if what.startswith(("plan", "replan")) else WAITING_FOR_COMMAND)
                     waited = True
             if not lockstep.advance():
                 return

@@ -17,6 +17,12 @@ NODE_PARAMETERS = {
     "infeasible_hold": Field(float, 30.0, "s", "time simulated after t0 while no plan is feasible", 0.0, 600.0),
     "replan_interval": Field(float, 1.0, "s", "time between requests while no plan is feasible", 0.1, 60.0),
     "wheelbase": Field(float, 2.8, "m", "AV_LC's wheelbase in the bicycle model (the plant)", 0.5, 10.0),
+    "receding_interval": Field(
+        float, 0.0, "s", "time between replan requests while a lane change is active (0: plan once)", 0.0, 60.0
+    ),
+    "receding_latency": Field(
+        float, 0.1, "s", "time from a replan's state to the step its answer applies at", 0.0, 5.0
+    ),
     "publish_lead": Field(
         float, 0.0, "s", "time before t0 from which the warming-up target lane is published", 0.0, 3600.0
     ),

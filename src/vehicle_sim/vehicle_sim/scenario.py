@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from lc_ros.config_io import ConfigError, Field, load_config
 
+from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
 
@@ -66,6 +67,7 @@ SCENARIO_SCHEMA = {
         ),
     },
     "duration": Field(float, 500.0, "s", "simulation end time", 1.0, 1e6),
+    "fault": FAULT_SCHEMA,
 }
 
 
@@ -324,18 +326,10 @@ def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Sc
     roles = np.array([ROLE_AV if c == AV else ROLE_HV for c in classes] + [ROLE_AV_LC] + [ROLE_OBSTACLE] * k)
     lanes = np.array([TARGET_LANE] * n + [ORIGIN_LANE] * (1 + k))
     ids = np.concatenate([np.arange(1, n + 1), [0], 1000 + np.arange(k)])
-    return Scene(
-        PlatoonState(target.t, x, v, a, jerk),
-        params,
-        classes,
-        ids,
-        roles,
-        lanes,
-        n,
-        follower,
-        leader,
-        report,
+    scene = Scene(
+        PlatoonState(target.t, x, v, a, jerk), params, classes, ids, roles, lanes, n, follower, leader, report
     )
+    return apply_to_scene(scene, config["fault"])  # a fault of the scenario's drivers (none by default)
 
 
 def observed_params(roles, models, lengths, widths, drivers: dict) -> DriverParams:

@@ -1,12 +1,9 @@
 """`experiment faults`: deterministic faults on the paper's scenario, plan-once RSU against receding horizon.
 
-Each fault makes the world differ from what the RSU predicts at t0 in one way:
-
-- `aggressive_follower`: vehicle 11, the first target-lane follower, drives faster and closer
-  than the RSU's nominal model (desired speed 35 m/s, twice the maximum acceleration, half
-  the time headway or reaction time);
-- `leader_brakes`: vehicle 10, ahead of the gap, brakes at 6 m/s^2 for 2 s from 1 s after the
-  first plan's t_start, then holds its speed.
+Each fault (`vehicle_sim.faults`, the scenario's `fault:`; its parameters from the scenario
+file) makes the world differ from what the RSU predicts at t0 in one way: vehicle 10 brakes
+hard one second into the lane change (`leader_brakes`), or vehicle 11 drives faster and
+closer than its class (`aggressive_follower`).
 
 Every arm starts from the same first plan (the plan-once RSU's) and runs the offline closed
 loop (simulator step, MPC, bicycle): `plan_once` tracks it and then holds its lane and final
@@ -19,61 +16,52 @@ receding RSU's replans, switches, cancels and aborts.
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
-
 import numpy as np
 from mpc_tracker.settings import load_mpc_settings
 from rsu_planner.planner import plan
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, SWITCH
 from rsu_planner.state import planning_state
-from vehicle_sim.parameters import HV, DriverParams
+from vehicle_sim.faults import FAULT_KINDS
 from vehicle_sim.scenario import ROLE_OBSTACLE, build_scene
 
 from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import write_csv
 from paretolane.safety import run_safety
+from vehicle_sim import faults
 
 REPLAN_INTERVAL = 0.5  # s: the issue's default cadence
-BRAKING = (1.0, 6.0, 2.0)  # leader_brakes: s after t_start, m/s^2, s
+FAULTS = [kind for kind in FAULT_KINDS if kind != "none"]
 
-
-def aggressive_follower(scene):
-    """Vehicle 11 faster and closer than the nominal model: (a changed copy of the scene, no arm)."""
-    params = DriverParams(**{f.name: getattr(scene.params, f.name).copy() for f in fields(DriverParams)})
-    j = scene.follower
-    params.desired_speed[j] = 35.0
-    params.max_accel[j] *= 2.0
-    if params.model[j] == HV:
-        params.reaction_time[j] *= 0.5
-    else:
-        params.time_headway[j] *= 0.5
-    return replace(scene, params=params), None
-
-
-def leader_brakes(scene):
-    """Vehicle 10 brakes hard one second into the lane change: (the scene, its arm)."""
-    after, decel, duration = BRAKING
-
-    def arm(sim, t_start):
-        begin = t_start + after
-        sim.prescribe(scene.follower - 1, lambda t: -decel if t < begin + duration - 1e-9 else 0.0, begin)
-
-    return scene, arm
-
-
-FAULTS = {"aggressive_follower": aggressive_follower, "leader_brakes": leader_brakes}
 
 HEADER = ["fault", "arm", "collisions", "min_ttc_s", "min_net_gap_m", "min_accel_m_s2", "replans", "switches",
           "cancels", "aborts", "brakes", "replan_p50_ms"]  # fmt: skip
 
 
-def run_fault(name: str, config: dict, drivers: dict, settings: dict, mpc: dict) -> list[list]:
-    """Both arms on one fault: a CSV row each."""
-    scene, arm = FAULTS[name](build_scene(config, drivers))
+def fault_case(name: str, config: dict, drivers: dict, settings: dict):
+    """(config with the fault, its scene, the RSU's planning state, the plan-once result, t_end, arm)."""
+    config = {**config, "fault": {**config["fault"], "kind": name}}
+    scene = build_scene(config, drivers)
+
+    def arm(sim, t_start):
+        faults.arm(sim, config["fault"], t_start)
+
     state = planning_state(scene, config, settings)
-    t_end = state.t0 + state.steps * state.dt
+    return config, scene, state, plan(state, settings), state.t0 + state.steps * state.dt, arm
+
+
+def plan_once_safety(name: str, config: dict, drivers: dict, settings: dict, mpc: dict, follow: bool = False):
+    """run_safety of the plan-once RSU's selected plan on the fault, offline (None: no plan)."""
+    config, scene, state, result, t_end, arm = fault_case(name, config, drivers, settings)
+    if result.selected is None:
+        return None
+    log = closed_loop_run(scene, config, state, result.selected.decisions, mpc, t_end, arm, follow)
+    return run_safety(log, drivers, state.t0)
+
+
+def run_fault(name: str, config: dict, drivers: dict, settings: dict, mpc: dict) -> list[list]:
+    """Every arm on one fault (the scenario's `fault:` with this kind): a CSV row each."""
+    config, scene, state, result, t_end, arm = fault_case(name, config, drivers, settings)
     rows = []
-    result = plan(state, settings)
     if result.selected is not None:
         for arm_name, follow in (("plan_once", False), ("plan_once_follow", True)):
             log = closed_loop_run(scene, config, state, result.selected.decisions, mpc, t_end, arm, follow)

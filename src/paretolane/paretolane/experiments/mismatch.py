@@ -4,9 +4,10 @@ Every case draws a scenario as `experiment random` does and plans it with the RS
 driver model (planner.yaml's `prediction`, set to the classes' nominal values), while the
 simulated human drivers are drawn per vehicle around those values (`DRIVER_SPREADS` times
 the setting's spread multiplier) and, in the noisy settings, drive with coloured
-acceleration noise (`NOISE`). The selected plan and the baseline (leftmost) plan are each
-run in the offline closed loop (simulator step, MPC tracker, bicycle plant: the nodes' code
-without DDS) and measured: collisions, TTC, PET, DRAC, braking events, realised cost.
+acceleration noise (`NOISE`). Each case runs the arms of `ARMS` in the offline closed loop
+(simulator step, MPC tracker, bicycle plant: the nodes' code without DDS): the selected and
+the baseline (leftmost) plan once, the selected plan with car following after t_end, and the
+receding-horizon RSU; measured: collisions, TTC, PET, DRAC, braking events, realised cost.
 
 Spread 0 without noise is the paper's perfect prediction: its plans are the ones the other
 experiments make for the same scenarios. Cases already in the output folder (same inputs)
@@ -25,13 +26,14 @@ import numpy as np
 from lc_ros.config_io import ConfigError
 from mpc_tracker.settings import load_mpc_settings
 from rsu_planner.planner import plan
+from rsu_planner.receding import ABORT, BRAKE, CANCEL, SWITCH
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.state import planning_state
 from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import WarmupError, as_observed, build_scene
 
 from paretolane.bench import cpu_reference
-from paretolane.closed_loop import closed_loop_run
+from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import cell_inputs, write_csv
 from paretolane.experiments.executors import run_tasks
 from paretolane.runlog import realised_costs
@@ -58,6 +60,11 @@ DRIVER_SPREADS = {
     "hv.max_accel": ("relative", 0.15, 0.7, 1.3),  # +-30 %
 }
 NOISE = ["hv.noise_sigma=0.2", "hv.noise_correlation_time=1.4"]  # MA-IDM fitted on HighD: ~0.2 m/s^2, ~1.4 s
+# The closed-loop arms of every case: plan once (selected, baseline), as the node graph runs them
+# (AV_LC holds its lane and final speed after t_end); the selected plan with AV_LC following on
+# IDM after t_end; the receding-horizon RSU (replans every REPLAN_INTERVAL s, follows after t_end).
+ARMS = ("selected", "baseline", "selected_follow", "receding")
+REPLAN_INTERVAL = 0.5  # s
 
 
 def spread_overrides(drivers: dict, factor: float) -> list[str]:
@@ -97,7 +104,7 @@ def case_tasks(args, inputs) -> list[dict]:
     tasks = []
     for spread in QUICK_SPREADS if args.quick else SPREADS:
         for k, scenario in enumerate(scenarios):
-            task = {"id": f"spread{spread:g}-draw{k:03d}", "spread": spread, "draw": k}
+            task = {"id": f"spread{spread:g}-draw{k:03d}", "spread": spread, "draw": k, "arms": ARMS}
             try:
                 cell = cell_inputs(args, scenario + spread_overrides(inputs.drivers, spread) + NOISE)
             except ConfigError as error:
@@ -134,10 +141,20 @@ def run_case(task: dict) -> list[dict]:
     observed = as_observed(noisy, prediction_drivers(settings))  # the cost's desired speeds: the RSU's
     desired = {int(v): float(observed.params.desired_speed[j]) for j, v in enumerate(noisy.ids)}
     v0_lc = float(observed.params.desired_speed[noisy.av_lc])
+    receding = {**settings, "replan": {**settings["replan"], "interval": REPLAN_INTERVAL}}
     for case, scene in zip(cases, (quiet, noisy), strict=True):
         case["front"] = result.front_objectives.tolist()
-        for name, choice in (("selected", result.selected), ("baseline", result.baseline)):
-            log = closed_loop_run(scene, config, state, choice.decisions, task["mpc"], t_end)
+        runs = [
+            (name, choice, closed_loop_run(scene, config, state, choice.decisions, task["mpc"], t_end, None, follow))
+            for name, choice, follow in (
+                ("selected", result.selected, False),
+                ("baseline", result.baseline, False),
+                ("selected_follow", result.selected, True),
+            )
+        ]
+        log, planner = receding_run(scene, config, receding, task["mpc"], t_end, None, result)
+        runs.append(("receding", result.selected, log))
+        for name, choice, log in runs:
             costs = realised_costs(log, settings, v0_lc, desired, state.t0, t_end)
             safety = run_safety(log, drivers, state.t0)
             case[name] = {
@@ -146,6 +163,8 @@ def run_case(task: dict) -> list[dict]:
                 "realised": costs.j_lc + costs.j_tf,
                 **{k: safety[k] for k in SAFETY_KEYS},
             }
+        actions = [d.action for d in planner.log]
+        case["receding"].update({a: actions.count(a) for a in (SWITCH, CANCEL, ABORT, BRAKE)})
     return cases
 
 
@@ -212,12 +231,18 @@ def setting_rows(results: list[dict]) -> list[dict]:
             planned = [r for r in group if "selected" in r]
             row = {"spread": spread, "noise": noise, "cases": len(group), "planned": len(planned)}
             row["rejected"] = sum(r["status"] == "REJECTED" for r in group)
-            for name in ("selected", "baseline"):
+            for name in ARMS:
                 row[f"{name}_collision_rate"] = _rate(planned, lambda r, n=name: r[n]["collisions"] > 0)
                 row[f"{name}_hard_braking_rate"] = _rate(planned, lambda r, n=name: r[n]["hard_braking_events"] > 0)
             ttc = np.array([_ttc(r, "selected") for r in planned])
             for p in (1, 5, 50):
                 row[f"ttc_p{p}_s"] = float(np.percentile(ttc, p, method="lower")) if ttc.size else np.nan
+            ttc_rh = np.array([_ttc(r, "receding") for r in planned])
+            row["receding_ttc_p5_s"] = float(np.percentile(ttc_rh, 5, method="lower")) if ttc_rh.size else np.nan
+            rh_cost = np.array([r["receding"]["realised"] / r["selected"]["realised"] for r in planned])
+            row["receding_cost_ratio_median"] = float(np.median(rh_cost)) if rh_cost.size else np.nan
+            for action in (SWITCH, CANCEL, ABORT, BRAKE):
+                row[f"receding_{action}_rate"] = _rate(planned, lambda r, a=action: r["receding"].get(a, 0) > 0)
             ratio = np.array([r["selected"]["realised"] / r["selected"]["predicted"] for r in planned])
             gain = np.array(
                 [100 * (1 - r["selected"]["realised"] / r["baseline"]["realised"]) for r in planned]
@@ -237,11 +262,11 @@ def _rate(cases: list[dict], condition) -> float:
 def write_outputs(results: list[dict], out: Path) -> None:
     header = ["case", "spread", "noise", "draw", "status"]
     per_plan = ["predicted", "realised", *SAFETY_KEYS]
-    header += [f"{name}_{k}" for name in ("selected", "baseline") for k in per_plan]
+    header += [f"{name}_{k}" for name in ARMS for k in per_plan]
     table = []
     for r in results:
         row = [r["id"], r["spread"], int(r["noise"]), r["draw"], r["status"]]
-        for name in ("selected", "baseline"):
+        for name in ARMS:
             row += [r[name][k] if name in r else "" for k in per_plan]
         table.append(row)
     write_csv(out / "cases.csv", header, table)
@@ -260,6 +285,15 @@ def write_outputs(results: list[dict], out: Path) -> None:
         "| realised gain over baseline %, median [IQR] | predicted gain % |",
         "|---:|---|---:|---:|---|---|---|---|---|---:|",
     ]
+    rh_lines = [
+        "",
+        "Receding horizon (replans every 0.5 s; after t_end AV_LC follows on IDM) against the plan-once "
+        "selected plan, tracked as the node graph does (holding v_end) and with IDM after t_end (follow):",
+        "",
+        "| spread | noise | collisions sel / follow / receding | min TTC p5 sel / receding (s) "
+        "| receding / sel realised cost, median | switch / cancel / abort / brake (share of cases) |",
+        "|---:|---|---|---|---:|---|",
+    ]
     for row in rows:
         lines.append(
             f"| {row['spread']:g} | {'on' if row['noise'] else 'off'} | {row['cases']} | {row['planned']} "
@@ -270,6 +304,15 @@ def write_outputs(results: list[dict], out: Path) -> None:
             f"| {row['realised_gain_median']:.1f} [{row['realised_gain_p25']:.1f}, {row['realised_gain_p75']:.1f}] "
             f"| {row['predicted_gain_median']:.1f} |"
         )
+        rh_lines.append(
+            f"| {row['spread']:g} | {'on' if row['noise'] else 'off'} "
+            f"| {row['selected_collision_rate']:.1%} / {row['selected_follow_collision_rate']:.1%} "
+            f"/ {row['receding_collision_rate']:.1%} | {row['ttc_p5_s']:.2f} / {row['receding_ttc_p5_s']:.2f} "
+            f"| {row['receding_cost_ratio_median']:.3f} | "
+            + " / ".join(f"{row[f'receding_{a}_rate']:.0%}" for a in (SWITCH, CANCEL, ABORT, BRAKE))
+            + " |"
+        )
+    lines += rh_lines
     lines += ["", "Files: cases.csv (one row per case), settings.csv, ttc_cdf.png, degradation.png, cases/*.json."]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -8,5 +8,8 @@ tail: 10.0                  # time simulated after t_end (s), 0..600
 infeasible_hold: 30.0       # time simulated after t0 while no plan is feasible (s), 0..600
 replan_interval: 1.0        # time between lane-change requests while no plan is feasible (s), 0.1..60
 wheelbase: 2.8              # AV_LC's wheelbase in the bicycle model, the plant (m), 0.5..10
+receding_interval: 0.0      # time between replan requests while a lane change is active (s), 0..60; 0 = plan once;
+                            # the planner's replan.interval must be the same (launchers set both)
+receding_latency: 0.1       # time from a replan's state to the step its answer applies at (s), 0..5; = replan.latency
 publish_lead: 0.0           # time before t0 from which the warming-up target lane is published (s), 0..3600
 timing_file: ""             # write the real-time factor and wall time per phase here as JSON ("" = none)
