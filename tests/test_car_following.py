@@ -284,3 +284,45 @@ def test_acc_jerk_at_the_cah_boundary_takes_the_first_branch():
     forward = (-3 * accel(0.0) + 4 * accel(h) - accel(2 * h)) / (2 * h)
     analytic = cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, gap + length, length, idm, c)
     assert analytic == pytest.approx(forward, rel=1e-4)
+
+
+def test_idm_equilibrium_gap_holds_speed_with_an_s1_term():
+    """With s1 > 0 (the defaults have 0) the equilibrium gap is where IDM's acceleration is 0."""
+    idm = IdmParams(**{**IDM_VALUES, "s1": 1.5})
+    gap = cf.idm_equilibrium_gap(20.0, idm)
+    s_star = 2.0 + 1.5 * math.sqrt(20 / 31) + 20 * 1.6
+    assert gap == pytest.approx(s_star / math.sqrt(1 - (20 / 31) ** 4))
+    assert cf.idm_acceleration_scalar(20.0, 20.0, gap + 5.0, 5.0, idm) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_acc_jerk_in_the_cah_first_branch_at_road_speed_and_below_the_gap_floor():
+    """The CAH branch where v_l^2 - 2 s a > 0 >= 2 v_l - 2 s a (20 m/s), and with the gap below
+    CAH_GAP_FLOOR, where the CAH's s is held at the floor (its rate 0; IDM's gap still moves)."""
+    slow = IdmParams(**{**IDM_VALUES, "desired_speed": 10.5})  # IDM near its desired speed: the blend is active
+    c = 0.99
+
+    def along(v, v_l, a, a_l_now, a_l, gap, length):
+        def accel(t):
+            s = gap + (v_l - v) * t + 0.5 * (a_l_now - a) * t * t
+            return cf.acc_acceleration_scalar(v + a * t, v_l + a_l_now * t, a_l, s + length, length, slow, c)
+
+        h = 1e-6
+        return (accel(h) - accel(-h)) / (2 * h), cf.acc_jerk_scalar(
+            v, v_l, a, a_l_now, a_l, gap + length, length, slow, c
+        )
+
+    numeric, analytic = along(10.0, 20.0, 0.1, 0.2, 1.0, 30.0, 5.0)
+    assert cf.idm_acceleration_scalar(10.0, 20.0, 35.0, 5.0, slow) < cf.cah_acceleration_scalar(
+        10.0, 20.0, 1.0, 30.0, 0.73
+    )
+    assert analytic == pytest.approx(numeric, rel=1e-5)
+    # gap 5 mm < the 1 cm floor: the CAH's s is the floor whichever way the gap moves; IDM's
+    # term is ~2e5 m/s^3 here, the CAH's share a few tenths: compared to 0.05 m/s^3 (FD: 0.003)
+    numeric, analytic = along(0.1, 0.5, -0.2, 0.1, 1.0, 0.005, 5.0)
+    assert analytic == pytest.approx(numeric, abs=0.05)
+    # v = 0 with v_l^2 = 2 s a exactly: the CAH's second branch (no 0/0), rate 0 there
+    jerk = cf.acc_jerk_scalar(0.0, 1.0, 0.0, 0.0, 0.5, 6.0, 5.0, IdmParams(**IDM_VALUES), c)
+    rate_idm = cf.idm_jerk_scalar(0.0, 1.0, 0.0, 0.0, 6.0, 5.0, IdmParams(**IDM_VALUES))
+    a_idm = cf.idm_acceleration_scalar(0.0, 1.0, 6.0, 5.0, IdmParams(**IDM_VALUES))
+    sech2 = 1 - math.tanh((a_idm - 0.5) / 1.67) ** 2
+    assert jerk == pytest.approx((1 - c) * rate_idm + c * sech2 * rate_idm)
