@@ -287,3 +287,26 @@ def test_an_unreachable_ray_address_is_one_line_and_exit_2(tmp_path):
     assert done.stderr.strip().splitlines() == [
         "paretolane experiment: --address 127.0.0.1:1: no Ray head answers there (Connection refused)"
     ]
+
+
+def _fails_first(task: dict) -> dict:
+    """A campaign case for the executor test: marks that it ran; the first one fails."""
+    import time
+    from pathlib import Path
+
+    Path(task["folder"], f"{task['k']}.ran").touch()
+    if task["k"] == 0:
+        raise ValueError("a bug in case 0")
+    time.sleep(0.2)
+    return {"k": task["k"]}
+
+
+def test_a_failing_case_stops_the_pool_at_once(tmp_path):
+    """The case's error surfaces, and the queued cases are cancelled, not all run first."""
+    from paretolane.experiments.executors import run_tasks
+
+    tasks = [{"k": k, "folder": str(tmp_path)} for k in range(40)]
+    with pytest.raises(ValueError, match="a bug in case 0"):
+        run_tasks(_fails_first, tasks, "pool", 2)
+    ran = len(list(tmp_path.glob("*.ran")))
+    assert ran < 10  # two workers: case 0 and the few begun before it failed

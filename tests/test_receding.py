@@ -176,3 +176,17 @@ def test_survival_keeps_feasible_fronts_then_least_violation():
     assert survivors(F, cv, 2).tolist() == [0, 2]
     rank, crowding = rank_and_crowding(F, cv)
     assert rank[:4].tolist() == [0, 0, 0, 1] and np.isinf(crowding[[0, 2]]).all() and crowding[4] == 0
+
+
+def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
+    """After BRAKE (vehicle 10 braking), a replan whose plan passes every check switches to it."""
+    import paretolane.experiments.faults as fault_runs
+
+    config, scene, _, _, t_end, arm = fault_runs.fault_case("leader_brakes", CONFIG, DRIVERS, SETTINGS)
+    receding = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5}}
+    _, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, arm)
+    assert planner.active.kind == "follow" and planner.phase == EXECUTE
+    monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, ""))
+    later = replace(scene, state=replace(scene.state, t=planner.active.t_start + 0.5))  # before its t_end
+    decision = planner.update(later, (3.0, 0.1, 0.0))
+    assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == 2

@@ -177,9 +177,9 @@ class RecedingPlanner:
             new = result.selected
             if self.active is None:
                 return self._take(result, state, PLAN, "a new execution point", wall)
-            active_total = float(active_eval.objectives[0].sum())
-            if not active_ok:
+            if not active_ok:  # (an active FOLLOW plan is never ok: braking, it has no quintic to judge)
                 return self._take(result, state, SWITCH, active_reason, wall)
+            active_total = float(active_eval.objectives[0].sum())
             if new.total < active_total * (1.0 - self.replan["switch_margin"]):
                 return self._take(result, state, SWITCH, f"cost {new.total:.3f} < {active_total:.3f}", wall)
             return self._record(Decision(t, KEEP, self.phase, self.active, "", wall, result))

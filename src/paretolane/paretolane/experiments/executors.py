@@ -43,10 +43,14 @@ def run_tasks(
         return results
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(function, task): k for k, task in enumerate(tasks)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            k = futures[future]
-            results[k] = future.result()
-            progress(done, len(tasks), label(tasks[k], results[k]), time.monotonic() - started)
+        try:
+            for done, future in enumerate(as_completed(futures), start=1):
+                k = futures[future]
+                results[k] = future.result()
+                progress(done, len(tasks), label(tasks[k], results[k]), time.monotonic() - started)
+        except BaseException:  # a failed case or Ctrl-C: stop now, not after every queued case has run
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
     return results
 
 
