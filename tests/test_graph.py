@@ -92,7 +92,7 @@ def test_demo_end_to_end(ros_env, tmp_path):
         env=ros_env,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=540,  # three runs; a fresh checkout's first planner also compiles its kernels
     )
     assert result.returncode == 0, result.stdout + result.stderr
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
@@ -133,6 +133,11 @@ def test_demo_end_to_end(ros_env, tmp_path):
     report_md = (folder / "report.md").read_text()
     assert "simulator wall time (s): plan wait, command wait, publishing, stepping" in report_md
     assert "(realistic mode)" in report_md and "follower 11: min acceleration (m/s^2)" in report_md
+    # the third run: the receding-horizon RSU while vehicle 10 brakes hard in the lane change
+    receding = report["receding"]
+    assert receding["status"] == "OK" and receding["safety"]["collisions"] == 0
+    assert receding["plan_once_offline"]["collisions"] > 0 and receding["replans"].get("brake", 0) >= 1
+    assert "## Receding horizon" in report_md and (folder / "trajectories_receding.png").stat().st_size > 500
 
 
 def test_same_parameters_bit_identical_runs(ros_env, tmp_path):

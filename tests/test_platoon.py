@@ -216,3 +216,20 @@ def test_braking_monitor_episodes():
         == "emergency braking of vehicle 1 at t = 0.1-0.1 s: applied (a log holds no demand) -9.00 m/s^2"
     )
     assert monitor.events[1].describe() == "emergency braking of vehicle 1 at t = 0.2-0.2 s: demanded -12.00 m/s^2"
+
+
+def test_a_vehicle_without_a_leader_drives_on_a_free_road():
+    """NO_LEADER (the stopped vehicles, AV_LC with nothing ahead): IDM's free-road acceleration,
+    however close another vehicle is ahead in the arrays."""
+    from vehicle_sim.platoon import NO_LEADER
+
+    drivers = load_drivers()
+    params = driver_params(np.array([AV, AV]), drivers)
+    params.model = np.array([EXTERNAL, AV], dtype=params.model.dtype)
+    state = PlatoonState(0.0, np.array([10.0, 0.0]), np.array([0.0, 20.0]), np.zeros(2), np.zeros(2))
+    leader = np.array([NO_LEADER, NO_LEADER])  # vehicle 1 ignores the standing vehicle 10 m ahead
+    history = start_history(state, params, leader, DT)
+    nxt, _ = step(state, params, leader, history, DT)
+    idm = idm_params(drivers)
+    free = idm.max_accel * (1 - (20.0 / idm.desired_speed) ** idm.delta)
+    assert nxt.a[1] == pytest.approx(free)  # ACC on a free road is IDM's free term

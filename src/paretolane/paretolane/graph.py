@@ -12,7 +12,8 @@ from pathlib import Path
 from lc_ros import qos
 from paretolane.processes import NodeProcess, ProcessGroup
 
-STARTUP_TIMEOUT = 30.0  # s for the recorder to open its file and subscribe
+STARTUP_TIMEOUT = 120.0  # s for the recorder to open its file and see the planner and tracker: a fresh
+# checkout's first planner compiles its kernels and plans once before it publishes (tens of s on a busy machine)
 POLL = 0.05  # s between supervision checks
 TIMING_FILE = "vehicle_sim_timing.json"  # in the run's log folder
 
