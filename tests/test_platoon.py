@@ -233,3 +233,16 @@ def test_a_vehicle_without_a_leader_drives_on_a_free_road():
     idm = idm_params(drivers)
     free = idm.max_accel * (1 - (20.0 / idm.desired_speed) ** idm.delta)
     assert nxt.a[1] == pytest.approx(free)  # ACC on a free road is IDM's free term
+
+
+def test_reaction_history_reads_response_and_rate_after_the_ring_wraps():
+    """Twelve pushes into a five-deep ring: the response and its rate 2.3 steps back, interpolated
+    (an asymmetric fraction: a ring read the wrong way round gives 9.3, not 9.7)."""
+    history = ReactionHistory.filled(DT, np.array([0.23]), np.array([0.0]), np.array([0.0]))
+    assert history.response.shape[0] == 5  # ceil(2.3) + 2: the ring wraps below
+    for k in range(1, 13):
+        history.push(np.array([float(k)]), np.array([10.0 * k]))
+    response, rate = history.delayed()
+    assert response[0] == pytest.approx(12 - 2.3) and rate[0] == pytest.approx(10 * (12 - 2.3))
+    history.push(np.array([13.0]))  # without a rate: only the response moves on
+    assert history.delayed()[0][0] == pytest.approx(13 - 2.3)
