@@ -246,3 +246,13 @@ def test_reaction_history_reads_response_and_rate_after_the_ring_wraps():
     assert response[0] == pytest.approx(12 - 2.3) and rate[0] == pytest.approx(10 * (12 - 2.3))
     history.push(np.array([13.0]))  # without a rate: only the response moves on
     assert history.delayed()[0][0] == pytest.approx(13 - 2.3)
+
+
+def test_step_time_and_touching_bumpers():
+    """`step` returns the state at t + dt; vehicles exactly bumper to bumper count as collided."""
+    state, params, leader = platoon_at_equilibrium([AV, HV])
+    history = start_history(state, params, leader, DT)
+    nxt, _ = step(state, params, leader, history, DT)
+    assert nxt.t == pytest.approx(state.t + DT)
+    touching = np.array([10.0, 10.0 - params.length[0]])  # the follower's front at the leader's rear
+    assert collisions(touching, params, leader).tolist() == [False, True]
