@@ -202,6 +202,10 @@ def test_bench_graph_prints_the_real_time_factor_and_where_the_time_goes(ros_env
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
     refused = subprocess.run([*bench, "--runs", "0"], env=ros_env, capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "argument --runs: 0 out of range; allowed [1, inf]" in refused.stderr
+    refused = subprocess.run(  # replanning faster than the replan latency: refused before anything starts
+        [*bench, "--replan-interval", "0.05"], env=ros_env, capture_output=True, text=True, timeout=60
+    )
+    assert refused.returncode == 2 and "--replan-interval 0.05 s is shorter than the replan latency" in refused.stderr
 
 
 PROBE_HEAD = r"""

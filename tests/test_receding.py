@@ -190,3 +190,23 @@ def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
     later = replace(scene, state=replace(scene.state, t=planner.active.t_start + 0.5))  # before its t_end
     decision = planner.update(later, (3.0, 0.1, 0.0))
     assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == 2
+
+
+def test_bench_replan_prints_latency_split_and_front_quality():
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "bench", "replan", "--runs", "1", "--duration", "2"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    out = result.stdout
+    assert "run 1: 3 replans" in out  # at t0 + 0.5, 1.0, 1.5 s of a 2 s run
+    assert "replan latency p50" in out and "evaluation" in out and "warm / cold hypervolume: min" in out
+    ratios = [
+        float(line.split("hypervolume ")[1].split(" %")[0])
+        for line in out.splitlines()
+        if "warm / cold hypervolume " in line and "at " in line
+    ]
+    assert len(ratios) == 3 and all(50.0 < r <= 105.0 for r in ratios)

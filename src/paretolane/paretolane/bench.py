@@ -170,12 +170,22 @@ def bench_graph(args: argparse.Namespace) -> int:
     import shutil
     import tempfile
 
+    from lc_ros.config_io import EXIT_BAD_INPUT
+    from rsu_planner.settings import load_planner_settings
     from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
     from paretolane.dds import graph_env
     from paretolane.graph import GraphError, run_graph
     from paretolane.runlog import read_run
 
+    latency = load_planner_settings()["replan"]["latency"]
+    if 0 < args.replan_interval < latency:
+        print(
+            f"paretolane bench graph: --replan-interval {args.replan_interval:g} s is shorter than the replan "
+            f"latency {latency:g} s (planner.yaml replan.latency); allowed 0 or >= {latency:g} s",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it
     replanning = f", replanning every {args.replan_interval:g} s (receding horizon)" if args.replan_interval > 0 else ""
     print(
