@@ -326,3 +326,35 @@ def test_acc_jerk_in_the_cah_first_branch_at_road_speed_and_below_the_gap_floor(
     a_idm = cf.idm_acceleration_scalar(0.0, 1.0, 6.0, 5.0, IdmParams(**IDM_VALUES))
     sech2 = 1 - math.tanh((a_idm - 0.5) / 1.67) ** 2
     assert jerk == pytest.approx((1 - c) * rate_idm + c * sech2 * rate_idm)
+
+
+def test_compiled_kernels_equal_the_references_at_the_branch_points():
+    """The ufuncs the simulator runs, at the points where the references branch (s* = 0 and
+    0 < s* < 1, free road, the CAH's boundaries) and past a collision (the capped exponent)."""
+    idm, slow = IdmParams(**IDM_VALUES), IdmParams(**{**IDM_VALUES, "desired_speed": 10.5})
+    lcm0 = LcmParams(**{**LCM_VALUES, "jam_distance": 0.0})
+    small = LcmParams(**{**LCM_VALUES, "jam_distance": 0.0, "decel": 1e12})
+    lcm_points = [(lcm0, 0.0, 0.0, 2.0, 0.0, 0.3), (small, 0.5, 0.0, 2.0, 0.0, 0.3), (lcm0, 5.0, 5.0, -300.0, 0.0, 0.1)]
+    for p, v, v_l, spacing, length, a in lcm_points:
+        assert cf.lcm_acceleration(v, v_l, spacing, length, p) == pytest.approx(
+            cf.lcm_acceleration_scalar(v, v_l, spacing, length, p), rel=1e-12
+        )
+        assert cf.lcm_jerk(v, v_l, a, 0.0, spacing, length, p) == pytest.approx(
+            cf.lcm_jerk_scalar(v, v_l, a, 0.0, spacing, length, p), rel=1e-12
+        )
+    # past a collision the exponent is capped at LCM_EXPONENT_CAP = 50
+    past = cf.lcm_acceleration(5.0, 5.0, -300.0, 0.0, lcm0)  # exponent 1 + 300 / 5 = 61
+    assert past == pytest.approx(5.0 * (1 - 5.0 / 33 - math.exp(50.0)), rel=1e-12)
+    assert cf.idm_jerk(20.0, 0.0, 0.5, 0.0, math.inf, 5.0, idm) == pytest.approx(
+        cf.idm_jerk_scalar(20.0, 0.0, 0.5, 0.0, math.inf, 5.0, idm)
+    )
+    acc_points = [(0.1, 0.5, -0.2, 0.1, 1.0, 5.1, idm), (10.0, 20.0, 0.1, 0.2, 1.0, 35.0, slow),
+                  (0.25, 1.0, -1.0, 0.0, 0.5, 5.75, idm), (0.1, 0.5, -0.2, 0.1, 1.0, 5.005, slow),
+                  (0.0, 1.0, 0.0, 0.0, 0.5, 6.0, idm)]  # fmt: skip
+    for v, v_l, a, a_l_now, a_l, spacing, p in acc_points:
+        assert cf.acc_acceleration(v, v_l, a_l, spacing, 5.0, p, 0.99) == pytest.approx(
+            cf.acc_acceleration_scalar(v, v_l, a_l, spacing, 5.0, p, 0.99), rel=1e-12
+        )
+        assert cf.acc_jerk(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99) == pytest.approx(
+            cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99), rel=1e-12
+        )

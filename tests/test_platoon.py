@@ -130,7 +130,9 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
 
 
 def test_vectorised_step_equals_scalar_reference():
-    drivers = load_drivers(overrides=["hv.reaction_time=0.75"])  # not a multiple of dt
+    # tau not a multiple of dt; b, B and s1 apart from each other and from the defaults, so that a
+    # parameter read from another row of the kernel's table shows
+    drivers = load_drivers(overrides=["hv.reaction_time=0.75", "hv.decel=3.5", "hv.leader_decel=4.5", "av.s1=1.0"])
     state, params, leader = platoon_at_equilibrium([AV, HV, HV, AV, HV, AV], drivers=drivers)
     state.v[2] -= 3.0  # a disturbance to propagate
     reference = ScalarPlatoon(state.x, state.v, state.a, params, leader, DT)
