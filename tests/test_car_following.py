@@ -342,6 +342,9 @@ def test_compiled_kernels_equal_the_references_at_the_branch_points():
         assert cf.lcm_jerk(v, v_l, a, 0.0, spacing, length, p) == pytest.approx(
             cf.lcm_jerk_scalar(v, v_l, a, 0.0, spacing, length, p), rel=1e-12
         )
+    # no leader (spacing inf): the free term's rate alone, no 0 * inf
+    lcm = LcmParams(**LCM_VALUES)
+    assert cf.lcm_jerk(20.0, 20.0, 0.4, 0.0, math.inf, 5.0, lcm) == pytest.approx(-5.0 * 0.4 / 33, rel=1e-12)
     # past a collision the exponent is capped at LCM_EXPONENT_CAP = 50
     past = cf.lcm_acceleration(5.0, 5.0, -300.0, 0.0, lcm0)  # exponent 1 + 300 / 5 = 61
     assert past == pytest.approx(5.0 * (1 - 5.0 / 33 - math.exp(50.0)), rel=1e-12)
