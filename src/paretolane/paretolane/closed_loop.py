@@ -43,7 +43,6 @@ class TrackedRun:
         self.x, self.v, self.a, self.jerk = (np.empty((self.steps + 1, n)) for _ in range(4))
         self.y_av_lc, self.heading = np.zeros(self.steps + 1), np.zeros(self.steps + 1)
         self.vehicle = None  # AV_LC's bicycle state (front x, y, heading, speed) from t_start
-        self.command = (0.0, 0.0)  # the last (acceleration, steering angle)
         self.record(0)
 
     def record(self, k: int) -> None:
@@ -64,7 +63,6 @@ class TrackedRun:
             # the tracker sees what a TrafficState carries: x, y, heading and the longitudinal speed
             seen = np.array([*self.vehicle[:3], sim.state.v[i]])
             command = self.mpc.control(seen, reference.window(sim.t, s["prediction_horizon"] + 1, s["sample_time"]))
-            self.command = (command.accel, command.steer)
             self.vehicle = bicycle.step(self.vehicle, command.accel, command.steer, s["wheelbase"], self.config["dt"])
             av_lc = (self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.accel)
         sim.advance(av_lc)
