@@ -248,3 +248,14 @@ def test_tracker_waits_for_a_replan_answer_and_switches_without_a_new_mpc():
     assert late.header.stamp.nanosec == 200_000_000 and service.plan.revision == 2 and service.mpc is mpc
     end = T0_NS + messages.ns_from_seconds(4.2)
     assert service.on_state(state_bytes(end)) == []  # past t_end with follow_after: AV_LC follows on its own
+
+
+def test_validation_status_codes_are_the_messages():
+    """The ROS-free status codes the simulator reads are lc_msgs/LaneChangePlan's."""
+    from lc_ros import validation
+
+    assert (validation.PLAN_STATUS_OK, validation.PLAN_STATUS_CANCELLED, validation.PLAN_STATUS_ABORTED) == (
+        LaneChangePlan.STATUS_OK,
+        LaneChangePlan.STATUS_CANCELLED,
+        LaneChangePlan.STATUS_ABORTED,
+    )

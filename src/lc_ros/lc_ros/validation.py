@@ -21,6 +21,7 @@ MAX_ACCELERATION = 50.0  # m/s^2: |acceleration| of a control command (a car's t
 MAX_STEERING = math.pi / 2  # rad: |steering angle| of a control command
 LANES = (0, 1)  # lane indices of the two-lane scene (TARGET_LANE, ORIGIN_LANE)
 PLAN_STATUS_OK = 0  # lc_msgs/LaneChangePlan.STATUS_OK
+PLAN_STATUS_CANCELLED = 4  # lc_msgs/LaneChangePlan.STATUS_CANCELLED: the lane change is dropped
 PLAN_STATUS_ABORTED = 5  # lc_msgs/LaneChangePlan.STATUS_ABORTED: quintics like an OK plan
 MAX_REPLAN_LATENCY = 5.0  # s: planner.yaml's replan.latency range
 PLAN_TIME_TOLERANCE = 1e-9  # s: a plan may not start before its t0 by more than rounding

@@ -304,7 +304,7 @@ class RecedingPlanner:
             ev = evaluate_motion(state, motion, settings)
             if np.all(ev.constraints[0, others] <= 0) and self.gap_check(state, ev, self.rss("cancel")).safe:
                 self.revision += 1
-                return self._sampled_plan(state, motion, duration, ev, RETURN)
+                return self._motion_plan(state, motion, duration, ev, RETURN)
         return None
 
     def brake_plan(self, state: PlanningState) -> ActivePlan:
@@ -314,9 +314,10 @@ class RecedingPlanner:
         duration = np.ceil(duration / state.dt - 1e-9) * state.dt
         motion = follow_motion(state, duration)
         ev = evaluate_motion(state, motion, self.settings)
-        return self._sampled_plan(state, motion, duration, ev, FOLLOW)
+        return self._motion_plan(state, motion, duration, ev, FOLLOW)
 
-    def _sampled_plan(self, state: PlanningState, motion: Motion, duration: float, ev: Evaluation, kind: str):
+    def _motion_plan(self, state: PlanningState, motion: Motion, duration: float, ev: Evaluation, kind: str):
+        """A RETURN or FOLLOW plan from its motion: its quintics, duration and costs."""
         self.revision += 1
         return ActivePlan(
             self.revision, state.t0, state.t0, state.t0 + duration,

@@ -280,12 +280,10 @@ class Lockstep:
     def _receding_events(self) -> None:
         """Before this step (as `paretolane.closed_loop.receding_run` orders them): a replan's
         answer that applies now, AV_LC's arrival (car following from t_end) or the end of a return."""
-        from lc_msgs.msg import LaneChangePlan
-
         if self.replan is not None and self.t_ns >= self.replan[1]:
             answer, self.replan, self.replan_answer = self.replan_answer, None, None
             t = messages.seconds_from_ns(self.t_ns)
-            if answer.status == LaneChangePlan.STATUS_CANCELLED:
+            if answer.status == validation.PLAN_STATUS_CANCELLED:
                 if self.plan is not None and not self._in_stage2():
                     self.sim.cancel_lane_change()
                     self.info(f"t = {t:.1f} s: lane change cancelled ({answer.reason})")
@@ -296,7 +294,7 @@ class Lockstep:
                 if not self._in_stage2():
                     self.sim.schedule_lane_change(answer.t_start)
                 self.abort_end_ns = (
-                    messages.ns_from_seconds(answer.t_end) if answer.status == LaneChangePlan.STATUS_ABORTED else None
+                    messages.ns_from_seconds(answer.t_end) if answer.status == validation.PLAN_STATUS_ABORTED else None
                 )
                 self.stop_ns = messages.ns_from_seconds(answer.t_end + self.timing.tail)
                 self.info(f"t = {t:.1f} s: revision {answer.revision} ({answer.action}), t_end {answer.t_end:.1f} s")
