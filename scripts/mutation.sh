@@ -13,10 +13,10 @@ cd "$(dirname "$0")/.."
 # module | test files | pytest -k expression (empty: all) | numba jit
 MODULES=(
   "src/mpc_tracker/mpc_tracker/mpc.py|tests/test_mpc.py||off"
-  "src/rsu_planner/rsu_planner/ellipse.py|tests/test_planner.py|ellipse or cheap_bound or vectorised_evaluation or constraint_cases|on"
+  "src/rsu_planner/rsu_planner/ellipse.py|tests/test_planner.py|ellipse or cheap_bound or vectorised_evaluation or constraint_cases|off"
   "src/vehicle_sim/vehicle_sim/car_following.py|tests/test_car_following.py||on"
   "src/rsu_planner/rsu_planner/quintic.py|tests/test_mpc.py tests/test_planner.py|quintic or derivative_table or stage_switch or motion_continuous or vectorised_evaluation or cost_terms|on"
-  "src/rsu_planner/rsu_planner/evaluation.py|tests/test_planner.py|not cli and not modes and not bad_input|on"
+  "src/rsu_planner/rsu_planner/evaluation.py|tests/test_planner.py|not cli and not modes and not bad_input and not split_evaluation|on"
   "src/vehicle_sim/vehicle_sim/kernels.py|tests/test_car_following.py tests/test_platoon.py||off"
   "src/vehicle_sim/vehicle_sim/platoon.py|tests/test_platoon.py||on"
 )

@@ -258,3 +258,12 @@ def test_step_time_and_touching_bumpers():
     assert nxt.t == pytest.approx(state.t + DT)
     touching = np.array([10.0, 10.0 - params.length[0]])  # the follower's front at the leader's rear
     assert collisions(touching, params, leader).tolist() == [False, True]
+
+
+def test_one_leader_topology_for_every_row():
+    """A leader array per row is refused by name (every caller has one topology, shape (n,))."""
+    state, params, leader = platoon_at_equilibrium([AV, HV])
+    batch = np.broadcast_to(state.x, (3, 2))
+    assert collisions(batch, params, leader).shape == (3, 2)
+    with pytest.raises(ValueError, match=r"leader must be one index per vehicle, shape \(n,\); got \(3, 2\)"):
+        collisions(batch, params, np.broadcast_to(leader, (3, 2)))

@@ -121,15 +121,13 @@ class ReactionHistory:
 
 
 class Leaders:
-    """Gathers of leader quantities for one topology (computed once per step)."""
+    """Gathers of leader quantities for one topology: `leader` (n,) holds for every row."""
 
     def __init__(self, leader: np.ndarray, params: DriverParams, shape: tuple[int, ...]):
-        self.leader = leader
+        if leader.ndim != 1:
+            raise ValueError(f"leader must be one index per vehicle, shape (n,); got {leader.shape}")
         self.has = leader >= 0
         self.index = np.where(self.has, leader, 0)
-        self.one_topology = self.index.ndim == 1  # the common case: plain fancy indexing
-        if not self.one_topology:
-            self.index = np.broadcast_to(self.index, shape)
         self.length = np.where(self.has, params.length[self.index], 0.0)
         # what the compiled step reads: (rows, n) leader index (-1: none) and leader length
         n = shape[-1] if len(shape) else 1
@@ -138,9 +136,8 @@ class Leaders:
         self.rows_length = np.ascontiguousarray(np.broadcast_to(self.length, shape).reshape(-1, n), dtype=float)
 
     def pick(self, values: np.ndarray, missing) -> np.ndarray:
-        """values[..., leader[..., i]] with `missing` (a value or an array) where there is no leader."""
-        picked = values[..., self.index] if self.one_topology else np.take_along_axis(values, self.index, axis=-1)
-        return np.where(self.has, picked, missing)
+        """values[..., leader[i]] with `missing` (a value or an array) where there is no leader."""
+        return np.where(self.has, values[..., self.index], missing)
 
 
 def lcm_response_and_rate(state: PlatoonState, params: DriverParams, leaders: Leaders):
@@ -192,9 +189,12 @@ def advance(state, params, leaders: Leaders, history: ReactionHistory, dt: float
     return PlatoonState(state.t + dt, *(q.reshape(shape) for q in (x, v, a, jerk)), demand=demand.reshape(shape))
 
 
-def collisions(x: np.ndarray, params: DriverParams, leader: np.ndarray, leaders: Leaders | None = None) -> np.ndarray:
-    """Mask of vehicles whose front-to-front spacing to their leader is <= the leader's length."""
-    leaders = Leaders(leader, params, x.shape) if leaders is None else leaders
+def collisions(x: np.ndarray, params: DriverParams, leader) -> np.ndarray:
+    """Mask of vehicles whose front-to-front spacing to their leader is <= the leader's length.
+
+    `leader` is the leader index array or a `Leaders` built from it.
+    """
+    leaders = leader if isinstance(leader, Leaders) else Leaders(leader, params, x.shape)
     return leaders.pick(x, np.inf) - x <= leaders.length
 
 
@@ -244,4 +244,4 @@ def step(state, params, leader, history, dt, external_accel=None):
     """
     leaders = leader if isinstance(leader, Leaders) else Leaders(leader, params, state.x.shape)
     nxt = advance(state, params, leaders, history, dt, external_accel)
-    return nxt, collisions(nxt.x, params, leaders.leader, leaders)
+    return nxt, collisions(nxt.x, params, leaders)
