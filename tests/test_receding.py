@@ -167,6 +167,29 @@ def test_lean_nsga2_matches_pymoo_front_quality_and_is_deterministic(state):
     assert lean.status == STATUS_OK and lean.selected.total <= 1.1 * pymoo_result.selected.total
 
 
+def test_wall_clock_cap_ends_a_run_only_off_simulation_time(scene, state):
+    """replan.max_wall_ms stops NSGA-II after the generation that passes it, on wall time only."""
+    population = SETTINGS["solver"]["population"]
+    capped = plan(state, SETTINGS, optimizer="lean", max_wall_ms=1e-6)  # past after any generation
+    assert capped.generations == 1 and capped.evaluations == population
+    roomy = plan(state, SETTINGS, optimizer="lean", max_wall_ms=1e9)
+    assert roomy.generations == SETTINGS["solver"]["generations"]
+    assert np.array_equal(roomy.front_objectives, plan(state, SETTINGS, optimizer="lean").front_objectives)
+    with pytest.raises(ValueError, match="max_wall_ms needs the lean optimizer"):
+        plan(state, SETTINGS, max_wall_ms=10.0)
+    settings = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5, "max_wall_ms": 1e-6}}
+    later = replace(scene, state=replace(scene.state, t=scene.state.t + 0.5))
+    by_clock = {}
+    for on_wall_time in (False, True):
+        planner = RecedingPlanner(CONFIG, settings, on_wall_time=on_wall_time)
+        planner.start(scene)
+        by_clock[on_wall_time] = planner.update(later).result
+    assert by_clock[False].generations == settings["replan"]["generations"]  # the lockstep: never capped
+    assert by_clock[True].generations == 1
+    with pytest.raises(ConfigError, match=r"replan\.max_wall_ms: 5 ms needs replan\.optimizer lean, not pymoo"):
+        load_planner_settings(overrides=["replan.max_wall_ms=5", "replan.optimizer=pymoo"])
+
+
 def test_survival_keeps_feasible_fronts_then_least_violation():
     F = np.array([[1.0, 4.0], [2.0, 2.0], [4.0, 1.0], [3.0, 3.0], [0.0, 0.0], [0.5, 0.5]])
     cv = np.array([0.0, 0.0, 0.0, 0.0, 2.0, 1.0])

@@ -14,6 +14,7 @@ equal in quality to pymoo's, not equal bit for bit (docs/PLANNER.md, `paretolane
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -108,14 +109,20 @@ def minimize(
     initial: np.ndarray | None = None,
     eta_c: float = 3.0,
     eta_m: float = 3.0,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The last population (X integer rows, F, G) after `generations` generations (the first is
-    the initial population, as pymoo counts); `evaluate(X) -> (F, G)` takes integer rows."""
+    deadline: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The last population (X integer rows, F, G) and the generations run, at most `generations`
+    (the first is the initial population, as pymoo counts); `evaluate(X) -> (F, G)` takes integer rows.
+
+    `deadline` (a `time.perf_counter()` value, None: none) ends the run after the first generation
+    that finishes past it: a wall-clock cap, so the result depends on the machine's speed.
+    """
     rng = np.random.default_rng(seed)
     X = rng.integers(xl, xu + 1, size=(population, len(xl))) if initial is None else np.asarray(initial, np.int64)
     X = unique_new(X, np.empty((0, len(xl)), np.int64))
     F, G = evaluate(X)
-    for _ in range(generations - 1):
+    run = 1
+    while run < generations and (deadline is None or time.perf_counter() < deadline):
         cv = violation(G)
         children = np.empty((0, len(xl)), np.int64)
         for _ in range(REFILL_ATTEMPTS):
@@ -129,4 +136,5 @@ def minimize(
         X, F, G = np.concatenate([X, children]), np.concatenate([F, Fc]), np.concatenate([G, Gc])
         keep = survivors(F, violation(G), population)
         X, F, G = X[keep], F[keep], G[keep]
-    return X, F, G
+        run += 1
+    return X, F, G, run

@@ -73,7 +73,8 @@ class RsuPlannerNode(Node):
         if p["warm_up_plan"]:
             warm_up_plan(config, settings, self.evaluator, self.get_logger())
         log = self.get_logger()
-        self.service = PlannerService(config, settings, self.evaluator, log.warning, log.error)
+        on_wall_time = not self.get_parameter("use_sim_time").value  # the lockstep runs on /clock
+        self.service = PlannerService(config, settings, self.evaluator, log.warning, log.error, on_wall_time)
         self.plan_pub = self.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
         self.front_pub = self.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
         self.path_pub = self.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())

@@ -67,6 +67,7 @@ class PlanResult:
     wall_time: float  # s
     evaluation_time: float  # s inside the vectorised evaluation
     history: list[np.ndarray] = field(default_factory=list)  # feasible front per generation (if kept)
+    generations: int = 0  # NSGA-II generations run (fewer than asked where a wall-clock cap ended them)
 
     @property
     def improvement(self) -> float:
@@ -120,6 +121,7 @@ def plan(
     initial: np.ndarray | None = None,
     generations: int | None = None,
     optimizer: str = "pymoo",
+    max_wall_ms: float = 0.0,
 ) -> PlanResult:
     """Run NSGA-II (fixed seed) and pick the selected and baseline plans from the feasible front.
 
@@ -127,7 +129,8 @@ def plan(
     `initial` (population rows of [wait, duration, v_end, distance_offset]) replaces the random
     first population: a warm start; `generations` overrides the solver's. `optimizer`: `pymoo`
     (pymoo's NSGA2 and `minimize`, the plan at t0) or `lean` (`lean_nsga2`: the same algorithm
-    on plain arrays, the replans).
+    on plain arrays, the replans). `max_wall_ms` > 0 (lean only) stops it after the first
+    generation that ends past that much wall time: a deployment's cap, never a simulation's.
     """
     started = time.perf_counter()
     solver = settings["solver"]
@@ -138,12 +141,15 @@ def plan(
         coded = np.clip(coded, problem.xl, problem.xu)
     n_gen = solver["generations"] if generations is None else generations
     history: list[np.ndarray] = []
+    if max_wall_ms > 0 and optimizer != "lean":
+        raise ValueError("max_wall_ms needs the lean optimizer")
     if optimizer == "lean":
         if keep_history:
             raise ValueError("keep_history needs the pymoo optimizer")
-        Xc, F, G = lean_nsga2.minimize(
+        deadline = started + max_wall_ms / 1e3 if max_wall_ms > 0 else None
+        Xc, F, G, n_gen = lean_nsga2.minimize(
             problem.evaluate_coded, problem.xl, problem.xu, solver["population"], n_gen, solver["seed"], coded,
-            SBX_ETA, PM_ETA,
+            SBX_ETA, PM_ETA, deadline,
         )  # fmt: skip
     else:
         algorithm = NSGA2(
@@ -166,6 +172,7 @@ def plan(
         wall_time=time.perf_counter() - started,
         evaluation_time=problem.evaluation_time,
         history=history,
+        generations=n_gen,
     )
     if not feasible.any():
         return PlanResult(

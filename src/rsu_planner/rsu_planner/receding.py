@@ -108,6 +108,7 @@ class RecedingPlanner:
     population_time: float = 0.0
     log: list[Decision] = field(default_factory=list)
     last_planned_from: tuple | None = None
+    on_wall_time: bool = False  # a deployment's clock, not a lockstep simulation's: replan.max_wall_ms applies
 
     @property
     def replan(self) -> dict:
@@ -168,6 +169,7 @@ class RecedingPlanner:
             initial=self.warm_start(t, executing, settings),
             generations=self.replan["generations"],
             optimizer=self.replan["optimizer"],
+            max_wall_ms=self.replan["max_wall_ms"] if self.on_wall_time else 0.0,
         )
         self._keep_population(result, t)
         self.last_planned_from = (state, settings)

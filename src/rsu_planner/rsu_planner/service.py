@@ -43,8 +43,13 @@ class Answer:
 class PlannerService:
     """The RSU's protocol: recent states by stamp, pending requests, one answer per request."""
 
-    def __init__(self, config: dict, settings: dict, evaluator, warn: Callable[[str], None], error=None):
+    def __init__(
+        self, config: dict, settings: dict, evaluator, warn: Callable[[str], None], error=None, on_wall_time=False
+    ):
+        """`on_wall_time`: the node runs on its machine's clock, not the lockstep's simulation time
+        (only then does `replan.max_wall_ms` cap a replan)."""
         self.config, self.settings, self.evaluator = config, settings, evaluator
+        self.on_wall_time = on_wall_time
         self.drivers = prediction_drivers(settings)  # the RSU's own model: it observes states, not drivers
         self.error = error if error is not None else warn
         self.states: dict[int, bytes] = {}  # stamp (ns) -> serialized TrafficState, oldest first
@@ -148,7 +153,8 @@ class PlannerService:
         key = request.vehicle_id
         effective = request.t0 + request.latency
         if not request.replan or key not in self.manoeuvres:
-            planner = self.manoeuvres[key] = RecedingPlanner(self.config, self.settings)
+            planner = RecedingPlanner(self.config, self.settings, on_wall_time=self.on_wall_time)
+            self.manoeuvres[key] = planner
             result = plan(state, self.settings, evaluator=self.evaluator)
             planner.start(scene, result)
             plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)

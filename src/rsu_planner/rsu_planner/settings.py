@@ -89,6 +89,7 @@ PLANNER_SCHEMA = {
         "latency": Field(float, 0.1, "s", "sim time from a replan's state to its use", 0.0, 5.0),
         "generations": Field(int, 6, "", "NSGA-II generations per replan", 1, 10000),
         "optimizer": Field(str, "lean", "", "NSGA-II of the replans", choices=("lean", "pymoo")),
+        "max_wall_ms": Field(float, 0.0, "ms", "wall-clock cap of a replan off simulation time (0: none)", 0.0, 1e6),
         "fresh_share": Field(float, 0.3, "", "share of random members in a warm start", 0.0, 1.0),
         "switch_margin": Field(float, 0.05, "", "relative cost gain that replaces a good plan", 0.0, 1.0),
         "unsafe_hysteresis": Field(int, 2, "", "failed RSS checks in a row that end a plan", 1, 100),
@@ -135,6 +136,10 @@ def load_planner_settings(path: Path | str | None = None, overrides=()) -> dict:
         raise ConfigError(
             f"replan.interval: {r['interval']:g} s is shorter than replan.latency {r['latency']:g} s; "
             "allowed >= it (or 0)"
+        )
+    if r["max_wall_ms"] > 0 and r["optimizer"] != "lean":
+        raise ConfigError(
+            f"replan.max_wall_ms: {r['max_wall_ms']:g} ms needs replan.optimizer lean, not {r['optimizer']}"
         )
     for kind, values in settings["prediction"].items():
         if values["emergency_decel"] < values["hard_braking_decel"]:

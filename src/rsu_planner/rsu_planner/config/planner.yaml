@@ -65,6 +65,7 @@ replan:                       # the receding-horizon RSU (docs/PLANNER.md); inte
   latency: 0.1                # sim time from the state a replan uses to the time it acts (s): fixed, deterministic
   generations: 6              # NSGA-II generations per warm-started replan (-): `paretolane bench replan` (docs/PLANNER.md)
   optimizer: lean             # lean: NSGA-II on arrays with pymoo's operators (rsu_planner.lean_nsga2); pymoo: its NSGA2
+  max_wall_ms: 0.0            # deployment cap on a replan's wall time (ms; 0 = none); off on simulation time (use_sim_time)
   fresh_share: 0.3            # share of a replan's first population drawn at random, the rest the last one moved (-)
   switch_margin: 0.05         # a feasible, safe new plan replaces a good active one if it costs this much less (-)
   unsafe_hysteresis: 2        # failed RSS checks in a row after which the active plan is given up (-)
