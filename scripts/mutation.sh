@@ -23,11 +23,21 @@ MODULES=(
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
 # results) are not mutated; every other mutmut 2 mutation type is.
 DISABLED_TYPES="string,fstring,decorator"
+MAX_ATTEMPTS=20  # restarts of a module's run that mutmut 2.5.1 left stuck (below)
 
 # shellcheck disable=SC1091
 source scripts/env.sh >/dev/null
 python -m pip install --quiet -r requirements-mutation.txt
 export HYPOTHESIS_PROFILE=mutation  # derandomised examples: a mutant's verdict does not depend on the draw
+
+pid=""
+module=""
+stop() {  # Ctrl-C or TERM: stop the mutmut run this script started and put its module back
+  [ -n "$pid" ] && kill -TERM -- "-$pid" 2>/dev/null && wait "$pid" 2>/dev/null
+  [ -n "$module" ] && [ -f "$module.bak" ] && mv "$module.bak" "$module"
+  exit 130
+}
+trap stop INT TERM
 
 selected=("$@")
 out=runs/mutation
@@ -47,8 +57,30 @@ for entry in "${MODULES[@]}"; do
   runner="sh -c \"$runner || exit 1\""
   echo "[mutation] $module  <-  $runner"
   start=$(date +%s)
-  mutmut run --paths-to-mutate "$module" --runner "$runner" --disable-mutation-types "$DISABLED_TYPES" \
-    --simple-output --no-progress >"$out/$(basename "$module" .py).log" 2>&1 || true
+  log="$out/$(basename "$module" .py).log"
+  : >"$log"
+  for attempt in $(seq 1 "$MAX_ATTEMPTS"); do
+    # mutmut 2.5.1 can stop forever on "Attribute Mutant.line is required" (its status update
+    # finds no cached line while a mutant is on disk); then stop exactly that run (its process
+    # group), put the module back from mutmut's own backup and run again: it resumes from the cache
+    setsid mutmut run --paths-to-mutate "$module" --runner "$runner" --disable-mutation-types "$DISABLED_TYPES" \
+      --simple-output --no-progress >"$log.$attempt" 2>&1 &
+    pid=$!
+    stuck=0
+    while kill -0 "$pid" 2>/dev/null; do
+      if grep -q "Attribute Mutant.line is required" "$log.$attempt"; then
+        stuck=1
+        kill -TERM -- "-$pid" 2>/dev/null || true
+        break
+      fi
+      sleep 5
+    done
+    wait "$pid" 2>/dev/null || true
+    [ -f "$module.bak" ] && mv "$module.bak" "$module"
+    cat "$log.$attempt" >>"$log" && rm -f "$log.$attempt"
+    [ "$stuck" = 0 ] && break
+    echo "[mutation] $module: mutmut stuck (attempt $attempt of $MAX_ATTEMPTS), resuming"
+  done
   echo "[mutation] $module done in $(($(date +%s) - start)) s"
 done
 python scripts/mutation_report.py .mutmut-cache >"$out/report.md"

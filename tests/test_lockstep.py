@@ -122,3 +122,24 @@ def test_infeasible_keeps_the_lane_asks_again_and_ends_after_the_hold():
     assert requests == [(messages.ns_from_seconds(300.4), first + 1), (messages.ns_from_seconds(300.8), first + 2)]
     assert run.t_ns == messages.ns_from_seconds(301.0) and run.sim.t_start is None  # infeasible_hold 1 s
     assert any("no feasible plan at t = 300.0 s: r; AV_LC keeps its lane" in line for line in lines)
+
+
+def test_an_upstream_joiner_is_published_on_the_ramp_then_in_the_target_lane():
+    """The joiner (fault upstream_joiner) is in every state, on the ramp (lane 2, y = 2 lane widths)
+    until its join, from the step after it in the target lane."""
+    config = load_scenario(overrides=["fault.kind=upstream_joiner", "fault.join_after=0.5"])
+    run = Lockstep(config, DRIVERS, Timing(**{**TIMING.__dict__, "publish_lead": 0.0}), PREFIX, print, print)
+    width = config["lane_change"]["lane_width"]
+    lanes = []
+    outbox = run.outbox()
+    run.on_plan(plan_for(run))
+    while run.t_ns <= messages.ns_from_seconds(300.8):
+        columns = outbox.columns
+        k = list(columns["id"]).index(2000)
+        lanes.append((round(outbox.t_ns / 1e9, 1), int(columns["lane"][k]), float(columns["y"][k])))
+        if run.waiting_for() is not None:
+            run.on_command(command_for(run))
+        assert run.advance()
+        outbox = run.outbox()
+    ramp, target = [(t, 2, 2 * width) for t in (300.0, 300.1, 300.2, 300.3, 300.4, 300.5)], [(300.6, 0, width)]
+    assert lanes[:7] == ramp + target and all(entry[1:] == (0, width) for entry in lanes[6:])

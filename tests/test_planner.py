@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from lc_ros.config_io import ConfigError
@@ -96,6 +98,20 @@ def test_follower_decel_constraint_binds_on_idm_followers_and_is_off_at_inf():
     assert idm_eval.followers.a.min() == pytest.approx(-9.0)  # clipped at emergency_decel
     g = idm_eval.constraints[0, CONSTRAINT_NAMES.index("follower_decel")]
     assert g == pytest.approx(9.0 - 4.0)
+    # braking a follower would apply without the lane change is not the plan's: its limit rises to it
+    assert np.all(idm_state.follower_decel_undisturbed < 0.01)  # the platoon at equilibrium
+    first = int(np.argmax((-idm_eval.followers.a[0]).max(axis=0)))  # the follower braking hardest
+    braking_anyway = idm_state.follower_decel_undisturbed.copy()
+    braking_anyway[first] = 7.5
+    anyway = replace(idm_state, follower_decel_undisturbed=braking_anyway)
+    others = np.delete((-idm_eval.followers.a[0]).max(axis=0), first).max()
+    expected = max(9.0 - 7.5, others - 4.0)
+    assert evaluate(anyway, decision, knows_idm).constraints[0, CONSTRAINT_NAMES.index("follower_decel")] == (
+        pytest.approx(expected)
+    )
+    assert evaluate_scalar(anyway, decision[0], knows_idm)[2][CONSTRAINT_NAMES.index("follower_decel")] == (
+        pytest.approx(expected)
+    )
     acc_eval = evaluate(planning_state(build_scene(config), config, SETTINGS), decision, SETTINGS)
     # IDM + CAH at the cut-in (v 25, v_l 20, net gap 15 m, leader's a 0): -2.7895 m/s^2
     assert acc_eval.followers.a.min() == pytest.approx(-2.7895, abs=2e-3)

@@ -9,7 +9,8 @@ import pytest
 from lc_ros.config_io import ConfigError
 from mpc_tracker.settings import load_mpc_settings
 from paretolane.closed_loop import receding_run
-from paretolane.experiments.faults import FAULTS, run_fault
+from paretolane.experiments.faults import FAULTS, fault_case, run_fault
+from paretolane.safety import run_safety
 from rsu_planner.evaluation import evaluate
 from rsu_planner.exhaustive import hypervolume, reference_point
 from rsu_planner.lean_nsga2 import rank_and_crowding, survivors
@@ -21,7 +22,9 @@ from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import planning_state, predict_scene
 from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.faults import JOINER_ID
 from vehicle_sim.parameters import load_drivers
+from vehicle_sim.road import RAMP_LANE, TARGET_LANE
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import build_scene, load_scenario
 
@@ -137,7 +140,35 @@ def test_leader_braking_fault_collides_without_car_following_after_the_plan():
     assert set(rows) == {"plan_once", "plan_once_follow", "receding"}
     assert rows["plan_once"][2] > 0  # holding v_end into a braking vehicle: the physics gap this issue closes
     assert rows["plan_once_follow"][2] == 0
-    assert sorted(FAULTS) == ["aggressive_follower", "leader_brakes"]
+    assert sorted(FAULTS) == ["aggressive_follower", "leader_brakes", "upstream_joiner"]
+
+
+def test_upstream_joiner_enters_the_next_replan_and_is_not_braked_for():
+    """A vehicle on the ramp at t0 (not in the first plan's state) joins behind vehicle 11 at
+    35 m/s; the next replan predicts it, and its braking that no plan causes is not held against
+    the plan (before, every candidate was infeasible and AV_LC braked in the target lane)."""
+    config, scene, state, result, t_end, arm = fault_case("upstream_joiner", CONFIG, DRIVERS, SETTINGS)
+    fault, t_join = config["fault"], scene.state.t + config["fault"]["join_after"]
+    assert JOINER_ID not in state.follower_ids and result.status == STATUS_OK
+    receding = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5}}
+    log, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, arm)
+    j, f = log.column(JOINER_ID), log.column(11)
+    joined = log.t > t_join + 1e-9  # it follows from the step that starts at t_join
+    assert np.all(log.lanes[~joined, j] == RAMP_LANE) and np.all(log.lanes[joined, j] == TARGET_LANE)
+    assert np.all(log.y_front[~joined, j] == 2 * CONFIG["lane_change"]["lane_width"])
+    k = int(np.flatnonzero(joined)[0]) - 1  # at t_join: `join_gap` behind vehicle 11, less 11's braking
+    net_gap = log.x_front[k, f] - log.length[f] - log.x_front[k, j]
+    assert log.t[k] == pytest.approx(t_join) and fault["join_gap"] - 5.0 < net_gap < fault["join_gap"]
+    assert np.all(log.v[: k + 1, j] == fault["join_speed"]) and np.all(np.diff(log.x_front[:, j]) > 0)
+    seen = [(d.t, d.planned_from[0]) for d in planner.log if d.planned_from is not None]  # every plan's state
+    before = [s for t, s in seen if t <= t_join + 1e-9]
+    first_after = next(s for t, s in seen if t > t_join + 1e-9)
+    assert before and all(JOINER_ID not in s.follower_ids for s in before)
+    joiner = int(np.flatnonzero(first_after.follower_ids == JOINER_ID)[0])
+    assert first_after.follower_decel_undisturbed[joiner] > SETTINGS["constraints"]["follower_decel_max"]
+    actions = [d.action for d in planner.log]
+    assert "brake" not in actions and "cancel" not in actions and "abort" not in actions
+    assert run_safety(log, DRIVERS, scene.state.t)["collisions"] == 0 and log.a.min() >= -9.0
 
 
 def test_replan_settings_validated():

@@ -22,6 +22,7 @@ from mpc_tracker.reference import reference_from_quintic
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPlanner, lateral_from_states
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.road import lane_y
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
 
@@ -42,12 +43,14 @@ class TrackedRun:
         n = scene.state.x.shape[0]
         self.x, self.v, self.a, self.jerk = (np.empty((self.steps + 1, n)) for _ in range(4))
         self.y_av_lc, self.heading = np.zeros(self.steps + 1), np.zeros(self.steps + 1)
+        self.lanes = np.empty((self.steps + 1, n), dtype=scene.lanes.dtype)  # a joiner changes lane
         self.vehicle = None  # AV_LC's bicycle state (front x, y, heading, speed) from t_start
         self.record(0)
 
     def record(self, k: int) -> None:
         s = self.sim.state
         self.x[k], self.v[k], self.a[k], self.jerk[k] = s.x, s.v, s.a, s.jerk
+        self.lanes[k] = self.sim.scene.lanes
         self.y_av_lc[k] = self.sim.y_av_lc
         self.heading[k] = 0.0 if self.vehicle is None or self.sim.finished else self.vehicle[2]
 
@@ -71,7 +74,7 @@ class TrackedRun:
     def log(self, plan) -> RunLog:
         t = self.sim.t0 + self.config["dt"] * np.arange(self.steps + 1)
         return scene_log(
-            self.scene, self.config, t, self.x, self.v, self.a, self.jerk, self.y_av_lc, plan, self.heading
+            self.scene, self.config, t, self.x, self.v, self.a, self.jerk, self.y_av_lc, plan, self.heading, self.lanes
         )
 
 
@@ -105,7 +108,7 @@ def closed_loop_run(
 def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str):
     """What the RSU observes of the simulated world now: every vehicle's state and size (AV_LC
     reported in its origin lane: the lane it changes from), no driver parameters."""
-    lanes = scene.lanes.copy()
+    lanes = sim.scene.lanes.copy()  # the sim's: a joiner changes lane
     lanes[scene.av_lc] = ORIGIN_LANE
     s = sim.state
     p = scene.params
@@ -196,15 +199,15 @@ def plan_record(t0: float, t_start: float, duration: float, motion) -> SimpleNam
     )
 
 
-def scene_log(scene, config: dict, t, x, v, a, jerk, y_av_lc, plan, heading=None) -> RunLog:
-    """An offline run's arrays as the RunLog a recording gives: every target-lane vehicle on
-    its lane centre, AV_LC at y_av_lc and on the target lane once past half a lane (as the
-    simulator node reports it)."""
+def scene_log(scene, config: dict, t, x, v, a, jerk, y_av_lc, plan, heading=None, lanes=None) -> RunLog:
+    """An offline run's arrays as the RunLog a recording gives: every other vehicle on its
+    lane's centre (`lanes` (k, n) per step, default the scene's), AV_LC at y_av_lc and on the
+    target lane once past half a lane (as the simulator node reports it)."""
     i = scene.av_lc
     lane_width = config["lane_change"]["lane_width"]
-    y = np.where(scene.lanes == TARGET_LANE, lane_width, 0.0)[None, :].repeat(len(t), 0)
+    lanes = scene.lanes[None, :].repeat(len(t), 0) if lanes is None else lanes.copy()
+    y = lane_y(lanes, lane_width)
     y[:, i] = y_av_lc
-    lanes = scene.lanes[None, :].repeat(len(t), 0)
     lanes[:, i] = np.where(np.abs(y_av_lc) > lane_width / 2, TARGET_LANE, scene.lanes[i])
     headings = np.zeros_like(x)
     if heading is not None:

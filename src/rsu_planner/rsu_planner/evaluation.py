@@ -29,7 +29,7 @@ CONSTRAINTS = (
     ("collision_follower", "too close to vehicle {follower} (target-lane follower)"),
     ("collision_obstacle", "too close to the stopped vehicles in AV_LC's lane"),
     ("follower_collision", "a target-lane follower would collide"),
-    ("follower_decel", "a target-lane follower would brake harder than follower_decel_max"),
+    ("follower_decel", "a target-lane follower would brake harder than follower_decel_max and than it would anyway"),
 )
 CONSTRAINT_NAMES = tuple(name for name, _ in CONSTRAINTS)
 
@@ -209,8 +209,10 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             clearance(state.obstacle_x[k], 0.0, state.obstacle_length[k], state.obstacle_width[k]),
         )
     g_followers = (ahead_len - spacing).max(axis=(1, 2))
-    # the followers' applied decelerations over the horizon (the last sample repeats the one before)
-    g_decel = (-followers.a).max(axis=(1, 2)) - c["follower_decel_max"]
+    # the followers' applied decelerations over the horizon (the last sample repeats the one before),
+    # each against the limit or the braking it would apply anyway (traffic the plan does not cause)
+    limit = np.maximum(c["follower_decel_max"], state.follower_decel_undisturbed)
+    g_decel = ((-followers.a).max(axis=1) - limit[None, :]).max(axis=1)
     return np.stack(
         [
             worst(c["v_min"] - speed),

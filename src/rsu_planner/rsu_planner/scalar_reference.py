@@ -248,5 +248,7 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
             worst_spacing = max(worst_spacing, params.length[i] - (ahead_x - fx[k][i]))
     g.append(worst_spacing)
     # the followers' braking over the horizon (every step's applied acceleration)
-    g.append(max(-fa[k][i] for k in range(steps) for i in range(m)) - limits["follower_decel_max"])
+    # each against the limit or the braking it would apply without the lane change
+    limit = [max(limits["follower_decel_max"], state.follower_decel_undisturbed[i]) for i in range(m)]
+    g.append(max(max(-fa[k][i] for k in range(steps)) - limit[i] for i in range(m)))
     return j_lc, j_tf, g

@@ -56,6 +56,7 @@ class PlanningState:
     followers: PlatoonState  # columns [virtual leader of follower 1, followers 1..m] at t0
     follower_params: DriverParams  # same columns; column 0 EXTERNAL
     follower_weights: np.ndarray  # omega_i (eq. 21-22), (m,)
+    follower_decel_undisturbed: np.ndarray  # (m,) hardest predicted braking without the lane change (m/s^2)
     # obstacles in AV_LC's lane
     obstacle_ids: np.ndarray
     obstacle_x: np.ndarray  # front bumpers (m,) (standing)
@@ -164,6 +165,7 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
         followers=fstate,
         follower_params=params,
         follower_weights=follower_weights(state.v[followers], state.x[followers], state.v[i], state.x[i]),
+        follower_decel_undisturbed=-run.a[:, followers].min(axis=0),
         obstacle_ids=scene.ids[obstacles].copy(),
         obstacle_x=state.x[obstacles].copy(),
         obstacle_length=scene.params.length[obstacles].copy(),

@@ -6,7 +6,13 @@
 - `aggressive_follower`: the first target-lane follower (vehicle 11) drives faster and
   closer than the class it belongs to: desired speed `follower_desired_speed`, maximum
   acceleration times `follower_accel_factor`, time headway (AV) or reaction time (HV) times
-  `follower_headway_factor`.
+  `follower_headway_factor`;
+- `upstream_joiner`: a vehicle the RSU's state at t0 does not hold (it is on an on-ramp beside
+  the target lane, on no lane the RSU plans on) drives at `join_speed` and enters the target
+  lane `join_after` after t0 right behind the first follower (vehicle 11), `join_gap` behind
+  its rear had vehicle 11 kept its t0 speed; from then on it follows on its class model
+  (`joiner_class`, nominal values, desired speed `join_speed`, no noise). The ramp is not
+  modelled beyond that: the joiner holds its speed on it and nobody reacts to it there.
 
 The same code runs in the simulator node (the Lockstep) and in every offline run.
 """
@@ -15,11 +21,15 @@ from __future__ import annotations
 
 from dataclasses import fields, replace
 
+import numpy as np
 from lc_ros.config_io import Field
 
-from vehicle_sim.parameters import HV, DriverParams
+from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params
+from vehicle_sim.platoon import NO_LEADER, PlatoonState
+from vehicle_sim.road import RAMP_LANE, ROLE_AV, ROLE_HV
 
-FAULT_KINDS = ("none", "leader_brakes", "aggressive_follower")
+FAULT_KINDS = ("none", "leader_brakes", "aggressive_follower", "upstream_joiner")
+JOINER_ID = 2000  # the upstream joiner's vehicle id (the target lane's are 1..N, AV_LC 0, stopped 1000+)
 FAULT_SCHEMA = {
     "kind": Field(str, "none", "", "which fault", choices=FAULT_KINDS),
     "brake_after": Field(float, 1.0, "s", "leader_brakes: from t_start of the first plan", 0.0, 60.0),
@@ -30,11 +40,17 @@ FAULT_SCHEMA = {
     "follower_headway_factor": Field(
         float, 0.5, "", "aggressive_follower: times the time headway (AV) or reaction time (HV)", 0.1, 10.0
     ),
+    "join_after": Field(float, 1.0, "s", "upstream_joiner: from t0 to its entering the target lane", 0.0, 60.0),
+    "join_speed": Field(float, 35.0, "m/s", "upstream_joiner: its speed (and desired speed)", 1.0, 60.0),
+    "join_gap": Field(float, 30.0, "m", "upstream_joiner: its net gap behind vehicle 11 at the join", 0.0, 500.0),
+    "joiner_class": Field(str, "AV", "", "upstream_joiner: its driver class", choices=("AV", "HV")),
 }
 
 
-def apply_to_scene(scene, fault: dict):
-    """The scene with the fault's drivers (a copy; the same scene without a driver fault)."""
+def apply_to_scene(scene, fault: dict, drivers: dict):
+    """The scene with the fault's drivers or vehicles (a copy; the same scene without either)."""
+    if fault["kind"] == "upstream_joiner":
+        return with_upstream_joiner(scene, fault, drivers)
     if fault["kind"] != "aggressive_follower":
         return scene
     params = DriverParams(**{f.name: getattr(scene.params, f.name).copy() for f in fields(DriverParams)})
@@ -48,8 +64,36 @@ def apply_to_scene(scene, fault: dict):
     return replace(scene, params=params)
 
 
+def with_upstream_joiner(scene, fault: dict, drivers: dict):
+    """The scene with the joiner appended, on the ramp, placed to reach its join point at its
+    join time (where vehicle 11 would be `join_gap` ahead of it at its t0 speed)."""
+    model = AV if fault["joiner_class"] == "AV" else HV
+    own = driver_params([model], drivers)  # the class's nominal driver
+    own.desired_speed[:] = fault["join_speed"]
+    own.noise_sigma[:] = 0.0
+    own.model = np.array([EXTERNAL], dtype=scene.params.model.dtype)  # holds its speed on the ramp
+    s, f, after, speed = scene.state, scene.follower, fault["join_after"], fault["join_speed"]
+    x_join = s.x[f] + s.v[f] * after - scene.params.length[f] - fault["join_gap"]
+    x0 = x_join - speed * after
+    state = PlatoonState(s.t, np.append(s.x, x0), np.append(s.v, speed), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
+    return replace(
+        scene,
+        state=state,
+        params=scene.params.appended(own),
+        ids=np.append(scene.ids, JOINER_ID),
+        roles=np.append(scene.roles, ROLE_AV if model == AV else ROLE_HV),
+        lanes=np.append(scene.lanes, RAMP_LANE),
+        leader=np.append(scene.leader, NO_LEADER),
+    )
+
+
 def arm(sim, fault: dict, t_start: float) -> None:
     """Set up the fault's events once the first plan's execution point is known."""
+    if fault["kind"] == "upstream_joiner":
+        joiner = int(np.flatnonzero(sim.scene.ids == JOINER_ID)[0])
+        model = AV if fault["joiner_class"] == "AV" else HV
+        sim.schedule_join(joiner, sim.t0 + fault["join_after"], sim.scene.follower, model)
+        return
     if fault["kind"] != "leader_brakes":
         return
     begin, end, decel = (
@@ -57,4 +101,5 @@ def arm(sim, fault: dict, t_start: float) -> None:
         t_start + fault["brake_after"] + fault["brake_duration"],
         fault["brake_decel"],
     )
-    sim.prescribe(sim.scene.follower - 1, lambda t: -decel if t < end - 1e-9 else 0.0, begin)
+    ahead_of_gap = sim.scene.leader[sim.scene.follower]
+    sim.prescribe(ahead_of_gap, lambda t: -decel if t < end - 1e-9 else 0.0, begin)

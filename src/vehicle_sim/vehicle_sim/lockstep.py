@@ -32,6 +32,7 @@ from lc_ros.rejections import Rejections
 from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
 from vehicle_sim.parameters import AV
+from vehicle_sim.road import lane_y
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
 
@@ -170,12 +171,12 @@ class Lockstep:
         return messages.state_columns(*self._target_lane, w.x, y, heading, w.v, w.a, w.jerk, p.length, p.width)
 
     def _scene_columns(self) -> dict[str, np.ndarray]:
-        scene, s, i = self.scene, self.sim.state, self.scene.av_lc
+        scene, s, i = self.sim.scene, self.sim.state, self.scene.av_lc  # the sim's: a joiner changes lanes
         tracked = self.vehicle is not None and not self.sim.finished  # arrived: on its lane's centre, IDM
         y_lc, heading_lc = (self.vehicle[1], self.vehicle[2]) if tracked else (self.sim.y_av_lc, 0.0)
         lanes = scene.lanes.copy()
         lanes[i] = TARGET_LANE if abs(y_lc) > self.lane_width / 2 else ORIGIN_LANE
-        y = np.where(scene.lanes == TARGET_LANE, self.lane_width, 0.0)
+        y = lane_y(scene.lanes, self.lane_width)
         y[i] = y_lc
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc

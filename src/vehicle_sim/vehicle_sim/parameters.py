@@ -196,6 +196,10 @@ class DriverParams:
     def subset(self, index) -> DriverParams:
         return DriverParams(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
+    def appended(self, other: DriverParams) -> DriverParams:
+        """These vehicles' parameters followed by `other`'s."""
+        return DriverParams(**{f.name: np.append(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)})
+
 
 def lcm_params(drivers: dict) -> LcmParams:
     """The HV class's LCM parameters as floats, from a `load_drivers` dict."""

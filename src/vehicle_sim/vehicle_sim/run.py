@@ -10,7 +10,7 @@ target-lane follower starts to follow AV_LC by the scenario's insertion rule.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from vehicle_sim.braking import BrakingEvent, BrakingMonitor
 from vehicle_sim.noise import AccelerationNoise
 from vehicle_sim.parameters import AV, EXTERNAL
 from vehicle_sim.platoon import PlatoonState, start_history, step
-from vehicle_sim.scenario import ROLE_AV, ROLE_HV, Scene
+from vehicle_sim.scenario import ROLE_AV, ROLE_HV, TARGET_LANE, Scene
 
 Motion = Callable[[float], tuple[float, float, float, float]]  # t -> x, y, v, a
 
@@ -75,11 +75,31 @@ class SceneSimulator:
         self._external = np.zeros(self.state.x.shape[0])
         self.noise = AccelerationNoise.of(self.params, self.dt, config["seed"])
         self.prescribed: dict[int, tuple[float, Callable[[float], float]]] = {}  # index -> (from, t -> accel)
+        self.joins: list[tuple[float, int, int, int]] = []  # (time, index, behind, model) still to come
 
     def prescribe(self, index: int, accel: Callable[[float], float], start: float) -> None:
         """From `start` on, drive vehicle `index` by the acceleration accel(t) instead of its
         driver model (a fault scenario: e.g. hard braking); integrated as every vehicle, never reversing."""
         self.prescribed[index] = (start, accel)
+
+    def schedule_join(self, index: int, t: float, behind: int, model: int) -> None:
+        """At time t, vehicle `index` (on the ramp, not in the target lane) enters it behind
+        vehicle `behind` (`join`)."""
+        self.joins.append((t, index, behind, model))
+
+    def join(self, index: int, behind: int, model: int) -> None:
+        """Vehicle `index` enters the target lane right behind vehicle `behind`, where it is now:
+        it follows `behind`, the vehicle that followed `behind` follows it, and it drives on
+        `model` from now on. The scene (lanes, leaders before the insertion) says so from here."""
+        scene = self.scene
+        leader = scene.leader.copy()
+        leader[(leader == behind) & (scene.lanes == TARGET_LANE)] = index
+        leader[index] = behind
+        lanes = scene.lanes.copy()
+        lanes[index] = TARGET_LANE
+        self.scene = replace(scene, leader=leader, lanes=lanes)
+        self.leader = self.scene.leaders_after_insertion() if self.insertion_time is not None else leader.copy()
+        self.params.model[index] = model
 
     @property
     def t(self) -> float:
@@ -131,6 +151,9 @@ class SceneSimulator:
         stage2 = self.in_stage2(t)
         if stage2 and self.params.model[i] != EXTERNAL:
             self.params.model[i] = EXTERNAL
+        for join in [j for j in self.joins if t >= j[0] - 1e-9]:
+            self.joins.remove(join)
+            self.join(*join[1:])
         if self.insertion_time is None and self.t_start is not None and self._inserts(t):
             self.leader = self.scene.leaders_after_insertion()
             self.insertion_time = t

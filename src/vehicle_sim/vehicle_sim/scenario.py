@@ -21,9 +21,8 @@ from lc_ros.config_io import ConfigError, Field, load_config
 from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
+from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 
-TARGET_LANE, ORIGIN_LANE = 0, 1
-ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE = 0, 1, 2, 3  # as lc_msgs/VehicleState
 INSERTION_RULES = ("t0", "t_start", "lateral_overlap")
 
 SCENARIO_SCHEMA = {
@@ -267,8 +266,8 @@ class Scene:
     def leaders_after_insertion(self) -> np.ndarray:
         """The follower follows AV_LC, and AV_LC the target-lane vehicle ahead of it."""
         leader = self.leader.copy()
+        leader[self.av_lc] = self.leader[self.follower]
         leader[self.follower] = self.av_lc
-        leader[self.av_lc] = self.follower - 1
         return leader
 
 
@@ -329,7 +328,7 @@ def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Sc
     scene = Scene(
         PlatoonState(target.t, x, v, a, jerk), params, classes, ids, roles, lanes, n, follower, leader, report
     )
-    return apply_to_scene(scene, config["fault"])  # a fault of the scenario's drivers (none by default)
+    return apply_to_scene(scene, config["fault"], drivers)  # a fault of the scenario's drivers (none by default)
 
 
 def observed_params(roles, models, lengths, widths, drivers: dict) -> DriverParams:

@@ -2,8 +2,9 @@
 
 Each fault (`vehicle_sim.faults`, the scenario's `fault:`; its parameters from the scenario
 file) makes the world differ from what the RSU predicts at t0 in one way: vehicle 10 brakes
-hard one second into the lane change (`leader_brakes`), or vehicle 11 drives faster and
-closer than its class (`aggressive_follower`).
+hard one second into the lane change (`leader_brakes`), vehicle 11 drives faster and closer
+than its class (`aggressive_follower`), or a vehicle not in the state at t0 enters the
+target lane behind vehicle 11 at 35 m/s (`upstream_joiner`).
 
 Every arm starts from the same first plan (the plan-once RSU's) and runs the offline closed
 loop (simulator step, MPC, bicycle): `plan_once` tracks it and then holds its lane and final

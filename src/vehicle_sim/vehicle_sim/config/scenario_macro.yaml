@@ -29,10 +29,14 @@ lane_change:
   insertion_lateral_offset: 1.5  # |y| from which it does, with lateral_overlap (m)
   stage1_leader: obstacle    # obstacle | target_leader: whom AV_LC follows on IDM before t_start
 fault:                       # the world departs from the RSU's prediction (vehicle_sim/faults.py); none: it does not
-  kind: none                 # none | leader_brakes | aggressive_follower
+  kind: none                 # none | leader_brakes | aggressive_follower | upstream_joiner
   brake_after: 1.0           # leader_brakes: the vehicle ahead of the gap brakes this long after t_start (s)
   brake_decel: 6.0           # leader_brakes: at this deceleration (m/s^2)
   brake_duration: 2.0        # leader_brakes: for this long, then holds its speed (s)
   follower_desired_speed: 35.0   # aggressive_follower: the first follower's desired speed (m/s)
   follower_accel_factor: 2.0     # aggressive_follower: times its class's maximum acceleration (-)
   follower_headway_factor: 0.5   # aggressive_follower: times its time headway (AV) or reaction time (HV) (-)
+  join_after: 1.0                # upstream_joiner: from t0 to the ramp vehicle's entering the target lane (s)
+  join_speed: 35.0               # upstream_joiner: its speed on the ramp and desired speed (m/s)
+  join_gap: 30.0                 # upstream_joiner: its net gap behind vehicle 11 as it enters (m; 11 at its t0 speed)
+  joiner_class: AV               # upstream_joiner: AV (IDM) | HV (LCM), nominal values, no noise
