@@ -310,3 +310,36 @@ def test_a_failing_case_stops_the_pool_at_once(tmp_path):
         run_tasks(_fails_first, tasks, "pool", 2)
     ran = len(list(tmp_path.glob("*.ran")))
     assert ran < 10  # two workers: case 0 and the few begun before it failed
+
+
+@pytest.mark.slow
+def test_the_active_plan_held_to_its_own_prediction_raises_no_false_alarm():
+    """Spread 0 without noise: the world drives as predicted. Held to the RSS rule itself the
+    monitor cancels and then aborts draw 20's plan (closer than the rule asks, as planned);
+    held to the plan's own predicted margin (the default) it keeps it; neither collides."""
+    from mpc_tracker.settings import load_mpc_settings
+    from paretolane.closed_loop import receding_run
+    from paretolane.experiments.mismatch import REPLAN_INTERVAL, case_tasks
+    from paretolane.inputs import inputs_from_args
+
+    args = _campaign_args(quick=False, n=21, overrides=[])  # the campaign's first 21 draws
+    task = next(t for t in case_tasks(args, inputs_from_args(args)) if t["spread"] == 0 and t["draw"] == 20)
+    config, drivers, settings = task["scenario"], task["drivers"], task["planner"]
+    scene = build_scene(config, drivers)
+    scene = replace(scene, params=scene.params.subset(slice(None)))
+    scene.params.noise_sigma = np.zeros_like(scene.params.noise_sigma)
+    state = planning_state(scene, config, settings)
+    first = plan(state, settings)
+    t_end = state.t0 + state.steps * state.dt
+    actions = {}
+    for against in ("rule", "plan"):
+        receding = {
+            **settings,
+            "replan": {**settings["replan"], "interval": REPLAN_INTERVAL},
+            "safety_check": {**settings["safety_check"], "active_against": against},
+        }
+        log, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, None, first)
+        actions[against] = [d.action for d in planner.log]
+        assert surrogate_measures(log, state.t0)["min_net_gap_m"] > 0
+    assert "cancel" in actions["rule"] and "abort" in actions["rule"]
+    assert not {"cancel", "abort", "brake"} & set(actions["plan"])

@@ -56,6 +56,10 @@ def test_rss_distance_hand_computed():
     assert check_gaps(3.5, 51.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS).safe
     # laterally farther than lateral_distance_max: not checked
     assert check_gaps(0.0, 45.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS).margin == np.inf
+    # a floor below 0 tolerates what a plan was made with: -5.25 m passes -6, fails -5 by 0.25 m
+    assert check_gaps(3.5, 45.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS, floor=-6.0).safe
+    held = check_gaps(3.5, 45.0, 15.0, 5.0, {"follower": follower}, 3.5, RSS, floor=np.array([-5.0]))
+    assert not held.safe and held.margin == pytest.approx(-0.25) and "worse than the plan was made with" in held.reason
 
 
 def test_fixed_wait_replan_keeps_it_and_warm_start_is_used(state):

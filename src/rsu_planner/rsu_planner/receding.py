@@ -17,7 +17,9 @@ Each replan re-evaluates the active plan from the new state (how it continues fr
 and runs NSGA-II warm-started from the last population moved to the new time, plus fresh
 random members, for a fixed number of generations. A new plan replaces the active one when
 it is feasible, passes the RSS check and costs `switch_margin` less; or when the active plan
-became infeasible (at once) or failed the RSS check `unsafe_hysteresis` times in a row.
+became infeasible (at once) or failed the RSS check `unsafe_hysteresis` times in a row (held
+to its own predicted RSS margin less `prediction_tolerance`, or to the rule itself:
+`safety_check.active_against`).
 With no acceptable new plan: CANCEL in PREPARE; in EXECUTE, ABORT when AV_LC is still within
 `abort_max_offset` of its lane and the return path is feasible and safe, else BRAKE: finish
 the lateral motion while following the target-lane vehicle ahead on IDM (AV_LC's own
@@ -38,9 +40,9 @@ from rsu_planner.evaluation import CONSTRAINTS, Evaluation, evaluate, evaluate_m
 from rsu_planner.planner import STATUS_OK, PlanResult, plan
 from rsu_planner.problem import RESOLUTION
 from rsu_planner.quintic import derivative_table, quintic_coefficients
-from rsu_planner.safety_check import GapCheck, RssParams, check_gaps
+from rsu_planner.safety_check import GapCheck, RssParams, check_gaps, gap_margins
 from rsu_planner.state import PlanningState, Track, planning_state
-from rsu_planner.trajectory import Motion, lane_change_motion, natural_distance
+from rsu_planner.trajectory import Motion, natural_distance
 
 PREPARE, EXECUTE, CANCELLED, ABORTING, DONE = "PREPARE", "EXECUTE", "CANCELLED", "ABORTING", "DONE"
 KEEP, PLAN, SWITCH, CANCEL, ABORT, BRAKE, FINISH, NONE = (
@@ -65,6 +67,9 @@ class ActivePlan:
     # QUINTIC: a lane change; RETURN (an abort) and FOLLOW (braking): the lateral quintic with the
     # longitudinal one between AV_LC's IDM states now and at t_end (what a plan message carries)
     kind: str = QUINTIC
+    # its own predicted RSS margin (`cancel` set, m) at t_plan + k dt, as it was planned: the
+    # monitor holds the observed world to it, not to the rule (`safety_check.prediction_tolerance`)
+    rss_margins: np.ndarray | None = None
 
     @property
     def aborting(self) -> bool:
@@ -156,7 +161,9 @@ class RecedingPlanner:
             own = self.active_state(state)
             active_eval = evaluate(own, self.continued_decisions(own)[None, :], settings)
             feasible = bool(np.all(active_eval.constraints[0] <= 0))
-            gaps = self.gap_check(state, active_eval, self.rss("cancel"))
+            by_plan = self.settings["safety_check"]["active_against"] == "plan"
+            floor = self.planned_floor(t, state) if by_plan else 0.0
+            gaps = self.gap_check(state, active_eval, self.rss("cancel"), floor)
             self.unsafe_count = 0 if gaps.safe else self.unsafe_count + 1
             if not feasible:
                 broken = [CONSTRAINTS[j][0] for j in np.flatnonzero(active_eval.constraints[0] > 0)]
@@ -269,20 +276,42 @@ class RecedingPlanner:
             pop[-fresh:] = rng.uniform(bounds[:, 0], bounds[:, 1], size=(fresh, 4))
         return np.clip(np.round(pop / RESOLUTION) * RESOLUTION, bounds[:, 0], bounds[:, 1])
 
-    def gap_check(self, state: PlanningState, ev: Evaluation, params: RssParams) -> GapCheck:
+    def gap_check(self, state: PlanningState, ev: Evaluation, params: RssParams, floor=0.0) -> GapCheck:
         """RSS check of the first candidate of `ev` over the next `lookahead` seconds of its
-        prediction (sample 0 is the observed state)."""
-        k = min(round(self.settings["safety_check"]["lookahead"] / state.dt), state.steps) + 1
-        m, f = ev.motion, ev.followers
-        neighbours = {
-            f"vehicle {state.follower_ids[0]} (follower)": (
-                f.x[0, :k, 0],
-                f.v[0, :k, 0],
-                state.follower_params.length[1],
-            ),
-            f"vehicle {state.leader_id} (leader)": (state.leader.x[:k], state.leader.v[:k], state.leader_length),
-        }
-        return check_gaps(m.y[0, :k], m.x[0, :k], m.vx[0, :k], state.av_lc_length, neighbours, state.lane_width, params)
+        prediction (sample 0 is the observed state), against `floor` (`check_gaps`)."""
+        k = self.lookahead_samples(state)
+        m = ev.motion
+        neighbours = _neighbours(state, ev, k)
+        floor = floor[:k] if np.ndim(floor) else floor
+        return check_gaps(
+            m.y[0, :k], m.x[0, :k], m.vx[0, :k], state.av_lc_length, neighbours, state.lane_width, params, floor
+        )
+
+    def lookahead_samples(self, state: PlanningState) -> int:
+        return min(round(self.settings["safety_check"]["lookahead"] / state.dt), state.steps) + 1
+
+    def own_margins(self, state: PlanningState, ev: Evaluation) -> np.ndarray:
+        """The `cancel` set's RSS margin (m) of the first candidate of `ev` at every step of its prediction."""
+        m = ev.motion
+        neighbours = _neighbours(state, ev, m.x.shape[1])
+        margins, _ = gap_margins(
+            m.y[0], m.x[0], m.vx[0], state.av_lc_length, neighbours, state.lane_width, self.rss("cancel")
+        )
+        return margins
+
+    def planned_floor(self, t: float, state: PlanningState) -> np.ndarray:
+        """Per lookahead sample from t: the least margin the active plan may show, min(0, its own
+        planned margin then - `prediction_tolerance`); 0 (the RSS rule) past its prediction."""
+        k = self.lookahead_samples(state)
+        floor = np.zeros(k)
+        own = self.active.rss_margins if self.active is not None else None
+        if own is None:
+            return floor
+        index = round((t - self.active.t_plan) / state.dt) + np.arange(k)
+        inside = index < own.size
+        tolerance = self.settings["safety_check"]["prediction_tolerance"]
+        floor[inside] = np.minimum(0.0, own[index[inside]] - tolerance)
+        return floor
 
     def abort_plan(self, scene: Scene, lateral) -> ActivePlan | None:
         """A return to the origin lane centre: the shortest of `abort_durations` whose lateral
@@ -325,7 +354,7 @@ class RecedingPlanner:
             self.revision, state.t0, state.t0, state.t0 + duration,
             np.array([0.0, duration, float(motion.vx[0, -1]), 0.0]),
             motion.x_coeffs[0], motion.y_coeffs[0], *(float(j) for j in ev.objectives[0]),
-            kind=kind,
+            kind=kind, rss_margins=self.own_margins(state, ev),
         )  # fmt: skip
 
     # ------------------------------------------------------------------ bookkeeping
@@ -359,12 +388,13 @@ class RecedingPlanner:
         return self._record(Decision(state.t0, action, self.phase, self.active, reason, wall, result))
 
     def _active_from(self, decisions, state: PlanningState, j_lc: float, j_tf: float) -> ActivePlan:
-        motion = lane_change_motion(state, np.asarray(decisions, float)[None, :])
+        ev = evaluate(state, np.asarray(decisions, float)[None, :], self.settings)
         self.revision += 1
         t_start = state.t0 + float(decisions[0])
         return ActivePlan(
             self.revision, state.t0, t_start, t_start + float(decisions[1]), np.asarray(decisions, float).copy(),
-            motion.x_coeffs[0], motion.y_coeffs[0], float(j_lc), float(j_tf),
+            ev.motion.x_coeffs[0], ev.motion.y_coeffs[0], float(j_lc), float(j_tf),
+            rss_margins=self.own_margins(state, ev),
         )  # fmt: skip
 
     def _keep_population(self, result: PlanResult, t: float) -> None:
@@ -375,6 +405,16 @@ class RecedingPlanner:
             decision.planned_from, self.last_planned_from = self.last_planned_from, None
         self.log.append(decision)
         return decision
+
+
+def _neighbours(state: PlanningState, ev: Evaluation, k: int) -> dict:
+    """The RSS check's pairs over the first k samples of `ev`'s first candidate: the target-lane
+    follower (as predicted for that candidate) and the vehicle ahead of the gap."""
+    f = ev.followers
+    return {
+        f"vehicle {state.follower_ids[0]} (follower)": (f.x[0, :k, 0], f.v[0, :k, 0], state.follower_params.length[1]),
+        f"vehicle {state.leader_id} (leader)": (state.leader.x[:k], state.leader.v[:k], state.leader_length),
+    }
 
 
 def abort_motion(state: PlanningState, duration: float) -> Motion:

@@ -100,6 +100,12 @@ PLANNER_SCHEMA = {
     },
     "safety_check": {
         "lookahead": Field(float, 3.0, "s", "predicted time checked", 0.0, 30.0),
+        "active_against": Field(
+            str, "plan", "", "what the active plan's RSS check is held to", choices=("plan", "rule")
+        ),
+        "prediction_tolerance": Field(
+            float, 1.0, "m", "RSS deficit beyond the active plan's own that gives it up", 0.0, 100.0
+        ),
         **{phase: RSS_SCHEMA for phase in RSS_PHASES},
     },
     "selection": {

@@ -7,7 +7,8 @@ the setting's spread multiplier) and, in the noisy settings, drive with coloured
 acceleration noise (`NOISE`). Each case runs the arms of `ARMS` in the offline closed loop
 (simulator step, MPC tracker, bicycle plant: the nodes' code without DDS): the selected and
 the baseline (leftmost) plan once, the selected plan with car following after t_end, and the
-receding-horizon RSU; measured: collisions, TTC, PET, DRAC, braking events, realised cost.
+receding-horizon RSU with its safety check held to its own prediction or to the RSS rule;
+measured: collisions, TTC, PET, DRAC, braking events, realised cost.
 
 Spread 0 without noise is the paper's perfect prediction: its plans are the ones the other
 experiments make for the same scenarios. Cases already in the output folder (same inputs)
@@ -62,8 +63,10 @@ DRIVER_SPREADS = {
 NOISE = ["hv.noise_sigma=0.2", "hv.noise_correlation_time=1.4"]  # MA-IDM fitted on HighD: ~0.2 m/s^2, ~1.4 s
 # The closed-loop arms of every case: plan once (selected, baseline), as the node graph runs them
 # (AV_LC holds its lane and final speed after t_end); the selected plan with AV_LC following on
-# IDM after t_end; the receding-horizon RSU (replans every REPLAN_INTERVAL s, follows after t_end).
-ARMS = ("selected", "baseline", "selected_follow", "receding")
+# IDM after t_end; the receding-horizon RSU (replans every REPLAN_INTERVAL s, follows after t_end),
+# its active plan's RSS check held to the plan's own prediction (the default) or to the rule itself.
+ARMS = ("selected", "baseline", "selected_follow", "receding", "receding_rule")
+RECEDING_ARMS = {"receding": "plan", "receding_rule": "rule"}  # arm -> safety_check.active_against
 REPLAN_INTERVAL = 0.5  # s
 
 
@@ -141,7 +144,6 @@ def run_case(task: dict) -> list[dict]:
     observed = as_observed(noisy, prediction_drivers(settings))  # the cost's desired speeds: the RSU's
     desired = {int(v): float(observed.params.desired_speed[j]) for j, v in enumerate(noisy.ids)}
     v0_lc = float(observed.params.desired_speed[noisy.av_lc])
-    receding = {**settings, "replan": {**settings["replan"], "interval": REPLAN_INTERVAL}}
     for case, scene in zip(cases, (quiet, noisy), strict=True):
         case["front"] = result.front_objectives.tolist()
         runs = [
@@ -152,8 +154,15 @@ def run_case(task: dict) -> list[dict]:
                 ("selected_follow", result.selected, True),
             )
         ]
-        log, planner = receding_run(scene, config, receding, task["mpc"], t_end, None, result)
-        runs.append(("receding", result.selected, log))
+        planners = {}
+        for name, against in RECEDING_ARMS.items():
+            receding = {
+                **settings,
+                "replan": {**settings["replan"], "interval": REPLAN_INTERVAL},
+                "safety_check": {**settings["safety_check"], "active_against": against},
+            }
+            log, planners[name] = receding_run(scene, config, receding, task["mpc"], t_end, None, result)
+            runs.append((name, result.selected, log))
         for name, choice, log in runs:
             costs = realised_costs(log, settings, v0_lc, desired, state.t0, t_end)
             safety = run_safety(log, drivers, state.t0)
@@ -163,8 +172,9 @@ def run_case(task: dict) -> list[dict]:
                 "realised": costs.j_lc + costs.j_tf,
                 **{k: safety[k] for k in SAFETY_KEYS},
             }
-        actions = [d.action for d in planner.log]
-        case["receding"].update({a: actions.count(a) for a in (SWITCH, CANCEL, ABORT, BRAKE)})
+        for name, planner in planners.items():
+            actions = [d.action for d in planner.log]
+            case[name].update({a: actions.count(a) for a in (SWITCH, CANCEL, ABORT, BRAKE)})
     return cases
 
 
@@ -237,12 +247,13 @@ def setting_rows(results: list[dict]) -> list[dict]:
             ttc = np.array([_ttc(r, "selected") for r in planned])
             for p in (1, 5, 50):
                 row[f"ttc_p{p}_s"] = float(np.percentile(ttc, p, method="lower")) if ttc.size else np.nan
-            ttc_rh = np.array([_ttc(r, "receding") for r in planned])
-            row["receding_ttc_p5_s"] = float(np.percentile(ttc_rh, 5, method="lower")) if ttc_rh.size else np.nan
-            rh_cost = np.array([r["receding"]["realised"] / r["selected"]["realised"] for r in planned])
-            row["receding_cost_ratio_median"] = float(np.median(rh_cost)) if rh_cost.size else np.nan
-            for action in (SWITCH, CANCEL, ABORT, BRAKE):
-                row[f"receding_{action}_rate"] = _rate(planned, lambda r, a=action: r["receding"].get(a, 0) > 0)
+            for arm in RECEDING_ARMS:
+                ttc_rh = np.array([_ttc(r, arm) for r in planned])
+                row[f"{arm}_ttc_p5_s"] = float(np.percentile(ttc_rh, 5, method="lower")) if ttc_rh.size else np.nan
+                rh_cost = np.array([r[arm]["realised"] / r["selected"]["realised"] for r in planned])
+                row[f"{arm}_cost_ratio_median"] = float(np.median(rh_cost)) if rh_cost.size else np.nan
+                for action in (SWITCH, CANCEL, ABORT, BRAKE):
+                    row[f"{arm}_{action}_rate"] = _rate(planned, lambda r, a=action, n=arm: r[n].get(a, 0) > 0)
             ratio = np.array([r["selected"]["realised"] / r["selected"]["predicted"] for r in planned])
             gain = np.array(
                 [100 * (1 - r["selected"]["realised"] / r["baseline"]["realised"]) for r in planned]
@@ -287,12 +298,14 @@ def write_outputs(results: list[dict], out: Path) -> None:
     ]
     rh_lines = [
         "",
-        "Receding horizon (replans every 0.5 s; after t_end AV_LC follows on IDM) against the plan-once "
-        "selected plan, tracked as the node graph does (holding v_end) and with IDM after t_end (follow):",
+        "Receding horizon (replans every 0.5 s; after t_end AV_LC follows on IDM; its active plan's RSS check "
+        "held to the plan's own prediction, or to the rule itself) against the plan-once selected plan, "
+        "tracked as the node graph does (holding v_end) and with IDM after t_end (follow):",
         "",
-        "| spread | noise | collisions sel / follow / receding | min TTC p5 sel / receding (s) "
-        "| receding / sel realised cost, median | switch / cancel / abort / brake (share of cases) |",
-        "|---:|---|---|---|---:|---|",
+        "| spread | noise | collisions sel / follow / receding / rule | min TTC p5 sel / receding / rule (s) "
+        "| realised cost / sel, median, receding / rule | switch / cancel / abort / brake, receding "
+        "| the same, rule |",
+        "|---:|---|---|---|---|---|---|",
     ]
     for row in rows:
         lines.append(
@@ -304,13 +317,16 @@ def write_outputs(results: list[dict], out: Path) -> None:
             f"| {row['realised_gain_median']:.1f} [{row['realised_gain_p25']:.1f}, {row['realised_gain_p75']:.1f}] "
             f"| {row['predicted_gain_median']:.1f} |"
         )
+        actions = [
+            " / ".join(f"{row[f'{arm}_{a}_rate']:.0%}" for a in (SWITCH, CANCEL, ABORT, BRAKE)) for arm in RECEDING_ARMS
+        ]
         rh_lines.append(
             f"| {row['spread']:g} | {'on' if row['noise'] else 'off'} "
             f"| {row['selected_collision_rate']:.1%} / {row['selected_follow_collision_rate']:.1%} "
-            f"/ {row['receding_collision_rate']:.1%} | {row['ttc_p5_s']:.2f} / {row['receding_ttc_p5_s']:.2f} "
-            f"| {row['receding_cost_ratio_median']:.3f} | "
-            + " / ".join(f"{row[f'receding_{a}_rate']:.0%}" for a in (SWITCH, CANCEL, ABORT, BRAKE))
-            + " |"
+            f"/ {row['receding_collision_rate']:.1%} / {row['receding_rule_collision_rate']:.1%} "
+            f"| {row['ttc_p5_s']:.2f} / {row['receding_ttc_p5_s']:.2f} / {row['receding_rule_ttc_p5_s']:.2f} "
+            f"| {row['receding_cost_ratio_median']:.3f} / {row['receding_rule_cost_ratio_median']:.3f} "
+            f"| {actions[0]} | {actions[1]} |"
         )
     lines += rh_lines
     lines += ["", "Files: cases.csv (one row per case), settings.csv, ttc_cdf.png, degradation.png, cases/*.json."]

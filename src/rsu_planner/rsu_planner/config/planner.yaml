@@ -76,6 +76,9 @@ replan:                       # the receding-horizon RSU (docs/PLANNER.md); inte
 safety_check:                 # RSS-style longitudinal check (Autoware's lane-change safety check, after RSS);
                               # Autoware's own sets are for urban speeds: at 25 m/s its execution set asks 75 m
   lookahead: 3.0              # predicted time of a plan checked, from the observed state (s)
+  active_against: plan        # plan: the active plan fails where the world departs from its own prediction
+                              # (its RSS margin prediction_tolerance below the planned one); rule: the RSS distance (Autoware)
+  prediction_tolerance: 1.0   # active_against plan: the margin below the planned one that counts (m)
   prepare:                    # a new plan before the lane change starts
     rear_reaction_time: 0.5   # rear vehicle's reaction time (s)
     rear_safety_time_margin: 0.0  # added to the reaction time (s)
