@@ -162,6 +162,32 @@ def test_cheap_bound_is_a_lower_bound_and_replaces_only_pairs_beyond_far():
     assert np.all(with_far[~near] >= np.minimum(bound[~near], 0.3) - 1e-12)
 
 
+def test_box_bound_of_turned_ellipses_matches_dense_sampling():
+    """The boxes' gap of two turned ellipses, their half-extents taken from 200 001 boundary points."""
+    from rsu_planner.ellipse import lower_bound
+
+    theta = np.linspace(0.0, 2 * np.pi, 200_001)
+
+    def half_extents(a, b, h):  # of the box around the ellipse turned by h
+        x = a * np.cos(theta) * np.cos(h) - b * np.sin(theta) * np.sin(h)
+        y = a * np.cos(theta) * np.sin(h) + b * np.sin(theta) * np.cos(h)
+        return x.max(), y.max()
+
+    (a1, b1, h1), (a2, b2, h2) = (2.6, 1.1, 0.3), (2.4, 1.0, -0.2)
+    (ex1, ey1), (ex2, ey2) = half_extents(a1, b1, h1), half_extents(a2, b2, h2)
+
+    def bound(dx, dy):
+        return lower_bound(1.0, 2.0, h1, a1, b1, 1.0 + dx, 2.0 + dy, h2, a2, b2)
+
+    # side by side (adjacent lanes), one behind the other, diagonal: the boxes beat the circles
+    assert bound(0.5, 4.2) == pytest.approx(4.2 - ey1 - ey2, abs=1e-6)
+    assert bound(9.0, 0.0) == pytest.approx(9.0 - ex1 - ex2, abs=1e-6)
+    assert bound(5.0, 4.2) == pytest.approx(np.hypot(5.0 - ex1 - ex2, 4.2 - ey1 - ey2), abs=1e-6)
+    # boxes 0.5 m apart along x, overlapping in y: 0.5 m, above the circles' 0.365 m
+    dx = 0.5 + ex1 + ex2
+    assert dx - a1 - a2 < 0.5 and bound(dx, 0.0) == pytest.approx(0.5, abs=1e-6)
+
+
 def test_vectorised_evaluation_equals_scalar_reference(paper_state):
     rng = np.random.default_rng(11)
     decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (10, 4)), 1)
