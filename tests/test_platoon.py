@@ -148,6 +148,34 @@ def test_vectorised_step_equals_scalar_reference():
     assert np.allclose(state.jerk, reference.jerk, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("av_model", ["idm", "acc"])
+def test_step_equals_scalar_reference_at_every_step_through_noise_bounds_and_standstill(av_model):
+    """Every step of the kernel against the reference, with every driver's noise, followers
+    held at a bound, vehicles stopping within a step and creeping below 1 m/s: the leader
+    brakes at 8.5 m/s^2 to a standstill, waits, and creeps off at 0.3 m/s^2."""
+    overrides = ["hv.reaction_time=0.75", "hv.decel=3.5", "hv.leader_decel=4.5", "av.s1=1.0", f"av.model={av_model}"]
+    overrides.append("hv.max_accel=0.8")  # the humans' noise reaches their bound
+    drivers = load_drivers(overrides=overrides)
+    # an AV right behind the leader: its ACC reads the leader's acceleration when it brakes
+    state, params, leader = platoon_at_equilibrium([AV, AV, HV, HV, AV, HV], v=15.0, drivers=drivers)
+    reference = ScalarPlatoon(state.x, state.v, state.a, params, leader, DT)
+    history = start_history(state, params, leader, DT)
+    noise = np.random.default_rng(5).normal(0.0, 0.3, (300, 6))  # every driver's, as AccelerationNoise adds it
+    stopped = held = creeping = 0
+    for k in range(300):
+        external = noise[k].copy()
+        external[0] = -8.5 if 10 <= k < 80 else (0.3 if k >= 80 else 0.0)
+        before = state.v.copy()
+        state, _ = step(state, params, leader, history, DT, external)
+        reference.step(external)
+        for name in ("x", "v", "a", "jerk"):
+            assert np.allclose(getattr(state, name), getattr(reference, name), rtol=0, atol=1e-9), (k, name)
+        stopped += int(np.sum((before > 0) & (state.v == 0)))
+        held += int(np.sum((state.a != state.demand) & (params.model == HV)))
+        creeping += int(np.sum((state.v > 0) & (state.v < 1.0)))
+    assert stopped >= 6 and held > 0 and creeping > 10  # the branches this test is for were taken
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     tau=st.floats(0.0, 2.0),
