@@ -248,21 +248,25 @@ def test_braking_monitor_episodes():
     assert monitor.events[1].describe() == "emergency braking of vehicle 1 at t = 0.2-0.2 s: demanded -12.00 m/s^2"
 
 
-def test_a_vehicle_without_a_leader_drives_on_a_free_road():
-    """NO_LEADER (the stopped vehicles, AV_LC with nothing ahead): IDM's free-road acceleration,
-    however close another vehicle is ahead in the arrays."""
+@pytest.mark.parametrize("share", [0.6, 1.2])  # of the desired speed: accelerating, braking
+def test_a_vehicle_without_a_leader_drives_on_a_free_road(share):
+    """NO_LEADER (the stopped vehicles, AV_LC with nothing ahead): IDM's free-road acceleration
+    and its rate, however close another vehicle is ahead in the arrays; ACC anticipates nothing."""
     from vehicle_sim.platoon import NO_LEADER
 
     drivers = load_drivers()
     params = driver_params(np.array([AV, AV]), drivers)
     params.model = np.array([EXTERNAL, AV], dtype=params.model.dtype)
-    state = PlatoonState(0.0, np.array([10.0, 0.0]), np.array([0.0, 20.0]), np.zeros(2), np.zeros(2))
+    idm = idm_params(drivers)
+    speed = share * idm.desired_speed
+    state = PlatoonState(0.0, np.array([10.0, 0.0]), np.array([0.0, speed]), np.zeros(2), np.zeros(2))
     leader = np.array([NO_LEADER, NO_LEADER])  # vehicle 1 ignores the standing vehicle 10 m ahead
     history = start_history(state, params, leader, DT)
     nxt, _ = step(state, params, leader, history, DT)
-    idm = idm_params(drivers)
-    free = idm.max_accel * (1 - (20.0 / idm.desired_speed) ** idm.delta)
-    assert nxt.a[1] == pytest.approx(free)  # ACC on a free road is IDM's free term
+    free = idm.max_accel * (1 - (speed / idm.desired_speed) ** idm.delta)
+    assert params.coolness[1] > 0 and nxt.a[1] == pytest.approx(free)  # ACC on a free road: IDM's free term
+    rate = -idm.max_accel * idm.delta * speed ** (idm.delta - 1) / idm.desired_speed**idm.delta * free
+    assert nxt.jerk[1] == pytest.approx(rate)  # d/dt along its own motion
 
 
 def test_reaction_history_reads_response_and_rate_after_the_ring_wraps():
