@@ -11,7 +11,7 @@ from rsu_planner.ellipse import ellipse_distance, ellipse_distance_dense, semi_a
 from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate, safety_cost, weighted_terms
 from rsu_planner.planner import STATUS_INFEASIBLE, STATUS_OK, non_dominated, plan, select
 from rsu_planner.scalar_reference import evaluate_scalar
-from rsu_planner.settings import load_planner_settings
+from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import follower_weights, planning_state
 from rsu_planner.trajectory import lane_change_motion, natural_distance
 from vehicle_sim.parameters import HV, load_drivers
@@ -189,12 +189,37 @@ def test_box_bound_of_turned_ellipses_matches_dense_sampling():
 
 
 def test_vectorised_evaluation_equals_scalar_reference(paper_state):
+    _assert_equals_scalar_reference(paper_state, SETTINGS)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "planner"),
+    [
+        (["lane_change.insertion_rule=lateral_overlap"], ["cost_horizon=plan_end", "costs.safety_sign=paper"]),
+        (["lane_change.insertion_rule=t0"], ["costs.safety_form=ttc"]),
+    ],
+)
+def test_vectorised_evaluation_equals_scalar_reference_across_options(scenario, planner):
+    """The other insertion rules, cost window and safety-term conventions, on a state with
+    followers of two sizes that are accelerating at t0 (not at equilibrium)."""
+    config = load_scenario(overrides=scenario)
+    drivers = load_drivers(overrides=["hv.length=4.4", "hv.width=1.7"])
+    settings = load_planner_settings(overrides=planner + prediction_overrides(drivers))
+    state = planning_state(build_scene(config, drivers), config, settings)
+    params = state.follower_params  # column 0: the virtual leader; 1, 2: the first followers (AV, HV)
+    assert params.length[1] != params.length[2] and params.width[1] != params.width[2]
+    followers = replace(state.followers, a=np.linspace(-0.6, 0.4, state.followers.a.size))
+    # about the default scenario's plan (wait 0, 3.6 s, 25.1 m/s, 3.1 m): few followers collide
+    _assert_equals_scalar_reference(replace(state, followers=followers), settings, (0, 3, 23, 0), (1, 5, 28, 6))
+
+
+def _assert_equals_scalar_reference(state, settings, low=(0, 3, 15, -15), high=(3, 8, 30, 15)):
     rng = np.random.default_rng(11)
-    decisions = np.round(rng.uniform([0, 3, 15, -15], [3, 8, 30, 15], (10, 4)), 1)
-    batch = evaluate(paper_state, decisions, SETTINGS)
+    decisions = np.round(rng.uniform(low, high, (10, 4)), 1)
+    batch = evaluate(state, decisions, settings)
     checked = 0
     for i, decision in enumerate(decisions):
-        j_lc, j_tf, g = evaluate_scalar(paper_state, decision, SETTINGS)
+        j_lc, j_tf, g = evaluate_scalar(state, decision, settings)
         g = np.array(g)
         collides = CONSTRAINT_NAMES.index("follower_collision")
         if batch.constraints[i, collides] > 0:  # a follower collides: past it the dynamics amplify rounding
