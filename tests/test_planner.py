@@ -123,11 +123,12 @@ def test_ellipse_contains_the_vehicle_corners_and_distance_matches_dense_referen
     assert (2.5 / 2.5) ** 2 + (1.0 / 1.0) ** 2 > 1.0  # the paper's C_a, C_b leave them outside
     rng = np.random.default_rng(7)
     errors = []
+    x1, y1 = 30.0, 3.5  # off the origin: an ellipse there is not its own mirror image
     for _ in range(60):
-        x2, y2 = rng.uniform(-9, 9), rng.uniform(-4, 4)
+        x2, y2 = x1 + rng.uniform(-9, 9), y1 + rng.uniform(-4, 4)
         h1, h2 = rng.uniform(-0.2, 0.2, 2)
-        estimate = float(ellipse_distance(0, 0, h1, a, b, x2, y2, h2, a, b, points=32, far=10.0))
-        exact = ellipse_distance_dense(0, 0, h1, a, b, x2, y2, h2, a, b, samples=2000)
+        estimate = float(ellipse_distance(x1, y1, h1, a, b, x2, y2, h2, a, b, points=32, far=10.0))
+        exact = ellipse_distance_dense(x1, y1, h1, a, b, x2, y2, h2, a, b, samples=2000)
         assert (estimate < 0) == (exact < 0)
         if exact >= 0:
             errors.append(estimate - exact)
