@@ -82,12 +82,13 @@ def check_gaps(y_lc, x_lc, v_lc, length_lc, neighbours: dict, target_y: float, p
     """Whether every sample's margin (`gap_margins`) is at least `floor` (m; per sample or one
     value): 0 is the RSS rule itself; a negative floor tolerates what a plan was made with."""
     margins, pairs = gap_margins(y_lc, x_lc, v_lc, length_lc, neighbours, target_y, p)
-    below = margins - np.broadcast_to(np.asarray(floor, float), margins.shape)
+    floor = np.broadcast_to(np.asarray(floor, float), margins.shape)
+    below = margins - floor
     k = int(np.argmin(below))
     if below[k] >= 0:
         return GapCheck(True, float(below[k]), "")
     name, gap, need = pairs[k]
     reason = f"{name}: net gap {gap:.1f} m below the {need:.1f} m the RSS check asks"
-    if margins[k] > below[k]:  # a negative floor: the plan was made with less than the rule asks
+    if floor[k] < 0:  # the plan was made with less than the rule asks
         reason += ", worse than the plan was made with by more than the tolerance"
     return GapCheck(False, float(below[k]), reason)
