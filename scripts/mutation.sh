@@ -68,7 +68,7 @@ for entry in "${MODULES[@]}"; do
     pid=$!
     stuck=0
     while kill -0 "$pid" 2>/dev/null; do
-      if grep -q "Attribute Mutant.line is required" "$log.$attempt"; then
+      if grep -qs "Attribute Mutant.line is required" "$log.$attempt"; then
         stuck=1
         kill -TERM -- "-$pid" 2>/dev/null || true
         break
