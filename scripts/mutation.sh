@@ -60,22 +60,23 @@ for entry in "${MODULES[@]}"; do
   log="$out/$(basename "$module" .py).log"
   : >"$log"
   for attempt in $(seq 1 "$MAX_ATTEMPTS"); do
-    # mutmut 2.5.1 can stop forever on "Attribute Mutant.line is required" (its status update
-    # finds no cached line while a mutant is on disk); then stop exactly that run (its process
-    # group), put the module back from mutmut's own backup and run again: it resumes from the cache
+    # mutmut 2.5.1 can stop forever, or end early, on "Attribute Mutant.line is required" (its
+    # status update finds no cached line while a mutant is on disk); then stop exactly that run
+    # (its process group), put the module back from mutmut's own backup and run again: it
+    # resumes from the cache
     setsid mutmut run --paths-to-mutate "$module" --runner "$runner" --disable-mutation-types "$DISABLED_TYPES" \
       --simple-output --no-progress >"$log.$attempt" 2>&1 &
     pid=$!
-    stuck=0
     while kill -0 "$pid" 2>/dev/null; do
       if grep -qs "Attribute Mutant.line is required" "$log.$attempt"; then
-        stuck=1
         kill -TERM -- "-$pid" 2>/dev/null || true
         break
       fi
       sleep 5
     done
     wait "$pid" 2>/dev/null || true
+    stuck=0  # the fault stops mutmut for good or ends it early: either way, resume
+    grep -qs "Attribute Mutant.line is required" "$log.$attempt" && stuck=1
     [ -f "$module.bak" ] && mv "$module.bak" "$module"
     cat "$log.$attempt" >>"$log" && rm -f "$log.$attempt"
     [ "$stuck" = 0 ] && break
