@@ -299,3 +299,11 @@ def test_one_leader_topology_for_every_row():
     assert collisions(batch, params, leader).shape == (3, 2)
     with pytest.raises(ValueError, match=r"leader must be one index per vehicle, shape \(n,\); got \(3, 2\)"):
         collisions(batch, params, np.broadcast_to(leader, (3, 2)))
+
+
+def test_kernel_warm_up_runs():
+    """The start-up call that compiles the step and the prescribed-leader run (rsu_planner's
+    node and evaluation workers) runs through on its own small inputs."""
+    from vehicle_sim import kernels
+
+    assert kernels.warm_up() is None
