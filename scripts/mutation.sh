@@ -60,10 +60,10 @@ for entry in "${MODULES[@]}"; do
   log="$out/$(basename "$module" .py).log"
   : >"$log"
   for attempt in $(seq 1 "$MAX_ATTEMPTS"); do
-    # mutmut 2.5.1 can stop forever, or end early, on "Attribute Mutant.line is required" (its
-    # status update finds no cached line while a mutant is on disk); then stop exactly that run
-    # (its process group), put the module back from mutmut's own backup and run again: it
-    # resumes from the cache
+    # mutmut 2.5.1 can stop forever, or end early, on "Attribute Mutant.line is required" (it
+    # finds no cached line for a mutant on a line whose text appears twice in the file); then
+    # stop exactly that run (its process group), put the module back from mutmut's own backup
+    # and run again: it resumes from the cache, past the mutants it can run
     setsid mutmut run --paths-to-mutate "$module" --runner "$runner" --disable-mutation-types "$DISABLED_TYPES" \
       --simple-output --no-progress >"$log.$attempt" 2>&1 &
     pid=$!
