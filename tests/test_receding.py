@@ -244,7 +244,7 @@ def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
     receding = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5}}
     _, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, arm)
     assert planner.active.kind == "follow" and planner.phase == EXECUTE
-    monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, ""))
+    monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, "", None))
     later = replace(scene, state=replace(scene.state, t=planner.active.t_start + 0.5))  # before its t_end
     decision = planner.update(later, (3.0, 0.1, 0.0))
     assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == 2

@@ -180,17 +180,17 @@ class RecedingPlanner:
         )
         self._keep_population(result, t)
         self.last_planned_from = (state, settings)
-        new_ok, new_reason = self._acceptable(result, state, settings, EXECUTE if executing else PREPARE)
+        new_ok, new_reason, new_eval = self._acceptable(result, state, settings, EXECUTE if executing else PREPARE)
         wall = _since(started)
         if new_ok:
             new = result.selected
             if self.active is None:
-                return self._take(result, state, PLAN, "a new execution point", wall)
+                return self._take(result, state, PLAN, "a new execution point", wall, new_eval)
             if not active_ok:  # (an active FOLLOW plan is never ok: braking, it has no quintic to judge)
-                return self._take(result, state, SWITCH, active_reason, wall)
+                return self._take(result, state, SWITCH, active_reason, wall, new_eval)
             active_total = float(active_eval.objectives[0].sum())
             if new.total < active_total * (1.0 - self.replan["switch_margin"]):
-                return self._take(result, state, SWITCH, f"cost {new.total:.3f} < {active_total:.3f}", wall)
+                return self._take(result, state, SWITCH, f"cost {new.total:.3f} < {active_total:.3f}", wall, new_eval)
             return self._record(Decision(t, KEEP, self.phase, self.active, "", wall, result))
         if active_ok and self.active is not None:
             return self._record(Decision(t, KEEP, self.phase, self.active, new_reason, wall, result))
@@ -370,16 +370,17 @@ class RecedingPlanner:
         if self.phase == ABORTING and t >= a.t_end - 1e-9:
             self.phase, self.active = CANCELLED, None
 
-    def _acceptable(self, result: PlanResult, state, settings, phase: str) -> tuple[bool, str]:
+    def _acceptable(self, result: PlanResult, state, settings, phase: str) -> tuple[bool, str, Evaluation | None]:
+        """Whether the replan's selected plan may be taken, why not, and its evaluation."""
         if result.status != STATUS_OK:
-            return False, f"replan infeasible ({result.reason})"
+            return False, f"replan infeasible ({result.reason})", None
         ev = evaluate(state, result.selected.decisions[None, :], settings)
         gaps = self.gap_check(state, ev, self.rss("prepare" if phase == PREPARE else "execution"))
-        return (True, "") if gaps.safe else (False, f"new plan fails the RSS check: {gaps.reason}")
+        return (True, "", ev) if gaps.safe else (False, f"new plan fails the RSS check: {gaps.reason}", ev)
 
-    def _take(self, result: PlanResult, state, action: str, reason: str, wall: float) -> Decision:
+    def _take(self, result: PlanResult, state, action: str, reason: str, wall: float, ev=None) -> Decision:
         chosen = result.selected
-        self.active = self._active_from(chosen.decisions, state, chosen.j_lc, chosen.j_tf)
+        self.active = self._active_from(chosen.decisions, state, chosen.j_lc, chosen.j_tf, ev)
         self.unsafe_count = 0
         if action == SWITCH:
             self.switches += 1
@@ -387,8 +388,11 @@ class RecedingPlanner:
             self.phase = PREPARE
         return self._record(Decision(state.t0, action, self.phase, self.active, reason, wall, result))
 
-    def _active_from(self, decisions, state: PlanningState, j_lc: float, j_tf: float) -> ActivePlan:
-        ev = evaluate(state, np.asarray(decisions, float)[None, :], self.settings)
+    def _active_from(self, decisions, state: PlanningState, j_lc: float, j_tf: float, ev=None) -> ActivePlan:
+        """The plan of `decisions` from `state`; `ev`: their evaluation, if made already (its
+        motion and follower prediction; the constraints' settings do not enter them)."""
+        if ev is None:
+            ev = evaluate(state, np.asarray(decisions, float)[None, :], self.settings)
         self.revision += 1
         t_start = state.t0 + float(decisions[0])
         return ActivePlan(
