@@ -294,10 +294,10 @@ class RecedingPlanner:
         """The `cancel` set's RSS margin (m) of the first candidate of `ev` at every step of its prediction."""
         m = ev.motion
         neighbours = _neighbours(state, ev, m.x.shape[1])
-        margins, _ = gap_margins(
+        _, margins, _, _ = gap_margins(
             m.y[0], m.x[0], m.vx[0], state.av_lc_length, neighbours, state.lane_width, self.rss("cancel")
         )
-        return margins
+        return margins.min(axis=0)
 
     def planned_floor(self, t: float, state: PlanningState) -> np.ndarray:
         """Per lookahead sample from t: the least margin the active plan may show, min(0, its own

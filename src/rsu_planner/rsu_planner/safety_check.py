@@ -57,37 +57,35 @@ class GapCheck:
 
 
 def gap_margins(y_lc, x_lc, v_lc, length_lc, neighbours: dict, target_y: float, p: RssParams):
-    """Per sample, the smallest (net gap - required gap) of AV_LC (front bumper x_lc, speed v_lc,
-    lateral y_lc; arrays of samples) against `neighbours` (name -> (x front bumper, v, length)
-    arrays of the same samples) on the lane at `target_y`, inf where none overlaps laterally;
-    and per sample the (name, gap, required) of that pair. The vehicle behind AV_LC is the rear
-    one of its pair, the one ahead the front."""
+    """(names, margins, gaps, needs): per pair of AV_LC (front bumper x_lc, speed v_lc, lateral
+    y_lc; arrays of samples) with each of `neighbours` (name -> (x front bumper, v, length)
+    arrays of the same samples) on the lane at `target_y`, arrays (pairs, samples) of the net
+    gap - required gap (inf where they do not overlap laterally), the net gap and the required
+    one. The vehicle behind AV_LC is the rear one of its pair, the one ahead the front."""
     x_lc, v_lc, y_lc = (np.atleast_1d(np.asarray(q, float)) for q in (x_lc, v_lc, y_lc))
     overlapping = np.abs(target_y - y_lc) <= p.lateral_distance_max
-    worst = np.full(x_lc.shape, np.inf)
-    pair = [("", 0.0, 0.0)] * x_lc.size
-    for name, (x, v, length) in neighbours.items():
+    gaps, needs = [], []
+    for x, v, length in neighbours.values():
         x, v = np.atleast_1d(np.asarray(x, float)), np.atleast_1d(np.asarray(v, float))
         behind = x < x_lc
-        gap = np.where(behind, x_lc - length_lc - x, x - length - x_lc)
-        need = np.where(behind, required_gap(v_lc, v, p), required_gap(v, v_lc, p))
-        margin = np.where(overlapping, gap - need, np.inf)
-        for k in np.flatnonzero(margin < worst):
-            pair[k] = (name, float(gap[k]), float(need[k]))
-        worst = np.minimum(worst, margin)
-    return worst, pair
+        gaps.append(np.where(behind, x_lc - length_lc - x, x - length - x_lc))
+        needs.append(np.where(behind, required_gap(v_lc, v, p), required_gap(v, v_lc, p)))
+    gaps, needs = (np.array(q).reshape(len(neighbours), x_lc.size) for q in (gaps, needs))
+    return list(neighbours), np.where(overlapping, gaps - needs, np.inf), gaps, needs
 
 
 def check_gaps(y_lc, x_lc, v_lc, length_lc, neighbours: dict, target_y: float, p: RssParams, floor=0.0) -> GapCheck:
     """Whether every sample's margin (`gap_margins`) is at least `floor` (m; per sample or one
     value): 0 is the RSS rule itself; a negative floor tolerates what a plan was made with."""
-    margins, pairs = gap_margins(y_lc, x_lc, v_lc, length_lc, neighbours, target_y, p)
+    names, per_pair, gaps, needs = gap_margins(y_lc, x_lc, v_lc, length_lc, neighbours, target_y, p)
+    margins = per_pair.min(axis=0, initial=np.inf)
     floor = np.broadcast_to(np.asarray(floor, float), margins.shape)
     below = margins - floor
     k = int(np.argmin(below))
     if below[k] >= 0:
         return GapCheck(True, float(below[k]), "")
-    name, gap, need = pairs[k]
+    j = int(np.argmin(per_pair[:, k]))
+    name, gap, need = names[j], gaps[j, k], needs[j, k]
     reason = f"{name}: net gap {gap:.1f} m below the {need:.1f} m the RSS check asks"
     if floor[k] < 0:  # the plan was made with less than the rule asks
         reason += ", worse than the plan was made with by more than the tolerance"
