@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -135,6 +136,33 @@ def test_ellipse_contains_the_vehicle_corners_and_distance_matches_dense_referen
     errors = np.array(errors)
     assert errors.size > 10
     assert np.all(errors >= -1e-3) and np.all(errors <= SETTINGS["constraints"]["safety_margin"])
+
+
+def test_dense_reference_hand_computed():
+    """The reference itself, on shapes whose distance is known in closed form."""
+    # circles r = 1 with centres 5 m apart: 5 - 2; overlapping 1.5 m apart: the deepest point 0.5 m in
+    assert ellipse_distance_dense(30, 3, 0, 1, 1, 35, 3, 0, 1, 1) == pytest.approx(3.0, abs=1e-3)
+    assert ellipse_distance_dense(30, 3, 0, 1, 1, 31.5, 3, 0, 1, 1) == pytest.approx(-0.5, abs=1e-3)
+    # a small circle inside a large one (no point of the large one inside the small): R - r deep
+    assert ellipse_distance_dense(30, 3, 0, 3, 3, 30, 3, 0, 0.5, 0.5) == pytest.approx(-2.5, abs=1e-3)
+    assert ellipse_distance_dense(30, 3, 0, 0.5, 0.5, 30, 3, 0, 3, 3) == pytest.approx(-2.5, abs=1e-3)
+    # 4 samples are the 4 vertices: in line along x, a1 + a2 apart; along y, b1 + b2
+    assert ellipse_distance_dense(0, 0, 0, 3, 1, 10, 0, 0, 2, 1, samples=4) == pytest.approx(10 - 3 - 2)
+    assert ellipse_distance_dense(0, 0, 0, 3, 1, 0, 10, 0, 2, 0.5, samples=4) == pytest.approx(10 - 1 - 0.5)
+    # a thin ellipse turned +45 deg reaches (2.12, 2.12) and holds a small circle at (2, 2);
+    # turned -45 deg it passes the circle at 2 sqrt(2) minus both half-widths
+    assert ellipse_distance_dense(0, 0, math.pi / 4, 3, 0.1, 2, 2, 0, 0.1, 0.1) < 0
+    far = ellipse_distance_dense(0, 0, -math.pi / 4, 3, 0.1, 2, 2, 0, 0.1, 0.1)
+    assert far == pytest.approx(2 * math.sqrt(2) - 0.2, abs=1e-3)
+    # a rigid motion of the pair changes nothing: a circle inside an ellipse on its major axis,
+    # the pair turned 45 deg about the ellipse's centre
+    inside = ellipse_distance_dense(0, 0, 0, 3, 1, 1.5 * math.sqrt(2), 0, 0, 0.2, 0.2)
+    assert inside < -0.5
+    assert ellipse_distance_dense(0, 0, math.pi / 4, 3, 1, 1.5, 1.5, 0, 0.2, 0.2) == pytest.approx(inside, abs=2e-3)
+    # on the turned ellipse's major axis, 4 m out: 4 - a - r
+    on_axis = 4 / math.sqrt(2)
+    beyond_tip = ellipse_distance_dense(0, 0, math.pi / 4, 3, 1, on_axis, on_axis, 0, 0.5, 0.5)
+    assert beyond_tip == pytest.approx(0.5, abs=1e-3)
 
 
 def test_cheap_bound_is_a_lower_bound_and_replaces_only_pairs_beyond_far():

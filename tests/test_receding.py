@@ -11,7 +11,7 @@ from mpc_tracker.settings import load_mpc_settings
 from paretolane.closed_loop import receding_run
 from paretolane.experiments.faults import FAULTS, fault_case, run_fault
 from paretolane.safety import run_safety
-from rsu_planner.evaluation import evaluate
+from rsu_planner.evaluation import evaluate, predict_followers
 from rsu_planner.exhaustive import hypervolume, reference_point
 from rsu_planner.lean_nsga2 import rank_and_crowding, survivors
 from rsu_planner.planner import STATUS_OK, plan
@@ -120,6 +120,14 @@ def test_abort_motion_returns_to_the_lane_centre(state):
     assert m.y[0, 0] == pytest.approx(1.0) and m.vy[0, 0] == pytest.approx(0.8)
     assert m.y[0, k] == pytest.approx(0.0, abs=1e-12) and np.all(m.y[0, k:] == 0.0)
     assert np.array_equal(m.x[0], state.stage1.x)  # longitudinally IDM behind its own leader
+    # under the lateral-overlap rule a return that never reaches the offset never cuts in: the
+    # first follower keeps following the vehicle ahead of the gap to the horizon's end
+    overlap = replace(returning, insertion_rule="lateral_overlap")
+    assert np.abs(m.y).max() < overlap.insertion_offset
+    followers = predict_followers(overlap, m)
+    assert followers.k_insert[0] == state.steps + 1
+    assert np.array_equal(followers.leader_x[0], state.leader.x)
+    assert np.array_equal(followers.leader_v[0], state.leader.v)
 
 
 def test_nominal_receding_run_keeps_the_plan_and_does_not_collide(scene):

@@ -139,7 +139,7 @@ def ellipse_distance_dense(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, samples: int 
     in2, in1 = inside(p1, x2, y2, h2, a2, b2), inside(p2, x1, y1, h1, a1, b1)
     if not in2.any() and not in1.any():
         best = math.inf
-        for chunk in np.array_split(p1, 8):
+        for chunk in np.array_split(p1, min(8, samples)):  # chunks bound the pairwise array's memory
             best = min(best, float(np.min(np.hypot(*(chunk[:, None, :] - p2[None, :, :]).transpose(2, 0, 1)))))
         return best
     depth = 0.0
