@@ -22,6 +22,7 @@ from mpc_tracker.reference import reference_from_quintic
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPlanner, lateral_from_states
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.engines import close_simulator, scene_simulator
 from vehicle_sim.road import lane_y
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
@@ -33,11 +34,12 @@ from vehicle_sim import bicycle
 
 class TrackedRun:
     """The loop both runs share: the simulator stepped with AV_LC, from its lane-change start,
-    as the bicycle plant driven by the MPC along `reference`; every step recorded."""
+    as the bicycle plant driven by the MPC along `reference`; every step recorded. The
+    scenario's `backend` steps the traffic (a SUMO run ends with `close`)."""
 
     def __init__(self, scene, config: dict, mpc_settings: dict, t_end: float):
         self.scene, self.config, self.s = scene, config, mpc_settings
-        self.sim = SceneSimulator(scene, config)
+        self.sim = scene_simulator(scene, config)
         self.mpc = LtvMpc(mpc_settings)
         self.steps = round((t_end - self.sim.t0) / config["dt"])
         n = scene.state.x.shape[0]
@@ -71,6 +73,9 @@ class TrackedRun:
         sim.advance(av_lc)
         self.record(k + 1)
 
+    def close(self) -> None:
+        close_simulator(self.sim)
+
     def log(self, plan) -> RunLog:
         t = self.sim.t0 + self.config["dt"] * np.arange(self.steps + 1)
         return scene_log(
@@ -95,13 +100,16 @@ def closed_loop_run(
     )  # fmt: skip
     run = TrackedRun(scene, config, mpc_settings, t_end)
     sim = run.sim
-    sim.schedule_lane_change(t_start)
-    if arm is not None:
-        arm(sim, t_start)
-    for k in range(run.steps):
-        if follow_after and not sim.finished and sim.t >= t_start + duration - 1e-9:
-            sim.finish_lane_change(config["lane_change"]["lane_width"])
-        run.step(k, reference)
+    try:
+        sim.schedule_lane_change(t_start)
+        if arm is not None:
+            arm(sim, t_start)
+        for k in range(run.steps):
+            if follow_after and not sim.finished and sim.t >= t_start + duration - 1e-9:
+                sim.finish_lane_change(config["lane_change"]["lane_width"])
+            run.step(k, reference)
+    finally:
+        run.close()
     return run.log(plan_record(state.t0, t_start, duration, motion))
 
 
@@ -137,48 +145,51 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
     planner = RecedingPlanner(config, settings)
     run = TrackedRun(scene, config, mpc_settings, t_end)
     sim = run.sim
-    first = planner.start(observed_scene(scene, sim, drivers, stage1_leader), first_plan)
-    reference = current = abort_end = executed = None
+    try:
+        first = planner.start(observed_scene(scene, sim, drivers, stage1_leader), first_plan)
+        reference = current = abort_end = executed = None
 
-    def use(plan) -> None:
-        nonlocal reference, abort_end, current
-        current = plan
-        reference = reference_from_quintic(
-            plan.x_coeffs, plan.y_coeffs, plan.t_start, plan.t_end, sample, wheelbase, hold_after=t_end - plan.t_end
-        )
-        abort_end = plan.t_end if plan.aborting else None
-        if not sim.in_stage2():
-            sim.schedule_lane_change(plan.t_start)
+        def use(plan) -> None:
+            nonlocal reference, abort_end, current
+            current = plan
+            reference = reference_from_quintic(
+                plan.x_coeffs, plan.y_coeffs, plan.t_start, plan.t_end, sample, wheelbase, hold_after=t_end - plan.t_end
+            )
+            abort_end = plan.t_end if plan.aborting else None
+            if not sim.in_stage2():
+                sim.schedule_lane_change(plan.t_start)
 
-    if first.plan is not None:
-        use(first.plan)
-        if arm is not None:
-            arm(sim, first.plan.t_start)
-    every = round(r["interval"] / dt) if r["interval"] > 0 else 0
-    delay = round(r["latency"] / dt)
-    pending: list[tuple[int, object]] = []  # (step at which it acts, decision)
-    for k in range(run.steps):
-        if every and k > 0 and k % every == 0 and first.plan is not None and not sim.finished:
-            i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
-            lateral = lateral_from_states(run.y_av_lc[k], run.heading[k], sim.state.v[i], sim.state.a[i],
-                                          run.heading[k - 1], dt)  # fmt: skip
-            pending.append((k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader), lateral)))
-        while pending and pending[0][0] <= k:
-            decision = pending.pop(0)[1]
-            if decision.action in (PLAN, SWITCH, ABORT, BRAKE):
-                use(decision.plan)
-            elif decision.action == CANCEL and not sim.in_stage2():
-                sim.cancel_lane_change()
-                reference = current = None
-        arrived = current is not None and not current.aborting and sim.t >= current.t_end - 1e-9
-        if arrived and sim.in_stage2():  # car following in the target lane from here on
-            sim.finish_lane_change(config["lane_change"]["lane_width"])
-        if abort_end is not None and sim.t >= abort_end - 1e-9:  # back in its lane: IDM again
-            sim.end_lane_change()
-            run.vehicle, reference, abort_end, current = None, None, None, None
-        run.step(k, reference)
-        if executed is None and run.vehicle is not None:
-            executed = current
+        if first.plan is not None:
+            use(first.plan)
+            if arm is not None:
+                arm(sim, first.plan.t_start)
+        every = round(r["interval"] / dt) if r["interval"] > 0 else 0
+        delay = round(r["latency"] / dt)
+        pending: list[tuple[int, object]] = []  # (step at which it acts, decision)
+        for k in range(run.steps):
+            if every and k > 0 and k % every == 0 and first.plan is not None and not sim.finished:
+                i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
+                lateral = lateral_from_states(run.y_av_lc[k], run.heading[k], sim.state.v[i], sim.state.a[i],
+                                              run.heading[k - 1], dt)  # fmt: skip
+                pending.append((k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader), lateral)))
+            while pending and pending[0][0] <= k:
+                decision = pending.pop(0)[1]
+                if decision.action in (PLAN, SWITCH, ABORT, BRAKE):
+                    use(decision.plan)
+                elif decision.action == CANCEL and not sim.in_stage2():
+                    sim.cancel_lane_change()
+                    reference = current = None
+            arrived = current is not None and not current.aborting and sim.t >= current.t_end - 1e-9
+            if arrived and sim.in_stage2():  # car following in the target lane from here on
+                sim.finish_lane_change(config["lane_change"]["lane_width"])
+            if abort_end is not None and sim.t >= abort_end - 1e-9:  # back in its lane: IDM again
+                sim.end_lane_change()
+                run.vehicle, reference, abort_end, current = None, None, None, None
+            run.step(k, reference)
+            if executed is None and run.vehicle is not None:
+                executed = current
+    finally:
+        run.close()
     plan = None
     if executed is not None:  # the log's plan: the one the lane change started on (its t_start)
         motion = SimpleNamespace(x_coeffs=[executed.x_coeffs], y_coeffs=[executed.y_coeffs])

@@ -16,7 +16,8 @@ if it answers the outstanding request (`request_id`) for AV_LC; an OK plan sched
 lane change and the run ends `tail` after t_end; otherwise AV_LC keeps its lane, asks again
 every `replan_interval`, and the run ends `infeasible_hold` after t0. From t_start on,
 every step waits for the command stamped with its state and drives AV_LC's bicycle model
-with it. The stepping itself is vehicle_sim.run.SceneSimulator, as in every offline run.
+with it. The stepping itself is the scenario's backend from t0 (vehicle_sim.engines: the
+builtin SceneSimulator, as in every offline run, or SUMO); `close()` ends a SUMO run.
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ from lc_ros.rejections import Rejections
 
 from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
+from vehicle_sim.engines import close_simulator, scene_simulator
 from vehicle_sim.parameters import AV
 from vehicle_sim.road import lane_y
-from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
 
 REQUEST_PREFIX_BITS, REQUEST_COUNTER_BITS = 47, 16  # request id = random run prefix, then a counter
@@ -91,6 +92,7 @@ class Lockstep:
         request_prefix: int,
         info: Callable[[str], None],
         warn: Callable[[str], None],
+        sumo_folder: str | None = None,
     ):
         if 0 < timing.receding_interval < timing.receding_latency:
             raise ConfigError(
@@ -98,6 +100,7 @@ class Lockstep:
                 f"{timing.receding_latency:g} s; allowed >= it (or 0)"
             )
         self.config, self.drivers, self.timing = config, drivers, timing
+        self.sumo_folder = sumo_folder  # the SUMO backend's network and routes ('' / None: temporary)
         self.info, self.rejections = info, Rejections(warn)
         self.warn = warn
         self.warm = TargetLaneWarmup(config, drivers)  # WarmupError / ConfigError: the node's exit 2
@@ -137,7 +140,7 @@ class Lockstep:
         if self.warm.done and self.sim is None:
             self.scene = build_scene(self.config, self.drivers, self.warm.finish())
             self.info(self.scene.warmup.summary())
-            self.sim = SceneSimulator(self.scene, self.config)
+            self.sim = scene_simulator(self.scene, self.config, self.sumo_folder or None)
 
     # ------------------------------------------------------------------ what to publish
 
@@ -322,6 +325,10 @@ class Lockstep:
             self.vehicle, command.acceleration, command.steering_angle, self.timing.wheelbase, self.config["dt"]
         )
         return self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.acceleration
+
+    def close(self) -> None:
+        if self.sim is not None:
+            close_simulator(self.sim)
 
     @property
     def collisions(self) -> list:

@@ -33,7 +33,7 @@ from lc_ros import messages, qos
 from vehicle_sim.lockstep import REQUEST_COUNTER_BITS, REQUEST_PREFIX_BITS, Lockstep, MissingInputError, Outbox, Timing
 from vehicle_sim.node_inputs import scenario_and_drivers
 from vehicle_sim.node_parameters import NODE_PARAMETERS
-from vehicle_sim.scenario import WarmupError
+from vehicle_sim.scenario import WarmupError, validate_scenario
 from vehicle_sim.wall_clock import PUBLISHING, STEPPING, WAITING_FOR_COMMAND, WAITING_FOR_PLAN, PhaseTimer
 
 EXIT_MISSING_INPUT = 3
@@ -48,10 +48,13 @@ class VehicleSimNode(Node):
         super().__init__("vehicle_sim")
         self.p = declare_parameters(self, NODE_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml")
         self.config, drivers = scenario_and_drivers(self)  # ConfigError, WarmupError: main reports them
+        if self.p["backend"]:
+            self.config["backend"] = self.p["backend"]
+            validate_scenario(self.config)
         timing = Timing(**{name: self.p[name] for name in Timing.__dataclass_fields__})
         prefix = secrets.randbits(REQUEST_PREFIX_BITS) << REQUEST_COUNTER_BITS  # request ids unique across runs
         log = self.get_logger()
-        self.lockstep = Lockstep(self.config, drivers, timing, prefix, log.info, log.warning)
+        self.lockstep = Lockstep(self.config, drivers, timing, prefix, log.info, log.warning, self.p["sumo_folder"])
         self.clock_pub = self.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
         self.state_pub = self.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
         self.request_pub = self.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
@@ -152,7 +155,7 @@ def run_status(node: VehicleSimNode) -> int:
     except MissingInputError as error:
         node.get_logger().error(f"lockstep stopped: {error}")
         return EXIT_MISSING_INPUT
-    except WarmupError as error:
+    except (WarmupError, ConfigError) as error:  # ConfigError: the SUMO backend refusing mid-run
         node.get_logger().error(str(error))
         return EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):  # SIGINT from whoever started us
@@ -166,8 +169,11 @@ def main(argv: list[str] | None = None) -> int:
     node = start_node(VehicleSimNode, "vehicle_sim", (ConfigError, WarmupError))
     if node is None:
         return EXIT_BAD_INPUT
-    status = run_status(node)
-    node.report(status)
+    try:
+        status = run_status(node)
+        node.report(status)
+    finally:
+        node.lockstep.close()  # a SUMO run ends here, also on an error
     node.destroy_node()
     rclpy.try_shutdown()
     return status

@@ -26,5 +26,13 @@ NODE_PARAMETERS = {
     "publish_lead": Field(
         float, 0.0, "s", "time before t0 from which the warming-up target lane is published", 0.0, 3600.0
     ),
+    "backend": Field(
+        str,
+        "",
+        "",
+        "traffic engine from t0: builtin or sumo ('' = the scenario's `backend`)",
+        choices=("", "builtin", "sumo"),
+    ),
+    "sumo_folder": Field(str, "", "", "write the SUMO backend's network and routes here ('' = a temporary folder)"),
     "timing_file": Field(str, "", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"),
 }

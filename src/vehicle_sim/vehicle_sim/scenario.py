@@ -22,6 +22,7 @@ from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+from vehicle_sim.sumo_scenario import BACKENDS, SUMO_SCHEMA, check_supported
 
 INSERTION_RULES = ("t0", "t_start", "lateral_overlap")
 
@@ -67,6 +68,10 @@ SCENARIO_SCHEMA = {
     },
     "duration": Field(float, 500.0, "s", "simulation end time", 1.0, 1e6),
     "fault": FAULT_SCHEMA,
+    "backend": Field(
+        str, "builtin", "", "traffic engine from t0: builtin (vehicle_sim) or sumo (libsumo)", choices=BACKENDS
+    ),
+    "sumo": SUMO_SCHEMA,
 }
 
 
@@ -105,6 +110,8 @@ def validate_scenario(config: dict) -> None:
         )
     if not lc["t0"] < config["duration"]:
         raise ConfigError(f"lane_change.t0: {lc['t0']} must be before duration {config['duration']}")
+    if config["backend"] == "sumo":
+        check_supported(config)
 
 
 def vehicle_classes(config: dict) -> list[int]:

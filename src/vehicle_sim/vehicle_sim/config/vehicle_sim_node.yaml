@@ -12,4 +12,6 @@ receding_interval: 0.0      # time between replan requests while a lane change i
                             # the planner's replan.interval must be the same (launchers set both)
 receding_latency: 0.1       # time from a replan's state to the step its answer applies at (s), 0..5; = replan.latency
 publish_lead: 0.0           # time before t0 from which the warming-up target lane is published (s), 0..3600
+backend: ""                 # traffic engine from t0: builtin | sumo ("" = the scenario's backend key)
+sumo_folder: ""             # write the SUMO backend's network and routes here ("" = a temporary folder, removed)
 timing_file: ""             # write the real-time factor and wall time per phase here as JSON ("" = none)

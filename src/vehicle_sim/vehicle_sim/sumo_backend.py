@@ -1,0 +1,264 @@
+"""The SUMO backend: a scene stepped by Eclipse SUMO (libsumo, in-process) behind SceneSimulator's interface.
+
+`SumoSimulator` answers what the Lockstep and the offline closed loop ask of
+`vehicle_sim.run.SceneSimulator` (state, advance, the lane change's schedule, events), so
+neither knows which engine runs. What SUMO computes and what this project does:
+
+- SUMO: every vehicle's car following (IDM for the AVs, Krauss for the HVs:
+  `vehicle_sim.sumo_scenario`), who follows whom (its sublane model sees AV_LC's lateral
+  position: the follower reacts when AV_LC's outline reaches its sublanes, not by this
+  project's insertion rule), the integration (ballistic by default, as vehicle_sim), and
+  collisions (`getCollisions`, any overlap: `--collision.mingap-factor 0`).
+- ParetoLane: the scene at t0 (the builtin warm-up of the target lane, so both engines start
+  from one state), vehicle 1's and the stopped vehicles' speeds, a fault's prescribed
+  braking, and AV_LC from t_start: its pose set every step from the bicycle plant
+  (`moveToXY`, keepRoute=2) and its speed with SUMO's speed and lane-change logic off for it.
+  Before t_start AV_LC drives on SUMO's IDM behind the vehicle ahead in its lane; after its
+  arrival, on SUMO's IDM in the target lane.
+
+Hard and emergency braking are judged from SUMO's accelerations by the same BrakingMonitor
+(SUMO gives no demand: an emergency is a step at the vType's emergencyDecel).
+libsumo runs one instance per process: `close()` always ends it (also on a failed start).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from lc_ros.config_io import ConfigError
+
+from vehicle_sim import sumo_scenario
+from vehicle_sim.braking import BrakingMonitor
+from vehicle_sim.platoon import PlatoonState
+from vehicle_sim.road import ROLE_AV, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+from vehicle_sim.run import CollisionEvent
+from vehicle_sim.scenario import Scene
+
+DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
+POSITION, SPEED, ACCELERATION, LANE_INDEX = 0x42, 0x40, 0x72, 0x52  # libsumo variable ids (traci.constants)
+
+_running: list[SumoSimulator] = []  # libsumo: one instance per process
+
+
+class SumoError(ConfigError):
+    """SUMO refused to start or to take a command (a configuration problem: exit 2); the message is SUMO's."""
+
+
+class SumoSimulator:
+    """One scene stepped by SUMO from its t0; the interface of `vehicle_sim.run.SceneSimulator`."""
+
+    def __init__(self, scene: Scene, config: dict, folder: Path | str | None = None):
+        sumo_scenario.check_supported(config)
+        if _running:
+            raise SumoError("a SUMO run is already open in this process (libsumo runs one); close it first")
+        import libsumo
+
+        self.traci = libsumo
+        self.scene, self.config, self.settings = scene, config, config["sumo"]
+        self.dt, self.t0 = config["dt"], scene.state.t
+        self._own_folder = folder is None
+        self.folder = Path(tempfile.mkdtemp(prefix="paretolane-sumo-")) if folder is None else Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.lane_width = config["lane_change"]["lane_width"]
+        self.ids = [sumo_scenario.sumo_id(v) for v in scene.ids]
+        self.state = scene.state.copy()
+        self.steps_done = 0
+        self.y_av_lc = 0.0
+        self.t_start: float | None = None
+        self.finished = False
+        self.insertion_time: float | None = None
+        self.collisions: list[CollisionEvent] = []
+        self.braking = BrakingMonitor(
+            scene.ids, np.isin(scene.roles, (ROLE_HV, ROLE_AV)), scene.params.hard_braking_decel,
+            scene.params.emergency_decel,
+        )  # fmt: skip
+        self.prescribed: dict[int, tuple[float, object]] = {}
+        self._seen: set[tuple[int, int]] = set()
+        self._external = np.flatnonzero(np.isin(scene.roles, (ROLE_OBSTACLE,)))  # speeds set from outside
+        self._lead = scene.target_lane[0]  # vehicle 1: holds its speed (the builtin's EXTERNAL)
+        self._external_speed = self.state.v.copy()
+        try:
+            self._start()
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------------ start and stop
+
+    def _start(self) -> None:
+        scene, settings, traci = self.scene, self.settings, self.traci
+        x_start, x_end = sumo_scenario.road_extent(scene, self.config, settings)
+        network = sumo_scenario.build_network(settings, self.folder, x_start, x_end, self.lane_width)
+        x_lane_start, self.y0, width = sumo_scenario.lane_layout(network, settings["edge"])
+        if abs(width - self.lane_width) > 1e-6:
+            raise ConfigError(
+                f"sumo.network: lanes of {settings['edge']!r} are {width:g} m apart; "
+                f"lane_change.lane_width is {self.lane_width:g} m"
+            )
+        routes = sumo_scenario.write_routes(
+            scene, self.folder, settings["edge"], x_lane_start, self.dt, settings["hv_sigma"]
+        )
+        self.network, self.routes = network, routes
+        command = [
+            "sumo", "-n", str(network), "-r", str(routes), "--step-length", f"{self.dt:g}",
+            "--lateral-resolution", f"{settings['lateral_resolution']:g}", "--seed", str(self.config["seed"]),
+            "--step-method.ballistic", str(settings["step_method"] == "ballistic").lower(),
+            "--collision.action", "warn", "--collision.mingap-factor", "0", "--collision.check-junctions", "true",
+            "--no-step-log", str(not settings["step_log"]).lower(), "--time-to-teleport", "-1",
+            "--default.action-step-length", f"{self.dt:g}", "--no-warnings", "true",
+        ]  # fmt: skip
+        try:
+            traci.start(command)
+        except traci.TraCIException as error:
+            raise SumoError(f"SUMO refused to start on {network}, {routes}: {error}") from None
+        _running.append(self)
+        traci.simulationStep()  # SUMO inserts the vehicles departing at its time 0 in its first step
+        self._sumo_t0 = traci.simulation.getTime()
+        present = set(traci.vehicle.getIDList())
+        missing = [vid for vid in self.ids if vid not in present]
+        if missing:
+            raise SumoError(f"SUMO did not insert vehicle(s) {', '.join(missing[:5])} of {routes}")
+        for vid in self.ids:
+            traci.vehicle.setLaneChangeMode(vid, 0)  # the scene's lanes are the scenario's: no own lane changes
+            traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+        for i in [self._lead, *self._external]:
+            traci.vehicle.setSpeedMode(self.ids[i], 0)
+            traci.vehicle.setSpeed(self.ids[i], float(self.state.v[i]))
+        self._read()
+        inserted = self._positions_match()
+        if inserted is not None:
+            raise SumoError(f"SUMO placed vehicle {inserted} elsewhere than the scene at t0")
+
+    def close(self) -> None:
+        """End the SUMO run (idempotent); a folder of our own is removed."""
+        if self in _running:
+            _running.remove(self)
+            self.traci.close()
+        if self._own_folder and self.folder.exists():
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ SceneSimulator's interface
+
+    @property
+    def t(self) -> float:
+        return self.t0 + self.steps_done * self.dt
+
+    def schedule_lane_change(self, t_start: float) -> None:
+        self.t_start = t_start
+
+    def cancel_lane_change(self) -> None:
+        if self.in_stage2():
+            raise ValueError(f"AV_LC's lane change started at {self.t_start:.2f} s: abort it, not cancel")
+        self.t_start = None
+
+    def end_lane_change(self) -> None:
+        """Back in its own lane (an abort): SUMO's IDM and safety checks again."""
+        self.t_start, self.insertion_time, self.y_av_lc = None, None, 0.0
+        self.traci.vehicle.setSpeedMode(self.ids[self.scene.av_lc], DEFAULT_SPEED_MODE)
+        self.traci.vehicle.setSpeed(self.ids[self.scene.av_lc], -1)
+
+    def finish_lane_change(self, lane_width: float) -> None:
+        """Arrived: SUMO's IDM in the target lane from now on."""
+        vid = self.ids[self.scene.av_lc]
+        self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+        self.traci.vehicle.setSpeed(vid, -1)  # -1: back to the car-following model
+        self.y_av_lc, self.finished = lane_width, True
+        if self.insertion_time is None:
+            self.insertion_time = self.t
+
+    def in_stage2(self, t: float | None = None) -> bool:
+        t = self.t if t is None else t
+        return self.t_start is not None and t >= self.t_start - 1e-9 and not self.finished
+
+    def prescribe(self, index: int, accel, start: float) -> None:
+        """From `start`, vehicle `index`'s speed follows accel(t) (a fault), never below 0."""
+        self.prescribed[index] = (start, accel)
+
+    def schedule_join(self, index: int, t: float, behind: int, model: int) -> None:
+        raise ConfigError("fault.kind: 'upstream_joiner' is not run by the sumo backend")
+
+    def advance(self, av_lc=None) -> PlatoonState:
+        """Step once; in stage 2 `av_lc` gives AV_LC's (x, y, v, a) at the end of the step (a
+        tuple or a callable of that time), set on SUMO before it steps."""
+        traci, i, t = self.traci, self.scene.av_lc, self.t
+        stage2 = self.in_stage2(t)
+        for j, (start, accel) in self.prescribed.items():
+            if t >= start - 1e-9:
+                vid = self.ids[j]
+                traci.vehicle.setSpeedMode(vid, 0)
+                self._external_speed[j] = max(self.state.v[j] + accel(t) * self.dt, 0.0)
+                traci.vehicle.setSpeed(vid, float(self._external_speed[j]))
+        commanded = None
+        if stage2:
+            if av_lc is None:
+                raise ValueError(f"AV_LC's motion is needed at t = {t + self.dt:.2f} s (stage 2)")
+            commanded = av_lc(t + self.dt) if callable(av_lc) else av_lc
+            try:
+                self._move_av_lc(*commanded)
+            except traci.TraCIException as error:
+                raise SumoError(f"SUMO refused AV_LC's pose at t = {t + self.dt:.2f} s: {error}") from None
+        try:
+            traci.simulationStep()
+        except traci.TraCIException as error:
+            raise SumoError(f"SUMO failed at t = {t:.2f} s: {error}") from None
+        self.steps_done += 1
+        previous_a = self.state.a.copy()
+        self._read()
+        if commanded is not None:
+            self.y_av_lc = float(commanded[1])
+            self.state.a[i] = commanded[3]  # the plant's acceleration (SUMO's is its speed difference)
+        self.state.jerk = (self.state.a - previous_a) / self.dt
+        self.braking.update(self.state.t, self.state.a)
+        if self.insertion_time is None and self.t_start is not None:
+            follower_leader = traci.vehicle.getLeader(self.ids[self.scene.follower], 200.0)
+            if follower_leader and follower_leader[0] == self.ids[i]:
+                self.insertion_time = self.state.t
+        for collision in traci.simulation.getCollisions():
+            pair = (int(collision.collider), int(collision.victim))
+            if pair not in self._seen:
+                self._seen.add(pair)
+                self.collisions.append(CollisionEvent(self.state.t, *pair))
+        return self.state
+
+    # ------------------------------------------------------------------ state
+
+    def _move_av_lc(self, x: float, y: float, v: float, a: float) -> None:
+        """AV_LC's pose and speed at the end of the coming step, SUMO's own logic off for it."""
+        vid, traci = self.ids[self.scene.av_lc], self.traci
+        traci.vehicle.setSpeedMode(vid, 0)
+        heading = math.atan2(y - self.y_av_lc, max(x - self.state.x[self.scene.av_lc], 1e-9))
+        lane = 1 if abs(y) > self.lane_width / 2 else 0
+        traci.vehicle.moveToXY(
+            vid, self.settings["edge"], lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2
+        )
+        traci.vehicle.setSpeed(vid, max(float(v), 0.0))
+
+    def _read(self) -> None:
+        results = self.traci.vehicle.getAllSubscriptionResults()
+        s = self.state
+        s.t = self.t
+        for k, vid in enumerate(self.ids):
+            values = results[vid]
+            s.x[k] = values[POSITION][0]
+            s.v[k] = values[SPEED]
+            s.a[k] = values[ACCELERATION]
+        self.lateral = np.array([results[vid][POSITION][1] - self.y0 for vid in self.ids])
+        self.sumo_lanes = np.array([results[vid][LANE_INDEX] for vid in self.ids])
+
+    def _positions_match(self) -> str | None:
+        """The id of a vehicle SUMO placed elsewhere than the scene, or None."""
+        expected = self.scene.state
+        y = np.where(self.scene.lanes == TARGET_LANE, self.lane_width, 0.0)
+        wrong = (np.abs(self.state.x - expected.x) > 1e-6) | (np.abs(self.lateral - y) > 1e-6)
+        wrong |= np.abs(self.state.v - expected.v) > 1e-6
+        return self.ids[int(np.argmax(wrong))] if wrong.any() else None

@@ -1,0 +1,209 @@
+"""A scene as a SUMO scenario: the network, the vTypes and the vehicles' departures (no libsumo).
+
+The road frame of this project (x along the road, front bumper; y lateral, 0 = origin-lane
+centre, + towards the target lane) maps onto one SUMO edge: its lane 0 is the origin lane,
+lane 1 the target lane, SUMO x = road x (the network is built without SUMO's offset
+normalisation) and y = road y + the y of lane 0's centre. Every vehicle gets a vType of its
+own (drivers may differ per vehicle):
+
+- AVs and AV_LC: SUMO's IDM (`carFollowModel="IDM"`) at the vehicle's IDM values (accel = A,
+  decel = b, tau = T, minGap = s0, delta, maxSpeed = v0); SUMO's IDM has no s1 term and no
+  constant-acceleration heuristic (this project's `acc` model), so both are stated in the log.
+- HVs: SUMO's Krauss model (its default, Krauss 1998) with the HV's accel, decel, length,
+  width and desired speed, `sigma` from the settings (0: deterministic), the reaction time as
+  SUMO's action step (`actionStepLength`: a decision every tau, acceleration held between) and
+  its headway `tau` chosen so that Krauss's equilibrium gap (minGap + v tau) is the gap the
+  vehicle keeps at t0 (the LCM's equilibrium after the warm-up).
+- Vehicle 1 and the stopped vehicles: speeds set from outside (TraCI), like the builtin's
+  EXTERNAL vehicles.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+from lc_ros.config_io import ConfigError, Field
+
+from vehicle_sim.parameters import HV
+from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, TARGET_LANE
+
+BACKENDS = ("builtin", "sumo")
+SUMO_SCHEMA = {
+    "network": Field(
+        str, "", "", "a SUMO .net.xml, or a .nod.xml built with `edges` by netconvert; '' = a straight road"
+    ),
+    "edges": Field(str, "", "", "with a .nod.xml network: its .edg.xml"),
+    "edge": Field(str, "road", "", "the edge the scene drives on: lane 0 the origin lane, lane 1 the target lane"),
+    "step_method": Field(
+        str, "ballistic", "", "SUMO's integration (ballistic: as vehicle_sim)", choices=("ballistic", "euler")
+    ),
+    "lateral_resolution": Field(float, 0.5, "m", "sublane width: followers see a partly changed vehicle", 0.05, 3.5),
+    "hv_sigma": Field(float, 0.0, "", "Krauss driver imperfection of the HVs (0: deterministic)", 0.0, 1.0),
+    "road_behind": Field(float, 200.0, "m", "built road behind the last vehicle at t0", 10.0, 10000.0),
+    "road_ahead_margin": Field(float, 500.0, "m", "built road beyond the farthest a vehicle can go", 0.0, 100000.0),
+    "step_log": Field(bool, False, "", "SUMO's own per-step log on stderr"),
+}
+SUMO_LANE = {ORIGIN_LANE: 0, TARGET_LANE: 1}  # this project's lane -> the SUMO lane index on `edge`
+LANE_OF_SUMO = {index: lane for lane, index in SUMO_LANE.items()}
+HEADWAY_RANGE = (0.5, 5.0)  # s: Krauss tau kept to a plausible driver's
+
+
+def sumo_id(vehicle_id: int) -> str:
+    return str(int(vehicle_id))
+
+
+def check_supported(config: dict) -> None:
+    """The scenario options the SUMO backend does not run; ConfigError naming the key."""
+    if config["fault"]["kind"] == "upstream_joiner":
+        raise ConfigError("fault.kind: 'upstream_joiner' needs the on-ramp lane; the sumo backend has two lanes")
+    if config["lane_change"]["stage1_leader"] != "obstacle":
+        raise ConfigError(
+            "lane_change.stage1_leader: 'target_leader' is not physical; on the sumo backend AV_LC follows "
+            "the vehicle ahead in its lane (allowed: 'obstacle')"
+        )
+
+
+def build_network(settings: dict, folder: Path, x_start: float, x_end: float, lane_width: float) -> Path:
+    """The network file: the given .net.xml, a .nod/.edg pair built by netconvert, or a straight
+    two-lane road from x_start to x_end (m); ConfigError naming a missing file or netconvert's message."""
+    network = settings["network"]
+    if network.endswith(".net.xml"):
+        path = Path(network)
+        if not path.is_file():
+            raise ConfigError(f"sumo.network: {path}: no such file")
+        return path
+    folder.mkdir(parents=True, exist_ok=True)
+    if network:
+        if not network.endswith(".nod.xml"):
+            raise ConfigError(f"sumo.network: {network}: allowed a .net.xml, a .nod.xml (with sumo.edges) or ''")
+        if not settings["edges"]:
+            raise ConfigError(f"sumo.edges: (empty): a .nod.xml network ({network}) needs its .edg.xml")
+        nodes, edges = Path(network), Path(settings["edges"])
+        for key, path in (("network", nodes), ("edges", edges)):
+            if not path.is_file():
+                raise ConfigError(f"sumo.{key}: {path}: no such file")
+    else:
+        nodes, edges = folder / "road.nod.xml", folder / "road.edg.xml"
+        nodes.write_text(
+            f'<nodes>\n  <node id="start" x="{x_start:.3f}" y="0"/>\n'
+            f'  <node id="end" x="{x_end:.3f}" y="0"/>\n</nodes>\n'
+        )
+        edges.write_text(
+            f'<edges>\n  <edge id="{settings["edge"]}" from="start" to="end" numLanes="2" speed="60" '
+            f'width="{lane_width:g}"/>\n</edges>\n'
+        )
+    out = folder / "road.net.xml"
+    result = subprocess.run(
+        [_binary("netconvert"), "-n", str(nodes), "-e", str(edges), "-o", str(out), "--offset.disable-normalization",
+         "--no-turnarounds", "--no-warnings"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    if result.returncode != 0:
+        message = (result.stderr.strip().splitlines() or ["no message"])[-1]
+        raise ConfigError(f"sumo.network: netconvert failed on {nodes}, {edges}: {message}")
+    return out
+
+
+def _binary(name: str) -> str:
+    """The eclipse-sumo wheel's binary (the venv's bin), else the one on PATH."""
+    import sumo  # the eclipse-sumo wheel
+
+    candidate = Path(sumo.SUMO_HOME) / "bin" / name
+    return str(candidate) if candidate.is_file() else name
+
+
+def lane_layout(network: Path, edge: str) -> tuple[float, float, float]:
+    """(x where the lanes start, y of lane 0's centre, lane width) on `edge`, read from the
+    network file; ConfigError if the edge is missing, not straight along x, or has no target
+    lane (fewer than 2 lanes)."""
+    try:
+        root = ET.parse(network).getroot()
+    except (ET.ParseError, OSError) as error:
+        raise ConfigError(f"sumo.network: {network}: not a SUMO network ({error})") from None
+    found = root.find(f"./edge[@id='{edge}']")
+    if found is None:
+        raise ConfigError(f"sumo.edge: {edge!r} is not an edge of {network}")
+    lanes = sorted(found.findall("lane"), key=lambda lane: int(lane.get("index")))
+    if len(lanes) < 2:
+        raise ConfigError(f"sumo.edge: {edge!r} in {network} has {len(lanes)} lane(s); the target lane needs 2")
+    ys, starts = [], []
+    for lane in lanes[:2]:
+        points = np.array([[float(c) for c in p.split(",")[:2]] for p in lane.get("shape").split()])
+        if np.ptp(points[:, 1]) > 1e-6 or points[-1, 0] <= points[0, 0]:
+            raise ConfigError(f"sumo.edge: {edge!r} in {network} is not straight along +x (the road frame's x)")
+        ys.append(points[0, 1])
+        starts.append(points[0, 0])
+    return max(starts), ys[0], ys[1] - ys[0]
+
+
+def krauss_headway(gap: float, speed: float, min_gap: float, fallback: float) -> float:
+    """Krauss's tau for which its equilibrium gap minGap + v tau is `gap` at `speed` (s)."""
+    if speed < 1.0:
+        return fallback
+    return float(np.clip((gap - min_gap) / speed, *HEADWAY_RANGE))
+
+
+def write_routes(scene, folder: Path, edge: str, x_lane_start: float, dt: float, hv_sigma: float) -> Path:
+    """vTypes (one per vehicle) and the vehicles departing at SUMO time 0 where the scene has them
+    at t0 (departPos counts from the lane's start at x_lane_start); the file a user can open
+    with sumo-gui beside the network."""
+    p, s = scene.params, scene.state
+    root = ET.Element("routes")
+    ET.SubElement(root, "route", id="scene", edges=edge)
+    gaps, target = _gaps_ahead(scene), set(scene.target_lane)
+    for i, vehicle_id in enumerate(scene.ids):
+        vid = sumo_id(vehicle_id)
+        common = {
+            "id": f"t{vid}", "length": f"{p.length[i]:g}", "width": f"{p.width[i]:g}",
+            "emergencyDecel": f"{p.emergency_decel[i]:g}", "speedFactor": "1", "speedDev": "0",
+        }  # fmt: skip
+        if i in target and scene.classes[i] == HV:
+            tau = krauss_headway(gaps[i], s.v[i], p.jam_distance[i], p.reaction_time[i])
+            attrs = common | {
+                "carFollowModel": "Krauss", "accel": f"{p.max_accel[i]:g}", "decel": f"{p.decel[i]:g}",
+                "sigma": f"{hv_sigma:g}", "tau": f"{tau:.6g}", "minGap": f"{p.jam_distance[i]:g}",
+                "maxSpeed": f"{p.desired_speed[i]:g}", "actionStepLength": f"{max(p.reaction_time[i], dt):g}",
+            }  # fmt: skip
+        else:  # AVs, AV_LC (IDM before and after its lane change), vehicle 1 and the stopped ones (speeds set)
+            attrs = common | {
+                "carFollowModel": "IDM", "accel": f"{p.max_accel[i]:g}", "decel": f"{p.comfort_decel[i]:g}",
+                "tau": f"{p.time_headway[i]:g}", "minGap": f"{p.jam_distance[i]:g}", "delta": f"{p.delta[i]:g}",
+                "stepping": f"{dt:g}", "maxSpeed": f"{max(p.desired_speed[i], 0.1):g}",
+            }  # fmt: skip
+        ET.SubElement(root, "vType", attrs)
+    for i, vehicle_id in enumerate(scene.ids):
+        lane = int(scene.lanes[i])
+        if lane == RAMP_LANE:
+            raise ConfigError("fault: a vehicle on the on-ramp; the sumo backend has two lanes")
+        ET.SubElement(
+            root, "vehicle", id=sumo_id(vehicle_id), type=f"t{sumo_id(vehicle_id)}", route="scene", depart="0",
+            departLane=str(SUMO_LANE[lane]), departPos=f"{s.x[i] - x_lane_start:.6f}", departSpeed=f"{s.v[i]:.6f}",
+            insertionChecks="none",
+        )  # fmt: skip
+    path = folder / "scene.rou.xml"
+    ET.indent(root)
+    path.write_text(ET.tostring(root, encoding="unicode") + "\n")
+    return path
+
+
+def _gaps_ahead(scene) -> np.ndarray:
+    """Net gap (m) of each vehicle to the vehicle ahead in its lane at t0 (inf: none)."""
+    s, p = scene.state, scene.params
+    gaps = np.full(s.x.shape[0], np.inf)
+    for lane in np.unique(scene.lanes):
+        members = np.flatnonzero(scene.lanes == lane)
+        order = members[np.argsort(-s.x[members])]
+        gaps[order[1:]] = s.x[order[:-1]] - p.length[order[:-1]] - s.x[order[1:]]
+    return gaps
+
+
+def road_extent(scene, config: dict, settings: dict) -> tuple[float, float]:
+    """(x_start, x_end) of the built road: behind the last vehicle's rear, beyond the farthest any
+    vehicle can drive by the scenario's end at its desired speed (or its speed, if higher)."""
+    s, p = scene.state, scene.params
+    x_start = float(np.min(s.x - p.length)) - settings["road_behind"]
+    reach = (config["duration"] - s.t) * float(np.max(np.maximum(p.desired_speed, s.v)))
+    return x_start, float(np.max(s.x)) + max(reach, 0.0) + settings["road_ahead_margin"]

@@ -1,0 +1,159 @@
+"""The SUMO backend on real SUMO (libsumo): the cross-check with the builtin simulator, AV_LC
+under ParetoLane's control, the closed loop, and bad input (each run closed, also on failure)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from lc_ros.config_io import ConfigError
+from mpc_tracker.settings import load_mpc_settings
+from paretolane.closed_loop import closed_loop_run
+from rsu_planner.planner import STATUS_OK, plan
+from rsu_planner.settings import load_planner_settings, prediction_overrides
+from rsu_planner.state import planning_state
+from vehicle_sim.engines import scene_simulator
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.run import SceneSimulator
+from vehicle_sim.scenario import build_scene, load_scenario
+from vehicle_sim.sumo_backend import SumoError, SumoSimulator
+
+IDM_DRIVERS = load_drivers(overrides=["av.model=idm"])  # SUMO's IDM: no constant-acceleration heuristic
+ALL_IDM = ["target_lane.penetration=1.0", "backend=sumo"]
+
+
+def brake(t0: float):
+    return lambda t: -3.0 if t < t0 + 4.0 else 0.0
+
+
+@pytest.mark.parametrize(("method", "rms_bound"), [("ballistic", 1e-6), ("euler", 0.1)])
+def test_sumo_idm_platoon_equals_the_builtin_one(method, rms_bound):
+    """Every target-lane vehicle on IDM, vehicle 5 braking at 3 m/s^2 for 3 s: with SUMO's
+    ballistic step the two engines agree to rounding (0.0000 m/s measured); with its default
+    Euler step within the issue's 0.1 m/s (0.02 measured)."""
+    config = load_scenario(overrides=[*ALL_IDM, f"sumo.step_method={method}"])
+    scene = build_scene(config, IDM_DRIVERS)
+    builtin = SceneSimulator(scene, config)
+    speeds = {"builtin": [], "sumo": []}
+    with SumoSimulator(scene, config) as sumo:
+        for sim in (builtin, sumo):
+            sim.prescribe(4, brake(scene.state.t), scene.state.t + 1.0)
+        for _ in range(600):
+            builtin.advance()
+            sumo.advance()
+            speeds["builtin"].append(builtin.state.v.copy())
+            speeds["sumo"].append(sumo.state.v.copy())
+        assert sumo.collisions == [] and sumo.t == pytest.approx(scene.state.t + 60.0)
+    b, s = np.array(speeds["builtin"]), np.array(speeds["sumo"])
+    followers = scene.target_lane[5:]
+    assert b[:, followers].min() < 16.5  # the braking wave reached them: the check is not of a cruise
+    rms = np.sqrt(np.mean((b[:, followers] - s[:, followers]) ** 2, axis=0))
+    assert rms.max() <= rms_bound
+    assert b[-1, scene.av_lc] == 0.0 and s[-1, scene.av_lc] == 0.0  # AV_LC stopped behind the obstacles
+
+
+def test_av_lc_pose_set_from_outside_and_followers_react(tmp_path):
+    """From t_start AV_LC is where the plant puts it (road frame), SUMO's followers see it by its
+    lateral position, and the run's files are in the folder given."""
+    config = load_scenario(overrides=ALL_IDM)
+    scene = build_scene(config, IDM_DRIVERS)
+    i, t0 = scene.av_lc, scene.state.t
+    with SumoSimulator(scene, config, tmp_path) as sumo:
+        sumo.schedule_lane_change(t0)
+        x, v = float(scene.state.x[i]), float(scene.state.v[i])
+        for k in range(40):  # 4 s: y from 0 to the target lane at 0.875 m/s, 1 m/s^2
+            v += 0.1
+            x += v * 0.1
+            y = min(3.5, 0.0875 * (k + 1))
+            sumo.advance((x, y, v, 1.0))
+            assert sumo.state.x[i] == pytest.approx(x, abs=1e-6) and sumo.state.v[i] == pytest.approx(v, abs=1e-6)
+            assert sumo.lateral[i] == pytest.approx(y, abs=1e-6) and sumo.state.a[i] == 1.0
+        assert sumo.insertion_time is not None and t0 < sumo.insertion_time < t0 + 4.0
+        assert sumo.sumo_lanes[i] == 1  # SUMO has it in the target lane
+        sumo.finish_lane_change(3.5)
+        sumo.advance()
+        assert sumo.state.a[i] != 1.0  # its own IDM again
+    assert (tmp_path / "road.net.xml").is_file() and (tmp_path / "scene.rou.xml").is_file()
+
+
+def test_closed_loop_on_sumo_plans_the_same_at_t0_and_reports_braking():
+    """The plan reached at t0 is the builtin's (the same state at t0); SUMO's IDM follower, which
+    sees AV_LC only when it reaches its sublanes and has no cut-in heuristic, brakes harder than
+    the RSU predicted: an emergency-braking event at the bound, never beyond it."""
+    drivers = load_drivers()
+    settings = load_planner_settings(overrides=prediction_overrides(drivers))
+    results = {}
+    for backend in ("builtin", "sumo"):
+        config = load_scenario(overrides=[f"backend={backend}"])
+        scene = build_scene(config, drivers)
+        state = planning_state(scene, config, settings)
+        result = plan(state, settings)
+        assert result.status == STATUS_OK
+        log = closed_loop_run(
+            scene, config, state, result.selected.decisions, load_mpc_settings(), state.t0 + 20, follow_after=True
+        )
+        results[backend] = (result, log)
+    (b_plan, b_log), (s_plan, s_log) = results["builtin"], results["sumo"]
+    assert np.array_equal(b_plan.front_decisions, s_plan.front_decisions)
+    av_lc = s_log.column(0)
+    assert s_log.y_front[-1, av_lc] == pytest.approx(3.5, abs=0.05)  # arrived in the target lane
+    assert s_log.a.min() >= -9.0 - 1e-9 and np.all(s_log.v >= 0)  # no car does what a car cannot
+    follower = s_log.column(11)
+    assert s_log.a[:, follower].min() < b_log.a[:, follower].min() - 1.0
+
+
+def test_engine_choice_and_one_instance_per_process():
+    config = load_scenario(overrides=ALL_IDM)
+    scene = build_scene(config, IDM_DRIVERS)
+    assert isinstance(scene_simulator(scene, load_scenario()), SceneSimulator)
+    first = scene_simulator(scene, config)
+    try:
+        assert isinstance(first, SumoSimulator)
+        with pytest.raises(SumoError, match="already open"):
+            SumoSimulator(scene, config)
+    finally:
+        first.close()
+    first.close()  # idempotent
+    SumoSimulator(scene, config).close()  # a new run once the first is closed
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["sumo.network=/nonexistent/road.net.xml"], r"sumo.network: /nonexistent/road.net.xml: no such file"),
+        (["sumo.network=/nonexistent/road.nod.xml", "sumo.edges=x.edg.xml"], r"sumo.network: /nonexistent/road.nod"),
+        (["sumo.network=/nonexistent/road.nod.xml"], r"sumo.edges: \(empty\): a .nod.xml network"),
+        (["sumo.network=road.osm"], r"sumo.network: road.osm: allowed a .net.xml"),
+    ],
+)
+def test_bad_network_is_a_config_error_naming_it(overrides, message):
+    config = load_scenario(overrides=[*ALL_IDM, *overrides])
+    scene = build_scene(config, IDM_DRIVERS)
+    with pytest.raises(ConfigError, match=message):
+        SumoSimulator(scene, config)
+    SumoSimulator(scene, load_scenario(overrides=ALL_IDM)).close()  # nothing left open
+
+
+def test_network_without_the_target_lane_and_unsupported_options(tmp_path):
+    nodes, edges = tmp_path / "one.nod.xml", tmp_path / "one.edg.xml"
+    nodes.write_text('<nodes><node id="a" x="-9000" y="0"/><node id="b" x="20000" y="0"/></nodes>\n')
+    edges.write_text('<edges><edge id="road" from="a" to="b" numLanes="1" width="3.5"/></edges>\n')
+    config = load_scenario(overrides=[*ALL_IDM, f"sumo.network={nodes}", f"sumo.edges={edges}"])
+    scene = build_scene(config, IDM_DRIVERS)
+    with pytest.raises(ConfigError, match=r"has 1 lane.*target lane needs 2"):
+        SumoSimulator(scene, config, tmp_path / "run")
+    (tmp_path / "broken.net.xml").write_text("<net><edge")
+    broken = load_scenario(overrides=[*ALL_IDM, f"sumo.network={tmp_path / 'broken.net.xml'}"])
+    with pytest.raises(ConfigError, match=r"broken\.net\.xml: not a SUMO network"):
+        SumoSimulator(scene, broken)
+    with SumoSimulator(scene, load_scenario(overrides=ALL_IDM), tmp_path / "built"):
+        pass  # a network of the right shape, then asked for an edge it does not have
+    built = tmp_path / "built" / "road.net.xml"
+    other_edge = load_scenario(overrides=[*ALL_IDM, f"sumo.network={built}", "sumo.edge=motorway"])
+    with pytest.raises(ConfigError, match="'motorway' is not an edge of"):
+        SumoSimulator(scene, other_edge)
+    with SumoSimulator(scene, load_scenario(overrides=[*ALL_IDM, f"sumo.network={built}"])) as given:
+        assert given.network == built  # a given .net.xml is used as it is
+    with pytest.raises(ConfigError, match="upstream_joiner"):
+        load_scenario(overrides=[*ALL_IDM, "fault.kind=upstream_joiner"])
+    with pytest.raises(ConfigError, match="stage1_leader"):
+        load_scenario(overrides=[*ALL_IDM, "lane_change.stage1_leader=target_leader"])
