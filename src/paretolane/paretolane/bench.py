@@ -12,6 +12,7 @@ import numpy as np
 from vehicle_sim.platoon import Leaders, start_history, step
 from vehicle_sim.scalar_platoon import ScalarPlatoon
 from vehicle_sim.scenario import load_scenario, scenario_file, warm_up
+from vehicle_sim.sumo_scenario import BACKENDS
 
 
 def bench_sim(args: argparse.Namespace) -> int:
@@ -189,19 +190,20 @@ def bench_graph(args: argparse.Namespace) -> int:
     domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it
     replanning = f", replanning every {args.replan_interval:g} s (receding horizon)" if args.replan_interval > 0 else ""
     print(
-        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario, {args.rule} plan"
+        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario on {args.backend} "
+        f"traffic, {args.rule} plan"
         f"{replanning}, publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20"
         f"{'; >= 10 replanning' if replanning else ''})",
         flush=True,
     )
-    sim_parameters, planner_parameters = [f"publish_lead:={float(args.publish_lead)}"], []
+    sim_parameters, planner_parameters = [f"publish_lead:={float(args.publish_lead)}", f"backend:={args.backend}"], []
     if args.replan_interval > 0:
         sim_parameters.append(f"receding_interval:={args.replan_interval}")
         planner_parameters.append(f"planner_overrides:=['replan.interval={args.replan_interval}']")
     reference_before = cpu_reference()
     print(f"machine speed: a fixed Python loop takes {1e3 * reference_before:.0f} ms (lower is faster)", flush=True)
     folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails
-    factors, seconds, reference = [], {phase: [] for phase in SIMULATOR_PHASES}, None
+    factors, seconds, reference, engine_steps = [], {phase: [] for phase in SIMULATOR_PHASES}, None, []
     for k in range(args.runs):
         try:
             run = run_graph(
@@ -221,6 +223,7 @@ def bench_graph(args: argparse.Namespace) -> int:
         factors.append(run.timing["real_time_factor"])
         for phase in SIMULATOR_PHASES:
             seconds[phase].append(run.timing["seconds"].get(phase, 0.0))
+        engine_steps.append(run.timing.get("engine_step_s", 0.0))
         print(
             f"  run {k + 1}: {_timing_line(run.timing)}; "
             + ("same plan and trajectories as run 1" if trajectory == reference else "DIFFERENT from run 1"),
@@ -235,7 +238,11 @@ def bench_graph(args: argparse.Namespace) -> int:
         f"real-time factor: median {np.median(factors):.1f}, min {factors.min():.1f}, max {factors.max():.1f} "
         f"(target >= 20)"
     )
-    print("median wall time per run: " + ", ".join(f"{p} {np.median(seconds[p]):.2f} s" for p in SIMULATOR_PHASES))
+    print(
+        "median wall time per run: "
+        + ", ".join(f"{p} {np.median(seconds[p]):.2f} s" for p in SIMULATOR_PHASES)
+        + (f" (of stepping, SUMO's own steps {np.median(engine_steps):.2f} s)" if args.backend == "sumo" else "")
+    )
     print(
         f"machine speed: the fixed Python loop took {1e3 * reference_before:.0f} ms before the runs, "
         f"{1e3 * cpu_reference():.0f} ms after"
@@ -336,6 +343,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=field_type(NODE_PARAMETERS["receding_interval"]),
         default=0.0,
         help="s of sim time between receding-horizon replans (default 0: plan once, the paper)",
+    )
+    p_graph.add_argument(
+        "--backend", choices=BACKENDS, default="builtin", help="vehicle_sim's traffic engine (default builtin)"
     )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_graph.set_defaults(bench_handler=bench_graph)

@@ -24,6 +24,7 @@ from rsu_planner.settings import load_planner_settings
 from vehicle_sim.node_parameters import NODE_PARAMETERS
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario
+from vehicle_sim.sumo_scenario import BACKENDS
 from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
 from paretolane.dds import graph_env
@@ -67,6 +68,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=field_type(NODE_PARAMETERS["publish_lead"]),
         default=PUBLISH_LEAD,
         help="s before t0 from which the simulator publishes the (target-lane) traffic",
+    )
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="builtin",
+        help="traffic engine from t0: builtin (default) or sumo (Eclipse SUMO in vehicle_sim, libsumo; "
+        "its network and routes in the run folder's sumo/)",
     )
     parser.add_argument(
         "--hosts",
@@ -159,7 +167,8 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
     }
     (folder / "report.json").write_text(json.dumps(public, indent=2, default=float))
     lines = [
-        f"# ParetoLane demo: {scenario_name} ({results.get('mode', DEFAULT_MODE)} mode)",
+        f"# ParetoLane demo: {scenario_name} ({results.get('mode', DEFAULT_MODE)} mode, "
+        f"{results.get('backend', 'builtin')} traffic)",
         "",
         f"Run at {results['started']} on ROS_DOMAIN_ID {results['domain_id']}.",
         "",
@@ -287,9 +296,13 @@ def main(args: argparse.Namespace) -> int:
         "domain_id": domain,
         "scenario": config["name"],
         "mode": args.mode,
+        "backend": args.backend,
         "followers_listed": settings["followers"],
     }
-    print(f"paretolane demo: {config['name']} ({args.mode} mode) on ROS_DOMAIN_ID={domain}, output {folder}")
+    print(
+        f"paretolane demo: {config['name']} ({args.mode} mode, {args.backend} traffic) on ROS_DOMAIN_ID={domain}, "
+        f"output {folder}"
+    )
     drivers_param = [f"driver_overrides:={node_list(driver_overrides)}"] if driver_overrides else []
     planner_param = [f"planner_overrides:={node_list(planner_overrides)}"] if planner_overrides else []
     receding = (  # the third run's simulator and planner parameters
@@ -326,6 +339,8 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
     (`receding`: its simulator and planner parameters); an exit status if one failed, else None."""
     for name, rule, filename in (*RUNS, RECEDING):
         extra_sim, planner_parameters = receding if name == "receding" else ([], planner_param)
+        if args.backend != "builtin":
+            extra_sim = [*extra_sim, f"backend:={args.backend}", f"sumo_folder:={folder / 'sumo' / name}"]
         print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)
         started = time.monotonic()
         try:
@@ -351,7 +366,7 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
 
             from paretolane.experiments.faults import plan_once_safety
 
-            config = load_scenario(overrides=[f"fault.kind={RECEDING_FAULT}"])
+            config = load_scenario(overrides=[f"fault.kind={RECEDING_FAULT}", f"backend={args.backend}"])
             results[name]["plan_once_offline"] = plan_once_safety(
                 RECEDING_FAULT, config, drivers, settings, load_mpc_settings()
             )

@@ -139,6 +139,8 @@ class VehicleSimNode(Node):
         log.info(f"wall time by phase: {self.phases.summary()}")
         if self.p["timing_file"]:
             timing = {"status": status, "simulated_s": simulated, "wall_s": wall, "real_time_factor": factor}
+            if hasattr(lockstep.sim, "step_seconds"):  # the SUMO backend: its own steps' share of stepping
+                timing["engine_step_s"] = lockstep.sim.step_seconds
             Path(self.p["timing_file"]).write_text(json.dumps(timing | self.phases.as_dict(), indent=2))
         for event in lockstep.collisions:
             log.error(f"collision at t = {event.t:.1f} s: vehicle {event.follower_id} into {event.leader_id}")

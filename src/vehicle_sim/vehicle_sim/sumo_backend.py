@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +79,7 @@ class SumoSimulator:
         )  # fmt: skip
         self.prescribed: dict[int, tuple[float, object]] = {}
         self._seen: set[tuple[int, int]] = set()
+        self.step_seconds = 0.0  # wall time in SUMO's own simulationStep (the rest is this module's)
         self._external = np.flatnonzero(np.isin(scene.roles, (ROLE_OBSTACLE,)))  # speeds set from outside
         self._lead = scene.target_lane[0]  # vehicle 1: holds its speed (the builtin's EXTERNAL)
         self._external_speed = self.state.v.copy()
@@ -207,16 +209,17 @@ class SumoSimulator:
                 self._move_av_lc(*commanded)
             except traci.TraCIException as error:
                 raise SumoError(f"SUMO refused AV_LC's pose at t = {t + self.dt:.2f} s: {error}") from None
+        started = time.perf_counter()
         try:
             traci.simulationStep()
+            self.step_seconds += time.perf_counter() - started
         except traci.TraCIException as error:
             raise SumoError(f"SUMO failed at t = {t:.2f} s: {error}") from None
         self.steps_done += 1
         previous_a = self.state.a.copy()
         self._read()
-        if commanded is not None:
-            self.y_av_lc = float(commanded[1])
-            self.state.a[i] = commanded[3]  # the plant's acceleration (SUMO's is its speed difference)
+        if commanded is not None:  # the plant's state (SUMO holds its pose to ~1e-7 m after moveToXY)
+            self.state.x[i], self.y_av_lc, self.state.v[i], self.state.a[i] = commanded
         self.state.jerk = (self.state.a - previous_a) / self.dt
         self.braking.update(self.state.t, self.state.a)
         if self.insertion_time is None and self.t_start is not None:
