@@ -132,7 +132,7 @@ def test_demo_end_to_end(ros_env, tmp_path):
         assert all(seconds > 0 for seconds in phases.values())
     report_md = (folder / "report.md").read_text()
     assert "simulator wall time (s): plan wait, command wait, publishing, stepping" in report_md
-    assert "(realistic mode)" in report_md and "follower 11: min acceleration (m/s^2)" in report_md
+    assert "(realistic mode, builtin traffic)" in report_md and "follower 11: min acceleration (m/s^2)" in report_md
     # the third run: the receding-horizon RSU while vehicle 10 brakes hard in the lane change
     receding = report["receding"]
     assert receding["status"] == "OK" and receding["safety"]["collisions"] == 0

@@ -235,6 +235,34 @@ def test_scene_from_vehicles_round_trip_plans_the_same():
         scene_from_vehicles(s.t, *args, 99, 0, load_drivers())
 
 
+def test_selection_radius_keeps_the_near_vehicles_and_ids_stay_unique_at_any_size():
+    from rsu_planner.planner import STATUS_OK, plan
+    from rsu_planner.settings import load_planner_settings
+    from rsu_planner.state import planning_state
+    from vehicle_sim.scenario import SceneInputError, scene_from_vehicles
+
+    config = load_scenario()
+    scene = build_scene(config)
+    s, p = scene.state, scene.params
+    args = (scene.ids, scene.lanes, scene.roles, s.x, s.v, s.a, s.jerk, p.length, p.width)
+    everyone = scene_from_vehicles(s.t, *args, 0, 0, load_drivers())
+    wide = scene_from_vehicles(s.t, *args, 0, 0, load_drivers(), radius=2000.0)  # beyond the whole platoon
+    assert np.array_equal(wide.ids, everyone.ids) and np.array_equal(wide.state.x, everyone.state.x)
+    near = scene_from_vehicles(s.t, *args, 0, 0, load_drivers(), radius=300.0)
+    x_lc = s.x[scene.av_lc]
+    kept = set(near.ids.tolist())
+    assert kept == {int(i) for i, x in zip(scene.ids, s.x, strict=True) if abs(x - x_lc) <= 300.0}
+    assert 3 < len(near.target_lane) < len(scene.target_lane) and 1000 in kept  # the stopped ones 100 m ahead
+    settings = load_planner_settings(overrides=["selection_radius=300"])
+    assert plan(planning_state(near, config, settings), settings).status == STATUS_OK
+    with pytest.raises(SceneInputError, match="no target-lane vehicle behind AV_LC"):
+        scene_from_vehicles(s.t, *args, 0, 0, load_drivers(), radius=10.0)
+    # 1000 target-lane vehicles: the stopped vehicles' ids start above them (not at 1000)
+    big = build_scene(load_scenario(overrides=["target_lane.vehicles=1000", "lane_change.front_number=500"]))
+    assert len(set(big.ids.tolist())) == big.ids.size
+    assert big.ids[big.obstacles].tolist() == [10000, 10001]
+
+
 def test_stage1_leader_option_round_trips_through_a_traffic_state():
     from vehicle_sim.scenario import scene_from_vehicles
 

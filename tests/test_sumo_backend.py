@@ -139,6 +139,9 @@ def test_network_without_the_target_lane_and_unsupported_options(tmp_path):
     edges.write_text('<edges><edge id="road" from="a" to="b" numLanes="1" width="3.5"/></edges>\n')
     config = load_scenario(overrides=[*ALL_IDM, f"sumo.network={nodes}", f"sumo.edges={edges}"])
     scene = build_scene(config, IDM_DRIVERS)
+    with pytest.raises(ConfigError, match=r"sumo.route: \(empty\) and .* is not a built road"):
+        SumoSimulator(scene, config, tmp_path / "run")
+    config = load_scenario(overrides=[*ALL_IDM, f"sumo.network={nodes}", f"sumo.edges={edges}", "sumo.route=road"])
     with pytest.raises(ConfigError, match=r"has 1 lane.*target lane needs 2"):
         SumoSimulator(scene, config, tmp_path / "run")
     (tmp_path / "broken.net.xml").write_text("<net><edge")
@@ -148,7 +151,7 @@ def test_network_without_the_target_lane_and_unsupported_options(tmp_path):
     with SumoSimulator(scene, load_scenario(overrides=ALL_IDM), tmp_path / "built"):
         pass  # a network of the right shape, then asked for an edge it does not have
     built = tmp_path / "built" / "road.net.xml"
-    other_edge = load_scenario(overrides=[*ALL_IDM, f"sumo.network={built}", "sumo.edge=motorway"])
+    other_edge = load_scenario(overrides=[*ALL_IDM, f"sumo.network={built}", "sumo.route=road0 motorway"])
     with pytest.raises(ConfigError, match="'motorway' is not an edge of"):
         SumoSimulator(scene, other_edge)
     with SumoSimulator(scene, load_scenario(overrides=[*ALL_IDM, f"sumo.network={built}"])) as given:

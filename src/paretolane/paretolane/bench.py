@@ -171,7 +171,7 @@ def bench_graph(args: argparse.Namespace) -> int:
     import shutil
     import tempfile
 
-    from lc_ros.config_io import EXIT_BAD_INPUT
+    from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
     from rsu_planner.settings import load_planner_settings
     from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
@@ -179,6 +179,15 @@ def bench_graph(args: argparse.Namespace) -> int:
     from paretolane.graph import GraphError, run_graph
     from paretolane.runlog import read_run
 
+    path = Path(args.scenario) if args.scenario.endswith((".yaml", ".yml")) else scenario_file(args.scenario)
+    try:  # checked before anything starts: exit 2 naming the file or key
+        config = load_scenario(path, [f"backend={args.backend}"] if args.backend else [])
+        load_planner_settings(overrides=args.planner_set)
+    except ConfigError as error:
+        print(f"paretolane bench graph: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    backend = config["backend"]
+    vehicles = config["target_lane"]["vehicles"] + 1 + config["lane_change"]["obstacle_count"]
     latency = load_planner_settings()["replan"]["latency"]
     if 0 < args.replan_interval < latency:
         print(
@@ -190,16 +199,20 @@ def bench_graph(args: argparse.Namespace) -> int:
     domain, env = graph_env(args.domain_id)  # DdsConfigError: cli.main reports it
     replanning = f", replanning every {args.replan_interval:g} s (receding horizon)" if args.replan_interval > 0 else ""
     print(
-        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of the paper's scenario on {args.backend} "
-        f"traffic, {args.rule} plan"
+        f"closed loop on ROS_DOMAIN_ID {domain}: {args.runs} runs of scenario {config['name']} "
+        f"({vehicles} vehicles) on {backend} traffic, {args.rule} plan"
         f"{replanning}, publishing from t0 - {args.publish_lead:g} s to t_end + 10 s (target: real-time factor >= 20"
         f"{'; >= 10 replanning' if replanning else ''})",
         flush=True,
     )
-    sim_parameters, planner_parameters = [f"publish_lead:={float(args.publish_lead)}", f"backend:={args.backend}"], []
+    sim_parameters = [f"publish_lead:={float(args.publish_lead)}", f"backend:={backend}", f"scenario_file:={path}"]
+    planner_parameters = [f"scenario_file:={path}"]
+    planner_set = list(args.planner_set)
     if args.replan_interval > 0:
         sim_parameters.append(f"receding_interval:={args.replan_interval}")
-        planner_parameters.append(f"planner_overrides:=['replan.interval={args.replan_interval}']")
+        planner_set.append(f"replan.interval={args.replan_interval}")
+    if planner_set:
+        planner_parameters.append("planner_overrides:=[" + ", ".join(f"'{o}'" for o in planner_set) + "]")
     reference_before = cpu_reference()
     print(f"machine speed: a fixed Python loop takes {1e3 * reference_before:.0f} ms (lower is faster)", flush=True)
     folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails
@@ -241,7 +254,7 @@ def bench_graph(args: argparse.Namespace) -> int:
     print(
         "median wall time per run: "
         + ", ".join(f"{p} {np.median(seconds[p]):.2f} s" for p in SIMULATOR_PHASES)
-        + (f" (of stepping, SUMO's own steps {np.median(engine_steps):.2f} s)" if args.backend == "sumo" else "")
+        + (f" (of stepping, SUMO's own steps {np.median(engine_steps):.2f} s)" if backend == "sumo" else "")
     )
     print(
         f"machine speed: the fixed Python loop took {1e3 * reference_before:.0f} ms before the runs, "
@@ -270,14 +283,16 @@ def cpu_reference() -> float:
 
 def _timing_line(timing: dict) -> str:
     """One run's figures from the simulator's timing file."""
-    from vehicle_sim.wall_clock import SIMULATOR_PHASES, WAITING_FOR_COMMAND
+    from vehicle_sim.wall_clock import SIMULATOR_PHASES, STEPPING, WAITING_FOR_COMMAND
 
     commands = max(timing["laps"].get(WAITING_FOR_COMMAND, 0), 1)
     per_command = timing["seconds"].get(WAITING_FOR_COMMAND, 0.0) / commands
+    per_step = timing["seconds"].get(STEPPING, 0.0) / max(timing["laps"].get(STEPPING, 0), 1)
     phases = ", ".join(f"{p} {timing['seconds'].get(p, 0.0):.2f} s" for p in SIMULATOR_PHASES)
     return (
         f"{timing['simulated_s']:.1f} s simulated in {timing['wall_s']:.2f} s: real-time factor "
-        f"{timing['real_time_factor']:.1f}; {phases} ({1e3 * per_command:.2f} ms per command)"
+        f"{timing['real_time_factor']:.1f}; {phases} ({1e3 * per_command:.2f} ms per command, "
+        f"{1e3 * per_step:.2f} ms per step)"
     )
 
 
@@ -345,7 +360,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="s of sim time between receding-horizon replans (default 0: plan once, the paper)",
     )
     p_graph.add_argument(
-        "--backend", choices=BACKENDS, default="builtin", help="vehicle_sim's traffic engine (default builtin)"
+        "--backend", choices=BACKENDS, default=None, help="vehicle_sim's traffic engine (default: the scenario's)"
+    )
+    p_graph.add_argument(
+        "--scenario",
+        default="default",
+        help="a shipped scenario's name (default, macro, sumo_scale) or a scenario YAML, for every node",
+    )
+    p_graph.add_argument(
+        "--planner-set", action="append", default=[], metavar="KEY=VALUE", help="a planner.yaml override (repeatable)"
     )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_graph.set_defaults(bench_handler=bench_graph)

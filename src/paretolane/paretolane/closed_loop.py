@@ -113,7 +113,7 @@ def closed_loop_run(
     return run.log(plan_record(state.t0, t_start, duration, motion))
 
 
-def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str):
+def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str, radius: float = 0.0):
     """What the RSU observes of the simulated world now: every vehicle's state and size (AV_LC
     reported in its origin lane: the lane it changes from), no driver parameters."""
     lanes = sim.scene.lanes.copy()  # the sim's: a joiner changes lane
@@ -123,7 +123,7 @@ def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str
     t = messages.seconds_from_ns(messages.ns_from_seconds(sim.t))  # the stamp a TrafficState carries
     return scene_from_vehicles(
         t, scene.ids, lanes, scene.roles, s.x, s.v, s.a, s.jerk, p.length, p.width,
-        int(scene.ids[scene.av_lc]), TARGET_LANE, drivers, stage1_leader,
+        int(scene.ids[scene.av_lc]), TARGET_LANE, drivers, stage1_leader, radius,
     )  # fmt: skip
 
 
@@ -142,11 +142,12 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
     r = settings["replan"]
     dt, sample, wheelbase = config["dt"], mpc_settings["sample_time"], mpc_settings["wheelbase"]
     drivers, stage1_leader = prediction_drivers(settings), config["lane_change"]["stage1_leader"]
+    radius = settings["selection_radius"]
     planner = RecedingPlanner(config, settings)
     run = TrackedRun(scene, config, mpc_settings, t_end)
     sim = run.sim
     try:
-        first = planner.start(observed_scene(scene, sim, drivers, stage1_leader), first_plan)
+        first = planner.start(observed_scene(scene, sim, drivers, stage1_leader, radius), first_plan)
         reference = current = abort_end = executed = None
 
         def use(plan) -> None:
@@ -171,7 +172,9 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
                 i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
                 lateral = lateral_from_states(run.y_av_lc[k], run.heading[k], sim.state.v[i], sim.state.a[i],
                                               run.heading[k - 1], dt)  # fmt: skip
-                pending.append((k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader), lateral)))
+                pending.append(
+                    (k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader, radius), lateral))
+                )
             while pending and pending[0][0] <= k:
                 decision = pending.pop(0)[1]
                 if decision.action in (PLAN, SWITCH, ABORT, BRAKE):

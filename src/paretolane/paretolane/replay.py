@@ -64,6 +64,7 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
         request.target_lane,
         inputs.drivers,
         inputs.scenario["lane_change"]["stage1_leader"],
+        inputs.planner["selection_radius"],
     )
     settings = {
         **inputs.planner,

@@ -121,6 +121,7 @@ class PlannerService:
                 request.target_lane,
                 self.drivers,
                 self.config["lane_change"]["stage1_leader"],
+                self.settings["selection_radius"],
             )
             state = planning_state(scene, self.config, self.settings)
             if self.receding:

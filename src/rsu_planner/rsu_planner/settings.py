@@ -39,6 +39,9 @@ RSS_SCHEMA = {
 
 PLANNER_SCHEMA = {
     "followers": Field(int, 3, "", "m, followers in J_TF", 1, 20),
+    "selection_radius": Field(
+        float, 0.0, "m", "plan from the vehicles within this distance of AV_LC along the road (0 = all)", 0.0, 1e6
+    ),
     "settle_time": Field(float, 4.0, "s", "prediction after the latest t_end", 0.0, 60.0),
     "cost_horizon": Field(str, "fixed", "", "cost window", choices=("fixed", "plan_end")),
     "decisions": {

@@ -26,10 +26,10 @@ from lc_ros.config_io import Field
 
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params
 from vehicle_sim.platoon import NO_LEADER, PlatoonState
-from vehicle_sim.road import RAMP_LANE, ROLE_AV, ROLE_HV
+from vehicle_sim.road import OBSTACLE_ID_BASE, RAMP_LANE, ROLE_AV, ROLE_HV, first_obstacle_id
 
 FAULT_KINDS = ("none", "leader_brakes", "aggressive_follower", "upstream_joiner")
-JOINER_ID = 2000  # the upstream joiner's vehicle id (the target lane's are 1..N, AV_LC 0, stopped 1000+)
+JOINER_ID = 2 * OBSTACLE_ID_BASE  # the upstream joiner's id below 1000 target-lane vehicles (joiner_id)
 FAULT_SCHEMA = {
     "kind": Field(str, "none", "", "which fault", choices=FAULT_KINDS),
     "brake_after": Field(float, 1.0, "s", "leader_brakes: from t_start of the first plan", 0.0, 60.0),
@@ -80,17 +80,22 @@ def with_upstream_joiner(scene, fault: dict, drivers: dict):
         scene,
         state=state,
         params=scene.params.appended(own),
-        ids=np.append(scene.ids, JOINER_ID),
+        ids=np.append(scene.ids, joiner_id(len(scene.target_lane))),
         roles=np.append(scene.roles, ROLE_AV if model == AV else ROLE_HV),
         lanes=np.append(scene.lanes, RAMP_LANE),
         leader=np.append(scene.leader, NO_LEADER),
     )
 
 
+def joiner_id(vehicles: int) -> int:
+    """The upstream joiner's id beside `vehicles` target-lane vehicles: twice the stopped vehicles' first."""
+    return 2 * first_obstacle_id(vehicles)
+
+
 def arm(sim, fault: dict, t_start: float) -> None:
     """Set up the fault's events once the first plan's execution point is known."""
     if fault["kind"] == "upstream_joiner":
-        joiner = int(np.flatnonzero(sim.scene.ids == JOINER_ID)[0])
+        joiner = int(np.flatnonzero(sim.scene.ids == joiner_id(len(sim.scene.target_lane)))[0])
         model = AV if fault["joiner_class"] == "AV" else HV
         sim.schedule_join(joiner, sim.t0 + fault["join_after"], sim.scene.follower, model)
         return

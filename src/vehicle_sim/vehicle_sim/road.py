@@ -13,6 +13,15 @@ TARGET_LANE, ORIGIN_LANE, RAMP_LANE = 0, 1, 2
 ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE = 0, 1, 2, 3  # as lc_msgs/VehicleState
 
 
+OBSTACLE_ID_BASE = 1000  # the stopped vehicles' first id with fewer than 1000 target-lane vehicles
+
+
+def first_obstacle_id(vehicles: int) -> int:
+    """The stopped vehicles' first id: 1000, or the next power of ten above `vehicles` (the target
+    lane's ids are 1..vehicles, AV_LC's 0): ids stay unique at any size."""
+    return OBSTACLE_ID_BASE if vehicles < OBSTACLE_ID_BASE else 10 ** len(str(vehicles))
+
+
 def lane_y(lanes: np.ndarray, lane_width: float) -> np.ndarray:
     """Lateral position (m) of each lane's centre."""
     return np.select([lanes == TARGET_LANE, lanes == RAMP_LANE], [lane_width, 2.0 * lane_width], 0.0)

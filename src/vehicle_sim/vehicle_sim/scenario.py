@@ -21,7 +21,7 @@ from lc_ros.config_io import ConfigError, Field, load_config
 from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
-from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
 from vehicle_sim.sumo_scenario import BACKENDS, SUMO_SCHEMA, check_supported
 
 INSERTION_RULES = ("t0", "t_start", "lateral_overlap")
@@ -247,7 +247,7 @@ class Scene:
 
     `models` drives the simulation (AV_LC and obstacles are EXTERNAL); `roles` and `lanes`
     are as in lc_msgs/VehicleState; `ids` are the paper's numbers for the target lane,
-    0 for AV_LC, 1000+k for the obstacles.
+    0 for AV_LC, 1000+k for the obstacles (from the next power of ten above N for N >= 1000).
     """
 
     state: PlatoonState
@@ -331,7 +331,7 @@ def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Sc
     leader = scene_leaders(n, follower, k, 0 if k else None, lc["stage1_leader"])
     roles = np.array([ROLE_AV if c == AV else ROLE_HV for c in classes] + [ROLE_AV_LC] + [ROLE_OBSTACLE] * k)
     lanes = np.array([TARGET_LANE] * n + [ORIGIN_LANE] * (1 + k))
-    ids = np.concatenate([np.arange(1, n + 1), [0], 1000 + np.arange(k)])
+    ids = np.concatenate([np.arange(1, n + 1), [0], first_obstacle_id(n) + np.arange(k)])
     scene = Scene(
         PlatoonState(target.t, x, v, a, jerk), params, classes, ids, roles, lanes, n, follower, leader, report
     )
@@ -375,8 +375,13 @@ def scene_from_vehicles(
     target_lane: int,
     drivers: dict,
     stage1_leader: str = "obstacle",
+    radius: float = 0.0,
 ) -> Scene:
     """A Scene from per-vehicle arrays (e.g. a TrafficState): ordered as build_scene orders it.
+
+    With `radius` > 0 only the vehicles within it of AV_LC along the road (|x - x_AV_LC|, m)
+    enter the scene (the RSU's selection radius): a planner's cost that does not grow with the
+    network.
 
     Target-lane vehicles front to back, then AV_LC, then the stopped vehicles. The models
     come from the roles (HV: LCM, AV: IDM, AV_LC and obstacles: driven from outside) with
@@ -405,7 +410,8 @@ def scene_from_vehicles(
     if where.size != 1:
         raise SceneInputError(f"no AV_LC with id {av_lc_id} in the traffic state")
     i_lc = int(where[0])
-    target = np.flatnonzero((lanes == target_lane) & np.isin(roles, (ROLE_HV, ROLE_AV)))
+    near = np.abs(x_front - x_front[i_lc]) <= radius if radius > 0 else np.ones(ids.shape, bool)
+    target = np.flatnonzero((lanes == target_lane) & np.isin(roles, (ROLE_HV, ROLE_AV)) & near)
     target = target[np.argsort(-x_front[target])]
     behind = target[x_front[target] < x_front[i_lc]]
     ahead = target[x_front[target] >= x_front[i_lc]]
@@ -413,7 +419,7 @@ def scene_from_vehicles(
         raise SceneInputError(f"no target-lane vehicle behind AV_LC (id {av_lc_id})")
     if ahead.size == 0:
         raise SceneInputError(f"no target-lane vehicle ahead of AV_LC (id {av_lc_id})")
-    own_lane = np.flatnonzero((lanes == lanes[i_lc]) & (roles == ROLE_OBSTACLE))
+    own_lane = np.flatnonzero((lanes == lanes[i_lc]) & (roles == ROLE_OBSTACLE) & near)
     own_lane = own_lane[np.argsort(x_front[own_lane])]
     order = np.concatenate([target, [i_lc], own_lane])
     n = target.size
@@ -432,7 +438,9 @@ def scene_from_vehicles(
     )
 
 
-def scene_from_state(v, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle") -> Scene:
+def scene_from_state(
+    v, av_lc_id: int, target_lane: int, drivers: dict, stage1_leader: str = "obstacle", radius: float = 0.0
+) -> Scene:
     """A Scene from a decoded TrafficState (lc_ros.messages.Vehicles: t_ns and per-vehicle arrays),
     validated; ValueError or SceneInputError naming the problem."""
     return scene_from_vehicles(
@@ -450,4 +458,5 @@ def scene_from_state(v, av_lc_id: int, target_lane: int, drivers: dict, stage1_l
         target_lane,
         drivers,
         stage1_leader,
+        radius,
     )

@@ -95,15 +95,14 @@ class SumoSimulator:
         scene, settings, traci = self.scene, self.settings, self.traci
         x_start, x_end = sumo_scenario.road_extent(scene, self.config, settings)
         network = sumo_scenario.build_network(settings, self.folder, x_start, x_end, self.lane_width)
-        x_lane_start, self.y0, width = sumo_scenario.lane_layout(network, settings["edge"])
-        if abs(width - self.lane_width) > 1e-6:
+        self.road = sumo_scenario.road_layout(network, settings["route"])
+        self.y0 = self.road.y0
+        if abs(self.road.lane_width - self.lane_width) > 1e-6:
             raise ConfigError(
-                f"sumo.network: lanes of {settings['edge']!r} are {width:g} m apart; "
+                f"sumo.network: the lanes of {self.road.edges[0]!r} are {self.road.lane_width:g} m apart; "
                 f"lane_change.lane_width is {self.lane_width:g} m"
             )
-        routes = sumo_scenario.write_routes(
-            scene, self.folder, settings["edge"], x_lane_start, self.dt, settings["hv_sigma"]
-        )
+        routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings["hv_sigma"])
         self.network, self.routes = network, routes
         command = [
             "sumo", "-n", str(network), "-r", str(routes), "--step-length", f"{self.dt:g}",
@@ -241,9 +240,8 @@ class SumoSimulator:
         traci.vehicle.setSpeedMode(vid, 0)
         heading = math.atan2(y - self.y_av_lc, max(x - self.state.x[self.scene.av_lc], 1e-9))
         lane = 1 if abs(y) > self.lane_width / 2 else 0
-        traci.vehicle.moveToXY(
-            vid, self.settings["edge"], lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2
-        )
+        edge = self.road.edges[self.road.edge_at(x) or 0]  # a hint: keepRoute=2 places it by x, y alone
+        traci.vehicle.moveToXY(vid, edge, lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2)
         traci.vehicle.setSpeed(vid, max(float(v), 0.0))
 
     def _read(self) -> None:

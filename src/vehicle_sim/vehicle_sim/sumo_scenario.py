@@ -1,9 +1,11 @@
 """A scene as a SUMO scenario: the network, the vTypes and the vehicles' departures (no libsumo).
 
 The road frame of this project (x along the road, front bumper; y lateral, 0 = origin-lane
-centre, + towards the target lane) maps onto one SUMO edge: its lane 0 is the origin lane,
-lane 1 the target lane, SUMO x = road x (the network is built without SUMO's offset
-normalisation) and y = road y + the y of lane 0's centre. Every vehicle gets a vType of its
+centre, + towards the target lane) maps onto a route of straight SUMO edges along +x: lane 0
+of each is the origin lane, lane 1 the target lane, SUMO x = road x (the network is built
+without SUMO's offset normalisation) and y = road y + the y of lane 0's centre. A built road
+is cut into edges of `segment_length`: SUMO's sublane model slows down with the vehicles on
+one edge (1003 vehicles: 150 ms per step on one 70 km edge, 13 ms on 1 km edges). Every vehicle gets a vType of its
 own (drivers may differ per vehicle):
 
 - AVs and AV_LC: SUMO's IDM (`carFollowModel="IDM"`) at the vehicle's IDM values (accel = A,
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import subprocess
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +39,8 @@ SUMO_SCHEMA = {
         str, "", "", "a SUMO .net.xml, or a .nod.xml built with `edges` by netconvert; '' = a straight road"
     ),
     "edges": Field(str, "", "", "with a .nod.xml network: its .edg.xml"),
-    "edge": Field(str, "road", "", "the edge the scene drives on: lane 0 the origin lane, lane 1 the target lane"),
+    "route": Field(str, "", "", "the edges the scene drives on, in order, space-separated ('' = the built road's)"),
+    "segment_length": Field(float, 1000.0, "m", "length of each edge of the built road", 100.0, 100000.0),
     "step_method": Field(
         str, "ballistic", "", "SUMO's integration (ballistic: as vehicle_sim)", choices=("ballistic", "euler")
     ),
@@ -46,6 +50,7 @@ SUMO_SCHEMA = {
     "road_ahead_margin": Field(float, 500.0, "m", "built road beyond the farthest a vehicle can go", 0.0, 100000.0),
     "step_log": Field(bool, False, "", "SUMO's own per-step log on stderr"),
 }
+BUILT_EDGE = "road"  # the built road's edges: road0, road1, ... along +x
 SUMO_LANE = {ORIGIN_LANE: 0, TARGET_LANE: 1}  # this project's lane -> the SUMO lane index on `edge`
 LANE_OF_SUMO = {index: lane for lane, index in SUMO_LANE.items()}
 HEADWAY_RANGE = (0.5, 5.0)  # s: Krauss tau kept to a plausible driver's
@@ -87,18 +92,23 @@ def build_network(settings: dict, folder: Path, x_start: float, x_end: float, la
                 raise ConfigError(f"sumo.{key}: {path}: no such file")
     else:
         nodes, edges = folder / "road.nod.xml", folder / "road.edg.xml"
+        cuts = [*np.arange(x_start, x_end, settings["segment_length"]), x_end]
         nodes.write_text(
-            f'<nodes>\n  <node id="start" x="{x_start:.3f}" y="0"/>\n'
-            f'  <node id="end" x="{x_end:.3f}" y="0"/>\n</nodes>\n'
+            "<nodes>\n" + "".join(f'  <node id="n{k}" x="{x:.3f}" y="0"/>\n' for k, x in enumerate(cuts)) + "</nodes>\n"
         )
         edges.write_text(
-            f'<edges>\n  <edge id="{settings["edge"]}" from="start" to="end" numLanes="2" speed="60" '
-            f'width="{lane_width:g}"/>\n</edges>\n'
+            "<edges>\n"
+            + "".join(
+                f'  <edge id="{BUILT_EDGE}{k}" from="n{k}" to="n{k + 1}" numLanes="2" speed="60" '
+                f'width="{lane_width:g}"/>\n'
+                for k in range(len(cuts) - 1)
+            )
+            + "</edges>\n"
         )
     out = folder / "road.net.xml"
     result = subprocess.run(
         [_binary("netconvert"), "-n", str(nodes), "-e", str(edges), "-o", str(out), "--offset.disable-normalization",
-         "--no-turnarounds", "--no-warnings"],
+         "--no-turnarounds", "--no-internal-links", "--no-warnings"],
         capture_output=True, text=True, check=False,
     )  # fmt: skip
     if result.returncode != 0:
@@ -115,28 +125,56 @@ def _binary(name: str) -> str:
     return str(candidate) if candidate.is_file() else name
 
 
-def lane_layout(network: Path, edge: str) -> tuple[float, float, float]:
-    """(x where the lanes start, y of lane 0's centre, lane width) on `edge`, read from the
-    network file; ConfigError if the edge is missing, not straight along x, or has no target
+@dataclass
+class RoadLayout:
+    """The route's edges along +x: their ids and x where each starts and ends, lane 0's y, the lane width."""
+
+    edges: list[str]
+    starts: np.ndarray
+    ends: np.ndarray
+    y0: float
+    lane_width: float
+
+    def edge_at(self, x: float) -> int | None:
+        """Index of the edge holding road position x, None off the route."""
+        k = int(np.searchsorted(self.starts, x, side="right")) - 1
+        return k if k >= 0 and x <= self.ends[k] + 1e-9 else None
+
+
+def road_layout(network: Path, route: str) -> RoadLayout:
+    """The route's layout read from the network file ('' = the built road's edges); ConfigError if
+    an edge is missing, not straight along +x, not contiguous with the one before, or has no target
     lane (fewer than 2 lanes)."""
     try:
         root = ET.parse(network).getroot()
     except (ET.ParseError, OSError) as error:
         raise ConfigError(f"sumo.network: {network}: not a SUMO network ({error})") from None
-    found = root.find(f"./edge[@id='{edge}']")
-    if found is None:
-        raise ConfigError(f"sumo.edge: {edge!r} is not an edge of {network}")
-    lanes = sorted(found.findall("lane"), key=lambda lane: int(lane.get("index")))
-    if len(lanes) < 2:
-        raise ConfigError(f"sumo.edge: {edge!r} in {network} has {len(lanes)} lane(s); the target lane needs 2")
-    ys, starts = [], []
-    for lane in lanes[:2]:
-        points = np.array([[float(c) for c in p.split(",")[:2]] for p in lane.get("shape").split()])
-        if np.ptp(points[:, 1]) > 1e-6 or points[-1, 0] <= points[0, 0]:
-            raise ConfigError(f"sumo.edge: {edge!r} in {network} is not straight along +x (the road frame's x)")
-        ys.append(points[0, 1])
-        starts.append(points[0, 0])
-    return max(starts), ys[0], ys[1] - ys[0]
+    ids = [e.get("id", "") for e in root.findall("edge")]
+    built = [name for name in ids if name.startswith(BUILT_EDGE) and name[len(BUILT_EDGE) :].isdigit()]
+    names = route.split() or sorted(built, key=lambda name: int(name[len(BUILT_EDGE) :]))
+    if not names:
+        raise ConfigError(f"sumo.route: (empty) and {network} is not a built road; name the edges the scene drives on")
+    starts, ends, ys = [], [], []
+    for name in names:
+        found = root.find(f"./edge[@id='{name}']")
+        if found is None:
+            raise ConfigError(f"sumo.route: {name!r} is not an edge of {network}")
+        lanes = sorted(found.findall("lane"), key=lambda lane: int(lane.get("index")))
+        if len(lanes) < 2:
+            raise ConfigError(
+                f"sumo.route: edge {name!r} in {network} has {len(lanes)} lane(s); the target lane needs 2"
+            )
+        shapes = [
+            np.array([[float(c) for c in p.split(",")[:2]] for p in lane.get("shape").split()]) for lane in lanes[:2]
+        ]
+        if any(np.ptp(q[:, 1]) > 1e-6 or q[-1, 0] <= q[0, 0] for q in shapes):
+            raise ConfigError(f"sumo.route: edge {name!r} in {network} is not straight along +x (the road frame's x)")
+        starts.append(shapes[0][0, 0])
+        ends.append(shapes[0][-1, 0])
+        ys.append((shapes[0][0, 1], shapes[1][0, 1]))
+    if np.ptp([y[0] for y in ys]) > 1e-6 or np.ptp([y[1] for y in ys]) > 1e-6:
+        raise ConfigError(f"sumo.route: the lanes of {names[0]!r} .. {names[-1]!r} are not at one lateral position")
+    return RoadLayout(names, np.array(starts), np.array(ends), ys[0][0], ys[0][1] - ys[0][0])
 
 
 def krauss_headway(gap: float, speed: float, min_gap: float, fallback: float) -> float:
@@ -146,13 +184,23 @@ def krauss_headway(gap: float, speed: float, min_gap: float, fallback: float) ->
     return float(np.clip((gap - min_gap) / speed, *HEADWAY_RANGE))
 
 
-def write_routes(scene, folder: Path, edge: str, x_lane_start: float, dt: float, hv_sigma: float) -> Path:
+def write_routes(scene, folder: Path, road: RoadLayout, dt: float, hv_sigma: float) -> Path:
     """vTypes (one per vehicle) and the vehicles departing at SUMO time 0 where the scene has them
-    at t0 (departPos counts from the lane's start at x_lane_start); the file a user can open
-    with sumo-gui beside the network."""
+    at t0 (on the route's edge under them, to its end); the file a user can open with sumo-gui
+    beside the network. ConfigError if a vehicle is off the route."""
     p, s = scene.params, scene.state
     root = ET.Element("routes")
-    ET.SubElement(root, "route", id="scene", edges=edge)
+    first_edge = []
+    for i, vehicle_id in enumerate(scene.ids):
+        k = road.edge_at(s.x[i])
+        if k is None or s.x[i] - p.length[i] < road.starts[0]:
+            raise ConfigError(
+                f"sumo.route: vehicle {int(vehicle_id)} at x = {s.x[i]:.1f} m is off the route "
+                f"({road.starts[0]:.1f} .. {road.ends[-1]:.1f} m)"
+            )
+        first_edge.append(k)
+    for k in sorted(set(first_edge)):
+        ET.SubElement(root, "route", id=f"from{k}", edges=" ".join(road.edges[k:]))
     gaps, target = _gaps_ahead(scene), set(scene.target_lane)
     for i, vehicle_id in enumerate(scene.ids):
         vid = sumo_id(vehicle_id)
@@ -179,8 +227,9 @@ def write_routes(scene, folder: Path, edge: str, x_lane_start: float, dt: float,
         if lane == RAMP_LANE:
             raise ConfigError("fault: a vehicle on the on-ramp; the sumo backend has two lanes")
         ET.SubElement(
-            root, "vehicle", id=sumo_id(vehicle_id), type=f"t{sumo_id(vehicle_id)}", route="scene", depart="0",
-            departLane=str(SUMO_LANE[lane]), departPos=f"{s.x[i] - x_lane_start:.6f}", departSpeed=f"{s.v[i]:.6f}",
+            root, "vehicle", id=sumo_id(vehicle_id), type=f"t{sumo_id(vehicle_id)}", route=f"from{first_edge[i]}",
+            depart="0", departLane=str(SUMO_LANE[lane]), departPos=f"{s.x[i] - road.starts[first_edge[i]]:.6f}",
+            departSpeed=f"{s.v[i]:.6f}",
             insertionChecks="none",
         )  # fmt: skip
     path = folder / "scene.rou.xml"

@@ -1,5 +1,7 @@
 # RSU planner parameters (paper §II-§IV). Units on every key; docs/PLANNER.md says why.
 followers: 3                  # m, target-lane vehicles behind the gap in J_TF (-); the paper's Fig. 10 shows 3
+selection_radius: 0.0         # m: plan from the vehicles within this of AV_LC along the road; 0 = every vehicle
+                              # (a long or crowded road: the planner's cost does not grow with it)
 settle_time: 4.0              # s predicted after the latest possible t_end, for every candidate alike
 cost_horizon: fixed           # fixed: every cost sums t0 .. t0 + max wait + max duration + settle_time;
                               # plan_end: t0 .. t_end of each candidate, as eq. 19-20 print it
