@@ -390,6 +390,13 @@ def test_failed_node_is_named_and_recording_stays_readable(ros_env, tmp_path):
         ("mpc_tracker_node", "hold_after:=abc", "parameter hold_after: "),  # a string for a float
         ("vehicle_sim_node", "receding_interval:=0.05", "receding_interval: 0.05 s is shorter than"),  # < latency
         ("rsu_planner_node", "planner_overrides:=['replan.interval=0.05']", "replan.interval: 0.05 s is shorter"),
+        ("vehicle_sim_node", "backend:=carla", "parameter backend: "),
+        # the SUMO backend starts at t0 (publish_lead 0: in start-up) and names the missing file
+        (
+            "vehicle_sim_node",
+            "overrides:=['backend=sumo', 'sumo.network=/nonexistent/x.net.xml']",
+            "sumo.network: /nonexistent/x.net.xml: no such file",
+        ),
     ],
 )
 def test_bad_node_parameter_exits_2_naming_it(ros_env, executable, parameter, named):
