@@ -19,6 +19,7 @@ from vehicle_sim.noise import AccelerationNoise
 from vehicle_sim.parameters import AV, EXTERNAL
 from vehicle_sim.platoon import PlatoonState, start_history, step
 from vehicle_sim.scenario import ROLE_AV, ROLE_HV, TARGET_LANE, Scene
+from vehicle_sim.schedule import LaneChangeSchedule
 
 Motion = Callable[[float], tuple[float, float, float, float]]  # t -> x, y, v, a
 
@@ -45,7 +46,7 @@ class Trajectories:
     braking: list[BrakingEvent] = field(default_factory=list)
 
 
-class SceneSimulator:
+class SceneSimulator(LaneChangeSchedule):
     """One scene stepped tick by tick from its t0 (the time of `scene.state`)."""
 
     def __init__(self, scene: Scene, config: dict):
@@ -101,18 +102,9 @@ class SceneSimulator:
         self.leader = self.scene.leaders_after_insertion() if self.insertion_time is not None else leader.copy()
         self.params.model[index] = model
 
-    @property
-    def t(self) -> float:
-        return self.t0 + self.steps_done * self.dt
-
-    def schedule_lane_change(self, t_start: float) -> None:
-        self.t_start = t_start
-
     def cancel_lane_change(self) -> None:
         """Drop a scheduled lane change that has not started: AV_LC stays on IDM in its lane."""
-        if self.in_stage2():
-            raise ValueError(f"AV_LC's lane change started at {self.t_start:.2f} s: abort it, not cancel")
-        self.t_start = None
+        self._drop_schedule()
         self.insertion_time = None
         self.leader = self.scene.leader.copy()
 
@@ -134,11 +126,6 @@ class SceneSimulator:
         self.params.model[self.scene.av_lc] = AV
         self.y_av_lc = lane_width
         self.finished = True
-
-    def in_stage2(self, t: float | None = None) -> bool:
-        """Whether AV_LC's motion comes from outside at time t (default: now)."""
-        t = self.t if t is None else t
-        return self.t_start is not None and t >= self.t_start - 1e-9 and not self.finished
 
     def advance(
         self, av_lc: tuple[float, float, float, float] | Callable[[float], tuple] | None = None

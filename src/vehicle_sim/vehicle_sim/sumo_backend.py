@@ -38,6 +38,7 @@ from vehicle_sim.platoon import PlatoonState
 from vehicle_sim.road import ROLE_AV, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 from vehicle_sim.run import CollisionEvent
 from vehicle_sim.scenario import Scene
+from vehicle_sim.schedule import LaneChangeSchedule
 
 DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
 POSITION, SPEED, ACCELERATION, LANE_INDEX = 0x42, 0x40, 0x72, 0x52  # libsumo variable ids (traci.constants)
@@ -49,7 +50,7 @@ class SumoError(ConfigError):
     """SUMO refused to start or to take a command (a configuration problem: exit 2); the message is SUMO's."""
 
 
-class SumoSimulator:
+class SumoSimulator(LaneChangeSchedule):
     """One scene stepped by SUMO from its t0; the interface of `vehicle_sim.run.SceneSimulator`."""
 
     def __init__(self, scene: Scene, config: dict, folder: Path | str | None = None):
@@ -150,17 +151,8 @@ class SumoSimulator:
 
     # ------------------------------------------------------------------ SceneSimulator's interface
 
-    @property
-    def t(self) -> float:
-        return self.t0 + self.steps_done * self.dt
-
-    def schedule_lane_change(self, t_start: float) -> None:
-        self.t_start = t_start
-
     def cancel_lane_change(self) -> None:
-        if self.in_stage2():
-            raise ValueError(f"AV_LC's lane change started at {self.t_start:.2f} s: abort it, not cancel")
-        self.t_start = None
+        self._drop_schedule()
 
     def end_lane_change(self) -> None:
         """Back in its own lane (an abort): SUMO's IDM and safety checks again."""
@@ -176,10 +168,6 @@ class SumoSimulator:
         self.y_av_lc, self.finished = lane_width, True
         if self.insertion_time is None:
             self.insertion_time = self.t
-
-    def in_stage2(self, t: float | None = None) -> bool:
-        t = self.t if t is None else t
-        return self.t_start is not None and t >= self.t_start - 1e-9 and not self.finished
 
     def prescribe(self, index: int, accel, start: float) -> None:
         """From `start`, vehicle `index`'s speed follows accel(t) (a fault), never below 0."""
