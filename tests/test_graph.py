@@ -721,3 +721,51 @@ def test_graph_on_sumo_equals_the_offline_loop_on_sumo_and_replays(ros_env, tmp_
     )  # fmt: skip
     assert check.returncode == 0, check.stdout + check.stderr
     assert "plan reproduced exactly" in check.stdout
+
+
+def test_upstream_joiner_over_the_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
+    """The upstream joiner through the real graph: the simulator publishes it on the ramp, then in
+    the target lane; the receding RSU's decisions and the trajectories are the offline loop's; no
+    collision; replay --check re-derives every answer."""
+    from mpc_tracker.settings import load_mpc_settings
+    from paretolane.closed_loop import receding_run
+    from paretolane.demo import node_list
+    from paretolane.graph import run_graph
+    from paretolane.inputs import planner_with_prediction
+    from paretolane.runlog import read_run
+    from paretolane.safety import run_safety
+    from rsu_planner.settings import load_planner_settings
+    from vehicle_sim.faults import JOINER_ID
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.road import RAMP_LANE, TARGET_LANE
+    from vehicle_sim.scenario import build_scene, load_scenario
+
+    from vehicle_sim import faults
+
+    drivers = load_drivers()
+    planner_overrides = planner_with_prediction(["replan.interval=0.5"], drivers)
+    run = run_graph(
+        tmp_path / "joiner.mcap", ros_env, tmp_path / "logs", "min_norm",
+        sim_parameters=["receding_interval:=0.5", "receding_latency:=0.1", "overrides:=['fault.kind=upstream_joiner']"],
+        planner_parameters=[f"planner_overrides:={node_list(planner_overrides)}"],
+    )  # fmt: skip
+    log = read_run(run.mcap)
+    j = log.column(JOINER_ID)
+    assert log.lanes[0, j] == RAMP_LANE and log.lanes[-1, j] == TARGET_LANE
+    config = load_scenario(overrides=["fault.kind=upstream_joiner"])
+    scene = build_scene(config, drivers)
+    offline, planner = receding_run(
+        scene, config, load_planner_settings(overrides=planner_overrides), load_mpc_settings(), log.t[-1],
+        lambda sim, t_start: faults.arm(sim, config["fault"], t_start),
+    )  # fmt: skip
+    assert [(p.action, p.revision) for p in log.plans] == [(d.action, d.plan.revision) for d in planner.log]
+    k0 = int(np.flatnonzero(log.t >= offline.t[0] - 1e-9)[0])
+    columns = [list(log.ids).index(v) for v in offline.ids]
+    assert np.array_equal(log.x_front[k0:][:, columns], offline.x_front)
+    assert np.array_equal(log.lanes[k0:][:, columns], offline.lanes)
+    assert run_safety(log, drivers, 300.0)["collisions"] == 0
+    check = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "replay", str(run.mcap), "--check"],
+        env=ros_env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert check.returncode == 0, check.stdout + check.stderr
