@@ -75,6 +75,24 @@ def test_av_lc_pose_set_from_outside_and_followers_react(tmp_path):
     assert (tmp_path / "road.net.xml").is_file() and (tmp_path / "scene.rou.xml").is_file()
 
 
+def test_a_collision_sumo_detects_is_an_event():
+    """AV_LC driven from outside straight on at 20 m/s into the stopped vehicle 100 m ahead: SUMO's
+    collisions (any overlap) become CollisionEvents, once per pair: AV_LC into vehicle 1000, then
+    (driven on through it) into 1001."""
+    config = load_scenario(overrides=ALL_IDM)
+    scene = build_scene(config, IDM_DRIVERS)
+    i, t0 = scene.av_lc, scene.state.t
+    with SumoSimulator(scene, config) as sumo:
+        sumo.schedule_lane_change(t0)
+        x = float(scene.state.x[i])
+        for _ in range(60):
+            x += 2.0
+            sumo.advance((x, 0.0, 20.0, 0.0))
+        gap = scene.state.x[scene.obstacles[0]] - scene.params.length[scene.obstacles[0]] - scene.state.x[i]
+        assert [(e.follower_id, e.leader_id) for e in sumo.collisions] == [(0, 1000), (0, 1001)]
+        assert sumo.collisions[0].t == pytest.approx(t0 + 0.1 * np.ceil(gap / 2.0 - 1e-9), abs=0.11)
+
+
 def test_closed_loop_on_sumo_plans_the_same_at_t0_and_reports_braking():
     """The plan reached at t0 is the builtin's (the same state at t0); SUMO's IDM follower, which
     sees AV_LC only when it reaches its sublanes and has no cut-in heuristic, brakes harder than

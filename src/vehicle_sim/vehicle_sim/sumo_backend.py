@@ -203,6 +203,8 @@ class SumoSimulator(LaneChangeSchedule):
         except traci.TraCIException as error:
             raise SumoError(f"SUMO failed at t = {t:.2f} s: {error}") from None
         self.steps_done += 1
+        if abs(traci.simulation.getTime() - self._sumo_t0 - self.steps_done * self.dt) > 1e-6:
+            raise SumoError(f"SUMO's clock is at {traci.simulation.getTime():g} s, not t0 + {self.t - self.t0:g} s")
         previous_a = self.state.a.copy()
         self._read()
         if commanded is not None:  # the plant's state (SUMO holds its pose to ~1e-7 m after moveToXY)
