@@ -174,6 +174,10 @@ def test_network_without_the_target_lane_and_unsupported_options(tmp_path):
         SumoSimulator(scene, other_edge)
     with SumoSimulator(scene, load_scenario(overrides=[*ALL_IDM, f"sumo.network={built}"])) as given:
         assert given.network == built  # a given .net.xml is used as it is
+    short = load_scenario(overrides=[*ALL_IDM, "duration=301", "sumo.road_ahead_margin=0"])  # road for 1 s
+    with SumoSimulator(build_scene(short, IDM_DRIVERS), short) as sumo, pytest.raises(SumoError, match="left SUMO"):
+        for _ in range(100):
+            sumo.advance()
     with pytest.raises(ConfigError, match="upstream_joiner"):
         load_scenario(overrides=[*ALL_IDM, "fault.kind=upstream_joiner"])
     with pytest.raises(ConfigError, match="stage1_leader"):

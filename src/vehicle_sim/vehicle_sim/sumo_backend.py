@@ -57,8 +57,10 @@ class SumoSimulator(LaneChangeSchedule):
         sumo_scenario.check_supported(config)
         if _running:
             raise SumoError("a SUMO run is already open in this process (libsumo runs one); close it first")
-        import libsumo
-
+        try:
+            import libsumo
+        except ImportError as error:
+            raise SumoError(f"backend: 'sumo' needs libsumo ({error}); run scripts/setup.sh") from None
         self.traci = libsumo
         self.scene, self.config, self.settings = scene, config, config["sumo"]
         self.dt, self.t0 = config["dt"], scene.state.t
@@ -239,7 +241,12 @@ class SumoSimulator(LaneChangeSchedule):
         s = self.state
         s.t = self.t
         for k, vid in enumerate(self.ids):
-            values = results[vid]
+            values = results.get(vid)
+            if values is None:  # SUMO removes a vehicle at the end of its route
+                raise SumoError(
+                    f"vehicle {vid} left SUMO's network at t = {self.t:.1f} s (the route ends at "
+                    f"x = {self.road.ends[-1]:.0f} m; a built road is as long as `duration` needs)"
+                )
             s.x[k] = values[POSITION][0]
             s.v[k] = values[SPEED]
             s.a[k] = values[ACCELERATION]

@@ -210,10 +210,11 @@ def write_routes(scene, folder: Path, road: RoadLayout, dt: float, hv_sigma: flo
         }  # fmt: skip
         if i in target and scene.classes[i] == HV:
             tau = krauss_headway(gaps[i], s.v[i], p.jam_distance[i], p.reaction_time[i])
+            action_step = max(round(p.reaction_time[i] / dt), 1) * dt  # SUMO's: a whole number of steps
             attrs = common | {
                 "carFollowModel": "Krauss", "accel": f"{p.max_accel[i]:g}", "decel": f"{p.decel[i]:g}",
                 "sigma": f"{hv_sigma:g}", "tau": f"{tau:.6g}", "minGap": f"{p.jam_distance[i]:g}",
-                "maxSpeed": f"{p.desired_speed[i]:g}", "actionStepLength": f"{max(p.reaction_time[i], dt):g}",
+                "maxSpeed": f"{p.desired_speed[i]:g}", "actionStepLength": f"{action_step:g}",
             }  # fmt: skip
         else:  # AVs, AV_LC (IDM before and after its lane change), vehicle 1 and the stopped ones (speeds set)
             attrs = common | {
