@@ -75,6 +75,64 @@ def test_av_lc_pose_set_from_outside_and_followers_react(tmp_path):
     assert (tmp_path / "road.net.xml").is_file() and (tmp_path / "scene.rou.xml").is_file()
 
 
+BACKGROUND = """<routes>
+  <vType id="hv_background" carFollowModel="Krauss" sigma="0" length="4.5" width="1.8" maxSpeed="33"/>
+  <vType id="av_background" carFollowModel="IDM" length="5" width="2" maxSpeed="30"/>
+  <flow id="hv" type="hv_background" route="road" begin="0" end="20" period="2" departLane="2" departSpeed="30"/>
+  <flow id="av" type="av_background" route="road" begin="1" end="20" period="4" departLane="2" departSpeed="28"/>
+</routes>
+"""
+
+
+def test_background_traffic_of_a_routes_file_is_published_beside_the_scene(tmp_path):
+    """SUMO's flows on a third lane: published with ids from 10000 on lane 2 (y = 2 lane widths),
+    roles from their vType; the scene's vehicles drive exactly as without them."""
+    from vehicle_sim.lockstep import Lockstep, Timing
+
+    from lc_msgs.msg import LaneChangePlan
+
+    routes = tmp_path / "background.rou.xml"
+    routes.write_text(BACKGROUND)
+    plain = load_scenario(overrides=[*ALL_IDM, "sumo.extra_lanes=1"])
+    busy = load_scenario(overrides=[*ALL_IDM, "sumo.extra_lanes=1", f"sumo.routes={routes}"])
+    scene = build_scene(plain, IDM_DRIVERS)
+    speeds = []
+    for config in (plain, busy):
+        with SumoSimulator(scene, config) as sumo:
+            sumo.prescribe(4, brake(scene.state.t), scene.state.t + 1.0)
+            for _ in range(200):
+                sumo.advance()
+            speeds.append(sumo.state.v.copy())
+            background = sumo.background_columns()
+    assert np.array_equal(speeds[0], speeds[1])
+    ids, lanes, roles = background[:3]
+    assert np.array_equal(ids, 10000 + np.arange(len(ids))) and len(ids) >= 12 and np.all(lanes == 2)  # 15 departures
+    assert np.allclose(background[4], 7.0) and sorted(set(roles.tolist())) == [0, 1]
+    timing = Timing(publish_lead=0.0, tail=0.5, infeasible_hold=1.0, replan_interval=0.4, step_timeout=2.0,
+                    wheelbase=2.8)  # fmt: skip
+    run = Lockstep(busy, IDM_DRIVERS, timing, 1 << 16, print, print)
+    try:
+        for _ in range(30):  # the lane change refused (INFEASIBLE): AV_LC keeps its lane, asks again
+            columns = run.outbox().columns
+            if run.waiting_for() is not None:
+                run.on_plan(
+                    LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, request_id=run.request_id, vehicle_id=0,
+                                   t0=run.t_ns / 1e9, reason="test")
+                )  # fmt: skip
+            run.advance()
+        published = dict(zip(columns["id"].tolist(), columns["lane"].tolist(), strict=True))
+        assert published[10000] == published[10001] == 2 and published[0] == 1 and published[11] == 0
+    finally:
+        run.close()
+    bad = tmp_path / "bad.rou.xml"
+    bad.write_text(BACKGROUND.replace('departLane="2"', 'departLane="1"'))
+    on_scene_lane = load_scenario(overrides=[*ALL_IDM, "sumo.extra_lanes=1", f"sumo.routes={bad}"])
+    with pytest.raises(SumoError, match="departed on lane 1"):
+        SumoSimulator(scene, on_scene_lane)
+    with pytest.raises(ConfigError, match=r"sumo\.routes: /nonexistent\.rou\.xml: no such file"):
+        SumoSimulator(scene, load_scenario(overrides=[*ALL_IDM, "sumo.routes=/nonexistent.rou.xml"]))
+
+
 def test_a_collision_sumo_detects_is_an_event():
     """AV_LC driven from outside straight on at 20 m/s into the stopped vehicle 100 m ahead: SUMO's
     collisions (any overlap) become CollisionEvents, once per pair: AV_LC into vehicle 1000, then

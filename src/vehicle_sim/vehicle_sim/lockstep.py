@@ -184,9 +184,11 @@ class Lockstep:
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
         size = scene.params
-        return messages.state_columns(
-            scene.ids, lanes, scene.roles, s.x, y, heading, s.v, s.a, s.jerk, size.length, size.width
-        )
+        columns = [scene.ids, lanes, scene.roles, s.x, y, heading, s.v, s.a, s.jerk, size.length, size.width]
+        background = getattr(self.sim, "background_columns", lambda: None)()  # SUMO's routes file
+        if background is not None:
+            columns = [np.concatenate([mine, theirs]) for mine, theirs in zip(columns, background, strict=True)]
+        return messages.state_columns(*columns)
 
     # ------------------------------------------------------------------ what to wait for
 

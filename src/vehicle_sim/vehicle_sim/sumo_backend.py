@@ -35,7 +35,7 @@ from lc_ros.config_io import ConfigError
 from vehicle_sim import sumo_scenario
 from vehicle_sim.braking import BrakingMonitor
 from vehicle_sim.platoon import PlatoonState
-from vehicle_sim.road import ROLE_AV, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+from vehicle_sim.road import ROLE_AV, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
 from vehicle_sim.run import CollisionEvent
 from vehicle_sim.scenario import Scene
 from vehicle_sim.schedule import LaneChangeSchedule
@@ -82,6 +82,9 @@ class SumoSimulator(LaneChangeSchedule):
         )  # fmt: skip
         self.prescribed: dict[int, tuple[float, object]] = {}
         self._seen: set[tuple[int, int]] = set()
+        self.number = {vid: int(v) for vid, v in zip(self.ids, scene.ids, strict=True)}  # SUMO id -> TrafficState id
+        self.background: dict[str, tuple[int, int, float, float]] = {}  # id -> (number, role, length, width)
+        self._background_base = 10 * first_obstacle_id(len(scene.target_lane))
         self.step_seconds = 0.0  # wall time in SUMO's own simulationStep (the rest is this module's)
         self._external = np.flatnonzero(np.isin(scene.roles, (ROLE_OBSTACLE,)))  # speeds set from outside
         self._lead = scene.target_lane[0]  # vehicle 1: holds its speed (the builtin's EXTERNAL)
@@ -107,8 +110,13 @@ class SumoSimulator(LaneChangeSchedule):
             )
         routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings["hv_sigma"])
         self.network, self.routes = network, routes
+        route_files = [str(routes)]
+        if settings["routes"]:
+            if not Path(settings["routes"]).is_file():
+                raise ConfigError(f"sumo.routes: {settings['routes']}: no such file")
+            route_files.append(settings["routes"])
         command = [
-            "sumo", "-n", str(network), "-r", str(routes), "--step-length", f"{self.dt:g}",
+            "sumo", "-n", str(network), "-r", ",".join(route_files), "--step-length", f"{self.dt:g}",
             "--lateral-resolution", f"{settings['lateral_resolution']:g}", "--seed", str(self.config["seed"]),
             "--step-method.ballistic", str(settings["step_method"] == "ballistic").lower(),
             "--collision.action", "warn", "--collision.mingap-factor", "0", "--collision.check-junctions", "true",
@@ -118,7 +126,7 @@ class SumoSimulator(LaneChangeSchedule):
         try:
             traci.start(command)
         except traci.TraCIException as error:
-            raise SumoError(f"SUMO refused to start on {network}, {routes}: {error}") from None
+            raise SumoError(f"SUMO refused to start on {network}, {', '.join(route_files)}: {error}") from None
         _running.append(self)
         traci.simulationStep()  # SUMO inserts the vehicles departing at its time 0 in its first step
         self._sumo_t0 = traci.simulation.getTime()
@@ -132,6 +140,7 @@ class SumoSimulator(LaneChangeSchedule):
         for i in [self._lead, *self._external]:
             traci.vehicle.setSpeedMode(self.ids[i], 0)
             traci.vehicle.setSpeed(self.ids[i], float(self.state.v[i]))
+        self._track_background()
         self._read()
         inserted = self._positions_match()
         if inserted is not None:
@@ -217,8 +226,9 @@ class SumoSimulator(LaneChangeSchedule):
             follower_leader = traci.vehicle.getLeader(self.ids[self.scene.follower], 200.0)
             if follower_leader and follower_leader[0] == self.ids[i]:
                 self.insertion_time = self.state.t
+        self._track_background()
         for collision in traci.simulation.getCollisions():
-            pair = (int(collision.collider), int(collision.victim))
+            pair = (self.number[collision.collider], self.number[collision.victim])
             if pair not in self._seen:
                 self._seen.add(pair)
                 self.collisions.append(CollisionEvent(self.state.t, *pair))
@@ -235,6 +245,44 @@ class SumoSimulator(LaneChangeSchedule):
         edge = self.road.edges[self.road.edge_at(x) or 0]  # a hint: keepRoute=2 places it by x, y alone
         traci.vehicle.moveToXY(vid, edge, lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2)
         traci.vehicle.setSpeed(vid, max(float(v), 0.0))
+
+    def _track_background(self) -> None:
+        """The routes file's vehicles that departed this step join the published traffic (ids from
+        10 x the stopped vehicles' first, in departure order); they keep their lane (2 and up)."""
+        traci = self.traci
+        for vid in traci.simulation.getDepartedIDList():
+            if vid in self.number:
+                continue
+            lane = traci.vehicle.getLaneIndex(vid)
+            if lane < 2:
+                raise SumoError(
+                    f"sumo.routes: vehicle {vid} departed on lane {lane}; background traffic drives on lanes 2 and up "
+                    "(0 and 1 are the scene's origin and target lanes)"
+                )
+            traci.vehicle.setLaneChangeMode(vid, 0)
+            traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+            number = self._background_base + len(self.background)
+            role = ROLE_AV if traci.vehicle.getTypeID(vid).lower().startswith("av") else ROLE_HV
+            self.number[vid] = number
+            self.background[vid] = (number, role, traci.vehicle.getLength(vid), traci.vehicle.getWidth(vid))
+        for vid in traci.simulation.getArrivedIDList():
+            self.background.pop(vid, None)
+
+    def background_columns(self) -> tuple[np.ndarray, ...] | None:
+        """(ids, lanes, roles, x, y, heading, v, a, jerk, length, width) of the background traffic now,
+        in departure order; None without any. Its heading and jerk are not modelled here (0)."""
+        if not self.background:
+            return None
+        results = self.traci.vehicle.getAllSubscriptionResults()
+        rows = [(*self.background[vid], results[vid]) for vid in self.background]
+        n = len(rows)
+        ids, roles = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+        length, width = np.array([r[2] for r in rows]), np.array([r[3] for r in rows])
+        x = np.array([r[4][POSITION][0] for r in rows])
+        y = np.array([r[4][POSITION][1] - self.y0 for r in rows])
+        lanes = np.array([r[4][LANE_INDEX] for r in rows])  # 2 and up: this project's lane numbers too
+        v, a = np.array([r[4][SPEED] for r in rows]), np.array([r[4][ACCELERATION] for r in rows])
+        return ids, lanes, roles, x, y, np.zeros(n), v, a, np.zeros(n), length, width
 
     def _read(self) -> None:
         results = self.traci.vehicle.getAllSubscriptionResults()

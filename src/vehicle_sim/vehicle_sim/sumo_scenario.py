@@ -41,6 +41,11 @@ SUMO_SCHEMA = {
     "edges": Field(str, "", "", "with a .nod.xml network: its .edg.xml"),
     "route": Field(str, "", "", "the edges the scene drives on, in order, space-separated ('' = the built road's)"),
     "segment_length": Field(float, 1000.0, "m", "length of each edge of the built road", 100.0, 100000.0),
+    "extra_lanes": Field(int, 0, "", "lanes of the built road beyond the target lane (for `routes`' traffic)", 0, 6),
+    "routes": Field(
+        str, "", "", "a .rou.xml of background traffic (vTypes, flows, vehicles; SUMO time 0 = t0) on lanes 2 "
+        "and up; route 'road' is the scene's route from end to end"
+    ),
     "step_method": Field(
         str, "ballistic", "", "SUMO's integration (ballistic: as vehicle_sim)", choices=("ballistic", "euler")
     ),
@@ -93,13 +98,14 @@ def build_network(settings: dict, folder: Path, x_start: float, x_end: float, la
     else:
         nodes, edges = folder / "road.nod.xml", folder / "road.edg.xml"
         cuts = [*np.arange(x_start, x_end, settings["segment_length"]), x_end]
+        lanes = 2 + settings["extra_lanes"]
         nodes.write_text(
             "<nodes>\n" + "".join(f'  <node id="n{k}" x="{x:.3f}" y="0"/>\n' for k, x in enumerate(cuts)) + "</nodes>\n"
         )
         edges.write_text(
             "<edges>\n"
             + "".join(
-                f'  <edge id="{BUILT_EDGE}{k}" from="n{k}" to="n{k + 1}" numLanes="2" speed="60" '
+                f'  <edge id="{BUILT_EDGE}{k}" from="n{k}" to="n{k + 1}" numLanes="{lanes}" speed="60" '
                 f'width="{lane_width:g}"/>\n'
                 for k in range(len(cuts) - 1)
             )
@@ -201,6 +207,7 @@ def write_routes(scene, folder: Path, road: RoadLayout, dt: float, hv_sigma: flo
         first_edge.append(k)
     for k in sorted(set(first_edge)):
         ET.SubElement(root, "route", id=f"from{k}", edges=" ".join(road.edges[k:]))
+    ET.SubElement(root, "route", id=BUILT_EDGE, edges=" ".join(road.edges))  # the whole route, for `routes`' flows
     gaps, target = _gaps_ahead(scene), set(scene.target_lane)
     for i, vehicle_id in enumerate(scene.ids):
         vid = sumo_id(vehicle_id)
