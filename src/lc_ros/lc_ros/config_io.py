@@ -42,6 +42,8 @@ class Field:
     def describe_range(self) -> str:
         if self.choices is not None:
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind not in (int, float):  # a string, flag or list: no numeric range
+            return self.kind.__name__ + (f", {self.unit}" if self.unit else "")
         low = "-inf" if self.minimum is None else f"{self.minimum:g}"
         high = "inf" if self.maximum is None else f"{self.maximum:g}"
         return f"[{low}, {high}]" + (f" {self.unit}" if self.unit else "")
