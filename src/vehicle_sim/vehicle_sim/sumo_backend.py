@@ -240,6 +240,7 @@ class SumoSimulator(LaneChangeSchedule):
         """AV_LC's pose and speed at the end of the coming step, SUMO's own logic off for it."""
         vid, traci = self.ids[self.scene.av_lc], self.traci
         traci.vehicle.setSpeedMode(vid, 0)
+        # its angle: the front bumper's direction over the step (the interface passes no heading)
         heading = math.atan2(y - self.y_av_lc, max(x - self.state.x[self.scene.av_lc], 1e-9))
         lane = 1 if abs(y) > self.lane_width / 2 else 0
         edge = self.road.edges[self.road.edge_at(x) or 0]  # a hint: keepRoute=2 places it by x, y alone
