@@ -57,6 +57,16 @@ def domain_args(env: dict[str, str]) -> list[str]:
     return ["--domain-id", env["ROS_DOMAIN_ID"]]
 
 
+def replay_check(mcap: Path, ros_env) -> str:
+    """`paretolane replay MCAP --check` exits 0; its output."""
+    check = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", "replay", str(mcap), "--check"],
+        env=ros_env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert check.returncode == 0, check.stdout + check.stderr
+    return check.stdout
+
+
 def start_demo(ros_env, tmp_path: Path) -> subprocess.Popen:
     """`paretolane demo` in its own session (as a shell runs a foreground job), output to files.
 
@@ -620,21 +630,14 @@ def test_drawn_drivers_are_recorded_and_the_rsu_plans_with_its_own_model(ros_env
     assert recorded == scene.params.reaction_time.tolist()
     humans = scene.params.model == 0
     assert len(set(scene.params.reaction_time[humans].tolist())) > 3  # really drawn
-    check = subprocess.run(
-        [sys.executable, "-m", "paretolane.cli", "replay", str(run.mcap), "--check"],
-        capture_output=True,
-        text=True,
-        env=ros_env,
-        timeout=300,
-    )
-    assert check.returncode == 0, check.stdout + check.stderr
+    replay_check(run.mcap, ros_env)
     assert_none_left(ros_env["ROS_DOMAIN_ID"])
 
 
-def test_receding_horizon_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
-    """Vehicle 10 brakes hard one second into the lane change: the receding-horizon RSU over the
-    real graph makes the offline loop's decisions (plan, keeps, a switch, a brake) and drives the
-    same trajectories; no collision; replay --check re-derives every recorded answer."""
+def _receding_graph_equals_offline(ros_env, tmp_path, fault: str):
+    """The receding-horizon RSU over the real graph on `fault`: the offline loop's decisions
+    (plan, keeps, switches, brakes) and trajectories bit for bit, no collision, and replay --check
+    re-derives every recorded answer; (log, planner's decisions, replay's output)."""
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.closed_loop import receding_run
     from paretolane.demo import node_list
@@ -651,32 +654,45 @@ def test_receding_horizon_graph_equals_the_offline_loop_and_replays(ros_env, tmp
     drivers = load_drivers()
     planner_overrides = planner_with_prediction(["replan.interval=0.5"], drivers)
     run = run_graph(
-        tmp_path / "rh.mcap", ros_env, tmp_path / "logs", "min_norm",
-        sim_parameters=["receding_interval:=0.5", "receding_latency:=0.1", "overrides:=['fault.kind=leader_brakes']"],
+        tmp_path / f"{fault}.mcap", ros_env, tmp_path / "logs", "min_norm",
+        sim_parameters=["receding_interval:=0.5", "receding_latency:=0.1", f"overrides:=['fault.kind={fault}']"],
         planner_parameters=[f"planner_overrides:={node_list(planner_overrides)}"],
     )  # fmt: skip
     log = read_run(run.mcap)
-    config = load_scenario(overrides=["fault.kind=leader_brakes"])
+    config = load_scenario(overrides=[f"fault.kind={fault}"])
     scene = build_scene(config, drivers)
     offline, planner = receding_run(
         scene, config, load_planner_settings(overrides=planner_overrides), load_mpc_settings(), log.t[-1],
         lambda sim, t_start: faults.arm(sim, config["fault"], t_start),
     )  # fmt: skip
     assert [(p.action, p.revision) for p in log.plans] == [(d.action, d.plan.revision) for d in planner.log]
-    assert {"switch", "brake"} <= {p.action for p in log.plans}
     k0 = int(np.flatnonzero(log.t >= offline.t[0] - 1e-9)[0])
     columns = [list(log.ids).index(v) for v in offline.ids]
-    # not bit for bit as on the builtin engine: AV_LC differs by 2e-9 m from the first step of
-    # stage 2 and the followers by up to 5e-7 m at the end (measured; cause not isolated)
-    assert np.allclose(log.x_front[k0:][:, columns], offline.x_front, rtol=0, atol=1e-6)
-    assert np.allclose(log.y_front[k0:][:, columns], offline.y_front, rtol=0, atol=1e-6)
+    assert np.array_equal(log.x_front[k0:][:, columns], offline.x_front)
+    assert np.allclose(log.y_front[k0:][:, columns], offline.y_front, atol=1e-9)
+    assert np.array_equal(log.lanes[k0:][:, columns], offline.lanes)
     assert run_safety(log, drivers, 300.0)["collisions"] == 0
-    check = subprocess.run(
-        [sys.executable, "-m", "paretolane.cli", "replay", str(run.mcap), "--check"],
-        env=ros_env, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert check.returncode == 0, check.stdout + check.stderr
-    assert f"{len(log.plans)} plans (receding horizon" in check.stdout and "reproduced exactly" in check.stdout
+    return log, replay_check(run.mcap, ros_env)
+
+
+def test_receding_horizon_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
+    """Vehicle 10 brakes hard one second into the lane change: the receding-horizon RSU over the
+    real graph makes the offline loop's decisions (plan, keeps, a switch, a brake) and drives the
+    same trajectories; no collision; replay --check re-derives every recorded answer."""
+    log, replayed = _receding_graph_equals_offline(ros_env, tmp_path, "leader_brakes")
+    assert {"switch", "brake"} <= {p.action for p in log.plans}
+    assert f"{len(log.plans)} plans (receding horizon" in replayed and "reproduced exactly" in replayed
+
+
+def test_upstream_joiner_over_the_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
+    """The upstream joiner through the real graph: the simulator publishes it on the ramp, then in
+    the target lane; the receding RSU's decisions and the trajectories are the offline loop's."""
+    from vehicle_sim.faults import JOINER_ID
+    from vehicle_sim.road import RAMP_LANE, TARGET_LANE
+
+    log, _ = _receding_graph_equals_offline(ros_env, tmp_path, "upstream_joiner")
+    j = log.column(JOINER_ID)
+    assert log.lanes[0, j] == RAMP_LANE and log.lanes[-1, j] == TARGET_LANE
 
 
 def test_graph_on_sumo_equals_the_offline_loop_on_sumo_and_replays(ros_env, tmp_path):
@@ -715,57 +731,28 @@ def test_graph_on_sumo_equals_the_offline_loop_on_sumo_and_replays(ros_env, tmp_
     # stage 2 and the followers by up to 5e-7 m at the end (measured; cause not isolated)
     assert np.allclose(log.x_front[k0:][:, columns], offline.x_front, rtol=0, atol=1e-6)
     assert np.allclose(log.y_front[k0:][:, columns], offline.y_front, rtol=0, atol=1e-6)
-    check = subprocess.run(
-        [sys.executable, "-m", "paretolane.cli", "replay", str(run.mcap), "--check"],
-        env=ros_env, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert check.returncode == 0, check.stdout + check.stderr
-    assert "plan reproduced exactly" in check.stdout
+    replayed = replay_check(run.mcap, ros_env)
+    assert "plan reproduced exactly" in replayed
 
 
-def test_upstream_joiner_over_the_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
-    """The upstream joiner through the real graph: the simulator publishes it on the ramp, then in
-    the target lane; the receding RSU's decisions and the trajectories are the offline loop's; no
-    collision; replay --check re-derives every answer."""
-    from mpc_tracker.settings import load_mpc_settings
-    from paretolane.closed_loop import receding_run
-    from paretolane.demo import node_list
+def test_a_scene_sumo_makes_runs_over_the_graph_and_replays(ros_env, tmp_path):
+    """scenario_sumo_native.yaml over the real graph: the RSU plans at t0 = 60 s from the state
+    SUMO's own traffic made, AV_LC arrives in the target lane, later flow vehicles are recorded
+    beside the scene, and replay --check re-derives the plan."""
     from paretolane.graph import run_graph
-    from paretolane.inputs import planner_with_prediction
     from paretolane.runlog import read_run
-    from paretolane.safety import run_safety
-    from rsu_planner.settings import load_planner_settings
-    from vehicle_sim.faults import JOINER_ID
-    from vehicle_sim.parameters import load_drivers
-    from vehicle_sim.road import RAMP_LANE, TARGET_LANE
-    from vehicle_sim.scenario import build_scene, load_scenario
+    from vehicle_sim.scenario import scenario_file
 
-    from vehicle_sim import faults
-
-    drivers = load_drivers()
-    planner_overrides = planner_with_prediction(["replan.interval=0.5"], drivers)
+    path = scenario_file("sumo_native")
     run = run_graph(
-        tmp_path / "joiner.mcap", ros_env, tmp_path / "logs", "min_norm",
-        sim_parameters=["receding_interval:=0.5", "receding_latency:=0.1", "overrides:=['fault.kind=upstream_joiner']"],
-        planner_parameters=[f"planner_overrides:={node_list(planner_overrides)}"],
+        tmp_path / "native.mcap", ros_env, tmp_path / "logs", "min_norm",
+        sim_parameters=[f"scenario_file:={path}"], planner_parameters=[f"scenario_file:={path}"],
     )  # fmt: skip
     log = read_run(run.mcap)
-    j = log.column(JOINER_ID)
-    assert log.lanes[0, j] == RAMP_LANE and log.lanes[-1, j] == TARGET_LANE
-    config = load_scenario(overrides=["fault.kind=upstream_joiner"])
-    scene = build_scene(config, drivers)
-    offline, planner = receding_run(
-        scene, config, load_planner_settings(overrides=planner_overrides), load_mpc_settings(), log.t[-1],
-        lambda sim, t_start: faults.arm(sim, config["fault"], t_start),
-    )  # fmt: skip
-    assert [(p.action, p.revision) for p in log.plans] == [(d.action, d.plan.revision) for d in planner.log]
-    k0 = int(np.flatnonzero(log.t >= offline.t[0] - 1e-9)[0])
-    columns = [list(log.ids).index(v) for v in offline.ids]
-    assert np.array_equal(log.x_front[k0:][:, columns], offline.x_front)
-    assert np.array_equal(log.lanes[k0:][:, columns], offline.lanes)
-    assert run_safety(log, drivers, 300.0)["collisions"] == 0
-    check = subprocess.run(
-        [sys.executable, "-m", "paretolane.cli", "replay", str(run.mcap), "--check"],
-        env=ros_env, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
-    assert check.returncode == 0, check.stdout + check.stderr
+    assert log.t[0] == pytest.approx(60.0) and log.plan.status == 0
+    av_lc = log.column(0)
+    assert log.y_front[-1, av_lc] == pytest.approx(3.5, abs=0.05)
+    later = log.ids >= 10000  # departed after t0: not in the scene, recorded beside it
+    assert later.any() and np.all(np.isnan(log.x_front[0, later]))
+    replayed = replay_check(run.mcap, ros_env)
+    assert "plan reproduced exactly" in replayed

@@ -133,6 +133,45 @@ def test_background_traffic_of_a_routes_file_is_published_beside_the_scene(tmp_p
         SumoSimulator(scene, load_scenario(overrides=[*ALL_IDM, "sumo.routes=/nonexistent.rou.xml"]))
 
 
+def test_a_scene_sumo_makes_from_its_own_traffic():
+    """scenario_sumo_native.yaml: SUMO's flows from its time 0; at t0 "ego" becomes AV_LC, the
+    lane-1 vehicles the target lane front to back (roles from their vType), the two standing on
+    lane 0 the stopped vehicles; flows after t0 are published beside the scene."""
+    from vehicle_sim.lockstep import Lockstep, Timing
+    from vehicle_sim.scenario import ROLE_AV_LC, ROLE_OBSTACLE, scenario_file
+
+    config = load_scenario(scenario_file("sumo_native"))
+    drivers = load_drivers()
+    with SumoSimulator.from_sumo(config, drivers) as sumo:
+        scene = sumo.scene
+        assert scene.state.t == 60.0 and sumo.ids[scene.av_lc] == "ego" and scene.roles[scene.av_lc] == ROLE_AV_LC
+        target = scene.target_lane
+        assert len(target) > 20 and np.all(np.diff(scene.state.x[target]) < 0)  # front to back
+        assert scene.ids[target].tolist() == list(range(1, len(target) + 1))
+        assert {sumo.ids[i].split(".")[0] for i in target} == {"av", "hv"}
+        assert scene.ids[scene.obstacles].tolist() == [1000, 1001] and np.all(
+            scene.roles[scene.obstacles] == ROLE_OBSTACLE
+        )
+        assert np.all(scene.state.v[scene.obstacles] == 0.0)
+        assert (
+            scene.state.x[target[scene.follower]]
+            < scene.state.x[scene.av_lc]
+            < scene.state.x[target[scene.follower - 1]]
+        )
+        for _ in range(50):
+            sumo.advance()
+        ids, lanes = sumo.background_columns()[:2]
+        assert len(ids) >= 1 and np.all(lanes == 0)  # the flows' later vehicles, on the target lane
+    for av_lc, message in (("nobody", "'nobody' is not a vehicle in SUMO at t0"), ("av.3", "is on lane 1 at t0")):
+        other = load_scenario(scenario_file("sumo_native"), [f"sumo.av_lc={av_lc}"])
+        with pytest.raises(SumoError, match=message):
+            SumoSimulator.from_sumo(other, drivers)
+    with pytest.raises(ConfigError, match=r"sumo\.routes: \(empty\); sumo\.scene 'sumo' needs"):
+        load_scenario(scenario_file("sumo_native"), ["sumo.routes=''"])
+    with pytest.raises(ConfigError, match="publish_lead"):
+        Lockstep(config, drivers, Timing(2.0, 0.5, 1.0, 0.4, 2.0, 2.8), 1 << 16, print, print)
+
+
 def test_a_collision_sumo_detects_is_an_event():
     """AV_LC driven from outside straight on at 20 m/s into the stopped vehicle 100 m ahead: SUMO's
     collisions (any overlap) become CollisionEvents, once per pair: AV_LC into vehicle 1000, then

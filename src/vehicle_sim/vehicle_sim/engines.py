@@ -23,3 +23,10 @@ def close_simulator(sim) -> None:
     close = getattr(sim, "close", None)
     if close is not None:
         close()
+
+
+def sumo_scene_simulator(config: dict, drivers: dict, folder: Path | str | None = None):
+    """A SumoSimulator whose scene SUMO makes at t0 (`sumo.scene: sumo`); `.scene` holds it."""
+    from vehicle_sim.sumo_backend import SumoSimulator
+
+    return SumoSimulator.from_sumo(config, drivers, folder)

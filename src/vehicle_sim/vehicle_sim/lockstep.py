@@ -32,7 +32,7 @@ from lc_ros.rejections import Rejections
 
 from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
-from vehicle_sim.engines import close_simulator, scene_simulator
+from vehicle_sim.engines import close_simulator, scene_simulator, sumo_scene_simulator
 from vehicle_sim.parameters import AV
 from vehicle_sim.road import lane_y
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
@@ -103,20 +103,29 @@ class Lockstep:
         self.sumo_folder = sumo_folder  # the SUMO backend's network and routes ('' / None: temporary)
         self.info, self.rejections = info, Rejections(warn)
         self.warn = warn
-        self.warm = TargetLaneWarmup(config, drivers)  # WarmupError / ConfigError: the node's exit 2
-        lead_steps = min(round(timing.publish_lead / config["dt"]), self.warm.steps)
-        while self.warm.k < self.warm.steps - lead_steps:  # the warm-up at full speed, unpublished
-            self.warm.advance()
         self.dt_ns = messages.ns_from_seconds(config["dt"])
-        self.t0_ns = messages.ns_from_seconds(self.warm.steps * config["dt"])
         self.lane_width = config["lane_change"]["lane_width"]
-        n = self.warm.state.x.shape[0]
-        self._target_lane = (
-            np.arange(1, n + 1),
-            np.full(n, TARGET_LANE),
-            np.where(np.array(self.warm.classes) == AV, ROLE_AV, ROLE_HV),
-        )
         self.scene = self.sim = None  # built at t0, when AV_LC and the stopped vehicles enter
+        self.sumo_scene = config["backend"] == "sumo" and config["sumo"]["scene"] == "sumo"
+        if self.sumo_scene:  # SUMO's own traffic up to t0 (unpublished), then the scene it makes
+            if timing.publish_lead > 0:
+                raise ConfigError(f"publish_lead: {timing.publish_lead:g} s; a scene SUMO makes is published from t0")
+            self.warm = None
+            self.t0_ns = messages.ns_from_seconds(config["lane_change"]["t0"])
+            self.sim = sumo_scene_simulator(config, drivers, sumo_folder or None)
+            self.scene = self.sim.scene
+        else:
+            self.warm = TargetLaneWarmup(config, drivers)  # WarmupError / ConfigError: the node's exit 2
+            lead_steps = min(round(timing.publish_lead / config["dt"]), self.warm.steps)
+            while self.warm.k < self.warm.steps - lead_steps:  # the warm-up at full speed, unpublished
+                self.warm.advance()
+            self.t0_ns = messages.ns_from_seconds(self.warm.steps * config["dt"])
+            n = self.warm.state.x.shape[0]
+            self._target_lane = (
+                np.arange(1, n + 1),
+                np.full(n, TARGET_LANE),
+                np.where(np.array(self.warm.classes) == AV, ROLE_AV, ROLE_HV),
+            )
         self.request_prefix, self.requests_made = request_prefix, 0
         self.request_id: int | None = None  # the outstanding request
         self.plan = None  # its answer, once it came
@@ -125,7 +134,7 @@ class Lockstep:
         self.next_request_ns = self.t0_ns
         self.stop_ns = self.t0_ns + messages.ns_from_seconds(timing.infeasible_hold)
         self.steps = 0  # steps taken since the first one published
-        self.t_ns = self.t0_ns - (self.warm.steps - self.warm.k) * self.dt_ns
+        self.t_ns = self.t0_ns if self.warm is None else self.t0_ns - (self.warm.steps - self.warm.k) * self.dt_ns
         self._waiting_since: tuple[str, float] | None = None
         self._drivers_published = False
         self.replan_ns: int | None = None  # the next replan request's time, once a lane change is active
@@ -137,7 +146,7 @@ class Lockstep:
 
     def _enter_at_t0(self) -> None:
         """At t0 AV_LC and the stopped vehicles enter, where the scenario places them."""
-        if self.warm.done and self.sim is None:
+        if self.sim is None and self.warm.done:
             self.scene = build_scene(self.config, self.drivers, self.warm.finish())
             self.info(self.scene.warmup.summary())
             self.sim = scene_simulator(self.scene, self.config, self.sumo_folder or None)

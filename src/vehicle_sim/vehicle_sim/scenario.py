@@ -86,6 +86,11 @@ def scenario_file(name: str) -> Path:
 def load_scenario(path: Path | str | None = None, overrides=()) -> dict:
     """Scenario dict from `path` (default: the paper's default scenario) and overrides, validated."""
     config = load_config(SCENARIO_SCHEMA, scenario_file("default") if path is None else path, overrides)
+    if path is not None:  # a relative SUMO file: from the working directory if there, else beside the scenario
+        for key in ("network", "edges", "routes"):
+            name = config["sumo"][key]
+            if name and not Path(name).is_absolute() and not Path(name).exists():
+                config["sumo"][key] = str(Path(path).parent / name)
     validate_scenario(config)
     return config
 

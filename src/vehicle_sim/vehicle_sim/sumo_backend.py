@@ -35,7 +35,7 @@ from lc_ros.config_io import ConfigError
 from vehicle_sim import sumo_scenario
 from vehicle_sim.braking import BrakingMonitor
 from vehicle_sim.platoon import PlatoonState
-from vehicle_sim.road import ROLE_AV, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
+from vehicle_sim.road import ROLE_AV, ROLE_HV, TARGET_LANE, first_obstacle_id
 from vehicle_sim.run import CollisionEvent
 from vehicle_sim.scenario import Scene
 from vehicle_sim.schedule import LaneChangeSchedule
@@ -54,6 +54,31 @@ class SumoSimulator(LaneChangeSchedule):
     """One scene stepped by SUMO from its t0; the interface of `vehicle_sim.run.SceneSimulator`."""
 
     def __init__(self, scene: Scene, config: dict, folder: Path | str | None = None):
+        self._setup(config, folder)
+        try:
+            self._adopt(scene, [sumo_scenario.sumo_id(v) for v in scene.ids])
+            self._speeds_set = [scene.target_lane[0], *scene.obstacles]  # the builtin's EXTERNAL vehicles
+            self._start()
+        except BaseException:
+            self.close()
+            raise
+
+    @classmethod
+    def from_sumo(cls, config: dict, drivers: dict, folder: Path | str | None = None) -> SumoSimulator:
+        """A scene SUMO builds (`sumo.scene: sumo`): the routes file's traffic from SUMO time 0 to
+        t0, then the vehicle `sumo.av_lc` becomes AV_LC (on lane 0, changing to lane 1): the
+        lane-1 vehicles are the target lane (numbered 1.. front to back), the stopped lane-0
+        vehicles ahead of it the stopped vehicles, every other vehicle background traffic."""
+        self = cls.__new__(cls)
+        self._setup(config, folder)
+        try:
+            self._start_native(drivers)
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def _setup(self, config: dict, folder) -> None:
         sumo_scenario.check_supported(config)
         if _running:
             raise SumoError("a SUMO run is already open in this process (libsumo runs one); close it first")
@@ -62,59 +87,38 @@ class SumoSimulator(LaneChangeSchedule):
         except ImportError as error:
             raise SumoError(f"backend: 'sumo' needs libsumo ({error}); run scripts/setup.sh") from None
         self.traci = libsumo
-        self.scene, self.config, self.settings = scene, config, config["sumo"]
-        self.dt, self.t0 = config["dt"], scene.state.t
+        self.config, self.settings, self.dt = config, config["sumo"], config["dt"]
         self._own_folder = folder is None
         self.folder = Path(tempfile.mkdtemp(prefix="paretolane-sumo-")) if folder is None else Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.lane_width = config["lane_change"]["lane_width"]
-        self.ids = [sumo_scenario.sumo_id(v) for v in scene.ids]
-        self.state = scene.state.copy()
-        self.steps_done = 0
-        self.y_av_lc = 0.0
-        self.t_start: float | None = None
-        self.finished = False
+        self.steps_done, self.y_av_lc, self.t_start, self.finished = 0, 0.0, None, False
         self.insertion_time: float | None = None
         self.collisions: list[CollisionEvent] = []
+        self.prescribed: dict[int, tuple[float, object]] = {}
+        self._seen: set[tuple[int, int]] = set()
+        self.background: dict[str, tuple[int, int, float, float]] = {}  # id -> (number, role, length, width)
+        self.step_seconds = 0.0  # wall time in SUMO's own simulationStep (the rest is this module's)
+        self._speeds_set: list[int] = []
+        self.number: dict[str, int] = {}  # SUMO id -> TrafficState id
+
+    def _adopt(self, scene: Scene, sumo_ids: list[str]) -> None:
+        """The scene's arrays, and which SUMO vehicle each of its columns is."""
+        self.scene, self.t0, self.ids = scene, scene.state.t, sumo_ids
+        self.state = scene.state.copy()
         self.braking = BrakingMonitor(
             scene.ids, np.isin(scene.roles, (ROLE_HV, ROLE_AV)), scene.params.hard_braking_decel,
             scene.params.emergency_decel,
         )  # fmt: skip
-        self.prescribed: dict[int, tuple[float, object]] = {}
-        self._seen: set[tuple[int, int]] = set()
-        self.number = {vid: int(v) for vid, v in zip(self.ids, scene.ids, strict=True)}  # SUMO id -> TrafficState id
-        self.background: dict[str, tuple[int, int, float, float]] = {}  # id -> (number, role, length, width)
+        self.number.update({vid: int(v) for vid, v in zip(sumo_ids, scene.ids, strict=True)})
         self._background_base = 10 * first_obstacle_id(len(scene.target_lane))
-        self.step_seconds = 0.0  # wall time in SUMO's own simulationStep (the rest is this module's)
-        self._external = np.flatnonzero(np.isin(scene.roles, (ROLE_OBSTACLE,)))  # speeds set from outside
-        self._lead = scene.target_lane[0]  # vehicle 1: holds its speed (the builtin's EXTERNAL)
         self._external_speed = self.state.v.copy()
-        try:
-            self._start()
-        except BaseException:
-            self.close()
-            raise
 
     # ------------------------------------------------------------------ start and stop
 
-    def _start(self) -> None:
-        scene, settings, traci = self.scene, self.settings, self.traci
-        x_start, x_end = sumo_scenario.road_extent(scene, self.config, settings)
-        network = sumo_scenario.build_network(settings, self.folder, x_start, x_end, self.lane_width)
-        self.road = sumo_scenario.road_layout(network, settings["route"])
-        self.y0 = self.road.y0
-        if abs(self.road.lane_width - self.lane_width) > 1e-6:
-            raise ConfigError(
-                f"sumo.network: the lanes of {self.road.edges[0]!r} are {self.road.lane_width:g} m apart; "
-                f"lane_change.lane_width is {self.lane_width:g} m"
-            )
-        routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings["hv_sigma"])
-        self.network, self.routes = network, routes
-        route_files = [str(routes)]
-        if settings["routes"]:
-            if not Path(settings["routes"]).is_file():
-                raise ConfigError(f"sumo.routes: {settings['routes']}: no such file")
-            route_files.append(settings["routes"])
+    def _launch(self, network: Path, route_files: list[str]) -> None:
+        """Start SUMO on the network and route files (SumoError with SUMO's message)."""
+        settings, traci = self.settings, self.traci
         command = [
             "sumo", "-n", str(network), "-r", ",".join(route_files), "--step-length", f"{self.dt:g}",
             "--lateral-resolution", f"{settings['lateral_resolution']:g}", "--seed", str(self.config["seed"]),
@@ -128,6 +132,49 @@ class SumoSimulator(LaneChangeSchedule):
         except traci.TraCIException as error:
             raise SumoError(f"SUMO refused to start on {network}, {', '.join(route_files)}: {error}") from None
         _running.append(self)
+
+    def _road(self, network: Path) -> None:
+        self.network = network
+        self.road = sumo_scenario.road_layout(network, self.settings["route"])
+        self.y0 = self.road.y0
+        if abs(self.road.lane_width - self.lane_width) > 1e-6:
+            raise ConfigError(
+                f"sumo.network: the lanes of {self.road.edges[0]!r} are {self.road.lane_width:g} m apart; "
+                f"lane_change.lane_width is {self.lane_width:g} m"
+            )
+
+    def _start_native(self, drivers: dict) -> None:
+        settings, traci, t0 = self.settings, self.traci, self.config["lane_change"]["t0"]
+        self._road(sumo_scenario.build_network(settings, self.folder, 0.0, 0.0, self.lane_width))
+        self.routes = Path(settings["routes"])
+        if not self.routes.is_file():
+            raise ConfigError(f"sumo.routes: {settings['routes']}: no such file")
+        self._launch(self.network, [settings["routes"]])
+        for _ in range(round(t0 / self.dt)):  # SUMO's own traffic up to t0, unpublished
+            traci.simulationStep()
+        self._sumo_t0 = traci.simulation.getTime()  # = t0: the steps from here count
+        scene, sumo_ids = sumo_scenario.scene_at_t0(traci, settings["av_lc"], t0, self.y0, drivers)
+        self._adopt(scene, sumo_ids)
+        for vid in self.ids:
+            traci.vehicle.setLaneChangeMode(vid, 0)  # the scene's lanes hold from t0
+            traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+        for vid in traci.vehicle.getIDList():
+            if vid not in self.number:
+                self._add_background(vid)
+        self._read()
+
+    def _start(self) -> None:
+        scene, settings, traci = self.scene, self.settings, self.traci
+        x_start, x_end = sumo_scenario.road_extent(scene, self.config, settings)
+        self._road(sumo_scenario.build_network(settings, self.folder, x_start, x_end, self.lane_width))
+        routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings["hv_sigma"])
+        self.routes = routes
+        route_files = [str(routes)]
+        if settings["routes"]:
+            if not Path(settings["routes"]).is_file():
+                raise ConfigError(f"sumo.routes: {settings['routes']}: no such file")
+            route_files.append(settings["routes"])
+        self._launch(self.network, route_files)
         traci.simulationStep()  # SUMO inserts the vehicles departing at its time 0 in its first step
         self._sumo_t0 = traci.simulation.getTime()
         present = set(traci.vehicle.getIDList())
@@ -137,7 +184,7 @@ class SumoSimulator(LaneChangeSchedule):
         for vid in self.ids:
             traci.vehicle.setLaneChangeMode(vid, 0)  # the scene's lanes are the scenario's: no own lane changes
             traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
-        for i in [self._lead, *self._external]:
+        for i in self._speeds_set:
             traci.vehicle.setSpeedMode(self.ids[i], 0)
             traci.vehicle.setSpeed(self.ids[i], float(self.state.v[i]))
         self._track_background()
@@ -248,26 +295,31 @@ class SumoSimulator(LaneChangeSchedule):
         traci.vehicle.setSpeed(vid, max(float(v), 0.0))
 
     def _track_background(self) -> None:
-        """The routes file's vehicles that departed this step join the published traffic (ids from
-        10 x the stopped vehicles' first, in departure order); they keep their lane (2 and up)."""
-        traci = self.traci
-        for vid in traci.simulation.getDepartedIDList():
-            if vid in self.number:
-                continue
-            lane = traci.vehicle.getLaneIndex(vid)
-            if lane < 2:
-                raise SumoError(
-                    f"sumo.routes: vehicle {vid} departed on lane {lane}; background traffic drives on lanes 2 and up "
-                    "(0 and 1 are the scene's origin and target lanes)"
-                )
-            traci.vehicle.setLaneChangeMode(vid, 0)
-            traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
-            number = self._background_base + len(self.background)
-            role = ROLE_AV if traci.vehicle.getTypeID(vid).lower().startswith("av") else ROLE_HV
-            self.number[vid] = number
-            self.background[vid] = (number, role, traci.vehicle.getLength(vid), traci.vehicle.getWidth(vid))
-        for vid in traci.simulation.getArrivedIDList():
+        """The vehicles that departed this step join the published traffic; the arrived leave it."""
+        for vid in self.traci.simulation.getDepartedIDList():
+            if vid not in self.number:
+                self._add_background(vid)
+        for vid in self.traci.simulation.getArrivedIDList():
             self.background.pop(vid, None)
+
+    def _add_background(self, vid: str) -> None:
+        """A vehicle of the routes file that is not in the scene (ids from 10 x the stopped
+        vehicles' first, in departure order). Beside a scene the scenario built it keeps its lane,
+        2 or up; in a scene SUMO built it drives on SUMO's own models, on any lane."""
+        traci, native = self.traci, self.settings["scene"] == "sumo"
+        lane = traci.vehicle.getLaneIndex(vid)
+        if lane < 2 and not native:
+            raise SumoError(
+                f"sumo.routes: vehicle {vid} departed on lane {lane}; background traffic drives on lanes 2 and up "
+                "(0 and 1 are the scene's origin and target lanes)"
+            )
+        if not native:
+            traci.vehicle.setLaneChangeMode(vid, 0)
+        traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+        number = self._background_base + len(self.number) - len(self.ids)
+        role = sumo_scenario.role_of_type(traci.vehicle.getTypeID(vid))
+        self.number[vid] = number
+        self.background[vid] = (number, role, traci.vehicle.getLength(vid), traci.vehicle.getWidth(vid))
 
     def background_columns(self) -> tuple[np.ndarray, ...] | None:
         """(ids, lanes, roles, x, y, heading, v, a, jerk, length, width) of the background traffic now,
@@ -281,7 +333,7 @@ class SumoSimulator(LaneChangeSchedule):
         length, width = np.array([r[2] for r in rows]), np.array([r[3] for r in rows])
         x = np.array([r[4][POSITION][0] for r in rows])
         y = np.array([r[4][POSITION][1] - self.y0 for r in rows])
-        lanes = np.array([r[4][LANE_INDEX] for r in rows])  # 2 and up: this project's lane numbers too
+        lanes = np.array([sumo_scenario.LANE_OF_SUMO.get(r[4][LANE_INDEX], r[4][LANE_INDEX]) for r in rows])
         v, a = np.array([r[4][SPEED] for r in rows]), np.array([r[4][ACCELERATION] for r in rows])
         return ids, lanes, roles, x, y, np.zeros(n), v, a, np.zeros(n), length, width
 

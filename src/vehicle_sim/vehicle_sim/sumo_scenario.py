@@ -31,7 +31,16 @@ import numpy as np
 from lc_ros.config_io import ConfigError, Field
 
 from vehicle_sim.parameters import HV
-from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, TARGET_LANE
+from vehicle_sim.road import (
+    ORIGIN_LANE,
+    RAMP_LANE,
+    ROLE_AV,
+    ROLE_AV_LC,
+    ROLE_HV,
+    ROLE_OBSTACLE,
+    TARGET_LANE,
+    first_obstacle_id,
+)
 
 BACKENDS = ("builtin", "sumo")
 SUMO_SCHEMA = {
@@ -43,9 +52,20 @@ SUMO_SCHEMA = {
     "segment_length": Field(float, 1000.0, "m", "length of each edge of the built road", 100.0, 100000.0),
     "extra_lanes": Field(int, 0, "", "lanes of the built road beyond the target lane (for `routes`' traffic)", 0, 6),
     "routes": Field(
-        str, "", "", "a .rou.xml of background traffic (vTypes, flows, vehicles; SUMO time 0 = t0) on lanes 2 "
-        "and up; route 'road' is the scene's route from end to end"
+        str,
+        "",
+        "",
+        "a .rou.xml of background traffic (vTypes, flows, vehicles; SUMO time 0 = t0) on lanes 2 "
+        "and up; route 'road' is the scene's route from end to end",
     ),
+    "scene": Field(
+        str,
+        "scenario",
+        "",
+        "who makes the scene at t0: the scenario (its warm-up) or SUMO (`routes`, `av_lc`)",
+        choices=("scenario", "sumo"),
+    ),
+    "av_lc": Field(str, "", "", "with scene sumo: the SUMO vehicle that becomes AV_LC at t0 (on lane 0)"),
     "step_method": Field(
         str, "ballistic", "", "SUMO's integration (ballistic: as vehicle_sim)", choices=("ballistic", "euler")
     ),
@@ -67,6 +87,13 @@ def sumo_id(vehicle_id: int) -> str:
 
 def check_supported(config: dict) -> None:
     """The scenario options the SUMO backend does not run; ConfigError naming the key."""
+    settings = config["sumo"]
+    if settings["scene"] == "sumo":
+        for key, what in (("network", "a .net.xml or .nod.xml"), ("routes", "a .rou.xml"), ("av_lc", "a vehicle id")):
+            if not settings[key]:
+                raise ConfigError(f"sumo.{key}: (empty); sumo.scene 'sumo' needs {what}")
+        if config["fault"]["kind"] != "none":
+            raise ConfigError("fault.kind: a fault needs the scenario's scene (sumo.scene: 'scenario')")
     if config["fault"]["kind"] == "upstream_joiner":
         raise ConfigError("fault.kind: 'upstream_joiner' needs the on-ramp lane; the sumo backend has two lanes")
     if config["lane_change"]["stage1_leader"] != "obstacle":
@@ -181,6 +208,52 @@ def road_layout(network: Path, route: str) -> RoadLayout:
     if np.ptp([y[0] for y in ys]) > 1e-6 or np.ptp([y[1] for y in ys]) > 1e-6:
         raise ConfigError(f"sumo.route: the lanes of {names[0]!r} .. {names[-1]!r} are not at one lateral position")
     return RoadLayout(names, np.array(starts), np.array(ends), ys[0][0], ys[0][1] - ys[0][0])
+
+
+def role_of_type(type_id: str) -> int:
+    """A SUMO vehicle's role by its vType id: AV if it starts with 'av' (any case), else HV."""
+    return ROLE_AV if type_id.lower().startswith("av") else ROLE_HV
+
+
+def scene_at_t0(traci, av_lc: str, t0: float, y0: float, drivers: dict):
+    """The Scene SUMO's traffic makes at t0 around vehicle `av_lc` (on lane 0), and the SUMO id of
+    each of its columns: the lane-1 vehicles are the target lane (1, 2, .. front to back), the
+    stopped lane-0 vehicles ahead of AV_LC the stopped vehicles; SumoError/ConfigError naming
+    what is missing (the vehicle, a target-lane vehicle ahead or behind)."""
+    from vehicle_sim.scenario import SceneInputError, scene_from_vehicles
+    from vehicle_sim.sumo_backend import SumoError
+
+    present = traci.vehicle.getIDList()
+    if av_lc not in present:
+        raise SumoError(f"sumo.av_lc: {av_lc!r} is not a vehicle in SUMO at t0 = {t0:g} s ({len(present)} there)")
+    lane = {vid: traci.vehicle.getLaneIndex(vid) for vid in present}
+    x = {vid: traci.vehicle.getPosition(vid)[0] for vid in present}
+    v = {vid: traci.vehicle.getSpeed(vid) for vid in present}
+    if lane[av_lc] != 0:
+        raise SumoError(f"sumo.av_lc: {av_lc!r} is on lane {lane[av_lc]} at t0; AV_LC changes from lane 0 to 1")
+    target = sorted((vid for vid in present if lane[vid] == 1), key=lambda vid: -x[vid])
+    stopped = sorted(
+        (vid for vid in present if lane[vid] == 0 and vid != av_lc and x[vid] > x[av_lc] and v[vid] < 0.1),
+        key=lambda vid: x[vid],
+    )
+    base = first_obstacle_id(len(target))
+    vids = [*target, av_lc, *stopped]
+    numbers = [*range(1, len(target) + 1), 0, *(base + k for k in range(len(stopped)))]
+    roles = [role_of_type(traci.vehicle.getTypeID(vid)) for vid in target]
+    roles += [ROLE_AV_LC] + [ROLE_OBSTACLE] * len(stopped)
+    lanes = [TARGET_LANE] * len(target) + [ORIGIN_LANE] * (1 + len(stopped))
+    column = np.array
+    try:
+        scene = scene_from_vehicles(
+            t0, column(numbers), column(lanes), column(roles), column([x[vid] for vid in vids]),
+            column([v[vid] for vid in vids]), column([traci.vehicle.getAcceleration(vid) for vid in vids]),
+            np.zeros(len(vids)), column([traci.vehicle.getLength(vid) for vid in vids]),
+            column([traci.vehicle.getWidth(vid) for vid in vids]), 0, TARGET_LANE, drivers,
+        )  # fmt: skip
+    except SceneInputError as error:
+        raise ConfigError(f"sumo.av_lc: {av_lc!r} at t0 = {t0:g} s: {error}") from None
+    by_number = dict(zip(numbers, vids, strict=True))
+    return scene, [by_number[int(n)] for n in scene.ids]
 
 
 def krauss_headway(gap: float, speed: float, min_gap: float, fallback: float) -> float:
