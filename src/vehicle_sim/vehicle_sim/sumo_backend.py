@@ -16,8 +16,8 @@ neither knows which engine runs. What SUMO computes and what this project does:
   Before t_start AV_LC drives on SUMO's IDM behind the vehicle ahead in its lane; after its
   arrival, on SUMO's IDM in the target lane.
 
-Hard and emergency braking are judged from SUMO's accelerations by the same BrakingMonitor
-(SUMO gives no demand: an emergency is a step at the vType's emergencyDecel).
+Hard and emergency braking of the scene's vehicles are judged from SUMO's accelerations by
+the same BrakingMonitor (SUMO gives no demand: an emergency is a step at the emergencyDecel).
 libsumo runs one instance per process: `close()` always ends it (also on a failed start).
 """
 
@@ -112,7 +112,6 @@ class SumoSimulator(LaneChangeSchedule):
         )  # fmt: skip
         self.number.update({vid: int(v) for vid, v in zip(sumo_ids, scene.ids, strict=True)})
         self._background_base = 10 * first_obstacle_id(len(scene.target_lane))
-        self._external_speed = self.state.v.copy()
 
     # ------------------------------------------------------------------ start and stop
 
@@ -243,8 +242,7 @@ class SumoSimulator(LaneChangeSchedule):
             if t >= start - 1e-9:
                 vid = self.ids[j]
                 traci.vehicle.setSpeedMode(vid, 0)
-                self._external_speed[j] = max(self.state.v[j] + accel(t) * self.dt, 0.0)
-                traci.vehicle.setSpeed(vid, float(self._external_speed[j]))
+                traci.vehicle.setSpeed(vid, max(float(self.state.v[j] + accel(t) * self.dt), 0.0))
         commanded = None
         if stage2:
             if av_lc is None:
