@@ -133,6 +133,19 @@ def test_background_traffic_of_a_routes_file_is_published_beside_the_scene(tmp_p
         SumoSimulator(scene, load_scenario(overrides=[*ALL_IDM, "sumo.routes=/nonexistent.rou.xml"]))
 
 
+def test_extra_lanes_filled_at_t0_by_density():
+    """10 vehicles per km on a third lane along the whole built road, at 30 m/s, both roles,
+    published beside the scene; the scene's vehicles are where the scenario put them."""
+    config = load_scenario(overrides=[*ALL_IDM, "sumo.extra_lanes=1", "sumo.background_density=10"])
+    scene = build_scene(config, IDM_DRIVERS)
+    with SumoSimulator(scene, config) as sumo:  # (the start checks the scene's positions)
+        ids, lanes, roles, x = sumo.background_columns()[:4]
+        length_km = (sumo.road.ends[-1] - sumo.road.starts[0]) / 1000.0
+        assert abs(len(ids) - 10 * length_km) <= 2 and np.all(lanes == 2) and set(roles.tolist()) == {0, 1}
+        assert x.min() < scene.state.x.min() and x.max() > scene.state.x.max()  # along the whole road
+        assert np.all(sumo.background_columns()[6] == 30.0)
+
+
 def test_a_scene_sumo_makes_from_its_own_traffic():
     """scenario_sumo_native.yaml: SUMO's flows from its time 0; at t0 "ego" becomes AV_LC, the
     lane-1 vehicles the target lane front to back (roles from their vType), the two standing on

@@ -166,7 +166,7 @@ class SumoSimulator(LaneChangeSchedule):
         scene, settings, traci = self.scene, self.settings, self.traci
         x_start, x_end = sumo_scenario.road_extent(scene, self.config, settings)
         self._road(sumo_scenario.build_network(settings, self.folder, x_start, x_end, self.lane_width))
-        routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings["hv_sigma"])
+        routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings, self.config["seed"])
         self.routes = routes
         route_files = [str(routes)]
         if settings["routes"]:

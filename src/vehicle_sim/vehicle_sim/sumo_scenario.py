@@ -51,6 +51,11 @@ SUMO_SCHEMA = {
     "route": Field(str, "", "", "the edges the scene drives on, in order, space-separated ('' = the built road's)"),
     "segment_length": Field(float, 1000.0, "m", "length of each edge of the built road", 100.0, 100000.0),
     "extra_lanes": Field(int, 0, "", "lanes of the built road beyond the target lane (for `routes`' traffic)", 0, 6),
+    "background_density": Field(
+        float, 0.0, "veh/km", "vehicles per km placed at t0 on each extra lane (SUMO's default drivers)", 0.0, 150.0
+    ),
+    "background_speed": Field(float, 30.0, "m/s", "their speed at t0 and desired speed", 0.0, 60.0),
+    "background_av_share": Field(float, 0.5, "", "their share of AVs (IDM; the rest Krauss)", 0.0, 1.0),
     "routes": Field(
         str,
         "",
@@ -263,11 +268,12 @@ def krauss_headway(gap: float, speed: float, min_gap: float, fallback: float) ->
     return float(np.clip((gap - min_gap) / speed, *HEADWAY_RANGE))
 
 
-def write_routes(scene, folder: Path, road: RoadLayout, dt: float, hv_sigma: float) -> Path:
+def write_routes(scene, folder: Path, road: RoadLayout, dt: float, settings: dict, seed: int) -> Path:
     """vTypes (one per vehicle) and the vehicles departing at SUMO time 0 where the scene has them
     at t0 (on the route's edge under them, to its end); the file a user can open with sumo-gui
-    beside the network. ConfigError if a vehicle is off the route."""
-    p, s = scene.params, scene.state
+    beside the network, with `background_density` vehicles per km on each extra lane. ConfigError
+    if a vehicle is off the route."""
+    p, s, hv_sigma = scene.params, scene.state, settings["hv_sigma"]
     root = ET.Element("routes")
     first_edge = []
     for i, vehicle_id in enumerate(scene.ids):
@@ -313,10 +319,37 @@ def write_routes(scene, folder: Path, road: RoadLayout, dt: float, hv_sigma: flo
             departSpeed=f"{s.v[i]:.6f}",
             insertionChecks="none",
         )  # fmt: skip
+    _background_fill(root, road, settings, seed)
     path = folder / "scene.rou.xml"
     ET.indent(root)
     path.write_text(ET.tostring(root, encoding="unicode") + "\n")
     return path
+
+
+def _background_fill(root, road: RoadLayout, settings: dict, seed: int) -> None:
+    """Vehicles spread along each extra lane at t0 (`background_density` per km, spacing jittered
+    by a quarter, seeded), on SUMO's default passenger vType with IDM (AVs) or Krauss (HVs,
+    sigma 0), at `background_speed`; they keep their lane."""
+    density, speed = settings["background_density"], settings["background_speed"]
+    if density <= 0 or settings["extra_lanes"] == 0:
+        return
+    rng = np.random.default_rng(seed)
+    for type_id, model in (("av_background", "IDM"), ("hv_background", "Krauss")):
+        ET.SubElement(root, "vType", id=type_id, carFollowModel=model, sigma="0", speedDev="0", maxSpeed=f"{speed:g}")
+    spacing = 1000.0 / density
+    for lane in range(2, 2 + settings["extra_lanes"]):
+        xs = np.arange(road.starts[0] + spacing, road.ends[-1] - spacing, spacing)
+        xs = xs + rng.uniform(-0.25, 0.25, xs.size) * spacing
+        for k, x in enumerate(xs):
+            edge = road.edge_at(x)
+            kind = "av_background" if rng.random() < settings["background_av_share"] else "hv_background"
+            ET.SubElement(
+                root, "vehicle", id=f"background.{lane}.{k}", type=kind, route=f"from{edge}", depart="0",
+                departLane=str(lane), departPos=f"{x - road.starts[edge]:.3f}", departSpeed=f"{speed:g}",
+                insertionChecks="none",
+            )  # fmt: skip
+            if root.find(f"./route[@id='from{edge}']") is None:
+                root.insert(0, ET.Element("route", id=f"from{edge}", edges=" ".join(road.edges[edge:])))
 
 
 def _gaps_ahead(scene) -> np.ndarray:
