@@ -12,7 +12,7 @@ import numpy as np
 from vehicle_sim.platoon import Leaders, start_history, step
 from vehicle_sim.scalar_platoon import ScalarPlatoon
 from vehicle_sim.scenario import load_scenario, scenario_file, warm_up
-from vehicle_sim.sumo_scenario import BACKENDS
+from vehicle_sim.sumo_settings import BACKENDS
 
 
 def bench_sim(args: argparse.Namespace) -> int:

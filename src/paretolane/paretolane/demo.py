@@ -24,7 +24,7 @@ from rsu_planner.settings import load_planner_settings
 from vehicle_sim.node_parameters import NODE_PARAMETERS
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import ROLE_HV, load_scenario
-from vehicle_sim.sumo_scenario import BACKENDS
+from vehicle_sim.sumo_settings import BACKENDS
 from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
 from paretolane.dds import graph_env

@@ -22,7 +22,7 @@ from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
-from vehicle_sim.sumo_scenario import BACKENDS, SUMO_SCHEMA, check_supported
+from vehicle_sim.sumo_settings import BACKENDS, SUMO_SCHEMA, check_supported
 
 INSERTION_RULES = ("t0", "t_start", "lateral_overlap")
 

@@ -35,10 +35,11 @@ from lc_ros.config_io import ConfigError
 from vehicle_sim import sumo_scenario
 from vehicle_sim.braking import BrakingMonitor
 from vehicle_sim.platoon import PlatoonState
-from vehicle_sim.road import ROLE_AV, ROLE_HV, TARGET_LANE, first_obstacle_id
+from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
 from vehicle_sim.run import CollisionEvent
-from vehicle_sim.scenario import Scene
+from vehicle_sim.scenario import Scene, SceneInputError, scene_from_vehicles
 from vehicle_sim.schedule import LaneChangeSchedule
+from vehicle_sim.sumo_settings import check_supported
 
 DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
 POSITION, SPEED, ACCELERATION, LANE_INDEX = 0x42, 0x40, 0x72, 0x52  # libsumo variable ids (traci.constants)
@@ -79,7 +80,7 @@ class SumoSimulator(LaneChangeSchedule):
         return self
 
     def _setup(self, config: dict, folder) -> None:
-        sumo_scenario.check_supported(config)
+        check_supported(config)
         if _running:
             raise SumoError("a SUMO run is already open in this process (libsumo runs one); close it first")
         try:
@@ -152,7 +153,7 @@ class SumoSimulator(LaneChangeSchedule):
         for _ in range(round(t0 / self.dt)):  # SUMO's own traffic up to t0, unpublished
             traci.simulationStep()
         self._sumo_t0 = traci.simulation.getTime()  # = t0: the steps from here count
-        scene, sumo_ids = sumo_scenario.scene_at_t0(traci, settings["av_lc"], t0, self.y0, drivers)
+        scene, sumo_ids = scene_at_t0(traci, settings["av_lc"], t0, self.y0, drivers)
         self._adopt(scene, sumo_ids)
         for vid in self.ids:
             traci.vehicle.setLaneChangeMode(vid, 0)  # the scene's lanes hold from t0
@@ -359,3 +360,41 @@ class SumoSimulator(LaneChangeSchedule):
         wrong = (np.abs(self.state.x - expected.x) > 1e-6) | (np.abs(self.lateral - y) > 1e-6)
         wrong |= np.abs(self.state.v - expected.v) > 1e-6
         return self.ids[int(np.argmax(wrong))] if wrong.any() else None
+
+
+def scene_at_t0(traci, av_lc: str, t0: float, y0: float, drivers: dict):
+    """The Scene SUMO's traffic makes at t0 around vehicle `av_lc` (on lane 0), and the SUMO id of
+    each of its columns: the lane-1 vehicles are the target lane (1, 2, .. front to back), the
+    stopped lane-0 vehicles ahead of AV_LC the stopped vehicles; SumoError/ConfigError naming
+    what is missing (the vehicle, a target-lane vehicle ahead or behind)."""
+    present = traci.vehicle.getIDList()
+    if av_lc not in present:
+        raise SumoError(f"sumo.av_lc: {av_lc!r} is not a vehicle in SUMO at t0 = {t0:g} s ({len(present)} there)")
+    lane = {vid: traci.vehicle.getLaneIndex(vid) for vid in present}
+    x = {vid: traci.vehicle.getPosition(vid)[0] for vid in present}
+    v = {vid: traci.vehicle.getSpeed(vid) for vid in present}
+    if lane[av_lc] != 0:
+        raise SumoError(f"sumo.av_lc: {av_lc!r} is on lane {lane[av_lc]} at t0; AV_LC changes from lane 0 to 1")
+    target = sorted((vid for vid in present if lane[vid] == 1), key=lambda vid: -x[vid])
+    stopped = sorted(
+        (vid for vid in present if lane[vid] == 0 and vid != av_lc and x[vid] > x[av_lc] and v[vid] < 0.1),
+        key=lambda vid: x[vid],
+    )
+    base = first_obstacle_id(len(target))
+    vids = [*target, av_lc, *stopped]
+    numbers = [*range(1, len(target) + 1), 0, *(base + k for k in range(len(stopped)))]
+    roles = [sumo_scenario.role_of_type(traci.vehicle.getTypeID(vid)) for vid in target]
+    roles += [ROLE_AV_LC] + [ROLE_OBSTACLE] * len(stopped)
+    lanes = [TARGET_LANE] * len(target) + [ORIGIN_LANE] * (1 + len(stopped))
+    column = np.array
+    try:
+        scene = scene_from_vehicles(
+            t0, column(numbers), column(lanes), column(roles), column([x[vid] for vid in vids]),
+            column([v[vid] for vid in vids]), column([traci.vehicle.getAcceleration(vid) for vid in vids]),
+            np.zeros(len(vids)), column([traci.vehicle.getLength(vid) for vid in vids]),
+            column([traci.vehicle.getWidth(vid) for vid in vids]), 0, TARGET_LANE, drivers,
+        )  # fmt: skip
+    except SceneInputError as error:
+        raise ConfigError(f"sumo.av_lc: {av_lc!r} at t0 = {t0:g} s: {error}") from None
+    by_number = dict(zip(numbers, vids, strict=True))
+    return scene, [by_number[int(n)] for n in scene.ids]

@@ -28,58 +28,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from lc_ros.config_io import ConfigError, Field
+from lc_ros.config_io import ConfigError
 
 from vehicle_sim.parameters import HV
 from vehicle_sim.road import (
     ORIGIN_LANE,
     RAMP_LANE,
     ROLE_AV,
-    ROLE_AV_LC,
     ROLE_HV,
-    ROLE_OBSTACLE,
     TARGET_LANE,
-    first_obstacle_id,
 )
 
-BACKENDS = ("builtin", "sumo")
-SUMO_SCHEMA = {
-    "network": Field(
-        str, "", "", "a SUMO .net.xml, or a .nod.xml built with `edges` by netconvert; '' = a straight road"
-    ),
-    "edges": Field(str, "", "", "with a .nod.xml network: its .edg.xml"),
-    "route": Field(str, "", "", "the edges the scene drives on, in order, space-separated ('' = the built road's)"),
-    "segment_length": Field(float, 1000.0, "m", "length of each edge of the built road", 100.0, 100000.0),
-    "extra_lanes": Field(int, 0, "", "lanes of the built road beyond the target lane (for `routes`' traffic)", 0, 6),
-    "background_density": Field(
-        float, 0.0, "veh/km", "vehicles per km placed at t0 on each extra lane (SUMO's default drivers)", 0.0, 150.0
-    ),
-    "background_speed": Field(float, 30.0, "m/s", "their speed at t0 and desired speed", 0.0, 60.0),
-    "background_av_share": Field(float, 0.5, "", "their share of AVs (IDM; the rest Krauss)", 0.0, 1.0),
-    "routes": Field(
-        str,
-        "",
-        "",
-        "a .rou.xml of background traffic (vTypes, flows, vehicles; SUMO time 0 = t0) on lanes 2 "
-        "and up; route 'road' is the scene's route from end to end",
-    ),
-    "scene": Field(
-        str,
-        "scenario",
-        "",
-        "who makes the scene at t0: the scenario (its warm-up) or SUMO (`routes`, `av_lc`)",
-        choices=("scenario", "sumo"),
-    ),
-    "av_lc": Field(str, "", "", "with scene sumo: the SUMO vehicle that becomes AV_LC at t0 (on lane 0)"),
-    "step_method": Field(
-        str, "ballistic", "", "SUMO's integration (ballistic: as vehicle_sim)", choices=("ballistic", "euler")
-    ),
-    "lateral_resolution": Field(float, 0.5, "m", "sublane width: followers see a partly changed vehicle", 0.05, 3.5),
-    "hv_sigma": Field(float, 0.0, "", "Krauss driver imperfection of the HVs (0: deterministic)", 0.0, 1.0),
-    "road_behind": Field(float, 200.0, "m", "built road behind the last vehicle at t0", 10.0, 10000.0),
-    "road_ahead_margin": Field(float, 500.0, "m", "built road beyond the farthest a vehicle can go", 0.0, 100000.0),
-    "step_log": Field(bool, False, "", "SUMO's own per-step log on stderr"),
-}
 BUILT_EDGE = "road"  # the built road's edges: road0, road1, ... along +x
 SUMO_LANE = {ORIGIN_LANE: 0, TARGET_LANE: 1}  # this project's lane -> the SUMO lane index on `edge`
 LANE_OF_SUMO = {index: lane for lane, index in SUMO_LANE.items()}
@@ -88,24 +47,6 @@ HEADWAY_RANGE = (0.5, 5.0)  # s: Krauss tau kept to a plausible driver's
 
 def sumo_id(vehicle_id: int) -> str:
     return str(int(vehicle_id))
-
-
-def check_supported(config: dict) -> None:
-    """The scenario options the SUMO backend does not run; ConfigError naming the key."""
-    settings = config["sumo"]
-    if settings["scene"] == "sumo":
-        for key, what in (("network", "a .net.xml or .nod.xml"), ("routes", "a .rou.xml"), ("av_lc", "a vehicle id")):
-            if not settings[key]:
-                raise ConfigError(f"sumo.{key}: (empty); sumo.scene 'sumo' needs {what}")
-        if config["fault"]["kind"] != "none":
-            raise ConfigError("fault.kind: a fault needs the scenario's scene (sumo.scene: 'scenario')")
-    if config["fault"]["kind"] == "upstream_joiner":
-        raise ConfigError("fault.kind: 'upstream_joiner' needs the on-ramp lane; the sumo backend has two lanes")
-    if config["lane_change"]["stage1_leader"] != "obstacle":
-        raise ConfigError(
-            "lane_change.stage1_leader: 'target_leader' is not physical; on the sumo backend AV_LC follows "
-            "the vehicle ahead in its lane (allowed: 'obstacle')"
-        )
 
 
 def build_network(settings: dict, folder: Path, x_start: float, x_end: float, lane_width: float) -> Path:
@@ -218,47 +159,6 @@ def road_layout(network: Path, route: str) -> RoadLayout:
 def role_of_type(type_id: str) -> int:
     """A SUMO vehicle's role by its vType id: AV if it starts with 'av' (any case), else HV."""
     return ROLE_AV if type_id.lower().startswith("av") else ROLE_HV
-
-
-def scene_at_t0(traci, av_lc: str, t0: float, y0: float, drivers: dict):
-    """The Scene SUMO's traffic makes at t0 around vehicle `av_lc` (on lane 0), and the SUMO id of
-    each of its columns: the lane-1 vehicles are the target lane (1, 2, .. front to back), the
-    stopped lane-0 vehicles ahead of AV_LC the stopped vehicles; SumoError/ConfigError naming
-    what is missing (the vehicle, a target-lane vehicle ahead or behind)."""
-    from vehicle_sim.scenario import SceneInputError, scene_from_vehicles
-    from vehicle_sim.sumo_backend import SumoError
-
-    present = traci.vehicle.getIDList()
-    if av_lc not in present:
-        raise SumoError(f"sumo.av_lc: {av_lc!r} is not a vehicle in SUMO at t0 = {t0:g} s ({len(present)} there)")
-    lane = {vid: traci.vehicle.getLaneIndex(vid) for vid in present}
-    x = {vid: traci.vehicle.getPosition(vid)[0] for vid in present}
-    v = {vid: traci.vehicle.getSpeed(vid) for vid in present}
-    if lane[av_lc] != 0:
-        raise SumoError(f"sumo.av_lc: {av_lc!r} is on lane {lane[av_lc]} at t0; AV_LC changes from lane 0 to 1")
-    target = sorted((vid for vid in present if lane[vid] == 1), key=lambda vid: -x[vid])
-    stopped = sorted(
-        (vid for vid in present if lane[vid] == 0 and vid != av_lc and x[vid] > x[av_lc] and v[vid] < 0.1),
-        key=lambda vid: x[vid],
-    )
-    base = first_obstacle_id(len(target))
-    vids = [*target, av_lc, *stopped]
-    numbers = [*range(1, len(target) + 1), 0, *(base + k for k in range(len(stopped)))]
-    roles = [role_of_type(traci.vehicle.getTypeID(vid)) for vid in target]
-    roles += [ROLE_AV_LC] + [ROLE_OBSTACLE] * len(stopped)
-    lanes = [TARGET_LANE] * len(target) + [ORIGIN_LANE] * (1 + len(stopped))
-    column = np.array
-    try:
-        scene = scene_from_vehicles(
-            t0, column(numbers), column(lanes), column(roles), column([x[vid] for vid in vids]),
-            column([v[vid] for vid in vids]), column([traci.vehicle.getAcceleration(vid) for vid in vids]),
-            np.zeros(len(vids)), column([traci.vehicle.getLength(vid) for vid in vids]),
-            column([traci.vehicle.getWidth(vid) for vid in vids]), 0, TARGET_LANE, drivers,
-        )  # fmt: skip
-    except SceneInputError as error:
-        raise ConfigError(f"sumo.av_lc: {av_lc!r} at t0 = {t0:g} s: {error}") from None
-    by_number = dict(zip(numbers, vids, strict=True))
-    return scene, [by_number[int(n)] for n in scene.ids]
 
 
 def krauss_headway(gap: float, speed: float, min_gap: float, fallback: float) -> float:
