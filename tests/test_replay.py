@@ -29,6 +29,19 @@ def test_replay_check_reproduces_plan_and_invariants_hold(log: Path):
     assert "plan reproduced exactly" in result.stdout and "all hold" in result.stdout
 
 
+def test_replay_into_a_closed_pipe_stops_quietly():
+    """`replay --check F | head -0`: the reader is gone before replay writes (it closes the pipe
+    at once; replay's first line comes after its imports and a plan); replay stops with 141, as
+    Unix tools do, and says nothing (it said "not a readable MCAP file")."""
+    reader = subprocess.Popen(
+        [sys.executable, "-m", "paretolane.cli", "replay", str(LOGS[0]), "--check"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    reader.stdout.close()
+    assert reader.wait(timeout=120) == 141
+    assert reader.stderr.read() == ""
+
+
 def test_logs_decode_with_the_mcap_reader():
     from paretolane.runlog import read_run
 

@@ -54,6 +54,8 @@ def unreadable_mcap_as_config_error(path: Path):
 
     try:
         yield
+    except BrokenPipeError:  # our output's reader went away (`| head`): not the file's fault
+        raise
     except (McapError, OSError, EOFError, struct.error) as error:
         detail = str(error) or "the file ends before its records do"
         raise ConfigError(f"{path}: not a readable MCAP file ({type(error).__name__}: {detail})") from None
