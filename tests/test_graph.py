@@ -609,8 +609,7 @@ def test_drawn_drivers_are_recorded_and_the_rsu_plans_with_its_own_model(ros_env
     """Human drivers drawn per vehicle: the MCAP carries each one's true parameters
     (/traffic/drivers), and the RSU, which reads no driver file, planned with its nominal
     prediction model: `replay --check` with the nominal drivers re-plans the recorded plan."""
-    from paretolane.demo import node_list
-    from paretolane.graph import run_graph
+    from paretolane.graph import node_list, run_graph
     from paretolane.runlog import read_run
     from vehicle_sim.parameters import load_drivers
     from vehicle_sim.scenario import build_scene, load_scenario
@@ -640,8 +639,7 @@ def _receding_graph_equals_offline(ros_env, tmp_path, fault: str):
     re-derives every recorded answer; (log, planner's decisions, replay's output)."""
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.closed_loop import receding_run
-    from paretolane.demo import node_list
-    from paretolane.graph import run_graph
+    from paretolane.graph import node_list, run_graph
     from paretolane.inputs import planner_with_prediction
     from paretolane.runlog import read_run
     from paretolane.safety import run_safety

@@ -176,7 +176,7 @@ def bench_graph(args: argparse.Namespace) -> int:
     from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
     from paretolane.dds import graph_env
-    from paretolane.graph import GraphError, run_graph
+    from paretolane.graph import GraphError, node_list, run_graph
     from paretolane.runlog import read_run
 
     path = Path(args.scenario) if args.scenario.endswith((".yaml", ".yml")) else scenario_file(args.scenario)
@@ -212,7 +212,7 @@ def bench_graph(args: argparse.Namespace) -> int:
         sim_parameters.append(f"receding_interval:={args.replan_interval}")
         planner_set.append(f"replan.interval={args.replan_interval}")
     if planner_set:
-        planner_parameters.append("planner_overrides:=[" + ", ".join(f"'{o}'" for o in planner_set) + "]")
+        planner_parameters.append(f"planner_overrides:={node_list(planner_set)}")
     reference_before = cpu_reference()
     print(f"machine speed: a fixed Python loop takes {1e3 * reference_before:.0f} ms (lower is faster)", flush=True)
     folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails

@@ -28,7 +28,7 @@ from vehicle_sim.sumo_settings import BACKENDS
 from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
 from paretolane.dds import graph_env
-from paretolane.graph import GraphError, GraphRun, run_graph
+from paretolane.graph import GraphError, GraphRun, node_list, run_graph
 from paretolane.inputs import planner_with_prediction
 from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
 from paretolane.netns import NamespaceError, TwoHosts, graph_placement
@@ -268,11 +268,6 @@ def receding_report(entry: dict | None) -> list[str]:
         f"| min net gap (m) | {a[2]} | {b[2]} |",
         f"| replans by decision | - | {replans} |",
     ]
-
-
-def node_list(values: list[str]) -> str:
-    """A string-array ROS parameter value on the command line: ['a=1', 'b=2']."""
-    return "[" + ", ".join(f"'{v}'" for v in values) + "]"
 
 
 def main(args: argparse.Namespace) -> int:

@@ -57,6 +57,11 @@ def _wait_for_log(group: ProcessGroup, process: NodeProcess, text: str, missing:
         raise GraphError(f"node {exited[0].name} exited during start-up:\n{exited[0].log_tail()}")
 
 
+def node_list(values: list[str]) -> str:
+    """A string-array ROS parameter value on the command line: ['a=1', 'b=2']."""
+    return "[" + ", ".join(f"'{v}'" for v in values) + "]"
+
+
 def run_graph(
     out_mcap: Path,
     env: dict[str, str],

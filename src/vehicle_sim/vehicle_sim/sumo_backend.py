@@ -143,21 +143,30 @@ class SumoSimulator(LaneChangeSchedule):
                 f"lane_change.lane_width is {self.lane_width:g} m"
             )
 
+    def _routes_file(self) -> Path:
+        path = Path(self.settings["routes"])
+        if not path.is_file():
+            raise ConfigError(f"sumo.routes: {path}: no such file")
+        return path
+
+    def _follow_scene(self) -> None:
+        """The scene's vehicles keep their lanes from t0 (AV_LC's change is ParetoLane's), and their
+        state comes back every step."""
+        for vid in self.ids:
+            self.traci.vehicle.setLaneChangeMode(vid, 0)
+            self.traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+
     def _start_native(self, drivers: dict) -> None:
         settings, traci, t0 = self.settings, self.traci, self.config["lane_change"]["t0"]
         self._road(sumo_scenario.build_network(settings, self.folder, 0.0, 0.0, self.lane_width))
-        self.routes = Path(settings["routes"])
-        if not self.routes.is_file():
-            raise ConfigError(f"sumo.routes: {settings['routes']}: no such file")
-        self._launch(self.network, [settings["routes"]])
+        self.routes = self._routes_file()
+        self._launch(self.network, [str(self.routes)])
         for _ in range(round(t0 / self.dt)):  # SUMO's own traffic up to t0, unpublished
             traci.simulationStep()
         self._sumo_t0 = traci.simulation.getTime()  # = t0: the steps from here count
-        scene, sumo_ids = scene_at_t0(traci, settings["av_lc"], t0, self.y0, drivers)
+        scene, sumo_ids = scene_at_t0(traci, settings["av_lc"], t0, drivers)
         self._adopt(scene, sumo_ids)
-        for vid in self.ids:
-            traci.vehicle.setLaneChangeMode(vid, 0)  # the scene's lanes hold from t0
-            traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+        self._follow_scene()
         for vid in traci.vehicle.getIDList():
             if vid not in self.number:
                 self._add_background(vid)
@@ -169,11 +178,7 @@ class SumoSimulator(LaneChangeSchedule):
         self._road(sumo_scenario.build_network(settings, self.folder, x_start, x_end, self.lane_width))
         routes = sumo_scenario.write_routes(scene, self.folder, self.road, self.dt, settings, self.config["seed"])
         self.routes = routes
-        route_files = [str(routes)]
-        if settings["routes"]:
-            if not Path(settings["routes"]).is_file():
-                raise ConfigError(f"sumo.routes: {settings['routes']}: no such file")
-            route_files.append(settings["routes"])
+        route_files = [str(routes)] + ([str(self._routes_file())] if settings["routes"] else [])
         self._launch(self.network, route_files)
         traci.simulationStep()  # SUMO inserts the vehicles departing at its time 0 in its first step
         self._sumo_t0 = traci.simulation.getTime()
@@ -181,9 +186,7 @@ class SumoSimulator(LaneChangeSchedule):
         missing = [vid for vid in self.ids if vid not in present]
         if missing:
             raise SumoError(f"SUMO did not insert vehicle(s) {', '.join(missing[:5])} of {routes}")
-        for vid in self.ids:
-            traci.vehicle.setLaneChangeMode(vid, 0)  # the scene's lanes are the scenario's: no own lane changes
-            traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
+        self._follow_scene()
         for i in self._speeds_set:
             traci.vehicle.setSpeedMode(self.ids[i], 0)
             traci.vehicle.setSpeed(self.ids[i], float(self.state.v[i]))
@@ -263,6 +266,7 @@ class SumoSimulator(LaneChangeSchedule):
         if abs(traci.simulation.getTime() - self._sumo_t0 - self.steps_done * self.dt) > 1e-6:
             raise SumoError(f"SUMO's clock is at {traci.simulation.getTime():g} s, not t0 + {self.t - self.t0:g} s")
         previous_a = self.state.a.copy()
+        self._track_background()  # before the read: a vehicle that departed now is subscribed to
         self._read()
         if commanded is not None:  # the plant's state (SUMO holds its pose to ~1e-7 m after moveToXY)
             self.state.x[i], self.y_av_lc, self.state.v[i], self.state.a[i] = commanded
@@ -272,7 +276,6 @@ class SumoSimulator(LaneChangeSchedule):
             follower_leader = traci.vehicle.getLeader(self.ids[self.scene.follower], 200.0)
             if follower_leader and follower_leader[0] == self.ids[i]:
                 self.insertion_time = self.state.t
-        self._track_background()
         for collision in traci.simulation.getCollisions():
             pair = (self.number[collision.collider], self.number[collision.victim])
             if pair not in self._seen:
@@ -325,8 +328,7 @@ class SumoSimulator(LaneChangeSchedule):
         in departure order; None without any. Its heading and jerk are not modelled here (0)."""
         if not self.background:
             return None
-        results = self.traci.vehicle.getAllSubscriptionResults()
-        rows = [(*self.background[vid], results[vid]) for vid in self.background]
+        rows = [(*self.background[vid], self._results[vid]) for vid in self.background]
         n = len(rows)
         ids, roles = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
         length, width = np.array([r[2] for r in rows]), np.array([r[3] for r in rows])
@@ -337,9 +339,11 @@ class SumoSimulator(LaneChangeSchedule):
         return ids, lanes, roles, x, y, np.zeros(n), v, a, np.zeros(n), length, width
 
     def _read(self) -> None:
-        results = self.traci.vehicle.getAllSubscriptionResults()
+        """The scene's state from this step's subscriptions (kept for `background_columns`)."""
+        self._results = results = self.traci.vehicle.getAllSubscriptionResults()
         s = self.state
         s.t = self.t
+        self.lateral, self.sumo_lanes = np.empty(len(self.ids)), np.empty(len(self.ids), dtype=int)
         for k, vid in enumerate(self.ids):
             values = results.get(vid)
             if values is None:  # SUMO removes a vehicle at the end of its route
@@ -347,11 +351,8 @@ class SumoSimulator(LaneChangeSchedule):
                     f"vehicle {vid} left SUMO's network at t = {self.t:.1f} s (the route ends at "
                     f"x = {self.road.ends[-1]:.0f} m; a built road is as long as `duration` needs)"
                 )
-            s.x[k] = values[POSITION][0]
-            s.v[k] = values[SPEED]
-            s.a[k] = values[ACCELERATION]
-        self.lateral = np.array([results[vid][POSITION][1] - self.y0 for vid in self.ids])
-        self.sumo_lanes = np.array([results[vid][LANE_INDEX] for vid in self.ids])
+            (s.x[k], y), s.v[k], s.a[k] = values[POSITION], values[SPEED], values[ACCELERATION]
+            self.lateral[k], self.sumo_lanes[k] = y - self.y0, values[LANE_INDEX]
 
     def _positions_match(self) -> str | None:
         """The id of a vehicle SUMO placed elsewhere than the scene, or None."""
@@ -362,7 +363,7 @@ class SumoSimulator(LaneChangeSchedule):
         return self.ids[int(np.argmax(wrong))] if wrong.any() else None
 
 
-def scene_at_t0(traci, av_lc: str, t0: float, y0: float, drivers: dict):
+def scene_at_t0(traci, av_lc: str, t0: float, drivers: dict):
     """The Scene SUMO's traffic makes at t0 around vehicle `av_lc` (on lane 0), and the SUMO id of
     each of its columns: the lane-1 vehicles are the target lane (1, 2, .. front to back), the
     stopped lane-0 vehicles ahead of AV_LC the stopped vehicles; SumoError/ConfigError naming
