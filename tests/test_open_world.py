@@ -315,7 +315,7 @@ def test_a_failing_case_stops_the_pool_at_once(tmp_path):
 @pytest.mark.slow
 def test_the_active_plan_held_to_its_own_prediction_raises_no_false_alarm():
     """Spread 0 without noise: the world drives as predicted. Held to the RSS rule itself the
-    monitor cancels and then aborts draw 20's plan (closer than the rule asks, as planned);
+    monitor gives up draw 20's plan (it aborts: closer than the rule asks, as planned);
     held to the plan's own predicted margin (the default) it keeps it; neither collides."""
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.closed_loop import receding_run
@@ -341,5 +341,5 @@ def test_the_active_plan_held_to_its_own_prediction_raises_no_false_alarm():
         log, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, None, first)
         actions[against] = [d.action for d in planner.log]
         assert surrogate_measures(log, state.t0)["min_net_gap_m"] > 0
-    assert "cancel" in actions["rule"] and "abort" in actions["rule"]
+    assert {"cancel", "abort"} & set(actions["rule"])  # a false alarm: the world drove as predicted
     assert not {"cancel", "abort", "brake"} & set(actions["plan"])

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lc_ros.config_io import ConfigError
 from rsu_planner.ellipse import ellipse_distance, ellipse_distance_dense, semi_axes
-from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate, safety_cost, weighted_terms
+from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate, safety_cost, weighted_cost, weighted_terms
 from rsu_planner.planner import STATUS_INFEASIBLE, STATUS_OK, non_dominated, plan, select
 from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
@@ -42,6 +42,11 @@ def test_cost_terms_hand_computed():
     assert float(safety_cost(20.0, 25.0, 20.0, paper)) == pytest.approx(25.0 + 1 / 400.1)
     terms = weighted_terms(np.array(4.0), np.array(5.0), np.array(1.0), costs)
     assert terms == pytest.approx([4 / 8 / 3, 5 / 25 / 3, 1 / 0.5 / 3])
+    # the planner's per-step sum is the realised costs' stack summed, to the last bit
+    rng = np.random.default_rng(3)
+    comfort, efficiency, safety = rng.uniform(0, 10, (3, 40, 7)) ** rng.uniform(-3, 3, (3, 40, 7))
+    summed = weighted_cost(comfort, efficiency, safety, costs)
+    assert np.array_equal(summed, weighted_terms(comfort, efficiency, safety, costs).sum(axis=-1))
 
 
 def test_follower_weights_eq_21_22():
@@ -163,6 +168,18 @@ def test_dense_reference_hand_computed():
     on_axis = 4 / math.sqrt(2)
     beyond_tip = ellipse_distance_dense(0, 0, math.pi / 4, 3, 1, on_axis, on_axis, 0, 0.5, 0.5)
     assert beyond_tip == pytest.approx(0.5, abs=1e-3)
+
+
+def test_ellipse_distance_same_on_any_number_of_threads():
+    from vehicle_sim.numba_threads import threads
+
+    rng = np.random.default_rng(5)
+    x1, y1, x2 = rng.uniform(-6, 6, (3, 9, 31))
+    h1 = rng.uniform(-0.3, 0.3, (9, 31))
+    d = ellipse_distance(x1, y1, h1, 3.5, 1.4, x2, 3.5, 0.0, 3.5, 1.4, points=24, far=0.3)
+    with threads(1):
+        alone = ellipse_distance(x1, y1, h1, 3.5, 1.4, x2, 3.5, 0.0, 3.5, 1.4, points=24, far=0.3)
+    assert np.array_equal(d, alone) and (d < 0.3).sum() > 20  # many pairs estimated, not bounded
 
 
 def test_cheap_bound_is_a_lower_bound_and_replaces_only_pairs_beyond_far():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from vehicle_sim.numba_threads import threads as numba_threads
 from vehicle_sim.parameters import AV, EXTERNAL, HV, driver_params, idm_params, lcm_params, load_drivers
 from vehicle_sim.platoon import PlatoonState, ReactionHistory, collisions, start_history, step
 from vehicle_sim.scalar_platoon import ScalarPlatoon
@@ -127,6 +128,10 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
     for got, want in zip(run, (xs, vs, accels, jerks), strict=True):
         assert np.array_equal(got, np.stack(want, axis=1))
     assert np.abs(run[3][:, :, 1:]).max() > 0.1  # the followers do react
+    # its platoons run in parallel threads: one thread gives the same bits
+    with numba_threads(1):
+        alone = run_with_prescribed_leader(batch, params, leader, DT, lead_x, lead_v, lead_a)
+    assert all(np.array_equal(a, b) for a, b in zip(run, alone, strict=True))
 
 
 def test_vectorised_step_equals_scalar_reference():

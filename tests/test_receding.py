@@ -73,6 +73,26 @@ def test_fixed_wait_replan_keeps_it_and_warm_start_is_used(state):
     assert min(c.sum() for c in warm.front_objectives) <= best_cold + 1e-12
 
 
+def test_warm_start_keeps_the_end_of_every_started_member(scene, state):
+    """Moved to a replan during the lane change, a member of the last population whose lane
+    change has started ends where and when it did (to the 0.1 grid), from AV_LC's state now."""
+    settings = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5, "fresh_share": 0.0}}
+    planner = RecedingPlanner(CONFIG, settings)
+    planner.start(scene)
+    _, later = receding_run(scene, CONFIG, settings, load_mpc_settings(), state.t0 + 0.6)
+    now, now_settings = later.log[1].planned_from  # the state a replan at t0 + 0.5 plans from
+    assert now.t0 == pytest.approx(state.t0 + 0.5) and now.stage1.x[0] != state.stage1.x[0]
+    before, moved = planner.population, planner.warm_start(now, True, now_settings)
+    planned, replanned = lane_change_motion(state, before), lane_change_motion(now, moved)
+    bounds = now_settings["decisions"]
+    kept = (before[:, 0] + before[:, 1] - 0.5 >= bounds["duration"][0]) & (np.abs(moved[:, 3]) < 15.0)
+    assert before[:, 0].max() <= 0.5 and kept.sum() >= 20  # (the paper's plans start at t0)
+    end = planned.x_start + planned.distance
+    assert np.all(np.abs((replanned.x_start + replanned.distance - end)[kept]) <= 0.05 + 1e-9)
+    assert np.allclose((moved[:, 1] + 0.5)[kept], (before[:, 0] + before[:, 1])[kept])
+    assert np.allclose(moved[:, 2], before[:, 2]) and np.all(moved[:, 0] == 0.0)
+
+
 def test_replan_mid_manoeuvre_starts_from_the_current_state(state):
     lateral = np.array([1.2, 0.6, -0.3])  # y, y', y'' mid-manoeuvre
     mid = replace(state, lateral=lateral)
@@ -238,10 +258,14 @@ def test_survival_keeps_feasible_fronts_then_least_violation():
     cv = np.array([0.0, 0.0, 0.0, 0.0, 2.0, 1.0])
     # the three non-dominated feasible points, the dominated feasible one, then by violation
     # (the two extremes have infinite crowding distance and come first, in index order)
-    assert survivors(F, cv, 6).tolist() == [0, 2, 1, 3, 5, 4]
-    assert survivors(F, cv, 2).tolist() == [0, 2]
+    assert survivors(F, cv, 6)[0].tolist() == [0, 2, 1, 3, 5, 4]
     rank, crowding = rank_and_crowding(F, cv)
     assert rank[:4].tolist() == [0, 0, 0, 1] and np.isinf(crowding[[0, 2]]).all() and crowding[4] == 0
+    # a split front keeps the crowding taken over the whole front (pymoo's survival), not over the kept part
+    keep, kept_crowding = survivors(F, cv, 2)
+    assert keep.tolist() == [0, 2] and np.isinf(kept_crowding).all()
+    keep, kept_crowding = survivors(F, cv, 3)
+    assert keep.tolist() == [0, 2, 1] and kept_crowding[2] == crowding[1] == pytest.approx(1.0)
 
 
 def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
@@ -251,6 +275,8 @@ def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
     config, scene, _, _, t_end, arm = fault_runs.fault_case("leader_brakes", CONFIG, DRIVERS, SETTINGS)
     receding = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5}}
     _, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, arm)
+    braked = next(d.t for d in planner.log if d.action == "brake")
+    _, planner = receding_run(scene, config, receding, load_mpc_settings(), braked + 0.25, arm)  # just after it
     assert planner.active.kind == "follow" and planner.phase == EXECUTE
     monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, "", None))
     later = replace(scene, state=replace(scene.state, t=planner.active.t_start + 0.5))  # before its t_end
@@ -268,11 +294,9 @@ def test_bench_replan_prints_latency_split_and_front_quality():
     )  # fmt: skip
     assert result.returncode == 0, result.stdout + result.stderr
     out = result.stdout
-    assert "run 1: 3 replans" in out  # at t0 + 0.5, 1.0, 1.5 s of a 2 s run
-    assert "replan latency p50" in out and "evaluation" in out and "warm / cold hypervolume: min" in out
-    ratios = [
-        float(line.split("hypervolume ")[1].split(" %")[0])
-        for line in out.splitlines()
-        if "warm / cold hypervolume " in line and "at " in line
-    ]
+    replans = [line for line in out.splitlines() if line.startswith("  run 1 at ")]
+    assert [line.split(" s ")[0] for line in replans] == ["  run 1 at 0.5", "  run 1 at 1.0", "  run 1 at 1.5"]
+    assert "replan latency p50" in out and "evaluation" in out
+    assert "warm / cold hypervolume over 3 replans: min" in out and "a cold plan with another seed / cold: min" in out
+    ratios = [float(line.split("hypervolume ")[1].split(" %")[0]) for line in replans]
     assert len(ratios) == 3 and all(50.0 < r <= 105.0 for r in ratios)

@@ -376,13 +376,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "replan",
         help="receding-horizon replan latency and warm-start front quality on the paper's scenario",
         description=(
-            "Run the offline closed loop with the receding-horizon RSU RUNS times; print each replan's latency "
-            "(p50, p90; evaluation vs the rest) and, for the first run, the warm front's hypervolume against a "
-            "cold full plan from the same state. Figures are printed, never asserted."
+            "Run the offline closed loop with the receding-horizon RSU RUNS times, run k with solver seed "
+            "seed + k; print each replan's latency (p50, p90; evaluation vs the rest) and the warm front's "
+            "hypervolume against a cold full plan from the same state, beside a cold plan with another seed "
+            "against it (the cold plans' own spread). Figures are printed, never asserted."
         ),
     )
     add_input_arguments(p_replan)
-    p_replan.add_argument("--runs", type=at_least(int, 1), default=3, help="closed-loop runs (default 3)")
+    p_replan.add_argument(
+        "--runs", type=at_least(int, 1), default=3, help="closed-loop runs, one seed each (default 3)"
+    )
     p_replan.add_argument("--interval", type=at_least(float, 0.1), default=0.5, help="replan interval (s of sim time)")
     p_replan.add_argument("--duration", type=at_least(float, 1.0), default=10.0, help="s simulated from t0")
     p_replan.set_defaults(bench_handler=bench_replan)
@@ -405,6 +408,9 @@ def main(args: argparse.Namespace) -> int:
     return args.bench_handler(args)
 
 
+OTHER_SEED = 1000  # offset of the seed of the second cold plan, the cold plans' own spread
+
+
 def bench_replan(args: argparse.Namespace) -> int:
     """Receding-horizon replans on the paper's default scenario: latency, its split, warm vs cold front."""
     from mpc_tracker.settings import load_mpc_settings
@@ -423,36 +429,52 @@ def bench_replan(args: argparse.Namespace) -> int:
         f"({100 * r['fresh_share']:.0f} % fresh), population {settings['solver']['population']}; {args.runs} runs"
     )
     scene = build_scene(inputs.scenario, inputs.drivers)
-    walls, evaluation, ratios, cold_walls, phases = [], [], [], [], []
-    for run in range(args.runs):
-        _, planner = receding_run(scene, inputs.scenario, settings, load_mpc_settings(), scene.state.t + args.duration)
+    walls, evaluation, warm, floor, cold_walls = [], [], [], [], []
+
+    def ratio(front, cold_front) -> float:  # hypervolume of `front` over the cold plan's, one reference point
+        reference = reference_point(cold_front, front)
+        cold_hv = hypervolume(cold_front, reference)
+        return hypervolume(front, reference) / cold_hv if cold_hv else float("nan")
+
+    seed = settings["solver"]["seed"]
+    for run in range(args.runs):  # each run its own seed: the fronts' spread is part of the figure
+        run_settings = {**settings, "solver": {**settings["solver"], "seed": seed + run}}
+        _, planner = receding_run(
+            scene, inputs.scenario, run_settings, load_mpc_settings(), scene.state.t + args.duration
+        )
         replans = [d for d in planner.log[1:] if d.result is not None]
         for d in replans:
             walls.append(d.wall_time)
             evaluation.append(d.result.evaluation_time)
-            phases.append(f"{d.t - scene.state.t:.1f} s {d.phase}")
-            if run == 0:  # the warm front against a cold full plan from the same state
-                state, phase_settings = d.planned_from
-                cold = plan(state, phase_settings)
-                cold_walls.append(cold.wall_time)
-                reference = reference_point(cold.front_objectives, d.result.front_objectives)
-                cold_hv = hypervolume(cold.front_objectives, reference)
-                ratios.append(hypervolume(d.result.front_objectives, reference) / cold_hv if cold_hv else float("nan"))
-        print(f"  run {run + 1}: {len(replans)} replans, p50 {1e3 * np.median([d.wall_time for d in replans]):.0f} ms")
+            # the warm front against a cold full plan from the same state, and the cold plan's own
+            # spread: a cold plan with another seed against it
+            state, phase_settings = d.planned_from
+            cold = plan(state, phase_settings)
+            other_seed = {**phase_settings, "solver": {**phase_settings["solver"], "seed": seed + run + OTHER_SEED}}
+            cold_walls.append(cold.wall_time)
+            warm.append(ratio(d.result.front_objectives, cold.front_objectives))
+            floor.append(ratio(plan(state, other_seed).front_objectives, cold.front_objectives))
+            print(
+                f"  run {run + 1} at {d.t - scene.state.t:.1f} s {d.phase}: {1e3 * d.wall_time:.0f} ms, "
+                f"warm / cold hypervolume {100 * warm[-1]:.1f} % (cold plan {1e3 * cold.wall_time:.0f} ms)",
+                flush=True,
+            )
     if not walls:
         print("no replan happened (the manoeuvre ended before the first replan)")
         return 1
     walls, evaluation = np.array(walls), np.array(evaluation)
-    for label, ratio, cold in zip(phases, ratios, cold_walls, strict=False):
-        print(f"  at {label}: warm / cold hypervolume {100 * ratio:.1f} % (cold plan {1e3 * cold:.0f} ms)")
     print(
         f"replan latency p50 {1e3 * np.percentile(walls, 50):.0f} ms, p90 {1e3 * np.percentile(walls, 90):.0f} ms "
         f"(target p50 <= 100 ms); evaluation {1e3 * np.mean(evaluation):.0f} ms, the rest (state, optimiser, "
         f"checks) {1e3 * np.mean(walls - evaluation):.0f} ms per replan"
     )
-    print(
-        f"warm / cold hypervolume: min {100 * np.nanmin(ratios):.1f} %, median {100 * np.nanmedian(ratios):.1f} % "
-        f"(target >= 98 %); cold plan p50 {1e3 * np.median(cold_walls):.0f} ms (target <= 100 ms)"
-    )
+
+    def spread(values) -> str:
+        v = 100 * np.array(values)
+        return f"min {np.nanmin(v):.1f} %, p10 {np.nanpercentile(v, 10):.1f} %, median {np.nanmedian(v):.1f} %"
+
+    print(f"warm / cold hypervolume over {len(warm)} replans: {spread(warm)} (target >= 98 %)")
+    print(f"  a cold plan with another seed / cold: {spread(floor)} (the cold plans' own spread)")
+    print(f"cold plan p50 {1e3 * np.median(cold_walls):.0f} ms (target <= 100 ms)")
     print(f"machine: fixed Python loop {1e3 * cpu_reference():.0f} ms (docs/PERFORMANCE.md)")
     return 0

@@ -25,7 +25,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+from vehicle_sim.numba_threads import use_fork_safe_threads
+
+use_fork_safe_threads()
 
 NEWTON_STEPS = 3
 NEWTON_MIN_SLOPE = 1e-12  # |dh| below this is replaced by it (a flat spot of the foot-point equation)
@@ -36,25 +39,32 @@ def semi_axes(length, width, scale: float) -> tuple[np.ndarray, np.ndarray]:
     return scale * np.asarray(length, float) / 2.0, scale * np.asarray(width, float) / 2.0
 
 
+@njit(cache=True)
 def _circles_gap(x1, y1, a1, b1, x2, y2, a2, b2):
     """Gap between the bounding circles (radius = the larger semi-axis); negative when they overlap."""
-    return np.hypot(x2 - x1, y2 - y1) - np.maximum(a1, b1) - np.maximum(a2, b2)
+    return math.hypot(x2 - x1, y2 - y1) - max(a1, b1) - max(a2, b2)
 
 
+@njit(cache=True)
 def _boxes_gap(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
     """Gap between the axis-aligned bounding boxes, -inf when they overlap (then it bounds nothing)."""
-    c1, s1, c2, s2 = np.cos(h1), np.sin(h1), np.cos(h2), np.sin(h2)
+    c1, s1, c2, s2 = math.cos(h1), math.sin(h1), math.cos(h2), math.sin(h2)
     # half-extents of a turned ellipse's box: sqrt(a^2 cos^2 + b^2 sin^2) and sqrt(a^2 sin^2 + b^2 cos^2)
-    gap_x = np.abs(x2 - x1) - np.hypot(a1 * c1, b1 * s1) - np.hypot(a2 * c2, b2 * s2)
-    gap_y = np.abs(y2 - y1) - np.hypot(a1 * s1, b1 * c1) - np.hypot(a2 * s2, b2 * c2)
-    separated = (gap_x > 0.0) | (gap_y > 0.0)
-    return np.where(separated, np.hypot(np.maximum(gap_x, 0.0), np.maximum(gap_y, 0.0)), -np.inf)
+    gap_x = abs(x2 - x1) - math.hypot(a1 * c1, b1 * s1) - math.hypot(a2 * c2, b2 * s2)
+    gap_y = abs(y2 - y1) - math.hypot(a1 * s1, b1 * c1) - math.hypot(a2 * s2, b2 * c2)
+    if gap_x > 0.0 or gap_y > 0.0:
+        return math.hypot(max(gap_x, 0.0), max(gap_y, 0.0))
+    return -math.inf
+
+
+@njit(cache=True)
+def _lower_bound(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
+    return max(_circles_gap(x1, y1, a1, b1, x2, y2, a2, b2), _boxes_gap(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2))
 
 
 def lower_bound(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
     """A lower bound of the distance between two ellipses: the larger of the circles' and boxes' gaps."""
-    circles = _circles_gap(x1, y1, a1, b1, x2, y2, a2, b2)
-    return np.maximum(circles, _boxes_gap(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2))
+    return np.vectorize(_lower_bound, otypes=[float])(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)
 
 
 @njit(cache=True)
@@ -85,35 +95,48 @@ def _one_way(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi) -> float:
 
 
 @njit(cache=True)
-def _estimates(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi) -> np.ndarray:
-    """The estimate of every pair (1-d arrays): both ways, the smaller. Compiled: per pair it is
-    2 K Newton projections of a few scalars each, which numpy ran as ~40 array operations
-    per ellipse pair batch (about 45 % of a candidate's evaluation)."""
-    out = np.empty(x1.size)
-    for i in range(x1.size):
-        forward = _one_way(x1[i], y1[i], h1[i], a1[i], b1[i], x2[i], y2[i], h2[i], a2[i], b2[i], cos_phi, sin_phi)
-        backward = _one_way(x2[i], y2[i], h2[i], a2[i], b2[i], x1[i], y1[i], h1[i], a1[i], b1[i], cos_phi, sin_phi)
-        out[i] = min(forward, backward)
+def _at(values, r, c):
+    """values[r, c] of a 2-d array broadcast along any axis of length 1."""
+    return values[r if values.shape[0] > 1 else 0, c if values.shape[1] > 1 else 0]
+
+
+@njit(cache=True, parallel=True)
+def _distances(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -> np.ndarray:
+    """`ellipse_distance` of every pair of the 2-d arrays (R, C) or (1, C), (R, 1), (1, 1)
+    (broadcast), compiled: per pair the circles' gap; where it is below `far`, the larger of it
+    and the boxes' gap; where that is below `far` too, the estimate (both ways, the smaller):
+    2 K Newton projections of a few scalars each."""
+    rows = max(x1.shape[0], y1.shape[0], h1.shape[0], a1.shape[0], b1.shape[0], x2.shape[0], y2.shape[0],
+               h2.shape[0], a2.shape[0], b2.shape[0])  # fmt: skip
+    cols = max(x1.shape[1], y1.shape[1], h1.shape[1], a1.shape[1], b1.shape[1], x2.shape[1], y2.shape[1],
+               h2.shape[1], a2.shape[1], b2.shape[1])  # fmt: skip
+    out = np.empty((rows, cols))
+    for row in prange(rows):  # pairs are independent: threads change nothing but the time
+        r = np.int64(row)  # (prange's index is unsigned: mixed with 0 it would turn float)
+        for c in range(cols):
+            p = (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
+                 _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
+            gap = _circles_gap(p[0], p[1], p[3], p[4], p[5], p[6], p[8], p[9])
+            if gap < far:
+                gap = max(gap, _boxes_gap(*p))
+            if gap < far:
+                forward = _one_way(*p, cos_phi, sin_phi)
+                backward = _one_way(p[5], p[6], p[7], p[8], p[9], p[0], p[1], p[2], p[3], p[4], cos_phi, sin_phi)
+                gap = min(forward, backward)
+            out[r, c] = gap
     return out
 
 
 def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
     """Estimated minimum distance between ellipses, negative when they overlap; broadcasts."""
-    arrays = np.broadcast_arrays(*(np.asarray(v, float) for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)))
-    shape = arrays[0].shape
-    x1, y1, h1, a1, b1, x2, y2, h2, a2, b2 = (v.ravel() for v in arrays)
-    # the bound in two stages, each on fewer pairs: circles (cheap) for all, boxes where circles are near
-    result = _circles_gap(x1, y1, a1, b1, x2, y2, a2, b2)
-    near = np.flatnonzero(result < far)
-    if near.size:
-        pick = [v[near] for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
-        result[near] = np.maximum(result[near], _boxes_gap(*pick))
-    close = np.flatnonzero(result < far)
-    if close.size:
-        phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
-        pick = [v[close] for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
-        result[close] = _estimates(*pick, np.cos(phi), np.sin(phi))
-    return result.reshape(shape)
+    values = [np.asarray(v, float) for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
+    shape = np.broadcast_shapes(*(v.shape for v in values))
+    if len(shape) <= 2:  # (the planner's case) each as a 2-d array, broadcast by the kernel
+        grid = [v.reshape((1,) * (2 - v.ndim) + v.shape) for v in values]
+    else:
+        grid = [np.broadcast_to(v, shape).reshape(-1, shape[-1]) for v in values]
+    phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
+    return _distances(*grid, float(far), np.cos(phi), np.sin(phi)).reshape(shape)
 
 
 def ellipse_distance_dense(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, samples: int = 4000) -> float:

@@ -53,8 +53,6 @@ class Evaluation:
     constraints: np.ndarray  # (N, len(CONSTRAINTS)), feasible when all <= 0
     motion: Motion
     followers: FollowerPrediction
-    costs_lc: np.ndarray  # (N, K+1, 3): comfort, efficiency, safety per step, normalised and weighted
-    costs_tf: np.ndarray  # (N, K+1, m, 3), before the omega weights
 
 
 def insertion_steps(state: PlanningState, motion: Motion) -> np.ndarray:
@@ -120,6 +118,13 @@ def weighted_terms(comfort, efficiency, safety, costs: dict) -> np.ndarray:
     )
 
 
+def weighted_cost(comfort, efficiency, safety, costs: dict) -> np.ndarray:
+    """The per-step cost: `weighted_terms` summed, left to right as numpy sums them, without the stack."""
+    return (
+        costs["w_comfort"] * comfort / costs["n_comfort"] + costs["w_efficiency"] * efficiency / costs["n_efficiency"]
+    ) + costs["w_safety"] * safety / costs["n_safety"]
+
+
 def evaluate(state: PlanningState, decisions: np.ndarray, settings: dict) -> Evaluation:
     """Objectives and constraints of decisions (N, 4) = [wait, duration, v_end, distance_offset]."""
     return evaluate_motion(state, lane_change_motion(state, decisions), settings)
@@ -129,7 +134,7 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
     """Objectives and constraints of AV_LC's sampled motions (a lane change's, or an abort's)."""
     followers = predict_followers(state, motion)
     costs = settings["costs"]
-    n, k_all = motion.x.shape
+    k_all = motion.x.shape[1]
     stage2 = motion.stage2()
     inserted = np.arange(k_all)[None, :] >= followers.k_insert[:, None]
     # AV_LC: jerk and speed of the planned trajectory in stage 2, IDM's before, lane keeping after
@@ -139,7 +144,7 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
     leader_v = np.where(inserted, state.leader.v[None, :], state.stage1_leader_v[None, :])
     leader_len = np.where(inserted, state.leader_length, state.stage1_leader_length)
     gap_lc = leader_x - leader_len - motion.x
-    costs_lc = weighted_terms(
+    per_step_lc = weighted_cost(
         jerk_lc, np.abs(speed - state.av_lc_desired_speed), safety_cost(motion.vx, leader_v, gap_lc, costs), costs
     )
     # followers: each behind its leader (the first behind the virtual leader)
@@ -150,21 +155,18 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
     ahead_len = lengths[:-1][None, None, :]
     spacing = ahead_x - fx
     desired = state.follower_params.desired_speed[1:][None, None, :]
-    costs_tf = weighted_terms(
+    per_step_tf = weighted_cost(
         np.abs(followers.jerk), np.abs(fv - desired), safety_cost(fv, ahead_v, spacing - ahead_len, costs), costs
     )
     if settings["cost_horizon"] == "plan_end":
         window = np.arange(k_all)[None, :] <= motion.k_end[:, None]
-    else:
-        window = np.ones((n, k_all), dtype=bool)
+        per_step_lc, per_step_tf = per_step_lc * window, per_step_tf * window[:, :, None]
     # eq. 19-20 sum over the 0.1 s steps; we sum times dt (a time integral, in seconds), so
     # that J does not depend on the step: the paper's plain sum is 1/dt = 10 times ours
-    j_lc = (costs_lc.sum(axis=-1) * window).sum(axis=1) * state.dt
-    j_tf = ((costs_tf.sum(axis=-1) * window[:, :, None]).sum(axis=1) * state.follower_weights[None, :]).sum(
-        axis=1
-    ) * state.dt
+    j_lc = per_step_lc.sum(axis=1) * state.dt
+    j_tf = (per_step_tf.sum(axis=1) * state.follower_weights[None, :]).sum(axis=1) * state.dt
     constraints = _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
-    return Evaluation(np.stack([j_lc, j_tf], axis=1), constraints, motion, followers, costs_lc, costs_tf)
+    return Evaluation(np.stack([j_lc, j_tf], axis=1), constraints, motion, followers)
 
 
 def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings) -> np.ndarray:

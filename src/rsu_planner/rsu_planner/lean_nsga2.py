@@ -44,8 +44,10 @@ def rank_and_crowding(F: np.ndarray, cv: np.ndarray) -> tuple[np.ndarray, np.nda
     return rank, crowding
 
 
-def survivors(F: np.ndarray, cv: np.ndarray, size: int) -> np.ndarray:
-    """Indices of the `size` members NSGA-II keeps: feasible by (rank, -crowding), then infeasible by violation."""
+def survivors(F: np.ndarray, cv: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the `size` members NSGA-II keeps (feasible by (rank, -crowding), then infeasible
+    by violation) and their crowding distances, each taken over its whole front: what pymoo's
+    rank-and-crowding survival leaves on its survivors for the next mating's tournaments."""
     rank, crowding = rank_and_crowding(F, cv)
     feasible = cv <= 0
     key_feasible = np.lexsort((-crowding, rank))
@@ -53,7 +55,8 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int) -> np.ndarray:
     ordered = np.concatenate(
         [key_feasible[feasible[key_feasible]], infeasible[np.argsort(cv[infeasible], kind="stable")]]
     )
-    return ordered[:size]
+    keep = ordered[:size]
+    return keep, crowding[keep]
 
 
 def tournament(F, cv, crowding, n_select: int, rng: np.random.Generator) -> np.ndarray:
@@ -72,9 +75,11 @@ def tournament(F, cv, crowding, n_select: int, rng: np.random.Generator) -> np.n
     return np.where(either_infeasible, by_cv, by_dominance)
 
 
-def offspring(X, F, cv, xl, xu, eta_c: float, eta_m: float, count: int, rng: np.random.Generator) -> np.ndarray:
-    """`count` children by tournament, SBX and polynomial mutation, rounded to the integer grid."""
-    _, crowding = rank_and_crowding(F, cv)
+def offspring(
+    X, F, cv, crowding, xl, xu, eta_c: float, eta_m: float, count: int, rng: np.random.Generator
+) -> np.ndarray:
+    """`count` children by tournament, SBX and polynomial mutation, rounded to the integer grid
+    (`crowding`: the population's crowding distances, `rank_and_crowding`)."""
     matings = int(np.ceil(count / 2))
     parents = tournament(F, cv, crowding, 2 * matings, rng).reshape(matings, 2).T
     Xp = X[parents].astype(float)  # (2, matings, n_var)
@@ -121,12 +126,13 @@ def minimize(
     X = rng.integers(xl, xu + 1, size=(population, len(xl))) if initial is None else np.asarray(initial, np.int64)
     X = unique_new(X, np.empty((0, len(xl)), np.int64))
     F, G = evaluate(X)
+    _, crowding = rank_and_crowding(F, violation(G))  # pymoo's survival of the initial population
     run = 1
     while run < generations and (deadline is None or time.perf_counter() < deadline):
         cv = violation(G)
         children = np.empty((0, len(xl)), np.int64)
         for _ in range(REFILL_ATTEMPTS):
-            fresh = offspring(X, F, cv, xl, xu, eta_c, eta_m, population - len(children), rng)
+            fresh = offspring(X, F, cv, crowding, xl, xu, eta_c, eta_m, population - len(children), rng)
             children = np.concatenate([children, unique_new(fresh, np.concatenate([X, children]))])
             if len(children) >= population:
                 break
@@ -134,7 +140,7 @@ def minimize(
             break  # nothing new can be made: the population has converged onto the grid
         Fc, Gc = evaluate(children)
         X, F, G = np.concatenate([X, children]), np.concatenate([F, Fc]), np.concatenate([G, Gc])
-        keep = survivors(F, violation(G), population)
+        keep, crowding = survivors(F, violation(G), population)
         X, F, G = X[keep], F[keep], G[keep]
         run += 1
     return X, F, G, run

@@ -42,7 +42,7 @@ from rsu_planner.problem import RESOLUTION
 from rsu_planner.quintic import derivative_table, quintic_coefficients
 from rsu_planner.safety_check import GapCheck, RssParams, check_gaps, gap_margins
 from rsu_planner.state import PlanningState, Track, planning_state
-from rsu_planner.trajectory import Motion, natural_distance
+from rsu_planner.trajectory import Motion, lane_change_motion, natural_distance
 
 PREPARE, EXECUTE, CANCELLED, ABORTING, DONE = "PREPARE", "EXECUTE", "CANCELLED", "ABORTING", "DONE"
 KEEP, PLAN, SWITCH, CANCEL, ABORT, BRAKE, FINISH, NONE = (
@@ -111,6 +111,7 @@ class RecedingPlanner:
     switches: int = 0
     population: np.ndarray | None = None  # the last replan's decisions (the next one's warm start)
     population_time: float = 0.0
+    population_state: PlanningState | None = None  # the state the last population was planned from
     log: list[Decision] = field(default_factory=list)
     last_planned_from: tuple | None = None
     on_wall_time: bool = False  # a deployment's clock, not a lockstep simulation's: replan.max_wall_ms applies
@@ -130,7 +131,7 @@ class RecedingPlanner:
         started = time.perf_counter()
         state = planning_state(scene, self.config, self.settings)
         result = plan(state, self.settings) if result is None else result
-        self._keep_population(result, state.t0)
+        self._keep_population(result, state)
         self.last_planned_from = (state, self.settings)
         if result.status != STATUS_OK:
             self.phase = CANCELLED
@@ -173,12 +174,12 @@ class RecedingPlanner:
         result = plan(
             state,
             settings,
-            initial=self.warm_start(t, executing, settings),
+            initial=self.warm_start(state, executing, settings),
             generations=self.replan["generations"],
             optimizer=self.replan["optimizer"],
             max_wall_ms=self.replan["max_wall_ms"] if self.on_wall_time else 0.0,
         )
-        self._keep_population(result, t)
+        self._keep_population(result, state)
         self.last_planned_from = (state, settings)
         new_ok, new_reason, new_eval = self._acceptable(result, state, settings, EXECUTE if executing else PREPARE)
         wall = _since(started)
@@ -256,15 +257,25 @@ class RecedingPlanner:
         natural = natural_distance(s1.v[0], s1.a[0], v_end, remaining)
         return np.array([0.0, remaining, v_end, (x_end - s1.x[0]) - natural])
 
-    def warm_start(self, t: float, executing: bool, settings: dict) -> np.ndarray:
-        """The last population moved to time t, its last `fresh_share` replaced by seeded random
-        members (the same for the same revision and time: deterministic)."""
+    def warm_start(self, state: PlanningState, executing: bool, settings: dict) -> np.ndarray:
+        """The last population moved to the time of `state`, its last `fresh_share` replaced by
+        seeded random members (the same for the same revision and time: deterministic). A member
+        whose lane change has started keeps its end (time, position, speed): its remaining
+        duration and its distance offset are taken again from AV_LC's state now."""
         pop = self.population.copy()
+        t = state.t0
         shift = t - self.population_time
         bounds = np.array([settings["decisions"][k] for k in ("wait", "duration", "v_end", "distance_offset")])
         if executing:
             started = pop[:, 0] <= shift + 1e-9  # members whose own t_start has passed
-            pop[:, 1] = np.where(started, pop[:, 1] - (shift - pop[:, 0]), pop[:, 1])
+            planned = lane_change_motion(self.population_state, pop)
+            remaining = pop[:, 0] + pop[:, 1] - shift
+            s1 = state.stage1
+            offset = (planned.x_start + planned.distance - s1.x[0]) - natural_distance(
+                s1.v[0], s1.a[0], pop[:, 2], np.maximum(remaining, state.dt)
+            )
+            pop[:, 1] = np.where(started, remaining, pop[:, 1])
+            pop[:, 3] = np.where(started, offset, pop[:, 3])
             pop[:, 0] = 0.0
         else:
             pop[:, 0] = pop[:, 0] - shift
@@ -401,8 +412,9 @@ class RecedingPlanner:
             rss_margins=self.own_margins(state, ev),
         )  # fmt: skip
 
-    def _keep_population(self, result: PlanResult, t: float) -> None:
-        self.population, self.population_time = result.population.copy(), t
+    def _keep_population(self, result: PlanResult, state: PlanningState) -> None:
+        self.population, self.population_time = result.population.copy(), state.t0
+        self.population_state = state
 
     def _record(self, decision: Decision) -> Decision:
         if decision.result is not None:

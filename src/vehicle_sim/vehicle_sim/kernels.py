@@ -27,7 +27,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import config, njit, vectorize
+from numba import config, njit, prange, vectorize
+
+from vehicle_sim.numba_threads import use_fork_safe_threads
+
+use_fork_safe_threads()
 
 LCM_EXPONENT_CAP = 50.0  # largest exponent of eq. 1's exp(1 - s/s*) that is evaluated
 # model codes (vehicle_sim.parameters re-exports them): HV (LCM with reaction delay), AV (IDM), EXTERNAL
@@ -361,6 +365,53 @@ def bounded(demand, p, i):
 
 
 @njit(cache=_CACHE)
+def _step_row(
+    r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt,
+    every_history, x_next, v_next, a, jerk, demand,
+):  # fmt: skip
+    """Row r of `step_rows` (its arguments), into row r of x_next, v_next, a, jerk, demand;
+    `newest` is the ring entry this step writes. `every_history` false: only HVs' LCM
+    responses enter the history (a run in which no vehicle changes model reads no other)."""
+    n = x.shape[1]
+    for i in range(n):
+        spacing, v_l, j = _neighbour(x, v, leader, r, i)
+        if every_history or model[i] == HV:
+            response[newest, r * n + i] = lcm_response(v[r, i], v_l, spacing, leader_length[r, i], _lcm_of(p, i))
+        if model[i] == AV:
+            a_l = a_now[r, j] if j >= 0 else 0.0
+            demand[r, i] = av_response(v[r, i], v_l, a_l, spacing, leader_length[r, i], p, i) + external[r, i]
+        elif model[i] != HV:
+            demand[r, i] = external[r, i]
+    for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
+        if model[i] == HV:
+            demand[r, i] = delayed(response, flat[newest], lag_frac, r * n + i) + external[r, i]
+        a[r, i] = demand[r, i] if model[i] != HV and model[i] != AV else bounded(demand[r, i], p, i)
+    for i in range(n):  # rates need every vehicle's acceleration at t, its leader's included
+        spacing, v_l, j = _neighbour(x, v, leader, r, i)
+        a_l = a[r, j] if j >= 0 else 0.0
+        length = leader_length[r, i]
+        if every_history or model[i] == HV:
+            response_rate[newest, r * n + i] = lcm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _lcm_of(p, i))
+        if model[i] == AV:
+            a_seen = a_now[r, j] if j >= 0 else 0.0
+            jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i)
+        elif model[i] != HV:
+            jerk[r, i] = 0.0
+    for i in range(n):
+        if model[i] == HV:
+            jerk[r, i] = delayed(response_rate, flat[newest], lag_frac, r * n + i)
+        if (model[i] == HV or model[i] == AV) and a[r, i] != demand[r, i]:
+            jerk[r, i] = 0.0  # held at the bound
+    half_dt2 = 0.5 * dt * dt
+    for i in range(n):
+        v_next[r, i] = v[r, i] + a[r, i] * dt
+        x_next[r, i] = x[r, i] + v[r, i] * dt + half_dt2 * a[r, i]
+        if v_next[r, i] < 0.0:
+            x_next[r, i] = x[r, i] - v[r, i] * v[r, i] / (2.0 * a[r, i])
+            v_next[r, i] = 0.0
+
+
+@njit(cache=_CACHE)
 def step_rows(
     x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
 ):
@@ -377,58 +428,23 @@ def step_rows(
     now; both plus `external`, the driver's acceleration noise (0 without); EXTERNAL:
     `external` (its follower's jerk needs it), jerk 0. HV and AV demands are
     clipped to [-emergency_decel, A] (`bounded`), with jerk 0 while clipped; `demand` is the
-    unclipped value. Every vehicle's LCM response and rate enter the history (one topology
-    of readers for every model). Integration: x += v dt + a dt^2/2, v += a dt; a vehicle that
-    would reverse stops where v = 0, v^2/(2|a|) on.
+    unclipped value. Every vehicle's LCM response and rate enter the history (a vehicle
+    may change model: a joiner, AV_LC), so every reader finds its own. Integration:
+    x += v dt + a dt^2/2, v += a dt; a vehicle that would reverse stops where v = 0, v^2/(2|a|) on.
     """
     rows, n = x.shape
-    depth = response.shape[0]
-    newest = (newest + 1) % depth
-    a = np.empty((rows, n))
-    jerk = np.empty((rows, n))
-    demand = np.empty((rows, n))
+    newest = (newest + 1) % response.shape[0]
+    a, jerk, demand = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n))
+    x_next, v_next = np.empty((rows, n)), np.empty((rows, n))
     for r in range(rows):
-        for i in range(n):
-            spacing, v_l, j = _neighbour(x, v, leader, r, i)
-            response[newest, r * n + i] = lcm_response(v[r, i], v_l, spacing, leader_length[r, i], _lcm_of(p, i))
-            if model[i] == AV:
-                a_l = a_now[r, j] if j >= 0 else 0.0
-                demand[r, i] = av_response(v[r, i], v_l, a_l, spacing, leader_length[r, i], p, i) + external[r, i]
-            elif model[i] != HV:
-                demand[r, i] = external[r, i]
-        for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
-            if model[i] == HV:
-                demand[r, i] = delayed(response, flat[newest], lag_frac, r * n + i) + external[r, i]
-            a[r, i] = demand[r, i] if model[i] != HV and model[i] != AV else bounded(demand[r, i], p, i)
-        for i in range(n):  # rates need every vehicle's acceleration at t, its leader's included
-            spacing, v_l, j = _neighbour(x, v, leader, r, i)
-            a_l = a[r, j] if j >= 0 else 0.0
-            length = leader_length[r, i]
-            response_rate[newest, r * n + i] = lcm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _lcm_of(p, i))
-            if model[i] == AV:
-                a_seen = a_now[r, j] if j >= 0 else 0.0
-                jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i)
-            elif model[i] != HV:
-                jerk[r, i] = 0.0
-        for i in range(n):
-            if model[i] == HV:
-                jerk[r, i] = delayed(response_rate, flat[newest], lag_frac, r * n + i)
-            if (model[i] == HV or model[i] == AV) and a[r, i] != demand[r, i]:
-                jerk[r, i] = 0.0  # held at the bound
-    x_next = np.empty((rows, n))
-    v_next = np.empty((rows, n))
-    half_dt2 = 0.5 * dt * dt
-    for r in range(rows):
-        for i in range(n):
-            v_next[r, i] = v[r, i] + a[r, i] * dt
-            x_next[r, i] = x[r, i] + v[r, i] * dt + half_dt2 * a[r, i]
-            if v_next[r, i] < 0.0:
-                x_next[r, i] = x[r, i] - v[r, i] * v[r, i] / (2.0 * a[r, i])
-                v_next[r, i] = 0.0
+        _step_row(
+            r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat,
+            lag_frac, dt, True, x_next, v_next, a, jerk, demand,
+        )  # fmt: skip
     return x_next, v_next, a, jerk, demand, newest
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, parallel=True)
 def run_prescribed_leader(
     x,
     v,
@@ -452,31 +468,43 @@ def run_prescribed_leader(
     Column 0 is EXTERNAL: its acceleration enters its follower's jerk; after every step
     its position, speed and acceleration are set from the prescription. Returns x, v
     (M, K+1, n) at t_0..t_K and a, jerk (M, K, n), the values at t_0..t_(K-1), as
-    `step_rows` gives them.
+    `step_rows` gives them. The platoons are independent: they run in parallel threads
+    (numba's prange), each the same arithmetic as alone, so the result does not depend on
+    the number of threads; only HVs keep a history (no vehicle changes model here).
     """
     rows, n = x.shape
     steps = lead_x.shape[1] - 1
+    depth = response.shape[0]
     xs = np.empty((rows, steps + 1, n))
     vs = np.empty((rows, steps + 1, n))
     accels = np.empty((rows, steps, n))
     jerks = np.empty((rows, steps, n))
-    xs[:, 0, :] = x
-    vs[:, 0, :] = v
+    x, v, a_now = x.copy(), v.copy(), a_now.copy()
     external = np.zeros((rows, n))
-    for k in range(steps):
-        external[:, 0] = lead_a[:, k]
-        x, v, a, jerk, _, newest = step_rows(
-            x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
-        )
-        x[:, 0] = lead_x[:, k + 1]
-        v[:, 0] = lead_v[:, k + 1]
-        xs[:, k + 1, :] = x
-        vs[:, k + 1, :] = v
-        accels[:, k, :] = a
-        jerks[:, k, :] = jerk
-        a_now = a  # fresh from step_rows; accels[:, k] holds its own copy
-        a_now[:, 0] = lead_a[:, k + 1]
-    return xs, vs, accels, jerks, newest
+    x_next, v_next = np.empty((rows, n)), np.empty((rows, n))
+    a, jerk, demand = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n))
+    for r in prange(rows):
+        xs[r, 0, :] = x[r]
+        vs[r, 0, :] = v[r]
+        for k in range(steps):
+            external[r, 0] = lead_a[r, k]
+            entry = (newest + k + 1) % depth
+            _step_row(
+                r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, entry, flat,
+                lag_frac, dt, False, x_next, v_next, a, jerk, demand,
+            )  # fmt: skip
+            for i in range(n):
+                x[r, i] = x_next[r, i]
+                v[r, i] = v_next[r, i]
+                a_now[r, i] = a[r, i]
+            x[r, 0] = lead_x[r, k + 1]
+            v[r, 0] = lead_v[r, k + 1]
+            a_now[r, 0] = lead_a[r, k + 1]
+            xs[r, k + 1, :] = x[r]
+            vs[r, k + 1, :] = v[r]
+            accels[r, k, :] = a[r]
+            jerks[r, k, :] = jerk[r]
+    return xs, vs, accels, jerks, (newest + steps) % depth
 
 
 def warm_up() -> None:

@@ -21,6 +21,20 @@ from paretolane.experiments.common import progress
 EXECUTORS = ("pool", "ray")
 
 
+class OneThreadEach:
+    """`function` on one numba thread: a worker among several is the campaign's parallelism
+    (threads inside each would only contend for the same cores; the results are the same)."""
+
+    def __init__(self, function: Callable[[dict], dict]):
+        self.function = function
+
+    def __call__(self, task: dict) -> dict:
+        from vehicle_sim.numba_threads import threads
+
+        with threads(1):
+            return self.function(task)
+
+
 def run_tasks(
     function: Callable[[dict], dict],
     tasks: list[dict],
@@ -33,7 +47,7 @@ def run_tasks(
     if not tasks:
         return []
     if executor == "ray":
-        return _run_on_ray(function, tasks, jobs, address, label)
+        return _run_on_ray(OneThreadEach(function), tasks, jobs, address, label)
     results: list[dict | None] = [None] * len(tasks)
     started = time.monotonic()
     if jobs == 1:
@@ -42,7 +56,7 @@ def run_tasks(
             progress(k + 1, len(tasks), label(task, results[k]), time.monotonic() - started)
         return results
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(function, task): k for k, task in enumerate(tasks)}
+        futures = {pool.submit(OneThreadEach(function), task): k for k, task in enumerate(tasks)}
         try:
             for done, future in enumerate(as_completed(futures), start=1):
                 k = futures[future]
