@@ -21,18 +21,13 @@ from paretolane.experiments.common import progress
 EXECUTORS = ("pool", "ray")
 
 
-class OneThreadEach:
-    """`function` on one numba thread: a worker among several is the campaign's parallelism
+def on_one_thread(function: Callable[[dict], dict], task: dict) -> dict:
+    """function(task) on one numba thread: a worker among several is the campaign's parallelism
     (threads inside each would only contend for the same cores; the results are the same)."""
+    from vehicle_sim.numba_threads import threads
 
-    def __init__(self, function: Callable[[dict], dict]):
-        self.function = function
-
-    def __call__(self, task: dict) -> dict:
-        from vehicle_sim.numba_threads import threads
-
-        with threads(1):
-            return self.function(task)
+    with threads(1):
+        return function(task)
 
 
 def run_tasks(
@@ -47,7 +42,7 @@ def run_tasks(
     if not tasks:
         return []
     if executor == "ray":
-        return _run_on_ray(OneThreadEach(function), tasks, jobs, address, label)
+        return _run_on_ray(function, tasks, jobs, address, label)
     results: list[dict | None] = [None] * len(tasks)
     started = time.monotonic()
     if jobs == 1:
@@ -56,7 +51,7 @@ def run_tasks(
             progress(k + 1, len(tasks), label(task, results[k]), time.monotonic() - started)
         return results
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(OneThreadEach(function), task): k for k, task in enumerate(tasks)}
+        futures = {pool.submit(on_one_thread, function, task): k for k, task in enumerate(tasks)}
         try:
             for done, future in enumerate(as_completed(futures), start=1):
                 k = futures[future]
@@ -98,8 +93,8 @@ def _run_on_ray(function, tasks, jobs: int, address: str | None, label) -> list[
         where = f"--address {address}" if address else "a local Ray"
         raise ConfigError(f"{where}: cannot start or join Ray ({type(error).__name__}: {error})") from None
     try:
-        remote = ray.remote(function)
-        refs = [remote.remote(task) for task in tasks]
+        remote = ray.remote(on_one_thread)
+        refs = [remote.remote(function, task) for task in tasks]
         index = {ref: k for k, ref in enumerate(refs)}
         pending, started, done = list(refs), time.monotonic(), 0
         while pending:
