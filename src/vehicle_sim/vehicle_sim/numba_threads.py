@@ -1,10 +1,11 @@
 """The threads of the compiled kernels that run in parallel (numba's prange).
 
-Campaigns fork worker processes after the parent has planned; GNU OpenMP, the layer numba
-picks first where it is installed, aborts a forked child that uses it. numba's own
-`workqueue` layer is fork-safe (not safe to call from two Python threads at once, which
-nothing here does). Each parallel kernel's module calls `use_fork_safe_threads` before its
-first use. The kernels give the same bits on any number of threads (tested).
+Intel TBB (the `tbb` package, pinned): thread-safe and fork-safe. GNU OpenMP, the layer
+numba picks first where it is installed, aborts a forked child of a process that used it
+(campaigns fork their workers after the parent planned), and numba's own `workqueue`,
+fork-safe too, costs about 40 % more per evaluation of a population here. Each parallel
+kernel's module calls `use_fork_safe_threads` before its first use. The kernels give the
+same bits on any number of threads (tested).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from contextlib import contextmanager
 import numba
 from numba import config
 
-THREADING_LAYER = "workqueue"
+THREADING_LAYER = "tbb"
 
 
 def use_fork_safe_threads() -> None:
