@@ -97,6 +97,13 @@ class Decision:
     planned_from: tuple | None = None  # (PlanningState, settings) of the replan (a benchmark's cold comparison)
 
 
+def offset_from_now(state: PlanningState, x_end, v_end, remaining):
+    """The distance offset (decision 4) of a lane change that ends at x_end with v_end in
+    `remaining` s, from AV_LC's state now (a started plan or member, re-anchored)."""
+    s1 = state.stage1
+    return (x_end - s1.x[0]) - natural_distance(s1.v[0], s1.a[0], v_end, remaining)
+
+
 @dataclass
 class RecedingPlanner:
     """One manoeuvre's decisions over time. `config` is the scenario's, `settings` the planner's
@@ -110,7 +117,6 @@ class RecedingPlanner:
     unsafe_count: int = 0
     switches: int = 0
     population: np.ndarray | None = None  # the last replan's decisions (the next one's warm start)
-    population_time: float = 0.0
     population_state: PlanningState | None = None  # the state the last population was planned from
     log: list[Decision] = field(default_factory=list)
     last_planned_from: tuple | None = None
@@ -253,9 +259,7 @@ class RecedingPlanner:
             return np.array([a.t_start - t, a.t_end - a.t_start, a.decisions[2], a.decisions[3]])
         remaining = max(a.t_end - t, state.dt)
         x_end, v_end = a.end_state()
-        s1 = state.stage1
-        natural = natural_distance(s1.v[0], s1.a[0], v_end, remaining)
-        return np.array([0.0, remaining, v_end, (x_end - s1.x[0]) - natural])
+        return np.array([0.0, remaining, v_end, offset_from_now(state, x_end, v_end, remaining)])
 
     def warm_start(self, state: PlanningState, executing: bool, settings: dict) -> np.ndarray:
         """The last population moved to the time of `state`, its last `fresh_share` replaced by
@@ -264,16 +268,14 @@ class RecedingPlanner:
         duration and its distance offset are taken again from AV_LC's state now."""
         pop = self.population.copy()
         t = state.t0
-        shift = t - self.population_time
+        shift = t - self.population_state.t0
         bounds = np.array([settings["decisions"][k] for k in ("wait", "duration", "v_end", "distance_offset")])
         if executing:
             started = pop[:, 0] <= shift + 1e-9  # members whose own t_start has passed
             planned = lane_change_motion(self.population_state, pop)
             remaining = pop[:, 0] + pop[:, 1] - shift
-            s1 = state.stage1
-            offset = (planned.x_start + planned.distance - s1.x[0]) - natural_distance(
-                s1.v[0], s1.a[0], pop[:, 2], np.maximum(remaining, state.dt)
-            )
+            end = planned.x_start + planned.distance
+            offset = offset_from_now(state, end, pop[:, 2], np.maximum(remaining, state.dt))
             pop[:, 1] = np.where(started, remaining, pop[:, 1])
             pop[:, 3] = np.where(started, offset, pop[:, 3])
             pop[:, 0] = 0.0
@@ -413,8 +415,7 @@ class RecedingPlanner:
         )  # fmt: skip
 
     def _keep_population(self, result: PlanResult, state: PlanningState) -> None:
-        self.population, self.population_time = result.population.copy(), state.t0
-        self.population_state = state
+        self.population, self.population_state = result.population.copy(), state
 
     def _record(self, decision: Decision) -> Decision:
         if decision.result is not None:
