@@ -65,7 +65,7 @@ prediction:                   # the RSU's own nominal driver model: what it assu
 replan:                       # the receding-horizon RSU (docs/PLANNER.md); interval 0 = plan once, the paper
   interval: 0.0               # sim time between replans while a lane change is active (s); 0 = plan once
   latency: 0.1                # sim time from the state a replan uses to the time it acts (s): fixed, deterministic
-  generations: 10             # NSGA-II generations per warm-started replan (-): `paretolane bench replan` (docs/PLANNER.md)
+  generations: 9              # NSGA-II generations per warm-started replan (-): `paretolane bench replan` (docs/PLANNER.md)
   optimizer: lean             # lean: NSGA-II on arrays with pymoo's operators (rsu_planner.lean_nsga2); pymoo: its NSGA2
   max_wall_ms: 0.0            # deployment cap on a replan's wall time (ms; 0 = none); off on simulation time (use_sim_time)
   fresh_share: 0.3            # share of a replan's first population drawn at random, the rest the last one moved (-)
