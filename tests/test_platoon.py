@@ -134,6 +134,22 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
     assert all(np.array_equal(a, b) for a, b in zip(run, alone, strict=True))
 
 
+def test_the_simulators_step_keeps_every_vehicles_reaction_history():
+    """A vehicle may change model (a joiner, AV_LC): the simulator's step writes every
+    vehicle's LCM response and rate, an AV's and the prescribed one's included."""
+    from vehicle_sim.platoon import Leaders, lcm_response_and_rate
+
+    state, params, leader = platoon_at_equilibrium([AV, AV, HV, AV])
+    state.v[1] -= 2.0  # a disturbance: the responses differ from the steady start
+    history = start_history(state, params, leader, DT)
+    written = (history.newest + 1) % history.response.shape[0]  # the entry this step writes
+    history.response[written], history.response_rate[written] = np.nan, np.nan
+    response, _ = lcm_response_and_rate(state, params, Leaders(leader, params, state.x.shape))
+    step(state, params, leader, history, DT)
+    assert np.allclose(history.response[history.newest], response, rtol=0, atol=1e-12)
+    assert np.isfinite(history.response_rate[history.newest]).all()  # (its rate uses the applied a at t)
+
+
 def test_vectorised_step_equals_scalar_reference():
     # tau not a multiple of dt; b, B and s1 apart from each other and from the defaults, so that a
     # parameter read from another row of the kernel's table shows
