@@ -42,7 +42,7 @@ from rsu_planner.problem import RESOLUTION
 from rsu_planner.quintic import derivative_table, quintic_coefficients
 from rsu_planner.safety_check import GapCheck, RssParams, check_gaps, gap_margins
 from rsu_planner.state import PlanningState, Track, planning_state
-from rsu_planner.trajectory import Motion, lane_change_motion, natural_distance
+from rsu_planner.trajectory import Motion, lane_change_start, natural_distance
 
 PREPARE, EXECUTE, CANCELLED, ABORTING, DONE = "PREPARE", "EXECUTE", "CANCELLED", "ABORTING", "DONE"
 KEEP, PLAN, SWITCH, CANCEL, ABORT, BRAKE, FINISH, NONE = (
@@ -272,9 +272,9 @@ class RecedingPlanner:
         bounds = np.array([settings["decisions"][k] for k in ("wait", "duration", "v_end", "distance_offset")])
         if executing:
             started = pop[:, 0] <= shift + 1e-9  # members whose own t_start has passed
-            planned = lane_change_motion(self.population_state, pop)
+            _, x_start, _, _, distance = lane_change_start(self.population_state, pop)
             remaining = pop[:, 0] + pop[:, 1] - shift
-            end = planned.x_start + planned.distance
+            end = x_start + distance
             offset = offset_from_now(state, end, pop[:, 2], np.maximum(remaining, state.dt))
             pop[:, 1] = np.where(started, remaining, pop[:, 1])
             pop[:, 3] = np.where(started, offset, pop[:, 3])

@@ -56,16 +56,24 @@ class Motion:
         return (k >= self.k_start[:, None]) & (k <= self.k_end[:, None])
 
 
+def lane_change_start(state: PlanningState, decisions: np.ndarray):
+    """k_start and AV_LC's (x, v, a) there from stage 1, and the distance x_end - x_start, per
+    row of decisions (N, 4): where each lane change starts and how far it goes."""
+    wait, duration, v_end, offset = decisions.T
+    k_start = np.rint(wait / state.dt).astype(np.int64)
+    s1 = state.stage1
+    x_start, v_start, a_start = s1.x[k_start], s1.v[k_start], s1.a[k_start]
+    return k_start, x_start, v_start, a_start, natural_distance(v_start, a_start, v_end, duration) + offset
+
+
 def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
     """AV_LC's motion for decisions (N, 4) = [wait, duration, v_end, distance_offset] (s, s, m/s, m)."""
     decisions = np.atleast_2d(np.asarray(decisions, float))
-    wait, duration, v_end, offset = decisions.T
+    _, duration, v_end, _ = decisions.T
     dt = state.dt
-    k_start = np.rint(wait / dt).astype(np.int64)
+    k_start, x_start, v_start, a_start, distance = lane_change_start(state, decisions)
     k_end = k_start + np.rint(duration / dt).astype(np.int64)
     s1 = state.stage1
-    x_start, v_start, a_start = s1.x[k_start], s1.v[k_start], s1.a[k_start]
-    distance = natural_distance(v_start, a_start, v_end, duration) + offset
     x_coeffs = quintic_coefficients(x_start, v_start, a_start, x_start + distance, v_end, 0.0, duration)
     y0, vy0, ay0 = state.lateral
     y_coeffs = quintic_coefficients(y0, vy0, ay0, state.end_y, 0.0, 0.0, duration)
