@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from lc_ros.config_io import ConfigError
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
-from rsu_planner.service import MAX_PENDING, PlannerService
+from rsu_planner.request_queue import MAX_ENTRIES
+from rsu_planner.service import PlannerService
 from rsu_planner.settings import load_planner_settings
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.scenario import TARGET_LANE, build_scene, load_scenario
@@ -77,7 +78,7 @@ def test_requests_for_the_same_state_share_one_plan():
 
 def test_planner_queue_is_bounded():
     service = PlannerService(CONFIG, SMALL, None, lambda _: None)
-    for k in range(MAX_PENDING):  # for states that never come
+    for k in range(MAX_ENTRIES):  # for states that never come
         assert service.on_request(request(k, t0=100.0 + k)) == []
     [refusal] = service.on_request(request(999, t0=50.0))
     assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "already wait" in refusal.plan.reason
@@ -259,3 +260,61 @@ def test_validation_status_codes_are_the_messages():
         LaneChangePlan.STATUS_CANCELLED,
         LaneChangePlan.STATUS_ABORTED,
     )
+
+
+def two_changers_bytes(x_second: float, t_ns: int = T0_NS) -> bytes:
+    """The default scene with a second lane changer (id 50, 20 m/s) in AV_LC's lane at x_second."""
+    s, p = SCENE.state, SCENE.params
+    ids, lanes = np.append(SCENE.ids, 50), np.append(SCENE.lanes, SCENE.lanes[SCENE.av_lc])
+    roles = np.append(SCENE.roles, SCENE.roles[SCENE.av_lc])
+    y = np.where(lanes == TARGET_LANE, 3.5, 0.0)
+    columns = messages.state_columns(
+        ids, lanes, roles, np.append(s.x, x_second), y, np.zeros(ids.size), np.append(s.v, 20.0),
+        np.append(s.a, 0.0), np.append(s.jerk, 0.0), np.append(p.length, 5.0), np.append(p.width, 1.8),
+    )  # fmt: skip
+    return messages.traffic_state_cdr(t_ns, columns)
+
+
+def test_simultaneous_requests_are_served_in_order_each_in_the_world_the_first_committed():
+    """Two lane changers ask at the same t0 for the same gap, the upstream one first: the one
+    furthest along is planned first; the other, 6 m behind it, then has no plan clear of it
+    (it waits and asks again), and the answer says why."""
+    service = PlannerService(CONFIG, load_planner_settings(), None, lambda _: None)
+    service.on_request(request(1, vehicle_id=50))
+    service.on_request(request(2, vehicle_id=0))
+    first, second = service.on_state(two_changers_bytes(6813.5))
+    assert (first.plan.vehicle_id, first.plan.status) == (0, LaneChangePlan.STATUS_OK)
+    assert (second.plan.vehicle_id, second.plan.request_id) == (50, 1)
+    assert second.plan.status == LaneChangePlan.STATUS_INFEASIBLE
+    assert "too close to vehicle 0 on its committed plan" in second.plan.reason
+    assert list(service.commitments) == [0]
+
+
+def test_a_flood_of_duplicates_takes_no_place_and_loses_nothing():
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for _ in range(5 * MAX_ENTRIES):  # the same request again and again, before its state
+        assert service.on_request(request(7)) == []
+    assert len(service.queue) == 1
+    for k in range(MAX_ENTRIES - 1):  # the queue still has room for every other (vehicle, lane, t0)
+        assert service.on_request(request(1000 + k, t0=400.0 + k)) == []
+    answers = service.on_state(state_bytes())
+    assert len(answers) == 5 * MAX_ENTRIES and {a.plan.request_id for a in answers} == {7}
+    assert len({id(a.result) for a in answers}) == 1  # one plan
+    [again] = service.on_request(request(7))  # after its answer: the same answer, at once
+    assert again.plan is answers[0].plan
+    assert len(service.queue) == MAX_ENTRIES - 1
+
+
+def test_a_request_for_a_vehicle_already_changing_lanes_or_into_its_own_lane_is_refused():
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    service.on_state(state_bytes())
+    [planned] = service.on_request(request(1))
+    assert planned.plan.status == LaneChangePlan.STATUS_OK
+    commitment = service.commitments[0]
+    during = 0.5 * (commitment.t_start + commitment.t_end)
+    service.on_state(state_bytes(messages.ns_from_seconds(during)))
+    [refused] = service.on_request(request(2, t0=during))
+    assert refused.plan.status == LaneChangePlan.STATUS_INVALID_INPUT
+    assert "vehicle 0 is already changing lanes" in refused.plan.reason
+    [own] = service.on_request(request(3, target_lane=SCENE.lanes[SCENE.av_lc]))
+    assert own.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "is in lane 1 already" in own.plan.reason

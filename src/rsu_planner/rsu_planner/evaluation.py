@@ -30,6 +30,7 @@ CONSTRAINTS = (
     ("collision_obstacle", "too close to the stopped vehicles in AV_LC's lane"),
     ("follower_collision", "a target-lane follower would collide"),
     ("follower_decel", "a target-lane follower would brake harder than follower_decel_max and than it would anyway"),
+    ("collision_committed", "too close to vehicle {committed} on its committed plan"),
 )
 CONSTRAINT_NAMES = tuple(name for name, _ in CONSTRAINTS)
 
@@ -71,9 +72,12 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     k_insert = insertion_steps(state, motion)
     inserted = np.arange(steps + 1)[None, :] >= k_insert[:, None]
     lead = state.leader
-    vl_x = np.where(inserted, motion.x, lead.x[None, :])
-    vl_v = np.where(inserted, motion.vx, lead.v[None, :])
-    vl_a = np.where(inserted, motion.ax, lead.a[None, :])
+    if any(c.joins_gap for c in state.committed):
+        vl_x, vl_v, vl_a = _rearmost_in_gap(state, motion, inserted)
+    else:
+        vl_x = np.where(inserted, motion.x, lead.x[None, :])
+        vl_v = np.where(inserted, motion.vx, lead.v[None, :])
+        vl_a = np.where(inserted, motion.ax, lead.a[None, :])
     f0 = state.followers
     batch = PlatoonState(f0.t, *(np.repeat(getattr(f0, k)[None, :], n, axis=0) for k in ("x", "v", "a", "jerk")))
     # before t0 follower 1 followed the vehicle ahead of the gap: its reaction history holds
@@ -88,6 +92,44 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     # at t_K, the last step's values (nothing is applied from it within the horizon)
     a, jerk = (np.concatenate([arr, arr[:, -1:]], axis=1)[:, :, 1:] for arr in (a, jerk))
     return FollowerPrediction(x[:, :, 1:], v[:, :, 1:], a, jerk, vl_x, vl_v, k_insert)
+
+
+def _gap_vehicles(state: PlanningState) -> tuple[np.ndarray, ...]:
+    """(C, K+1) x, v, a, length and (C, K+1) in-lane mask of the vehicles a lane change into the
+    gap may meet in it: the gap's leader (row 0) and every commitment that joins the gap."""
+    joining = [c for c in state.committed if c.joins_gap]
+    k = np.arange(state.steps + 1)
+    lead = state.leader
+    x = np.stack([lead.x, *(c.x for c in joining)])
+    v = np.stack([lead.v, *(c.v for c in joining)])
+    a = np.stack([lead.a, *(c.a for c in joining)])
+    length = np.array([state.leader_length, *(c.length for c in joining)])
+    present = np.stack([np.ones_like(k, bool), *(k >= c.k_insert for c in joining)])
+    return x, v, a, length, present
+
+
+def _rearmost_in_gap(state: PlanningState, motion: Motion, inserted: np.ndarray):
+    """The first follower's leader, (N, K+1) x, v, a: the rearmost vehicle in the gap, of the
+    gap's leader, the commitments that have joined it and (once inserted) AV_LC."""
+    x, v, a, _, present = _gap_vehicles(state)
+    cand_x = np.concatenate([np.where(present, x, np.inf)[None].repeat(motion.x.shape[0], 0),
+                             np.where(inserted, motion.x, np.inf)[:, None]], axis=1)  # fmt: skip
+    cand_v = np.concatenate([np.broadcast_to(v, cand_x[:, :-1].shape), motion.vx[:, None]], axis=1)
+    cand_a = np.concatenate([np.broadcast_to(a, cand_x[:, :-1].shape), motion.ax[:, None]], axis=1)
+    pick = cand_x.argmin(axis=1)[:, None]
+    return tuple(np.take_along_axis(q, pick, axis=1)[:, 0] for q in (cand_x, cand_v, cand_a))
+
+
+def _leader_after_insertion(state: PlanningState, motion: Motion):
+    """AV_LC's leader in the target lane (N, K+1) x, v, length: the nearest vehicle in the gap
+    ahead of it (the gap's leader when none is)."""
+    x, v, _, length, present = _gap_vehicles(state)
+    ahead = present[None] & (x[None] > motion.x[:, None])
+    ahead[:, 0] |= ~ahead.any(axis=1)
+    pick = np.where(ahead, x[None], np.inf).argmin(axis=1)[:, None]
+    x_b, v_b = (np.broadcast_to(q[None], ahead.shape) for q in (x, v))
+    l_b = np.broadcast_to(length[None, :, None], ahead.shape)
+    return tuple(np.take_along_axis(q, pick, axis=1)[:, 0] for q in (x_b, v_b, l_b))
 
 
 def safety_cost(v, v_leader, net_gap, costs: dict):
@@ -140,9 +182,13 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
     # AV_LC: jerk and speed of the planned trajectory in stage 2, IDM's before, lane keeping after
     speed = motion.speed
     jerk_lc = np.where(stage2, np.hypot(motion.jx, motion.jy), np.abs(motion.jx))
-    leader_x = np.where(inserted, state.leader.x[None, :], state.stage1_leader_x[None, :])
-    leader_v = np.where(inserted, state.leader.v[None, :], state.stage1_leader_v[None, :])
-    leader_len = np.where(inserted, state.leader_length, state.stage1_leader_length)
+    if any(c.joins_gap for c in state.committed):
+        target_x, target_v, target_len = _leader_after_insertion(state, motion)
+    else:
+        target_x, target_v, target_len = state.leader.x[None, :], state.leader.v[None, :], state.leader_length
+    leader_x = np.where(inserted, target_x, state.stage1_leader_x[None, :])
+    leader_v = np.where(inserted, target_v, state.stage1_leader_v[None, :])
+    leader_len = np.where(inserted, target_len, state.stage1_leader_length)
     gap_lc = leader_x - leader_len - motion.x
     per_step_lc = weighted_cost(
         jerk_lc, np.abs(speed - state.av_lc_desired_speed), safety_cost(motion.vx, leader_v, gap_lc, costs), costs
@@ -183,17 +229,19 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
     cx = motion.x - 0.5 * state.av_lc_length * np.cos(heading)
     cy = motion.y - 0.5 * state.av_lc_length * np.sin(heading)
 
-    def clearance(other_x_front, other_y, other_length, other_width):
+    def clearance(other_x_front, other_y, other_length, other_width, other_heading=0.0):
         a_o, b_o = semi_axes(other_length, other_width, c["ellipse_scale"])
+        # the other's ellipse centre, half a length behind its front bumper along its heading
+        h_o = np.asarray(other_heading, float)
         d = ellipse_distance(
             cx,
             cy,
             heading,
             a_lc,
             b_lc,
-            other_x_front - 0.5 * other_length,
-            other_y,
-            0.0,
+            other_x_front - 0.5 * other_length * np.cos(h_o),
+            other_y - 0.5 * other_length * np.sin(h_o),
+            h_o,
             a_o,
             b_o,
             points=c["ellipse_points"],
@@ -209,6 +257,12 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
         g_obstacle = np.maximum(
             g_obstacle,
             clearance(state.obstacle_x[k], 0.0, state.obstacle_length[k], state.obstacle_width[k]),
+        )
+    g_committed = np.full(motion.x.shape[0], -np.inf)
+    for track in state.committed:
+        g_committed = np.maximum(
+            g_committed,
+            clearance(track.x[None, :], track.y[None, :], track.length, track.width, track.heading[None, :]),
         )
     g_followers = (ahead_len - spacing).max(axis=(1, 2))
     # the followers' applied decelerations over the horizon (the last sample repeats the one before),
@@ -228,6 +282,7 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             g_obstacle,
             g_followers,
             g_decel,
+            g_committed,
         ],
         axis=1,
     )

@@ -103,7 +103,8 @@ def infeasible_reason(constraints: np.ndarray, state: PlanningState) -> str:
     """Which constraints no candidate satisfied (the binding ones), in words."""
 
     def describe(k: int) -> str:
-        return CONSTRAINTS[k][1].format(leader=state.leader_id, follower=state.follower_ids[0])
+        committed = ", ".join(str(c.vehicle_id) for c in state.committed) or "none"
+        return CONSTRAINTS[k][1].format(leader=state.leader_id, follower=state.follower_ids[0], committed=committed)
 
     names = [describe(k) for k in np.flatnonzero(np.all(constraints > 0, axis=0))]
     if not names:  # every constraint was met by someone, never all at once: name the most violated

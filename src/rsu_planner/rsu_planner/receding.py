@@ -36,6 +36,7 @@ import numpy as np
 from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
 from vehicle_sim.scenario import Scene
 
+from rsu_planner.commitments import Commitment, commitment_from_evaluation
 from rsu_planner.evaluation import CONSTRAINTS, Evaluation, evaluate, evaluate_motion
 from rsu_planner.planner import STATUS_OK, PlanResult, plan
 from rsu_planner.problem import RESOLUTION
@@ -70,6 +71,7 @@ class ActivePlan:
     # its own predicted RSS margin (`cancel` set, m) at t_plan + k dt, as it was planned: the
     # monitor holds the observed world to it, not to the rule (`safety_check.prediction_tolerance`)
     rss_margins: np.ndarray | None = None
+    commitment: Commitment | None = None  # its motion as other vehicles' plans see it
 
     @property
     def aborting(self) -> bool:
@@ -121,6 +123,7 @@ class RecedingPlanner:
     log: list[Decision] = field(default_factory=list)
     last_planned_from: tuple | None = None
     on_wall_time: bool = False  # a deployment's clock, not a lockstep simulation's: replan.max_wall_ms applies
+    commitments: tuple[Commitment, ...] = ()  # other vehicles' active plans, set before each start/update
 
     @property
     def replan(self) -> dict:
@@ -135,7 +138,7 @@ class RecedingPlanner:
         """The first (cold) plan at the scene's t0, as the plan-once RSU makes it (or `result`,
         that plan made already from the same scene and settings)."""
         started = time.perf_counter()
-        state = planning_state(scene, self.config, self.settings)
+        state = planning_state(scene, self.config, self.settings, self.commitments)
         result = plan(state, self.settings) if result is None else result
         self._keep_population(result, state)
         self.last_planned_from = (state, self.settings)
@@ -158,7 +161,7 @@ class RecedingPlanner:
             return self._record(Decision(t, KEEP, self.phase, self.active, "execution point within the latency"))
         executing = self.phase == EXECUTE
         settings = self.phase_settings(executing, float(np.abs(lateral[0])))
-        state = planning_state(scene, self.config, settings)
+        state = planning_state(scene, self.config, settings, self.commitments)
         if executing:
             state = replace(state, lateral=np.asarray(lateral, float))
         active_ok, active_reason, active_eval = True, "", None
@@ -337,7 +340,7 @@ class RecedingPlanner:
         # back in its lane AV_LC may slow to a stop behind the stopped vehicles: no speed floor
         # and no distance bound; the stopped vehicles are checked by IDM's gap, not the ellipses
         settings["constraints"] = {**settings["constraints"], "v_min": 0.0, "distance_min": 0.0}
-        state = planning_state(scene, self.config, settings)
+        state = planning_state(scene, self.config, settings, self.commitments)
         state = replace(state, lateral=np.asarray(lateral, float), target_y=0.0)
         gap_to_stopped = state.stage1_leader_x - state.stage1_leader_length - state.stage1.x
         if np.min(gap_to_stopped) < self.replan["abort_min_gap"]:
@@ -368,6 +371,7 @@ class RecedingPlanner:
             np.array([0.0, duration, float(motion.vx[0, -1]), 0.0]),
             motion.x_coeffs[0], motion.y_coeffs[0], *(float(j) for j in ev.objectives[0]),
             kind=kind, rss_margins=self.own_margins(state, ev),
+            commitment=commitment_from_evaluation(state, ev, 0, self.revision, joins=kind != RETURN),
         )  # fmt: skip
 
     # ------------------------------------------------------------------ bookkeeping
@@ -411,7 +415,7 @@ class RecedingPlanner:
         return ActivePlan(
             self.revision, state.t0, t_start, t_start + float(decisions[1]), np.asarray(decisions, float).copy(),
             ev.motion.x_coeffs[0], ev.motion.y_coeffs[0], float(j_lc), float(j_tf),
-            rss_margins=self.own_margins(state, ev),
+            rss_margins=self.own_margins(state, ev), commitment=commitment_from_evaluation(state, ev, 0, self.revision),
         )  # fmt: skip
 
     def _keep_population(self, result: PlanResult, state: PlanningState) -> None:

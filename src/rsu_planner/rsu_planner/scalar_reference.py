@@ -135,9 +135,18 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
     else:
         k_insert = next((k for k in range(steps + 1) if abs(lc[k][1]) >= state.insertion_offset), steps + 1)
     lead = state.leader
-    virtual = [
-        (lc[k][0], lc[k][2], lc[k][4]) if k >= k_insert else (lead.x[k], lead.v[k], lead.a[k]) for k in range(steps + 1)
-    ]
+    # the vehicles in the gap at step k: its leader, the commitments that joined it, AV_LC once inserted
+    joining = [c for c in state.committed if c.joins_gap]
+
+    def in_gap(k):
+        found = [(lead.x[k], lead.v[k], lead.a[k], state.leader_length)]
+        found += [(c.x[k], c.v[k], c.a[k], c.length) for c in joining if k >= c.k_insert]
+        return found
+
+    virtual = []
+    for k in range(steps + 1):
+        found = in_gap(k) + ([(lc[k][0], lc[k][2], lc[k][4], 0.0)] if k >= k_insert else [])
+        virtual.append(min(found, key=lambda q: q[0])[:3])  # the rearmost: the first follower's leader
     # followers
     f0 = state.followers
     x = [float(q) for q in f0.x]
@@ -167,8 +176,9 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
         x_k, _, vx, vy, _, _, jx, jy = lc[k]
         in_stage2 = k_start <= k <= k_end
         jerk = math.hypot(jx, jy) if in_stage2 else abs(jx)
-        if k >= k_insert:
-            lx, lv, ll = lead.x[k], lead.v[k], state.leader_length
+        if k >= k_insert:  # the nearest in the gap ahead of AV_LC (the gap's leader when none is)
+            ahead = [q for q in in_gap(k) if q[0] > x_k] or in_gap(k)[:1]
+            lx, lv, _, ll = min(ahead, key=lambda q: q[0])
         else:
             lx, lv, ll = state.stage1_leader_x[k], state.stage1_leader_v[k], state.stage1_leader_length
         gap = lx - ll - x_k
@@ -251,4 +261,11 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
     # each against the limit or the braking it would apply without the lane change
     limit = [max(limits["follower_decel_max"], state.follower_decel_undisturbed[i]) for i in range(m)]
     g.append(max(max(-fa[k][i] for k in range(steps)) - limit[i] for i in range(m)))
+    worst_committed = -math.inf
+    for c in state.committed:
+        for k in range(steps + 1):
+            h, half = float(c.heading[k]), 0.5 * c.length
+            them = (c.x[k] - half * math.cos(h), c.y[k] - half * math.sin(h), h, scale * half, scale * c.width / 2)
+            worst_committed = max(worst_committed, margin - _ellipse_gap(lc_ellipse(k), them, points, far))
+    g.append(worst_committed)
     return j_lc, j_tf, g

@@ -5,7 +5,9 @@ hands the service what arrived and publishes the `Answer`s it returns. Messages 
 objects (they import without rclpy); states stay CDR bytes until a request plans from one.
 Every request is answered once: INVALID_INPUT with the reason when it or its state is
 unusable (at once for a bad request, when its state comes for a bad state), INFEASIBLE or
-OK with the plan, ERROR if the planner itself failed.
+OK with the plan, ERROR if the planner itself failed. Requests are served in the queue's
+order (rsu_planner.request_queue), one at a time; each vehicle's active plan is a commitment
+that the plans after it respect (rsu_planner.commitments).
 """
 
 from __future__ import annotations
@@ -13,22 +15,27 @@ from __future__ import annotations
 import copy
 import dataclasses
 import traceback
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from lc_ros.rejections import Rejections, kind_of
+from vehicle_sim.road import ROLE_AV, ROLE_AV_LC
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, SceneInputError, scene_from_state
 
 from lc_ros import messages, state_cdr, validation
+from rsu_planner.commitments import Commitment, commitment_from_evaluation
+from rsu_planner.evaluation import evaluate
 from rsu_planner.plan_message import decision_message, plan_messages
-from rsu_planner.planner import PlanResult, plan
+from rsu_planner.planner import STATUS_OK, PlanResult, plan
 from rsu_planner.receding import RecedingPlanner, lateral_from_states
+from rsu_planner.request_queue import RequestQueue
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.state import planning_state
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
-MAX_PENDING = 100  # requests waiting for their state; one more is answered INVALID_INPUT
+ANSWER_MEMORY = 200  # recent answers kept by request id: a request sent again gets the same answer
 
 
 @dataclass
@@ -41,7 +48,8 @@ class Answer:
 
 
 class PlannerService:
-    """The RSU's protocol: recent states by stamp, pending requests, one answer per request."""
+    """The RSU's protocol: recent states by stamp, a queue of requests served in order, one
+    answer per request, and every vehicle's active plan (a commitment the next plans respect)."""
 
     def __init__(
         self, config: dict, settings: dict, evaluator, warn: Callable[[str], None], error=None, on_wall_time=False
@@ -53,10 +61,17 @@ class PlannerService:
         self.drivers = prediction_drivers(settings)  # the RSU's own model: it observes states, not drivers
         self.error = error if error is not None else warn
         self.states: dict[int, bytes] = {}  # stamp (ns) -> serialized TrafficState, oldest first
-        self.pending: list = []
+        self.queue = RequestQueue()
+        self.answered: OrderedDict[int, Answer] = OrderedDict()
         self.rejections = Rejections(warn)
         self.receding = settings["replan"]["interval"] > 0  # replans: one RecedingPlanner per vehicle
         self.manoeuvres: dict[int, RecedingPlanner] = {}
+        self.commitments: dict[int, Commitment] = {}  # vehicle id -> its active plan's motion
+
+    @property
+    def pending(self) -> list:
+        """The requests waiting for their state."""
+        return self.queue.requests()
 
     def on_state(self, data: bytes) -> list[Answer]:
         stamp_ns = state_cdr.header_stamp_ns(data)
@@ -66,18 +81,23 @@ class PlannerService:
         if self.states and stamp_ns < next(reversed(self.states)):  # time went back: a new simulation run
             self.states.clear()
             self.manoeuvres.clear()
+            self.commitments.clear()
         self.states[stamp_ns] = data
         while len(self.states) > STATE_MEMORY:
             self.states.pop(next(iter(self.states)))
-        return self._plan_pending() if self.pending else []
+        return self._plan_pending() if len(self.queue) else []
 
     def on_request(self, msg) -> list[Answer]:
         problem = validation.request_problem(msg)
         if problem is not None:
             return [self._refuse(msg, problem[1], problem[0])]
-        if len(self.pending) >= MAX_PENDING:
-            return [self._refuse(msg, f"{MAX_PENDING} requests already wait for their state", "queue full")]
-        self.pending.append(msg)
+        again = self.answered.get(msg.request_id)
+        if again is not None and _same_request(again.plan, msg):  # sent again: the answer again
+            self.rejections.reject("request: sent again", f"request {msg.request_id}: answered again")
+            return [again]
+        refused = self.queue.add(msg, messages.ns_from_seconds(msg.t0))
+        if refused is not None:
+            return [self._refuse(msg, refused, "queue full")]
         return self._plan_pending()
 
     def _refuse(self, request, reason: str, cause: str, status: int | None = None) -> Answer:
@@ -95,24 +115,41 @@ class PlannerService:
         return Answer(msg)
 
     def _plan_pending(self) -> list[Answer]:
-        """Answer every pending request whose state has come; requests for the same vehicle,
-        lane and t0 share one plan (the same inputs give the same plan), each with its own id."""
-        answers, planned = [], {}
-        for request in list(self.pending):
-            t_ns = messages.ns_from_seconds(request.t0)
-            if t_ns in self.states:
-                self.pending.remove(request)
-                key = (t_ns, request.vehicle_id, request.target_lane)
-                if key not in planned:
-                    planned[key] = self._plan(request, t_ns)
-                answers.append(_readdressed(planned[key], request))
+        """Answer every queued request whose state has come, in the queue's order
+        (rsu_planner.request_queue); the requests of one entry share its plan, each with its own id."""
+        answers = []
+        for entry in self.queue.take_ready(lambda t_ns: t_ns in self.states, self._position):
+            answer = self._plan(entry.requests[0], entry.t_ns)
+            for request in entry.answered_requests():
+                answers.append(self._remember(_readdressed(answer, request)))
         return answers
+
+    def _position(self, entry) -> float:
+        """The requesting vehicle's x in its state (the queue's tie-break), -inf when not there."""
+        try:
+            vehicles = messages.vehicles_from_cdr(self.states[entry.t_ns])
+        except ValueError:
+            return -np.inf
+        where = np.flatnonzero(vehicles.ids == entry.vehicle_id)
+        return float(vehicles.x_front[where[0]]) if where.size else -np.inf
+
+    def _remember(self, answer: Answer) -> Answer:
+        self.answered[answer.plan.request_id] = answer
+        self.answered.move_to_end(answer.plan.request_id)
+        while len(self.answered) > ANSWER_MEMORY:
+            self.answered.popitem(last=False)
+        return answer
 
     def _plan(self, request, t_ns: int) -> Answer:
         from lc_msgs.msg import LaneChangePlan
 
         try:
             vehicles = messages.vehicles_from_cdr(self.states[t_ns])
+            _check_request(request, vehicles, self.commitments.get(request.vehicle_id))
+            others = tuple(
+                c for v, c in self.commitments.items() if v != request.vehicle_id and c.t_end >= request.t0 - 1e-9
+            )
+            vehicles = _as_traffic(vehicles, request.vehicle_id, {c.vehicle_id for c in others})
             if self.receding:  # the lane it changes from, also once it is past the lane line
                 vehicles = _in_origin_lane(vehicles, request.vehicle_id, request.target_lane)
             scene = scene_from_state(
@@ -123,20 +160,29 @@ class PlannerService:
                 self.config["lane_change"]["stage1_leader"],
                 self.settings["selection_radius"],
             )
-            state = planning_state(scene, self.config, self.settings)
+            state = planning_state(scene, self.config, self.settings, others)
             if self.receding:
                 self._check_replan(request, t_ns)
         except (ValueError, SceneInputError) as error:
             return self._refuse(request, str(error), kind_of(str(error)))
         try:
             if self.receding:
-                return self._receding(request, t_ns, scene, state, vehicles)
+                return self._receding(request, t_ns, scene, state, vehicles, others)
             result = plan(state, self.settings, evaluator=self.evaluator)
+            self._commit(request.vehicle_id, state, result)
             plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
         except Exception as error:  # the planner's own failure: answered, logged, the node stays up
             self.error(traceback.format_exc())
             return self._refuse(request, f"planner failed: {error}", "planner failed", LaneChangePlan.STATUS_ERROR)
         return Answer(plan_msg, front_msg, result)
+
+    def _commit(self, vehicle_id: int, state, result: PlanResult) -> None:
+        """The plan-once RSU's plan becomes the vehicle's commitment (or its last one is dropped)."""
+        if result.status != STATUS_OK:
+            self.commitments.pop(vehicle_id, None)
+            return
+        ev = evaluate(state, result.selected.decisions[None, :], self.settings)
+        self.commitments[vehicle_id] = commitment_from_evaluation(state, ev, 0, revision=0)
 
     def _check_replan(self, request, t_ns: int) -> None:
         """A replan needs a state after the manoeuvre's last decision and the state one step before."""
@@ -148,16 +194,17 @@ class PlannerService:
         if t_ns - messages.ns_from_seconds(self.config["dt"]) not in self.states:
             raise SceneInputError(f"no traffic state one step before t0 = {request.t0:.2f} s (AV_LC's heading rate)")
 
-    def _receding(self, request, t_ns: int, scene, state, vehicles) -> Answer:
+    def _receding(self, request, t_ns: int, scene, state, vehicles, others) -> Answer:
         """A first request starts the vehicle's manoeuvre (the plan-once RSU's plan); a replan
         request updates it from the observed state (rsu_planner.receding)."""
         key = request.vehicle_id
         effective = request.t0 + request.latency
         if not request.replan or key not in self.manoeuvres:
-            planner = RecedingPlanner(self.config, self.settings, on_wall_time=self.on_wall_time)
+            planner = RecedingPlanner(self.config, self.settings, on_wall_time=self.on_wall_time, commitments=others)
             self.manoeuvres[key] = planner
             result = plan(state, self.settings, evaluator=self.evaluator)
             planner.start(scene, result)
+            self._commit_active(key, planner)
             plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
             plan_msg.revision = planner.active.revision if planner.active is not None else 0
             plan_msg.action, plan_msg.effective_time, plan_msg.follow_after = planner.log[-1].action, effective, True
@@ -174,11 +221,50 @@ class PlannerService:
             previous.heading[j],
             self.config["dt"],
         )
-        decision = self.manoeuvres[key].update(scene, lateral)
+        planner = self.manoeuvres[key]
+        planner.commitments = others
+        decision = planner.update(scene, lateral)
+        self._commit_active(key, planner)
         msg = decision_message(
             decision, request.vehicle_id, t_ns, request.request_id, effective, self.settings["selection"]["rule"]
         )
         return Answer(msg, None, decision.result)
+
+    def _commit_active(self, vehicle_id: int, planner: RecedingPlanner) -> None:
+        if planner.active is not None and planner.active.commitment is not None:
+            self.commitments[vehicle_id] = planner.active.commitment
+        else:
+            self.commitments.pop(vehicle_id, None)
+
+
+def _check_request(request, vehicles, commitment: Commitment | None) -> None:
+    """A first request for a vehicle that is changing lanes on a plan, or into its own lane: refused."""
+    if request.replan:
+        return
+    if commitment is not None and request.t0 > commitment.t[0] + 1e-9 and commitment.merging_at(request.t0):
+        raise SceneInputError(
+            f"vehicle {request.vehicle_id} is already changing lanes (plan revision {commitment.revision}, "
+            f"{commitment.t_start:.1f}-{commitment.t_end:.1f} s)"
+        )
+    where = np.flatnonzero(vehicles.ids == request.vehicle_id)
+    if where.size and vehicles.lanes[where[0]] == request.target_lane:
+        raise SceneInputError(f"vehicle {request.vehicle_id} is in lane {request.target_lane} already")
+
+
+def _as_traffic(vehicles, vehicle_id: int, committed: set[int]):
+    """The decoded state with every other lane changer that has no active plan as ordinary AV
+    traffic (one whose plan ended is in its new lane; one with a plan is its commitment)."""
+    idle = (vehicles.roles == ROLE_AV_LC) & (vehicles.ids != vehicle_id) & ~np.isin(vehicles.ids, list(committed))
+    if not idle.any():
+        return vehicles
+    roles = vehicles.roles.copy()
+    roles[idle] = ROLE_AV
+    return dataclasses.replace(vehicles, roles=roles)
+
+
+def _same_request(plan_msg, request) -> bool:
+    """Whether a remembered answer (found by the request's id) is to this request: same vehicle and t0."""
+    return plan_msg.vehicle_id == request.vehicle_id and abs(plan_msg.t0 - request.t0) < 1e-9
 
 
 def _in_origin_lane(vehicles, vehicle_id: int, target_lane: int):

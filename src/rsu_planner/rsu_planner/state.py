@@ -14,9 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
 from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
+from vehicle_sim.road import ORIGIN_LANE, TARGET_LANE
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene, as_observed
 
+from rsu_planner.commitments import Commitment, CommittedTrack, on_grid
 from rsu_planner.settings import prediction_drivers
 
 
@@ -68,6 +70,10 @@ class PlanningState:
     # lane_width for a lane change planned before it starts; else a replan from mid-manoeuvre
     lateral: np.ndarray = field(default_factory=lambda: np.zeros(3))
     target_y: float | None = None  # None: the target lane centre (lane_width); 0.0: back (an abort)
+    # other vehicles' active plans on this grid and frame (rsu_planner.commitments)
+    committed: tuple[CommittedTrack, ...] = ()
+    origin_lane: int = ORIGIN_LANE  # the lanes it changes between (vehicle_sim.road numbers)
+    target_lane: int = TARGET_LANE
 
     @property
     def end_y(self) -> float:
@@ -113,11 +119,56 @@ def predict_scene(scene: Scene, config: dict, steps: int) -> Track:
     return Track(x[0], v[0], a, jerk)
 
 
-def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
+def _stage1_behind_commitments(scene: Scene, run: Track, committed, lane_width: float, dt: float):
+    """AV_LC's stage 1 when committed vehicles drive ahead of it in its lane: IDM behind the
+    nearest of them while it is still in the lane (|y| < D0 / 2), else behind the first stopped
+    vehicle. Returns (stage1 Track, leader front x, leader v, leader length) or None when no
+    commitment is ahead of it in its lane at t0 (then the scene's prediction stands)."""
+    i = scene.av_lc
+    x0 = scene.state.x[i]
+    ahead = [c for c in committed if abs(c.y[0]) < 0.5 * lane_width and c.x[0] > x0]
+    if not ahead:
+        return None
+    obstacle = scene.leader[i]
+    # candidate leaders' rear bumpers (C, K+1), inf where one is not ahead in the lane
+    rears, speeds, accels = [], [], []
+    if obstacle >= 0:
+        rears.append(run.x[:, obstacle] - scene.params.length[obstacle])
+        speeds.append(run.v[:, obstacle])
+        accels.append(run.a[:, obstacle])
+    for c in ahead:
+        rears.append(np.where(np.abs(c.y) < 0.5 * lane_width, c.x - c.length, np.inf))
+        speeds.append(c.v)
+        accels.append(c.a)
+    rears, speeds, accels = np.stack(rears), np.stack(speeds), np.stack(accels)
+    pick = rears.argmin(axis=0)[None, :]
+    rear, v, a = (np.take_along_axis(q, pick, axis=0)[0] for q in (rears, speeds, accels))
+    free = ~np.isfinite(rear)  # nobody ahead: a leader far away at AV_LC's speed stands in
+    length = float(ahead[0].length)
+    lead_x = np.where(free, x0 + 1e4, rear + length)
+    v, a = np.where(free, scene.state.v[i], v), np.where(free, 0.0, a)
+    params = scene.params.subset([i, i])
+    params.model = np.array([EXTERNAL, AV], dtype=params.model.dtype)
+    params.length = np.array([length, scene.params.length[i]])
+    s = scene.state
+    start = PlatoonState(s.t, *(np.array([[lead0, q[i]]]) for lead0, q in
+                                ((lead_x[0], s.x), (v[0], s.v), (a[0], s.a), (0.0, s.jerk))))  # fmt: skip
+    x, vv, aa, jerk = run_with_prescribed_leader(
+        start, params, np.array([-1, 0]), dt, lead_x[None, :], v[None, :], a[None, :]
+    )
+    own_a = np.concatenate([[s.a[i]], aa[0, :, 1]])
+    own_j = np.concatenate([[s.jerk[i]], jerk[0, :, 1]])
+    return Track(x[0, :, 1], vv[0, :, 1], own_a, own_j), lead_x, v, length
+
+
+def planning_state(
+    scene: Scene, config: dict, settings: dict, commitments: tuple[Commitment, ...] = ()
+) -> PlanningState:
     """The planner's view of `scene` at its t0, with the candidate-independent predictions.
 
     Whatever drivers the scene holds, the planner predicts with its own nominal model
-    (`settings["prediction"]`): it knows the observed state and sizes, not the drivers."""
+    (`settings["prediction"]`): it knows the observed state and sizes, not the drivers.
+    `commitments`: other vehicles' active plans, part of the world it plans in."""
     scene = as_observed(scene, prediction_drivers(settings))
     dt = config["dt"]
     decisions = settings["decisions"]
@@ -142,6 +193,27 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
     obstacles = scene.obstacles
     first_obstacle = scene.leader[i]
     has_stage1_leader = first_obstacle >= 0
+    lanes = (int(scene.lanes[i]), int(scene.lanes[f]))
+    times = t0 + dt * np.arange(steps + 1)
+    committed = tuple(
+        on_grid(c, times, lanes, lc["lane_width"], run.x[:, leader_col], run.x[:, f]) for c in commitments
+    )
+    stage1 = Track(run.x[:, i].copy(), run.v[:, i].copy(), run.a[:, i].copy(), run.jerk[:, i].copy())
+    if has_stage1_leader:
+        s1_leader = (
+            run.x[:, first_obstacle].copy(),
+            run.v[:, first_obstacle].copy(),
+            float(scene.params.length[first_obstacle]),
+        )
+    else:
+        s1_leader = (np.full(steps + 1, np.inf), np.zeros(steps + 1), 0.0)
+    behind = (
+        None
+        if lc["stage1_leader"] != "obstacle"
+        else _stage1_behind_commitments(scene, run, committed, lc["lane_width"], dt)
+    )
+    if behind is not None:
+        stage1, s1_leader = behind[0], behind[1:]
     return PlanningState(
         t0=t0,
         dt=dt,
@@ -153,10 +225,10 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
         av_lc_length=float(scene.params.length[i]),
         av_lc_width=float(scene.params.width[i]),
         av_lc_desired_speed=float(scene.params.desired_speed[i]),
-        stage1=Track(run.x[:, i].copy(), run.v[:, i].copy(), run.a[:, i].copy(), run.jerk[:, i].copy()),
-        stage1_leader_x=run.x[:, first_obstacle].copy() if has_stage1_leader else np.full(steps + 1, np.inf),
-        stage1_leader_v=run.v[:, first_obstacle].copy() if has_stage1_leader else np.zeros(steps + 1),
-        stage1_leader_length=float(scene.params.length[first_obstacle]) if has_stage1_leader else 0.0,
+        stage1=stage1,
+        stage1_leader_x=s1_leader[0],
+        stage1_leader_v=s1_leader[1],
+        stage1_leader_length=s1_leader[2],
         leader_id=int(scene.ids[leader_col]),
         leader=Track(*(getattr(run, k)[:, leader_col].copy() for k in ("x", "v", "a", "jerk"))),
         leader_length=float(scene.params.length[leader_col]),
@@ -171,4 +243,7 @@ def planning_state(scene: Scene, config: dict, settings: dict) -> PlanningState:
         obstacle_length=scene.params.length[obstacles].copy(),
         obstacle_width=scene.params.width[obstacles].copy(),
         av_lc_params=own,
+        origin_lane=lanes[0],
+        target_lane=lanes[1],
+        committed=committed,
     )
