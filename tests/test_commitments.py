@@ -11,7 +11,7 @@ from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import planning_state
 from vehicle_sim.parameters import load_drivers
-from vehicle_sim.road import ORIGIN_LANE, ROLE_AV_LC, TARGET_LANE
+from vehicle_sim.road import ORIGIN_LANE, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 from vehicle_sim.scenario import build_scene, load_scenario, scene_from_vehicles
 
 DRIVERS = load_drivers()
@@ -68,7 +68,7 @@ def test_a_plan_that_conflicts_with_a_committed_one_is_infeasible_and_names_it(s
     assert [name for name, value in zip(CONSTRAINT_NAMES, g, strict=True) if value > 0] == ["collision_committed"]
     result = plan(state, SETTINGS)
     assert result.status == STATUS_INFEASIBLE
-    assert "too close to vehicle 0 on its committed plan" in result.reason
+    assert "too close to vehicle 0 on its predicted path" in result.reason
 
 
 def test_the_second_plan_keeps_clear_of_the_first_and_its_follower_follows_the_rearmost(scene):
@@ -151,3 +151,29 @@ def test_a_commitment_on_another_grid_and_frame(scene):
     assert shifted.k_insert == 0
     assert shifted.x[-1] == pytest.approx(ev.motion.x[0, -1] + ev.motion.vx[0, -1] * 2.05)
     assert c.merging_at(state.t0 + 2.0) and not c.merging_at(state.t0 + 0.5)
+
+
+def test_traffic_ahead_in_its_lane_leads_stage_one_and_is_kept_clear_of(scene):
+    """A slow car 30 m ahead of AV_LC in its lane (a queue before a closure): AV_LC's stage 1
+    follows it, it follows the stopped vehicles, and it is in AV_LC's collision check."""
+    s = scene.state
+    i = scene.av_lc
+    arrays = [
+        np.append(q, value)
+        for q, value in (
+            (scene.ids, 60), (scene.lanes, ORIGIN_LANE), (scene.roles, ROLE_HV), (s.x, s.x[i] + 30.0),
+            (s.v, 10.0), (s.a, 0.0), (s.jerk, 0.0), (scene.params.length, 5.0), (scene.params.width, 1.8),
+        )
+    ]  # fmt: skip
+    with_car = scene_from_vehicles(s.t, *arrays, 0, TARGET_LANE, DRIVERS)
+    car = int(np.flatnonzero(with_car.ids == 60)[0])
+    assert with_car.leader[with_car.av_lc] == car and with_car.roles[with_car.leader[car]] == ROLE_OBSTACLE
+    state = planning_state(with_car, CONFIG, SETTINGS)
+    [keeper] = state.committed
+    assert keeper.vehicle_id == 60 and keeper.lane_keeper and not keeper.joins_gap
+    gap = keeper.x - keeper.length - state.stage1.x
+    assert gap.min() > 0 and state.stage1_leader_x[0] == pytest.approx(s.x[i] + 30.0)
+    # a fast lane change runs into it; a slower one, starting at once, stays clear
+    g = evaluate(state, np.array([[2.0, 3.0, 30.0, 15.0], [0.0, 3.0, 25.0, 0.0]]), SETTINGS).constraints
+    clearance = g[:, CONSTRAINT_NAMES.index("collision_committed")]
+    assert clearance[0] > 1.0 and clearance[1] < 0.0

@@ -286,7 +286,7 @@ def test_simultaneous_requests_are_served_in_order_each_in_the_world_the_first_c
     assert (first.plan.vehicle_id, first.plan.status) == (0, LaneChangePlan.STATUS_OK)
     assert (second.plan.vehicle_id, second.plan.request_id) == (50, 1)
     assert second.plan.status == LaneChangePlan.STATUS_INFEASIBLE
-    assert "too close to vehicle 0 on its committed plan" in second.plan.reason
+    assert "too close to vehicle 0 on its predicted path" in second.plan.reason
     assert list(service.commitments) == [0]
 
 

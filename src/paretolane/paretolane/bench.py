@@ -1,4 +1,4 @@
-"""`paretolane bench sim|mpc|plan|replan|graph|link`: benchmarks that print their figures (never asserted)."""
+"""`paretolane bench sim|mpc|plan|replan|graph|rsu|link`: benchmarks that print their figures (never asserted)."""
 
 from __future__ import annotations
 
@@ -389,6 +389,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_replan.add_argument("--interval", type=at_least(float, 0.1), default=0.5, help="replan interval (s of sim time)")
     p_replan.add_argument("--duration", type=at_least(float, 1.0), default=10.0, help="s simulated from t0")
     p_replan.set_defaults(bench_handler=bench_replan)
+    from paretolane.bench_rsu import __doc__ as rsu_doc
+    from paretolane.bench_rsu import add_arguments as add_rsu_arguments
+    from paretolane.bench_rsu import bench_rsu
+
+    p_rsu = sub.add_parser(
+        "rsu",
+        help="bursts of 1, 5, 10, 20 simultaneous lane-change requests: queue delay, plan latency, statuses",
+        description=rsu_doc.split("\n\n", 1)[1].strip(),
+    )
+    add_rsu_arguments(p_rsu)
+    p_rsu.set_defaults(bench_handler=bench_rsu)
     p_link = sub.add_parser(
         "link",
         help="bytes per message of each topic, bandwidth at 10 Hz, plan delivery on loopback and across namespaces",

@@ -10,6 +10,9 @@ quintics, lane keeping at v_end after t_end) sampled on A's own grid, in road co
   (`joins_gap`), that follower follows A from A's insertion on (the rearmost of the vehicles
   it may follow that have entered its lane), and A may be B's leader after B's insertion.
 
+The traffic ahead of B in its own lane (a queue before a closure) is predicted with the scene
+(`rsu_planner.state`) and enters B's collision check the same way, as lane keepers.
+
 A commitment that enters B's target lane elsewhere (ahead of the gap's leader, or behind the
 first follower) is in B's collision check only: the other target-lane vehicles' reactions to
 it are not predicted (docs/PLANNER.md, "Many lane changes").
@@ -61,6 +64,7 @@ class CommittedTrack:
     width: float
     k_insert: int  # first step in the target lane (K+1: not within the horizon)
     joins_gap: bool
+    lane_keeper: bool = False  # traffic ahead in AV_LC's lane, predicted with the scene (not a plan)
 
 
 def _lane_centres(lanes, lane_width: float) -> tuple[float, float]:

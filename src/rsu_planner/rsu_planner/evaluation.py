@@ -30,7 +30,7 @@ CONSTRAINTS = (
     ("collision_obstacle", "too close to the stopped vehicles in AV_LC's lane"),
     ("follower_collision", "a target-lane follower would collide"),
     ("follower_decel", "a target-lane follower would brake harder than follower_decel_max and than it would anyway"),
-    ("collision_committed", "too close to vehicle {committed} on its committed plan"),
+    ("collision_committed", "too close to vehicle {committed} on its predicted path (a committed plan, or its lane)"),
 )
 CONSTRAINT_NAMES = tuple(name for name, _ in CONSTRAINTS)
 

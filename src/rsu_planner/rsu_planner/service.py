@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import time
 import traceback
 from collections import OrderedDict
 from collections.abc import Callable
@@ -45,6 +46,8 @@ class Answer:
     plan: object  # lc_msgs/LaneChangePlan
     front: object | None = None  # lc_msgs/ParetoFront
     result: PlanResult | None = None
+    queue_delay: float = 0.0  # s from the call that made it plannable (its request or state) to its plan's start
+    plan_time: float = 0.0  # s its plan took (shared by the requests of one entry)
 
 
 class PlannerService:
@@ -117,9 +120,11 @@ class PlannerService:
     def _plan_pending(self) -> list[Answer]:
         """Answer every queued request whose state has come, in the queue's order
         (rsu_planner.request_queue); the requests of one entry share its plan, each with its own id."""
-        answers = []
+        answers, called = [], time.perf_counter()
         for entry in self.queue.take_ready(lambda t_ns: t_ns in self.states, self._position):
+            started = time.perf_counter()
             answer = self._plan(entry.requests[0], entry.t_ns)
+            answer.queue_delay, answer.plan_time = started - called, time.perf_counter() - started
             for request in entry.answered_requests():
                 answers.append(self._remember(_readdressed(answer, request)))
         return answers
@@ -282,4 +287,4 @@ def _readdressed(answer: Answer, request) -> Answer:
     plan.request_id = request.request_id
     if front is not None:
         front.request_id = request.request_id
-    return Answer(plan, front, answer.result)
+    return dataclasses.replace(answer, plan=plan, front=front)

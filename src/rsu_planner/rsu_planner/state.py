@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
 from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
-from vehicle_sim.road import ORIGIN_LANE, TARGET_LANE
+from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene, as_observed
 
@@ -119,6 +119,19 @@ def predict_scene(scene: Scene, config: dict, steps: int) -> Track:
     return Track(x[0], v[0], a, jerk)
 
 
+def _lane_keepers(scene: Scene, run: Track, steps: int) -> tuple[CommittedTrack, ...]:
+    """The traffic ahead of AV_LC in its own lane as the scene's prediction drives it (it keeps
+    its lane): tracks for AV_LC's collision check (its stage 1 already follows them)."""
+    i = scene.av_lc
+    keepers = np.flatnonzero(np.isin(scene.roles, (ROLE_HV, ROLE_AV)) & (scene.lanes == scene.lanes[i]))
+    zeros = np.zeros(steps + 1)
+    return tuple(
+        CommittedTrack(int(scene.ids[j]), run.x[:, j].copy(), zeros, zeros, run.v[:, j].copy(), run.a[:, j].copy(),
+                       float(scene.params.length[j]), float(scene.params.width[j]), steps + 1, False, True)
+        for j in keepers
+    )  # fmt: skip
+
+
 def _stage1_behind_commitments(scene: Scene, run: Track, committed, lane_width: float, dt: float):
     """AV_LC's stage 1 when committed vehicles drive ahead of it in its lane: IDM behind the
     nearest of them while it is still in the lane (|y| < D0 / 2), else behind the first stopped
@@ -126,7 +139,7 @@ def _stage1_behind_commitments(scene: Scene, run: Track, committed, lane_width: 
     commitment is ahead of it in its lane at t0 (then the scene's prediction stands)."""
     i = scene.av_lc
     x0 = scene.state.x[i]
-    ahead = [c for c in committed if abs(c.y[0]) < 0.5 * lane_width and c.x[0] > x0]
+    ahead = [c for c in committed if not c.lane_keeper and abs(c.y[0]) < 0.5 * lane_width and c.x[0] > x0]
     if not ahead:
         return None
     obstacle = scene.leader[i]
@@ -198,6 +211,7 @@ def planning_state(
     committed = tuple(
         on_grid(c, times, lanes, lc["lane_width"], run.x[:, leader_col], run.x[:, f]) for c in commitments
     )
+    committed += _lane_keepers(scene, run, steps)
     stage1 = Track(run.x[:, i].copy(), run.v[:, i].copy(), run.a[:, i].copy(), run.jerk[:, i].copy())
     if has_stage1_leader:
         s1_leader = (

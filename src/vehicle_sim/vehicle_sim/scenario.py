@@ -388,7 +388,9 @@ def scene_from_vehicles(
     enter the scene (the RSU's selection radius): a planner's cost that does not grow with the
     network.
 
-    Target-lane vehicles front to back, then AV_LC, then the stopped vehicles. The models
+    Target-lane vehicles front to back, then AV_LC, then the stopped vehicles, then the traffic
+    ahead of AV_LC in its own lane (back to front; each follows the next of it or the stopped
+    vehicles, and AV_LC the nearest in stage 1: a queue before a closure). The models
     come from the roles (HV: LCM, AV: IDM, AV_LC and obstacles: driven from outside) with
     the class parameters of `drivers`; the frontmost target-lane vehicle holds its speed
     (as vehicle 1 does after t0 in a built scene). Raises SceneInputError on anything unusable.
@@ -426,21 +428,48 @@ def scene_from_vehicles(
         raise SceneInputError(f"no target-lane vehicle ahead of AV_LC (id {av_lc_id})")
     own_lane = np.flatnonzero((lanes == lanes[i_lc]) & (roles == ROLE_OBSTACLE) & near)
     own_lane = own_lane[np.argsort(x_front[own_lane])]
-    order = np.concatenate([target, [i_lc], own_lane])
+    # traffic ahead of AV_LC in its own lane (a queue before a closure): driven by its models
+    ahead_in_lane = np.flatnonzero(
+        (lanes == lanes[i_lc]) & np.isin(roles, (ROLE_HV, ROLE_AV)) & near & (x_front > x_front[i_lc])
+    )
+    ahead_in_lane = ahead_in_lane[np.argsort(x_front[ahead_in_lane])]
+    order = np.concatenate([target, [i_lc], own_lane, ahead_in_lane])
     n = target.size
     classes = [AV if roles[j] == ROLE_AV else HV for j in target]
-    models = np.array(classes + [EXTERNAL] * (1 + own_lane.size), dtype=np.int8)
+    ahead_models = [AV if roles[j] == ROLE_AV else HV for j in ahead_in_lane]
+    models = np.array(classes + [EXTERNAL] * (1 + own_lane.size) + ahead_models, dtype=np.int8)
     models[0] = EXTERNAL  # the frontmost target-lane vehicle holds its speed, as in build_scene
     params = observed_params(roles[order], models, lengths[order], widths[order], drivers)
     obstacles_ahead = [k for k, j in enumerate(own_lane) if x_front[j] > x_front[i_lc]]
     follower = int(np.flatnonzero(target == behind[0])[0])  # its index in the new order
     first_ahead = obstacles_ahead[0] if obstacles_ahead else None
     leader = scene_leaders(n, follower, own_lane.size, first_ahead, stage1_leader)
+    if ahead_in_lane.size:
+        leader = _with_lane_ahead(leader, x_front[order], n, own_lane.size, stage1_leader)
     state = PlatoonState(t, *(q[order].copy() for q in (x_front, v, a, jerk)))
     report = WarmupReport(t, True, float("nan"), float("nan"), float("nan"), float("nan"))
     return Scene(
         state, params, classes, ids[order].copy(), roles[order].copy(), lanes[order].copy(), n, follower, leader, report
     )
+
+
+def _with_lane_ahead(leader: np.ndarray, x: np.ndarray, n: int, obstacles: int, stage1_leader: str) -> np.ndarray:
+    """Leaders with the traffic ahead of AV_LC in its lane (the scene's last columns, back to
+    front, x of the scene's order): each follows the nearest of it or the stopped vehicles
+    ahead of it, as AV_LC does in stage 1 (unless it follows the target lane's leader)."""
+    lane = np.arange(n + 1, x.size)  # the stopped vehicles, then the traffic ahead
+    movers = lane[obstacles:]
+    extended = np.concatenate([leader, np.full(movers.size, NO_LEADER)])
+
+    def nearest_ahead(j: int) -> int:
+        ahead = lane[(x[lane] > x[j]) & (lane != j)]
+        return int(ahead[np.argmin(x[ahead])]) if ahead.size else NO_LEADER
+
+    for j in movers:
+        extended[j] = nearest_ahead(j)
+    if stage1_leader != "target_leader":
+        extended[n] = nearest_ahead(n)
+    return extended
 
 
 def scene_from_state(

@@ -1,9 +1,10 @@
-"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights | mismatch | faults`.
+"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights | mismatch | faults | workzone`.
 
 The paper's §V.B, §V.D (Fig. 14, Table 2) and §V.C, randomly drawn scenarios, and the §V.B
 plan over the cost weights the paper does not state (experiments.weights), and the
 plan-once RSU against drivers who are not its model (experiments.mismatch), and the
-plan-once against the receding-horizon RSU on deterministic faults (experiments.faults).
+plan-once against the receding-horizon RSU on deterministic faults (experiments.faults), and
+the RSU serving every AV at a work-zone bottleneck on SUMO (experiments.workzone).
 
 Each experiment calls the cores (no ROS graph), is deterministic, prints progress, and
 writes CSV + markdown + PNG under runs/experiments/<name>/ with a metadata.json recording
@@ -30,6 +31,7 @@ from paretolane.experiments.scenario import scenario_experiment
 from paretolane.experiments.sensitivity import sensitivity_experiment
 from paretolane.experiments.table2 import table2_experiment
 from paretolane.experiments.weights import weights_experiment
+from paretolane.experiments.workzone import workzone_experiment
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.modes import DEFAULT_MODE
 from paretolane.options import at_least
@@ -43,6 +45,7 @@ EXPERIMENTS = {
     "weights": weights_experiment,
     "mismatch": mismatch_experiment,
     "faults": faults_experiment,
+    "workzone": workzone_experiment,
 }
 
 
@@ -67,13 +70,42 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--executor",
         choices=EXECUTORS,
         default="pool",
-        help="mismatch: where the cases run: pool (local processes, --jobs) or ray (local, or --address)",
+        help="mismatch, workzone: where the cases run: pool (local processes, --jobs) or ray (local, or --address)",
     )
     parser.add_argument(
         "--address",
-        help="mismatch with --executor ray: a running Ray cluster's address (default: start one on this machine)",
+        help="with --executor ray: a running Ray cluster's address (default: start one on this machine)",
+    )
+    parser.add_argument(
+        "--demand", type=_numbers(60.0, 6000.0), help="workzone: demands (veh/h), comma-separated (default 1200,1800)"
+    )
+    parser.add_argument(
+        "--penetration", type=_numbers(0.0, 1.0), help="workzone: AV shares, comma-separated (default 0.5,1)"
+    )
+    parser.add_argument("--seeds", type=at_least(int, 1), help="workzone: SUMO seeds per cell (default 1)")
+    parser.add_argument("--lanes", type=int, choices=(2, 3), help="workzone: lanes (default: the file's, 2)")
+    parser.add_argument(
+        "--workzone", type=Path, help="workzone: its parameter file (default: the shipped workzone.yaml)"
+    )
+    parser.add_argument(
+        "--workzone-set", action="append", default=[], metavar="KEY=VALUE", help="workzone: a workzone.yaml override"
     )
     add_input_arguments(parser)
+
+
+def _numbers(low: float, high: float):
+    """An argparse type: comma-separated numbers within [low, high]."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(part) for part in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not comma-separated numbers: {text!r}") from None
+        if not all(low <= value <= high for value in values):
+            raise argparse.ArgumentTypeError(f"{text!r}: each must be within [{low:g}, {high:g}]")
+        return values
+
+    return parse
 
 
 def main(args: argparse.Namespace) -> int:
