@@ -7,9 +7,9 @@ import pytest
 from rsu_planner.commitments import commitment_from_evaluation, on_grid
 from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate
 from rsu_planner.planner import STATUS_INFEASIBLE, STATUS_OK, plan
-from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import planning_state
+from test_planner import _assert_equals_scalar_reference as assert_equals_scalar_reference
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 from vehicle_sim.scenario import build_scene, load_scenario, scene_from_vehicles
@@ -119,18 +119,8 @@ def test_evaluation_with_commitments_equals_the_scalar_reference(scene, x_second
     scene_of = two_changers(scene, x_second)
     first = committed_plan(scene_of, 0)
     state = planning_state(scene_of(SECOND), CONFIG, SETTINGS, (first,))
-    decisions = np.round(np.random.default_rng(5).uniform((0, 3, 20, -5), (3, 6, 28, 10), (8, 4)), 1)
-    batch = evaluate(state, decisions, SETTINGS)
-    checked = 0
-    for i, decision in enumerate(decisions):
-        j_lc, j_tf, g = evaluate_scalar(state, decision, SETTINGS)
-        if batch.constraints[i, CONSTRAINT_NAMES.index("follower_collision")] > 0:
-            continue  # past a follower's collision the dynamics amplify rounding
-        checked += 1
-        assert j_lc == pytest.approx(batch.objectives[i, 0], abs=1e-9, rel=1e-12)
-        assert j_tf == pytest.approx(batch.objectives[i, 1], abs=1e-9, rel=1e-12)
-        assert np.allclose(g, batch.constraints[i], rtol=0, atol=1e-9)
-    assert checked >= 3
+    # atol 1e-7 m: where two turned ellipses overlap, the depth's Newton steps amplify rounding (to ~1e-8 m)
+    assert_equals_scalar_reference(state, SETTINGS, (0, 3, 20, -5), (3, 6, 28, 10), atol=1e-7)
 
 
 def test_a_commitment_on_another_grid_and_frame(scene):

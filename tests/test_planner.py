@@ -259,7 +259,7 @@ def test_vectorised_evaluation_equals_scalar_reference_across_options(scenario, 
     _assert_equals_scalar_reference(replace(state, followers=followers), settings, (0, 3, 23, 0), (1, 5, 28, 6))
 
 
-def _assert_equals_scalar_reference(state, settings, low=(0, 3, 15, -15), high=(3, 8, 30, 15)):
+def _assert_equals_scalar_reference(state, settings, low=(0, 3, 15, -15), high=(3, 8, 30, 15), atol=1e-9):
     rng = np.random.default_rng(11)
     decisions = np.round(rng.uniform(low, high, (10, 4)), 1)
     batch = evaluate(state, decisions, settings)
@@ -274,7 +274,7 @@ def _assert_equals_scalar_reference(state, settings, low=(0, 3, 15, -15), high=(
         checked += 1
         assert j_lc == pytest.approx(batch.objectives[i, 0], abs=1e-9, rel=1e-12)
         assert j_tf == pytest.approx(batch.objectives[i, 1], abs=1e-9, rel=1e-12)
-        assert np.allclose(g, batch.constraints[i], rtol=0, atol=1e-9)
+        assert np.allclose(g, batch.constraints[i], rtol=0, atol=atol)
     assert checked >= 4
 
 

@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from lc_ros.config_io import ConfigError
-from paretolane.path_follower import PathFollower, poly
+from paretolane.path_follower import PathFollower, poly, room_to_enter
 from rsu_planner.quintic import lateral_coefficients, quintic_coefficients
 from vehicle_sim.car_following import IdmParams
 from vehicle_sim.parameters import load_drivers
@@ -146,3 +146,19 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     again = run_workzone(config, load_drivers(), "pareto", 1, samples=False, planner_overrides=QUICK_SOLVER)
     for key in ("discharge_veh_h", "rsu_requests", "rsu_ok", "rsu_merged", "delay_s"):
         assert float(rows[2][key]) == pytest.approx(again[key], rel=1e-12), key
+
+
+def test_room_to_cross_the_lane_line_ahead_and_behind():
+    """10 m free ahead in the target lane, and behind 2 m + 1 s of the follower's speed + its
+    closing speed^2 / 8 m/s^2 (here 20 m/s behind a 10 m/s changer: 2 + 20 + 12.5 = 34.5 m)."""
+    x = 100.0  # the changer's front bumper; its rear at 95 m
+
+    def car(front, v):
+        return [(front, LANE, v, 5.0, 1.8)]
+
+    assert room_to_enter(x, 10.0, LENGTH, [], LANE)
+    assert not room_to_enter(x, 10.0, LENGTH, car(x + 14.9, 10.0), LANE)  # its rear 9.9 m ahead
+    assert room_to_enter(x, 10.0, LENGTH, car(x + 15.1, 10.0), LANE)
+    assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 34.4, 20.0), LANE)
+    assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 34.6, 20.0), LANE)
+    assert room_to_enter(x, 10.0, LENGTH, [(x + 1.0, 0.0, 0.0, 5.0, 1.8)], LANE)  # in its own lane: not asked
