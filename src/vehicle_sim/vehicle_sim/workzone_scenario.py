@@ -64,7 +64,7 @@ WORKZONE_SCHEMA = {
         "distance": Field(
             float, 400.0, "m", "before the closure from which an AV on lane 0 asks the RSU", 50.0, 5000.0
         ),
-        "retry_interval": Field(float, 1.0, "s", "between requests of an AV without a plan", 0.1, 60.0),
+        "retry_interval": Field(float, 2.0, "s", "between requests of an AV without a plan", 0.1, 60.0),
         "fallback_distance": Field(
             float,
             40.0,

@@ -80,7 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--demand", type=_numbers(60.0, 6000.0), help="workzone: demands (veh/h), comma-separated (default 1200,1800)"
     )
     parser.add_argument(
-        "--penetration", type=_numbers(0.0, 1.0), help="workzone: AV shares, comma-separated (default 0.5,1)"
+        "--penetration", type=_numbers(0.0, 1.0), help="workzone: AV shares, comma-separated (default 0.5)"
     )
     parser.add_argument("--seeds", type=at_least(int, 1), help="workzone: SUMO seeds per cell (default 1)")
     parser.add_argument("--lanes", type=int, choices=(2, 3), help="workzone: lanes (default: the file's, 2)")

@@ -23,7 +23,7 @@ from paretolane.experiments.common import QUICK_SOLVER, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
 from paretolane.workzone_run import ARMS
 
-DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0), (0.5, 1.0), 1
+DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0), (0.5,), 1
 QUICK = {"demand": (1200.0,), "penetration": (0.5,), "seeds": 1}
 QUICK_OVERRIDES = ["simulation.duration=240.0", "simulation.warmup=60.0"]
 FIGURES = (

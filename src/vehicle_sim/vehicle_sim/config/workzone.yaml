@@ -22,7 +22,7 @@ simulation:
   sample_interval: 1.0     # time between the heatmap's samples (s)
 coordination:
   distance: 400.0          # an AV on lane 0 asks the RSU from this far before the closure (m)
-  retry_interval: 1.0      # between the requests of an AV without a plan (s)
+  retry_interval: 2.0      # between the requests of an AV without a plan (s)
   fallback_distance: 40.0  # an AV still without a plan this close to the closure merges by SUMO's model (m)
   selection_radius: 300.0  # the planner plans from the vehicles within this of the AV (m)
   obstacle_length: 5.0     # the closure, as the planner sees it: a stopped vehicle this long at its start (m)
