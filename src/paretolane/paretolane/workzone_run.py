@@ -250,11 +250,16 @@ class _Run:
                 request_id=self.request_counter, vehicle_id=self.number[vid], target_lane=TARGET_LANE, t0=t
             )
             self.service.on_request(request)
-        names = {LaneChangePlan.STATUS_OK: "OK", LaneChangePlan.STATUS_INFEASIBLE: "INFEASIBLE"}
+        names = {
+            LaneChangePlan.STATUS_OK: "OK",
+            LaneChangePlan.STATUS_INFEASIBLE: "INFEASIBLE",
+            LaneChangePlan.STATUS_INVALID_INPUT: "INVALID_INPUT",
+            LaneChangePlan.STATUS_ERROR: "ERROR",
+        }
         by_number = {self.number[v]: v for v in asking}
         for answer in self.service.on_state(self._state_bytes(t_ns, results, set(asking))):
             plan = answer.plan
-            status = names.get(plan.status, "INVALID_INPUT" if plan.status == 2 else str(plan.status))
+            status = names.get(plan.status, str(plan.status))
             self.log.answers[status] = self.log.answers.get(status, 0) + 1
             self.log.plan_times.append(answer.plan_time)
             self.log.queue_delays.append(answer.queue_delay)

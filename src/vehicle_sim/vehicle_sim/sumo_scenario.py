@@ -84,19 +84,24 @@ def build_network(settings: dict, folder: Path, x_start: float, x_end: float, la
             )
             + "</edges>\n"
         )
-    out = folder / "road.net.xml"
+    return netconvert(nodes, edges, folder / "road.net.xml", "sumo.network")
+
+
+def netconvert(nodes: Path, edges: Path, out: Path, key: str) -> Path:
+    """netconvert nodes + edges into `out` along the road frame's x (no offset normalisation, no
+    turnarounds or internal links); ConfigError under `key` with netconvert's message."""
     result = subprocess.run(
-        [_binary("netconvert"), "-n", str(nodes), "-e", str(edges), "-o", str(out), "--offset.disable-normalization",
-         "--no-turnarounds", "--no-internal-links", "--no-warnings"],
+        [sumo_binary("netconvert"), "-n", str(nodes), "-e", str(edges), "-o", str(out),
+         "--offset.disable-normalization", "--no-turnarounds", "--no-internal-links", "--no-warnings"],
         capture_output=True, text=True, check=False,
     )  # fmt: skip
     if result.returncode != 0:
         message = (result.stderr.strip().splitlines() or ["no message"])[-1]
-        raise ConfigError(f"sumo.network: netconvert failed on {nodes}, {edges}: {message}")
+        raise ConfigError(f"{key}: netconvert failed on {nodes}, {edges}: {message}")
     return out
 
 
-def _binary(name: str) -> str:
+def sumo_binary(name: str) -> str:
     """The eclipse-sumo wheel's binary (the venv's bin), else the one on PATH."""
     import sumo  # the eclipse-sumo wheel
 

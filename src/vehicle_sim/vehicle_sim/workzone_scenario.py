@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from lc_ros.config_io import ConfigError, Field, load_config
 
-from vehicle_sim.sumo_scenario import _binary
+from vehicle_sim.sumo_scenario import netconvert
 
 CONFIG_FILE = Path(__file__).parent / "config" / "workzone.yaml"
 ZONE_EDGE = "zone"
@@ -136,8 +136,6 @@ def edges(config: dict) -> list[tuple[str, float, float]]:
 
 def build_network(config: dict, folder: Path) -> Path:
     """netconvert the work zone's road into folder/workzone.net.xml; ConfigError with netconvert's message."""
-    import subprocess
-
     folder.mkdir(parents=True, exist_ok=True)
     road = config["road"]
     route = edges(config)
@@ -155,15 +153,7 @@ def build_network(config: dict, folder: Path) -> Path:
         closed = '<lane index="0" disallow="all"/>' if name == ZONE_EDGE else ""
         lines.append(f"  <edge {attrs}>{closed}</edge>\n" if closed else f"  <edge {attrs}/>\n")
     edge_file.write_text("<edges>\n" + "".join(lines) + "</edges>\n")
-    result = subprocess.run(
-        [_binary("netconvert"), "-n", str(nodes), "-e", str(edge_file), "-o", str(out),
-         "--offset.disable-normalization", "--no-turnarounds", "--no-internal-links", "--no-warnings"],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
-    if result.returncode != 0:
-        message = (result.stderr.strip().splitlines() or ["no message"])[-1]
-        raise ConfigError(f"workzone: netconvert failed on {nodes}, {edge_file}: {message}")
-    return out
+    return netconvert(nodes, edge_file, out, "workzone")
 
 
 def write_routes(config: dict, drivers: dict, folder: Path, lane_change_av: bool) -> Path:
