@@ -115,11 +115,8 @@ class PathFollower:
         self.last_heading = math.atan2(move, dx) if dx > 1e-9 else 0.0
         return a
 
-    def heading(self) -> float:
-        """Its heading over the last step (along the road while held or standing)."""
-        return self.last_heading
-
     def lateral(self) -> tuple[float, float]:
+        """(y, its heading over the last step: along the road while held or standing)."""
         return self.y, self.last_heading
 
 

@@ -318,12 +318,11 @@ class _Run:
             others = [row for other, row in everyone.items() if other != vid]
             length, width = self.size[vid]
             follower.step(t_next, dt, others, width, length, self.width, closure)
-            y, _ = follower.lateral()
+            y, heading = follower.lateral()
             everyone[vid] = (follower.x, y, follower.v, length, width)  # where it is now, for those after it
             edge = next((name for name, a, b in self.edges if a <= follower.x < b), self.edges[-1][0])
             lane = 1 if y > 0.5 * self.width else 0  # (a hint: SUMO places it by its position)
-            angle = heading_angle(follower.heading())
-            traci.vehicle.moveToXY(vid, edge, lane, follower.x, y + self.y0, angle, keepRoute=2)
+            traci.vehicle.moveToXY(vid, edge, lane, follower.x, y + self.y0, heading_angle(heading), keepRoute=2)
             traci.vehicle.setSpeed(vid, follower.v)
             if follower.holding and follower.v < STOPPED and y + 0.5 * width <= 0.5 * self.width:
                 # stopped in its own lane with no room to cross: the plan is given up (a cancel)

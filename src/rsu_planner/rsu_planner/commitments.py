@@ -74,15 +74,19 @@ def _lane_centres(lanes, lane_width: float) -> tuple[float, float]:
 
 
 def commitment_from_evaluation(state, evaluation, row: int, revision: int, joins: bool = True) -> Commitment:
-    """Row `row` of an Evaluation (its motion and insertion step) made from PlanningState
-    `state`, as a Commitment of AV_LC; `joins=False` for a motion that never enters the
-    target lane (an abort's return)."""
-    motion = evaluation.motion
+    """Row `row` of an Evaluation made from PlanningState `state`, as a Commitment of AV_LC;
+    `joins=False` for a motion that never enters the target lane (an abort's return)."""
+    k_insert = int(evaluation.followers.k_insert[row]) if joins else state.steps + 1
+    return commitment_from_motion(state, evaluation.motion, row, k_insert, revision)
+
+
+def commitment_from_motion(state, motion, row: int, k_insert: int, revision: int) -> Commitment:
+    """Row `row` of AV_LC's sampled Motion from PlanningState `state`, entering the target lane
+    at step `k_insert` (K+1: never), as a Commitment."""
     y_origin, y_target = _lane_centres((state.origin_lane, state.target_lane), state.lane_width)
     scale = (y_target - y_origin) / state.lane_width  # road y per planner y: +1 or -1
     t = state.times
     k_start, k_end = int(motion.k_start[row]), int(motion.k_end[row])
-    k_insert = int(evaluation.followers.k_insert[row]) if joins else state.steps + 1
     return Commitment(
         vehicle_id=state.av_lc_id,
         revision=int(revision),

@@ -26,14 +26,15 @@ from vehicle_sim.road import ROLE_AV, ROLE_AV_LC
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, SceneInputError, scene_from_state
 
 from lc_ros import messages, state_cdr, validation
-from rsu_planner.commitments import Commitment, commitment_from_evaluation
-from rsu_planner.evaluation import evaluate
+from rsu_planner.commitments import Commitment, commitment_from_motion
+from rsu_planner.evaluation import insertion_steps
 from rsu_planner.plan_message import decision_message, plan_messages
 from rsu_planner.planner import STATUS_OK, PlanResult, plan
 from rsu_planner.receding import RecedingPlanner, lateral_from_states
 from rsu_planner.request_queue import RequestQueue
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.state import planning_state
+from rsu_planner.trajectory import lane_change_motion
 
 STATE_MEMORY = 200  # recent traffic states kept for a request that arrives after its state
 ANSWER_MEMORY = 200  # recent answers kept by request id: a request sent again gets the same answer
@@ -120,8 +121,9 @@ class PlannerService:
     def _plan_pending(self) -> list[Answer]:
         """Answer every queued request whose state has come, in the queue's order
         (rsu_planner.request_queue); the requests of one entry share its plan, each with its own id."""
-        answers, called = [], time.perf_counter()
-        for entry in self.queue.take_ready(lambda t_ns: t_ns in self.states, self._position):
+        answers, called, decoded = [], time.perf_counter(), {}
+        ready = self.queue.take_ready(lambda t_ns: t_ns in self.states, lambda e: self._position(e, decoded))
+        for entry in ready:
             started = time.perf_counter()
             answer = self._plan(entry.requests[0], entry.t_ns)
             answer.queue_delay, answer.plan_time = started - called, time.perf_counter() - started
@@ -129,11 +131,16 @@ class PlannerService:
                 answers.append(self._remember(_readdressed(answer, request)))
         return answers
 
-    def _position(self, entry) -> float:
-        """The requesting vehicle's x in its state (the queue's tie-break), -inf when not there."""
-        try:
-            vehicles = messages.vehicles_from_cdr(self.states[entry.t_ns])
-        except ValueError:
+    def _position(self, entry, decoded: dict) -> float:
+        """The requesting vehicle's x in its state (the queue's tie-break), -inf when not there;
+        `decoded`: the states decoded so far, by stamp (each once)."""
+        if entry.t_ns not in decoded:
+            try:
+                decoded[entry.t_ns] = messages.vehicles_from_cdr(self.states[entry.t_ns])
+            except ValueError:
+                decoded[entry.t_ns] = None
+        vehicles = decoded[entry.t_ns]
+        if vehicles is None:
             return -np.inf
         where = np.flatnonzero(vehicles.ids == entry.vehicle_id)
         return float(vehicles.x_front[where[0]]) if where.size else -np.inf
@@ -186,8 +193,9 @@ class PlannerService:
         if result.status != STATUS_OK:
             self.commitments.pop(vehicle_id, None)
             return
-        ev = evaluate(state, result.selected.decisions[None, :], self.settings)
-        self.commitments[vehicle_id] = commitment_from_evaluation(state, ev, 0, revision=0)
+        motion = lane_change_motion(state, result.selected.decisions[None, :])  # (no prediction needed)
+        k_insert = int(insertion_steps(state, motion)[0])
+        self.commitments[vehicle_id] = commitment_from_motion(state, motion, 0, k_insert, revision=0)
 
     def _check_replan(self, request, t_ns: int) -> None:
         """A replan needs a state after the manoeuvre's last decision and the state one step before."""
