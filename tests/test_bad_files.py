@@ -70,3 +70,12 @@ def test_demo_out_not_a_directory_or_not_creatable(tmp_path):
 def test_unknown_top_level_key_lists_every_files_keys(tmp_path):
     result = cli("plan", "--set", "nsga2.population=many", cwd=tmp_path)
     assert_one_line_exit_2(result, "unknown key 'nsga2'", "scenario name", "drivers hv, av", "planner followers")
+
+
+def test_run_of_an_unknown_or_unrunnable_scenario_is_one_line(tmp_path):
+    """`paretolane run`: neither a file nor a shipped scenario names the shipped ones; a scenario
+    the lockstep cannot run is refused before any node starts."""
+    assert_one_line_exit_2(cli("run", "--scenario", "nope", cwd=tmp_path), "--scenario nope", "shipped: ", "default")
+    builtin = tmp_path / "two.yaml"
+    builtin.write_text("lane_change:\n  more_lane_changers: [30.0]\n")
+    assert_one_line_exit_2(cli("run", "--scenario", str(builtin), cwd=tmp_path), "more_lane_changers", "needs backend")

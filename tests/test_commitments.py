@@ -167,3 +167,23 @@ def test_traffic_ahead_in_its_lane_leads_stage_one_and_is_kept_clear_of(scene):
     g = evaluate(state, np.array([[2.0, 3.0, 30.0, 15.0], [0.0, 3.0, 25.0, 0.0]]), SETTINGS).constraints
     clearance = g[:, CONSTRAINT_NAMES.index("collision_committed")]
     assert clearance[0] > 1.0 and clearance[1] < 0.0
+
+
+def test_the_gap_leader_reacts_to_a_commitment_entering_ahead_of_it(scene):
+    """The second vehicle 30 m behind AV_LC, beside the next gap (vehicles 11 and 12): AV_LC's
+    committed plan enters the lane ahead of vehicle 11, the second's gap leader, which follows it
+    from its insertion on (it brakes; undisturbed it keeps its speed); the second's plan is made
+    for that slower leader. Without the reaction, a first version's plan ran into vehicle 11 on SUMO."""
+    scene_of = two_changers(scene, 6789.7)
+    first = committed_plan(scene_of, 0)
+    alone = planning_state(scene_of(SECOND), CONFIG, SETTINGS)
+    state = planning_state(scene_of(SECOND), CONFIG, SETTINGS, (first,))
+    assert state.leader_id == alone.leader_id == 11 and not state.committed[0].joins_gap
+    track = state.committed[0]
+    after = np.arange(state.steps + 1) >= track.k_insert
+    assert alone.leader.v.min() == pytest.approx(alone.leader.v[0])  # undisturbed: its speed
+    assert state.leader.v.min() < alone.leader.v[0] - 1.0  # behind AV_LC: it brakes
+    assert np.all(track.x[after] - track.length - state.leader.x[after] > 0)  # and stays behind it
+    with_it, without = plan(state, SETTINGS), plan(alone, SETTINGS)
+    assert with_it.status == without.status == STATUS_OK
+    assert with_it.selected.decisions[2] < without.selected.decisions[2]  # v_end: the slower leader's

@@ -754,3 +754,51 @@ def test_a_scene_sumo_makes_runs_over_the_graph_and_replays(ros_env, tmp_path):
     assert later.any() and np.all(np.isnan(log.x_front[0, later]))
     replayed = replay_check(run.mcap, ros_env)
     assert "plan reproduced exactly" in replayed
+
+
+def test_two_lane_changers_on_sumo_over_the_graph_equal_the_services_loop_and_replay(ros_env, tmp_path):
+    """`paretolane run` on scenario_sumo_two_lane_changers.yaml: two AVs ask at t0, the RSU plans
+    AV_LC first and vehicle 1500 in the world AV_LC's plan commits, the tracker drives both (one
+    MPC each), SUMO steps the traffic. Every published state equals, byte for byte, the same
+    lockstep run in one process (`paretolane.services_loop`); the run's own replay --check
+    re-derives both plans; both end in the target lane, 1500 on SUMO's IDM after its t_end."""
+    from mcap.reader import make_reader
+    from mpc_tracker.settings import load_mpc_settings
+    from paretolane.inputs import planner_with_prediction
+    from paretolane.runlog import read_run
+    from paretolane.services_loop import services_run
+    from rsu_planner.settings import load_planner_settings
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, load_scenario, scenario_file
+
+    from lc_ros import messages, state_cdr
+
+    command = ["run", "--out", str(tmp_path), "--domain-id", ros_env["ROS_DOMAIN_ID"]]
+    done = subprocess.run(
+        [sys.executable, "-m", "paretolane.cli", *command], env=ros_env, capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "2 plans of 2 vehicles reproduced exactly" in done.stdout and "all hold" in done.stdout, done.stdout
+    [mcap] = tmp_path.glob("*/run.mcap")
+    log = read_run(mcap)
+    plans = {p.vehicle_id: p for p in log.plans}
+    assert sorted(plans) == [0, 1500] and all(p.status == 0 for p in plans.values())
+    assert log.plans[0].vehicle_id == 0  # furthest along: planned first
+    for vehicle in (0, 1500):
+        assert log.y_front[-1, log.column(vehicle)] == pytest.approx(3.5, abs=0.05)
+    tracker_log = next(tmp_path.glob("*/logs/mpc_tracker.log")).read_text()
+    assert "vehicle 1500: tracking" in tracker_log and "no longer changing lanes" in tracker_log
+    drivers = load_drivers()
+    settings = load_planner_settings(overrides=planner_with_prediction([], drivers))
+    alone = services_run(load_scenario(scenario_file("sumo_two_lane_changers")), drivers, settings, load_mpc_settings())
+    assert alone.collisions == [] and len(alone.plans) == 2
+    recorded = {}
+    with mcap.open("rb") as stream:
+        for _, _, message in make_reader(stream).iter_messages(topics=["/traffic/state"]):
+            recorded[state_cdr.header_stamp_ns(message.data)] = message.data
+    assert recorded == alone.states
+    t_end_ns = messages.ns_from_seconds(plans[1500].t_end)
+    for t_ns, data in recorded.items():  # a lane changer until its t_end, then an AV on SUMO's model
+        vehicles = messages.vehicles_from_cdr(data)
+        role = int(vehicles.roles[list(vehicles.ids).index(1500)])
+        assert role == (ROLE_AV if t_ns >= t_end_ns else ROLE_AV_LC), t_ns

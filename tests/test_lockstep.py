@@ -47,13 +47,14 @@ def test_the_warm_up_end_then_the_request_at_t0():
     first = run.outbox()  # 0.3 s before t0: the target lane only, no request
     assert (
         first.t_ns == messages.ns_from_seconds(299.7)
-        and first.request is None
+        and first.requests == []
         and set(first.columns["id"]) == set(range(1, 21))
     )
     assert run.waiting_for() is None and run.advance() and run.advance() and run.advance()
     at_t0 = run.outbox()
     assert at_t0.t_ns == messages.ns_from_seconds(300.0) and 0 in at_t0.columns["id"]  # AV_LC has entered
-    assert at_t0.request.request_id == PREFIX + 1 and at_t0.request.vehicle_id == 0
+    [request] = at_t0.requests
+    assert request.request_id == PREFIX + 1 and request.vehicle_id == 0
     assert run.waiting_for() == "plan on /rsu/plan for request 327681 at t0 = 300.00 s"
     with pytest.raises(RuntimeError, match="while waiting"):
         run.advance()
@@ -115,8 +116,8 @@ def test_infeasible_keeps_the_lane_asks_again_and_ends_after_the_hold():
     requests = []
     while run.advance():
         out = run.outbox()
-        if out.request is not None:
-            requests.append((out.t_ns, out.request.request_id))
+        for r in out.requests:
+            requests.append((out.t_ns, r.request_id))
             run.on_plan(plan_for(run, status=LaneChangePlan.STATUS_INFEASIBLE))
         assert run.waiting_for() is None  # AV_LC keeps its lane: no command is ever needed
     assert requests == [(messages.ns_from_seconds(300.4), first + 1), (messages.ns_from_seconds(300.8), first + 2)]

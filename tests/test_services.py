@@ -16,6 +16,7 @@ from rsu_planner.request_queue import MAX_ENTRIES
 from rsu_planner.service import PlannerService
 from rsu_planner.settings import load_planner_settings
 from vehicle_sim.parameters import load_drivers
+from vehicle_sim.road import ROLE_AV
 from vehicle_sim.scenario import TARGET_LANE, build_scene, load_scenario
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
@@ -106,9 +107,9 @@ def test_tracker_tracks_the_answer_to_the_latest_request_once():
     assert command.header.stamp.sec == 300 and math.isfinite(command.acceleration)
     assert service.on_state(state_bytes()) == []  # each stamp once
     assert service.on_plan(plan_msg(7, status=LaneChangePlan.STATUS_INFEASIBLE)) == []
-    assert service.plan is not None  # the same request's answer again does not replace what is tracked
+    assert service.tracks[0].plan.request_id == 7  # the same request's answer again does not replace what is tracked
     assert service.on_plan(plan_msg(6, status=LaneChangePlan.STATUS_INVALID_INPUT)) == []  # an older request's
-    assert service.plan is not None and service.plan.request_id == 7
+    assert service.tracks[0].plan.request_id == 7
 
 
 def test_tracker_serves_a_second_and_third_run():
@@ -121,6 +122,27 @@ def test_tracker_serves_a_second_and_third_run():
         [command] = service.on_state(state_bytes())
         assert command.header.stamp.sec == 300, run
         service.on_state(state_bytes(T0_NS + 10**8))
+
+
+X_SECOND = float(SCENE.state.x[SCENE.av_lc]) - 30.0  # a second lane changer 30 m behind AV_LC
+
+
+def test_tracker_tracks_every_lane_changer_and_lets_an_arrived_one_go():
+    """One MPC per vehicle with a plan, each command addressed to its vehicle; once the state shows
+    a vehicle as an ordinary AV (the simulator gave it back to its model) its tracking ends."""
+    service = tracker()
+    service.on_state(two_changers_bytes(X_SECOND))
+    second = plan_msg(9, vehicle_id=50)
+    second.x_coeffs = [X_SECOND, 20.0, 0.0, 0.0, 0.0, 0.0]
+    for msg, vehicle in ((plan_msg(8), 0), (second, 50)):
+        service.on_request(request(msg.request_id, vehicle_id=vehicle))
+        service.on_plan(msg)
+    assert sorted(service.tracks) == [0, 50] and service.tracks[0].mpc is not service.tracks[50].mpc
+    later = T0_NS + messages.ns_from_seconds(0.1)
+    commands = service.on_state(two_changers_bytes(X_SECOND, later))
+    assert [c.vehicle_id for c in commands] == [0, 50] and all(c.header.stamp.nanosec == 10**8 for c in commands)
+    arrived = service.on_state(two_changers_bytes(X_SECOND, later + 10**8, ROLE_AV))
+    assert [c.vehicle_id for c in arrived] == [0] and sorted(service.tracks) == [0]
 
 
 FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.sampled_from([0.0, 300.0, 1e300, -1e300])
@@ -238,7 +260,7 @@ def test_tracker_waits_for_a_replan_answer_and_switches_without_a_new_mpc():
     service = tracker()
     assert service.on_state(state_bytes()) == [] and service.on_request(request(7)) == []
     [_] = service.on_plan(plan_msg(7, revision=1, follow_after=True))  # answers the state at 300.0 s
-    mpc = service.mpc
+    mpc = service.tracks[0].mpc
     service.on_request(replan(8, 300.1, latency=0.1))  # its answer applies from 300.2 s
     after = T0_NS + messages.ns_from_seconds(0.1)
     assert len(service.on_state(state_bytes(after))) == 1  # 300.1: still the current plan
@@ -246,7 +268,11 @@ def test_tracker_waits_for_a_replan_answer_and_switches_without_a_new_mpc():
     assert service.on_state(state_bytes(waiting)) == []  # 300.2: needs the answer first
     new = plan_msg(8, revision=2, action="switch", follow_after=True, t_start=300.1)
     [late] = service.on_plan(new)  # the waiting state is answered with the new reference
-    assert late.header.stamp.nanosec == 200_000_000 and service.plan.revision == 2 and service.mpc is mpc
+    assert (
+        late.header.stamp.nanosec == 200_000_000
+        and service.tracks[0].plan.revision == 2
+        and service.tracks[0].mpc is mpc
+    )
     end = T0_NS + messages.ns_from_seconds(4.2)
     assert service.on_state(state_bytes(end)) == []  # past t_end with follow_after: AV_LC follows on its own
 
@@ -262,11 +288,12 @@ def test_validation_status_codes_are_the_messages():
     )
 
 
-def two_changers_bytes(x_second: float, t_ns: int = T0_NS) -> bytes:
-    """The default scene with a second lane changer (id 50, 20 m/s) in AV_LC's lane at x_second."""
+def two_changers_bytes(x_second: float, t_ns: int = T0_NS, second_role: int = messages.ROLE_AV_LC) -> bytes:
+    """The default scene with a second lane changer (id 50, 20 m/s) in AV_LC's lane at x_second
+    (`second_role` ROLE_AV: one that has arrived, given back to its model)."""
     s, p = SCENE.state, SCENE.params
     ids, lanes = np.append(SCENE.ids, 50), np.append(SCENE.lanes, SCENE.lanes[SCENE.av_lc])
-    roles = np.append(SCENE.roles, SCENE.roles[SCENE.av_lc])
+    roles = np.append(SCENE.roles, second_role)
     y = np.where(lanes == TARGET_LANE, 3.5, 0.0)
     columns = messages.state_columns(
         ids, lanes, roles, np.append(s.x, x_second), y, np.zeros(ids.size), np.append(s.v, 20.0),

@@ -292,3 +292,41 @@ def test_network_without_the_target_lane_and_unsupported_options(tmp_path):
         load_scenario(overrides=[*ALL_IDM, "fault.kind=upstream_joiner"])
     with pytest.raises(ConfigError, match="stage1_leader"):
         load_scenario(overrides=[*ALL_IDM, "lane_change.stage1_leader=target_leader"])
+
+
+def test_more_lane_changers_are_checked_and_each_runs_its_own_protocol():
+    """lane_change.more_lane_changers: refused off SUMO, out of order, too close, with receding
+    replans; on SUMO each further lane changer asks at t0 beside AV_LC and waits for its own plan."""
+    from vehicle_sim.lockstep import Lockstep, Timing
+    from vehicle_sim.scenario import ROLE_AV_LC, scenario_file
+
+    from lc_msgs.msg import LaneChangePlan
+
+    two = "lane_change.more_lane_changers=[30.0]"
+    for overrides, message in (
+        ([two], "needs backend 'sumo'"),
+        (["backend=sumo", "lane_change.more_lane_changers=[30.0, 35.0]"], r"\[1\]: 35 m is 5 m behind"),
+        (["backend=sumo", "lane_change.more_lane_changers=['x']"], "a list of distances"),
+    ):
+        with pytest.raises(ConfigError, match=message):
+            load_scenario(overrides=overrides)
+    config = load_scenario(scenario_file("sumo_two_lane_changers"))
+    timing = Timing(publish_lead=0.0, tail=0.5, infeasible_hold=1.0, replan_interval=0.4, step_timeout=2.0,
+                    wheelbase=2.8)  # fmt: skip
+    with pytest.raises(ConfigError, match="replans one lane changer"):
+        Lockstep(config, IDM_DRIVERS, Timing(**{**timing.__dict__, "receding_interval": 0.5}), 1 << 16, print, print)
+    run = Lockstep(config, IDM_DRIVERS, timing, 1 << 16, print, print)
+    try:
+        out = run.outbox()
+        assert [(r.vehicle_id, r.request_id) for r in out.requests] == [(0, (1 << 16) + 1), (1500, (1 << 16) + 2)]
+        roles = dict(zip(out.columns["id"].tolist(), out.columns["role"].tolist(), strict=True))
+        assert roles[0] == roles[1500] == ROLE_AV_LC
+        answer = LaneChangePlan(status=LaneChangePlan.STATUS_INFEASIBLE, request_id=run.request_id, vehicle_id=0,
+                                t0=run.t_ns / 1e9, reason="test")  # fmt: skip
+        run.on_plan(answer)
+        assert run.waiting_for() == f"plan on /rsu/plan for request {(1 << 16) + 2} (vehicle 1500)"
+        answer.request_id, answer.vehicle_id = (1 << 16) + 2, 1500
+        run.on_plan(answer)
+        assert run.waiting_for() is None and run.advance()
+    finally:
+        run.close()

@@ -27,10 +27,11 @@ def latched_qos():
     return reliable(1, transient_local=True)
 
 
-def plan_reader_qos():
-    """A node that acts on plans reads them with a deep history (still transient-local): a flood
-    of plans it will ignore (other requests, malformed) must not displace the answer it waits for
-    before it is read. Compatible with the depth-1 latched writer."""
+def queue_qos():
+    """Requests and plans, written and read: reliable and transient-local with a deep history.
+    Several vehicles' requests and their answers (and a receding run's replans) can follow each
+    other faster than a busy reader (the recorder) takes them: none may be replaced unread, and a
+    flood of plans a node ignores must not displace the one it waits for."""
     return reliable(LOCKSTEP_DEPTH, transient_local=True)
 
 

@@ -33,8 +33,8 @@ class MpcTrackerNode(Node):
         log = self.get_logger()
         self.service = TrackerService(settings, p["hold_after"], log.info, log.warning)
         self.control_pub = self.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
-        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.latched_qos())
-        self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.plan_reader_qos())
+        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
+        self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())
         # serialized: the tracker reads AV_LC's fields from the bytes (lc_ros.state_cdr)
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
 

@@ -177,10 +177,11 @@ def bench_graph(args: argparse.Namespace) -> int:
 
     from paretolane.dds import graph_env
     from paretolane.graph import GraphError, node_list, run_graph
+    from paretolane.inputs import resolve_scenario
     from paretolane.runlog import read_run
 
-    path = Path(args.scenario) if args.scenario.endswith((".yaml", ".yml")) else scenario_file(args.scenario)
     try:  # checked before anything starts: exit 2 naming the file or key
+        path = resolve_scenario(args.scenario)
         config = load_scenario(path, [f"backend={args.backend}"] if args.backend else [])
         load_planner_settings(overrides=args.planner_set)
     except ConfigError as error:

@@ -9,6 +9,7 @@ import sys
 # (name, module, help): each module has add_arguments(parser) and main(args)
 COMMANDS = (
     ("demo", "demo", "the main job: the paper's scenario in closed loop, selected vs baseline"),
+    ("run", "run_cli", "one closed loop over the node graph on any scenario, recorded and checked"),
     ("smoke", "smoke", "two processes exchange a TrafficState over DDS"),
     ("scenario", "scenario_cli", "validate a scenario, warm it up, print the scene at t0"),
     ("plan", "plan_cli", "plan the lane change offline: NSGA-II front, selected and baseline"),

@@ -28,7 +28,9 @@ class Inputs:
 
 def add_input_arguments(parser: argparse.ArgumentParser, planner: bool = True) -> None:
     """--scenario | --macro, --drivers, --mode, --set; with planner: also --planner and --seed."""
-    parser.add_argument("--scenario", type=Path, help="scenario YAML (default: the paper's default scenario)")
+    parser.add_argument(
+        "--scenario", help="a scenario YAML or a shipped scenario's name (default: the paper's default scenario)"
+    )
     parser.add_argument("--macro", action="store_true", help="use the shipped macro variant (200 vehicles)")
     parser.add_argument("--drivers", type=Path, help="driver parameters YAML (default: the shipped drivers.yaml)")
     if planner:
@@ -95,6 +97,19 @@ def planner_with_prediction(planner_overrides: list[str], drivers: dict) -> list
     return prediction_overrides(drivers) + list(planner_overrides)
 
 
+def resolve_scenario(text: str | Path) -> Path:
+    """A scenario YAML's path, or a shipped scenario's by name (`default`, `sumo_two_lane_changers`,
+    ...: config/scenario_NAME.yaml); ConfigError naming the shipped ones for anything else."""
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        return path
+    shipped = scenario_file(str(text))
+    if not shipped.is_file():
+        names = sorted(p.stem.removeprefix("scenario_") for p in shipped.parent.glob("scenario_*.yaml"))
+        raise ConfigError(f"--scenario {text}: no such file or shipped scenario; shipped: {', '.join(names)}")
+    return shipped
+
+
 def _scenario(args: argparse.Namespace, overrides: list[str]) -> dict:
-    path = args.scenario if args.scenario else (scenario_file("macro") if args.macro else None)
+    path = resolve_scenario(args.scenario) if args.scenario else (scenario_file("macro") if args.macro else None)
     return load_scenario(path, overrides)

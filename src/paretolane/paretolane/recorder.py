@@ -27,8 +27,8 @@ from paretolane.options import at_least
 TOPICS = {
     qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", qos.lockstep_qos, STAMP_FIRST),
     qos.TOPIC_STATE: ("lc_msgs/msg/TrafficState", qos.lockstep_qos, STAMP_FIRST),
-    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", qos.latched_qos, STAMP_FIRST),
-    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_REQUEST: ("lc_msgs/msg/LaneChangeRequest", qos.queue_qos, STAMP_FIRST),
+    qos.TOPIC_PLAN: ("lc_msgs/msg/LaneChangePlan", qos.queue_qos, STAMP_FIRST),
     qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", qos.latched_qos, STAMP_FIRST),
     qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", qos.lockstep_qos, STAMP_FIRST),
     qos.TOPIC_DRIVERS: ("lc_msgs/msg/DriverTable", qos.latched_qos, STAMP_FIRST),

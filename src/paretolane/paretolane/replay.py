@@ -93,27 +93,35 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
 RECEDING_FIELDS = ("status", "revision", "action", "t0", "t_start", "t_end", "v_end", "effective_time")
 
 
-def replan_requests(path: Path) -> list:
-    """The recorded replan requests (a receding-horizon run), in order."""
-    return [d for topic, _, d in _decoded(path, {qos.TOPIC_REQUEST}) if getattr(d, "replan", False)]
+def recorded_requests(path: Path) -> list:
+    """The recorded lane-change requests, in order."""
+    return [d for _, _, d in _decoded(path, {qos.TOPIC_REQUEST})]
 
 
-def reproduce_receding(path: Path, inputs, replans: list) -> list[str]:
-    """A receding-horizon log: the recorded traffic states and requests fed, in recorded order,
-    to a PlannerService with the run's replan interval and latency (from its requests); every
-    answer must equal the recorded one (status, revision, action, times, quintics)."""
+def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
+    """A log with replans (receding horizon) or with several vehicles' requests: the recorded
+    traffic states and requests fed, in recorded order, to a PlannerService (with the run's
+    replan interval and latency, from its requests; plan once without replans), so every
+    vehicle's plan is made in the world the earlier ones committed; every answer must equal
+    the recorded one (status, revision, action, times, quintics; a plan-once answer every
+    field `reproduce_plan` compares too)."""
     from rsu_planner.service import PlannerService
 
-    interval = replans[1].t0 - replans[0].t0 if len(replans) > 1 else inputs.scenario["dt"]
+    replans = [r for r in requests if getattr(r, "replan", False)]  # older logs: no field
+    if replans:
+        interval = replans[1].t0 - replans[0].t0 if len(replans) > 1 else inputs.scenario["dt"]
+        replan = {**inputs.planner["replan"], "interval": interval, "latency": replans[0].latency}
+    else:
+        replan = {**inputs.planner["replan"], "interval": 0.0}
+    fields = RECEDING_FIELDS if replans else RECEDING_FIELDS + PLAN_FIELDS
     recorded, first = {}, None
     for _topic, _, decoded in _decoded(path, {qos.TOPIC_PLAN}):
         recorded[decoded.request_id] = decoded
         first = decoded if first is None else first
-    settings = {
-        **inputs.planner,
-        "replan": {**inputs.planner["replan"], "interval": interval, "latency": replans[0].latency},
-        "selection": {**inputs.planner["selection"], "rule": SELECTION_NAMES[first.selection]},
-    }
+    selection = {**inputs.planner["selection"], "rule": SELECTION_NAMES[first.selection]}
+    if not replans:
+        selection["weight"] = first.selection_weight
+    settings = {**inputs.planner, "replan": replan, "selection": selection}
     warnings: list[str] = []
     service = PlannerService(inputs.scenario, settings, None, warnings.append)
     answers = []
@@ -133,7 +141,7 @@ def reproduce_receding(path: Path, inputs, replans: list) -> list[str]:
         if theirs is None:
             problems.append(f"request {mine.request_id}: no recorded answer")
             continue
-        for name in RECEDING_FIELDS:
+        for name in fields:
             if getattr(mine, name) != getattr(theirs, name):
                 was, now = getattr(theirs, name), getattr(mine, name)
                 problems.append(f"request {mine.request_id} {name}: recorded {was!r}, replanned {now!r}")
@@ -162,18 +170,24 @@ def invariants(log, inputs) -> list[str]:
             f"emergency_decel {emergency[j]:g} m/s^2"
         )
     limits = inputs.planner["constraints"]
-    i = log.column(0)
-    if log.plan is not None and log.plan.status == 0:
-        during = (log.t >= log.plan.t_start) & (log.t <= log.plan.t_end)
+    lane_changes = {0: log.plan}  # AV_LC's (first) plan, and every further lane changer's first OK plan
+    for answer in log.plans:
+        if answer.status == 0 and answer.vehicle_id != 0:
+            lane_changes.setdefault(answer.vehicle_id, answer)
+    for vehicle, answer in lane_changes.items():
+        if answer is None or answer.status != 0:
+            continue
+        name, i = "AV_LC" if vehicle == 0 else f"vehicle {vehicle}", log.column(vehicle)
+        during = (log.t >= answer.t_start) & (log.t <= answer.t_end)
         speed = log.v[during, i]
         if speed.size and (speed.min() < limits["v_min"] - 1e-6 or speed.max() > limits["v_max"] + 1e-6):
-            problems.append(f"AV_LC speed {speed.min():.2f}..{speed.max():.2f} m/s outside the limits")
+            problems.append(f"{name} speed {speed.min():.2f}..{speed.max():.2f} m/s outside the limits")
         if np.any(np.abs(log.a[during, i]) > limits["a_max"] + 1e-6):
-            problems.append("AV_LC acceleration over a_max")
-    if log.commands:
-        accel = np.array([c[1] for c in log.commands])
+            problems.append(f"{name} acceleration over a_max")
+    for vehicle in sorted({c[3] for c in log.commands}):  # each lane changer's commands in turn
+        accel = np.array([c[1] for c in log.commands if c[3] == vehicle])
         if np.any(np.abs(np.diff(accel)) > limits["j_max"] * dt + 1e-9):
-            problems.append("commanded jerk over j_max")
+            problems.append(f"commanded jerk over j_max (vehicle {vehicle})")
     return list(dict.fromkeys(problems))[:20]
 
 
@@ -239,10 +253,15 @@ def _main(args: argparse.Namespace) -> int:
         return replay(args.file, args.rate)
     inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
     log = read_run(args.file)
-    replans = replan_requests(args.file)
+    requests = recorded_requests(args.file)
+    replans = [r for r in requests if getattr(r, "replan", False)]  # older logs: no field
+    vehicles = {r.vehicle_id for r in requests}
     if replans:
-        problems = reproduce_receding(args.file, inputs, replans)
+        problems = reproduce_through_service(args.file, inputs, requests)
         what = f"{len(log.plans)} plans (receding horizon, {len(replans)} replans)"
+    elif len(vehicles) > 1:
+        problems = reproduce_through_service(args.file, inputs, requests)
+        what = f"{len(log.plans)} plans of {len(vehicles)} vehicles"
     else:
         problems, what = reproduce_plan(args.file, inputs), "plan"
     print(f"{what} reproduced exactly" if not problems else f"{what} NOT reproduced:\n  " + "\n  ".join(problems[:20]))

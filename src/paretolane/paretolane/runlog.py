@@ -39,7 +39,7 @@ class RunLog:
     plan: object | None = None  # the first plan of the (last) manoeuvre; a replan's answers are in `plans`
     plans: list = field(default_factory=list)  # every /rsu/plan message, in order
     front: object | None = None
-    commands: list = field(default_factory=list)  # (t, accel, steer)
+    commands: list = field(default_factory=list)  # (t, accel, steer, vehicle id)
     drivers: dict | None = None  # vehicle id -> {parameter: value}, the simulator's true drivers
     counts: dict = field(default_factory=dict)
 
@@ -87,7 +87,7 @@ def read_run(path: Path) -> RunLog:
                 }
             elif channel.topic == qos.TOPIC_CONTROL:
                 t_command = seconds_from_ns(ns_from_stamp(decoded.header.stamp))
-                commands.append((t_command, decoded.acceleration, decoded.steering_angle))
+                commands.append((t_command, decoded.acceleration, decoded.steering_angle, decoded.vehicle_id))
     if not states:
         raise ConfigError(f"{path}: no {qos.TOPIC_STATE} messages")
     # vehicles may enter during the run (AV_LC and the stopped vehicles at t0): NaN before they exist

@@ -75,12 +75,12 @@ class RsuPlannerNode(Node):
         log = self.get_logger()
         on_wall_time = not self.get_parameter("use_sim_time").value  # the lockstep runs on /clock
         self.service = PlannerService(config, settings, self.evaluator, log.warning, log.error, on_wall_time)
-        self.plan_pub = self.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.latched_qos())
+        self.plan_pub = self.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.queue_qos())
         self.front_pub = self.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
         self.path_pub = self.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
         # states stay serialized: each step costs the planner no more than its stamp
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
-        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.latched_qos())
+        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
 
     def on_state(self, data: bytes) -> None:
         self.publish(self.service.on_state(data))

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
-from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
+from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader, start_history, step
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene, as_observed
@@ -119,6 +119,47 @@ def predict_scene(scene: Scene, config: dict, steps: int) -> Track:
     return Track(x[0], v[0], a, jerk)
 
 
+def _reacting_to_insertions(scene: Scene, config: dict, run: Track, tracks: list[CommittedTrack]) -> Track:
+    """`run` with the target lane reacting to committed vehicles that enter it ahead of the gap:
+    from its insertion step each one is followed by the target-lane vehicle that was behind it
+    (and it by the one ahead), driven along its committed track (as vehicle_sim.run joins a
+    vehicle; a plain loop of `vehicle_sim.platoon.step`, the engine the prediction runs on)."""
+    n, dt, s = scene.state.x.shape[0], config["dt"], scene.state
+    m, steps = len(tracks), run.x.shape[0] - 1
+    params = scene.params.appended(scene.params.subset(np.full(m, scene.av_lc)))
+    params.model = params.model.copy()
+    params.model[scene.av_lc] = AV  # no lane change: AV_LC on IDM behind its leader, as predict_scene
+    params.model[n:] = EXTERNAL
+    params.length[n:] = [c.length for c in tracks]
+    params.width[n:] = [c.width for c in tracks]
+    start = [[getattr(c, name)[0] for c in tracks] for name in ("x", "v", "a")] + [[0.0] * m]
+    now = (s.x, s.v, s.a, s.jerk)
+    state = PlatoonState(s.t, *(np.concatenate([q, first]) for q, first in zip(now, start, strict=True)))
+    leader = np.concatenate([scene.leader, np.full(m, -1)])
+    target = np.flatnonzero(scene.lanes == scene.lanes[scene.follower])
+    switches = {}  # step -> [(committed column, the target-lane vehicle ahead of it or -1)]
+    for k, c in enumerate(tracks):
+        ahead = target[run.x[c.k_insert, target] > c.x[c.k_insert]]
+        front = int(ahead[np.argmin(run.x[c.k_insert, ahead])]) if ahead.size else -1
+        switches.setdefault(c.k_insert, []).append((n + k, front))
+    history = start_history(state, params, leader, dt)
+    external = np.zeros(n + m)
+    in_lane = np.isin(np.arange(n + m), target)
+    out = [np.empty((steps + 1, n)) for _ in range(4)]
+    for q, now in zip(out, (s.x, s.v, s.a, s.jerk), strict=True):
+        q[0] = now
+    for k in range(steps):
+        for column, front in switches.get(k, ()):
+            leader[(leader == front) & in_lane] = column
+            leader[column], in_lane[column] = front, True
+        external[n:] = [c.a[k] for c in tracks]
+        state, _ = step(state, params, leader, history, dt, external)
+        state.x[n:], state.v[n:] = [c.x[k + 1] for c in tracks], [c.v[k + 1] for c in tracks]
+        for q, now in zip(out, (state.x, state.v, state.a, state.jerk), strict=True):
+            q[k + 1] = now[:n]
+    return Track(*out)
+
+
 def _lane_keepers(scene: Scene, run: Track, steps: int) -> tuple[CommittedTrack, ...]:
     """The traffic ahead of AV_LC in its own lane as the scene's prediction drives it (it keeps
     its lane): tracks for AV_LC's collision check (its stage 1 already follows them)."""
@@ -211,6 +252,16 @@ def planning_state(
     committed = tuple(
         on_grid(c, times, lanes, lc["lane_width"], run.x[:, leader_col], run.x[:, f]) for c in commitments
     )
+    ahead_of_gap = [
+        track for c, track in zip(commitments, committed, strict=True)
+        if c.target_lane == lanes[1] and track.k_insert <= steps
+        and track.x[track.k_insert] > run.x[track.k_insert, leader_col]
+    ]  # fmt: skip
+    if ahead_of_gap:  # the gap's leader (and the lane behind it) reacts to them: predicted again
+        run = _reacting_to_insertions(scene, config, run, ahead_of_gap)
+        committed = tuple(
+            on_grid(c, times, lanes, lc["lane_width"], run.x[:, leader_col], run.x[:, f]) for c in commitments
+        )
     committed += _lane_keepers(scene, run, steps)
     stage1 = Track(run.x[:, i].copy(), run.v[:, i].copy(), run.a[:, i].copy(), run.jerk[:, i].copy())
     if has_stage1_leader:

@@ -18,13 +18,18 @@ every `replan_interval`, and the run ends `infeasible_hold` after t0. From t_sta
 every step waits for the command stamped with its state and drives AV_LC's bicycle model
 with it. The stepping itself is the scenario's backend from t0 (vehicle_sim.engines: the
 builtin SceneSimulator, as in every offline run, or SUMO); `close()` ends a SUMO run.
+
+A scene with further lane changers (`lane_change.more_lane_changers`, SUMO) runs each one's
+side of the protocol as AV_LC's, plan once (`LaneChanger`): its own requests from t0, its
+plan, its commands from its t_start, its bicycle plant; at its t_end it arrives (SUMO's IDM
+drives it again, published as an AV: the tracker stops); the run ends when the last one's does.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from lc_ros.config_io import ConfigError
@@ -56,15 +61,43 @@ class Request:
     replan: bool = False  # a receding-horizon replan of the active lane change
     latency: float = 0.0  # s: a replan's answer applies at t0 + latency
 
+    def message(self):
+        """As the lc_msgs/LaneChangeRequest the node publishes."""
+        from std_msgs.msg import Header
+
+        from lc_msgs.msg import LaneChangeRequest
+
+        return LaneChangeRequest(
+            header=Header(stamp=messages.stamp(self.t_ns)), request_id=self.request_id, vehicle_id=self.vehicle_id,
+            target_lane=self.target_lane, t0=messages.seconds_from_ns(self.t_ns), replan=self.replan,
+            latency=self.latency,
+        )  # fmt: skip
+
 
 @dataclass
 class Outbox:
-    """What one step publishes: the TrafficState's columns at t_ns, and a request if one is due."""
+    """What one step publishes: the TrafficState's columns at t_ns, and the requests due (AV_LC's first)."""
 
     t_ns: int
     columns: dict[str, np.ndarray]
-    request: Request | None = None
+    requests: list[Request] = field(default_factory=list)
     drivers: tuple | None = None  # (ids, names, values (n, k)) once, when the scene is built
+
+
+@dataclass
+class LaneChanger:
+    """A further lane changer's side of the lockstep (plan once): what AV_LC's attributes of
+    `Lockstep` are for AV_LC."""
+
+    index: int  # its column in the scene
+    vehicle_id: int
+    next_request_ns: int
+    stop_ns: int  # the run may end here as far as this vehicle is concerned
+    request_id: int | None = None  # the outstanding request
+    plan: object = None  # its answer, once it came
+    commands: dict[int, object] = field(default_factory=dict)  # by stamp
+    vehicle: np.ndarray | None = None  # its bicycle state in stage 2
+    arrived: bool = False  # past its t_end: on its own model in the target lane
 
 
 @dataclass
@@ -98,6 +131,11 @@ class Lockstep:
             raise ConfigError(
                 f"receding_interval: {timing.receding_interval:g} s is shorter than receding_latency "
                 f"{timing.receding_latency:g} s; allowed >= it (or 0)"
+            )
+        if timing.receding_interval > 0 and config["lane_change"]["more_lane_changers"]:
+            raise ConfigError(
+                f"receding_interval: {timing.receding_interval:g} s with lane_change.more_lane_changers; "
+                "the lockstep replans one lane changer (allowed: 0, plan once)"
             )
         self.config, self.drivers, self.timing = config, drivers, timing
         self.sumo_folder = sumo_folder  # the SUMO backend's network and routes ('' / None: temporary)
@@ -142,14 +180,18 @@ class Lockstep:
         self.replan_answer = None
         self.revision = 0  # of the plan in use
         self.abort_end_ns: int | None = None
+        self.others: list[LaneChanger] = []  # the further lane changers, once the scene is there
         self._enter_at_t0()  # nothing of the warm-up published (publish_lead 0): the scene starts now
 
     def _enter_at_t0(self) -> None:
-        """At t0 AV_LC and the stopped vehicles enter, where the scenario places them."""
+        """At t0 AV_LC, the stopped vehicles and any further lane changers enter, where the scenario
+        places them."""
         if self.sim is None and self.warm.done:
             self.scene = build_scene(self.config, self.drivers, self.warm.finish())
             self.info(self.scene.warmup.summary())
             self.sim = scene_simulator(self.scene, self.config, self.sumo_folder or None)
+            others = self.scene.lane_changers[1:]
+            self.others = [LaneChanger(j, int(self.scene.ids[j]), self.t0_ns, self.stop_ns) for j in others]
 
     # ------------------------------------------------------------------ what to publish
 
@@ -157,7 +199,9 @@ class Lockstep:
         """This step's state; at t0 and every replan_interval without a plan, a request too."""
         if self.sim is None:
             return Outbox(self.t_ns, self._target_lane_columns())
+        self._arrivals()
         request = None
+        requests = []
         av_lc_id = int(self.scene.ids[self.scene.av_lc])
         if self.replan_ns is not None and self.t_ns >= self.replan_ns and not self.sim.finished:
             self.requests_made += 1
@@ -170,11 +214,21 @@ class Lockstep:
             self.requests_made += 1
             self.request_id, self.plan = self.request_prefix + self.requests_made, None
             request = Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns)
+        if request is not None:
+            requests.append(request)
+        for other in self.others:
+            if (other.plan is None and other.request_id is None) or (
+                other.plan is not None and other.plan.status != validation.PLAN_STATUS_OK
+                and self.t_ns >= other.next_request_ns
+            ):  # fmt: skip
+                self.requests_made += 1
+                other.request_id, other.plan = self.request_prefix + self.requests_made, None
+                requests.append(Request(other.request_id, other.vehicle_id, TARGET_LANE, self.t_ns))
         drivers = None
         if not self._drivers_published:  # the true drivers, for the recording (drawn ones too)
             self._drivers_published = True
             drivers = (self.scene.ids.copy(), *self.scene.params.table())
-        return Outbox(self.t_ns, self._scene_columns(), request, drivers)
+        return Outbox(self.t_ns, self._scene_columns(), requests, drivers)
 
     def _target_lane_columns(self) -> dict[str, np.ndarray]:
         w, n = self.warm.state, self.warm.state.x.shape[0]
@@ -192,8 +246,17 @@ class Lockstep:
         y[i] = y_lc
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
+        roles = scene.roles
+        for other in self.others:
+            j = other.index
+            if other.arrived:  # SUMO drives it: where SUMO has it, an AV of the target lane
+                roles = roles.copy() if roles is scene.roles else roles
+                y[j], lanes[j], roles[j] = self.sim.lateral[j], TARGET_LANE, ROLE_AV
+            elif other.vehicle is not None:
+                y[j], heading[j] = other.vehicle[1], other.vehicle[2]
+                lanes[j] = TARGET_LANE if abs(other.vehicle[1]) > self.lane_width / 2 else ORIGIN_LANE
         size = scene.params
-        columns = [scene.ids, lanes, scene.roles, s.x, y, heading, s.v, s.a, s.jerk, size.length, size.width]
+        columns = [scene.ids, lanes, roles, s.x, y, heading, s.v, s.a, s.jerk, size.length, size.width]
         background = getattr(self.sim, "background_columns", lambda: None)()  # SUMO's routes file
         if background is not None:
             columns = [np.concatenate([mine, theirs]) for mine, theirs in zip(columns, background, strict=True)]
@@ -210,10 +273,34 @@ class Lockstep:
             return f"plan on /rsu/plan for request {self.request_id} at t0 = {t0:.2f} s"
         if self.replan is not None and self.t_ns >= self.replan[1] and self.replan_answer is None:
             return f"replan answer on /rsu/plan for request {self.replan[0]} at t = {self.t_ns / 1e9:.2f} s"
+        for other in self.others:
+            if other.request_id is not None and other.plan is None:
+                return f"plan on /rsu/plan for request {other.request_id} (vehicle {other.vehicle_id})"
         self._receding_events()  # what applies at this step decides whether it needs a command
-        if self.t_ns < self.stop_ns and self._in_stage2() and self.t_ns not in self.commands:
+        if self.t_ns < self.end_ns and self._in_stage2() and self.t_ns not in self.commands:
             return f"control command on /av_lc/control for t = {self.t_ns / 1e9:.2f} s"
+        for other in self.others:
+            if self.t_ns < self.end_ns and self._other_in_stage2(other) and self.t_ns not in other.commands:
+                return (
+                    f"control command on /av_lc/control for vehicle {other.vehicle_id} at t = {self.t_ns / 1e9:.2f} s"
+                )
         return None
+
+    @property
+    def end_ns(self) -> int:
+        """When the run ends: AV_LC's end, or a further lane changer's, whichever is last."""
+        return max([self.stop_ns, *(other.stop_ns for other in self.others)])
+
+    def _other_in_stage2(self, other: LaneChanger) -> bool:
+        return not other.arrived and self.sim.in_stage2(messages.seconds_from_ns(self.t_ns), other.index)
+
+    def _arrivals(self) -> None:
+        """A further lane changer at its t_end arrives: SUMO's IDM drives it from this step on."""
+        for other in self.others:
+            if self._other_in_stage2(other) and self.t_ns >= messages.ns_from_seconds(other.plan.t_end):
+                self.sim.finish_lane_change(self.lane_width, other.index)
+                other.arrived, other.vehicle = True, None
+                other.commands.clear()
 
     def timed_out(self, now: float) -> None:
         """Raise MissingInputError when what this step waits for has not come within step_timeout
@@ -241,6 +328,12 @@ class Lockstep:
                 self.rejections.reject("plan for another vehicle", f"vehicle {msg.vehicle_id}")
             elif self.replan_answer is None:
                 self.replan_answer = msg
+        elif (other := self._other_for(msg.request_id)) is not None:
+            if msg.vehicle_id != other.vehicle_id:
+                self.rejections.reject("plan for another vehicle", f"vehicle {msg.vehicle_id}")
+            elif other.plan is None:
+                other.plan = msg
+                self._take_other(other, msg)
         elif self.request_id is None or msg.request_id != self.request_id:
             self.rejections.reject("plan for another request", f"request {msg.request_id}")
         elif msg.vehicle_id != self.scene.ids[self.scene.av_lc]:
@@ -262,17 +355,38 @@ class Lockstep:
             self.next_request_ns = self.t_ns + messages.ns_from_seconds(self.timing.replan_interval)
             self.warn(f"no feasible plan at t = {self.t_ns / 1e9:.1f} s: {plan.reason}; AV_LC keeps its lane")
 
+    def _other_for(self, request_id: int) -> LaneChanger | None:
+        return next((o for o in self.others if o.request_id is not None and o.request_id == request_id), None)
+
+    def _take_other(self, other: LaneChanger, plan) -> None:
+        if plan.status == validation.PLAN_STATUS_OK:
+            self.sim.schedule_lane_change(plan.t_start, other.index)
+            other.stop_ns = messages.ns_from_seconds(plan.t_end + self.timing.tail)
+            self.info(
+                f"vehicle {other.vehicle_id}'s plan: t_start {plan.t_start:.1f} s, t_end {plan.t_end:.1f} s, "
+                f"v_end {plan.v_end:.1f} m/s"
+            )
+        else:
+            other.next_request_ns = self.t_ns + messages.ns_from_seconds(self.timing.replan_interval)
+            self.warn(f"no feasible plan for vehicle {other.vehicle_id} at t = {self.t_ns / 1e9:.1f} s: {plan.reason}")
+
     def on_command(self, msg) -> None:
         problem = validation.command_problem(msg)
         t_ns = messages.ns_from_stamp(msg.header.stamp)
         if problem is not None:
             self.rejections.reject(f"command: {problem[0]}", problem[1])
-        elif self.scene is None or msg.vehicle_id != self.scene.ids[self.scene.av_lc]:
+        elif self.scene is None or (commands := self._commands_of(msg.vehicle_id)) is None:
             self.rejections.reject("command for another vehicle", f"vehicle {msg.vehicle_id}")
-        elif t_ns < self.t_ns or len(self.commands) >= MAX_COMMANDS_WAITING:
+        elif t_ns < self.t_ns or len(commands) >= MAX_COMMANDS_WAITING:
             self.rejections.reject("command for a past or far step", f"stamp {t_ns} ns")
         else:
-            self.commands[t_ns] = msg
+            commands[t_ns] = msg
+
+    def _commands_of(self, vehicle_id: int) -> dict | None:
+        """The commands waiting for the lane changer `vehicle_id`; None: not a lane changer."""
+        if vehicle_id == self.scene.ids[self.scene.av_lc]:
+            return self.commands
+        return next((o.commands for o in self.others if o.vehicle_id == vehicle_id), None)
 
     # ------------------------------------------------------------------ stepping
 
@@ -285,9 +399,12 @@ class Lockstep:
             self._enter_at_t0()
         else:
             self._receding_events()
-            if self.t_ns >= self.stop_ns:
+            if self.t_ns >= self.end_ns:
                 return False
-            self.sim.advance(self._av_lc_motion())
+            if self.others:
+                self.sim.advance(self._av_lc_motion(), {o.index: self._other_motion(o) for o in self.others})
+            else:
+                self.sim.advance(self._av_lc_motion())
         self.steps += 1
         self.t_ns += self.dt_ns
         return True
@@ -326,16 +443,33 @@ class Lockstep:
         """AV_LC's (x, y, v, a) at the end of this step from the command, in stage 2; else None."""
         if not self._in_stage2():
             return None
-        i = self.scene.av_lc
         if self.vehicle is None:
-            self.vehicle = np.array([self.sim.state.x[i], 0.0, 0.0, self.sim.state.v[i]])
-        command = self.commands.pop(self.t_ns)
-        for stale in [stamp for stamp in self.commands if stamp < self.t_ns]:
-            del self.commands[stale]
-        self.vehicle = bicycle.step(
-            self.vehicle, command.acceleration, command.steering_angle, self.timing.wheelbase, self.config["dt"]
+            self.vehicle = self._plant_at(self.scene.av_lc)
+        self.vehicle, motion = self._drive(self.vehicle, self.commands)
+        return motion
+
+    def _other_motion(self, other: LaneChanger):
+        """A further lane changer's (x, y, v, a) at the end of this step, in its stage 2; else None."""
+        if not self._other_in_stage2(other):
+            return None
+        if other.vehicle is None:
+            other.vehicle = self._plant_at(other.index)
+        other.vehicle, motion = self._drive(other.vehicle, other.commands)
+        return motion
+
+    def _plant_at(self, index: int) -> np.ndarray:
+        """The bicycle plant where the engine has the vehicle (in its lane, straight) at t_start."""
+        return np.array([self.sim.state.x[index], 0.0, 0.0, self.sim.state.v[index]])
+
+    def _drive(self, vehicle: np.ndarray, commands: dict):
+        """The plant one step on by this step's command: its new state and (x, y, v, a)."""
+        command = commands.pop(self.t_ns)
+        for stale in [stamp for stamp in commands if stamp < self.t_ns]:
+            del commands[stale]
+        vehicle = bicycle.step(
+            vehicle, command.acceleration, command.steering_angle, self.timing.wheelbase, self.config["dt"]
         )
-        return self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.acceleration
+        return vehicle, (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), command.acceleration)
 
     def close(self) -> None:
         if self.sim is not None:

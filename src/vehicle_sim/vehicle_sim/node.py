@@ -57,10 +57,10 @@ class VehicleSimNode(Node):
         self.lockstep = Lockstep(self.config, drivers, timing, prefix, log.info, log.warning, self.p["sumo_folder"])
         self.clock_pub = self.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
         self.state_pub = self.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
-        self.request_pub = self.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.latched_qos())
+        self.request_pub = self.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.queue_qos())
         self.markers_pub = self.create_publisher(MarkerArray, qos.TOPIC_MARKERS, qos.lockstep_qos())
         self.drivers_pub = self.create_publisher(DriverTable, qos.TOPIC_DRIVERS, qos.latched_qos())
-        self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.lockstep.on_plan, qos.plan_reader_qos())
+        self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.lockstep.on_plan, qos.queue_qos())
         self.create_subscription(ControlCommand, qos.TOPIC_CONTROL, self.lockstep.on_command, qos.lockstep_qos())
         self.vehicle_markers = messages.VehicleMarkers()
         self.phases = PhaseTimer()  # where the wall time goes; restarted once the subscribers are there
@@ -77,19 +77,8 @@ class VehicleSimNode(Node):
             table = DriverTable(header=Header(stamp=messages.stamp(out.t_ns)), names=names)
             table.ids, table.values = ids.astype(np.uint32).tolist(), values.ravel().tolist()
             self.drivers_pub.publish(table)
-        if out.request is not None:
-            r = out.request
-            self.request_pub.publish(
-                LaneChangeRequest(
-                    header=Header(stamp=messages.stamp(r.t_ns)),
-                    request_id=r.request_id,
-                    vehicle_id=r.vehicle_id,
-                    target_lane=r.target_lane,
-                    t0=messages.seconds_from_ns(r.t_ns),
-                    replan=r.replan,
-                    latency=r.latency,
-                )
-            )
+        for request in out.requests:
+            self.request_pub.publish(request.message())
 
     def wait_for_subscribers(self) -> None:
         expected, deadline = self.p["expected_subscribers"], time.monotonic() + self.p["startup_timeout"]

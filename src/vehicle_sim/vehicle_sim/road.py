@@ -22,6 +22,14 @@ def first_obstacle_id(vehicles: int) -> int:
     return OBSTACLE_ID_BASE if vehicles < OBSTACLE_ID_BASE else 10 ** len(str(vehicles))
 
 
+LANE_CHANGER_ID_OFFSET = 500  # further lane changers' ids: the stopped vehicles' first + this (<= 10 stopped)
+
+
+def first_lane_changer_id(vehicles: int) -> int:
+    """The first id of the lane changers behind AV_LC (`lane_change.more_lane_changers`)."""
+    return first_obstacle_id(vehicles) + LANE_CHANGER_ID_OFFSET
+
+
 def lane_y(lanes: np.ndarray, lane_width: float) -> np.ndarray:
     """Lateral position (m) of each lane's centre."""
     return np.select([lanes == TARGET_LANE, lanes == RAMP_LANE], [lane_width, 2.0 * lane_width], 0.0)

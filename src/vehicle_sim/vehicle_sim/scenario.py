@@ -21,7 +21,16 @@ from lc_ros.config_io import ConfigError, Field, load_config
 from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
-from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
+from vehicle_sim.road import (
+    ORIGIN_LANE,
+    ROLE_AV,
+    ROLE_AV_LC,
+    ROLE_HV,
+    ROLE_OBSTACLE,
+    TARGET_LANE,
+    first_lane_changer_id,
+    first_obstacle_id,
+)
 from vehicle_sim.sumo_settings import BACKENDS, SUMO_SCHEMA, check_supported
 
 INSERTION_RULES = ("t0", "t_start", "lateral_overlap")
@@ -64,6 +73,12 @@ SCENARIO_SCHEMA = {
         ),
         "stage1_leader": Field(
             str, "obstacle", "", "whom AV_LC follows on IDM before t_start", choices=("obstacle", "target_leader")
+        ),
+        "more_lane_changers": Field(
+            list,
+            [],
+            "m",
+            "further AVs asking at t0 too (sumo backend): each one's distance behind AV_LC, front to front",
         ),
     },
     "duration": Field(float, 500.0, "s", "simulation end time", 1.0, 1e6),
@@ -113,10 +128,38 @@ def validate_scenario(config: dict) -> None:
         raise ConfigError(
             f"lane_change.front_number: {lc['front_number']} needs a follower; allowed [1, {lane['vehicles'] - 1}]"
         )
+    _check_more_lane_changers(config)
     if not lc["t0"] < config["duration"]:
         raise ConfigError(f"lane_change.t0: {lc['t0']} must be before duration {config['duration']}")
     if config["backend"] == "sumo":
         check_supported(config)
+
+
+MAX_LANE_CHANGERS = 10  # further lane changers a scenario may place
+MIN_LANE_CHANGER_SPACING = 10.0  # m front to front between lane changers at t0: a car length and a gap
+
+
+def _check_more_lane_changers(config: dict) -> None:
+    """lane_change.more_lane_changers: increasing distances behind AV_LC, a car length apart at
+    least, on the sumo backend's scenario-built scene (the builtin engine steps one lane changer)."""
+    distances = config["lane_change"]["more_lane_changers"]
+    if not distances:
+        return
+    key = "lane_change.more_lane_changers"
+    if len(distances) > MAX_LANE_CHANGERS:
+        raise ConfigError(f"{key}: {len(distances)} entries; allowed at most {MAX_LANE_CHANGERS}")
+    if any(isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) for d in distances):
+        raise ConfigError(f"{key}: {distances!r}; allowed a list of distances (m)")
+    if config["backend"] != "sumo" or config["sumo"]["scene"] != "scenario":
+        raise ConfigError(f"{key}: {distances!r} needs backend 'sumo' with sumo.scene 'scenario'")
+    previous = 0.0
+    for k, d in enumerate(distances):
+        if not MIN_LANE_CHANGER_SPACING <= d - previous <= 1000.0:
+            raise ConfigError(
+                f"{key}[{k}]: {d:g} m is {d - previous:g} m behind the lane changer ahead; allowed "
+                f"[{MIN_LANE_CHANGER_SPACING:g}, 1000] m"
+            )
+        previous = d
 
 
 def vehicle_classes(config: dict) -> list[int]:
@@ -275,6 +318,13 @@ class Scene:
         """Indices of the target-lane vehicles, front to back."""
         return np.flatnonzero(self.lanes == TARGET_LANE).tolist()
 
+    @property
+    def lane_changers(self) -> list[int]:
+        """Indices of every vehicle asking to change lanes: AV_LC first, then
+        `lane_change.more_lane_changers`' (the scene's last columns)."""
+        others = np.flatnonzero(self.roles == ROLE_AV_LC)
+        return [self.av_lc, *(int(j) for j in others if j != self.av_lc)]
+
     def leaders_after_insertion(self) -> np.ndarray:
         """The follower follows AV_LC, and AV_LC the target-lane vehicle ahead of it."""
         leader = self.leader.copy()
@@ -340,7 +390,36 @@ def build_scene(config: dict, drivers: dict | None = None, warmed_up=None) -> Sc
     scene = Scene(
         PlatoonState(target.t, x, v, a, jerk), params, classes, ids, roles, lanes, n, follower, leader, report
     )
+    scene = with_more_lane_changers(scene, lc["more_lane_changers"], lc["speed"], drivers)
     return apply_to_scene(scene, config["fault"], drivers)  # a fault of the scenario's drivers (none by default)
+
+
+def with_more_lane_changers(scene: Scene, distances: list[float], speed: float, drivers: dict) -> Scene:
+    """The scene with further lane changers behind AV_LC in its lane (`distances` m behind it,
+    front to front, at `speed`; nominal AVs on IDM, each following the one ahead), as its last
+    columns with ids from `first_lane_changer_id`."""
+    if not distances:
+        return scene
+    m, total = len(distances), scene.state.x.shape[0]
+    extra = driver_params(np.full(m, AV, dtype=np.int8), drivers)
+    extra.noise_sigma[:] = 0.0
+    params = scene.params.appended(extra)
+    s = scene.state
+    x_lc = s.x[scene.av_lc]
+    state = PlatoonState(
+        s.t, np.concatenate([s.x, x_lc - np.asarray(distances, float)]), np.concatenate([s.v, np.full(m, speed)]),
+        np.concatenate([s.a, np.zeros(m)]), np.concatenate([s.jerk, np.zeros(m)]),
+    )  # fmt: skip
+    leader = np.concatenate([scene.leader, [scene.av_lc], total + np.arange(m - 1)])
+    return replace(
+        scene,
+        state=state,
+        params=params,
+        ids=np.concatenate([scene.ids, first_lane_changer_id(len(scene.target_lane)) + np.arange(m)]),
+        roles=np.concatenate([scene.roles, np.full(m, ROLE_AV_LC)]),
+        lanes=np.concatenate([scene.lanes, np.full(m, ORIGIN_LANE)]),
+        leader=leader,
+    )
 
 
 def observed_params(roles, models, lengths, widths, drivers: dict) -> DriverParams:

@@ -14,7 +14,9 @@ neither knows which engine runs. What SUMO computes and what this project does:
   braking, and AV_LC from t_start: its pose set every step from the bicycle plant
   (`moveToXY`, keepRoute=2) and its speed with SUMO's speed and lane-change logic off for it.
   Before t_start AV_LC drives on SUMO's IDM behind the vehicle ahead in its lane; after its
-  arrival, on SUMO's IDM in the target lane.
+  arrival, on SUMO's IDM in the target lane. Further lane changers (`lane_change.more_lane_changers`)
+  the same way, each from its own t_start (`schedule_lane_change(t, index)`), their motions
+  passed to `advance` by scene index.
 
 Hard and emergency braking of the scene's vehicles are judged from SUMO's accelerations by
 the same BrakingMonitor (SUMO gives no demand: an emergency is a step at the emergencyDecel).
@@ -102,6 +104,8 @@ class SumoSimulator(LaneChangeSchedule):
         self.step_seconds = 0.0  # wall time in SUMO's own simulationStep (the rest is this module's)
         self._speeds_set: list[int] = []
         self.number: dict[str, int] = {}  # SUMO id -> TrafficState id
+        self.other_starts: dict[int, float] = {}  # further lane changers' t_start, by scene index
+        self.other_y: dict[int, float] = {}  # their lateral position (m) as last commanded
 
     def _adopt(self, scene: Scene, sumo_ids: list[str]) -> None:
         """The scene's arrays, and which SUMO vehicle each of its columns is."""
@@ -221,14 +225,33 @@ class SumoSimulator(LaneChangeSchedule):
         self.traci.vehicle.setSpeedMode(self.ids[self.scene.av_lc], DEFAULT_SPEED_MODE)
         self.traci.vehicle.setSpeed(self.ids[self.scene.av_lc], -1)
 
-    def finish_lane_change(self, lane_width: float) -> None:
-        """Arrived: SUMO's IDM in the target lane from now on."""
-        vid = self.ids[self.scene.av_lc]
+    def finish_lane_change(self, lane_width: float, index: int | None = None) -> None:
+        """Arrived: SUMO's IDM in the target lane from now on (AV_LC, or the lane changer `index`)."""
+        own = index is None or index == self.scene.av_lc
+        vid = self.ids[self.scene.av_lc if own else index]
         self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
         self.traci.vehicle.setSpeed(vid, -1)  # -1: back to the car-following model
+        if not own:
+            self.other_starts.pop(index, None)
+            return
         self.y_av_lc, self.finished = lane_width, True
         if self.insertion_time is None:
             self.insertion_time = self.t
+
+    def schedule_lane_change(self, t_start: float, index: int | None = None) -> None:
+        """AV_LC's lane change from t_start; with `index`, that further lane changer's."""
+        if index is None or index == self.scene.av_lc:
+            super().schedule_lane_change(t_start)
+        else:
+            self.other_starts[index] = t_start
+
+    def in_stage2(self, t: float | None = None, index: int | None = None) -> bool:
+        """Whether AV_LC's (with `index`: that lane changer's) motion comes from outside at time t."""
+        if index is None or index == self.scene.av_lc:
+            return super().in_stage2(t)
+        t = self.t if t is None else t
+        start = self.other_starts.get(index)
+        return start is not None and t >= start - 1e-9
 
     def prescribe(self, index: int, accel, start: float) -> None:
         """From `start`, vehicle `index`'s speed follows accel(t) (a fault), never below 0."""
@@ -237,9 +260,10 @@ class SumoSimulator(LaneChangeSchedule):
     def schedule_join(self, index: int, t: float, behind: int, model: int) -> None:
         raise ConfigError("fault.kind: 'upstream_joiner' is not run by the sumo backend")
 
-    def advance(self, av_lc=None) -> PlatoonState:
+    def advance(self, av_lc=None, others: dict | None = None) -> PlatoonState:
         """Step once; in stage 2 `av_lc` gives AV_LC's (x, y, v, a) at the end of the step (a
-        tuple or a callable of that time), set on SUMO before it steps."""
+        tuple or a callable of that time), set on SUMO before it steps; `others` the further lane
+        changers' (scene index -> a tuple, or None before their t_start)."""
         traci, i, t = self.traci, self.scene.av_lc, self.t
         stage2 = self.in_stage2(t)
         for j, (start, accel) in self.prescribed.items():
@@ -252,10 +276,12 @@ class SumoSimulator(LaneChangeSchedule):
             if av_lc is None:
                 raise ValueError(f"AV_LC's motion is needed at t = {t + self.dt:.2f} s (stage 2)")
             commanded = av_lc(t + self.dt) if callable(av_lc) else av_lc
-            try:
-                self._move_av_lc(*commanded)
-            except traci.TraCIException as error:
-                raise SumoError(f"SUMO refused AV_LC's pose at t = {t + self.dt:.2f} s: {error}") from None
+            self._move(i, *commanded, self.y_av_lc)
+        moved = {j: motion for j, motion in (others or {}).items() if motion is not None}
+        for j, motion in moved.items():
+            if not self.in_stage2(t, j):
+                raise ValueError(f"vehicle {self.ids[j]}'s motion before its t_start")
+            self._move(j, *motion, self.other_y.get(j, 0.0))
         started = time.perf_counter()
         try:
             traci.simulationStep()
@@ -270,6 +296,8 @@ class SumoSimulator(LaneChangeSchedule):
         self._read()
         if commanded is not None:  # the plant's state (SUMO holds its pose to ~1e-7 m after moveToXY)
             self.state.x[i], self.y_av_lc, self.state.v[i], self.state.a[i] = commanded
+        for j, (x, y, v, a) in moved.items():
+            self.state.x[j], self.other_y[j], self.state.v[j], self.state.a[j] = x, y, v, a
         self.state.jerk = (self.state.a - previous_a) / self.dt
         self.braking.update(self.state.t, self.state.a)
         if self.insertion_time is None and self.t_start is not None:
@@ -285,16 +313,21 @@ class SumoSimulator(LaneChangeSchedule):
 
     # ------------------------------------------------------------------ state
 
-    def _move_av_lc(self, x: float, y: float, v: float, a: float) -> None:
-        """AV_LC's pose and speed at the end of the coming step, SUMO's own logic off for it."""
-        vid, traci = self.ids[self.scene.av_lc], self.traci
-        traci.vehicle.setSpeedMode(vid, 0)
+    def _move(self, index: int, x: float, y: float, v: float, a: float, y_before: float) -> None:
+        """A lane changer's pose and speed at the end of the coming step, SUMO's own logic off for it."""
+        vid, traci = self.ids[index], self.traci
         # its angle: the front bumper's direction over the step (the interface passes no heading)
-        heading = math.atan2(y - self.y_av_lc, max(x - self.state.x[self.scene.av_lc], 1e-9))
+        heading = math.atan2(y - y_before, max(x - self.state.x[index], 1e-9))
         lane = 1 if abs(y) > self.lane_width / 2 else 0
         edge = self.road.edges[self.road.edge_at(x) or 0]  # a hint: keepRoute=2 places it by x, y alone
-        traci.vehicle.moveToXY(vid, edge, lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2)
-        traci.vehicle.setSpeed(vid, max(float(v), 0.0))
+        try:
+            traci.vehicle.setSpeedMode(vid, 0)
+            traci.vehicle.moveToXY(
+                vid, edge, lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2
+            )
+            traci.vehicle.setSpeed(vid, max(float(v), 0.0))
+        except traci.TraCIException as error:
+            raise SumoError(f"SUMO refused vehicle {vid}'s pose at t = {self.t + self.dt:.2f} s: {error}") from None
 
     def _track_background(self) -> None:
         """The vehicles that departed this step join the published traffic; the arrived leave it."""
