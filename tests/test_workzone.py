@@ -118,6 +118,45 @@ def test_it_holds_its_lateral_position_while_a_car_is_beside_it():
     assert track[-1, 0] == pytest.approx(LANE)
 
 
+@pytest.mark.parametrize(
+    ("y", "standing_y", "other"),
+    [
+        (0.7, 0.0, (0.5, LANE, None)),  # beside it in the target lane, its front just ahead
+        (2.5, LANE, (0.5, LANE, None)),  # mostly over; the standing car ahead in the target lane
+    ],
+)
+def test_no_car_beside_or_ahead_in_one_lane_hides_a_standing_one(y, standing_y, other):
+    """Part-way over, a car standing 12 m ahead and another car near: it stops behind the standing
+    one. (With the car beside taken as its leader, IDM's squared term of a negative gap let it
+    creep on into the standing car: 6 of 8 collisions at 1800 veh/h on SUMO.)"""
+    _, follower = lane_change(v0=3.0, v_end=3.0, duration=6.0)
+    follower.y = y
+    standing = (follower.x + 12.0, standing_y, 0.0, 5.0, 1.8)
+    ahead, other_y, speed = other
+
+    def others(k):
+        return [standing, (follower.x + ahead, other_y, follower.v if speed is None else speed, 5.0, 1.8)]
+
+    track = drive(follower, others, steps=150)
+    gap = standing[0] - standing[3] - track[:, 3]
+    assert gap.min() > 0.5 and track[-1, 1] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_it_crosses_the_lane_line_only_with_room_and_speed_and_backs_off_without():
+    """Creeping at 0.1 m/s it would straddle the line for many seconds (a model without sublanes
+    shows it to the target lane only once its centre is over): its body stays in its lane.
+    Straddling when a fast car comes up behind in the target lane: it moves back into its lane."""
+    line = 0.5 * LANE
+    _, creeping = lane_change(v0=0.1, v_end=0.1, duration=6.0)
+    track = drive(creeping, lambda k: [], steps=400)
+    assert np.all(track[:, 0] + 0.5 * WIDTH <= line + 1e-9) and creeping.held > 0
+    _, follower = lane_change(v0=8.0, v_end=8.0, duration=4.0)
+    follower.y = line - 0.5 * WIDTH + 0.3  # its body 0.3 m over the line
+    fast = (follower.x - 15.0, LANE, 20.0, 5.0, 1.8)  # 20 m/s, 20 m behind its front
+    track = drive(follower, lambda k: [fast], steps=10)
+    assert track[-1, 0] + 0.5 * WIDTH <= line + 1e-9 and track[-1, 0] < track[0, 0]
+
+
 def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides(tmp_path):
     run = subprocess.run(
         ["paretolane", "experiment", "workzone", "--quick", "--jobs", "2", "--out", str(tmp_path)],

@@ -5,11 +5,13 @@ moves sideways as the plan's lateral quintic says, at no steeper than MAX_HEADIN
 (a car that goes slower than planned takes longer, and never moves sideways at a standstill), its
 speed tracks the plan's speed profile (the plan's acceleration plus a speed feedback), and it
 never accelerates beyond what its IDM allows behind the nearest vehicle ahead in a lane its
-body overlaps or in the lane it moves into (a leader that brakes, a queue), bounded at its emergency deceleration. Where
-the next step's lateral move would overlap another vehicle (one that moved in beside it),
-or where its body would cross the lane line without room in the target lane (`room_to_enter`),
-it holds its lateral position and drives straight until that space is clear; the lateral
-motion then continues from where it was left. The lane change ends with the lateral quintic.
+body overlaps and in the lane it moves into (a leader that brakes, a queue; a vehicle beside
+it is no leader), bounded at its emergency deceleration. Where the next step's lateral move
+would overlap another vehicle (one that moved in beside it), or leave its body over the lane
+line with its centre short of it without room in the target lane (`room_to_enter`) or without
+the speed to get its centre over within STRADDLE_TIME, it holds its lateral position (or, over
+the line already, moves back into its lane) and drives straight until that space is clear; the
+lateral motion then continues from where it was left. The lane change ends with the lateral quintic.
 """
 
 from __future__ import annotations
@@ -72,10 +74,10 @@ class PathFollower:
     def step(self, t_next: float, dt: float, others, width: float, length: float, lane_width: float, closure=None):
         """Advance to t_next among `others` ((x_front, y, speed, length, width) each, this frame);
         `closure` as `path_leader`'s. Returns the acceleration applied."""
-        # the nearest ahead in its lane or in the lane it moves into (a merging driver watches both)
+        # the nearest ahead in its lane and in the lane it moves into: a merging driver watches both,
+        # and keeps the gap IDM wants to each (the more restrictive wins)
         end_y = poly(self.y_coeffs, self.duration)
-        candidates = [path_leader(self.x, y, width, others, lane_width, closure) for y in (self.y, end_y)]
-        leader = min((c for c in candidates if c is not None), key=lambda c: c[0] - c[2], default=None)
+        leaders = [path_leader(self.x, y, width, others, lane_width, closure) for y in (self.y, end_y)]
         x_before = self.x
         tau = min(max(t_next - dt - self.t_start, 0.0), self.duration)
         if tau < self.duration:
@@ -83,9 +85,10 @@ class PathFollower:
         else:  # at the plan's end speed
             a = SPEED_GAIN * (poly(self.x_coeffs, self.duration, 1) - self.v)
         a = min(a, self.max_accel)
-        if leader is not None:
-            lead_x, lead_v, lead_length = leader
-            a = min(a, idm_acceleration_scalar(self.v, lead_v, lead_x - self.x, lead_length, self.idm))
+        for leader in leaders:
+            if leader is not None:
+                lead_x, lead_v, lead_length = leader
+                a = min(a, idm_acceleration_scalar(self.v, lead_v, lead_x - self.x, lead_length, self.idm))
         a = max(a, -self.emergency_decel)
         v_next = max(self.v + a * dt, 0.0)
         if v_next == 0.0 and a < 0:  # it stops within the step: ballistic to the stop
@@ -95,18 +98,31 @@ class PathFollower:
             self.x += 0.5 * (self.v + v_next) * dt
         self.v = v_next
         # lateral: the plan's y(tau) at no more than MAX_HEADING to the road (a car moves sideways
-        # only as it moves on), held where it would close in on a vehicle beside it
+        # only as it moves on), held where it would close in on a vehicle beside it or straddle
+        # the lane line without room (then back, if it already does)
         tau_next = min(self.tau_lateral + dt, self.duration)
         wanted = poly(self.y_coeffs, tau_next) - self.y
         dx = self.x - x_before
         room = dx * math.tan(MAX_HEADING)
         move = float(np.clip(wanted, -room, room))
-        enters = self.y + 0.5 * width <= 0.5 * lane_width < self.y + move + 0.5 * width
-        blocked = enters and not room_to_enter(self.x, self.v, length, others, lane_width)
+        line = 0.5 * lane_width
+        straddling = self.y + 0.5 * width > line > self.y  # its body over the lane line, its centre not
+        blocked = self.y + move + 0.5 * width > line > self.y + move and not self._may_straddle(
+            line - (self.y + move), length, others, lane_width
+        )
         self.holding = abs(move) > 0 and (blocked or closes_in(self.x, self.y, self.y + move, length, width, others))
+        back = -min(room, self.y + 0.5 * width - line)  # no room over the line: back into its own lane
+        if (
+            self.holding
+            and blocked
+            and straddling
+            and not closes_in(self.x, self.y, self.y + back, length, width, others)
+        ):
+            move = back
+        elif self.holding:
+            move = 0.0
         if self.holding:
             self.held += 1
-            move = 0.0
         elif abs(wanted) > 1e-12:
             self.tau_lateral += (tau_next - self.tau_lateral) * min(abs(move) / abs(wanted), 1.0)
         else:
@@ -114,6 +130,14 @@ class PathFollower:
         self.y += move
         self.last_heading = math.atan2(move, dx) if dx > 1e-9 else 0.0
         return a
+
+    def _may_straddle(self, to_centre: float, length: float, others, lane_width: float) -> bool:
+        """Whether its body may be over the lane line with its centre `to_centre` m short of it:
+        room in the target lane (`room_to_enter`), checked every step while it straddles, and
+        speed enough to bring its centre over within STRADDLE_TIME (a lane model without
+        sublanes shows it to the target lane only from then)."""
+        fast_enough = to_centre <= self.v * math.tan(MAX_HEADING) * STRADDLE_TIME
+        return fast_enough and room_to_enter(self.x, self.v, length, others, lane_width)
 
     def lateral(self) -> tuple[float, float]:
         """(y, its heading over the last step: along the road while held or standing)."""
@@ -123,10 +147,11 @@ class PathFollower:
 def path_leader(x: float, y: float, width: float, others, lane_width: float, closure: tuple[float, float] | None):
     """The nearest vehicle ahead that the body at (x, y) of `width` overlaps laterally: (front x,
     speed, length), or None. `others`: iterable of (x_front, y, speed, length, width) in the same
-    frame; `closure`: (start x, length) of a closed origin lane (y = 0), a standing obstacle."""
+    frame; `closure`: (start x, length) of a closed origin lane (y = 0), a standing obstacle. A
+    vehicle whose rear is not ahead of the front bumper x is beside it, not ahead (`closes_in`'s)."""
     best = None
     for other_x, other_y, other_v, other_length, other_width in others:
-        if other_x <= x or abs(other_y - y) >= 0.5 * (width + other_width) + LEADER_MARGIN:
+        if other_x - other_length <= x or abs(other_y - y) >= 0.5 * (width + other_width) + LEADER_MARGIN:
             continue
         if best is None or other_x < best[0]:
             best = (other_x, other_v, other_length)
@@ -144,6 +169,7 @@ ENTER_GAP = 10.0  # m free ahead in the target lane before its body crosses the 
 REAR_JAM, REAR_HEADWAY, REAR_DECEL = 2.0, 1.0, 4.0  # m, s, m/s^2: the gap left to the vehicle behind
 LEADER_MARGIN = 0.3  # m of lateral overlap margin within which a vehicle ahead is its leader
 LONGITUDINAL_CLEARANCE = 1.0  # m kept ahead of and behind it
+STRADDLE_TIME = 2.0  # s at most with its body over the lane line and its centre not (see _may_straddle)
 
 
 def room_to_enter(x: float, v: float, length: float, others, lane_width: float) -> bool:

@@ -256,12 +256,11 @@ def _main(args: argparse.Namespace) -> int:
     requests = recorded_requests(args.file)
     replans = [r for r in requests if getattr(r, "replan", False)]  # older logs: no field
     vehicles = {r.vehicle_id for r in requests}
-    if replans:
+    if replans or len(vehicles) > 1:
         problems = reproduce_through_service(args.file, inputs, requests)
-        what = f"{len(log.plans)} plans (receding horizon, {len(replans)} replans)"
-    elif len(vehicles) > 1:
-        problems = reproduce_through_service(args.file, inputs, requests)
-        what = f"{len(log.plans)} plans of {len(vehicles)} vehicles"
+        what = f"{len(log.plans)} plans" + (
+            f" (receding horizon, {len(replans)} replans)" if replans else f" of {len(vehicles)} vehicles"
+        )
     else:
         problems, what = reproduce_plan(args.file, inputs), "plan"
     print(f"{what} reproduced exactly" if not problems else f"{what} NOT reproduced:\n  " + "\n  ".join(problems[:20]))

@@ -246,11 +246,10 @@ class Lockstep:
         y[i] = y_lc
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
-        roles = scene.roles
+        roles = scene.roles.copy() if self.others else scene.roles
         for other in self.others:
             j = other.index
             if other.arrived:  # SUMO drives it: where SUMO has it, an AV of the target lane
-                roles = roles.copy() if roles is scene.roles else roles
                 y[j], lanes[j], roles[j] = self.sim.lateral[j], TARGET_LANE, ROLE_AV
             elif other.vehicle is not None:
                 y[j], heading[j] = other.vehicle[1], other.vehicle[2]
