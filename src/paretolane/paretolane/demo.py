@@ -30,7 +30,7 @@ from vehicle_sim.wall_clock import SIMULATOR_PHASES
 from paretolane.dds import graph_env
 from paretolane.graph import GraphError, GraphRun, node_list, run_graph
 from paretolane.inputs import planner_with_prediction
-from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
+from paretolane.modes import DEFAULT_MODE, add_mode_argument, mode_overrides
 from paretolane.netns import NamespaceError, TwoHosts, graph_placement
 from paretolane.options import field_type
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
@@ -57,12 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=RUN_TIMEOUT.default,
         help="s allowed for each closed-loop run",
     )
-    parser.add_argument(
-        "--mode",
-        choices=sorted(MODES),
-        default=DEFAULT_MODE,
-        help="realistic (default): AVs on ACC and the follower-deceleration constraint; paper: IDM as printed",
-    )
+    add_mode_argument(parser)
     parser.add_argument(
         "--publish-lead",
         type=field_type(NODE_PARAMETERS["publish_lead"]),

@@ -16,7 +16,7 @@ from rsu_planner.settings import PLANNER_SCHEMA, load_planner_settings, predicti
 from vehicle_sim.parameters import DRIVER_SCHEMA, load_drivers
 from vehicle_sim.scenario import SCENARIO_SCHEMA, load_scenario, scenario_file
 
-from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
+from paretolane.modes import DEFAULT_MODE, add_mode_argument, mode_overrides
 
 
 @dataclass
@@ -36,13 +36,7 @@ def add_input_arguments(parser: argparse.ArgumentParser, planner: bool = True) -
     if planner:
         parser.add_argument("--planner", type=Path, help="planner settings YAML (default: the shipped planner.yaml)")
         parser.add_argument("--seed", type=int, help="NSGA-II seed (solver.seed)")
-    parser.add_argument(
-        "--mode",
-        choices=sorted(MODES),
-        default=DEFAULT_MODE,
-        help="realistic (default): AVs on ACC, follower-deceleration constraint; "
-        "paper: IDM as printed, no follower constraint (both bounded at emergency_decel)",
-    )
+    add_mode_argument(parser)
     keys = "scenario, drivers (hv.*, av.*) or planner" if planner else "scenario or drivers (hv.*, av.*)"
     parser.add_argument(
         "--set",

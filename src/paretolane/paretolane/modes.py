@@ -24,3 +24,14 @@ def mode_overrides(mode: str) -> tuple[list[str], list[str]]:
     """(driver overrides, planner overrides) of a mode."""
     preset = MODES[mode]
     return list(preset["drivers"]), list(preset["planner"])
+
+
+def add_mode_argument(parser) -> None:
+    """The `--mode` option every command that plans or runs the graph takes."""
+    parser.add_argument(
+        "--mode",
+        choices=sorted(MODES),
+        default=DEFAULT_MODE,
+        help="realistic (default): AVs on ACC, follower-deceleration constraint; "
+        "paper: IDM as printed, no follower constraint (both bounded at emergency_decel)",
+    )

@@ -19,13 +19,14 @@ from lc_ros.config_io import ConfigError
 
 from paretolane.demo import RUN_TIMEOUT
 from paretolane.inputs import resolve_scenario
-from paretolane.modes import DEFAULT_MODE, MODES, mode_overrides
+from paretolane.modes import add_mode_argument, mode_overrides
 from paretolane.options import field_type
 
 RULES = ("min_norm", "leftmost", "weighted_sum")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = " ".join(__doc__.split("\n\n", 1)[1].split())
     parser.add_argument(
         "--scenario",
         default="sumo_two_lane_changers",
@@ -33,14 +34,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "sumo_scale) or a scenario YAML, for every node",
     )
     parser.add_argument("--rule", choices=RULES, default="min_norm", help="the planner's selection rule")
+    add_mode_argument(parser)
     parser.add_argument(
-        "--mode",
-        choices=sorted(MODES),
-        default=DEFAULT_MODE,
-        help="realistic (default): AVs on ACC and the follower-deceleration constraint; paper: IDM as printed",
+        "--out", type=Path, default=Path("runs/graph"), help="parent of the run folder (default runs/graph/)"
     )
-    parser.add_argument("--out", type=Path, default=Path("runs/graph"), help="parent of the run folder")
-    parser.add_argument("--timeout", type=field_type(RUN_TIMEOUT), default=RUN_TIMEOUT.default, help="s allowed")
+    parser.add_argument(
+        "--timeout", type=field_type(RUN_TIMEOUT), default=RUN_TIMEOUT.default, help="s allowed for the run"
+    )
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
 
 
