@@ -201,3 +201,6 @@ def test_room_to_cross_the_lane_line_ahead_and_behind():
     assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 34.4, 20.0), LANE)
     assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 34.6, 20.0), LANE)
     assert room_to_enter(x, 10.0, LENGTH, [(x + 1.0, 0.0, 0.0, 5.0, 1.8)], LANE)  # in its own lane: not asked
+    # unseen for 3 s (a slow straddle): 2 + 60 + 12.5 = 74.5 m behind
+    assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.4, 20.0), LANE, headway=3.0)
+    assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.6, 20.0), LANE, headway=3.0)

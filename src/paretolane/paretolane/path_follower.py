@@ -8,8 +8,8 @@ never accelerates beyond what its IDM allows behind the nearest vehicle ahead in
 body overlaps and in the lane it moves into (a leader that brakes, a queue; a vehicle beside
 it is no leader), bounded at its emergency deceleration. Where the next step's lateral move
 would overlap another vehicle (one that moved in beside it), or leave its body over the lane
-line with its centre short of it without room in the target lane (`room_to_enter`) or without
-the speed to get its centre over within STRADDLE_TIME, it holds its lateral position (or, over
+line with its centre short of it without room in the target lane for as long as its centre
+needs to get over (`room_to_enter`, at most STRADDLE_TIME), it holds its lateral position (or, over
 the line already, moves back into its lane) and drives straight until that space is clear; the
 lateral motion then continues from where it was left. The lane change ends with the lateral quintic.
 """
@@ -132,12 +132,16 @@ class PathFollower:
         return a
 
     def _may_straddle(self, to_centre: float, length: float, others, lane_width: float) -> bool:
-        """Whether its body may be over the lane line with its centre `to_centre` m short of it:
-        room in the target lane (`room_to_enter`), checked every step while it straddles, and
-        speed enough to bring its centre over within STRADDLE_TIME (a lane model without
-        sublanes shows it to the target lane only from then)."""
-        fast_enough = to_centre <= self.v * math.tan(MAX_HEADING) * STRADDLE_TIME
-        return fast_enough and room_to_enter(self.x, self.v, length, others, lane_width)
+        """Whether its body may be over the lane line with its centre `to_centre` m short of it.
+        A lane model without sublanes shows it to the target lane only once its centre is over,
+        so the target lane's follower must have room for that long: `room_to_enter` with a
+        headway of the time its centre needs at its speed (at least REAR_HEADWAY, at most
+        STRADDLE_TIME), checked every step while it straddles."""
+        lateral_speed = self.v * math.tan(MAX_HEADING)
+        unseen = to_centre / lateral_speed if lateral_speed > 0 else math.inf
+        return unseen <= STRADDLE_TIME and room_to_enter(
+            self.x, self.v, length, others, lane_width, max(REAR_HEADWAY, unseen)
+        )
 
     def lateral(self) -> tuple[float, float]:
         """(y, its heading over the last step: along the road while held or standing)."""
@@ -169,20 +173,21 @@ ENTER_GAP = 10.0  # m free ahead in the target lane before its body crosses the 
 REAR_JAM, REAR_HEADWAY, REAR_DECEL = 2.0, 1.0, 4.0  # m, s, m/s^2: the gap left to the vehicle behind
 LEADER_MARGIN = 0.3  # m of lateral overlap margin within which a vehicle ahead is its leader
 LONGITUDINAL_CLEARANCE = 1.0  # m kept ahead of and behind it
-STRADDLE_TIME = 2.0  # s at most with its body over the lane line and its centre not (see _may_straddle)
+STRADDLE_TIME = 6.0  # s at most with its body over the lane line and its centre not (see _may_straddle)
 
 
-def room_to_enter(x: float, v: float, length: float, others, lane_width: float) -> bool:
+def room_to_enter(x: float, v: float, length: float, others, lane_width: float, headway: float = REAR_HEADWAY) -> bool:
     """Whether the target lane (y = lane_width) has room for a front bumper at x, speed v, to cross
     the lane line: ENTER_GAP free ahead (a queue there may stop), and behind a gap the vehicle
-    there can keep: REAR_JAM + its speed x REAR_HEADWAY + its closing speed^2 / (2 REAR_DECEL)."""
+    there can keep: REAR_JAM + its speed x `headway` (default REAR_HEADWAY) + its closing
+    speed^2 / (2 REAR_DECEL)."""
     for other_x, other_y, other_v, other_length, _ in others:
         if abs(other_y - lane_width) >= 0.5 * lane_width:
             continue
         if other_x > x and other_x - other_length - x < ENTER_GAP:
             return False
         closing = max(other_v - v, 0.0)
-        needed = REAR_JAM + other_v * REAR_HEADWAY + closing * closing / (2.0 * REAR_DECEL)
+        needed = REAR_JAM + other_v * headway + closing * closing / (2.0 * REAR_DECEL)
         if other_x <= x and x - length - other_x < needed:
             return False
     return True
