@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
-from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader, start_history, step
+from vehicle_sim.platoon import Leaders, PlatoonState, advance, run_with_prescribed_leader, start_history
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene, as_observed
@@ -123,7 +123,7 @@ def _reacting_to_insertions(scene: Scene, config: dict, run: Track, tracks: list
     """`run` with the target lane reacting to committed vehicles that enter it ahead of the gap:
     from its insertion step each one is followed by the target-lane vehicle that was behind it
     (and it by the one ahead), driven along its committed track (as vehicle_sim.run joins a
-    vehicle; a plain loop of `vehicle_sim.platoon.step`, the engine the prediction runs on)."""
+    vehicle; a plain loop of `vehicle_sim.platoon.advance`, the engine the prediction runs on)."""
     n, dt, s = scene.state.x.shape[0], config["dt"], scene.state
     m, steps = len(tracks), run.x.shape[0] - 1
     params = scene.params.appended(scene.params.subset(np.full(m, scene.av_lc)))
@@ -148,12 +148,14 @@ def _reacting_to_insertions(scene: Scene, config: dict, run: Track, tracks: list
     out = [np.empty((steps + 1, n)) for _ in range(4)]
     for q, now in zip(out, (s.x, s.v, s.a, s.jerk), strict=True):
         q[0] = now
+    leaders = Leaders(leader, params, state.x.shape)  # rebuilt only when the topology changes
     for k in range(steps):
         for column, front in switches.get(k, ()):
             leader[(leader == front) & in_lane] = column
             leader[column], in_lane[column] = front, True
+            leaders = Leaders(leader, params, state.x.shape)
         external[n:] = [c.a[k] for c in tracks]
-        state, _ = step(state, params, leader, history, dt, external)
+        state = advance(state, params, leaders, history, dt, external)  # (no collision check: a prediction)
         state.x[n:], state.v[n:] = [c.x[k + 1] for c in tracks], [c.v[k + 1] for c in tracks]
         for q, now in zip(out, (state.x, state.v, state.a, state.jerk), strict=True):
             q[k + 1] = now[:n]
