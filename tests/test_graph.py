@@ -258,14 +258,14 @@ def send(t, speed):
 send(300, math.nan)
 spin(20, lambda: plans)
 print("first", plans[-1].status, plans[-1].reason if plans else "none")
-send(301, 20.0)  # finite but no target-lane traffic
+send(301, 20.0)  # finite, and no target-lane traffic: a free lane, planned
 count = len(plans)
 spin(20, lambda: len(plans) > count)
 print("second", plans[-1].status, plans[-1].reason)
 """
     result = run_probe(probe, ros_env, timeout=60)
     assert "first 2 non-finite v for vehicle 0" in result.stdout, result.stdout + result.stderr
-    assert "second 2 no target-lane vehicle behind AV_LC" in result.stdout, result.stdout + result.stderr
+    assert "second 0 " in result.stdout, result.stdout + result.stderr
     # the answer to the last message came after every one before it was handled: alive now is enough
     assert planner.popen.poll() is None, "planner went down: " + planner.log_tail()
     assert "Traceback" not in planner.log_path.read_text()

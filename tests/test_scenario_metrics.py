@@ -239,7 +239,7 @@ def test_selection_radius_keeps_the_near_vehicles_and_ids_stay_unique_at_any_siz
     from rsu_planner.planner import STATUS_OK, plan
     from rsu_planner.settings import load_planner_settings
     from rsu_planner.state import planning_state
-    from vehicle_sim.scenario import SceneInputError, scene_from_vehicles
+    from vehicle_sim.scenario import FREE_LANE_DISTANCE, FREE_LANE_FOLLOWER_ID, FREE_LANE_LEADER_ID, scene_from_vehicles
 
     config = load_scenario()
     scene = build_scene(config)
@@ -255,8 +255,11 @@ def test_selection_radius_keeps_the_near_vehicles_and_ids_stay_unique_at_any_siz
     assert 3 < len(near.target_lane) < len(scene.target_lane) and 1000 in kept  # the stopped ones 100 m ahead
     settings = load_planner_settings(overrides=["selection_radius=300"])
     assert plan(planning_state(near, config, settings), settings).status == STATUS_OK
-    with pytest.raises(SceneInputError, match="no target-lane vehicle behind AV_LC"):
-        scene_from_vehicles(s.t, *args, 0, 0, load_drivers(), radius=10.0)
+    # nobody of the target lane within 10 m: vehicles 1000 m ahead and behind stand in, and it is planned
+    alone = scene_from_vehicles(s.t, *args, 0, 0, load_drivers(), radius=10.0)
+    assert alone.ids[alone.target_lane].tolist() == [FREE_LANE_LEADER_ID, FREE_LANE_FOLLOWER_ID]
+    assert alone.state.x[alone.target_lane].tolist() == [x_lc + FREE_LANE_DISTANCE, x_lc - FREE_LANE_DISTANCE]
+    assert plan(planning_state(alone, config, settings), settings).status == STATUS_OK
     # 1000 target-lane vehicles: the stopped vehicles' ids start above them (not at 1000)
     big = build_scene(load_scenario(overrides=["target_lane.vehicles=1000", "lane_change.front_number=500"]))
     assert len(set(big.ids.tolist())) == big.ids.size

@@ -85,6 +85,22 @@ def test_planner_queue_is_bounded():
     assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "already wait" in refusal.plan.reason
 
 
+def test_a_full_queue_of_requests_whose_state_is_gone_answers_them_and_takes_the_new_one():
+    """A planner that joins late gets the last 100 requests (transient-local): their states are
+    gone. When they fill the queue, the next request first has them answered (state gone, ask
+    again) and is then planned; requests newer than the oldest kept state keep waiting."""
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for k in range(MAX_ENTRIES - 1):
+        assert service.on_request(request(k, t0=200.0 + k)) == []  # before t0 = 300 s: never to come
+    assert service.on_request(request(500, t0=400.0)) == []  # after it: may still come
+    service.on_state(state_bytes())  # the state at 300 s, the oldest kept from now on
+    answers = service.on_request(request(600))  # for that state: the queue is full
+    stale = [a for a in answers if a.plan.request_id < MAX_ENTRIES]
+    assert len(stale) == MAX_ENTRIES - 1 and all("no longer kept" in a.plan.reason for a in stale)
+    assert [a.plan.request_id for a in answers if a not in stale] == [600] and answers[-1].plan.status == 0
+    assert [r.request_id for r in service.pending] == [500]
+
+
 def plan_msg(request_id: int, status: int = LaneChangePlan.STATUS_OK, t_start: float = 300.0, **fields):
     msg = LaneChangePlan(status=status, request_id=request_id, vehicle_id=0, t0=300.0, t_start=t_start)
     msg.t_end = t_start + 4.0

@@ -72,6 +72,13 @@ class RequestQueue:
         entry.requests.append(request)
         return None
 
+    def take_older_than(self, t_ns: int) -> list[Entry]:
+        """Remove and return the entries for a t0 before `t_ns` (their state will not come), oldest first."""
+        old = sorted((e for e in self.entries.values() if e.t_ns < t_ns), key=lambda e: (e.t_ns, e.arrival))
+        for entry in old:
+            del self.entries[entry.key]
+        return old
+
     def take_ready(self, has_state: Callable[[int], bool], position: Callable[[Entry], float]) -> list[Entry]:
         """Remove and return the entries whose state has come, in service order (see the module)."""
         ready = [entry for entry in self.entries.values() if has_state(entry.t_ns)]

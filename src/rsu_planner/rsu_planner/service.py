@@ -99,10 +99,26 @@ class PlannerService:
         if again is not None and _same_request(again.plan, msg):  # sent again: the answer again
             self.rejections.reject("request: sent again", f"request {msg.request_id}: answered again")
             return [again]
+        stale = self._drop_stale() if len(self.queue) >= self.queue.max_entries else []
         refused = self.queue.add(msg, messages.ns_from_seconds(msg.t0))
         if refused is not None:
-            return [self._refuse(msg, refused, "queue full")]
-        return self._plan_pending()
+            return [*stale, self._refuse(msg, refused, "queue full")]
+        return stale + self._plan_pending()
+
+    def _drop_stale(self) -> list[Answer]:
+        """A full queue first answers the entries whose state is gone for good (t0 before the oldest
+        state kept, e.g. the old requests a late-joining planner receives): INVALID_INPUT, ask again."""
+        if not self.states:
+            return []
+        oldest = next(iter(self.states))
+        answers = []
+        for entry in self.queue.take_older_than(oldest):
+            reason = (
+                f"the traffic state at t0 = {entry.t_ns / 1e9:.2f} s is no longer kept "
+                f"(the oldest is {oldest / 1e9:.2f} s); ask again"
+            )
+            answers += [self._refuse(request, reason, "state gone") for request in entry.answered_requests()]
+        return answers
 
     def _refuse(self, request, reason: str, cause: str, status: int | None = None) -> Answer:
         from lc_msgs.msg import LaneChangePlan

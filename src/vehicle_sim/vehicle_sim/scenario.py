@@ -19,7 +19,7 @@ import numpy as np
 from lc_ros.config_io import ConfigError, Field, load_config
 
 from vehicle_sim.faults import FAULT_SCHEMA, apply_to_scene
-from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers
+from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params, load_drivers, nominal_drivers
 from vehicle_sim.platoon import NO_LEADER, PlatoonState, start_history, step
 from vehicle_sim.road import (
     ORIGIN_LANE,
@@ -444,6 +444,10 @@ class SceneInputError(ValueError):
     """A traffic state that cannot be planned for (the message names what is wrong)."""
 
 
+FREE_LANE_DISTANCE = 1000.0  # m from AV_LC: where a vehicle stands in for an empty stretch of the target lane
+FREE_LANE_LEADER_ID, FREE_LANE_FOLLOWER_ID = 2**32 - 1, 2**32 - 2  # its ids (lc_msgs ids are uint32)
+
+
 def scene_from_vehicles(
     t: float,
     ids,
@@ -472,7 +476,10 @@ def scene_from_vehicles(
     vehicles, and AV_LC the nearest in stage 1: a queue before a closure). The models
     come from the roles (HV: LCM, AV: IDM, AV_LC and obstacles: driven from outside) with
     the class parameters of `drivers`; the frontmost target-lane vehicle holds its speed
-    (as vehicle 1 does after t0 in a built scene). Raises SceneInputError on anything unusable.
+    (as vehicle 1 does after t0 in a built scene). Where the target lane (within `radius`) has
+    nobody ahead of AV_LC, or nobody behind, a vehicle FREE_LANE_DISTANCE away at the AV class's
+    desired speed stands in (id FREE_LANE_LEADER_ID / FREE_LANE_FOLLOWER_ID): a free lane is
+    planned, not refused. Raises SceneInputError on anything unusable.
     """
     ids, lanes, roles = (np.asarray(q) for q in (ids, lanes, roles))
     numbers = [np.asarray(q, float) for q in (x_front, v, a, jerk, lengths, widths)]
@@ -497,14 +504,25 @@ def scene_from_vehicles(
         raise SceneInputError(f"no AV_LC with id {av_lc_id} in the traffic state")
     i_lc = int(where[0])
     near = np.abs(x_front - x_front[i_lc]) <= radius if radius > 0 else np.ones(ids.shape, bool)
+    in_target = (lanes == target_lane) & np.isin(roles, (ROLE_HV, ROLE_AV)) & near
+    free = [
+        (vid, x_front[i_lc] + offset)
+        for vid, offset, side in ((FREE_LANE_LEADER_ID, FREE_LANE_DISTANCE, x_front >= x_front[i_lc]),
+                                  (FREE_LANE_FOLLOWER_ID, -FREE_LANE_DISTANCE, x_front < x_front[i_lc]))
+        if not np.any(in_target & side)
+    ]  # fmt: skip
+    if free:  # an empty stretch of the target lane: a vehicle far away at the AVs' speed stands in
+        av = nominal_drivers(drivers)["av"]
+        k = len(free)
+        ids = np.append(ids, [vid for vid, _ in free])
+        lanes, roles = np.append(lanes, [target_lane] * k), np.append(roles, [ROLE_AV] * k)
+        x_front = np.append(x_front, [x for _, x in free])
+        v, a, jerk = np.append(v, [av["desired_speed"]] * k), np.append(a, [0.0] * k), np.append(jerk, [0.0] * k)
+        lengths, widths = np.append(lengths, [av["length"]] * k), np.append(widths, [av["width"]] * k)
+        near = np.append(near, [True] * k)
     target = np.flatnonzero((lanes == target_lane) & np.isin(roles, (ROLE_HV, ROLE_AV)) & near)
     target = target[np.argsort(-x_front[target])]
     behind = target[x_front[target] < x_front[i_lc]]
-    ahead = target[x_front[target] >= x_front[i_lc]]
-    if behind.size == 0:
-        raise SceneInputError(f"no target-lane vehicle behind AV_LC (id {av_lc_id})")
-    if ahead.size == 0:
-        raise SceneInputError(f"no target-lane vehicle ahead of AV_LC (id {av_lc_id})")
     own_lane = np.flatnonzero((lanes == lanes[i_lc]) & (roles == ROLE_OBSTACLE) & near)
     own_lane = own_lane[np.argsort(x_front[own_lane])]
     # traffic ahead of AV_LC in its own lane (a queue before a closure): driven by its models
