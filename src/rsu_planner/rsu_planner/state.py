@@ -133,8 +133,8 @@ def _reacting_to_insertions(scene: Scene, config: dict, run: Track, tracks: list
     params.length[n:] = [c.length for c in tracks]
     params.width[n:] = [c.width for c in tracks]
     start = [[getattr(c, name)[0] for c in tracks] for name in ("x", "v", "a")] + [[0.0] * m]
-    now = (s.x, s.v, s.a, s.jerk)
-    state = PlatoonState(s.t, *(np.concatenate([q, first]) for q, first in zip(now, start, strict=True)))
+    initial = (s.x, s.v, s.a, s.jerk)
+    state = PlatoonState(s.t, *(np.concatenate([q, first]) for q, first in zip(initial, start, strict=True)))
     leader = np.concatenate([scene.leader, np.full(m, -1)])
     target = np.flatnonzero(scene.lanes == scene.lanes[scene.follower])
     switches = {}  # step -> [(committed column, the target-lane vehicle ahead of it or -1)]
@@ -146,8 +146,8 @@ def _reacting_to_insertions(scene: Scene, config: dict, run: Track, tracks: list
     external = np.zeros(n + m)
     in_lane = np.isin(np.arange(n + m), target)
     out = [np.empty((steps + 1, n)) for _ in range(4)]
-    for q, now in zip(out, (s.x, s.v, s.a, s.jerk), strict=True):
-        q[0] = now
+    for q, first in zip(out, initial, strict=True):
+        q[0] = first
     leaders = Leaders(leader, params, state.x.shape)  # rebuilt only when the topology changes
     for k in range(steps):
         for column, front in switches.get(k, ()):
