@@ -188,6 +188,14 @@ def load_config(schema: Schema, path: Path | str | None = None, overrides: Seque
     return config
 
 
+def node_file_values(schema: Schema, package: str, file_name: str) -> dict[str, Any]:
+    """A node's own parameter values from its shipped YAML file (`package`/config/`file_name`),
+    validated against `schema`: what the node declares, without ROS."""
+    from importlib import resources
+
+    return load_config(schema, Path(str(resources.files(package) / "config" / file_name)))
+
+
 def schema_yaml(schema: Schema, indent: int = 0) -> str:
     """The schema as a commented YAML document (defaults, units, ranges)."""
     lines = []

@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Mapping
-from importlib import resources
-from pathlib import Path
 
-from lc_ros.config_io import ConfigError, Field, load_config
+from lc_ros.config_io import ConfigError, Field, node_file_values
 
 
 def declare(node, name: str, default, description: str, low=None, high=None):
@@ -37,7 +35,7 @@ def declare_parameters(node, schema: Mapping[str, Field], package: str, file_nam
     the schema gives each parameter's unit, meaning and range for its descriptor. A value
     given on the command line is checked again (choices; ROS checks the ranges).
     """
-    values = load_config(schema, Path(str(resources.files(package) / "config" / file_name)))
+    values = node_file_values(schema, package, file_name)
     declared = {}
     for name, field in schema.items():
         unit = f" ({field.unit})" if field.unit else ""

@@ -10,9 +10,8 @@ recording to it byte for byte.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from importlib import resources
 
-from lc_ros.config_io import load_config
+from lc_ros.config_io import node_file_values
 from mpc_tracker.node_parameters import NODE_PARAMETERS as TRACKER_PARAMETERS
 from mpc_tracker.service import TrackerService
 from rsu_planner.service import PlannerService
@@ -35,16 +34,10 @@ class ServicesRun:
     braking: list = field(default_factory=list)
 
 
-def node_defaults(package: str, schema: dict) -> dict:
-    """A node's parameter values from its shipped config/<package>_node.yaml."""
-    return load_config(schema, resources.files(package) / "config" / f"{package}_node.yaml")
-
-
 def services_run(config: dict, drivers: dict, planner_settings: dict, mpc_settings: dict) -> ServicesRun:
     """One run of the lockstep with the planner's and tracker's services, at the nodes' default parameters."""
-    sim = node_defaults("vehicle_sim", SIMULATOR_PARAMETERS)
-    timing = Timing(**{name: sim[name] for name in Timing.__dataclass_fields__})
-    hold_after = node_defaults("mpc_tracker", TRACKER_PARAMETERS)["hold_after"]
+    timing = Timing.of(node_file_values(SIMULATOR_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml"))
+    hold_after = node_file_values(TRACKER_PARAMETERS, "mpc_tracker", "mpc_tracker_node.yaml")["hold_after"]
     notes: list[str] = []
     lockstep = Lockstep(config, drivers, timing, REQUEST_PREFIX, notes.append, notes.append)
     planner = PlannerService(config, planner_settings, None, notes.append)

@@ -113,6 +113,11 @@ class Timing:
     receding_interval: float = 0.0  # s between replan requests while a lane change is active (0: plan once)
     receding_latency: float = 0.1  # s from a replan's state to the step its answer applies at
 
+    @classmethod
+    def of(cls, parameters: dict) -> Timing:
+        """From the node's parameters (vehicle_sim_node.yaml's keys)."""
+        return cls(**{name: parameters[name] for name in cls.__dataclass_fields__})
+
 
 class Lockstep:
     """One simulator run, from the end of the unpublished warm-up to the last step."""

@@ -51,7 +51,7 @@ class VehicleSimNode(Node):
         if self.p["backend"]:
             self.config["backend"] = self.p["backend"]
             validate_scenario(self.config)
-        timing = Timing(**{name: self.p[name] for name in Timing.__dataclass_fields__})
+        timing = Timing.of(self.p)
         prefix = secrets.randbits(REQUEST_PREFIX_BITS) << REQUEST_COUNTER_BITS  # request ids unique across runs
         log = self.get_logger()
         self.lockstep = Lockstep(self.config, drivers, timing, prefix, log.info, log.warning, self.p["sumo_folder"])
