@@ -98,6 +98,11 @@ def recorded_requests(path: Path) -> list:
     return [d for _, _, d in _decoded(path, {qos.TOPIC_REQUEST})]
 
 
+def replans_of(requests: list) -> list:
+    """The replan requests among `requests` (a receding-horizon run's; older logs have no field)."""
+    return [r for r in requests if getattr(r, "replan", False)]
+
+
 def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
     """A log with replans (receding horizon) or with several vehicles' requests: the recorded
     traffic states and requests fed, in recorded order, to a PlannerService (with the run's
@@ -107,7 +112,7 @@ def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
     field `reproduce_plan` compares too)."""
     from rsu_planner.service import PlannerService
 
-    replans = [r for r in requests if getattr(r, "replan", False)]  # older logs: no field
+    replans = replans_of(requests)
     if replans:
         interval = replans[1].t0 - replans[0].t0 if len(replans) > 1 else inputs.scenario["dt"]
         replan = {**inputs.planner["replan"], "interval": interval, "latency": replans[0].latency}
@@ -254,7 +259,7 @@ def _main(args: argparse.Namespace) -> int:
     inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
     log = read_run(args.file)
     requests = recorded_requests(args.file)
-    replans = [r for r in requests if getattr(r, "replan", False)]  # older logs: no field
+    replans = replans_of(requests)
     vehicles = {r.vehicle_id for r in requests}
     if replans or len(vehicles) > 1:
         problems = reproduce_through_service(args.file, inputs, requests)

@@ -205,7 +205,6 @@ class Lockstep:
         if self.sim is None:
             return Outbox(self.t_ns, self._target_lane_columns())
         self._arrivals()
-        request = None
         requests = []
         av_lc_id = int(self.scene.ids[self.scene.av_lc])
         if self.replan_ns is not None and self.t_ns >= self.replan_ns and not self.sim.finished:
@@ -214,13 +213,11 @@ class Lockstep:
             latency_ns = messages.ns_from_seconds(self.timing.receding_latency)
             self.replan, self.replan_answer = (request_id, self.t_ns + latency_ns), None
             self.replan_ns += messages.ns_from_seconds(self.timing.receding_interval)
-            request = Request(request_id, av_lc_id, TARGET_LANE, self.t_ns, True, self.timing.receding_latency)
+            requests.append(Request(request_id, av_lc_id, TARGET_LANE, self.t_ns, True, self.timing.receding_latency))
         elif self.replan_ns is None and self.sim.t_start is None and self.t_ns >= self.next_request_ns:
             self.requests_made += 1
             self.request_id, self.plan = self.request_prefix + self.requests_made, None
-            request = Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns)
-        if request is not None:
-            requests.append(request)
+            requests.append(Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns))
         for other in self.others:
             if (other.plan is None and other.request_id is None) or (
                 other.plan is not None and other.plan.status != validation.PLAN_STATUS_OK
