@@ -182,6 +182,30 @@ def test_ellipse_distance_same_on_any_number_of_threads():
     assert np.array_equal(d, alone) and (d < 0.3).sum() > 20  # many pairs estimated, not bounded
 
 
+def test_closest_approach_equals_the_minimum_over_every_pair():
+    """Branch and bound leaves estimates out, never the minimum: equal bit for bit, also where
+    the ellipses overlap, turn, or meet only at a few samples, and on any number of threads."""
+    from rsu_planner.ellipse import closest_approach
+    from vehicle_sim.numba_threads import threads
+
+    rng = np.random.default_rng(11)
+    for spread in (0.5, 3.0, 8.0):  # mostly overlapping .. mostly apart
+        x1, y1 = rng.uniform(-spread, spread, (2, 40, 151))
+        x2 = rng.uniform(-spread, spread, (40, 151))
+        h1, h2 = rng.uniform(-0.4, 0.4, (2, 40, 151))
+        args = (x1, y1, h1, 3.5, 1.4, x2, 0.7, h2, 3.0, 1.2)
+        every = ellipse_distance(*args, points=24, far=0.3).min(axis=-1)
+        assert np.array_equal(closest_approach(*args, points=24, far=0.3), every)
+        with threads(1):
+            assert np.array_equal(closest_approach(*args, points=24, far=0.3), every)
+    # broadcast operands, as the planner passes a leader's (1, K) path against (N, K) candidates
+    x = np.linspace(0.0, 30.0, 151)[None, :] + rng.uniform(-2, 2, (20, 1))
+    y = np.linspace(0.0, 3.5, 151)[None, :] * rng.uniform(0.2, 1.0, (20, 1))
+    args = (x, y, 0.1, 3.5, 1.4, np.linspace(8.0, 36.0, 151)[None, :], 3.5, 0.0, 3.5, 1.4)
+    every = ellipse_distance(*args, points=24, far=0.3).min(axis=-1)
+    assert np.array_equal(closest_approach(*args, points=24, far=0.3), every) and (every < 0.3).any()
+
+
 def test_cheap_bound_is_a_lower_bound_and_replaces_only_pairs_beyond_far():
     from rsu_planner.ellipse import lower_bound
 

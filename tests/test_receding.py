@@ -12,8 +12,6 @@ from paretolane.closed_loop import receding_run
 from paretolane.experiments.faults import FAULTS, fault_case, run_fault
 from paretolane.safety import run_safety
 from rsu_planner.evaluation import evaluate, predict_followers
-from rsu_planner.exhaustive import hypervolume, reference_point
-from rsu_planner.lean_nsga2 import rank_and_crowding, survivors
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.receding import EXECUTE, PREPARE, RecedingPlanner, abort_motion
@@ -218,18 +216,6 @@ def test_one_compiled_prediction_equals_the_scene_simulation(scene):
         assert np.array_equal(getattr(run, name), getattr(fast, name)), name
 
 
-def test_lean_nsga2_matches_pymoo_front_quality_and_is_deterministic(state):
-    pymoo_result = plan(state, SETTINGS)
-    lean = plan(state, SETTINGS, optimizer="lean")
-    again = plan(state, SETTINGS, optimizer="lean")
-    assert np.array_equal(lean.front_objectives, again.front_objectives)
-    assert lean.evaluations == pymoo_result.evaluations  # the same budget: 20 generations of 60
-    reference = reference_point(pymoo_result.front_objectives, lean.front_objectives)
-    ratio = hypervolume(lean.front_objectives, reference) / hypervolume(pymoo_result.front_objectives, reference)
-    assert ratio >= 0.97  # measured 0.989 on this scenario (docs/PLANNER.md)
-    assert lean.status == STATUS_OK and lean.selected.total <= 1.1 * pymoo_result.selected.total
-
-
 def test_wall_clock_cap_ends_a_run_only_off_simulation_time(scene, state):
     """replan.max_wall_ms stops NSGA-II after the generation that passes it, on wall time only."""
     population = SETTINGS["solver"]["population"]
@@ -239,7 +225,7 @@ def test_wall_clock_cap_ends_a_run_only_off_simulation_time(scene, state):
     assert roomy.generations == SETTINGS["solver"]["generations"]
     assert np.array_equal(roomy.front_objectives, plan(state, SETTINGS, optimizer="lean").front_objectives)
     with pytest.raises(ValueError, match="max_wall_ms needs the lean optimizer"):
-        plan(state, SETTINGS, max_wall_ms=10.0)
+        plan(state, SETTINGS, optimizer="pymoo", max_wall_ms=10.0)
     settings = {**SETTINGS, "replan": {**SETTINGS["replan"], "interval": 0.5, "max_wall_ms": 1e-6}}
     later = replace(scene, state=replace(scene.state, t=scene.state.t + 0.5))
     by_clock = {}
@@ -249,23 +235,8 @@ def test_wall_clock_cap_ends_a_run_only_off_simulation_time(scene, state):
         by_clock[on_wall_time] = planner.update(later).result
     assert by_clock[False].generations == settings["replan"]["generations"]  # the lockstep: never capped
     assert by_clock[True].generations == 1
-    with pytest.raises(ConfigError, match=r"replan\.max_wall_ms: 5 ms needs replan\.optimizer lean, not pymoo"):
-        load_planner_settings(overrides=["replan.max_wall_ms=5", "replan.optimizer=pymoo"])
-
-
-def test_survival_keeps_feasible_fronts_then_least_violation():
-    F = np.array([[1.0, 4.0], [2.0, 2.0], [4.0, 1.0], [3.0, 3.0], [0.0, 0.0], [0.5, 0.5]])
-    cv = np.array([0.0, 0.0, 0.0, 0.0, 2.0, 1.0])
-    # the three non-dominated feasible points, the dominated feasible one, then by violation
-    # (the two extremes have infinite crowding distance and come first, in index order)
-    assert survivors(F, cv, 6)[0].tolist() == [0, 2, 1, 3, 5, 4]
-    rank, crowding = rank_and_crowding(F, cv)
-    assert rank[:4].tolist() == [0, 0, 0, 1] and np.isinf(crowding[[0, 2]]).all() and crowding[4] == 0
-    # a split front keeps the crowding taken over the whole front (pymoo's survival), not over the kept part
-    keep, kept_crowding = survivors(F, cv, 2)
-    assert keep.tolist() == [0, 2] and np.isinf(kept_crowding).all()
-    keep, kept_crowding = survivors(F, cv, 3)
-    assert keep.tolist() == [0, 2, 1] and kept_crowding[2] == crowding[1] == pytest.approx(1.0)
+    with pytest.raises(ConfigError, match=r"replan\.max_wall_ms: 5 ms needs solver\.optimizer lean, not pymoo"):
+        load_planner_settings(overrides=["replan.max_wall_ms=5", "solver.optimizer=pymoo"])
 
 
 def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):

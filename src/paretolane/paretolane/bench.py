@@ -133,7 +133,8 @@ def bench_plan(args: argparse.Namespace) -> int:
     )
     print(
         f"evaluations per plan {evals[0]}, {np.sum(evals) / np.sum(walls):.0f} per second of wall time; "
-        f"evaluation {np.mean(eval_times):.3f} s, pymoo's own {np.mean(walls - eval_times):.3f} s per plan"
+        f"evaluation {np.mean(eval_times):.3f} s, NSGA-II's own ({solver['optimizer']}) "
+        f"{np.mean(walls - eval_times):.3f} s per plan"
     )
     from rsu_planner.exhaustive import CHUNK
 

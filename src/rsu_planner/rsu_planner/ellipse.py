@@ -18,6 +18,10 @@ could violate the margin is always estimated, and where the bound is used the co
 is satisfied by more than FAR either way: feasibility is exactly that of the estimate
 everywhere. The test suite checks the estimate against a dense reference
 (`ellipse_distance_dense`) and the bound against the estimate.
+
+The constraints need only the least distance over a trajectory: `closest_approach` gives
+it, equal bit for bit to the minimum of `ellipse_distance`, skipping every pair and every
+sample point whose lower bound already exceeds the least value found (tested equal).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ use_fork_safe_threads()
 NEWTON_STEPS = 3
 NEWTON_MIN_SLOPE = 1e-12  # |dh| below this is replaced by it (a flat spot of the foot-point equation)
 FAR = 0.25  # m above the safety margin from which the cheap lower bound replaces the estimate
+PRUNE_TOLERANCE = 1e-9  # m: an estimate outside an ellipse is never below its distance bound but for rounding
 
 
 def semi_axes(length, width, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -127,16 +132,84 @@ def _distances(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) ->
     return out
 
 
-def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
-    """Estimated minimum distance between ellipses, negative when they overlap; broadcasts."""
-    values = [np.asarray(v, float) for v in (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)]
+@njit(cache=True)
+def _one_way_below(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi, best) -> float:
+    """min(best, `_one_way`): a point outside ellipse 2 whose distance bound (to its bounding box
+    and circle) exceeds `best` is left out; its estimate, a distance to a point on ellipse 2, is
+    never below that bound (PRUNE_TOLERANCE covers the rounding), so the result is unchanged."""
+    c1, s1, c2, s2 = math.cos(h1), math.sin(h1), math.cos(h2), math.sin(h2)
+    for k in range(cos_phi.size):
+        local_u, local_w = a1 * cos_phi[k], b1 * sin_phi[k]
+        dx = x1 + c1 * local_u - s1 * local_w - x2
+        dy = y1 + s1 * local_u + c1 * local_w - y2
+        u, w = c2 * dx + s2 * dy, -s2 * dx + c2 * dy
+        if (u / a2) * (u / a2) + (w / b2) * (w / b2) >= 1.0:
+            box = math.hypot(max(abs(u) - a2, 0.0), max(abs(w) - b2, 0.0))
+            if max(box, math.hypot(u, w) - max(a2, b2)) > best + PRUNE_TOLERANCE:
+                continue
+        best = min(best, _point_to_ellipse(u, w, a2, b2))
+    return best
+
+
+@njit(cache=True, parallel=True)
+def _row_minima(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -> np.ndarray:
+    """The minimum of each row of `_distances`, equal to it, by branch and bound: every pair's
+    lower bound first, then the estimates in the order of their bounds, each point by point
+    (`_one_way_below`), until a bound exceeds the least value found. A separated pair's
+    estimate is never below its bound, so the pairs left out cannot hold the minimum;
+    overlapping pairs (bound < 0) are always estimated."""
+    rows = max(x1.shape[0], y1.shape[0], h1.shape[0], a1.shape[0], b1.shape[0], x2.shape[0], y2.shape[0],
+               h2.shape[0], a2.shape[0], b2.shape[0])  # fmt: skip
+    cols = max(x1.shape[1], y1.shape[1], h1.shape[1], a1.shape[1], b1.shape[1], x2.shape[1], y2.shape[1],
+               h2.shape[1], a2.shape[1], b2.shape[1])  # fmt: skip
+    out = np.empty(rows)
+    for row in prange(rows):
+        r = np.int64(row)
+        bounds = np.empty(cols)
+        best = math.inf
+        for c in range(cols):
+            p = (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
+                 _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
+            gap = _circles_gap(p[0], p[1], p[3], p[4], p[5], p[6], p[8], p[9])
+            if gap < far:
+                gap = max(gap, _boxes_gap(*p))
+            bounds[c] = gap
+            if gap >= far:  # `_distances` keeps the bound there
+                best = min(best, gap)
+        for c in np.argsort(bounds):
+            if bounds[c] >= far or (bounds[c] >= 0.0 and bounds[c] > best + PRUNE_TOLERANCE):
+                break
+            p = (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
+                 _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
+            best = _one_way_below(*p, cos_phi, sin_phi, best)
+            best = _one_way_below(p[5], p[6], p[7], p[8], p[9], p[0], p[1], p[2], p[3], p[4], cos_phi, sin_phi, best)
+        out[r] = best
+    return out
+
+
+def _kernel_arguments(values, points: int):
+    """The ten operands as 2-d arrays (broadcast by the kernels), their broadcast shape, the sample angles' cos, sin."""
+    values = [np.asarray(v, float) for v in values]
     shape = np.broadcast_shapes(*(v.shape for v in values))
     if len(shape) <= 2:  # (the planner's case) each as a 2-d array, broadcast by the kernel
         grid = [v.reshape((1,) * (2 - v.ndim) + v.shape) for v in values]
     else:
         grid = [np.broadcast_to(v, shape).reshape(-1, shape[-1]) for v in values]
     phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
-    return _distances(*grid, float(far), np.cos(phi), np.sin(phi)).reshape(shape)
+    return grid, shape, np.cos(phi), np.sin(phi)
+
+
+def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
+    """Estimated minimum distance between ellipses, negative when they overlap; broadcasts."""
+    grid, shape, cos_phi, sin_phi = _kernel_arguments((x1, y1, h1, a1, b1, x2, y2, h2, a2, b2), points)
+    return _distances(*grid, float(far), cos_phi, sin_phi).reshape(shape)
+
+
+def closest_approach(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
+    """`ellipse_distance(...).min(axis=-1)`, equal to it with far fewer estimates: the least
+    distance over a trajectory's samples (the last axis) for every row."""
+    grid, shape, cos_phi, sin_phi = _kernel_arguments((x1, y1, h1, a1, b1, x2, y2, h2, a2, b2), points)
+    return _row_minima(*grid, float(far), cos_phi, sin_phi).reshape(shape[:-1])
 
 
 def ellipse_distance_dense(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, samples: int = 4000) -> float:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
 
-from rsu_planner.ellipse import FAR, ellipse_distance, semi_axes
+from rsu_planner.ellipse import FAR, closest_approach, semi_axes
 from rsu_planner.state import PlanningState
 from rsu_planner.trajectory import Motion, lane_change_motion
 
@@ -233,7 +233,7 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
         a_o, b_o = semi_axes(other_length, other_width, c["ellipse_scale"])
         # the other's ellipse centre, half a length behind its front bumper along its heading
         h_o = np.asarray(other_heading, float)
-        d = ellipse_distance(
+        closest = closest_approach(
             cx,
             cy,
             heading,
@@ -247,7 +247,7 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             points=c["ellipse_points"],
             far=c["safety_margin"] + FAR,  # beyond it the constraint holds by more than FAR
         )
-        return c["safety_margin"] - d.min(axis=1)
+        return c["safety_margin"] - closest
 
     d0 = state.lane_width
     g_leader = clearance(state.leader.x[None, :], d0, state.leader_length, state.leader_width)

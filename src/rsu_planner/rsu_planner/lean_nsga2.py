@@ -1,107 +1,158 @@
-"""NSGA-II on plain arrays, driving pymoo's own operators: the replans' optimiser.
+"""pymoo's NSGA-II on plain arrays: the same run, draw for draw, without its object machinery.
 
-The same algorithm as pymoo's `NSGA2` with the planner's operators (Deb et al. 2002;
-pymoo's `algorithms/moo/nsga2.py`): binary tournaments (constraint violation first, then
-Pareto dominance, then crowding distance), SBX (pymoo's `cross_sbx`, every mating, each
-variable with probability 0.5) and polynomial mutation (`mut_pm`, each variable with
-probability 1/n_var) with rounding to the integer grid, duplicates removed, and
-rank-and-crowding survival (pymoo's `NonDominatedSorting` and `calc_crowding_distance`) with
-infeasible members ranked by their violation after every feasible one. What it leaves out is
-pymoo's object machinery (Individual and Population objects, callbacks, termination objects):
-most of a short run's time. Its random stream is its own (numpy's default generator): fronts
-equal in quality to pymoo's, not equal bit for bit (docs/PLANNER.md, `paretolane bench replan`).
+The algorithm is Deb et al. (2002) as pymoo 0.6.2 assembles it (`algorithms/moo/nsga2.py`) with
+the planner's operators: integer random sampling; binary tournaments (constraint violation
+first, then Pareto dominance, then crowding distance, a coin on ties); SBX (pymoo's
+`cross_sbx`, each variable with probability 0.5) and polynomial mutation (`mut_pm`, each
+variable with probability 1/n_var), each followed by rounding to the integer grid; duplicates
+removed (against the population and the offspring so far, matings repeated until the
+offspring is full); rank-and-crowding survival (pymoo's `NonDominatedSorting` and crowding
+distance, the last front cut by a randomised sort) with infeasible members after every
+feasible one, by violation. Every random number is drawn from one `numpy.random.Generator`
+in pymoo's order, so a run equals `pymoo.optimize.minimize(problem, NSGA2(...), seed=...)`
+bit for bit (tested against it in `tests/test_lean_nsga2.py`): pymoo stays the reference,
+this loop leaves out its Individual and Population objects (most of a short run's time).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
 import numpy as np
 from pymoo.operators.crossover.sbx import cross_sbx
 from pymoo.operators.mutation.pm import mut_pm
-from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
+from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-REFILL_ATTEMPTS = 20  # matings tried again when duplicates leave the offspring short (pymoo's loop)
+MAX_MATINGS = 100  # matings tried per generation before giving up on a full offspring (pymoo's Mating)
+SBX_PROB_VAR = 0.5  # pymoo's SBX default: each variable crossed with this probability
+SBX_PROB_BIN = 0.5  # pymoo's SBX default: the children swapped per variable with this probability
+
+_CROWDING = get_crowding_function("cd")  # NSGA-II's crowding distance, as RankAndCrowding uses it
 
 
 def violation(G: np.ndarray) -> np.ndarray:
     """Total constraint violation per row (0: feasible), as pymoo's CV."""
-    return np.maximum(G, 0.0).sum(axis=1)
+    return np.maximum(0.0, G).sum(axis=1)
 
 
-def rank_and_crowding(F: np.ndarray, cv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each row's non-domination rank (infeasible: after every feasible front, by violation) and
-    crowding distance (infeasible: 0)."""
-    n = len(F)
-    rank, crowding = np.full(n, n, dtype=np.int64), np.zeros(n)
-    feasible = np.flatnonzero(cv <= 0)
+def survivors(F: np.ndarray, cv: np.ndarray, size: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the `size` rows NSGA-II keeps, in pymoo's order, and each kept row's crowding
+    distance over its whole front (infeasible rows: 0; tournaments compare them by violation).
+
+    pymoo's `Survival.do` with `RankAndCrowding`: feasible rows front by front, the front that
+    does not fit whole cut by its crowding distance (a random permutation breaks ties), then
+    infeasible rows by violation."""
+    feasible = np.flatnonzero(cv <= 0.0)
+    infeasible = np.flatnonzero(cv > 0.0)
+    infeasible = infeasible[np.argsort(cv[infeasible])]
+    keep, crowding = [], []
     if feasible.size:
-        for r, front in enumerate(NonDominatedSorting().do(F[feasible])):
-            rank[feasible[front]] = r
-            crowding[feasible[front]] = calc_crowding_distance(F[feasible[front]])
-    return rank, crowding
+        n_survive = min(feasible.size, size)
+        Ff = F[feasible]
+        for front in NonDominatedSorting().do(Ff, n_stop_if_ranked=n_survive):
+            n_remove = len(keep) + len(front) - n_survive
+            distances = _CROWDING.do(Ff[front], n_remove=max(n_remove, 0))
+            order = np.arange(len(front))
+            if n_remove > 0:  # pymoo's randomized_argsort, descending, less the last n_remove
+                permutation = rng.permutation(len(front))
+                order = np.flip(permutation[np.argsort(distances[permutation], kind="quicksort")])[:-n_remove]
+            keep.extend(feasible[front[order]])
+            crowding.extend(distances[order])
+    n_left = size - len(keep)
+    if n_left > 0:
+        keep.extend(infeasible[:n_left])
+        crowding.extend([0.0] * len(infeasible[:n_left]))
+    return np.asarray(keep, dtype=np.int64), np.asarray(crowding, dtype=float)
 
 
-def survivors(F: np.ndarray, cv: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the `size` members NSGA-II keeps (feasible by (rank, -crowding), then infeasible
-    by violation) and their crowding distances, each taken over its whole front: what pymoo's
-    rank-and-crowding survival leaves on its survivors for the next mating's tournaments."""
-    rank, crowding = rank_and_crowding(F, cv)
-    feasible = cv <= 0
-    key_feasible = np.lexsort((-crowding, rank))
-    infeasible = np.flatnonzero(~feasible)
-    ordered = np.concatenate(
-        [key_feasible[feasible[key_feasible]], infeasible[np.argsort(cv[infeasible], kind="stable")]]
-    )
-    keep = ordered[:size]
-    return keep, crowding[keep]
+def _dominance(fa: np.ndarray, fb: np.ndarray) -> int:
+    """1: fa dominates fb, -1: fb dominates fa, 0: neither (pymoo's `Dominator.get_relation`)."""
+    relation = 0
+    for a, b in zip(fa, fb, strict=True):
+        if a < b:
+            if relation == -1:
+                return 0
+            relation = 1
+        elif b < a:
+            if relation == 1:
+                return 0
+            relation = -1
+    return relation
 
 
-def tournament(F, cv, crowding, n_select: int, rng: np.random.Generator) -> np.ndarray:
-    """Winners of n_select binary tournaments among random permutations (pymoo's selection,
-    its NSGA-II default `comp_by_dom_and_crowding`: violation, then dominance, then crowding)."""
+def tournament(F, cv, crowding, n_matings: int, rng: np.random.Generator) -> np.ndarray:
+    """(n_matings, 2) parent indices from binary tournaments among random permutations
+    (pymoo's `TournamentSelection` with NSGA-II's `binary_tournament`)."""
     n = len(F)
-    perms = np.concatenate([rng.permutation(n) for _ in range(int(np.ceil(2 * n_select / n)))])[: 2 * n_select]
-    a, b = perms.reshape(n_select, 2).T
-    coin = rng.random(n_select) < 0.5
-    either_infeasible = (cv[a] > 0) | (cv[b] > 0)
-    by_cv = np.where(cv[a] < cv[b], a, np.where(cv[b] < cv[a], b, np.where(coin, a, b)))
-    a_dominates = np.all(F[a] <= F[b], axis=1) & np.any(F[a] < F[b], axis=1)
-    b_dominates = np.all(F[b] <= F[a], axis=1) & np.any(F[b] < F[a], axis=1)
-    by_crowding = np.where(crowding[a] > crowding[b], a, np.where(crowding[b] > crowding[a], b, np.where(coin, a, b)))
-    by_dominance = np.where(a_dominates, a, np.where(b_dominates, b, by_crowding))
-    return np.where(either_infeasible, by_cv, by_dominance)
+    n_random = n_matings * 2 * 2
+    pairs = np.concatenate([rng.permutation(n) for _ in range(math.ceil(n_random / n))])[:n_random]
+    winners = np.empty(n_matings * 2, dtype=np.int64)
+    for i, (a, b) in enumerate(pairs.reshape(-1, 2)):
+        if cv[a] > 0.0 or cv[b] > 0.0:
+            winner = a if cv[a] < cv[b] else b if cv[b] < cv[a] else rng.choice([a, b])
+        else:
+            relation = _dominance(F[a], F[b])
+            if relation == 1:
+                winner = a
+            elif relation == -1:
+                winner = b
+            elif crowding[a] > crowding[b]:
+                winner = a
+            elif crowding[a] < crowding[b]:
+                winner = b
+            else:  # equal (both infinite at a front's ends) or not comparable: a coin, as pymoo
+                winner = rng.choice([a, b])
+        winners[i] = winner
+    return winners.reshape(n_matings, 2)
 
 
-def offspring(
-    X, F, cv, crowding, xl, xu, eta_c: float, eta_m: float, count: int, rng: np.random.Generator
-) -> np.ndarray:
-    """`count` children by tournament, SBX and polynomial mutation, rounded to the integer grid
-    (`crowding`: the population's crowding distances, `rank_and_crowding`)."""
-    matings = int(np.ceil(count / 2))
-    parents = tournament(F, cv, crowding, 2 * matings, rng).reshape(matings, 2).T
-    Xp = X[parents].astype(float)  # (2, matings, n_var)
+def mate(X, F, cv, crowding, xl, xu, eta_c: float, eta_m: float, count: int, rng: np.random.Generator) -> np.ndarray:
+    """2 * ceil(count / 2) children by tournament, SBX and polynomial mutation, each rounded to the
+    integer grid (pymoo's `Mating` with `SBX(prob=1)`, `PM(prob=1)` and `RoundingRepair`)."""
+    n_matings = math.ceil(count / 2)
+    parents = tournament(F, cv, crowding, n_matings, rng)
     n_var = X.shape[1]
+    rng.random(n_matings)  # Crossover.do: whether each mating crosses (prob 1: all)
+    rng.random((n_matings, 1))  # SBX: whether children may exchange (prob_exch 1: all may)
     children = cross_sbx(
-        Xp, xl.astype(float), xu.astype(float), np.full((matings, 1), eta_c), 0.5, np.full((matings, 1), 0.5),
-        random_state=rng,
-    )  # fmt: skip
-    children = children.reshape(-1, n_var)[:count]
-    children = mut_pm(
-        children, xl.astype(float), xu.astype(float), np.full(len(children), eta_m),
+        np.swapaxes(X[parents], 0, 1).astype(float), xl, xu, np.full((n_matings, 1), float(eta_c)),
+        np.full((n_matings, 1), SBX_PROB_VAR), np.full((n_matings, 1), SBX_PROB_BIN), random_state=rng,
+    ).reshape(-1, n_var)  # fmt: skip
+    children = np.around(children).astype(int)
+    mutated = mut_pm(
+        children.astype(float), xl, xu, np.full(len(children), float(eta_m)),
         np.full(len(children), min(0.5, 1.0 / n_var)), False, random_state=rng,
     )  # fmt: skip
-    return np.clip(np.rint(children), xl, xu).astype(np.int64)
+    rng.random(len(children))  # Mutation.do: whether each child mutates (prob 1: all)
+    return np.around(mutated).astype(int)
 
 
-def unique_new(children: np.ndarray, existing: np.ndarray) -> np.ndarray:
-    """Children that repeat neither an existing member nor an earlier child."""
-    _, first = np.unique(children, axis=0, return_index=True)
-    children = children[np.sort(first)]
+def first_unique(rows: np.ndarray, existing: np.ndarray) -> np.ndarray:
+    """Rows that repeat neither an existing row nor an earlier one of `rows`, in order."""
     seen = {row.tobytes() for row in existing}
-    return children[[row.tobytes() not in seen for row in children]] if len(children) else children
+    keep = []
+    for i, row in enumerate(rows):
+        key = row.tobytes()
+        if key not in seen:
+            seen.add(key)
+            keep.append(i)
+    return rows[keep]
+
+
+def offspring(X, F, cv, crowding, xl, xu, eta_c: float, eta_m: float, count: int, rng) -> np.ndarray:
+    """Up to `count` new children (pymoo's `InfillCriterion.do`: matings repeated until the
+    offspring is full or MAX_MATINGS have been tried)."""
+    children = np.empty((0, X.shape[1]), dtype=np.int64)
+    for _ in range(MAX_MATINGS):
+        fresh = mate(X, F, cv, crowding, xl, xu, eta_c, eta_m, count - len(children), rng)
+        fresh = first_unique(fresh.astype(np.int64), np.concatenate([X, children]))[: count - len(children)]
+        children = np.concatenate([children, fresh])
+        if len(children) >= count:
+            break
+    return children
 
 
 def minimize(
@@ -115,32 +166,38 @@ def minimize(
     eta_c: float = 3.0,
     eta_m: float = 3.0,
     deadline: float | None = None,
+    on_generation: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """The last population (X integer rows, F, G) and the generations run, at most `generations`
     (the first is the initial population, as pymoo counts); `evaluate(X) -> (F, G)` takes integer rows.
 
+    `initial` (integer rows) replaces the random first population: pymoo's `sampling=` array.
     `deadline` (a `time.perf_counter()` value, None: none) ends the run after the first generation
     that finishes past it: a wall-clock cap, so the result depends on the machine's speed.
+    `on_generation(X, F, G)` sees each generation's population (pymoo's callback).
     """
     rng = np.random.default_rng(seed)
-    X = rng.integers(xl, xu + 1, size=(population, len(xl))) if initial is None else np.asarray(initial, np.int64)
-    X = unique_new(X, np.empty((0, len(xl)), np.int64))
+    xl, xu = np.asarray(xl), np.asarray(xu)
+    if initial is None:  # pymoo's IntegerRandomSampling: one column at a time
+        X = np.column_stack([rng.integers(xl[k], xu[k] + 1, size=population) for k in range(len(xl))])
+    else:
+        X = np.atleast_2d(np.asarray(initial))
+    X = first_unique(X.astype(np.int64), np.empty((0, len(xl)), np.int64))
     F, G = evaluate(X)
-    _, crowding = rank_and_crowding(F, violation(G))  # pymoo's survival of the initial population
+    keep, crowding = survivors(F, violation(G), len(X), rng)  # pymoo's survival of the initial population
+    X, F, G = X[keep], F[keep], G[keep]
+    if on_generation is not None:
+        on_generation(X, F, G)
     run = 1
     while run < generations and (deadline is None or time.perf_counter() < deadline):
-        cv = violation(G)
-        children = np.empty((0, len(xl)), np.int64)
-        for _ in range(REFILL_ATTEMPTS):
-            fresh = offspring(X, F, cv, crowding, xl, xu, eta_c, eta_m, population - len(children), rng)
-            children = np.concatenate([children, unique_new(fresh, np.concatenate([X, children]))])
-            if len(children) >= population:
-                break
+        children = offspring(X, F, violation(G), crowding, xl, xu, eta_c, eta_m, population, rng)
         if len(children) == 0:
             break  # nothing new can be made: the population has converged onto the grid
         Fc, Gc = evaluate(children)
         X, F, G = np.concatenate([X, children]), np.concatenate([F, Fc]), np.concatenate([G, Gc])
-        keep, crowding = survivors(F, violation(G), population)
+        keep, crowding = survivors(F, violation(G), population, rng)
         X, F, G = X[keep], F[keep], G[keep]
         run += 1
+        if on_generation is not None:
+            on_generation(X, F, G)
     return X, F, G, run

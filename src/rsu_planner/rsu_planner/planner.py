@@ -114,6 +114,17 @@ def infeasible_reason(constraints: np.ndarray, state: PlanningState) -> str:
     return "for every candidate tried: " + "; ".join(names)
 
 
+def pymoo_nsga2(population: int, initial: np.ndarray | None = None) -> NSGA2:
+    """pymoo's NSGA2 on the integer grid (its integer-variable recipe), `initial` rows or random first."""
+    return NSGA2(
+        pop_size=population,
+        sampling=IntegerRandomSampling() if initial is None else initial,
+        crossover=SBX(prob=1.0, eta=SBX_ETA, vtype=float, repair=RoundingRepair()),
+        mutation=PM(prob=1.0, eta=PM_ETA, vtype=float, repair=RoundingRepair()),
+        eliminate_duplicates=True,
+    )
+
+
 def plan(
     state: PlanningState,
     settings: dict,
@@ -121,17 +132,18 @@ def plan(
     evaluator: SplitEvaluator | None = None,
     initial: np.ndarray | None = None,
     generations: int | None = None,
-    optimizer: str = "pymoo",
+    optimizer: str | None = None,
     max_wall_ms: float = 0.0,
 ) -> PlanResult:
     """Run NSGA-II (fixed seed) and pick the selected and baseline plans from the feasible front.
 
     `evaluator` shares each population's evaluation with worker processes (the same result).
     `initial` (population rows of [wait, duration, v_end, distance_offset]) replaces the random
-    first population: a warm start; `generations` overrides the solver's. `optimizer`: `pymoo`
-    (pymoo's NSGA2 and `minimize`, the plan at t0) or `lean` (`lean_nsga2`: the same algorithm
-    on plain arrays, the replans). `max_wall_ms` > 0 (lean only) stops it after the first
-    generation that ends past that much wall time: a deployment's cap, never a simulation's.
+    first population: a warm start; `generations` overrides the solver's. `optimizer` (default
+    `solver.optimizer`): `lean` (`lean_nsga2`: pymoo's NSGA-II on plain arrays) or `pymoo` (its
+    NSGA2 and `minimize`): the same run bit for bit, `lean` in less time. `max_wall_ms` > 0 (lean
+    only) stops it after the first generation that ends past that much wall time: a
+    deployment's cap, never a simulation's.
     """
     started = time.perf_counter()
     solver = settings["solver"]
@@ -142,24 +154,18 @@ def plan(
         coded = np.clip(coded, problem.xl, problem.xu)
     n_gen = solver["generations"] if generations is None else generations
     history: list[np.ndarray] = []
+    optimizer = solver["optimizer"] if optimizer is None else optimizer
     if max_wall_ms > 0 and optimizer != "lean":
         raise ValueError("max_wall_ms needs the lean optimizer")
     if optimizer == "lean":
-        if keep_history:
-            raise ValueError("keep_history needs the pymoo optimizer")
         deadline = started + max_wall_ms / 1e3 if max_wall_ms > 0 else None
+        record = (lambda X, F, G: history.append(_feasible_objectives(F, G))) if keep_history else None
         Xc, F, G, n_gen = lean_nsga2.minimize(
             problem.evaluate_coded, problem.xl, problem.xu, solver["population"], n_gen, solver["seed"], coded,
-            SBX_ETA, PM_ETA, deadline,
+            SBX_ETA, PM_ETA, deadline, record,
         )  # fmt: skip
     else:
-        algorithm = NSGA2(
-            pop_size=solver["population"],
-            sampling=IntegerRandomSampling() if coded is None else coded,
-            crossover=SBX(prob=1.0, eta=SBX_ETA, vtype=float, repair=RoundingRepair()),
-            mutation=PM(prob=1.0, eta=PM_ETA, vtype=float, repair=RoundingRepair()),
-            eliminate_duplicates=True,
-        )
+        algorithm = pymoo_nsga2(solver["population"], coded)
         extra = {"callback": _FrontRecorder(history)} if keep_history else {}
         result = minimize(problem, algorithm, ("n_gen", n_gen), seed=solver["seed"], verbose=False, **extra)
         Xc, F, G = result.pop.get("X"), result.pop.get("F"), result.pop.get("G")
@@ -220,6 +226,9 @@ class _FrontRecorder:
         self.history = history
 
     def __call__(self, algorithm) -> None:
-        pop = algorithm.pop
-        feasible = np.all(pop.get("G") <= 0, axis=1)
-        self.history.append(pop.get("F")[feasible].copy())
+        self.history.append(_feasible_objectives(algorithm.pop.get("F"), algorithm.pop.get("G")))
+
+
+def _feasible_objectives(F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """A generation's record for the convergence study: its feasible members' objectives."""
+    return F[np.all(G <= 0, axis=1)].copy()

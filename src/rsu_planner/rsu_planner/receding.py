@@ -185,7 +185,6 @@ class RecedingPlanner:
             settings,
             initial=self.warm_start(state, executing, settings),
             generations=self.replan["generations"],
-            optimizer=self.replan["optimizer"],
             max_wall_ms=self.replan["max_wall_ms"] if self.on_wall_time else 0.0,
         )
         self._keep_population(result, state)

@@ -85,13 +85,13 @@ PLANNER_SCHEMA = {
         "population": Field(int, 60, "", "NSGA-II population", 4, 10000),
         "generations": Field(int, 20, "", "NSGA-II generations", 1, 10000),
         "seed": Field(int, 1, "", "random seed", 0, 2**31 - 1),
+        "optimizer": Field(str, "lean", "", "NSGA-II's implementation (the same run)", choices=("lean", "pymoo")),
     },
     "prediction": PREDICTION_SCHEMA,
     "replan": {
         "interval": Field(float, 0.0, "s", "sim time between replans (0: plan once, the paper)", 0.0, 60.0),
         "latency": Field(float, 0.1, "s", "sim time from a replan's state to its use", 0.0, 5.0),
         "generations": Field(int, 6, "", "NSGA-II generations per replan", 1, 10000),
-        "optimizer": Field(str, "lean", "", "NSGA-II of the replans", choices=("lean", "pymoo")),
         "max_wall_ms": Field(float, 0.0, "ms", "wall-clock cap of a replan off simulation time (0: none)", 0.0, 1e6),
         "fresh_share": Field(float, 0.3, "", "share of random members in a warm start", 0.0, 1.0),
         "switch_margin": Field(float, 0.05, "", "relative cost gain that replaces a good plan", 0.0, 1.0),
@@ -146,9 +146,10 @@ def load_planner_settings(path: Path | str | None = None, overrides=()) -> dict:
             f"replan.interval: {r['interval']:g} s is shorter than replan.latency {r['latency']:g} s; "
             "allowed >= it (or 0)"
         )
-    if r["max_wall_ms"] > 0 and r["optimizer"] != "lean":
+    if r["max_wall_ms"] > 0 and settings["solver"]["optimizer"] != "lean":
         raise ConfigError(
-            f"replan.max_wall_ms: {r['max_wall_ms']:g} ms needs replan.optimizer lean, not {r['optimizer']}"
+            f"replan.max_wall_ms: {r['max_wall_ms']:g} ms needs solver.optimizer lean, "
+            f"not {settings['solver']['optimizer']}"
         )
     for kind, values in settings["prediction"].items():
         if values["emergency_decel"] < values["hard_braking_decel"]:

@@ -38,6 +38,7 @@ solver:
   population: 60              # NSGA-II population size (-); chosen by `paretolane study convergence`
   generations: 20             # NSGA-II generations (-): 99 % of the exhaustive hypervolume from generation 7
   seed: 1                     # random seed (-)
+  optimizer: lean             # lean: pymoo's NSGA-II on plain arrays (rsu_planner.lean_nsga2); pymoo: its NSGA2 (the same run, slower)
 prediction:                   # the RSU's own nominal driver model: what it assumes of drivers it only observes
                               # (docs/PLANNER.md); defaults = drivers.yaml's nominal values; launchers
                               # (demo, plan, experiments) set them from the simulator's classes unless told otherwise
@@ -66,7 +67,6 @@ replan:                       # the receding-horizon RSU (docs/PLANNER.md); inte
   interval: 0.0               # sim time between replans while a lane change is active (s); 0 = plan once
   latency: 0.1                # sim time from the state a replan uses to the time it acts (s): fixed, deterministic
   generations: 9              # NSGA-II generations per warm-started replan (-): `paretolane bench replan` (docs/PLANNER.md)
-  optimizer: lean             # lean: NSGA-II on arrays with pymoo's operators (rsu_planner.lean_nsga2); pymoo: its NSGA2
   max_wall_ms: 0.0            # deployment cap on a replan's wall time (ms; 0 = none); off on simulation time (use_sim_time)
   fresh_share: 0.3            # share of a replan's first population drawn at random, the rest the last one moved (-)
   switch_margin: 0.05         # a feasible, safe new plan replaces a good active one if it costs this much less (-)

@@ -1,0 +1,99 @@
+"""The lean NSGA-II loop against pymoo's own run: equal bit for bit, draw for draw."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
+from pymoo.optimize import minimize
+from rsu_planner.planner import PM_ETA, SBX_ETA, plan, pymoo_nsga2
+from rsu_planner.settings import load_planner_settings, prediction_overrides
+from rsu_planner.state import planning_state
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.scenario import build_scene, load_scenario
+
+from rsu_planner import lean_nsga2
+
+DRIVERS = load_drivers()
+SETTINGS = load_planner_settings(overrides=prediction_overrides(DRIVERS))
+
+
+class SmallGrid(Problem):
+    """Two objectives over a small integer grid, half of it infeasible: duplicates, ties and
+    infeasible members in every generation, and a grid the population can exhaust."""
+
+    def __init__(self, high: int):
+        super().__init__(n_var=3, n_obj=2, n_ieq_constr=2, xl=np.zeros(3, int), xu=np.full(3, high), vtype=int)
+
+    def evaluate_rows(self, X):
+        X = np.asarray(X, float)
+        F = np.stack([X[:, 0] + 0.1 * X[:, 2], (X[:, 1] - 3.0) ** 2 - X[:, 0]], axis=1)
+        G = np.stack([X[:, 0] + X[:, 1] - 1.5 * X[:, 2] - 4.0, 1.0 - X.sum(axis=1)], axis=1)
+        return F, G
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        out["F"], out["G"] = self.evaluate_rows(x)
+
+
+@pytest.mark.parametrize("high, population, generations, seed", [(9, 12, 15, 0), (9, 12, 15, 5), (3, 10, 12, 2)])
+def test_lean_run_equals_pymoo_on_a_small_grid(high, population, generations, seed):
+    problem = SmallGrid(high)
+    reference = minimize(problem, pymoo_nsga2(population), ("n_gen", generations), seed=seed)
+    X, F, G, _ = lean_nsga2.minimize(
+        problem.evaluate_rows, problem.xl, problem.xu, population, generations, seed, eta_c=SBX_ETA, eta_m=PM_ETA
+    )
+    assert np.array_equal(X, reference.pop.get("X")) and np.array_equal(F, reference.pop.get("F"))
+    assert np.array_equal(G, reference.pop.get("G"))
+
+
+def test_lean_run_stops_where_pymoo_stops_on_an_exhausted_grid():
+    problem = SmallGrid(1)  # 8 points for a population of 6: the offspring cannot be filled
+    reference = minimize(problem, pymoo_nsga2(6), ("n_gen", 8), seed=3)
+    X, _, _, run = lean_nsga2.minimize(problem.evaluate_rows, problem.xl, problem.xu, 6, 8, 3)
+    assert np.array_equal(X, reference.pop.get("X")) and run <= 8
+
+
+def test_survival_equals_pymoo_rank_and_crowding():
+    rng = np.random.default_rng(4)
+    for size in (5, 17, 30):
+        F = np.round(rng.random((40, 2)), 1)  # rounded: ties and duplicate points
+        G = np.stack([rng.random(40) - 0.7, np.zeros(40)], axis=1)
+        pop = Population.new(X=np.arange(40)[:, None].astype(float), F=F, G=G)
+        problem = Problem(n_var=1, n_obj=2, n_ieq_constr=2)
+        kept = RankAndCrowding().do(problem, pop, n_survive=size, random_state=np.random.default_rng(size))
+        order, crowding = lean_nsga2.survivors(F, lean_nsga2.violation(G), size, np.random.default_rng(size))
+        assert order.tolist() == kept.get("X")[:, 0].astype(int).tolist()
+        feasible = lean_nsga2.violation(G)[order] <= 0
+        assert np.array_equal(crowding[feasible], kept.get("crowding")[feasible].astype(float))
+
+
+@pytest.fixture(scope="module")
+def state():
+    config = load_scenario()
+    return planning_state(build_scene(config, DRIVERS), config, SETTINGS)
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_lean_plan_equals_pymoo_plan(state, seed):
+    """The plan at t0: the same last population, front, selection and convergence record."""
+    settings = {**SETTINGS, "solver": {**SETTINGS["solver"], "seed": seed}}
+    lean = plan(state, settings, keep_history=True, optimizer="lean")
+    reference = plan(state, settings, keep_history=True, optimizer="pymoo")
+    assert np.array_equal(lean.population, reference.population)
+    assert np.array_equal(lean.front_objectives, reference.front_objectives)
+    assert np.array_equal(lean.selected.decisions, reference.selected.decisions)
+    assert lean.evaluations == reference.evaluations and lean.generations == reference.generations
+    assert len(lean.history) == len(reference.history) == settings["solver"]["generations"]
+    assert all(np.array_equal(a, b) for a, b in zip(lean.history, reference.history, strict=True))
+
+
+def test_lean_warm_start_equals_pymoo_warm_start(state):
+    """A replan's first population (repeated rows among it) and a short budget, as the receding RSU runs."""
+    first = plan(state, SETTINGS)
+    initial = np.concatenate([first.population[:40], first.population[:5]])
+    lean = plan(state, SETTINGS, initial=initial, generations=9, optimizer="lean")
+    reference = plan(state, SETTINGS, initial=initial, generations=9, optimizer="pymoo")
+    assert np.array_equal(lean.population, reference.population)
+    assert lean.evaluations == reference.evaluations
