@@ -8,8 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from lc_ros.config_io import ConfigError
+from rsu_planner.compiled_costs import step_cost
 from rsu_planner.ellipse import ellipse_distance, ellipse_distance_dense, semi_axes
-from rsu_planner.evaluation import CONSTRAINT_NAMES, evaluate, safety_cost, weighted_cost, weighted_terms
+from rsu_planner.evaluation import CONSTRAINT_NAMES, cost_weights, evaluate, safety_cost, weighted_terms
 from rsu_planner.planner import STATUS_INFEASIBLE, STATUS_OK, non_dominated, plan, select
 from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
@@ -45,7 +46,8 @@ def test_cost_terms_hand_computed():
     # the planner's per-step sum is the realised costs' stack summed, to the last bit
     rng = np.random.default_rng(3)
     comfort, efficiency, safety = rng.uniform(0, 10, (3, 40, 7)) ** rng.uniform(-3, 3, (3, 40, 7))
-    summed = weighted_cost(comfort, efficiency, safety, costs)
+    weights = cost_weights(costs)
+    summed = np.vectorize(lambda *terms: step_cost(*terms, weights))(comfort, efficiency, safety)
     assert np.array_equal(summed, weighted_terms(comfort, efficiency, safety, costs).sum(axis=-1))
 
 
@@ -206,6 +208,29 @@ def test_closest_approach_equals_the_minimum_over_every_pair():
     assert np.array_equal(closest_approach(*args, points=24, far=0.3), every) and (every < 0.3).any()
 
 
+def test_pairwise_sum_is_numpys_sum():
+    """The compiled costs sum as numpy sums a row (`compiled_costs.pairwise_sum`), to the last bit."""
+    from rsu_planner.compiled_costs import pairwise_sum
+
+    rng = np.random.default_rng(2)
+    for n in [*range(0, 140), 255, 256, 257, 700, 2049]:
+        values = rng.random(n) * 10.0 ** rng.uniform(-4, 4, n)
+        assert pairwise_sum(values, 0, n) == values.sum(), n
+    values = rng.random(600)
+    assert pairwise_sum(values, 37, 400) == values[37:437].sum()
+
+
+def test_evaluation_same_on_any_number_of_threads(paper_state):
+    from vehicle_sim.numba_threads import threads
+
+    decisions = np.round(np.random.default_rng(8).uniform((0, 3, 15, -15), (3, 8, 30, 15), (50, 4)), 1)
+    every = evaluate(paper_state, decisions, SETTINGS)
+    with threads(1):
+        alone = evaluate(paper_state, decisions, SETTINGS)
+    assert np.array_equal(every.objectives, alone.objectives) and np.array_equal(every.constraints, alone.constraints)
+    assert np.array_equal(every.motion.x, alone.motion.x) and np.array_equal(every.motion.jy, alone.motion.jy)
+
+
 def test_cheap_bound_is_a_lower_bound_and_replaces_only_pairs_beyond_far():
     from rsu_planner.ellipse import lower_bound
 
@@ -281,6 +306,16 @@ def test_vectorised_evaluation_equals_scalar_reference_across_options(scenario, 
     followers = replace(state.followers, a=np.linspace(-0.6, 0.4, state.followers.a.size))
     # about the default scenario's plan (wait 0, 3.6 s, 25.1 m/s, 3.1 m): few followers collide
     _assert_equals_scalar_reference(replace(state, followers=followers), settings, (0, 3, 23, 0), (1, 5, 28, 6))
+
+
+def test_vectorised_evaluation_equals_scalar_reference_with_one_follower():
+    """m = 1: the compiled costs sum its steps as numpy sums a row (pairwise), not in turn."""
+    config = load_scenario()
+    drivers = load_drivers()
+    settings = load_planner_settings(overrides=["followers=1", *prediction_overrides(drivers)])
+    state = planning_state(build_scene(config, drivers), config, settings)
+    assert state.followers.x.shape == (2,)  # the virtual leader and one follower
+    _assert_equals_scalar_reference(state, settings)
 
 
 def _assert_equals_scalar_reference(state, settings, low=(0, 3, 15, -15), high=(3, 8, 30, 15), atol=1e-9):

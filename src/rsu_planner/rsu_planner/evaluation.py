@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
 
+from rsu_planner.compiled_costs import costs_and_bounds, safety_term
 from rsu_planner.ellipse import FAR, closest_approach, semi_axes
 from rsu_planner.state import PlanningState
 from rsu_planner.trajectory import Motion, lane_change_motion
@@ -133,19 +134,26 @@ def _leader_after_insertion(state: PlanningState, motion: Motion):
 
 
 def safety_cost(v, v_leader, net_gap, costs: dict):
-    """Eq. 18: lambda (dv)^2 + 1 / (s^2 + v_small), dv = v_leader - v, s = net gap (m).
+    """Eq. 18 at every step (`compiled_costs.safety_term`, elementwise): lambda (dv)^2 +
+    1 / (s^2 + v_small), dv = v_leader - v, s = net gap (m).
 
     lambda = 1 while the vehicle closes in on its leader (dv < 0) under the default
     `approaching` convention; `paper` applies eq. 18's printed condition dv >= 0.
     `safety_form: ttc` replaces the term by lambda |dv| / s (1/s, the unit of N_safety), an
     alternative reading examined in docs/REPRODUCTION.md; the default is eq. 18 as printed.
     """
-    dv = v_leader - v
-    active = dv < 0.0 if costs["safety_sign"] == "approaching" else dv >= 0.0
-    gap = np.where(np.isfinite(net_gap), net_gap, np.inf)
-    if costs["safety_form"] == "ttc":  # |dv| / s: an inverse time to collision, in N_safety's 1/s
-        return np.where(active, np.abs(dv), 0.0) / np.maximum(gap, np.sqrt(costs["v_small"]))
-    return np.where(active, dv * dv, 0.0) + 1.0 / (gap * gap + costs["v_small"])
+    return _safety_terms(
+        v, v_leader, net_gap, costs["v_small"], costs["safety_sign"] == "approaching", costs["safety_form"] == "ttc"
+    )
+
+
+_safety_terms = np.vectorize(safety_term, otypes=[float])
+
+
+def cost_weights(costs: dict) -> np.ndarray:
+    """(w_comfort, n_comfort, w_efficiency, n_efficiency, w_safety, n_safety): `step_cost`'s weights."""
+    names = ("w_comfort", "n_comfort", "w_efficiency", "n_efficiency", "w_safety", "n_safety")
+    return np.array([costs[name] for name in names], float)
 
 
 def weighted_terms(comfort, efficiency, safety, costs: dict) -> np.ndarray:
@@ -160,13 +168,6 @@ def weighted_terms(comfort, efficiency, safety, costs: dict) -> np.ndarray:
     )
 
 
-def weighted_cost(comfort, efficiency, safety, costs: dict) -> np.ndarray:
-    """The per-step cost: `weighted_terms` summed, left to right as numpy sums them, without the stack."""
-    return (
-        costs["w_comfort"] * comfort / costs["n_comfort"] + costs["w_efficiency"] * efficiency / costs["n_efficiency"]
-    ) + costs["w_safety"] * safety / costs["n_safety"]
-
-
 def evaluate(state: PlanningState, decisions: np.ndarray, settings: dict) -> Evaluation:
     """Objectives and constraints of decisions (N, 4) = [wait, duration, v_end, distance_offset]."""
     return evaluate_motion(state, lane_change_motion(state, decisions), settings)
@@ -175,55 +176,32 @@ def evaluate(state: PlanningState, decisions: np.ndarray, settings: dict) -> Eva
 def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Evaluation:
     """Objectives and constraints of AV_LC's sampled motions (a lane change's, or an abort's)."""
     followers = predict_followers(state, motion)
-    costs = settings["costs"]
-    k_all = motion.x.shape[1]
-    stage2 = motion.stage2()
-    inserted = np.arange(k_all)[None, :] >= followers.k_insert[:, None]
-    # AV_LC: jerk and speed of the planned trajectory in stage 2, IDM's before, lane keeping after
-    speed = motion.speed
-    jerk_lc = np.where(stage2, np.hypot(motion.jx, motion.jy), np.abs(motion.jx))
-    if any(c.joins_gap for c in state.committed):
+    costs, c = settings["costs"], settings["constraints"]
+    if any(commitment.joins_gap for commitment in state.committed):
         target_x, target_v, target_len = _leader_after_insertion(state, motion)
     else:
-        target_x, target_v, target_len = state.leader.x[None, :], state.leader.v[None, :], state.leader_length
-    leader_x = np.where(inserted, target_x, state.stage1_leader_x[None, :])
-    leader_v = np.where(inserted, target_v, state.stage1_leader_v[None, :])
-    leader_len = np.where(inserted, target_len, state.stage1_leader_length)
-    gap_lc = leader_x - leader_len - motion.x
-    per_step_lc = weighted_cost(
-        jerk_lc, np.abs(speed - state.av_lc_desired_speed), safety_cost(motion.vx, leader_v, gap_lc, costs), costs
-    )
-    # followers: each behind its leader (the first behind the virtual leader)
-    fx, fv = followers.x, followers.v
-    ahead_x = np.concatenate([followers.leader_x[:, :, None], fx[:, :, :-1]], axis=2)
-    ahead_v = np.concatenate([followers.leader_v[:, :, None], fv[:, :, :-1]], axis=2)
-    lengths = state.follower_params.length  # column 0: the virtual leader's
-    ahead_len = lengths[:-1][None, None, :]
-    spacing = ahead_x - fx
-    desired = state.follower_params.desired_speed[1:][None, None, :]
-    per_step_tf = weighted_cost(
-        np.abs(followers.jerk), np.abs(fv - desired), safety_cost(fv, ahead_v, spacing - ahead_len, costs), costs
-    )
-    if settings["cost_horizon"] == "plan_end":
-        window = np.arange(k_all)[None, :] <= motion.k_end[:, None]
-        per_step_lc, per_step_tf = per_step_lc * window, per_step_tf * window[:, :, None]
+        target_x, target_v = state.leader.x[None, :], state.leader.v[None, :]
+        target_len = np.array([[state.leader_length]], float)
     # eq. 19-20 sum over the 0.1 s steps; we sum times dt (a time integral, in seconds), so
     # that J does not depend on the step: the paper's plain sum is 1/dt = 10 times ours
-    j_lc = per_step_lc.sum(axis=1) * state.dt
-    j_tf = (per_step_tf.sum(axis=1) * state.follower_weights[None, :]).sum(axis=1) * state.dt
-    constraints = _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
-    return Evaluation(np.stack([j_lc, j_tf], axis=1), constraints, motion, followers)
+    objectives, bounds = costs_and_bounds(
+        motion.x, motion.vx, motion.vy, motion.ax, motion.ay, motion.jx, motion.jy, motion.k_start, motion.k_end,
+        followers.k_insert, target_x, target_v, target_len, state.stage1_leader_x, state.stage1_leader_v,
+        float(state.stage1_leader_length), followers.x, followers.v, followers.a, followers.jerk,
+        followers.leader_x, followers.leader_v, state.follower_params.length,
+        state.follower_params.desired_speed[1:], state.follower_weights,
+        np.maximum(c["follower_decel_max"], state.follower_decel_undisturbed), float(state.av_lc_desired_speed),
+        cost_weights(costs), float(costs["v_small"]), costs["safety_sign"] == "approaching",
+        costs["safety_form"] == "ttc", settings["cost_horizon"] == "plan_end", float(state.dt),
+        np.array([c["v_min"], c["v_max"], c["a_max"], c["j_max"]], float),
+    )  # fmt: skip
+    return Evaluation(objectives, _constraints(state, motion, followers, bounds, settings), motion, followers)
 
 
-def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings) -> np.ndarray:
+def _constraints(state, motion, followers, bounds, settings) -> np.ndarray:
+    """Every column of G: `bounds` (the compiled speed, acceleration, jerk and follower bounds),
+    the distance bounds and the ellipse clearances (eq. 24-26)."""
     c = settings["constraints"]
-    speed = motion.speed
-    accel = np.hypot(motion.ax, motion.ay)
-    jerk = np.hypot(motion.jx, motion.jy)
-
-    def worst(values):  # max over stage 2
-        return np.where(stage2, values, -np.inf).max(axis=1)
-
     a_lc, b_lc = semi_axes(state.av_lc_length, state.av_lc_width, c["ellipse_scale"])
     heading = motion.heading
     cx = motion.x - 0.5 * state.av_lc_length * np.cos(heading)
@@ -264,24 +242,19 @@ def _constraints(state, motion, followers, spacing, ahead_len, stage2, settings)
             g_committed,
             clearance(track.x[None, :], track.y[None, :], track.length, track.width, track.heading[None, :]),
         )
-    g_followers = (ahead_len - spacing).max(axis=(1, 2))
-    # the followers' applied decelerations over the horizon (the last sample repeats the one before),
-    # each against the limit or the braking it would apply anyway (traffic the plan does not cause)
-    limit = np.maximum(c["follower_decel_max"], state.follower_decel_undisturbed)
-    g_decel = ((-followers.a).max(axis=1) - limit[None, :]).max(axis=1)
     return np.stack(
         [
-            worst(c["v_min"] - speed),
-            worst(speed - c["v_max"]),
-            worst(accel - c["a_max"]),
-            worst(jerk - c["j_max"]),
+            bounds[:, 0],
+            bounds[:, 1],
+            bounds[:, 2],
+            bounds[:, 3],
             c["distance_min"] - motion.distance,
             motion.distance - c["distance_max"],
             g_leader,
             g_follower,
             g_obstacle,
-            g_followers,
-            g_decel,
+            bounds[:, 4],
+            bounds[:, 5],
             g_committed,
         ],
         axis=1,

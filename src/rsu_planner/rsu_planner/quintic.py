@@ -42,19 +42,27 @@ def evaluate(coefficients: np.ndarray, tau, derivative: int = 0) -> np.ndarray:
     return np.sum(c[..., None, :] * factor * tau**exponents, axis=-1)
 
 
-def derivative_table(coefficients: np.ndarray, tau: np.ndarray, derivatives: int = 4) -> np.ndarray:
-    """Values of derivatives 0..derivatives-1 of each polynomial at tau, in one product.
+def powers_of(tau: np.ndarray) -> np.ndarray:
+    """tau^0..tau^5, (..., 6): formed once, shared by every polynomial and derivative."""
+    return np.asarray(tau, float)[..., None] ** np.arange(6)
 
-    coefficients (N, P, 6) for P polynomials per row, tau (N, K) -> (N, P, derivatives, K).
-    The powers tau^0..tau^5 are formed once and shared by every polynomial and derivative.
-    """
-    powers = np.asarray(tau, float)[..., None] ** np.arange(6)  # (N, K, 6)
+
+def derivative_coefficients(coefficients: np.ndarray, derivatives: int = 4) -> np.ndarray:
+    """(..., derivatives, 6): row d holds the coefficient of tau^j in the d-th derivative."""
     c = np.asarray(coefficients, float)
     shifted = np.zeros((*c.shape[:-1], derivatives, 6))
     for d in range(derivatives):
         # coefficient of tau^(p - d) in the d-th derivative
         shifted[..., d, : 6 - d] = c[..., d:] * _derivative_factors(d)[d:]
-    return np.einsum("npdj,nkj->npdk", shifted, powers)
+    return shifted
+
+
+def derivative_table(coefficients: np.ndarray, tau: np.ndarray, derivatives: int = 4) -> np.ndarray:
+    """Values of derivatives 0..derivatives-1 of each polynomial at tau, in one product.
+
+    coefficients (N, P, 6) for P polynomials per row, tau (N, K) -> (N, P, derivatives, K).
+    """
+    return np.einsum("npdj,nkj->npdk", derivative_coefficients(coefficients, derivatives), powers_of(tau))
 
 
 def lateral_coefficients(lane_width, duration) -> np.ndarray:

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rsu_planner.quintic import derivative_table, quintic_coefficients
+from rsu_planner.compiled_costs import assemble_motion
+from rsu_planner.quintic import derivative_coefficients, powers_of, quintic_coefficients
 from rsu_planner.state import PlanningState
 
 
@@ -79,17 +80,9 @@ def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
     y_coeffs = quintic_coefficients(y0, vy0, ay0, state.end_y, 0.0, 0.0, duration)
     k = np.arange(state.steps + 1)
     tau = np.clip((k[None, :] - k_start[:, None]) * dt, 0.0, duration[:, None])
-    before = k[None, :] < k_start[:, None]
-    after_time = np.maximum((k[None, :] - k_end[:, None]) * dt, 0.0)
-    table = derivative_table(np.stack([x_coeffs, y_coeffs], axis=1), tau)
-    px, py = table[:, 0], table[:, 1]  # (N, 4, K+1): position, speed, acceleration, jerk
-    after = after_time > 0
-    x = np.where(before, s1.x[None, :], px[:, 0] + np.where(after, v_end[:, None] * after_time, 0.0))
-    vx = np.where(before, s1.v[None, :], np.where(after, v_end[:, None], px[:, 1]))
-    ax = np.where(before, s1.a[None, :], np.where(after, 0.0, px[:, 2]))
-    jx = np.where(before, s1.jerk[None, :], np.where(after, 0.0, px[:, 3]))
-    y = np.where(before, y0, np.where(after, state.end_y, py[:, 0]))
-    vy = np.where(before | after, 0.0, py[:, 1])
-    ay = np.where(before | after, 0.0, py[:, 2])
-    jy = np.where(before | after, 0.0, py[:, 3])
+    # stage 1 before k_start, the quintics (position .. jerk) to k_end, lane keeping at v_end after
+    x, y, vx, vy, ax, ay, jx, jy = assemble_motion(
+        derivative_coefficients(np.stack([x_coeffs, y_coeffs], axis=1)), powers_of(tau), k_start, k_end,
+        v_end, dt, s1.x, s1.v, s1.a, s1.jerk, float(y0), float(state.end_y),
+    )  # fmt: skip
     return Motion(x, y, vx, vy, ax, ay, jx, jy, k_start, k_end, x_coeffs, y_coeffs, x_start, distance)
