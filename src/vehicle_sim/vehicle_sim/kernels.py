@@ -72,21 +72,33 @@ def _lcm_exp_term(spacing, s_star):
 
 
 @njit(cache=_CACHE)
+def _lcm_response_parts(v, v_leader, spacing, leader_length, lcm):
+    """(`lcm_response`, s*, exp(1 - s/s*)): the response and the two parts its rate shares."""
+    max_accel, desired_speed, decel, leader_decel, tau, jam = lcm
+    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, tau, jam)
+    exp_term = _lcm_exp_term(spacing, s_star)
+    return max_accel * (1.0 - v / desired_speed - exp_term), s_star, exp_term
+
+
+@njit(cache=_CACHE)
 def lcm_response(v, v_leader, spacing, leader_length, lcm):
     """Eq. 1: the response A [1 - v/v_d - exp(1 - s/s*)] to the state it is given (the delay is
     the caller's); lcm = (A, v_d, b, B, tau, s_jam) as LcmParams orders them."""
-    max_accel, desired_speed, decel, leader_decel, tau, jam = lcm
-    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, tau, jam)
-    return max_accel * (1.0 - v / desired_speed - _lcm_exp_term(spacing, s_star))
+    return _lcm_response_parts(v, v_leader, spacing, leader_length, lcm)[0]
 
 
 @njit(cache=_CACHE)
 def lcm_rate(v, v_leader, a, a_leader, spacing, leader_length, lcm):
     """Exact time derivative of eq. 1's response (eq. 3-4 corrected):
     A[-a/v_d + e (s' s* - s s*') / s*^2], s' = v_l - v, s*' = v a/b - v_l a_l/B + a tau."""
-    max_accel, desired_speed, decel, leader_decel, tau, jam = lcm
-    s_star = lcm_desired_spacing(v, v_leader, leader_length, decel, leader_decel, tau, jam)
-    exp_term = _lcm_exp_term(spacing, s_star)
+    _, s_star, exp_term = _lcm_response_parts(v, v_leader, spacing, leader_length, lcm)
+    return _lcm_rate_given(v, v_leader, a, a_leader, spacing, lcm, s_star, exp_term)
+
+
+@njit(cache=_CACHE)
+def _lcm_rate_given(v, v_leader, a, a_leader, spacing, lcm, s_star, exp_term):
+    """`lcm_rate` from the response's s* and exp term (`_lcm_response_parts`): one exp per step."""
+    max_accel, desired_speed, decel, leader_decel, tau, _ = lcm
     safe_s_star = s_star if s_star > 0.0 else 1.0
     finite_spacing = spacing if exp_term > 0.0 else 0.0  # no leader: exp_term is 0, and no 0 * inf
     s_star_rate = v * a / decel - v_leader * a_leader / leader_decel + a * tau
@@ -192,26 +204,42 @@ def acc_blend_rate(a_idm, a_cah, rate_idm, rate_cah, coolness, comfort_decel):
 
 
 @njit(cache=_CACHE)
+def _acc_response_parts(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
+    """(`acc_response`, IDM's demand, the CAH's): the demand and the two parts its rate shares
+    (the CAH's 0 where it takes no part)."""
+    a_idm = idm_response(v, v_leader, spacing, leader_length, idm)
+    if coolness <= 0.0 or not spacing < math.inf:  # no leader: nothing to anticipate
+        return a_idm, a_idm, 0.0
+    a_cah = cah_response(v, v_leader, a_leader, spacing - leader_length, idm[0])
+    return acc_blend(a_idm, a_cah, coolness, comfort_decel), a_idm, a_cah
+
+
+@njit(cache=_CACHE)
 def acc_response(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
     """An AV's demand: IDM (eq. 5), or with coolness c > 0 the ACC blend of IDM and the CAH;
     `a_leader` is the leader's latest acceleration (the CAH's input)."""
-    a_idm = idm_response(v, v_leader, spacing, leader_length, idm)
-    if coolness <= 0.0 or not spacing < math.inf:  # no leader: nothing to anticipate
-        return a_idm
-    a_cah = cah_response(v, v_leader, a_leader, spacing - leader_length, idm[0])
-    return acc_blend(a_idm, a_cah, coolness, comfort_decel)
+    return _acc_response_parts(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness)[0]
 
 
 @njit(cache=_CACHE)
 def acc_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
     """Time derivative of `acc_response` along the motion, given the vehicle's own applied
     acceleration `a` and its leader's `a_leader_now` (IDM: eq. 7-8 corrected)."""
+    _, a_idm, a_cah = _acc_response_parts(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness)
+    return _acc_rate_given(
+        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness, a_idm, a_cah
+    )
+
+
+@njit(cache=_CACHE)
+def _acc_rate_given(
+    v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness, a_idm, a_cah
+):  # fmt: skip
+    """`acc_rate` from the response's two demands (`_acc_response_parts`), not computed again."""
     rate_idm = idm_rate(v, v_leader, a, a_leader_now, spacing, leader_length, idm)
     if coolness <= 0.0 or not spacing < math.inf:
         return rate_idm
     gap = spacing - leader_length
-    a_idm = idm_response(v, v_leader, spacing, leader_length, idm)
-    a_cah = cah_response(v, v_leader, a_leader, gap, idm[0])
     rate_cah = cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, idm[0])
     return acc_blend_rate(a_idm, a_cah, rate_idm, rate_cah, coolness, comfort_decel)
 
@@ -343,19 +371,21 @@ def _neighbour(x, v, leader, r, i):
 
 @njit(cache=_CACHE)
 def av_response(v, v_leader, a_leader, spacing, leader_length, p, i):
-    """Vehicle i's AV demand from the table: IDM, or ACC with coolness > 0."""
-    return acc_response(
+    """Vehicle i's AV demand from the table: IDM, or ACC with coolness > 0; with the two
+    parts its rate shares (`_acc_response_parts`)."""
+    return _acc_response_parts(
         v, v_leader, a_leader, spacing, leader_length, _idm_of(p, i), p[P_COMFORT_DECEL, i], p[P_COOLNESS, i]
     )
 
 
 @njit(cache=_CACHE)
-def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i):
-    """Time derivative of `av_response`."""
+def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i, a_idm, a_cah):
+    """Time derivative of `av_response`, from its two parts."""
     idm = _idm_of(p, i)
-    return acc_rate(
-        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, p[P_COMFORT_DECEL, i], p[P_COOLNESS, i]
-    )
+    return _acc_rate_given(
+        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, p[P_COMFORT_DECEL, i], p[P_COOLNESS, i],
+        a_idm, a_cah,
+    )  # fmt: skip
 
 
 @njit(cache=_CACHE)
@@ -367,19 +397,25 @@ def bounded(demand, p, i):
 @njit(cache=_CACHE)
 def _step_row(
     r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt,
-    every_history, x_next, v_next, a, jerk, demand,
+    every_history, x_next, v_next, a, jerk, demand, parts,
 ):  # fmt: skip
     """Row r of `step_rows` (its arguments), into row r of x_next, v_next, a, jerk, demand;
     `newest` is the ring entry this step writes. `every_history` false: only HVs' LCM
-    responses enter the history (a run in which no vehicle changes model reads no other)."""
+    responses enter the history (a run in which no vehicle changes model reads no other).
+    `parts` (rows, 4, n): scratch for what each response hands its rate (s*, the exp term,
+    IDM's and the CAH's demands), so that the rate does not compute them again."""
     n = x.shape[1]
     for i in range(n):
         spacing, v_l, j = _neighbour(x, v, leader, r, i)
         if every_history or model[i] == HV:
-            response[newest, r * n + i] = lcm_response(v[r, i], v_l, spacing, leader_length[r, i], _lcm_of(p, i))
+            response[newest, r * n + i], parts[r, 0, i], parts[r, 1, i] = _lcm_response_parts(
+                v[r, i], v_l, spacing, leader_length[r, i], _lcm_of(p, i)
+            )
         if model[i] == AV:
             a_l = a_now[r, j] if j >= 0 else 0.0
-            demand[r, i] = av_response(v[r, i], v_l, a_l, spacing, leader_length[r, i], p, i) + external[r, i]
+            length = leader_length[r, i]
+            av_demand, parts[r, 2, i], parts[r, 3, i] = av_response(v[r, i], v_l, a_l, spacing, length, p, i)
+            demand[r, i] = av_demand + external[r, i]
         elif model[i] != HV:
             demand[r, i] = external[r, i]
     for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
@@ -391,10 +427,13 @@ def _step_row(
         a_l = a[r, j] if j >= 0 else 0.0
         length = leader_length[r, i]
         if every_history or model[i] == HV:
-            response_rate[newest, r * n + i] = lcm_rate(v[r, i], v_l, a[r, i], a_l, spacing, length, _lcm_of(p, i))
+            response_rate[newest, r * n + i] = _lcm_rate_given(
+                v[r, i], v_l, a[r, i], a_l, spacing, _lcm_of(p, i), parts[r, 0, i], parts[r, 1, i]
+            )
         if model[i] == AV:
             a_seen = a_now[r, j] if j >= 0 else 0.0
-            jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i)
+            a_idm, a_cah = parts[r, 2, i], parts[r, 3, i]
+            jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i, a_idm, a_cah)
         elif model[i] != HV:
             jerk[r, i] = 0.0
     for i in range(n):
@@ -435,11 +474,11 @@ def step_rows(
     rows, n = x.shape
     newest = (newest + 1) % response.shape[0]
     a, jerk, demand = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n))
-    x_next, v_next = np.empty((rows, n)), np.empty((rows, n))
+    x_next, v_next, parts = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, 4, n))
     for r in range(rows):
         _step_row(
             r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat,
-            lag_frac, dt, True, x_next, v_next, a, jerk, demand,
+            lag_frac, dt, True, x_next, v_next, a, jerk, demand, parts,
         )  # fmt: skip
     return x_next, v_next, a, jerk, demand, newest
 
@@ -482,7 +521,7 @@ def run_prescribed_leader(
     x, v, a_now = x.copy(), v.copy(), a_now.copy()
     external = np.zeros((rows, n))
     x_next, v_next = np.empty((rows, n)), np.empty((rows, n))
-    a, jerk, demand = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n))
+    a, jerk, demand, parts = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, 4, n))
     for r in prange(rows):
         xs[r, 0, :] = x[r]
         vs[r, 0, :] = v[r]
@@ -491,7 +530,7 @@ def run_prescribed_leader(
             entry = (newest + k + 1) % depth
             _step_row(
                 r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, entry, flat,
-                lag_frac, dt, False, x_next, v_next, a, jerk, demand,
+                lag_frac, dt, False, x_next, v_next, a, jerk, demand, parts,
             )  # fmt: skip
             for i in range(n):
                 x[r, i] = x_next[r, i]
