@@ -105,25 +105,45 @@ def _at(values, r, c):
     return values[r if values.shape[0] > 1 else 0, c if values.shape[1] > 1 else 0]
 
 
+@njit(cache=True)
+def _grid_shape(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
+    """(rows, cols) of the ten 2-d operands broadcast together."""
+    rows = max(x1.shape[0], y1.shape[0], h1.shape[0], a1.shape[0], b1.shape[0], x2.shape[0], y2.shape[0],
+               h2.shape[0], a2.shape[0], b2.shape[0])  # fmt: skip
+    cols = max(x1.shape[1], y1.shape[1], h1.shape[1], a1.shape[1], b1.shape[1], x2.shape[1], y2.shape[1],
+               h2.shape[1], a2.shape[1], b2.shape[1])  # fmt: skip
+    return rows, cols
+
+
+@njit(cache=True)
+def _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c):
+    """Pair (r, c)'s ten scalars (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)."""
+    return (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
+            _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
+
+
+@njit(cache=True)
+def _pair_bound(p, far):
+    """A pair's lower bound: the circles' gap; where it is below `far`, the larger of it and the boxes' gap."""
+    gap = _circles_gap(p[0], p[1], p[3], p[4], p[5], p[6], p[8], p[9])
+    if gap < far:
+        gap = max(gap, _boxes_gap(*p))
+    return gap
+
+
 @njit(cache=True, parallel=True)
 def _distances(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -> np.ndarray:
     """`ellipse_distance` of every pair of the 2-d arrays (R, C) or (1, C), (R, 1), (1, 1)
     (broadcast), compiled: per pair the circles' gap; where it is below `far`, the larger of it
     and the boxes' gap; where that is below `far` too, the estimate (both ways, the smaller):
     2 K Newton projections of a few scalars each."""
-    rows = max(x1.shape[0], y1.shape[0], h1.shape[0], a1.shape[0], b1.shape[0], x2.shape[0], y2.shape[0],
-               h2.shape[0], a2.shape[0], b2.shape[0])  # fmt: skip
-    cols = max(x1.shape[1], y1.shape[1], h1.shape[1], a1.shape[1], b1.shape[1], x2.shape[1], y2.shape[1],
-               h2.shape[1], a2.shape[1], b2.shape[1])  # fmt: skip
+    rows, cols = _grid_shape(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)
     out = np.empty((rows, cols))
     for row in prange(rows):  # pairs are independent: threads change nothing but the time
         r = np.int64(row)  # (prange's index is unsigned: mixed with 0 it would turn float)
         for c in range(cols):
-            p = (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
-                 _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
-            gap = _circles_gap(p[0], p[1], p[3], p[4], p[5], p[6], p[8], p[9])
-            if gap < far:
-                gap = max(gap, _boxes_gap(*p))
+            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
+            gap = _pair_bound(p, far)
             if gap < far:
                 forward = _one_way(*p, cos_phi, sin_phi)
                 backward = _one_way(p[5], p[6], p[7], p[8], p[9], p[0], p[1], p[2], p[3], p[4], cos_phi, sin_phi)
@@ -158,29 +178,22 @@ def _row_minima(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -
     (`_one_way_below`), until a bound exceeds the least value found. A separated pair's
     estimate is never below its bound, so the pairs left out cannot hold the minimum;
     overlapping pairs (bound < 0) are always estimated."""
-    rows = max(x1.shape[0], y1.shape[0], h1.shape[0], a1.shape[0], b1.shape[0], x2.shape[0], y2.shape[0],
-               h2.shape[0], a2.shape[0], b2.shape[0])  # fmt: skip
-    cols = max(x1.shape[1], y1.shape[1], h1.shape[1], a1.shape[1], b1.shape[1], x2.shape[1], y2.shape[1],
-               h2.shape[1], a2.shape[1], b2.shape[1])  # fmt: skip
+    rows, cols = _grid_shape(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)
     out = np.empty(rows)
     for row in prange(rows):
         r = np.int64(row)
         bounds = np.empty(cols)
         best = math.inf
         for c in range(cols):
-            p = (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
-                 _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
-            gap = _circles_gap(p[0], p[1], p[3], p[4], p[5], p[6], p[8], p[9])
-            if gap < far:
-                gap = max(gap, _boxes_gap(*p))
+            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
+            gap = _pair_bound(p, far)
             bounds[c] = gap
             if gap >= far:  # `_distances` keeps the bound there
                 best = min(best, gap)
         for c in np.argsort(bounds):
             if bounds[c] >= far or (bounds[c] >= 0.0 and bounds[c] > best + PRUNE_TOLERANCE):
                 break
-            p = (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
-                 _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
+            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
             best = _one_way_below(*p, cos_phi, sin_phi, best)
             best = _one_way_below(p[5], p[6], p[7], p[8], p[9], p[0], p[1], p[2], p[3], p[4], cos_phi, sin_phi, best)
         out[r] = best
