@@ -95,6 +95,45 @@ def test_lean_executor_wakes_on_ctrl_c(ros_env):
     assert "stopped" in output
 
 
+INTERRUPTED_EARLY = r"""
+import importlib.abc
+import sys
+
+import rclpy
+from lc_ros.ros_shell import spin_until_stopped, start_node
+
+
+class CtrlC(importlib.abc.MetaPathFinder):  # Ctrl-C arriving while the executor is imported
+    def find_spec(self, name, path, target=None):
+        if name == "lc_ros.lean_executor":
+            raise KeyboardInterrupt
+
+
+sys.modules.pop("lc_ros.lean_executor", None)
+sys.meta_path.insert(0, CtrlC())
+rclpy.init()
+spin_until_stopped(rclpy.create_node("early"))
+print("stopped", rclpy.ok(), flush=True)
+rclpy.init()
+
+
+class Starting:
+    def __init__(self):  # Ctrl-C during a node's start-up (its warm-up)
+        raise KeyboardInterrupt
+
+
+start_node(Starting, "starting")
+"""
+
+
+def test_ctrl_c_before_the_spin_or_during_start_up_stops_without_a_traceback(ros_env):
+    result = subprocess.run(
+        [sys.executable, "-c", INTERRUPTED_EARLY], env=ros_env, capture_output=True, text=True, timeout=60
+    )
+    assert "stopped False" in result.stdout, result.stdout + result.stderr
+    assert result.returncode == 130 and "Traceback" not in result.stderr, result.stderr
+
+
 def test_lean_executor_refuses_timers(ros_env):
     body = (
         "import rclpy\nfrom lc_ros.lean_executor import LeanExecutor\nrclpy.init()\n"

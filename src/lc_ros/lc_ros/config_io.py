@@ -19,6 +19,7 @@ import yaml
 
 # Exit status of a command line given bad input (argparse uses the same).
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT: the shells' code for a command stopped by Ctrl-C
 
 
 class ConfigError(ValueError):

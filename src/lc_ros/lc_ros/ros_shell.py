@@ -3,10 +3,9 @@ overrides, and spinning until Ctrl-C or SIGINT."""
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Mapping
 
-from lc_ros.config_io import ConfigError, Field, node_file_values
+from lc_ros.config_io import EXIT_INTERRUPTED, ConfigError, Field, node_file_values
 
 
 def declare(node, name: str, default, description: str, low=None, high=None):
@@ -60,6 +59,9 @@ def start_node(node_class, name: str, errors: tuple[type[Exception], ...] = (Con
         rclpy.logging.get_logger(name).error(str(error))
         rclpy.try_shutdown()
         return None
+    except KeyboardInterrupt:  # Ctrl-C while the node starts (a warm-up takes seconds): stop, no traceback
+        rclpy.try_shutdown()
+        raise SystemExit(EXIT_INTERRUPTED) from None
 
 
 def spin_until_stopped(node) -> None:
@@ -67,14 +69,21 @@ def spin_until_stopped(node) -> None:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from lc_ros.lean_executor import LeanExecutor
-
     # the executor is held and shut down before the node is destroyed: an executor left to the
     # garbage collector after Ctrl-C made 1 exit in 16 a segfault (rclpy destroying the node's
-    # publishers while the executor's wait set went away; cf. ros2_controllers#1933)
-    executor = LeanExecutor(context=node.context)
-    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+    # publishers while the executor's wait set went away; cf. ros2_controllers#1933). A Ctrl-C
+    # before the spin (while the executor is imported or made) stops it the same way: it left
+    # a traceback, and once a process that did not exit
+    executor = None
+    try:
+        from lc_ros.lean_executor import LeanExecutor
+
+        executor = LeanExecutor(context=node.context)
         rclpy.spin(node, executor)
-    executor.shutdown()
-    node.destroy_node()
-    rclpy.try_shutdown()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()

@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run a command. Bad input (ConfigError) exits 2 and an unsteady warm-up 1, both with
     the message and the command's name: one place for every command."""
-    from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
+    from lc_ros.config_io import EXIT_BAD_INPUT, EXIT_INTERRUPTED, ConfigError
     from vehicle_sim.scenario import WarmupError
 
     from paretolane.dds import DdsConfigError
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt:
         print("paretolane: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # the output's reader closed (`| head`): stop quietly, as Unix tools do
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141

@@ -18,7 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
-from lc_ros.config_io import ConfigError, Field
+from lc_ros.config_io import EXIT_INTERRUPTED, ConfigError, Field
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.settings import load_planner_settings
 from vehicle_sim.node_parameters import NODE_PARAMETERS
@@ -349,7 +349,7 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
             return 1
         except KeyboardInterrupt:
             print("paretolane demo: interrupted; every node process stopped", file=sys.stderr)
-            return 130
+            return EXIT_INTERRUPTED
         results[name] = summarise(name, run, settings, drivers)
         if name == "receding":  # the plan-once RSU on the same fault, offline (the same code as the graph)
             from mpc_tracker.settings import load_mpc_settings

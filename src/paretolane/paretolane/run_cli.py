@@ -15,7 +15,7 @@ import sys
 from datetime import UTC, datetime
 from pathlib import Path
 
-from lc_ros.config_io import ConfigError
+from lc_ros.config_io import EXIT_INTERRUPTED, ConfigError
 
 from paretolane.demo import RUN_TIMEOUT
 from paretolane.inputs import resolve_scenario
@@ -81,7 +81,7 @@ def main(args: argparse.Namespace) -> int:
         return 1
     except KeyboardInterrupt:
         print("paretolane run: interrupted; every node process stopped", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     timing = run.timing
     print(f"closed loop: {timing['simulated_s']:.1f} s simulated, real-time factor {timing['real_time_factor']:.1f}")
     print(lane_changes(run.mcap))

@@ -12,6 +12,8 @@ import importlib
 import sys
 import time
 
+from lc_ros.config_io import EXIT_INTERRUPTED
+
 from paretolane.msg_convert import field_value, message_to_dict, to_yaml
 from paretolane.options import at_least
 
@@ -109,7 +111,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"paretolane topic: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        return 130
+        return EXIT_INTERRUPTED
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

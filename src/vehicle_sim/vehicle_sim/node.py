@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
-from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
+from lc_ros.config_io import EXIT_BAD_INPUT, EXIT_INTERRUPTED, ConfigError
 from lc_ros.lean_executor import LeanExecutor
 from lc_ros.ros_shell import declare_parameters, start_node
 from rclpy.duration import Duration
@@ -151,7 +151,7 @@ def run_status(node: VehicleSimNode) -> int:
         return EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):  # SIGINT from whoever started us
         node.get_logger().info("interrupted")
-        return 130
+        return EXIT_INTERRUPTED
     return 0
 
 
