@@ -326,10 +326,12 @@ def acc_rate_array(
 
 @njit(cache=_CACHE)
 def delayed(buffer, flat, lag_frac, column):
-    """The value at t - tau: linear between the two stored steps around it (see platoon.ReactionHistory)."""
-    size = buffer.shape[1]
-    newer = buffer[flat[0, column] // size, flat[0, column] % size]
-    older = buffer[flat[1, column] // size, flat[1, column] % size]
+    """The value at t - tau: linear between the two stored steps around it (see platoon.ReactionHistory);
+    `flat` holds flat indices into the C-contiguous (K, M) buffer, read through a flat view of it
+    (an index in place of a division and a remainder per read)."""
+    values = buffer.reshape(buffer.size)
+    newer = values[flat[0, column]]
+    older = values[flat[1, column]]
     return newer + lag_frac[column] * (older - newer)
 
 
