@@ -133,6 +133,9 @@ def _leader_after_insertion(state: PlanningState, motion: Motion):
     return tuple(np.take_along_axis(q, pick, axis=1)[:, 0] for q in (x_b, v_b, l_b))
 
 
+_safety_terms = np.vectorize(safety_term, otypes=[float])
+
+
 def safety_cost(v, v_leader, net_gap, costs: dict):
     """Eq. 18 at every step (`compiled_costs.safety_term`, elementwise): lambda (dv)^2 +
     1 / (s^2 + v_small), dv = v_leader - v, s = net gap (m).
@@ -145,9 +148,6 @@ def safety_cost(v, v_leader, net_gap, costs: dict):
     return _safety_terms(
         v, v_leader, net_gap, costs["v_small"], costs["safety_sign"] == "approaching", costs["safety_form"] == "ttc"
     )
-
-
-_safety_terms = np.vectorize(safety_term, otypes=[float])
 
 
 def cost_weights(costs: dict) -> np.ndarray:
@@ -190,6 +190,8 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
         float(state.stage1_leader_length), followers.x, followers.v, followers.a, followers.jerk,
         followers.leader_x, followers.leader_v, state.follower_params.length,
         state.follower_params.desired_speed[1:], state.follower_weights,
+        # each follower's braking against the limit or the braking it would apply anyway
+        # (traffic the plan does not cause)
         np.maximum(c["follower_decel_max"], state.follower_decel_undisturbed), float(state.av_lc_desired_speed),
         cost_weights(costs), float(costs["v_small"]), costs["safety_sign"] == "approaching",
         costs["safety_form"] == "ttc", settings["cost_horizon"] == "plan_end", float(state.dt),

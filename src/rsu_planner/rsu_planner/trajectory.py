@@ -44,17 +44,8 @@ class Motion:
     distance: np.ndarray  # x_end - x_start (m)
 
     @property
-    def speed(self) -> np.ndarray:
-        return np.hypot(self.vx, self.vy)
-
-    @property
     def heading(self) -> np.ndarray:
         return np.arctan2(self.vy, self.vx)
-
-    def stage2(self) -> np.ndarray:
-        """Mask (N, K+1) of the samples with t_start <= t <= t_end."""
-        k = np.arange(self.x.shape[1])
-        return (k >= self.k_start[:, None]) & (k <= self.k_end[:, None])
 
 
 def lane_change_start(state: PlanningState, decisions: np.ndarray):
