@@ -26,6 +26,7 @@ sample point whose lower bound already exceeds the least value found (tested equ
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -183,6 +184,8 @@ def _row_minima(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -
     for row in prange(rows):
         r = np.int64(row)
         bounds = np.empty(cols)
+        near = np.empty(cols, np.int64)  # the pairs `_distances` estimates (bound below far)
+        n_near = 0
         best = math.inf
         for c in range(cols):
             p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
@@ -190,8 +193,12 @@ def _row_minima(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -
             bounds[c] = gap
             if gap >= far:  # `_distances` keeps the bound there
                 best = min(best, gap)
-        for c in np.argsort(bounds):
-            if bounds[c] >= far or (bounds[c] >= 0.0 and bounds[c] > best + PRUNE_TOLERANCE):
+            else:
+                near[n_near] = c
+                n_near += 1
+        near = near[:n_near]
+        for c in near[np.argsort(bounds[near])]:  # nearest first; a far track sorts nothing
+            if bounds[c] >= 0.0 and bounds[c] > best + PRUNE_TOLERANCE:
                 break
             p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
             best = _one_way_below(*p, cos_phi, sin_phi, best)
@@ -208,8 +215,16 @@ def _kernel_arguments(values, points: int):
         grid = [v.reshape((1,) * (2 - v.ndim) + v.shape) for v in values]
     else:
         grid = [np.broadcast_to(v, shape).reshape(-1, shape[-1]) for v in values]
+    return (grid, shape, *_sample_angles(points))
+
+
+@functools.cache
+def _sample_angles(points: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of the K parametric angles spread evenly on an ellipse (read-only, shared)."""
     phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
-    return grid, shape, np.cos(phi), np.sin(phi)
+    cos_phi, sin_phi = np.cos(phi), np.sin(phi)
+    cos_phi.flags.writeable = sin_phi.flags.writeable = False
+    return cos_phi, sin_phi
 
 
 def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
