@@ -18,6 +18,8 @@ import numpy as np
 from numba import njit, prange
 from vehicle_sim.numba_threads import use_fork_safe_threads
 
+from rsu_planner.ellipse import broadcast_at
+
 use_fork_safe_threads()
 
 PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE: runs up to this long are summed in 8 lanes
@@ -103,12 +105,6 @@ def step_cost(comfort, efficiency, safety, weights) -> float:
 
 
 @njit(cache=True)
-def _at(values, r, c):
-    """values[r, c] of a 2-d array broadcast along any axis of length 1."""
-    return values[r if values.shape[0] > 1 else 0, c if values.shape[1] > 1 else 0]
-
-
-@njit(cache=True)
 def _polynomial(shifted, powers, r, p, d, k) -> float:
     """Derivative d of polynomial p of row r at step k: sum_j shifted[r, p, d, j] tau^j, summed
     in two lanes (even and odd j) as numpy's einsum sums a length-6 contraction."""
@@ -185,7 +181,8 @@ def costs_and_bounds(
             speed = math.hypot(vx[r, k], vy[r, k])
             jerk = math.hypot(jx[r, k], jy[r, k])
             if k >= k_insert[r]:
-                leader_x, leader_v, leader_length = _at(target_x, r, k), _at(target_v, r, k), _at(target_length, r, k)
+                leader_x, leader_v = broadcast_at(target_x, r, k), broadcast_at(target_v, r, k)
+                leader_length = broadcast_at(target_length, r, k)
             else:
                 leader_x, leader_v, leader_length = stage1_leader_x[k], stage1_leader_v[k], stage1_leader_length
             safety = safety_term(vx[r, k], leader_v, leader_x - leader_length - x[r, k], v_small, approaching, ttc)

@@ -101,8 +101,8 @@ def _one_way(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi) -> float:
 
 
 @njit(cache=True)
-def _at(values, r, c):
-    """values[r, c] of a 2-d array broadcast along any axis of length 1."""
+def broadcast_at(values, r, c):
+    """values[r, c] of a 2-d array broadcast along any axis of length 1 (compiled kernels' operands)."""
     return values[r if values.shape[0] > 1 else 0, c if values.shape[1] > 1 else 0]
 
 
@@ -119,8 +119,9 @@ def _grid_shape(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
 @njit(cache=True)
 def _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c):
     """Pair (r, c)'s ten scalars (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)."""
-    return (_at(x1, r, c), _at(y1, r, c), _at(h1, r, c), _at(a1, r, c), _at(b1, r, c),
-            _at(x2, r, c), _at(y2, r, c), _at(h2, r, c), _at(a2, r, c), _at(b2, r, c))  # fmt: skip
+    at = broadcast_at
+    return (at(x1, r, c), at(y1, r, c), at(h1, r, c), at(a1, r, c), at(b1, r, c),
+            at(x2, r, c), at(y2, r, c), at(h2, r, c), at(a2, r, c), at(b2, r, c))  # fmt: skip
 
 
 @njit(cache=True)
