@@ -73,6 +73,26 @@ def test_motion_continuous_with_stage1_and_natural_distance(paper_state):
     assert np.max(motion.vy[0]) == pytest.approx(1.875 * 3.5 / 6.0, rel=1e-3)
 
 
+def test_compiled_motion_equals_the_quintics_numpy_table_bit_for_bit(paper_state):
+    """The motion kernel reads tau's powers from two small tables (every i dt, every row's T);
+    its quintic segment equals numpy's table of the same polynomials on the clipped tau
+    (`quintic.derivative_table`) to the last bit, also from mid-manoeuvre (a replan's start)."""
+    from rsu_planner.quintic import derivative_table
+
+    rng = np.random.default_rng(3)
+    decisions = np.round(rng.uniform([0, 0.3, 15, -15], [3, 8, 30, 15], (200, 4)), 1)
+    for state in (paper_state, replace(paper_state, lateral=np.array([1.2, 0.6, -0.3]))):
+        motion = lane_change_motion(state, decisions)
+        k = np.arange(state.steps + 1)
+        duration = decisions[:, 1]
+        tau = np.clip((k[None, :] - motion.k_start[:, None]) * state.dt, 0.0, duration[:, None])
+        table = derivative_table(np.stack([motion.x_coeffs, motion.y_coeffs], axis=1), tau)
+        quintic = (k[None, :] >= motion.k_start[:, None]) & (k[None, :] <= motion.k_end[:, None])
+        got = (motion.x, motion.vx, motion.ax, motion.jx, motion.y, motion.vy, motion.ay, motion.jy)
+        for (axis, derivative), values in zip(np.ndindex(2, 4), got, strict=True):
+            assert np.array_equal(values[quintic], table[:, axis, derivative][quintic])
+
+
 def test_constraint_cases_name_the_right_constraint(paper_state):
     # through the stopped vehicles: a slow lane change speeding up in AV_LC's own lane
     assert "collision_obstacle" in violated(paper_state, [0.0, 6.0, 23.0, 14.0])

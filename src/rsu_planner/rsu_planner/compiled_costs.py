@@ -105,24 +105,40 @@ def step_cost(comfort, efficiency, safety, weights) -> float:
 
 
 @njit(cache=True)
-def _polynomial(shifted, powers, r, p, d, k) -> float:
-    """Derivative d of polynomial p of row r at step k: sum_j shifted[r, p, d, j] tau^j, summed
-    in two lanes (even and odd j) as numpy's einsum sums a length-6 contraction."""
-    even = (shifted[r, p, d, 0] * powers[r, k, 0] + shifted[r, p, d, 2] * powers[r, k, 2]) + (
-        shifted[r, p, d, 4] * powers[r, k, 4]
+def _polynomial(shifted, powers, i, r, p, d) -> float:
+    """Derivative d of polynomial p of row r at tau: sum_j shifted[r, p, d, j] tau^j with
+    tau^j = powers[i, j], summed in two lanes (even and odd j) as numpy's einsum sums a
+    length-6 contraction."""
+    even = (shifted[r, p, d, 0] * powers[i, 0] + shifted[r, p, d, 2] * powers[i, 2]) + (
+        shifted[r, p, d, 4] * powers[i, 4]
     )
-    odd = (shifted[r, p, d, 1] * powers[r, k, 1] + shifted[r, p, d, 3] * powers[r, k, 3]) + (
-        shifted[r, p, d, 5] * powers[r, k, 5]
+    odd = (shifted[r, p, d, 1] * powers[i, 1] + shifted[r, p, d, 3] * powers[i, 3]) + (
+        shifted[r, p, d, 5] * powers[i, 5]
     )
     return even + odd
 
 
+@njit(cache=True)
+def _quintic_state(shifted, step_powers, end_powers, i, r, p, at_end):
+    """Position, speed, acceleration and jerk of polynomial p of row r at tau = i dt, or at the
+    row's end (tau = T) where `at_end`: the powers of the one or the other table."""
+    if at_end:
+        return (_polynomial(shifted, end_powers, r, r, p, 0), _polynomial(shifted, end_powers, r, r, p, 1),
+                _polynomial(shifted, end_powers, r, r, p, 2), _polynomial(shifted, end_powers, r, r, p, 3))  # fmt: skip
+    return (_polynomial(shifted, step_powers, i, r, p, 0), _polynomial(shifted, step_powers, i, r, p, 1),
+            _polynomial(shifted, step_powers, i, r, p, 2), _polynomial(shifted, step_powers, i, r, p, 3))  # fmt: skip
+
+
 @njit(cache=True, parallel=True)
-def assemble_motion(shifted, powers, k_start, k_end, v_end, dt, s1_x, s1_v, s1_a, s1_jerk, y0, end_y):
+def assemble_motion(
+    shifted, step_powers, end_powers, duration, k_start, k_end, v_end, dt, s1_x, s1_v, s1_a, s1_jerk, y0, end_y
+):  # fmt: skip
     """AV_LC's (N, K+1) x, y, vx, vy, ax, ay, jx, jy: stage 1 before k_start, the quintics
-    (shifted (N, 2, 4, 6): x's and y's coefficients of derivatives 0-3, powers (N, K+1, 6):
-    tau^0..tau^5) up to k_end, lane keeping at v_end on end_y after it."""
-    rows, samples = powers.shape[0], powers.shape[1]
+    (shifted (N, 2, 4, 6): x's and y's coefficients of derivatives 0-3) up to k_end, lane
+    keeping at v_end on end_y after it. The quintics' tau = min((k - k_start) dt, T) takes
+    only the values i dt and each row's T: step_powers (K+1, 6) holds (i dt)^0..(i dt)^5,
+    end_powers (N, 6) T^0..T^5 (numpy's powers, formed once)."""
+    rows, samples = shifted.shape[0], step_powers.shape[0]
     out = np.empty((8, rows, samples))
     x, y, vx, vy, ax, ay, jx, jy = out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]
     for row in prange(rows):
@@ -132,21 +148,22 @@ def assemble_motion(shifted, powers, k_start, k_end, v_end, dt, s1_x, s1_v, s1_a
                 x[r, k], vx[r, k], ax[r, k], jx[r, k] = s1_x[k], s1_v[k], s1_a[k], s1_jerk[k]
                 y[r, k], vy[r, k], ay[r, k], jy[r, k] = y0, 0.0, 0.0, 0.0
                 continue
+            i = k - k_start[r]
+            at_end = i * dt > duration[r]  # tau clipped to T
             after_time = max((k - k_end[r]) * dt, 0.0)
-            px0 = _polynomial(shifted, powers, r, 0, 0, k)
             if after_time > 0:
+                px0 = (
+                    _polynomial(shifted, end_powers, r, r, 0, 0)
+                    if at_end
+                    else _polynomial(shifted, step_powers, i, r, 0, 0)
+                )
                 x[r, k] = px0 + v_end[r] * after_time
                 vx[r, k], ax[r, k], jx[r, k] = v_end[r], 0.0, 0.0
                 y[r, k], vy[r, k], ay[r, k], jy[r, k] = end_y, 0.0, 0.0, 0.0
                 continue
+            px0, vx[r, k], ax[r, k], jx[r, k] = _quintic_state(shifted, step_powers, end_powers, i, r, 0, at_end)
             x[r, k] = px0 + 0.0
-            vx[r, k] = _polynomial(shifted, powers, r, 0, 1, k)
-            ax[r, k] = _polynomial(shifted, powers, r, 0, 2, k)
-            jx[r, k] = _polynomial(shifted, powers, r, 0, 3, k)
-            y[r, k] = _polynomial(shifted, powers, r, 1, 0, k)
-            vy[r, k] = _polynomial(shifted, powers, r, 1, 1, k)
-            ay[r, k] = _polynomial(shifted, powers, r, 1, 2, k)
-            jy[r, k] = _polynomial(shifted, powers, r, 1, 3, k)
+            y[r, k], vy[r, k], ay[r, k], jy[r, k] = _quintic_state(shifted, step_powers, end_powers, i, r, 1, at_end)
     return x, y, vx, vy, ax, ay, jx, jy
 
 

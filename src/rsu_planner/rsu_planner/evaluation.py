@@ -82,13 +82,13 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     f0 = state.followers
     batch = PlatoonState(f0.t, *(np.repeat(getattr(f0, k)[None, :], n, axis=0) for k in ("x", "v", "a", "jerk")))
     # before t0 follower 1 followed the vehicle ahead of the gap: its reaction history holds
-    # that, also for a candidate that cuts in at t0 (a human cannot answer the cut-in earlier)
-    before = batch.copy()
+    # that, also for a candidate that cuts in at t0 (a human cannot answer the cut-in earlier);
+    # every candidate shares that past
     batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, 0], vl_v[:, 0], vl_a[:, 0]
     # the simulator's step, compiled, for every candidate and step at once (column 0 prescribed)
     leader = np.arange(-1, batch.x.shape[1] - 1)
     x, v, a, jerk = run_with_prescribed_leader(
-        batch, state.follower_params, leader, state.dt, vl_x, vl_v, vl_a, history_state=before
+        batch, state.follower_params, leader, state.dt, vl_x, vl_v, vl_a, history_state=f0
     )
     # at t_K, the last step's values (nothing is applied from it within the horizon)
     a, jerk = (np.concatenate([arr, arr[:, -1:]], axis=1)[:, :, 1:] for arr in (a, jerk))
@@ -209,41 +209,40 @@ def _constraints(state, motion, followers, bounds, settings) -> np.ndarray:
     cx = motion.x - 0.5 * state.av_lc_length * np.cos(heading)
     cy = motion.y - 0.5 * state.av_lc_length * np.sin(heading)
 
-    def clearance(other_x_front, other_y, other_length, other_width, other_heading=0.0):
-        a_o, b_o = semi_axes(other_length, other_width, c["ellipse_scale"])
-        # the other's ellipse centre, half a length behind its front bumper along its heading
-        h_o = np.asarray(other_heading, float)
+    def clearance(*others):
+        """The margin less the least distance to any of `others`, each (x_front, y, length, width,
+        heading), over the horizon: one branch and bound over all their samples side by side (the
+        least over all is the least of each one's least; -inf without any)."""
+        if not others:
+            return np.full(motion.x.shape[0], -np.inf)
+        samples = []
+        for x_front, y, length, width, h_other in others:
+            a_o, b_o = semi_axes(length, width, c["ellipse_scale"])
+            # the other's ellipse centre, half a length behind its front bumper along its heading
+            h_o = np.asarray(h_other, float)
+            samples.append((x_front - 0.5 * length * np.cos(h_o), y - 0.5 * length * np.sin(h_o), h_o, a_o, b_o))
+        rows = max(np.shape(q[0])[0] if np.ndim(q[0]) == 2 else 1 for q in samples)
+        side_by_side = [
+            np.concatenate([np.broadcast_to(q[i], (rows, heading.shape[1])) for q in samples], axis=1) for i in range(5)
+        ]
         closest = closest_approach(
-            cx,
-            cy,
-            heading,
+            *(np.tile(q, (1, len(others))) for q in (cx, cy, heading)),
             a_lc,
             b_lc,
-            other_x_front - 0.5 * other_length * np.cos(h_o),
-            other_y - 0.5 * other_length * np.sin(h_o),
-            h_o,
-            a_o,
-            b_o,
+            *side_by_side,
             points=c["ellipse_points"],
             far=c["safety_margin"] + FAR,  # beyond it the constraint holds by more than FAR
         )
         return c["safety_margin"] - closest
 
     d0 = state.lane_width
-    g_leader = clearance(state.leader.x[None, :], d0, state.leader_length, state.leader_width)
-    g_follower = clearance(followers.x[:, :, 0], d0, state.follower_params.length[1], state.follower_params.width[1])
-    g_obstacle = np.full(motion.x.shape[0], -np.inf)
-    for k in range(state.obstacle_x.size):
-        g_obstacle = np.maximum(
-            g_obstacle,
-            clearance(state.obstacle_x[k], 0.0, state.obstacle_length[k], state.obstacle_width[k]),
-        )
-    g_committed = np.full(motion.x.shape[0], -np.inf)
-    for track in state.committed:
-        g_committed = np.maximum(
-            g_committed,
-            clearance(track.x[None, :], track.y[None, :], track.length, track.width, track.heading[None, :]),
-        )
+    g_leader = clearance((state.leader.x[None, :], d0, state.leader_length, state.leader_width, 0.0))
+    follower = (followers.x[:, :, 0], d0, state.follower_params.length[1], state.follower_params.width[1], 0.0)
+    g_follower = clearance(follower)
+    obstacles = zip(state.obstacle_x, state.obstacle_length, state.obstacle_width, strict=True)
+    g_obstacle = clearance(*((x, 0.0, length, width, 0.0) for x, length, width in obstacles))
+    g_committed = clearance(*((t.x[None, :], t.y[None, :], t.length, t.width, t.heading[None, :])
+                              for t in state.committed))  # fmt: skip
     return np.stack(
         [
             bounds[:, 0],

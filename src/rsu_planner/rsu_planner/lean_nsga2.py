@@ -68,44 +68,30 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int, rng: np.random.Generator
     return np.asarray(keep, dtype=np.int64), np.asarray(crowding, dtype=float)
 
 
-def _dominance(fa: np.ndarray, fb: np.ndarray) -> int:
-    """1: fa dominates fb, -1: fb dominates fa, 0: neither (pymoo's `Dominator.get_relation`)."""
-    relation = 0
-    for a, b in zip(fa, fb, strict=True):
-        if a < b:
-            if relation == -1:
-                return 0
-            relation = 1
-        elif b < a:
-            if relation == 1:
-                return 0
-            relation = -1
-    return relation
+def dominance(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
+    """Per row of fa, fb (..., n_obj): 1 where fa dominates fb, -1 where fb dominates fa, 0
+    where neither does (pymoo's `Dominator.get_relation`)."""
+    a_better, b_better = (fa < fb).any(axis=-1), (fb < fa).any(axis=-1)
+    return np.where(a_better & ~b_better, 1, np.where(b_better & ~a_better, -1, 0))
 
 
 def tournament(F, cv, crowding, n_matings: int, rng: np.random.Generator) -> np.ndarray:
     """(n_matings, 2) parent indices from binary tournaments among random permutations
-    (pymoo's `TournamentSelection` with NSGA-II's `binary_tournament`)."""
+    (pymoo's `TournamentSelection` with NSGA-II's `binary_tournament`): a violated constraint
+    loses to a smaller violation, else dominance decides, else the larger crowding distance;
+    what is left (equal, or both infinite at a front's ends) a coin decides, drawn pair by pair
+    in pymoo's order."""
     n = len(F)
     n_random = n_matings * 2 * 2
     pairs = np.concatenate([rng.permutation(n) for _ in range(math.ceil(n_random / n))])[:n_random]
-    winners = np.empty(n_matings * 2, dtype=np.int64)
-    for i, (a, b) in enumerate(pairs.reshape(-1, 2)):
-        if cv[a] > 0.0 or cv[b] > 0.0:
-            winner = a if cv[a] < cv[b] else b if cv[b] < cv[a] else rng.choice([a, b])
-        else:
-            relation = _dominance(F[a], F[b])
-            if relation == 1:
-                winner = a
-            elif relation == -1:
-                winner = b
-            elif crowding[a] > crowding[b]:
-                winner = a
-            elif crowding[a] < crowding[b]:
-                winner = b
-            else:  # equal (both infinite at a front's ends) or not comparable: a coin, as pymoo
-                winner = rng.choice([a, b])
-        winners[i] = winner
+    a, b = pairs.reshape(-1, 2).T
+    constrained = (cv[a] > 0.0) | (cv[b] > 0.0)
+    relation = dominance(F[a], F[b])
+    a_wins = np.where(constrained, cv[a] < cv[b], (relation == 1) | ((relation == 0) & (crowding[a] > crowding[b])))
+    b_wins = np.where(constrained, cv[b] < cv[a], (relation == -1) | ((relation == 0) & (crowding[a] < crowding[b])))
+    winners = np.where(a_wins, a, b)
+    for i in np.flatnonzero(~a_wins & ~b_wins):
+        winners[i] = rng.choice([a[i], b[i]])
     return winners.reshape(n_matings, 2)
 
 

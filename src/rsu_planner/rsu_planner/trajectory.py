@@ -69,11 +69,11 @@ def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
     x_coeffs = quintic_coefficients(x_start, v_start, a_start, x_start + distance, v_end, 0.0, duration)
     y0, vy0, ay0 = state.lateral
     y_coeffs = quintic_coefficients(y0, vy0, ay0, state.end_y, 0.0, 0.0, duration)
-    k = np.arange(state.steps + 1)
-    tau = np.clip((k[None, :] - k_start[:, None]) * dt, 0.0, duration[:, None])
-    # stage 1 before k_start, the quintics (position .. jerk) to k_end, lane keeping at v_end after
+    # stage 1 before k_start, the quintics (position .. jerk) to k_end, lane keeping at v_end
+    # after; the quintics' tau = min((k - k_start) dt, T) is some i dt or T: their powers once
     x, y, vx, vy, ax, ay, jx, jy = assemble_motion(
-        derivative_coefficients(np.stack([x_coeffs, y_coeffs], axis=1)), powers_of(tau), k_start, k_end,
-        v_end, dt, s1.x, s1.v, s1.a, s1.jerk, float(y0), float(state.end_y),
+        derivative_coefficients(np.stack([x_coeffs, y_coeffs], axis=1)), powers_of(np.arange(state.steps + 1) * dt),
+        powers_of(duration), duration, k_start, k_end, v_end, dt, s1.x, s1.v, s1.a, s1.jerk, float(y0),
+        float(state.end_y),
     )  # fmt: skip
     return Motion(x, y, vx, vy, ax, ay, jx, jy, k_start, k_end, x_coeffs, y_coeffs, x_start, distance)

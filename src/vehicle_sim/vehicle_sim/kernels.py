@@ -41,6 +41,7 @@ P_MAX_ACCEL, P_DESIRED_SPEED, P_DECEL, P_LEADER_DECEL, P_REACTION_TIME = 0, 1, 2
 P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9  # IDM's b enters through 2 sqrt(A b)
 P_COMFORT_DECEL, P_COOLNESS, P_EMERGENCY_DECEL = 10, 11, 12  # ACC's b and c (c = 0: plain IDM); the bound
 PARAMETER_ROWS = 13
+PART_SLOTS = 6  # what a step's responses hand their rates (`_step_row`): LCM 0-1, AV 2-5
 CAH_GAP_FLOOR = 0.01  # m: the CAH's 1/s terms are evaluated at no smaller net gap (past a collision s <= 0)
 _FLOAT = "float64"
 _CACHE = True  # compiled code is cached beside the module (__pycache__), so only the first run compiles
@@ -118,16 +119,31 @@ def idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam_distance, s1, ro
 
 
 @njit(cache=_CACHE)
-def idm_response(v, v_leader, spacing, leader_length, idm):
-    """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader;
-    idm = (A, v0, T, s_jam, s1, delta, 2 sqrt(A b))."""
-    max_accel, desired_speed, time_headway, jam, s1, delta, root_ab = idm
+def _idm_power(v, idm):
+    """(v/v0, (v/v0)^(delta-1)): the power is a libm pow call (delta need not be whole), the
+    step's costliest operation, so the response hands it to its rate."""
+    desired_speed, delta = idm[1], idm[5]
     speed_ratio = max(v, 0.0) / desired_speed
+    return speed_ratio, speed_ratio ** (delta - 1.0)
+
+
+@njit(cache=_CACHE)
+def _idm_response_parts(v, v_leader, spacing, leader_length, idm):
+    """(`idm_response`, (v/v0)^(delta-1)): the response and the power its rate shares."""
+    max_accel, _, time_headway, jam, s1, _, root_ab = idm
+    speed_ratio, power = _idm_power(v, idm)
     ratio = 0.0
     if spacing < math.inf:  # (not isfinite: compiled, it raises "invalid" on inf)
         s_star, _ = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
         ratio = s_star / (spacing - leader_length)
-    return max_accel * (1.0 - speed_ratio ** (delta - 1.0) * speed_ratio - ratio * ratio)
+    return max_accel * (1.0 - power * speed_ratio - ratio * ratio), power
+
+
+@njit(cache=_CACHE)
+def idm_response(v, v_leader, spacing, leader_length, idm):
+    """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader;
+    idm = (A, v0, T, s_jam, s1, delta, 2 sqrt(A b))."""
+    return _idm_response_parts(v, v_leader, spacing, leader_length, idm)[0]
 
 
 @njit(cache=_CACHE)
@@ -136,9 +152,15 @@ def idm_rate(v, v_leader, a, a_leader, spacing, leader_length, idm):
     A[-delta (v/v0)^(delta-1) a/v0 - 2 (s*/g) (s*' + (s*/g) dv) / g], g' = -dv,
     s*' = s1 a / (2 sqrt(v v0)) + [dynamic > 0] (a T + (a dv + v (a - a_l)) / (2 sqrt(A b)));
     the s1 term's rate is taken as 0 at v = 0 (a standing vehicle)."""
+    return _idm_rate_given(v, v_leader, a, a_leader, spacing, leader_length, idm, _idm_power(v, idm)[1])
+
+
+@njit(cache=_CACHE)
+def _idm_rate_given(v, v_leader, a, a_leader, spacing, leader_length, idm, power):
+    """`idm_rate` from the response's (v/v0)^(delta-1) (`_idm_response_parts`)."""
     max_accel, desired_speed, time_headway, jam, s1, delta, root_ab = idm
     speed_ratio = max(v, 0.0) / desired_speed
-    free = delta * speed_ratio ** (delta - 1.0) * a / desired_speed
+    free = delta * power * a / desired_speed
     if not spacing < math.inf:  # no leader (isfinite, compiled, raises "invalid" on inf)
         return max_accel * (-free)
     approach_rate = v - v_leader
@@ -186,32 +208,48 @@ def cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, max_accel):
 
 
 @njit(cache=_CACHE)
+def _acc_blend_parts(a_idm, a_cah, coolness, comfort_decel):
+    """(`acc_blend`, tanh((a_IDM - a_CAH) / b)): the blend and the tanh its rate shares
+    (0 where IDM alone applies)."""
+    if a_idm >= a_cah:
+        return a_idm, 0.0
+    tanh_term = math.tanh((a_idm - a_cah) / comfort_decel)
+    return (1.0 - coolness) * a_idm + coolness * (a_cah + comfort_decel * tanh_term), tanh_term
+
+
+@njit(cache=_CACHE)
 def acc_blend(a_idm, a_cah, coolness, comfort_decel):
     """Eq. 2.5 of Kesting et al. 2010: IDM where it brakes no harder than the CAH, else
     (1 - c) a_IDM + c [a_CAH + b tanh((a_IDM - a_CAH) / b)]."""
-    if a_idm >= a_cah:
-        return a_idm
-    return (1.0 - coolness) * a_idm + coolness * (a_cah + comfort_decel * math.tanh((a_idm - a_cah) / comfort_decel))
+    return _acc_blend_parts(a_idm, a_cah, coolness, comfort_decel)[0]
 
 
 @njit(cache=_CACHE)
 def acc_blend_rate(a_idm, a_cah, rate_idm, rate_cah, coolness, comfort_decel):
     """Time derivative of `acc_blend` given the rates of its two inputs."""
+    tanh_term = _acc_blend_parts(a_idm, a_cah, coolness, comfort_decel)[1]
+    return _acc_blend_rate_given(a_idm, a_cah, rate_idm, rate_cah, coolness, tanh_term)
+
+
+@njit(cache=_CACHE)
+def _acc_blend_rate_given(a_idm, a_cah, rate_idm, rate_cah, coolness, tanh_term):
+    """`acc_blend_rate` from the blend's tanh term (`_acc_blend_parts`)."""
     if a_idm >= a_cah:
         return rate_idm
-    sech2 = 1.0 - math.tanh((a_idm - a_cah) / comfort_decel) ** 2
+    sech2 = 1.0 - tanh_term**2
     return (1.0 - coolness) * rate_idm + coolness * (rate_cah + sech2 * (rate_idm - rate_cah))
 
 
 @njit(cache=_CACHE)
 def _acc_response_parts(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
-    """(`acc_response`, IDM's demand, the CAH's): the demand and the two parts its rate shares
-    (the CAH's 0 where it takes no part)."""
-    a_idm = idm_response(v, v_leader, spacing, leader_length, idm)
+    """(`acc_response`, IDM's demand, the CAH's, IDM's (v/v0)^(delta-1), the blend's tanh):
+    the demand and the parts its rate shares (the CAH's and the tanh 0 where they take no part)."""
+    a_idm, power = _idm_response_parts(v, v_leader, spacing, leader_length, idm)
     if coolness <= 0.0 or not spacing < math.inf:  # no leader: nothing to anticipate
-        return a_idm, a_idm, 0.0
+        return a_idm, a_idm, 0.0, power, 0.0
     a_cah = cah_response(v, v_leader, a_leader, spacing - leader_length, idm[0])
-    return acc_blend(a_idm, a_cah, coolness, comfort_decel), a_idm, a_cah
+    demand, tanh_term = _acc_blend_parts(a_idm, a_cah, coolness, comfort_decel)
+    return demand, a_idm, a_cah, power, tanh_term
 
 
 @njit(cache=_CACHE)
@@ -225,23 +263,25 @@ def acc_response(v, v_leader, a_leader, spacing, leader_length, idm, comfort_dec
 def acc_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness):
     """Time derivative of `acc_response` along the motion, given the vehicle's own applied
     acceleration `a` and its leader's `a_leader_now` (IDM: eq. 7-8 corrected)."""
-    _, a_idm, a_cah = _acc_response_parts(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness)
+    parts = _acc_response_parts(v, v_leader, a_leader, spacing, leader_length, idm, comfort_decel, coolness)
     return _acc_rate_given(
-        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness, a_idm, a_cah
+        v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness, parts[1:]
     )
 
 
 @njit(cache=_CACHE)
 def _acc_rate_given(
-    v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness, a_idm, a_cah
+    v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, comfort_decel, coolness, parts
 ):  # fmt: skip
-    """`acc_rate` from the response's two demands (`_acc_response_parts`), not computed again."""
-    rate_idm = idm_rate(v, v_leader, a, a_leader_now, spacing, leader_length, idm)
+    """`acc_rate` from the response's parts (`_acc_response_parts` after the demand: IDM's and
+    the CAH's demands, IDM's power, the blend's tanh), not computed again."""
+    a_idm, a_cah, power, tanh_term = parts
+    rate_idm = _idm_rate_given(v, v_leader, a, a_leader_now, spacing, leader_length, idm, power)
     if coolness <= 0.0 or not spacing < math.inf:
         return rate_idm
     gap = spacing - leader_length
     rate_cah = cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, idm[0])
-    return acc_blend_rate(a_idm, a_cah, rate_idm, rate_cah, coolness, comfort_decel)
+    return _acc_blend_rate_given(a_idm, a_cah, rate_idm, rate_cah, coolness, tanh_term)
 
 
 # ---------------------------------------------------------------- arrays of any shape (numpy ufuncs)
@@ -325,13 +365,13 @@ def acc_rate_array(
 
 
 @njit(cache=_CACHE)
-def delayed(buffer, flat, lag_frac, column):
+def delayed(buffer, ring_rows, newest, lag_frac, column):
     """The value at t - tau: linear between the two stored steps around it (see platoon.ReactionHistory);
-    `flat` holds flat indices into the C-contiguous (K, M) buffer, read through a flat view of it
-    (an index in place of a division and a remainder per read)."""
-    values = buffer.reshape(buffer.size)
-    newer = values[flat[0, column]]
-    older = values[flat[1, column]]
+    `ring_rows` (K, 2, M) holds, for each ring position of the newest entry, the buffer rows of
+    those two steps per column. Plain scalar reads: a view of an array in this loop (a slice or
+    a reshape) would cost a reference count each, about a quarter of a prediction's time."""
+    newer = buffer[ring_rows[newest, 0, column], column]
+    older = buffer[ring_rows[newest, 1, column], column]
     return newer + lag_frac[column] * (older - newer)
 
 
@@ -373,20 +413,20 @@ def _neighbour(x, v, leader, r, i):
 
 @njit(cache=_CACHE)
 def av_response(v, v_leader, a_leader, spacing, leader_length, p, i):
-    """Vehicle i's AV demand from the table: IDM, or ACC with coolness > 0; with the two
-    parts its rate shares (`_acc_response_parts`)."""
+    """Vehicle i's AV demand from the table: IDM, or ACC with coolness > 0; with the parts
+    its rate shares (`_acc_response_parts`)."""
     return _acc_response_parts(
         v, v_leader, a_leader, spacing, leader_length, _idm_of(p, i), p[P_COMFORT_DECEL, i], p[P_COOLNESS, i]
     )
 
 
 @njit(cache=_CACHE)
-def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i, a_idm, a_cah):
-    """Time derivative of `av_response`, from its two parts."""
+def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i, parts):
+    """Time derivative of `av_response`, from its parts (all but the demand)."""
     idm = _idm_of(p, i)
     return _acc_rate_given(
         v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, idm, p[P_COMFORT_DECEL, i], p[P_COOLNESS, i],
-        a_idm, a_cah,
+        parts,
     )  # fmt: skip
 
 
@@ -398,14 +438,15 @@ def bounded(demand, p, i):
 
 @njit(cache=_CACHE)
 def _step_row(
-    r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt,
+    r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, ring_rows, lag_frac, dt,
     every_history, x_next, v_next, a, jerk, demand, parts,
 ):  # fmt: skip
     """Row r of `step_rows` (its arguments), into row r of x_next, v_next, a, jerk, demand;
     `newest` is the ring entry this step writes. `every_history` false: only HVs' LCM
     responses enter the history (a run in which no vehicle changes model reads no other).
-    `parts` (rows, 4, n): scratch for what each response hands its rate (s*, the exp term,
-    IDM's and the CAH's demands), so that the rate does not compute them again."""
+    `parts` (rows, PART_SLOTS, n): scratch for what each response hands its rate (the LCM's
+    s* and exp term; IDM's and the CAH's demands, IDM's power and the blend's tanh), so that
+    the rate does not compute them again."""
     n = x.shape[1]
     for i in range(n):
         spacing, v_l, j = _neighbour(x, v, leader, r, i)
@@ -416,13 +457,14 @@ def _step_row(
         if model[i] == AV:
             a_l = a_now[r, j] if j >= 0 else 0.0
             length = leader_length[r, i]
-            av_demand, parts[r, 2, i], parts[r, 3, i] = av_response(v[r, i], v_l, a_l, spacing, length, p, i)
-            demand[r, i] = av_demand + external[r, i]
+            av_parts = av_response(v[r, i], v_l, a_l, spacing, length, p, i)
+            demand[r, i] = av_parts[0] + external[r, i]
+            parts[r, 2, i], parts[r, 3, i], parts[r, 4, i], parts[r, 5, i] = av_parts[1:]
         elif model[i] != HV:
             demand[r, i] = external[r, i]
     for i in range(n):  # the delayed reads after this step's responses are in (tau < dt reads them)
         if model[i] == HV:
-            demand[r, i] = delayed(response, flat[newest], lag_frac, r * n + i) + external[r, i]
+            demand[r, i] = delayed(response, ring_rows, newest, lag_frac, r * n + i) + external[r, i]
         a[r, i] = demand[r, i] if model[i] != HV and model[i] != AV else bounded(demand[r, i], p, i)
     for i in range(n):  # rates need every vehicle's acceleration at t, its leader's included
         spacing, v_l, j = _neighbour(x, v, leader, r, i)
@@ -434,13 +476,13 @@ def _step_row(
             )
         if model[i] == AV:
             a_seen = a_now[r, j] if j >= 0 else 0.0
-            a_idm, a_cah = parts[r, 2, i], parts[r, 3, i]
-            jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i, a_idm, a_cah)
+            av_parts = (parts[r, 2, i], parts[r, 3, i], parts[r, 4, i], parts[r, 5, i])
+            jerk[r, i] = av_rate(v[r, i], v_l, a[r, i], a_l, a_seen, spacing, length, p, i, av_parts)
         elif model[i] != HV:
             jerk[r, i] = 0.0
     for i in range(n):
         if model[i] == HV:
-            jerk[r, i] = delayed(response_rate, flat[newest], lag_frac, r * n + i)
+            jerk[r, i] = delayed(response_rate, ring_rows, newest, lag_frac, r * n + i)
         if (model[i] == HV or model[i] == AV) and a[r, i] != demand[r, i]:
             jerk[r, i] = 0.0  # held at the bound
     half_dt2 = 0.5 * dt * dt
@@ -454,7 +496,7 @@ def _step_row(
 
 @njit(cache=_CACHE)
 def step_rows(
-    x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat, lag_frac, dt
+    x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, ring_rows, lag_frac, dt
 ):
     """One ballistic step of M platoons of n vehicles; returns (x, v) at t + dt, (a, jerk,
     demand) at t and the new `newest`.
@@ -462,7 +504,7 @@ def step_rows(
     x, v, a_now (M, n) the state (a_now: each vehicle's latest acceleration, the ACC's view of
     its leader); leader (M, n) leader index or -1; leader_length (M, n); model (n,);
     p (PARAMETER_ROWS, n); external (M, n); response, response_rate (D, M n) the HV history
-    ring buffers and flat (D, 2, M n), lag_frac (M n) their delayed-read indices
+    ring buffers and ring_rows (D, 2, M n), lag_frac (M n) their delayed-read indices
     (platoon.ReactionHistory).
 
     HV: the LCM response to the state at t - tau and that response's rate; AV: IDM or ACC
@@ -476,10 +518,10 @@ def step_rows(
     rows, n = x.shape
     newest = (newest + 1) % response.shape[0]
     a, jerk, demand = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n))
-    x_next, v_next, parts = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, 4, n))
+    x_next, v_next, parts = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, PART_SLOTS, n))
     for r in range(rows):
         _step_row(
-            r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, flat,
+            r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, ring_rows,
             lag_frac, dt, True, x_next, v_next, a, jerk, demand, parts,
         )  # fmt: skip
     return x_next, v_next, a, jerk, demand, newest
@@ -497,7 +539,7 @@ def run_prescribed_leader(
     response,
     response_rate,
     newest,
-    flat,
+    ring_rows,
     lag_frac,
     dt,
     lead_x,
@@ -523,7 +565,12 @@ def run_prescribed_leader(
     x, v, a_now = x.copy(), v.copy(), a_now.copy()
     external = np.zeros((rows, n))
     x_next, v_next = np.empty((rows, n)), np.empty((rows, n))
-    a, jerk, demand, parts = np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, 4, n))
+    a, jerk, demand, parts = (
+        np.empty((rows, n)),
+        np.empty((rows, n)),
+        np.empty((rows, n)),
+        np.empty((rows, PART_SLOTS, n)),
+    )
     for r in prange(rows):
         xs[r, 0, :] = x[r]
         vs[r, 0, :] = v[r]
@@ -531,7 +578,7 @@ def run_prescribed_leader(
             external[r, 0] = lead_a[r, k]
             entry = (newest + k + 1) % depth
             _step_row(
-                r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, entry, flat,
+                r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, entry, ring_rows,
                 lag_frac, dt, False, x_next, v_next, a, jerk, demand, parts,
             )  # fmt: skip
             for i in range(n):
@@ -559,9 +606,11 @@ def warm_up() -> None:
     model = np.array([EXTERNAL, HV], dtype=np.int64)
     p = np.ones((PARAMETER_ROWS, n))
     response, rate = np.zeros((depth, rows * n)), np.zeros((depth, rows * n))
-    flat = np.zeros((depth, 2, rows * n), dtype=np.int64)
+    ring_rows = np.zeros((depth, 2, rows * n), dtype=np.int64)
     lag_frac = np.zeros(rows * n)
     a = np.zeros((rows, n))
-    step_rows(x, v, a, leader, length, model, p, np.zeros((rows, n)), response, rate, 0, flat, lag_frac, 0.1)
+    step_rows(x, v, a, leader, length, model, p, np.zeros((rows, n)), response, rate, 0, ring_rows, lag_frac, 0.1)
     lead = np.zeros((rows, 2))
-    run_prescribed_leader(x, v, a, leader, length, model, p, response, rate, 0, flat, lag_frac, 0.1, lead, lead, lead)
+    run_prescribed_leader(
+        x, v, a, leader, length, model, p, response, rate, 0, ring_rows, lag_frac, 0.1, lead, lead, lead
+    )

@@ -62,8 +62,8 @@ class ReactionHistory:
     stored steps around t - tau. Before enough history exists the oldest entry is used
     (the platoon is assumed to have been in that state before t = 0).
 
-    Storage is flat, (K, M) with M = the state's size; `_flat` holds, for each ring position
-    of the newest entry, the flat indices of the two stored steps every column reads
+    Storage is flat, (K, M) with M = the state's size; `_ring_rows` holds, for each ring
+    position of the newest entry, the rows of the two stored steps every column reads
     (kernels.delayed).
     """
 
@@ -74,17 +74,17 @@ class ReactionHistory:
     shape: tuple[int, ...]  # the state's shape (..., n)
     newest: int = 0  # index of the most recent entry
     _lag_frac: np.ndarray = field(init=False, repr=False)
-    _flat: np.ndarray = field(init=False, repr=False)  # (K, 2, M)
+    _ring_rows: np.ndarray = field(init=False, repr=False)  # (K, 2, M)
 
     def __post_init__(self) -> None:
         lag = np.broadcast_to(self.reaction_time / self.dt, self.shape).ravel()
         lag_whole, self._lag_frac = split_lag(lag)
-        # flat indices into the (K, M) buffers of the two stored steps around t - tau,
-        # [newer, older] per column, for each ring position of the newest entry
-        depth, columns = self.response.shape[0], np.arange(lag.size)
+        # rows of the (K, M) buffers of the two stored steps around t - tau, [newer, older]
+        # per column, for each ring position of the newest entry
+        depth = self.response.shape[0]
         newest = np.arange(depth)[:, None]
         newer = (newest - lag_whole[None, :]) % depth
-        self._flat = np.stack([newer, (newer - 1) % depth], axis=1) * lag.size + columns
+        self._ring_rows = np.ascontiguousarray(np.stack([newer, (newer - 1) % depth], axis=1), dtype=np.int64)
 
     @classmethod
     def filled(cls, dt: float, reaction_time: np.ndarray, response: np.ndarray, rate: np.ndarray) -> ReactionHistory:
@@ -106,16 +106,17 @@ class ReactionHistory:
             self.response_rate[self.newest] = rate.ravel()
 
     def kernel_arrays(self) -> tuple:
-        """(response, response_rate, newest, flat read indices, lag fractions) as the compiled step takes them."""
-        return self.response, self.response_rate, self.newest, self._flat, self._lag_frac
+        """(response, response_rate, newest, delayed-read rows, lag fractions) as the compiled step takes them."""
+        return self.response, self.response_rate, self.newest, self._ring_rows, self._lag_frac
 
     def delayed(self) -> tuple[np.ndarray, np.ndarray]:
         """The response and its rate at t - tau per vehicle, t being the newest entry's time,
         read as the compiled step reads them (for inspection and tests)."""
-        flat = self._flat[self.newest]
-        columns = range(self._lag_frac.size)
+        rows, columns = self._ring_rows, range(self._lag_frac.size)
         return tuple(
-            np.array([kernels.delayed(buffer, flat, self._lag_frac, c) for c in columns]).reshape(self.shape)
+            np.array([kernels.delayed(buffer, rows, self.newest, self._lag_frac, c) for c in columns]).reshape(
+                self.shape
+            )
             for buffer in (self.response, self.response_rate)
         )
 
@@ -149,9 +150,14 @@ def lcm_response_and_rate(state: PlatoonState, params: DriverParams, leaders: Le
     return response, lcm_jerk(state.v, v_l, state.a, a_l, spacing, leaders.length, params.lcm)
 
 
-def start_history(state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float) -> ReactionHistory:
-    """A history as if the platoon had been in `state` forever (steady start)."""
+def start_history(
+    state: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float, shape: tuple[int, ...] | None = None
+) -> ReactionHistory:
+    """A history as if the platoon had been in `state` forever (steady start); with `shape`,
+    the history of that many platoons which all had `state`'s past (it broadcasts to `shape`)."""
     lcm, lcm_rate = lcm_response_and_rate(state, params, Leaders(leader, params, state.x.shape))
+    if shape is not None:
+        lcm, lcm_rate = np.broadcast_to(lcm, shape), np.broadcast_to(lcm_rate, shape)
     return ReactionHistory.filled(dt, params.reaction_time, lcm, lcm_rate)
 
 
@@ -215,9 +221,11 @@ def run_with_prescribed_leader(
     bit to K calls of `step` with the prescription set after each (tested). The history
     starts steady (`start_history`) in `history_state` (default `start`): the state the
     drivers saw before t_0, which differs from `start` when column 0 is a new leader from
-    t_0 on (a delayed driver cannot react to it before then); column 0 must be EXTERNAL.
+    t_0 on (a delayed driver cannot react to it before then); it may be one platoon's (n,)
+    past shared by every row; column 0 must be EXTERNAL.
     """
-    history = start_history(start if history_state is None else history_state, params, leader, dt)
+    past = start if history_state is None else history_state
+    history = start_history(past, params, leader, dt, start.x.shape)
     leaders = Leaders(leader, params, start.x.shape)
     x, v, a, jerk, history.newest = kernels.run_prescribed_leader(
         _rows(start.x, start.x.shape),
