@@ -228,6 +228,36 @@ def test_closest_approach_equals_the_minimum_over_every_pair():
     assert np.array_equal(closest_approach(*args, points=24, far=0.3), every) and (every < 0.3).any()
 
 
+def test_closest_approach_to_tracks_side_by_side_is_the_least_of_each():
+    """Several tracks side by side (ellipse 2's T K samples against ellipse 1's K, as the planner
+    passes the obstacles or the commitments) give the least of each track's closest approach, bit
+    for bit: smooth paths that meet in a few blocks, far ones, overlapping ones, a track of
+    another size; a width that is no whole number of tracks is refused."""
+    from rsu_planner.ellipse import closest_approach
+
+    rng = np.random.default_rng(12)
+    t = np.linspace(0.0, 15.0, 151)[None, :]
+    x1 = rng.uniform(15, 25, (30, 1)) * t
+    y1 = 3.5 * np.clip(t / 5 - 0.5, 0, 1) * rng.uniform(0.3, 1.0, (30, 1))
+    h1 = np.arctan2(np.gradient(y1, axis=1), np.gradient(x1, axis=1))
+    flat = 0 * t
+    tracks = [
+        (22.0 * t + 80.0, 3.5 + flat, flat, 3.5, 1.4),  # a leader in the target lane
+        (330.0 + flat, flat, flat, 3.0, 1.2),  # a stopped vehicle in the own lane
+        (22.0 * t - 90.0, 3.5 + flat, 0.05 + flat, 5.0, 1.6),  # a longer vehicle from behind, turned
+        (2000.0 + flat, 7.0 + flat, flat, 3.5, 1.4),  # far away throughout
+    ]
+    each = [closest_approach(x1, y1, h1, 3.5, 1.4, *track, points=24, far=0.3) for track in tracks]
+    side = [np.concatenate([np.broadcast_to(q[i], t.shape) for q in tracks], axis=1) for i in range(5)]
+    together = closest_approach(x1, y1, h1, 3.5, 1.4, *side, points=24, far=0.3)
+    assert np.array_equal(together, np.min(each, axis=0))
+    assert (np.min(each, axis=0) < 0).any() and (np.min(each, axis=0) > 0.3).any()  # overlaps and rows apart
+    every = ellipse_distance(x1, y1, h1, 3.5, 1.4, *tracks[0], points=24, far=0.3).min(axis=-1)
+    assert np.array_equal(each[0], every)
+    with pytest.raises(ValueError, match="side by side"):
+        closest_approach(x1, y1, h1, 3.5, 1.4, side[0][:, :200], side[1][:, :200], 0.0, 3.5, 1.4)
+
+
 def test_pairwise_sum_is_numpys_sum():
     """The compiled costs sum as numpy sums a row (`compiled_costs.pairwise_sum`), to the last bit."""
     from rsu_planner.compiled_costs import pairwise_sum

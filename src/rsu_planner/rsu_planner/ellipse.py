@@ -20,8 +20,9 @@ everywhere. The test suite checks the estimate against a dense reference
 (`ellipse_distance_dense`) and the bound against the estimate.
 
 The constraints need only the least distance over a trajectory: `closest_approach` gives
-it, equal bit for bit to the minimum of `ellipse_distance`, skipping every pair and every
-sample point whose lower bound already exceeds the least value found (tested equal).
+it, equal bit for bit to the minimum of `ellipse_distance`, skipping every block of samples,
+every pair and every sample point whose lower bound already exceeds the least value found
+(tested equal); several tracks side by side (the obstacles, the commitments) in one call.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ NEWTON_STEPS = 3
 NEWTON_MIN_SLOPE = 1e-12  # |dh| below this is replaced by it (a flat spot of the foot-point equation)
 FAR = 0.25  # m above the safety margin from which the cheap lower bound replaces the estimate
 PRUNE_TOLERANCE = 1e-9  # m: an estimate outside an ellipse is never below its distance bound but for rounding
+BLOCK = 8  # samples per block: the branch and bound bounds whole blocks before their pairs
 
 
 def semi_axes(length, width, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -117,11 +119,12 @@ def _grid_shape(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2):
 
 
 @njit(cache=True)
-def _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c):
-    """Pair (r, c)'s ten scalars (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)."""
+def _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c1, c2):
+    """The ten scalars (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2) of ellipse 1 at column c1 and
+    ellipse 2 at column c2 of row r."""
     at = broadcast_at
-    return (at(x1, r, c), at(y1, r, c), at(h1, r, c), at(a1, r, c), at(b1, r, c),
-            at(x2, r, c), at(y2, r, c), at(h2, r, c), at(a2, r, c), at(b2, r, c))  # fmt: skip
+    return (at(x1, r, c1), at(y1, r, c1), at(h1, r, c1), at(a1, r, c1), at(b1, r, c1),
+            at(x2, r, c2), at(y2, r, c2), at(h2, r, c2), at(a2, r, c2), at(b2, r, c2))  # fmt: skip
 
 
 @njit(cache=True)
@@ -144,7 +147,7 @@ def _distances(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) ->
     for row in prange(rows):  # pairs are independent: threads change nothing but the time
         r = np.int64(row)  # (prange's index is unsigned: mixed with 0 it would turn float)
         for c in range(cols):
-            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
+            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c, c)
             gap = _pair_bound(p, far)
             if gap < far:
                 forward = _one_way(*p, cos_phi, sin_phi)
@@ -173,45 +176,81 @@ def _one_way_below(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi, bes
     return best
 
 
+@njit(cache=True)
+def _block_bound(x1, y1, a1, b1, x2, y2, a2, b2, r, first, last, offset):
+    """A lower bound of every pair's circles' gap in one block of samples, ellipse 1 at columns
+    first..last-1 and ellipse 2 at offset + those: the distance from 0 to the box round the
+    centres' offsets over the block, less the largest sum of the radii (each ellipse lies in
+    its circle; the offsets change little within a block, so the box is tight)."""
+    at = broadcast_at
+    dx_min, dy_min, dx_max, dy_max, radii = math.inf, math.inf, -math.inf, -math.inf, 0.0
+    for k in range(first, last):
+        dx, dy = at(x2, r, offset + k) - at(x1, r, k), at(y2, r, offset + k) - at(y1, r, k)
+        dx_min, dx_max, dy_min, dy_max = min(dx_min, dx), max(dx_max, dx), min(dy_min, dy), max(dy_max, dy)
+        radius_1 = max(at(a1, r, k), at(b1, r, k))
+        radius_2 = max(at(a2, r, offset + k), at(b2, r, offset + k))
+        radii = max(radii, radius_1 + radius_2)
+    return math.hypot(max(dx_min, -dx_max, 0.0), max(dy_min, -dy_max, 0.0)) - radii
+
+
 @njit(cache=True, parallel=True)
-def _row_minima(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi) -> np.ndarray:
-    """The minimum of each row of `_distances`, equal to it, by branch and bound: every pair's
-    lower bound first, then the estimates in the order of their bounds, each point by point
-    (`_one_way_below`), until a bound exceeds the least value found. A separated pair's
-    estimate is never below its bound, so the pairs left out cannot hold the minimum;
-    overlapping pairs (bound < 0) are always estimated."""
+def _row_minima(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, far, cos_phi, sin_phi, period) -> np.ndarray:
+    """The minimum of each row of `_distances`, equal to it, by branch and bound. Ellipse 1's
+    operands have `period` columns (or 1), ellipse 2's `tracks` x `period` (or 1): several
+    tracks side by side, each against ellipse 1's. Each track's samples fall in blocks of
+    BLOCK; every block's bound (`_block_bound`) first; then block by block, nearest first:
+    each pair's bound, and the estimates of the pairs whose bound is below `far` in the order
+    of their bounds, point by point (`_one_way_below`), until a bound exceeds the least value
+    found. A separated pair's value (its bound beyond `far`, else its estimate) is never below
+    its bound nor a block's, so the pairs left out cannot hold the minimum; overlapping pairs
+    (bound < 0) are always estimated."""
     rows, cols = _grid_shape(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)
+    tracks = cols // period
+    per_track = (period + BLOCK - 1) // BLOCK
     out = np.empty(rows)
     for row in prange(rows):
         r = np.int64(row)
-        bounds = np.empty(cols)
-        near = np.empty(cols, np.int64)  # the pairs `_distances` estimates (bound below far)
-        n_near = 0
+        blocks = np.empty(tracks * per_track)
+        for t in range(tracks):
+            for j in range(per_track):
+                first, last = j * BLOCK, min((j + 1) * BLOCK, period)
+                blocks[t * per_track + j] = _block_bound(x1, y1, a1, b1, x2, y2, a2, b2, r, first, last, t * period)
+        bounds = np.empty(BLOCK)
+        near = np.empty(BLOCK, np.int64)
         best = math.inf
-        for c in range(cols):
-            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
-            gap = _pair_bound(p, far)
-            bounds[c] = gap
-            if gap >= far:  # `_distances` keeps the bound there
-                best = min(best, gap)
-            else:
-                near[n_near] = c
-                n_near += 1
-        near = near[:n_near]
-        for c in near[np.argsort(bounds[near])]:  # nearest first; a far track sorts nothing
-            if bounds[c] >= 0.0 and bounds[c] > best + PRUNE_TOLERANCE:
+        for block in np.argsort(blocks):  # nearest first
+            if blocks[block] >= 0.0 and blocks[block] > best + PRUNE_TOLERANCE:
                 break
-            p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, c)
-            best = _one_way_below(*p, cos_phi, sin_phi, best)
-            best = _one_way_below(p[5], p[6], p[7], p[8], p[9], p[0], p[1], p[2], p[3], p[4], cos_phi, sin_phi, best)
+            t, j = block // per_track, block % per_track
+            n_near = 0
+            for k in range(j * BLOCK, min((j + 1) * BLOCK, period)):
+                gap = _pair_bound(_pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, k, t * period + k), far)
+                if gap >= far:  # `_distances` keeps the bound there
+                    best = min(best, gap)
+                else:
+                    near[n_near], bounds[n_near] = k, gap
+                    n_near += 1
+            for i in np.argsort(bounds[:n_near]):
+                if bounds[i] >= 0.0 and bounds[i] > best + PRUNE_TOLERANCE:
+                    break
+                p = _pair(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, r, near[i], t * period + near[i])
+                best = _one_way_below(*p, cos_phi, sin_phi, best)
+                best = _one_way_below(
+                    p[5], p[6], p[7], p[8], p[9], p[0], p[1], p[2], p[3], p[4], cos_phi, sin_phi, best
+                )
         out[r] = best
     return out
 
 
-def _kernel_arguments(values, points: int):
-    """The ten operands as 2-d arrays (broadcast by the kernels), their broadcast shape, the sample angles' cos, sin."""
+def _kernel_arguments(values, points: int, samples: int | None = None):
+    """The ten operands as 2-d arrays (broadcast by the kernels), their broadcast shape, the sample
+    angles' cos, sin. With `samples`, ellipse 2's last axis holds that many samples of tracks
+    side by side (2-d operands only), the shape's last axis."""
     values = [np.asarray(v, float) for v in values]
-    shape = np.broadcast_shapes(*(v.shape for v in values))
+    if samples is None:
+        shape = np.broadcast_shapes(*(v.shape for v in values))
+    else:
+        shape = (*np.broadcast_shapes(*((*v.shape[:-1], 1) for v in values))[:-1], samples)
     if len(shape) <= 2:  # (the planner's case) each as a 2-d array, broadcast by the kernel
         grid = [v.reshape((1,) * (2 - v.ndim) + v.shape) for v in values]
     else:
@@ -236,9 +275,25 @@ def ellipse_distance(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, f
 
 def closest_approach(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, far: float = FAR) -> np.ndarray:
     """`ellipse_distance(...).min(axis=-1)`, equal to it with far fewer estimates: the least
-    distance over a trajectory's samples (the last axis) for every row."""
-    grid, shape, cos_phi, sin_phi = _kernel_arguments((x1, y1, h1, a1, b1, x2, y2, h2, a2, b2), points)
-    return _row_minima(*grid, float(far), cos_phi, sin_phi).reshape(shape[:-1])
+    distance over a trajectory's samples (the last axis) for every row.
+
+    Ellipse 2's operands may hold several tracks side by side, T K samples against ellipse 1's
+    K (the least over all of them: each track as if ellipse 1's were tiled T times)."""
+    values = (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)
+    widths = [np.shape(v)[-1] if np.ndim(v) else 1 for v in values]
+    period, samples = max(widths[:5]), max(widths[5:])
+    if 1 < period < samples:  # tracks side by side: 2-d, ellipse 2's x, y and heading of one width
+        if (
+            samples % period
+            or max(np.ndim(v) for v in values) > 2
+            or not (set(widths[:5]) <= {1, period} and set(widths[5:]) <= {1, samples})
+        ):
+            raise ValueError(f"ellipse 2's widths {widths[5:]} are no tracks of ellipse 1's {period} side by side")
+        grid, shape, cos_phi, sin_phi = _kernel_arguments(values, points, samples)
+    else:
+        grid, shape, cos_phi, sin_phi = _kernel_arguments(values, points)
+        period = shape[-1] if shape else 1
+    return _row_minima(*grid, float(far), cos_phi, sin_phi, period).reshape(shape[:-1])
 
 
 def ellipse_distance_dense(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, samples: int = 4000) -> float:

@@ -80,7 +80,7 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
         vl_v = np.where(inserted, motion.vx, lead.v[None, :])
         vl_a = np.where(inserted, motion.ax, lead.a[None, :])
     f0 = state.followers
-    batch = PlatoonState(f0.t, *(np.repeat(getattr(f0, k)[None, :], n, axis=0) for k in ("x", "v", "a", "jerk")))
+    batch = PlatoonState(f0.t, *np.repeat(np.stack([f0.x, f0.v, f0.a, f0.jerk])[:, None, :], n, axis=1))
     # before t0 follower 1 followed the vehicle ahead of the gap: its reaction history holds
     # that, also for a candidate that cuts in at t0 (a human cannot answer the cut-in earlier);
     # every candidate shares that past
@@ -209,40 +209,50 @@ def _constraints(state, motion, followers, bounds, settings) -> np.ndarray:
     cx = motion.x - 0.5 * state.av_lc_length * np.cos(heading)
     cy = motion.y - 0.5 * state.av_lc_length * np.sin(heading)
 
-    def clearance(*others):
-        """The margin less the least distance to any of `others`, each (x_front, y, length, width,
-        heading), over the horizon: one branch and bound over all their samples side by side (the
-        least over all is the least of each one's least; -inf without any)."""
-        if not others:
-            return np.full(motion.x.shape[0], -np.inf)
-        samples = []
-        for x_front, y, length, width, h_other in others:
-            a_o, b_o = semi_axes(length, width, c["ellipse_scale"])
-            # the other's ellipse centre, half a length behind its front bumper along its heading
-            h_o = np.asarray(h_other, float)
-            samples.append((x_front - 0.5 * length * np.cos(h_o), y - 0.5 * length * np.sin(h_o), h_o, a_o, b_o))
-        rows = max(np.shape(q[0])[0] if np.ndim(q[0]) == 2 else 1 for q in samples)
-        side_by_side = [
-            np.concatenate([np.broadcast_to(q[i], (rows, heading.shape[1])) for q in samples], axis=1) for i in range(5)
-        ]
+    def clearance(x_front, y, length, width, h_other=0.0):
+        """The margin less the least distance to T tracks over the horizon: x_front, y and
+        heading (T, 1 or N, K+1), length and width (T, 1, 1), or each broadcasting to those
+        (T = 1: the shape of one track). One branch and bound over all their samples side
+        by side: the least over all is the least of each one's least."""
+        a_o, b_o = semi_axes(length, width, c["ellipse_scale"])
+        # the other's ellipse centre, half a length behind its front bumper along its heading
+        h_o = np.asarray(h_other, float)
+        others = (x_front - 0.5 * length * np.cos(h_o), y - 0.5 * length * np.sin(h_o), h_o, a_o, b_o)
+        stacked = [np.shape(q) for q in others if np.ndim(q) == 3]
+        if stacked:  # (T, R, K+1) -> (R, T (K+1)): the tracks side by side
+            tracks, rows = max(q[0] for q in stacked), max(q[1] for q in stacked)
+            if tracks == 0:
+                return np.full(motion.x.shape[0], -np.inf)
+            shape = (tracks, rows, heading.shape[1])
+            others = [np.broadcast_to(q, shape).transpose(1, 0, 2).reshape(rows, -1) for q in others]
         closest = closest_approach(
-            *(np.tile(q, (1, len(others))) for q in (cx, cy, heading)),
+            cx,
+            cy,
+            heading,
             a_lc,
             b_lc,
-            *side_by_side,
+            *others,
             points=c["ellipse_points"],
             far=c["safety_margin"] + FAR,  # beyond it the constraint holds by more than FAR
         )
         return c["safety_margin"] - closest
 
     d0 = state.lane_width
-    g_leader = clearance((state.leader.x[None, :], d0, state.leader_length, state.leader_width, 0.0))
-    follower = (followers.x[:, :, 0], d0, state.follower_params.length[1], state.follower_params.width[1], 0.0)
-    g_follower = clearance(follower)
-    obstacles = zip(state.obstacle_x, state.obstacle_length, state.obstacle_width, strict=True)
-    g_obstacle = clearance(*((x, 0.0, length, width, 0.0) for x, length, width in obstacles))
-    g_committed = clearance(*((t.x[None, :], t.y[None, :], t.length, t.width, t.heading[None, :])
-                              for t in state.committed))  # fmt: skip
+    g_leader = clearance(state.leader.x[None, :], d0, state.leader_length, state.leader_width)
+    g_follower = clearance(followers.x[:, :, 0], d0, state.follower_params.length[1], state.follower_params.width[1])
+    obstacle_x, obstacle_length, obstacle_width = (
+        np.asarray(q, float)[:, None, None] for q in (state.obstacle_x, state.obstacle_length, state.obstacle_width)
+    )
+    g_obstacle = clearance(obstacle_x, 0.0, obstacle_length, obstacle_width)
+    # (the tracks' fields are read anew per batch: a few stacks, next to the kernels' work)
+    if state.committed:
+        committed = [np.stack([getattr(t, name) for t in state.committed])[:, None] for name in ("x", "y", "heading")]
+        sizes = [
+            np.array([getattr(t, name) for t in state.committed], float)[:, None, None] for name in ("length", "width")
+        ]
+        g_committed = clearance(committed[0], committed[1], *sizes, committed[2])
+    else:
+        g_committed = np.full(motion.x.shape[0], -np.inf)
     return np.stack(
         [
             bounds[:, 0],

@@ -90,8 +90,9 @@ def tournament(F, cv, crowding, n_matings: int, rng: np.random.Generator) -> np.
     a_wins = np.where(constrained, cv[a] < cv[b], (relation == 1) | ((relation == 0) & (crowding[a] > crowding[b])))
     b_wins = np.where(constrained, cv[b] < cv[a], (relation == -1) | ((relation == 0) & (crowding[a] < crowding[b])))
     winners = np.where(a_wins, a, b)
-    for i in np.flatnonzero(~a_wins & ~b_wins):
-        winners[i] = rng.choice([a[i], b[i]])
+    ties = np.flatnonzero(~a_wins & ~b_wins)
+    # pymoo's rng.choice([a, b]) per tie is rng.integers(0, 2) per tie: drawn at once, the same draws
+    winners[ties] = np.where(rng.integers(0, 2, size=ties.size) == 0, a[ties], b[ties])
     return winners.reshape(n_matings, 2)
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 def quintic_coefficients(p0, v0, a0, p1, v1, a1, duration) -> np.ndarray:
     """Coefficients (..., 6), lowest order first, for arrays of boundary conditions."""
-    p0, v0, a0, p1, v1, a1, T = np.broadcast_arrays(*(np.asarray(q, float) for q in (p0, v0, a0, p1, v1, a1, duration)))
+    p0, v0, a0, p1, v1, a1, T = (np.asarray(q, float) for q in (p0, v0, a0, p1, v1, a1, duration))
     # the three free coefficients in closed form (solution of the 3x3 end-condition system)
     dp = p1 - (p0 + v0 * T + 0.5 * a0 * T**2)
     dv = v1 - (v0 + a0 * T)
@@ -21,7 +21,7 @@ def quintic_coefficients(p0, v0, a0, p1, v1, a1, duration) -> np.ndarray:
     c3 = (10 * dp - 4 * dv * T + 0.5 * da * T**2) / T**3
     c4 = (-15 * dp + 7 * dv * T - da * T**2) / T**4
     c5 = (6 * dp - 3 * dv * T + 0.5 * da * T**2) / T**5
-    return np.stack([p0, v0, 0.5 * a0, c3, c4, c5], axis=-1)
+    return np.stack(np.broadcast_arrays(p0, v0, 0.5 * a0, c3, c4, c5), axis=-1)
 
 
 def _derivative_factors(derivative: int) -> np.ndarray:
