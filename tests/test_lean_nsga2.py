@@ -97,3 +97,21 @@ def test_lean_warm_start_equals_pymoo_warm_start(state):
     reference = plan(state, SETTINGS, initial=initial, generations=9, optimizer="pymoo")
     assert np.array_equal(lean.population, reference.population)
     assert lean.evaluations == reference.evaluations
+
+
+def test_compiled_crowding_distance_is_pymoos():
+    """`crowding.crowding_distance` gives pymoo's crowding distances (`get_crowding_function("cd")`,
+    what RankAndCrowding uses) bit for bit: fronts of every size, ties within an objective, an
+    objective without range, repeated points, infinite values, three objectives."""
+    from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
+    from rsu_planner.crowding import crowding_distance
+
+    pymoos = get_crowding_function("cd")
+    rng = np.random.default_rng(4)
+    fronts = [rng.random((n, 2)) for n in range(0, 12)] + [np.round(rng.random((30, 2)), 1) for _ in range(20)]
+    fronts += [np.column_stack([rng.random(9), np.full(9, 2.5)]), np.repeat(rng.random((3, 2)), 3, axis=0)]
+    fronts += [np.array([[0.0, 1.0], [np.inf, 0.5], [1.0, np.inf], [0.5, 0.5]]), rng.random((15, 3))]
+    for F in fronts:
+        with np.errstate(invalid="ignore"):  # pymoo's inf - inf, which it maps to 0 as the kernel does
+            expected = pymoos.do(F)
+        assert np.array_equal(crowding_distance(np.ascontiguousarray(F)), expected, equal_nan=True), F

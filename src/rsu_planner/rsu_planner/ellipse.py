@@ -282,7 +282,7 @@ def closest_approach(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, f
     values = (x1, y1, h1, a1, b1, x2, y2, h2, a2, b2)
     widths = [np.shape(v)[-1] if np.ndim(v) else 1 for v in values]
     period, samples = max(widths[:5]), max(widths[5:])
-    if 1 < period < samples:  # tracks side by side: 2-d, ellipse 2's x, y and heading of one width
+    if 1 < period < samples:  # tracks side by side (2-d operands, each of its side's width or 1)
         if (
             samples % period
             or max(np.ndim(v) for v in values) > 2
@@ -293,6 +293,8 @@ def closest_approach(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, points: int = 32, f
     else:
         grid, shape, cos_phi, sin_phi = _kernel_arguments(values, points)
         period = shape[-1] if shape else 1
+        if period == 0:  # no samples: nothing is near
+            return np.full(shape[:-1], np.inf)
     return _row_minima(*grid, float(far), cos_phi, sin_phi, period).reshape(shape[:-1])
 
 

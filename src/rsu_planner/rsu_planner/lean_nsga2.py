@@ -21,16 +21,16 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 from pymoo.operators.crossover.sbx import cross_sbx
 from pymoo.operators.mutation.pm import mut_pm
-from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+from rsu_planner.crowding import crowding_distance
 
 MAX_MATINGS = 100  # matings tried per generation before giving up on a full offspring (pymoo's Mating)
 SBX_PROB_VAR = 0.5  # pymoo's SBX default: each variable crossed with this probability
 SBX_PROB_BIN = 0.5  # pymoo's SBX default: the children swapped per variable with this probability
-
-_CROWDING = get_crowding_function("cd")  # NSGA-II's crowding distance, as RankAndCrowding uses it
 
 
 def violation(G: np.ndarray) -> np.ndarray:
@@ -43,8 +43,8 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int, rng: np.random.Generator
     distance over its whole front (infeasible rows: 0; tournaments compare them by violation).
 
     pymoo's `Survival.do` with `RankAndCrowding`: feasible rows front by front, the front that
-    does not fit whole cut by its crowding distance (a random permutation breaks ties), then
-    infeasible rows by violation."""
+    does not fit whole cut by its crowding distance (pymoo's, compiled: `crowding`; a random
+    permutation breaks ties), then infeasible rows by violation."""
     feasible = np.flatnonzero(cv <= 0.0)
     infeasible = np.flatnonzero(cv > 0.0)
     infeasible = infeasible[np.argsort(cv[infeasible])]
@@ -54,7 +54,7 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int, rng: np.random.Generator
         Ff = F[feasible]
         for front in NonDominatedSorting().do(Ff, n_stop_if_ranked=n_survive):
             n_remove = len(keep) + len(front) - n_survive
-            distances = _CROWDING.do(Ff[front], n_remove=max(n_remove, 0))
+            distances = crowding_distance(np.ascontiguousarray(Ff[front], dtype=float))
             order = np.arange(len(front))
             if n_remove > 0:  # pymoo's randomized_argsort, descending, less the last n_remove
                 permutation = rng.permutation(len(front))
@@ -68,11 +68,32 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int, rng: np.random.Generator
     return np.asarray(keep, dtype=np.int64), np.asarray(crowding, dtype=float)
 
 
-def dominance(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
-    """Per row of fa, fb (..., n_obj): 1 where fa dominates fb, -1 where fb dominates fa, 0
-    where neither does (pymoo's `Dominator.get_relation`)."""
-    a_better, b_better = (fa < fb).any(axis=-1), (fb < fa).any(axis=-1)
-    return np.where(a_better & ~b_better, 1, np.where(b_better & ~a_better, -1, 0))
+@njit(cache=True)
+def _dominance(fa: np.ndarray, fb: np.ndarray) -> int:
+    """1: fa dominates fb, -1: fb dominates fa, 0: neither (pymoo's `Dominator.get_relation`)."""
+    a_better, b_better = False, False
+    for k in range(fa.size):
+        a_better, b_better = a_better or fa[k] < fb[k], b_better or fb[k] < fa[k]
+    return 1 if a_better and not b_better else -1 if b_better and not a_better else 0
+
+
+@njit(cache=True)
+def _binary_tournaments(F, cv, crowding, pairs) -> np.ndarray:
+    """The winner of each pair (a, b) of `pairs` (P, 2) by NSGA-II's `binary_tournament`, or -1
+    where a coin must decide: a violated constraint loses to a smaller violation, else
+    dominance decides, else the larger crowding distance."""
+    winners = np.empty(pairs.shape[0], np.int64)
+    for i in range(pairs.shape[0]):
+        a, b = pairs[i, 0], pairs[i, 1]
+        if cv[a] > 0.0 or cv[b] > 0.0:
+            winners[i] = a if cv[a] < cv[b] else b if cv[b] < cv[a] else -1
+            continue
+        relation = _dominance(F[a], F[b])
+        if relation != 0:
+            winners[i] = a if relation == 1 else b
+        else:
+            winners[i] = a if crowding[a] > crowding[b] else b if crowding[a] < crowding[b] else -1
+    return winners
 
 
 def tournament(F, cv, crowding, n_matings: int, rng: np.random.Generator) -> np.ndarray:
@@ -84,15 +105,11 @@ def tournament(F, cv, crowding, n_matings: int, rng: np.random.Generator) -> np.
     n = len(F)
     n_random = n_matings * 2 * 2
     pairs = np.concatenate([rng.permutation(n) for _ in range(math.ceil(n_random / n))])[:n_random]
-    a, b = pairs.reshape(-1, 2).T
-    constrained = (cv[a] > 0.0) | (cv[b] > 0.0)
-    relation = dominance(F[a], F[b])
-    a_wins = np.where(constrained, cv[a] < cv[b], (relation == 1) | ((relation == 0) & (crowding[a] > crowding[b])))
-    b_wins = np.where(constrained, cv[b] < cv[a], (relation == -1) | ((relation == 0) & (crowding[a] < crowding[b])))
-    winners = np.where(a_wins, a, b)
-    ties = np.flatnonzero(~a_wins & ~b_wins)
+    pairs = pairs.reshape(-1, 2)
+    winners = _binary_tournaments(np.ascontiguousarray(F, dtype=float), cv, crowding, pairs)
+    ties = np.flatnonzero(winners < 0)
     # pymoo's rng.choice([a, b]) per tie is rng.integers(0, 2) per tie: drawn at once, the same draws
-    winners[ties] = np.where(rng.integers(0, 2, size=ties.size) == 0, a[ties], b[ties])
+    winners[ties] = pairs[ties, rng.integers(0, 2, size=ties.size)]
     return winners.reshape(n_matings, 2)
 
 
