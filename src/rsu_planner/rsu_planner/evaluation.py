@@ -224,7 +224,8 @@ def _constraints(state, motion, followers, bounds, settings) -> np.ndarray:
             if tracks == 0:
                 return np.full(motion.x.shape[0], -np.inf)
             shape = (tracks, rows, heading.shape[1])
-            others = [np.broadcast_to(q, shape).transpose(1, 0, 2).reshape(rows, -1) for q in others]
+            # (a fresh C array each, for any T: the kernel is compiled for one array type)
+            others = [np.array(np.broadcast_to(q, shape).transpose(1, 0, 2).reshape(rows, -1)) for q in others]
         closest = closest_approach(
             cx,
             cy,
