@@ -119,14 +119,21 @@ def _polynomial(shifted, powers, i, r, p, d) -> float:
 
 
 @njit(cache=True)
-def _quintic_state(shifted, step_powers, end_powers, i, r, p, at_end):
-    """Position, speed, acceleration and jerk of polynomial p of row r at tau = i dt, or at the
-    row's end (tau = T) where `at_end`: the powers of the one or the other table."""
+def _quintic_at(shifted, step_powers, end_powers, i, r, p, d, at_end) -> float:
+    """Derivative d of polynomial p of row r at tau = i dt, or at the row's end (tau = T) where
+    `at_end`: the powers of the one or the other table."""
     if at_end:
-        return (_polynomial(shifted, end_powers, r, r, p, 0), _polynomial(shifted, end_powers, r, r, p, 1),
-                _polynomial(shifted, end_powers, r, r, p, 2), _polynomial(shifted, end_powers, r, r, p, 3))  # fmt: skip
-    return (_polynomial(shifted, step_powers, i, r, p, 0), _polynomial(shifted, step_powers, i, r, p, 1),
-            _polynomial(shifted, step_powers, i, r, p, 2), _polynomial(shifted, step_powers, i, r, p, 3))  # fmt: skip
+        return _polynomial(shifted, end_powers, r, r, p, d)
+    return _polynomial(shifted, step_powers, i, r, p, d)
+
+
+@njit(cache=True)
+def _quintic_state(shifted, step_powers, end_powers, i, r, p, at_end):
+    """Position, speed, acceleration and jerk of polynomial p of row r (`_quintic_at`)."""
+    return (_quintic_at(shifted, step_powers, end_powers, i, r, p, 0, at_end),
+            _quintic_at(shifted, step_powers, end_powers, i, r, p, 1, at_end),
+            _quintic_at(shifted, step_powers, end_powers, i, r, p, 2, at_end),
+            _quintic_at(shifted, step_powers, end_powers, i, r, p, 3, at_end))  # fmt: skip
 
 
 @njit(cache=True, parallel=True)
@@ -152,12 +159,7 @@ def assemble_motion(
             at_end = i * dt > duration[r]  # tau clipped to T
             after_time = max((k - k_end[r]) * dt, 0.0)
             if after_time > 0:
-                px0 = (
-                    _polynomial(shifted, end_powers, r, r, 0, 0)
-                    if at_end
-                    else _polynomial(shifted, step_powers, i, r, 0, 0)
-                )
-                x[r, k] = px0 + v_end[r] * after_time
+                x[r, k] = _quintic_at(shifted, step_powers, end_powers, i, r, 0, 0, at_end) + v_end[r] * after_time
                 vx[r, k], ax[r, k], jx[r, k] = v_end[r], 0.0, 0.0
                 y[r, k], vy[r, k], ay[r, k], jy[r, k] = end_y, 0.0, 0.0, 0.0
                 continue

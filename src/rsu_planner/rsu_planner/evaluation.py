@@ -245,13 +245,9 @@ def _constraints(state, motion, followers, bounds, settings) -> np.ndarray:
         np.asarray(q, float)[:, None, None] for q in (state.obstacle_x, state.obstacle_length, state.obstacle_width)
     )
     g_obstacle = clearance(obstacle_x, 0.0, obstacle_length, obstacle_width)
-    # (the tracks' fields are read anew per batch: a few stacks, next to the kernels' work)
     if state.committed:
-        committed = [np.stack([getattr(t, name) for t in state.committed])[:, None] for name in ("x", "y", "heading")]
-        sizes = [
-            np.array([getattr(t, name) for t in state.committed], float)[:, None, None] for name in ("length", "width")
-        ]
-        g_committed = clearance(committed[0], committed[1], *sizes, committed[2])
+        x, y, heading_c, length, width = state.committed_stacked
+        g_committed = clearance(x, y, length, width, heading_c)
     else:
         g_committed = np.full(motion.x.shape[0], -np.inf)
     return np.stack(

@@ -10,6 +10,7 @@ reaction histories are taken as steady before t0 (the target lane is warmed up).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
@@ -82,6 +83,15 @@ class PlanningState:
     @property
     def times(self) -> np.ndarray:
         return self.t0 + self.dt * np.arange(self.steps + 1)
+
+    @cached_property
+    def committed_stacked(self) -> tuple[np.ndarray, ...]:
+        """The commitments' x, y, heading (C, 1, K+1) and length, width (C, 1, 1), stacked once
+        per state: every batch's clearance takes them side by side."""
+        tracks = self.committed
+        paths = [np.stack([getattr(t, name) for t in tracks])[:, None] for name in ("x", "y", "heading")]
+        sizes = [np.array([getattr(t, name) for t in tracks], float)[:, None, None] for name in ("length", "width")]
+        return (*paths, *sizes)
 
 
 def follower_weights(v_followers: np.ndarray, x_followers: np.ndarray, v_lc: float, x_lc: float) -> np.ndarray:
