@@ -115,3 +115,55 @@ def test_compiled_crowding_distance_is_pymoos():
         with np.errstate(invalid="ignore"):  # pymoo's inf - inf, which it maps to 0 as the kernel does
             expected = pymoos.do(F)
         assert np.array_equal(crowding_distance(np.ascontiguousarray(F)), expected, equal_nan=True), F
+
+
+def _parent_cases(rng):
+    """(X, xl, xu, eta): integer grids and real values, equal bounds, equal parents, parents at
+    and outside the bounds, one mating and many, one variable and many, several distribution indices."""
+    for n_matings, n_var, eta in [(1, 1, 3.0), (3, 4, 3.0), (30, 4, 3.0), (7, 6, 15.0), (50, 2, 20.0), (13, 5, 3.0)]:
+        xl = rng.integers(-5, 3, n_var).astype(float)
+        xu = xl + rng.integers(0, 12, n_var)  # some bounds equal
+        grid = rng.integers(xl, xu + 1, (2, n_matings, n_var)).astype(float)
+        real = xl + (xu - xl) * rng.random((2, n_matings, n_var))
+        real[1, ::2] = real[0, ::2]  # parents too close to cross
+        real[0, 1::3] = xu  # at a bound
+        real[1, 2::4] = xl - 1.5  # outside: both repair it
+        yield grid, xl, xu, eta
+        yield real, xl, xu, eta
+
+
+def test_compiled_sbx_is_pymoos_cross_sbx_draw_for_draw():
+    """`variation.simulated_binary_crossover` gives pymoo's `cross_sbx` children bit for bit and
+    leaves the generator where pymoo leaves it (its powers are numpy's, on pymoo's arrays)."""
+    from pymoo.operators.crossover.sbx import cross_sbx
+    from rsu_planner.variation import simulated_binary_crossover
+
+    for case, (X, xl, xu, eta) in enumerate(_parent_cases(np.random.default_rng(7))):
+        for prob_var, prob_bin in [(0.5, 0.5), (0.9, 0.2)]:
+            n_matings = X.shape[1]
+            mine, theirs = np.random.default_rng(case), np.random.default_rng(case)
+            with np.errstate(invalid="ignore"):  # a parent outside its bounds: a power of a negative beta
+                expected = cross_sbx(
+                    X.copy(), xl, xu, np.full((n_matings, 1), eta), np.full((n_matings, 1), prob_var),
+                    np.full((n_matings, 1), prob_bin), random_state=theirs,
+                )  # fmt: skip
+                children = simulated_binary_crossover(X, xl, xu, eta, prob_var, prob_bin, mine)
+            assert np.array_equal(children, expected, equal_nan=True), (case, prob_var)
+            assert mine.random() == theirs.random()
+
+
+def test_compiled_polynomial_mutation_is_pymoos_mut_pm_draw_for_draw():
+    """`variation.polynomial_mutation` gives pymoo's `mut_pm` (at_least_once False) bit for bit and
+    leaves the generator where pymoo leaves it."""
+    from pymoo.operators.mutation.pm import mut_pm
+    from rsu_planner.variation import polynomial_mutation
+
+    for case, (X, xl, xu, eta) in enumerate(_parent_cases(np.random.default_rng(8))):
+        rows = X.reshape(-1, X.shape[-1])
+        for prob in (0.25, 1.0):
+            mine, theirs = np.random.default_rng(case), np.random.default_rng(case)
+            expected = mut_pm(rows.copy(), xl, xu, np.full(len(rows), eta), np.full(len(rows), prob), False,
+                              random_state=theirs)  # fmt: skip
+            mutated = polynomial_mutation(rows, xl, xu, eta, prob, mine)
+            assert np.array_equal(mutated, expected, equal_nan=True), (case, prob)
+            assert mine.random() == theirs.random()

@@ -134,6 +134,29 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
     assert all(np.array_equal(a, b) for a, b in zip(run, alone, strict=True))
 
 
+def test_prescribed_leader_runs_set_up_once_give_every_runs_own_result():
+    """`PrescribedLeaderRuns` (the planner's set-up, made once per state): each run from it equals
+    a run set up afresh, also after other runs wrote their histories (every run starts from
+    the steady past), and `hold_last` adds t_K's a and jerk as the last step's."""
+    from vehicle_sim.platoon import PrescribedLeaderRuns, run_with_prescribed_leader
+
+    state, params, leader = platoon_at_equilibrium([AV, HV, AV, HV])
+    batch = PlatoonState(0.0, *(np.repeat(a[None], 2, axis=0) for a in (state.x, state.v, state.a, state.jerk)))
+    runs = PrescribedLeaderRuns(batch, params, leader, DT, batch.x.shape)
+    steps = 60
+    for braking in (-3.0, 1.0, -6.0):
+        lead_a = np.where(np.arange(steps + 1)[None, :] < 20, [[braking], [0.5 * braking]], 0.0)
+        lead_v = batch.v[:, :1] + DT * np.concatenate([np.zeros((2, 1)), np.cumsum(lead_a[:, :-1], axis=1)], axis=1)
+        lead_x = batch.x[:, :1] + DT * np.concatenate([np.zeros((2, 1)), np.cumsum(lead_v[:, :-1], axis=1)], axis=1)
+        fresh = run_with_prescribed_leader(batch, params, leader, DT, lead_x, lead_v, lead_a)
+        assert all(np.array_equal(a, b) for a, b in zip(runs(batch, lead_x, lead_v, lead_a), fresh, strict=True))
+        x, v, a, jerk = runs(batch, lead_x, lead_v, lead_a, hold_last=True)
+        assert np.array_equal(x, fresh[0]) and np.array_equal(v, fresh[1])
+        for held, plain in ((a, fresh[2]), (jerk, fresh[3])):
+            assert held.shape == (2, steps + 1, 4)
+            assert np.array_equal(held[:, :-1], plain) and np.array_equal(held[:, -1], plain[:, -1])
+
+
 def test_the_simulators_step_keeps_every_vehicles_reaction_history():
     """A vehicle may change model (a joiner, AV_LC): the simulator's step writes every
     vehicle's LCM response and rate, an AV's and the prescribed one's included."""

@@ -129,7 +129,7 @@ def bench_plan(args: argparse.Namespace) -> int:
             print(f"  run {run + 1}: {result.wall_time:.3f} s, front {len(result.front_objectives)}", flush=True)
     walls, eval_times = np.array(walls), np.array(eval_times)
     print(
-        f"plan latency p50 {np.percentile(walls, 50):.3f} s, p90 {np.percentile(walls, 90):.3f} s (target p50 <= 1 s)"
+        f"plan latency p50 {np.percentile(walls, 50):.3f} s, p90 {np.percentile(walls, 90):.3f} s (target p50 <= 0.1 s)"
     )
     print(
         f"evaluations per plan {evals[0]}, {np.sum(evals) / np.sum(walls):.0f} per second of wall time; "

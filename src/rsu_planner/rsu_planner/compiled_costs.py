@@ -7,7 +7,9 @@ dozen (N, K+1, m) temporaries. The arithmetic is the vectorised evaluation's, op
 operation, and so are its sums (`pairwise_sum`: numpy's order along a contiguous row; the
 followers' step sums in numpy's order along that axis), so a batch's objectives and
 constraints are what the numpy code they replace gave, bit for bit; the scalar reference
-(`rsu_planner.scalar_reference`) is the plain check of every formula.
+(`rsu_planner.scalar_reference`) is the plain check of every formula. The helpers that take
+arrays are inlined (`inline="always"`, as in vehicle_sim.kernels): called, each would pass its
+arrays with reference counts per sample, five sixths of the motion's assembly.
 """
 
 from __future__ import annotations
@@ -26,7 +28,15 @@ PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE: runs up to this long are summed in
 LANES = 8  # numpy's unrolling of a pairwise block
 
 
-@njit(cache=True)
+def contiguous(*arrays) -> tuple[np.ndarray, ...]:
+    """Each operand as a writable C-contiguous array (copied only where it is not one): one
+    array type per operand, so one compiled signature per kernel (a strided or read-only
+    operand, a one-row batch's column or a replan's track, would make numba compile another,
+    seconds, in the middle of a run)."""
+    return tuple(np.require(q, requirements=("C", "W")) for q in arrays)
+
+
+@njit(cache=True, inline="always")
 def _block_sum(values, start: int, count: int) -> float:
     """numpy's sum of at most PAIRWISE_BLOCK values: below 8 in turn, else in 8 lanes combined
     as ((0+1)+(2+3))+((4+5)+(6+7)), the remainder after them in turn."""
@@ -50,7 +60,7 @@ def _block_sum(values, start: int, count: int) -> float:
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pairwise_sum(values, start: int, count: int) -> float:
     """Sum of values[start : start + count] in numpy's pairwise order (`@TYPE@_pairwise_sum`):
     blocks of up to 128 as `_block_sum`, longer runs as the sum of their two halves (the first
@@ -97,14 +107,14 @@ def safety_term(v, v_leader, net_gap, v_small, approaching: bool, ttc: bool) -> 
     return (dv * dv if active else 0.0) + 1.0 / (gap * gap + v_small)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_cost(comfort, efficiency, safety, weights) -> float:
     """Eq. 19-20's summand: each term weighted and normalised, weights = (w_comfort, n_comfort,
     w_efficiency, n_efficiency, w_safety, n_safety), summed left to right."""
     return (weights[0] * comfort / weights[1] + weights[2] * efficiency / weights[3]) + weights[4] * safety / weights[5]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _polynomial(shifted, powers, i, r, p, d) -> float:
     """Derivative d of polynomial p of row r at tau: sum_j shifted[r, p, d, j] tau^j with
     tau^j = powers[i, j], summed in two lanes (even and odd j) as numpy's einsum sums a
@@ -118,7 +128,7 @@ def _polynomial(shifted, powers, i, r, p, d) -> float:
     return even + odd
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _quintic_at(shifted, step_powers, end_powers, i, r, p, d, at_end) -> float:
     """Derivative d of polynomial p of row r at tau = i dt, or at the row's end (tau = T) where
     `at_end`: the powers of the one or the other table."""
@@ -127,7 +137,7 @@ def _quintic_at(shifted, step_powers, end_powers, i, r, p, d, at_end) -> float:
     return _polynomial(shifted, step_powers, i, r, p, d)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _quintic_state(shifted, step_powers, end_powers, i, r, p, at_end):
     """Position, speed, acceleration and jerk of polynomial p of row r (`_quintic_at`)."""
     return (_quintic_at(shifted, step_powers, end_powers, i, r, p, 0, at_end),

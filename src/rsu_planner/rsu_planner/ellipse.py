@@ -102,7 +102,7 @@ def _one_way(x1, y1, h1, a1, b1, x2, y2, h2, a2, b2, cos_phi, sin_phi) -> float:
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def broadcast_at(values, r, c):
     """values[r, c] of a 2-d array broadcast along any axis of length 1 (compiled kernels' operands)."""
     return values[r if values.shape[0] > 1 else 0, c if values.shape[1] > 1 else 0]

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from vehicle_sim.platoon import PlatoonState, run_with_prescribed_leader
+from vehicle_sim.platoon import PlatoonState
 
-from rsu_planner.compiled_costs import costs_and_bounds, safety_term
+from rsu_planner.compiled_costs import contiguous, costs_and_bounds, safety_term
 from rsu_planner.ellipse import FAR, closest_approach, semi_axes
 from rsu_planner.state import PlanningState
 from rsu_planner.trajectory import Motion, lane_change_motion
@@ -86,13 +86,9 @@ def predict_followers(state: PlanningState, motion: Motion) -> FollowerPredictio
     # every candidate shares that past
     batch.x[:, 0], batch.v[:, 0], batch.a[:, 0] = vl_x[:, 0], vl_v[:, 0], vl_a[:, 0]
     # the simulator's step, compiled, for every candidate and step at once (column 0 prescribed)
-    leader = np.arange(-1, batch.x.shape[1] - 1)
-    x, v, a, jerk = run_with_prescribed_leader(
-        batch, state.follower_params, leader, state.dt, vl_x, vl_v, vl_a, history_state=f0
-    )
-    # at t_K, the last step's values (nothing is applied from it within the horizon)
-    a, jerk = (np.concatenate([arr, arr[:, -1:]], axis=1)[:, :, 1:] for arr in (a, jerk))
-    return FollowerPrediction(x[:, :, 1:], v[:, :, 1:], a, jerk, vl_x, vl_v, k_insert)
+    # (at t_K the last step's a and jerk: nothing is applied from it within the horizon)
+    x, v, a, jerk = state.follower_runs(n)(batch, vl_x, vl_v, vl_a, hold_last=True)
+    return FollowerPrediction(x[:, :, 1:], v[:, :, 1:], a[:, :, 1:], jerk[:, :, 1:], vl_x, vl_v, k_insert)
 
 
 def _gap_vehicles(state: PlanningState) -> tuple[np.ndarray, ...]:
@@ -185,7 +181,8 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
     # eq. 19-20 sum over the 0.1 s steps; we sum times dt (a time integral, in seconds), so
     # that J does not depend on the step: the paper's plain sum is 1/dt = 10 times ours
     objectives, bounds = costs_and_bounds(
-        motion.x, motion.vx, motion.vy, motion.ax, motion.ay, motion.jx, motion.jy, motion.k_start, motion.k_end,
+        *contiguous(motion.x, motion.vx, motion.vy, motion.ax, motion.ay, motion.jx, motion.jy),
+        *contiguous(motion.k_start, motion.k_end),
         followers.k_insert, target_x, target_v, target_len, state.stage1_leader_x, state.stage1_leader_v,
         float(state.stage1_leader_length), followers.x, followers.v, followers.a, followers.jerk,
         followers.leader_x, followers.leader_v, state.follower_params.length,

@@ -4,8 +4,8 @@ The algorithm is Deb et al. (2002) as pymoo 0.6.2 assembles it (`algorithms/moo/
 the planner's operators: integer random sampling; binary tournaments (constraint violation
 first, then Pareto dominance, then crowding distance, a coin on ties); SBX (pymoo's
 `cross_sbx`, each variable with probability 0.5) and polynomial mutation (`mut_pm`, each
-variable with probability 1/n_var), each followed by rounding to the integer grid; duplicates
-removed (against the population and the offspring so far, matings repeated until the
+variable with probability 1/n_var), both compiled to pymoo's bits (`variation`), each rounded
+to the integer grid; duplicates removed (against the population and the offspring so far, matings repeated until the
 offspring is full); rank-and-crowding survival (pymoo's `NonDominatedSorting` and crowding
 distance, the last front cut by a randomised sort) with infeasible members after every
 feasible one, by violation. Every random number is drawn from one `numpy.random.Generator`
@@ -22,11 +22,10 @@ from collections.abc import Callable
 
 import numpy as np
 from numba import njit
-from pymoo.operators.crossover.sbx import cross_sbx
-from pymoo.operators.mutation.pm import mut_pm
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from rsu_planner.crowding import crowding_distance
+from rsu_planner.variation import polynomial_mutation, simulated_binary_crossover
 
 MAX_MATINGS = 100  # matings tried per generation before giving up on a full offspring (pymoo's Mating)
 SBX_PROB_VAR = 0.5  # pymoo's SBX default: each variable crossed with this probability
@@ -68,7 +67,7 @@ def survivors(F: np.ndarray, cv: np.ndarray, size: int, rng: np.random.Generator
     return np.asarray(keep, dtype=np.int64), np.asarray(crowding, dtype=float)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dominance(fa: np.ndarray, fb: np.ndarray) -> int:
     """1: fa dominates fb, -1: fb dominates fa, 0: neither (pymoo's `Dominator.get_relation`)."""
     a_better, b_better = False, False
@@ -121,25 +120,26 @@ def mate(X, F, cv, crowding, xl, xu, eta_c: float, eta_m: float, count: int, rng
     n_var = X.shape[1]
     rng.random(n_matings)  # Crossover.do: whether each mating crosses (prob 1: all)
     rng.random((n_matings, 1))  # SBX: whether children may exchange (prob_exch 1: all may)
-    children = cross_sbx(
-        np.swapaxes(X[parents], 0, 1).astype(float), xl, xu, np.full((n_matings, 1), float(eta_c)),
-        np.full((n_matings, 1), SBX_PROB_VAR), np.full((n_matings, 1), SBX_PROB_BIN), random_state=rng,
-    ).reshape(-1, n_var)  # fmt: skip
+    children = simulated_binary_crossover(
+        np.swapaxes(X[parents], 0, 1), xl, xu, float(eta_c), SBX_PROB_VAR, SBX_PROB_BIN, rng
+    ).reshape(-1, n_var)
     children = np.around(children).astype(int)
-    mutated = mut_pm(
-        children.astype(float), xl, xu, np.full(len(children), float(eta_m)),
-        np.full(len(children), min(0.5, 1.0 / n_var)), False, random_state=rng,
-    )  # fmt: skip
+    mutated = polynomial_mutation(children, xl, xu, float(eta_m), min(0.5, 1.0 / n_var), rng)
     rng.random(len(children))  # Mutation.do: whether each child mutates (prob 1: all)
     return np.around(mutated).astype(int)
 
 
+def _row_keys(rows: np.ndarray) -> list[bytes]:
+    """Each integer row's bytes, read at once (a bytes view of every row, not a view per row)."""
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel().tolist()
+
+
 def first_unique(rows: np.ndarray, existing: np.ndarray) -> np.ndarray:
     """Rows that repeat neither an existing row nor an earlier one of `rows`, in order."""
-    seen = {row.tobytes() for row in existing}
+    seen = set(_row_keys(existing))
     keep = []
-    for i, row in enumerate(rows):
-        key = row.tobytes()
+    for i, key in enumerate(_row_keys(rows)):
         if key not in seen:
             seen.add(key)
             keep.append(i)

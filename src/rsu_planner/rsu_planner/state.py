@@ -14,7 +14,14 @@ from functools import cached_property
 
 import numpy as np
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
-from vehicle_sim.platoon import Leaders, PlatoonState, advance, run_with_prescribed_leader, start_history
+from vehicle_sim.platoon import (
+    Leaders,
+    PlatoonState,
+    PrescribedLeaderRuns,
+    advance,
+    run_with_prescribed_leader,
+    start_history,
+)
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import Scene, as_observed
@@ -92,6 +99,21 @@ class PlanningState:
         paths = [np.stack([getattr(t, name) for t in tracks])[:, None] for name in ("x", "y", "heading")]
         sizes = [np.array([getattr(t, name) for t in tracks], float)[:, None, None] for name in ("length", "width")]
         return (*paths, *sizes)
+
+    @cached_property
+    def _follower_runs(self) -> dict[int, PrescribedLeaderRuns]:
+        return {}
+
+    def follower_runs(self, rows: int) -> PrescribedLeaderRuns:
+        """The followers' prediction for `rows` candidates, set up once per state and row count
+        (their steady history and gathers): every batch from this state shares their past."""
+        if rows not in self._follower_runs:
+            n = self.followers.x.shape[-1]
+            leader = np.arange(-1, n - 1)  # each follows the one ahead, the first the virtual leader
+            self._follower_runs[rows] = PrescribedLeaderRuns(
+                self.followers, self.follower_params, leader, self.dt, (rows, n)
+            )
+        return self._follower_runs[rows]
 
 
 def follower_weights(v_followers: np.ndarray, x_followers: np.ndarray, v_lc: float, x_lc: float) -> np.ndarray:

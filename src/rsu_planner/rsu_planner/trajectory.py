@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rsu_planner.compiled_costs import assemble_motion
+from rsu_planner.compiled_costs import assemble_motion, contiguous
 from rsu_planner.quintic import derivative_coefficients, powers_of, quintic_coefficients
 from rsu_planner.state import PlanningState
 
@@ -73,7 +73,7 @@ def lane_change_motion(state: PlanningState, decisions: np.ndarray) -> Motion:
     # after; the quintics' tau = min((k - k_start) dt, T) is some i dt or T: their powers once
     x, y, vx, vy, ax, ay, jx, jy = assemble_motion(
         derivative_coefficients(np.stack([x_coeffs, y_coeffs], axis=1)), powers_of(np.arange(state.steps + 1) * dt),
-        powers_of(duration), duration, k_start, k_end, v_end, dt, s1.x, s1.v, s1.a, s1.jerk, float(y0),
-        float(state.end_y),
+        powers_of(duration), *contiguous(duration, k_start, k_end, v_end), dt, *contiguous(s1.x, s1.v, s1.a, s1.jerk),
+        float(y0), float(state.end_y),
     )  # fmt: skip
     return Motion(x, y, vx, vy, ax, ay, jx, jy, k_start, k_end, x_coeffs, y_coeffs, x_start, distance)

@@ -20,6 +20,10 @@ emergencyDecel the same way); while clipped its jerk is 0. The demand is returne
 the applied value so that callers can log emergency braking.
 
 Conventions: `spacing` is front-to-front (m), inf without a leader (then v_l = v).
+
+The helpers that take arrays are inlined into the loops (numba's `inline="always"`): a call
+numba compiles on its own passes every array with a reference count taken and dropped, per
+vehicle and step here, which cost two fifths of a prediction. Inlining changes no operation.
 """
 
 from __future__ import annotations
@@ -364,7 +368,7 @@ def acc_rate_array(
 # ---------------------------------------------------------------- one step of many platoons
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def delayed(buffer, ring_rows, newest, lag_frac, column):
     """The value at t - tau: linear between the two stored steps around it (see platoon.ReactionHistory);
     `ring_rows` (K, 2, M) holds, for each ring position of the newest entry, the buffer rows of
@@ -375,7 +379,7 @@ def delayed(buffer, ring_rows, newest, lag_frac, column):
     return newer + lag_frac[column] * (older - newer)
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def _lcm_of(p, i):
     """Vehicle i's LCM parameters from the table, in lcm_response's order."""
     return (
@@ -388,7 +392,7 @@ def _lcm_of(p, i):
     )
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def _idm_of(p, i):
     """Vehicle i's IDM parameters from the table, in idm_response's order."""
     return (
@@ -402,7 +406,7 @@ def _idm_of(p, i):
     )
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def _neighbour(x, v, leader, r, i):
     """(spacing, leader speed, leader index or -1) of vehicle i in row r; inf and its own speed without a leader."""
     j = leader[r, i]
@@ -411,7 +415,7 @@ def _neighbour(x, v, leader, r, i):
     return x[r, j] - x[r, i], v[r, j], j
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def av_response(v, v_leader, a_leader, spacing, leader_length, p, i):
     """Vehicle i's AV demand from the table: IDM, or ACC with coolness > 0; with the parts
     its rate shares (`_acc_response_parts`)."""
@@ -420,7 +424,7 @@ def av_response(v, v_leader, a_leader, spacing, leader_length, p, i):
     )
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i, parts):
     """Time derivative of `av_response`, from its parts (all but the demand)."""
     idm = _idm_of(p, i)
@@ -430,13 +434,13 @@ def av_rate(v, v_leader, a, a_leader_now, a_leader, spacing, leader_length, p, i
     )  # fmt: skip
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def bounded(demand, p, i):
     """The applied acceleration: the demand clipped to [-emergency_decel, A]."""
     return min(max(demand, -p[P_EMERGENCY_DECEL, i]), p[P_MAX_ACCEL, i])
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, inline="always")
 def _step_row(
     r, x, v, a_now, leader, leader_length, model, p, external, response, response_rate, newest, ring_rows, lag_frac, dt,
     every_history, x_next, v_next, a, jerk, demand, parts,
@@ -545,23 +549,27 @@ def run_prescribed_leader(
     lead_x,
     lead_v,
     lead_a,
+    hold_last,
 ):
     """K steps of M platoons whose column 0 is prescribed: lead_x, lead_v, lead_a (M, K+1).
 
     Column 0 is EXTERNAL: its acceleration enters its follower's jerk; after every step
     its position, speed and acceleration are set from the prescription. Returns x, v
     (M, K+1, n) at t_0..t_K and a, jerk (M, K, n), the values at t_0..t_(K-1), as
-    `step_rows` gives them. The platoons are independent: they run in parallel threads
-    (numba's prange), each the same arithmetic as alone, so the result does not depend on
-    the number of threads; only HVs keep a history (no vehicle changes model here).
+    `step_rows` gives them; `hold_last`: (M, K+1, n), the last step's held at t_K (the
+    planner's convention: nothing is applied from t_K within its horizon). The platoons are
+    independent: they run in parallel threads (numba's prange), each the same arithmetic as
+    alone, so the result does not depend on the number of threads; only HVs keep a history
+    (no vehicle changes model here).
     """
     rows, n = x.shape
     steps = lead_x.shape[1] - 1
     depth = response.shape[0]
     xs = np.empty((rows, steps + 1, n))
     vs = np.empty((rows, steps + 1, n))
-    accels = np.empty((rows, steps, n))
-    jerks = np.empty((rows, steps, n))
+    held = steps + 1 if hold_last and steps > 0 else steps
+    accels = np.empty((rows, held, n))
+    jerks = np.empty((rows, held, n))
     x, v, a_now = x.copy(), v.copy(), a_now.copy()
     external = np.zeros((rows, n))
     x_next, v_next = np.empty((rows, n)), np.empty((rows, n))
@@ -572,8 +580,8 @@ def run_prescribed_leader(
         np.empty((rows, PART_SLOTS, n)),
     )
     for r in prange(rows):
-        xs[r, 0, :] = x[r]
-        vs[r, 0, :] = v[r]
+        for i in range(n):  # element by element: a row view here would cost a reference count per step
+            xs[r, 0, i], vs[r, 0, i] = x[r, i], v[r, i]
         for k in range(steps):
             external[r, 0] = lead_a[r, k]
             entry = (newest + k + 1) % depth
@@ -588,10 +596,12 @@ def run_prescribed_leader(
             x[r, 0] = lead_x[r, k + 1]
             v[r, 0] = lead_v[r, k + 1]
             a_now[r, 0] = lead_a[r, k + 1]
-            xs[r, k + 1, :] = x[r]
-            vs[r, k + 1, :] = v[r]
-            accels[r, k, :] = a[r]
-            jerks[r, k, :] = jerk[r]
+            for i in range(n):
+                xs[r, k + 1, i], vs[r, k + 1, i] = x[r, i], v[r, i]
+                accels[r, k, i], jerks[r, k, i] = a[r, i], jerk[r, i]
+        if held > steps:
+            for i in range(n):
+                accels[r, steps, i], jerks[r, steps, i] = accels[r, steps - 1, i], jerks[r, steps - 1, i]
     return xs, vs, accels, jerks, (newest + steps) % depth
 
 
@@ -612,5 +622,5 @@ def warm_up() -> None:
     step_rows(x, v, a, leader, length, model, p, np.zeros((rows, n)), response, rate, 0, ring_rows, lag_frac, 0.1)
     lead = np.zeros((rows, 2))
     run_prescribed_leader(
-        x, v, a, leader, length, model, p, response, rate, 0, ring_rows, lag_frac, 0.1, lead, lead, lead
+        x, v, a, leader, length, model, p, response, rate, 0, ring_rows, lag_frac, 0.1, lead, lead, lead, False
     )

@@ -131,10 +131,9 @@ class Leaders:
         self.index = np.where(self.has, leader, 0)
         self.length = np.where(self.has, params.length[self.index], 0.0)
         # what the compiled step reads: (rows, n) leader index (-1: none) and leader length
-        n = shape[-1] if len(shape) else 1
-        self.rows_index = np.ascontiguousarray(np.broadcast_to(np.where(self.has, leader, -1), shape).reshape(-1, n))
-        self.rows_index = self.rows_index.astype(np.int64, copy=False)
-        self.rows_length = np.ascontiguousarray(np.broadcast_to(self.length, shape).reshape(-1, n), dtype=float)
+        shape = tuple(shape) if len(shape) else (1,)
+        self.rows_index = _rows(np.where(self.has, leader, -1), shape, np.int64)
+        self.rows_length = _rows(self.length, shape)
 
     def pick(self, values: np.ndarray, missing) -> np.ndarray:
         """values[..., leader[i]] with `missing` (a value or an array) where there is no leader."""
@@ -161,9 +160,11 @@ def start_history(
     return ReactionHistory.filled(dt, params.reaction_time, lcm, lcm_rate)
 
 
-def _rows(values, shape: tuple[int, ...]) -> np.ndarray:
-    """`values` broadcast to the state's shape as a C-contiguous float (rows, n) array."""
-    return np.ascontiguousarray(np.broadcast_to(values, shape), dtype=float).reshape(-1, shape[-1])
+def _rows(values, shape: tuple[int, ...], dtype=float) -> np.ndarray:
+    """`values` broadcast to the state's shape as a writable C-contiguous (rows, n) array: always
+    the same array type, so that the compiled kernels have one signature (a read-only or strided
+    operand would make numba compile another, seconds, in the middle of a run)."""
+    return np.array(np.broadcast_to(values, shape), dtype=dtype, order="C").reshape(-1, shape[-1])
 
 
 def model_codes(params: DriverParams) -> np.ndarray:
@@ -204,6 +205,39 @@ def collisions(x: np.ndarray, params: DriverParams, leader) -> np.ndarray:
     return leaders.pick(x, np.inf) - x <= leaders.length
 
 
+class PrescribedLeaderRuns:
+    """Runs of `shape` (M, n) platoons, column 0 prescribed, that all share one past, topology
+    and parameters: the planner's populations from one planning state. The set-up every run
+    repeats (the steady history from `past`, the leaders' gathers) is made once here."""
+
+    def __init__(self, past: PlatoonState, params: DriverParams, leader: np.ndarray, dt: float, shape):
+        self.shape, self.dt = tuple(shape), dt
+        self.history = start_history(past, params, leader, dt, self.shape)
+        self.leaders = Leaders(leader, params, self.shape)
+        self.model, self.table = model_codes(params), params.kernel_table
+
+    def __call__(self, start: PlatoonState, lead_x, lead_v, lead_a, hold_last: bool = False):
+        """x, v (M, K+1, n) and a, jerk (M, K, n) from `start` (`run_with_prescribed_leader`);
+        `hold_last`: a, jerk (M, K+1, n), the last step's values held at t_K."""
+        history = self.history  # the kernel writes its ring buffers: each run gets its own copy
+        x, v, a, jerk, _ = kernels.run_prescribed_leader(
+            _rows(start.x, self.shape),
+            _rows(start.v, self.shape),
+            _rows(start.a, self.shape),
+            self.leaders.rows_index,
+            self.leaders.rows_length,
+            self.model,
+            self.table,
+            history.response.copy(),
+            history.response_rate.copy(),
+            *history.kernel_arrays()[2:],
+            self.dt,
+            *(np.ascontiguousarray(q, dtype=float) for q in (lead_x, lead_v, lead_a)),
+            hold_last,
+        )
+        return x, v, a, jerk
+
+
 def run_with_prescribed_leader(
     start: PlatoonState,
     params: DriverParams,
@@ -225,23 +259,7 @@ def run_with_prescribed_leader(
     past shared by every row; column 0 must be EXTERNAL.
     """
     past = start if history_state is None else history_state
-    history = start_history(past, params, leader, dt, start.x.shape)
-    leaders = Leaders(leader, params, start.x.shape)
-    x, v, a, jerk, history.newest = kernels.run_prescribed_leader(
-        _rows(start.x, start.x.shape),
-        _rows(start.v, start.x.shape),
-        _rows(start.a, start.x.shape),
-        leaders.rows_index,
-        leaders.rows_length,
-        model_codes(params),
-        params.kernel_table,
-        *history.kernel_arrays(),
-        dt,
-        lead_x,
-        lead_v,
-        lead_a,
-    )
-    return x, v, a, jerk
+    return PrescribedLeaderRuns(past, params, leader, dt, start.x.shape)(start, lead_x, lead_v, lead_a)
 
 
 def step(state, params, leader, history, dt, external_accel=None):
