@@ -577,3 +577,43 @@ def test_human_follower_is_predicted_as_the_simulator_drives_it_through_a_cut_in
     assert scene.params.model[columns[0]] == HV
     assert np.max(np.abs(predicted.v[0] - log.v[:, columns])) < 0.01  # m/s over the 15 s horizon
     assert np.max(np.abs(predicted.x[0] - log.x_front[:, columns])) < 0.05  # m
+
+
+ONE_SIGNATURE_RUN = """
+import json, numba
+from rsu_planner import compiled_costs, ellipse
+from rsu_planner.evaluation import evaluate, evaluate_motion
+from rsu_planner.planner import plan
+from rsu_planner.receding import abort_motion, follow_motion
+from rsu_planner.settings import load_planner_settings, prediction_overrides
+from rsu_planner.state import planning_state
+from vehicle_sim import kernels
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.scenario import build_scene, load_scenario
+drivers = load_drivers()
+settings = load_planner_settings(overrides=prediction_overrides(drivers) + ["solver.generations=3"])
+config = load_scenario()
+state = planning_state(build_scene(config, drivers), config, settings)
+kernels.warm_up()
+result = plan(state, settings)
+evaluate(state, result.selected.decisions[None, :], settings)
+for motion in (abort_motion(state, 3.0), follow_motion(state, 3.0)):
+    evaluate_motion(state, motion, settings)
+print(json.dumps({f"{m.__name__}.{name}": len(f.signatures) for m in (kernels, compiled_costs, ellipse)
+                  for name, f in vars(m).items() if isinstance(f, numba.core.registry.CPUDispatcher) and f.signatures}))
+"""
+
+
+def test_each_kernel_is_compiled_for_one_signature_on_every_evaluation_path():
+    """A plan, a one-row batch, an abort's and a follow path's evaluation (the receding RSU's)
+    and the warm-up call each compiled kernel with the same array types: a second signature
+    would be compiled in the middle of a run (seconds, a lockstep replan's timeout at risk)."""
+    import json
+    import subprocess
+    import sys
+
+    result = subprocess.run([sys.executable, "-c", ONE_SIGNATURE_RUN], capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    counts = json.loads(result.stdout.strip().splitlines()[-1])
+    assert {"vehicle_sim.kernels.run_prescribed_leader", "rsu_planner.compiled_costs.costs_and_bounds"} <= set(counts)
+    assert all(count == 1 for count in counts.values()), counts

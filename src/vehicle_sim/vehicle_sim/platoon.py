@@ -232,7 +232,7 @@ class PrescribedLeaderRuns:
             history.response_rate.copy(),
             *history.kernel_arrays()[2:],
             self.dt,
-            *(np.ascontiguousarray(q, dtype=float) for q in (lead_x, lead_v, lead_a)),
+            *(_rows(q, np.shape(q)) for q in (lead_x, lead_v, lead_a)),
             hold_last,
         )
         return x, v, a, jerk
