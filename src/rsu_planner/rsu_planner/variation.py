@@ -101,8 +101,9 @@ def simulated_binary_crossover(
     """Children (2, n_matings, n_var) of parents X (2, n_matings, n_var), as pymoo's
     `cross_sbx(X, xl, xu, eta, prob_var, prob_bin)` with one eta, prob_var and prob_bin for
     every mating: each variable crossed with probability prob_var (unless the parents are within
-    SBX_EPS or its bounds are equal), the spread factor beta_q of eq. (Deb & Agrawal 1995)
-    drawn from below and above, the children exchanged with probability prob_bin, clamped."""
+    SBX_EPS or its bounds are equal), the spread factor beta_q (Deb & Agrawal 1995; bounded by
+    the variable's range as in Deb's NSGA-II code) drawn towards either bound, the children
+    exchanged with probability prob_bin, clamped."""
     X, xl, xu = np.ascontiguousarray(X, float), np.asarray(xl, float), np.asarray(xu, float)
     draws = rng.random(X.shape[1:])
     cross, y1, y2, delta, beta_low, beta_high, smaller = _sbx_spread(X, xl, xu, draws, prob_var, SBX_EPS)
