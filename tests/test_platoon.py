@@ -134,7 +134,7 @@ def test_prescribed_leader_run_equals_the_simulators_steps(reaction_time):
     assert all(np.array_equal(a, b) for a, b in zip(run, alone, strict=True))
 
 
-def test_prescribed_leader_runs_set_up_once_give_every_runs_own_result():
+def test_prescribed_leader_runs_set_up_once_equal_runs_set_up_afresh():
     """`PrescribedLeaderRuns` (the planner's set-up, made once per state): each run from it equals
     a run set up afresh, also after other runs wrote their histories (every run starts from
     the steady past), and `hold_last` adds t_K's a and jerk as the last step's."""

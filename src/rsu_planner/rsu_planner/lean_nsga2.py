@@ -2,16 +2,16 @@
 
 The algorithm is Deb et al. (2002) as pymoo 0.6.2 assembles it (`algorithms/moo/nsga2.py`) with
 the planner's operators: integer random sampling; binary tournaments (constraint violation
-first, then Pareto dominance, then crowding distance, a coin on ties); SBX (pymoo's
-`cross_sbx`, each variable with probability 0.5) and polynomial mutation (`mut_pm`, each
-variable with probability 1/n_var), both compiled to pymoo's bits (`variation`), each rounded
-to the integer grid; duplicates removed (against the population and the offspring so far, matings repeated until the
-offspring is full); rank-and-crowding survival (pymoo's `NonDominatedSorting` and crowding
-distance, the last front cut by a randomised sort) with infeasible members after every
-feasible one, by violation. Every random number is drawn from one `numpy.random.Generator`
-in pymoo's order, so a run equals `pymoo.optimize.minimize(problem, NSGA2(...), seed=...)`
-bit for bit (tested against it in `tests/test_lean_nsga2.py`): pymoo stays the reference,
-this loop leaves out its Individual and Population objects (most of a short run's time).
+first, then Pareto dominance, then crowding distance, a coin on ties); SBX (pymoo's `cross_sbx`,
+each variable with probability 0.5) and polynomial mutation (`mut_pm`, each variable with
+probability 1/n_var), both compiled to pymoo's bits (`variation`), each rounded to the integer
+grid; duplicates removed (against the population and the offspring so far, matings repeated
+until the offspring is full); rank-and-crowding survival (pymoo's `NonDominatedSorting` and
+crowding distance, the last front cut by a randomised sort) with infeasible members after every
+feasible one, by violation. Every random number is drawn from one `numpy.random.Generator` in
+pymoo's order, so a run equals `pymoo.optimize.minimize(problem, NSGA2(...), seed=...)` bit for
+bit (tested against it in `tests/test_lean_nsga2.py`): pymoo stays the reference, this loop
+leaves out its Individual and Population objects (most of a short run's time).
 """
 
 from __future__ import annotations

@@ -61,6 +61,7 @@ def _sbx_bases(power_of_beta, rand):
 
 @njit(cache=True)
 def _betaq(branch, power_below, power_above):
+    """beta_q: the power of the branch each value takes (`_sbx_bases`), 0 where neither."""
     n = branch.size
     out = np.zeros(n)
     for k in range(n):
