@@ -82,6 +82,8 @@ class PlanningState:
     committed: tuple[CommittedTrack, ...] = ()
     origin_lane: int = ORIGIN_LANE  # the lanes it changes between (vehicle_sim.road numbers)
     target_lane: int = TARGET_LANE
+    # the followers' prediction set-up per row count (`follower_runs`); a `replace` starts empty
+    _follower_runs: dict[int, PrescribedLeaderRuns] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def end_y(self) -> float:
@@ -99,10 +101,6 @@ class PlanningState:
         paths = [np.stack([getattr(t, name) for t in tracks])[:, None] for name in ("x", "y", "heading")]
         sizes = [np.array([getattr(t, name) for t in tracks], float)[:, None, None] for name in ("length", "width")]
         return (*paths, *sizes)
-
-    @cached_property
-    def _follower_runs(self) -> dict[int, PrescribedLeaderRuns]:
-        return {}
 
     def follower_runs(self, rows: int) -> PrescribedLeaderRuns:
         """The followers' prediction for `rows` candidates, set up once per state and row count
