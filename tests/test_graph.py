@@ -146,7 +146,11 @@ def test_demo_end_to_end(ros_env, tmp_path):
     # the third run: the receding-horizon RSU while vehicle 10 brakes hard in the lane change
     receding = report["receding"]
     assert receding["status"] == "OK" and receding["safety"]["collisions"] == 0
-    assert receding["plan_once_offline"]["collisions"] > 0 and receding["replans"].get("brake", 0) >= 1
+    # the onboard safety layer keeps the plan-once arm (offline) off vehicle 10 as well (5 collisions
+    # without it); in the graph it bounds the receding run's commands while the RSU brakes
+    assert receding["plan_once_offline"]["collisions"] == 0 and receding["replans"].get("brake", 0) >= 1
+    assert receding["onboard_layer"].startswith("overrode") and "toward vehicle 10" in receding["onboard_layer"]
+    assert report["selected"]["onboard_layer"] == report["baseline"]["onboard_layer"] == "never acted"
     assert "## Receding horizon" in report_md and (folder / "trajectories_receding.png").stat().st_size > 500
 
 

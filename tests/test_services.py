@@ -112,7 +112,7 @@ def plan_msg(request_id: int, status: int = LaneChangePlan.STATUS_OK, t_start: f
 
 
 def tracker() -> TrackerService:
-    return TrackerService(load_mpc_settings(), 120.0, lambda _: None, lambda _: None)
+    return TrackerService(load_mpc_settings(), 120.0, lambda _: None, lambda _: None, 3.5)
 
 
 def test_tracker_tracks_the_answer_to_the_latest_request_once():

@@ -82,6 +82,12 @@ class LtvMpc:
         self.previous_command = np.array([accel, steer], float)
         self.previous_solution = None
 
+    def applied(self, accel: float) -> None:
+        """The acceleration applied differs from the last command (the onboard safety layer bounded
+        it): the next command's increment bound counts from what the car did."""
+        if self.previous_command is not None:
+            self.previous_command = np.array([accel, self.previous_command[1]], float)
+
     # -- indices -------------------------------------------------------------
     def _x(self, k: int) -> int:  # column of x~_k, k = 1..Np
         return (k - 1) * NX

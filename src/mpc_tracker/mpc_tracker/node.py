@@ -31,7 +31,7 @@ class MpcTrackerNode(Node):
         p = declare_parameters(self, NODE_PARAMETERS, "mpc_tracker", "mpc_tracker_node.yaml")
         settings = load_mpc_settings(p["mpc_file"] or None, overrides(self, "overrides", "tracker overrides key=value"))
         log = self.get_logger()
-        self.service = TrackerService(settings, p["hold_after"], log.info, log.warning)
+        self.service = TrackerService(settings, p["hold_after"], log.info, log.warning, p["lane_width"])
         self.control_pub = self.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
         self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
         self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())

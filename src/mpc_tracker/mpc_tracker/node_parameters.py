@@ -10,4 +10,5 @@ from lc_ros.config_io import Field
 NODE_PARAMETERS = {
     "mpc_file": Field(str, "", "", "tracker parameters YAML ('' = the shipped mpc.yaml)"),
     "hold_after": Field(float, 120.0, "s", "lane-keeping reference kept after t_end", 0.0, 3600.0),
+    "lane_width": Field(float, 3.5, "m", "lane width of the road: the onboard safety layer's lane bands", 2.0, 6.0),
 }

@@ -3,7 +3,8 @@
 The mpc_tracker node holds one `TrackerService` and publishes the ControlCommands it returns.
 It tracks, per vehicle, the answer to the latest request it saw for that vehicle, once per
 request (plans that arrive before their request, which another topic carries, wait for it),
-each with its own LTV-MPC (`VehicleTrack`); it answers every traffic state from each plan's
+each with its own LTV-MPC (`VehicleTrack`), every command bounded by the onboard safety layer
+(`mpc_tracker.guard`) toward the vehicles ahead in the state it answers; it answers every traffic state from each plan's
 t_start on, once per stamp and vehicle, while the state shows the vehicle as a lane changer
 (ROLE_AV_LC; the simulator gives an arrived one back to its model); it keeps nothing across manoeuvres: a new plan
 drops the vehicle's old one, a simulation clock that goes back (a new run) drops every plan
@@ -18,6 +19,7 @@ import numpy as np
 from lc_ros.rejections import Rejections, kind_of
 
 from lc_ros import messages, state_cdr, validation
+from mpc_tracker.guard import GuardSettings, guard_command
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
 
@@ -66,8 +68,16 @@ class VehicleTrack:
 class TrackerService:
     """One LTV-MPC per tracked vehicle's accepted plan; commands stamped with the state they answer."""
 
-    def __init__(self, settings: dict, hold_after: float, info: Callable[[str], None], warn: Callable[[str], None]):
+    def __init__(
+        self,
+        settings: dict,
+        hold_after: float,
+        info: Callable[[str], None],
+        warn: Callable[[str], None],
+        lane_width: float,
+    ):
         self.settings, self.hold_after, self.info, self.warn = settings, hold_after, info, warn
+        self.guard, self.lane_width = GuardSettings.of(settings), lane_width
         self.rejections = Rejections(warn)
         self.tracks: dict[int, VehicleTrack] = {}  # vehicle id -> what is tracked for it
         self.latest_state: bytes | None = None
@@ -161,21 +171,40 @@ class TrackerService:
         if plan.follow_after and t >= plan.t_end - 1e-9:
             return None  # arrived: the vehicle follows on its own model from here
         try:
-            vehicle = messages.vehicle_from_cdr(data, plan.vehicle_id)  # arrays of one vehicle
+            traffic = messages.vehicles_from_cdr(data)
         except ValueError as error:
             self.rejections.reject(f"traffic state: {kind_of(str(error))}", str(error))
             return None
-        if vehicle.roles[0] != messages.ROLE_AV_LC:  # the simulator says it has arrived: its own model drives it
+        where = np.flatnonzero(traffic.ids == plan.vehicle_id)
+        if where.size != 1:
+            self.rejections.reject("traffic state: vehicle not in it", f"vehicle {plan.vehicle_id}")
+            return None
+        i = int(where[0])
+        if traffic.roles[i] != messages.ROLE_AV_LC:  # the simulator says it has arrived: its own model drives it
             self.drop(plan.vehicle_id, "it is no longer changing lanes in the traffic state")
             return None
         track.answered.add(t_ns)
         if track.mpc.steps == 0:  # stage switch: continue from IDM's acceleration
-            track.mpc.take_over(float(vehicle.a[0]))
-        state = np.array([vehicle.x_front[0], vehicle.y_front[0], vehicle.heading[0], vehicle.v[0]])
+            track.mpc.take_over(float(traffic.a[i]))
+        x_front, y_front = traffic.x_front, traffic.y_front
+        state = np.array([x_front[i], y_front[i], traffic.heading[i], traffic.v[i]])
         s = self.settings
         result = track.mpc.control(state, track.reference.window(t, s["prediction_horizon"] + 1, s["sample_time"]))
         if result.fallback:
             self.warn(f"vehicle {plan.vehicle_id}, t = {t:.2f} s: {result.status}")
-        command = ControlCommand(vehicle_id=plan.vehicle_id, acceleration=result.accel, steering_angle=result.steer)
+        guard = guard_command(
+            result.accel, i, x_front, traffic.y, traffic.heading, traffic.v, traffic.a, traffic.length,
+            traffic.width, self.lane_width, self.guard,
+        )  # fmt: skip
+        command = ControlCommand(
+            vehicle_id=plan.vehicle_id,
+            acceleration=guard.accel,
+            steering_angle=result.steer,
+            planned_acceleration=result.accel,
+            guard=guard.kind,
+        )
+        if guard.acted:
+            track.mpc.applied(guard.accel)
+            command.guard_vehicle_id, command.guard_gap = int(traffic.ids[guard.vehicle]), guard.gap
         command.header.stamp = messages.stamp(t_ns)
         return command

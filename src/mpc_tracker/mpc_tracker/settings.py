@@ -33,6 +33,13 @@ MPC_SCHEMA = {
         "steer_rate_max": Field(float, 0.5, "rad/s", "|steering rate|", _POS, 10.0),
     },
     "fallback": {"brake_decel": Field(float, 3.0, "m/s^2", "safe braking deceleration", _POS, 10.0)},
+    "guard": {
+        "enabled": Field(bool, True, "", "the onboard safety layer bounds every command (mpc_tracker.guard)"),
+        "decel": Field(float, 6.0, "m/s^2", "b: braking the safe speed leaves room for", 0.5, 12.0),
+        "leader_decel": Field(float, 6.0, "m/s^2", "b_l: least braking assumed of a vehicle ahead", 0.5, 12.0),
+        "standstill_gap": Field(float, 2.0, "m", "s0: net gap kept to a standing vehicle ahead", 0.0, 20.0),
+        "emergency_decel": Field(float, 9.0, "m/s^2", "the hardest it brakes", 1.0, 12.0),
+    },
     "osqp": {
         "max_iter": Field(int, 4000, "", "OSQP iteration limit", 1, 1_000_000),
         "eps_abs": Field(float, 1e-5, "", "OSQP absolute tolerance", 1e-12, 1.0),

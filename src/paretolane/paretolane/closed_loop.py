@@ -17,6 +17,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+from mpc_tracker.guard import GuardSettings, guard_command
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPlanner, lateral_from_states
@@ -28,7 +29,7 @@ from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
 
 from lc_ros import messages
-from paretolane.runlog import RunLog
+from paretolane.runlog import GuardEvent, RunLog
 from vehicle_sim import bicycle
 
 
@@ -47,6 +48,8 @@ class TrackedRun:
         self.y_av_lc, self.heading = np.zeros(self.steps + 1), np.zeros(self.steps + 1)
         self.lanes = np.empty((self.steps + 1, n), dtype=scene.lanes.dtype)  # a joiner changes lane
         self.vehicle = None  # AV_LC's bicycle state (front x, y, heading, speed) from t_start
+        self.guard = GuardSettings.of(mpc_settings)
+        self.guard_events: list[GuardEvent] = []  # the steps the onboard layer bounded the command
         self.record(0)
 
     def record(self, k: int) -> None:
@@ -68,19 +71,39 @@ class TrackedRun:
             # the tracker sees what a TrafficState carries: x, y, heading and the longitudinal speed
             seen = np.array([*self.vehicle[:3], sim.state.v[i]])
             command = self.mpc.control(seen, reference.window(sim.t, s["prediction_horizon"] + 1, s["sample_time"]))
-            self.vehicle = bicycle.step(self.vehicle, command.accel, command.steer, s["wheelbase"], self.config["dt"])
-            av_lc = (self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), command.accel)
+            accel = self._guarded(command.accel)
+            self.vehicle = bicycle.step(self.vehicle, accel, command.steer, s["wheelbase"], self.config["dt"])
+            av_lc = (self.vehicle[0], self.vehicle[1], self.vehicle[3] * math.cos(self.vehicle[2]), accel)
         sim.advance(av_lc)
         self.record(k + 1)
+
+    def _guarded(self, accel: float) -> float:
+        """The MPC's command through the onboard layer (`mpc_tracker.guard`), as the tracker applies it."""
+        sim, i = self.sim, self.scene.av_lc
+        y = lane_y(sim.scene.lanes, self.config["lane_change"]["lane_width"])
+        y[i] = self.vehicle[1]
+        heading = np.zeros_like(y)
+        heading[i] = self.vehicle[2]
+        p = sim.scene.params
+        action = guard_command(accel, i, sim.state.x, y, heading, sim.state.v, sim.state.a, p.length, p.width,
+                               self.config["lane_change"]["lane_width"], self.guard)  # fmt: skip
+        if action.acted:
+            self.mpc.applied(action.accel)
+            ahead = int(sim.scene.ids[action.vehicle])
+            self.guard_events.append(GuardEvent(sim.t, int(sim.scene.ids[i]), action.kind, action.planned,
+                                                action.accel, ahead, action.gap))  # fmt: skip
+        return action.accel
 
     def close(self) -> None:
         close_simulator(self.sim)
 
     def log(self, plan) -> RunLog:
         t = self.sim.t0 + self.config["dt"] * np.arange(self.steps + 1)
-        return scene_log(
+        log = scene_log(
             self.scene, self.config, t, self.x, self.v, self.a, self.jerk, self.y_av_lc, plan, self.heading, self.lanes
         )
+        log.guard = list(self.guard_events)
+        return log
 
 
 def closed_loop_run(

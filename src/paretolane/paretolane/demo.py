@@ -35,7 +35,7 @@ from paretolane.netns import NamespaceError, TwoHosts, graph_placement
 from paretolane.options import field_type
 from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
 from paretolane.runlog import read_run, realised_costs
-from paretolane.safety import run_safety, ssm_text
+from paretolane.safety import guard_summary, run_safety, ssm_text
 
 RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
 # the third run: the receding-horizon RSU against a fault of the world (docs/PLANNER.md, ROBUSTNESS.md)
@@ -88,6 +88,7 @@ def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
         "mcap": run.mcap.name,
         "replans": {action: replans.count(action) for action in sorted(set(replans))},
         "safety": run_safety(log, drivers, plan.t0 if plan is not None else log.t[0]),
+        "onboard_layer": guard_summary(log),
         "graph_wall_time_s": run.wall_time,
         "messages": log.counts,
         "simulator_wall_time_by_phase_s": run.timing["seconds"],
@@ -223,6 +224,7 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
         "hard / emergency braking events, collisions",
         lambda r: "{hard_braking_events} / {emergency_braking_events}, {collisions}".format(**r["safety"]),
     )
+    row("onboard safety layer (mpc_tracker.guard)", lambda r: r["onboard_layer"])
     for name, entry in (("selected", sel), ("baseline", base)):
         for text in entry.get("safety", {}).get("events", []):
             lines.append(f"- {name}: {text}")
@@ -262,6 +264,7 @@ def receding_report(entry: dict | None) -> list[str]:
         f"| min TTC (s) | {a[1]} | {b[1]} |",
         f"| min net gap (m) | {a[2]} | {b[2]} |",
         f"| replans by decision | - | {replans} |",
+        f"| onboard safety layer | - | {entry.get('onboard_layer', '-')} |",
     ]
 
 

@@ -25,7 +25,7 @@ from vehicle_sim.scenario import ROLE_AV, ROLE_HV, scene_from_state
 from lc_ros import messages, qos
 from paretolane.inputs import add_input_arguments, inputs_from_args
 from paretolane.runlog import read_run, unreadable_mcap_as_config_error
-from paretolane.safety import collision_pairs, run_safety, safety_line, vehicle_thresholds
+from paretolane.safety import collision_pairs, guard_summary, run_safety, safety_line, vehicle_thresholds
 
 STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
 SELECTION_NAMES = {code: name for name, code in SELECTIONS.items()}  # LaneChangePlan.selection
@@ -179,6 +179,9 @@ def invariants(log, inputs) -> list[str]:
     for answer in log.plans:
         if answer.status == 0 and answer.vehicle_id != 0:
             lane_changes.setdefault(answer.vehicle_id, answer)
+    # the plan's limits bind the plan's commands: where the onboard safety layer overrode one (it
+    # brakes up to the emergency deceleration, at once), and the step after, they do not
+    guarded = {(round(e.t * 1e9), e.vehicle_id) for e in log.guard}
     for vehicle, answer in lane_changes.items():
         if answer is None or answer.status != 0:
             continue
@@ -187,12 +190,17 @@ def invariants(log, inputs) -> list[str]:
         speed = log.v[during, i]
         if speed.size and (speed.min() < limits["v_min"] - 1e-6 or speed.max() > limits["v_max"] + 1e-6):
             problems.append(f"{name} speed {speed.min():.2f}..{speed.max():.2f} m/s outside the limits")
-        if np.any(np.abs(log.a[during, i]) > limits["a_max"] + 1e-6):
+        overridden = np.array([(round((t - dt) * 1e9), vehicle) in guarded for t in log.t])  # a: the step before's
+        if np.any((np.abs(log.a[during, i]) > limits["a_max"] + 1e-6) & ~overridden[during]):
             problems.append(f"{name} acceleration over a_max")
     for vehicle in sorted({c[3] for c in log.commands}):  # each lane changer's commands in turn
-        accel = np.array([c[1] for c in log.commands if c[3] == vehicle])
-        if np.any(np.abs(np.diff(accel)) > limits["j_max"] * dt + 1e-9):
+        own = [c for c in log.commands if c[3] == vehicle]
+        accel = np.array([c[1] for c in own])
+        near_guard = np.array([any((round((c[0] + d) * 1e9), vehicle) in guarded for d in (0.0, -dt)) for c in own])
+        if np.any((np.abs(np.diff(accel)) > limits["j_max"] * dt + 1e-9) & ~near_guard[1:]):
             problems.append(f"commanded jerk over j_max (vehicle {vehicle})")
+    if any(-e.applied > emergency.max() + 1e-9 for e in log.guard):
+        problems.append("the onboard safety layer braked beyond the emergency deceleration")
     return list(dict.fromkeys(problems))[:20]
 
 
@@ -274,6 +282,7 @@ def _main(args: argparse.Namespace) -> int:
     t0 = log.plan.t0 if log.plan is not None else log.t[0]
     safety = run_safety(log, inputs.drivers, t0)
     print(f"safety from t0 = {t0:.1f} s: {safety_line(safety)}")
+    print(f"onboard safety layer: {guard_summary(log)}")
     for vehicle, figures in safety["followers"].items():
         print(
             f"  follower {vehicle}: min acceleration {figures['min_accel_m_s2']:.2f} m/s^2, "

@@ -19,6 +19,19 @@ from lc_ros import qos
 PER_STEP = ("t", "wall", "lanes", "x_front", "y_front", "heading", "v", "a", "jerk")  # RunLog's (k, ...) fields
 
 
+@dataclass(frozen=True)
+class GuardEvent:
+    """A step at which the onboard safety layer (mpc_tracker.guard) bounded a lane changer's command."""
+
+    t: float  # s, the state the command answers
+    vehicle_id: int
+    kind: int  # mpc_tracker.guard.GUARD_SAFE_SPEED or GUARD_EMERGENCY
+    planned: float  # m/s^2, the tracker's command
+    applied: float  # m/s^2, the command after the layer
+    ahead_id: int  # the vehicle ahead that bounded it
+    gap: float  # m, net gap to it
+
+
 @dataclass(kw_only=True)
 class RunLog:
     """Every recorded TrafficState as arrays (k steps x n vehicles, ordered by id), plus the plan."""
@@ -42,6 +55,7 @@ class RunLog:
     commands: list = field(default_factory=list)  # (t, accel, steer, vehicle id)
     drivers: dict | None = None  # vehicle id -> {parameter: value}, the simulator's true drivers
     counts: dict = field(default_factory=dict)
+    guard: list = field(default_factory=list)  # GuardEvent: every command the onboard layer bounded
 
     def column(self, vehicle_id: int) -> int:
         return int(np.flatnonzero(self.ids == vehicle_id)[0])
@@ -66,7 +80,7 @@ def read_run(path: Path) -> RunLog:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    states, plan, front, commands, counts, drivers, plans = [], None, None, [], {}, None, []
+    states, plan, front, commands, counts, drivers, plans, guard = [], None, None, [], {}, None, [], []
     with Path(path).open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages():
@@ -88,6 +102,10 @@ def read_run(path: Path) -> RunLog:
             elif channel.topic == qos.TOPIC_CONTROL:
                 t_command = seconds_from_ns(ns_from_stamp(decoded.header.stamp))
                 commands.append((t_command, decoded.acceleration, decoded.steering_angle, decoded.vehicle_id))
+                if getattr(decoded, "guard", 0):  # a recording from before the layer has no such field
+                    guard.append(GuardEvent(t_command, decoded.vehicle_id, decoded.guard,
+                                            decoded.planned_acceleration, decoded.acceleration,
+                                            decoded.guard_vehicle_id, decoded.guard_gap))  # fmt: skip
     if not states:
         raise ConfigError(f"{path}: no {qos.TOPIC_STATE} messages")
     # vehicles may enter during the run (AV_LC and the stopped vehicles at t0): NaN before they exist
@@ -127,6 +145,7 @@ def read_run(path: Path) -> RunLog:
         commands=commands,
         counts=counts,
         drivers=drivers,
+        guard=guard,
     )
 
 

@@ -23,7 +23,9 @@ from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, TARGET_LANE
 
 
 def collision_pairs(log) -> list[tuple[float, int, int]]:
-    """(t, follower id, leader id) of every pair in one lane whose net gap is <= 0, first time each."""
+    """(t, follower id, leader id) of every pair in one lane whose net gap is <= 0, once per pair:
+    the first contact ends the pair's counting (two bodies that pass through each other swap
+    places, which is the same collision, not a second one)."""
     movers = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV, ROLE_AV_LC)]
     seen, pairs = set(), []
     for k in range(len(log.t)):
@@ -33,8 +35,8 @@ def collision_pairs(log) -> list[tuple[float, int, int]]:
             for ahead, behind in itertools.pairwise(members):
                 gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
                 pair = (int(log.ids[behind]), int(log.ids[ahead]))
-                if gap <= 0 and pair not in seen:
-                    seen.add(pair)
+                if gap <= 0 and frozenset(pair) not in seen:
+                    seen.add(frozenset(pair))
                     pairs.append((float(log.t[k]), *pair))
     return pairs
 
@@ -57,6 +59,9 @@ def surrogate_measures(log, t_from: float, av_lc_id: int = 0) -> dict:
     paired = np.isfinite(gap)
     closing = np.where(paired, np.nan_to_num(v) - np.take_along_axis(np.nan_to_num(v), leader, axis=1), 0.0)
     danger = paired & (closing > 0) & (gap > 0)
+    for t_contact, behind, ahead in collision_pairs(log):  # a collision ends the pair's counting
+        for i, j in ((log.column(behind), log.column(ahead)), (log.column(ahead), log.column(behind))):
+            danger[:, i] &= ~((leader[:, i] == j) & (t >= t_contact - 1e-9))
     ttc = np.where(danger, gap / np.where(danger, closing, 1.0), np.inf)
     drac = np.where(danger, closing**2 / (2 * np.where(danger, gap, 1.0)), 0.0)
     out = {"min_ttc_s": None, "min_ttc_pair": None, "min_ttc_t": None, "max_drac_m_s2": float(drac.max(initial=0.0))}
@@ -180,4 +185,15 @@ def ssm_text(safety: dict) -> str:
             number(safety["min_net_gap_m"], "m"),
             number(safety["pet_s"], "s"),
         ]
+    )
+
+
+def guard_summary(log) -> str:
+    """One line: how often the onboard safety layer overrode the plan, first when, toward whom, hardest."""
+    if not log.guard:
+        return "never acted"
+    first = log.guard[0]
+    return (
+        f"overrode {len(log.guard)} commands, first at t = {first.t:.1f} s toward vehicle "
+        f"{first.ahead_id} ({first.gap:.1f} m ahead), hardest {min(e.applied for e in log.guard):.2f} m/s^2"
     )

@@ -41,7 +41,7 @@ def services_run(config: dict, drivers: dict, planner_settings: dict, mpc_settin
     notes: list[str] = []
     lockstep = Lockstep(config, drivers, timing, REQUEST_PREFIX, notes.append, notes.append)
     planner = PlannerService(config, planner_settings, None, notes.append)
-    tracker = TrackerService(mpc_settings, hold_after, notes.append, notes.append)
+    tracker = TrackerService(mpc_settings, hold_after, notes.append, notes.append, config["lane_change"]["lane_width"])
     out = ServicesRun()
     try:
         while True:

@@ -355,10 +355,12 @@ class RecedingPlanner:
 
     def brake_plan(self, state: PlanningState) -> ActivePlan:
         """BRAKE: the lateral quintic to the target lane over the active plan's remaining time (at
-        least `min_duration`) with AV_LC following the target-lane leader on IDM."""
+        least `min_duration`) with AV_LC following the target-lane leader on IDM; a leader seen
+        braking is taken to brake on to a standstill (`braking_on`), so that AV_LC stops behind
+        it rather than easing off behind the recovery the leader's nominal model predicts."""
         duration = max(self.active.t_end - state.t0, self.replan["min_duration"])
         duration = np.ceil(duration / state.dt - 1e-9) * state.dt
-        motion = follow_motion(state, duration)
+        motion = follow_motion(replace(state, leader=braking_on(state.leader, state.dt)), duration)
         ev = evaluate_motion(state, motion, self.settings)
         return self._motion_plan(state, motion, duration, ev, FOLLOW)
 
@@ -429,11 +431,13 @@ class RecedingPlanner:
 
 def _neighbours(state: PlanningState, ev: Evaluation, k: int) -> dict:
     """The RSS check's pairs over the first k samples of `ev`'s first candidate: the target-lane
-    follower (as predicted for that candidate) and the vehicle ahead of the gap."""
+    follower (as predicted for that candidate) and the vehicle ahead of the gap (as predicted,
+    or braking on to a standstill if it is seen braking: `braking_on`)."""
     f = ev.followers
+    leader = braking_on(state.leader, state.dt)
     return {
         f"vehicle {state.follower_ids[0]} (follower)": (f.x[0, :k, 0], f.v[0, :k, 0], state.follower_params.length[1]),
-        f"vehicle {state.leader_id} (leader)": (state.leader.x[:k], state.leader.v[:k], state.leader_length),
+        f"vehicle {state.leader_id} (leader)": (leader.x[:k], leader.v[:k], state.leader_length),
     }
 
 
@@ -454,6 +458,26 @@ def abort_motion(state: PlanningState, duration: float) -> Motion:
         np.array([0]), np.array([k_end]), x_coeffs[None, :], y_coeffs, s1.x[:1].copy(),
         np.array([s1.x[k_end] - s1.x[0]]),
     )  # fmt: skip
+
+
+BRAKING_SEEN = 0.5  # m/s^2: a leader decelerating harder than this is seen braking (`braking_on`)
+
+
+def braking_on(track: Track, dt: float) -> Track:
+    """A predicted leader track as RSS's proper response assumes the front car: if it is seen
+    braking now (a[0] < -BRAKING_SEEN), it keeps that deceleration until it stands, then stands;
+    otherwise the track as predicted."""
+    decel = -float(track.a[0])
+    if decel <= BRAKING_SEEN:
+        return track
+    t = dt * np.arange(track.x.size)
+    stop = float(track.v[0]) / decel
+    moving = t < stop
+    tau = np.minimum(t, stop)
+    x = track.x[0] + track.v[0] * tau - 0.5 * decel * tau * tau
+    v = np.where(moving, track.v[0] - decel * t, 0.0)
+    a = np.where(moving, -decel, 0.0)
+    return Track(x, v, a, np.zeros_like(x))
 
 
 def follow_motion(state: PlanningState, duration: float) -> Motion:

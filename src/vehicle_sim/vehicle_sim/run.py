@@ -72,7 +72,7 @@ class SceneSimulator(LaneChangeSchedule):
             scene.params.hard_braking_decel,
             scene.params.emergency_decel,
         )
-        self._seen: set[tuple[int, int]] = set()
+        self._seen: set[frozenset[int]] = set()
         self._external = np.zeros(self.state.x.shape[0])
         self.noise = AccelerationNoise.of(self.params, self.dt, config["seed"])
         self.prescribed: dict[int, tuple[float, Callable[[float], float]]] = {}  # index -> (from, t -> accel)
@@ -167,8 +167,8 @@ class SceneSimulator(LaneChangeSchedule):
             self.state.x[i], self.state.v[i], self.state.a[i] = x_i, v_i, a_i
         for follower in np.flatnonzero(collided):
             pair = (int(self.scene.ids[follower]), int(self.scene.ids[self.leader[follower]]))
-            if pair not in self._seen:
-                self._seen.add(pair)
+            if frozenset(pair) not in self._seen:  # once per pair, whichever is behind
+                self._seen.add(frozenset(pair))
                 self.collisions.append(CollisionEvent(self.state.t, *pair))
         return self.state
 

@@ -99,7 +99,7 @@ class SumoSimulator(LaneChangeSchedule):
         self.insertion_time: float | None = None
         self.collisions: list[CollisionEvent] = []
         self.prescribed: dict[int, tuple[float, object]] = {}
-        self._seen: set[tuple[int, int]] = set()
+        self._seen: set[frozenset[int]] = set()
         self.background: dict[str, tuple[int, int, float, float]] = {}  # id -> (number, role, length, width)
         self.step_seconds = 0.0  # wall time in SUMO's own simulationStep (the rest is this module's)
         self._speeds_set: list[int] = []
@@ -306,8 +306,8 @@ class SumoSimulator(LaneChangeSchedule):
                 self.insertion_time = self.state.t
         for collision in traci.simulation.getCollisions():
             pair = (self.number[collision.collider], self.number[collision.victim])
-            if pair not in self._seen:
-                self._seen.add(pair)
+            if frozenset(pair) not in self._seen:  # once per pair, whichever SUMO calls the collider
+                self._seen.add(frozenset(pair))
                 self.collisions.append(CollisionEvent(self.state.t, *pair))
         return self.state
 

@@ -21,6 +21,12 @@ bounds:
   steer_rate_max: 0.5       # |d delta/dt| (rad/s)
 fallback:
   brake_decel: 3.0          # deceleration of the safe braking command (m/s^2)
+guard:                      # onboard safety layer (mpc_tracker/guard.py): Gipps' safe speed to every vehicle ahead
+  enabled: true             # bound every command by it (false: the plan's command as it is) (-)
+  decel: 6.0                # b, braking the safe speed leaves room for (m/s^2)
+  leader_decel: 6.0         # b_l, least braking assumed of a vehicle ahead; harder if seen braking harder (m/s^2)
+  standstill_gap: 2.0       # s0, net gap kept to a standing vehicle ahead (m)
+  emergency_decel: 9.0      # the hardest it brakes: a car's emergency deceleration (m/s^2)
 osqp:
   max_iter: 4000            # OSQP iteration limit (-)
   eps_abs: 1.0e-5           # OSQP absolute tolerance (-)

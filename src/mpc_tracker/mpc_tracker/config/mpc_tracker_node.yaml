@@ -3,3 +3,4 @@
 # configured in mpc_file (the shipped mpc.yaml) and `overrides`.
 mpc_file: ""                # tracker parameters YAML ("" = the shipped mpc.yaml)
 hold_after: 120.0           # lane-keeping reference kept after t_end (s), 0..3600
+lane_width: 3.5             # lane width of the road: the onboard safety layer's lane bands (m), 2..6

@@ -77,6 +77,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --executor ray: a running Ray cluster's address (default: start one on this machine)",
     )
     parser.add_argument(
+        "--sweep",
+        action="store_true",
+        help="faults: vehicle 10 brakes over a grid of decelerations, onsets and durations (to a standstill); "
+        "collisions of every arm, avoidable cases apart",
+    )
+    parser.add_argument(
         "--demand", type=_numbers(60.0, 6000.0), help="workzone: demands (veh/h), comma-separated (default 1200,1800)"
     )
     parser.add_argument(

@@ -91,6 +91,10 @@ def _measures(log, drivers: dict, t0: float) -> list:
 
 
 def faults_experiment(args, inputs, out) -> int:
+    if getattr(args, "sweep", False):
+        from paretolane.experiments.fault_sweep import faults_sweep  # it imports this module
+
+        return faults_sweep(args, inputs, out)
     mpc = load_mpc_settings()
     rows = []
     for k, name in enumerate(FAULTS):
