@@ -679,10 +679,11 @@ def _receding_graph_equals_offline(ros_env, tmp_path, fault: str):
 
 def test_receding_horizon_graph_equals_the_offline_loop_and_replays(ros_env, tmp_path):
     """Vehicle 10 brakes hard one second into the lane change: the receding-horizon RSU over the
-    real graph makes the offline loop's decisions (plan, keeps, a switch, a brake) and drives the
+    real graph makes the offline loop's decisions (plan, keeps, a brake) and drives the
     same trajectories; no collision; replay --check re-derives every recorded answer."""
     log, replayed = _receding_graph_equals_offline(ros_env, tmp_path, "leader_brakes")
-    assert {"switch", "brake"} <= {p.action for p in log.plans}
+    assert "brake" in {p.action for p in log.plans}
+    assert log.guard and {e.ahead_id for e in log.guard} == {10}  # the onboard layer acted, toward vehicle 10
     assert f"{len(log.plans)} plans (receding horizon" in replayed and "reproduced exactly" in replayed
 
 

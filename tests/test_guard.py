@@ -151,12 +151,13 @@ def test_the_tracker_records_what_the_layer_did():
     assert bounded.guard_gap == pytest.approx(37.0) and bounded.acceleration < 0.0 < bounded.planned_acceleration + 1
 
 
-def test_leader_brakes_over_a_grid_no_avoidable_collision(tmp_path):
+def test_faults_over_a_grid_no_avoidable_collision():
     """The issue's sweep: vehicle 10 brakes at 3-9 m/s^2 from 0-2.5 s after t_start for 1 s up to
-    a standstill; every arm, the layer on: no AV_LC collision where a 0.5 s / 6 m/s^2 driver stops
-    short, never beyond the emergency bound; without the layer the same grid has such collisions."""
+    a standstill, and a broken-down car appears ahead of the gap; every arm, the layer on: no
+    AV_LC collision where a 0.5 s / 6 m/s^2 driver stops short, never beyond the emergency bound;
+    without the layer the same cases end in AV_LC's collision."""
     from paretolane.experiments.common import QUICK_SOLVER
-    from paretolane.experiments.fault_sweep import reference_avoids, sweep_case
+    from paretolane.experiments.fault_sweep import STANDSTILL, reference_avoids, sweep_case
     from paretolane.inputs import Inputs
     from paretolane.modes import mode_overrides
     from rsu_planner.settings import load_planner_settings
@@ -169,17 +170,27 @@ def test_leader_brakes_over_a_grid_no_avoidable_collision(tmp_path):
     # the reference driver by hand: 30 m behind a car at 25 m/s that stops at 9 m/s^2 (34.7 m);
     # it runs 12.5 m, then brakes 52.1 m: 64.6 - 34.7 = 29.9 m < 30 m: it stops short; at 29 m it does not
     assert reference_avoids(30.0, 25.0, 25.0, 9.0, 60.0) and not reference_avoids(29.0, 25.0, 25.0, 9.0, 60.0)
-    for guard, cases in ((True, [(3.0, 0.0, 1.0), (9.0, 0.0, 60.0), (6.0, 2.5, 60.0), (7.5, 1.0, 4.0)]),
-                         (False, [(8.0, 0.5, 60.0)])):  # fmt: skip
+    # a standing car 60 m ahead at 24 m/s: 12 + 48 = 60 m: just not; 61 m: just
+    assert reference_avoids(61.0, 24.0, 0.0, 0.0, 0.0) and not reference_avoids(59.9, 24.0, 0.0, 0.0, 0.0)
+    leader_brakes = [
+        dict(decel=3.0, onset=0.0, duration=1.0),
+        dict(decel=9.0, onset=0.0, duration=STANDSTILL),
+        dict(decel=6.0, onset=2.5, duration=STANDSTILL),
+        dict(decel=7.5, onset=1.0, duration=4.0),
+    ]
+    stopped = [dict(gap=75.0, onset=0.0), dict(gap=90.0, onset=2.5)]
+    cases = [("leader_brakes", c) for c in leader_brakes] + [("stopped_ahead", c) for c in stopped]
+    without = [("leader_brakes", dict(decel=8.0, onset=0.5, duration=STANDSTILL)), ("stopped_ahead", stopped[0])]
+    for guard, chosen in ((True, cases), (False, without)):  # fmt: skip
         mpc = load_mpc_settings(overrides=[f"guard.enabled={str(guard).lower()}"])
         base = {"config": inputs.scenario, "drivers": inputs.drivers, "settings": inputs.planner, "mpc": mpc}
-        for case in cases:
+        for case in chosen:
             rows = sweep_case({**base, "case": case})["rows"]
-            assert {r[4] for r in rows} == {"plan_once", "plan_once_follow", "receding"}
-            for row in rows:
-                assert row[3], f"{case}: avoidable by the reference driver"
+            assert {r[3] for r in rows} == {"plan_once", "plan_once_follow", "receding"}
+            for fault, what, avoidable, arm, _, av_lc_collisions, min_accel, _, _ in rows:
+                assert avoidable, f"{fault} {what}: avoidable by the reference driver"
                 if guard:
-                    assert row[6] == 0, f"{case} {row[4]}: AV_LC collided"
-                    assert float(row[7]) >= -9.0 - 1e-9
+                    assert av_lc_collisions == 0, f"{fault} {what} {arm}: AV_LC collided"
+                    assert float(min_accel) >= -9.0 - 1e-9
                 else:
-                    assert row[6] > 0, f"{case} {row[4]}: without the layer AV_LC runs into vehicle 10"
+                    assert av_lc_collisions > 0, f"{fault} {what} {arm}: without the layer AV_LC runs into it"

@@ -343,3 +343,30 @@ def test_the_active_plan_held_to_its_own_prediction_raises_no_false_alarm():
         assert surrogate_measures(log, state.t0)["min_net_gap_m"] > 0
     assert {"cancel", "abort"} & set(actions["rule"])  # a false alarm: the world drove as predicted
     assert not {"cancel", "abort", "brake"} & set(actions["plan"])
+
+
+def test_several_draw_seeds_pool_their_cases_with_intervals():
+    """--seed-draws 11,12: each draw's tasks under its own ids and scenarios; the pooled rows count
+    every planned case of both, with Wilson's interval and each draw's own rate."""
+    from paretolane.experiments.intervals import wilson
+    from paretolane.experiments.mismatch import ARMS, case_tasks, draw_seeds, seed_rows
+    from paretolane.inputs import inputs_from_args
+
+    args = _campaign_args(seed_draws=(11, 12))
+    assert draw_seeds(args) == (11, 12) and draw_seeds(_campaign_args()) == (11,)
+    inputs = inputs_from_args(args)
+    first, second = case_tasks(args, inputs, 11, "seed11-"), case_tasks(args, inputs, 12, "seed12-")
+    assert first[0]["id"].startswith("seed11-") and first[0]["seed"] == 11 and second[0]["seed"] == 12
+    assert first[0]["scenario"] != second[0]["scenario"]  # other draws
+    assert case_tasks(args, inputs, 11)[0]["id"] == "spread0-draw000"  # one seed: the ids as before
+
+    def case(seed: int, collided: bool) -> dict:
+        arm = {"collisions": int(collided), "min_ttc_s": 2.0, "realised": 1.0, "guard_steps": int(collided)}
+        return {"spread": 0.0, "noise": False, "seed": seed, **{name: dict(arm) for name in ARMS}}
+
+    results = [case(11, k < 1) for k in range(4)] + [case(12, k < 3) for k in range(6)]  # 1 / 4 and 3 / 6
+    row = next(r for r in seed_rows(results, (11, 12)) if r["arm"] == "receding")
+    assert row["planned"] == 10 and row["collision_rate"] == pytest.approx(0.4)
+    assert (row["collision_low"], row["collision_high"]) == wilson(4, 10)
+    assert row["seed11_collision_rate"] == 0.25 and row["seed12_collision_rate"] == 0.5
+    assert row["ttc_p5_s"] == row["ttc_p5_low"] == row["ttc_p5_high"] == 2.0 and row["guard_rate"] == 0.4

@@ -165,12 +165,15 @@ def test_nominal_receding_run_keeps_the_plan_and_does_not_collide(scene):
     ]
 
 
-def test_leader_braking_fault_collides_without_car_following_after_the_plan():
-    rows = {row[1]: row for row in run_fault("leader_brakes", CONFIG, DRIVERS, SETTINGS, load_mpc_settings())}
+def test_leader_braking_fault_collides_only_without_the_onboard_layer():
+    without = load_mpc_settings(overrides=["guard.enabled=false"])
+    rows = {row[1]: row for row in run_fault("leader_brakes", CONFIG, DRIVERS, SETTINGS, without)}
     assert set(rows) == {"plan_once", "plan_once_follow", "receding"}
-    assert rows["plan_once"][2] > 0  # holding v_end into a braking vehicle: the physics gap this issue closes
+    assert rows["plan_once"][2] > 0  # holding v_end into a braking vehicle, nothing on board to stop it
     assert rows["plan_once_follow"][2] == 0
-    assert sorted(FAULTS) == ["aggressive_follower", "leader_brakes", "upstream_joiner"]
+    rows = {row[1]: row for row in run_fault("leader_brakes", CONFIG, DRIVERS, SETTINGS, load_mpc_settings())}
+    assert rows["plan_once"][2] == rows["plan_once_follow"][2] == rows["receding"][2] == 0
+    assert sorted(FAULTS) == ["aggressive_follower", "leader_brakes", "stopped_ahead", "upstream_joiner"]
 
 
 def test_upstream_joiner_enters_the_next_replan_and_is_not_braked_for():
@@ -251,8 +254,9 @@ def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
     assert planner.active.kind == "follow" and planner.phase == EXECUTE
     monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, "", None))
     later = replace(scene, state=replace(scene.state, t=planner.active.t_start + 0.5))  # before its t_end
+    switches = planner.switches
     decision = planner.update(later, (3.0, 0.1, 0.0))
-    assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == 2
+    assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == switches + 1
 
 
 def test_bench_replan_prints_latency_split_and_front_quality():

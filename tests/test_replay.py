@@ -191,3 +191,37 @@ def test_replay_rate_paces_by_sim_time_and_topic_hz_counts_it(ros_env):
         if hz.poll() is None:
             os.killpg(hz.pid, signal.SIGKILL)
             hz.wait()
+
+
+def test_a_collision_is_counted_once_per_pair_and_standing_cars_count():
+    """Vehicle 12 passes through vehicle 11 (behind it, overlapping, then ahead): one collision,
+    not one each way; a vehicle driving into a standing one counts; two standing ones do not;
+    the surrogate measures stop counting a pair once it has collided."""
+    from paretolane.runlog import read_run
+    from paretolane.safety import collision_pairs, surrogate_measures
+
+    log = read_run(DATA / "paper_default_selected.mcap")
+    assert collision_pairs(log) == []
+    j, i = log.column(12), log.column(11)
+    rows = np.flatnonzero((log.t >= 305.0 - 1e-9) & (log.t <= 306.0 + 1e-9))
+    log.x_front[rows, j] = log.x_front[rows, i] + np.linspace(-10.0, 10.0, rows.size)  # through it
+    log.v[rows, j] = log.v[rows, i] + 20.0
+    pairs = collision_pairs(log)
+    assert [(p[1], p[2]) for p in pairs] == [(12, 11)] and pairs[0][0] == pytest.approx(log.t[rows[3]])
+    after = surrogate_measures(log, 305.0)
+    assert after["min_ttc_pair"] == [12, 11] and after["min_ttc_t"] < pairs[0][0]
+    # after the contact the pair is not counted again: here 12 falls back behind 11 and closes in
+    # 0.1 m behind it (TTC 0.005 s), which does not count; its 3 m before contact (0.15 s) does
+    gaps = np.array([5.0, 3.0, -1.0, 0.1, 0.1, 0.1])
+    log.x_front[rows[: gaps.size], j] = log.x_front[rows[: gaps.size], i] - log.length[i] - gaps
+    log.x_front[rows[gaps.size :], j] = log.x_front[rows[gaps.size :], i] - 50.0
+    assert collision_pairs(log)[0][1:] == (12, 11)
+    after = surrogate_measures(log, 305.0)
+    assert after["min_ttc_pair"] == [12, 11] and after["min_ttc_s"] == pytest.approx(3.0 / 20.0)
+    standing = log.column(1000)
+    log.x_front[:, log.column(1001)] = log.x_front[:, standing] + 0.5  # the two stopped cars touch: no collision
+    assert [(p[1], p[2]) for p in collision_pairs(log)] == [(12, 11)]
+    k = int(np.flatnonzero(np.isclose(log.t, 301.0))[0])
+    log.x_front[k, log.column(0)] = log.x_front[k, standing] - 1.0  # AV_LC inside the standing car, one lane
+    log.lanes[k, log.column(0)] = log.lanes[k, standing]
+    assert (0, 1000) in [(p[1], p[2]) for p in collision_pairs(log)]

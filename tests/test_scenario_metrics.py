@@ -124,7 +124,10 @@ def test_prescribed_lane_change_makes_follower_react_and_collision_reported():
         return x11 + 3.0 + 25.0 * (t - 300.0), 0.0, 25.0, 0.0
 
     run = run_scene(scene, config, t_end=302.0, motion=cut_in, t_start=300.0)
-    assert any(e.follower_id == 11 and e.leader_id == 0 for e in run.collisions)
+    assert [(e.follower_id, e.leader_id) for e in run.collisions] == [(11, 0)]  # once, not every step
+    # vehicle 11 stays at contact behind AV_LC's rear (no body passes through another), at AV_LC's speed
+    rear = run.x[:, scene.av_lc] - scene.params.length[scene.av_lc]
+    assert np.all(run.x[1:, follower] <= rear[1:] + 1e-9) and np.all(run.v[1:, follower] <= 25.0 + 1e-9)
 
 
 def test_edie_reproduces_papers_table1_totals():

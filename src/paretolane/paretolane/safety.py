@@ -19,23 +19,25 @@ import itertools
 
 import numpy as np
 from vehicle_sim.braking import EMERGENCY, HARD, events_from_arrays
-from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, TARGET_LANE
+from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 
 
 def collision_pairs(log) -> list[tuple[float, int, int]]:
     """(t, follower id, leader id) of every pair in one lane whose net gap is <= 0, once per pair:
     the first contact ends the pair's counting (two bodies that pass through each other swap
-    places, which is the same collision, not a second one)."""
-    movers = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV, ROLE_AV_LC)]
+    places, which is the same collision, not a second one). A standing vehicle counts as the one
+    hit; two standing ones (a queue of collided cars) never."""
+    vehicles = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE)]
     seen, pairs = set(), []
     for k in range(len(log.t)):
-        present = [j for j in movers if np.isfinite(log.x_front[k, j])]
+        present = [j for j in vehicles if np.isfinite(log.x_front[k, j])]
         for lane in set(log.lanes[k, present].tolist()):
             members = sorted((j for j in present if log.lanes[k, j] == lane), key=lambda j: -log.x_front[k, j])
             for ahead, behind in itertools.pairwise(members):
                 gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
                 pair = (int(log.ids[behind]), int(log.ids[ahead]))
-                if gap <= 0 and frozenset(pair) not in seen:
+                standing = log.roles[behind] == ROLE_OBSTACLE and log.roles[ahead] == ROLE_OBSTACLE
+                if gap <= 0 and not standing and frozenset(pair) not in seen:
                     seen.add(frozenset(pair))
                     pairs.append((float(log.t[k]), *pair))
     return pairs

@@ -12,7 +12,14 @@
   lane `join_after` after t0 right behind the first follower (vehicle 11), `join_gap` behind
   its rear had vehicle 11 kept its t0 speed; from then on it follows on its class model
   (`joiner_class`, nominal values, desired speed `join_speed`, no noise). The ramp is not
-  modelled beyond that: the joiner holds its speed on it and nobody reacts to it there.
+  modelled beyond that: the joiner holds its speed on it and nobody reacts to it there;
+- `stopped_ahead`: a broken-down car appears, standing, in the target lane ahead of the gap,
+  `stopped_after` after the first plan's t_start, with `stopped_gap` m of net gap ahead of
+  AV_LC's front bumper then (between vehicle 10 and the gap, or farther ahead: then vehicle 10,
+  too, meets it); it enters behind the nearest target-lane vehicle ahead of it, and the one
+  that followed that vehicle follows it. It is a stopped vehicle (ROLE_OBSTACLE): the RSU does
+  not plan with stopped vehicles in the target lane, so it is the vehicle's own safety layer
+  that must see it. Before it appears it stands on the ramp.
 
 The same code runs in the simulator node (the Lockstep) and in every offline run.
 """
@@ -26,9 +33,9 @@ from lc_ros.config_io import Field
 
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params
 from vehicle_sim.platoon import NO_LEADER, PlatoonState
-from vehicle_sim.road import OBSTACLE_ID_BASE, RAMP_LANE, ROLE_AV, ROLE_HV, first_obstacle_id
+from vehicle_sim.road import OBSTACLE_ID_BASE, RAMP_LANE, ROLE_AV, ROLE_HV, ROLE_OBSTACLE, first_obstacle_id
 
-FAULT_KINDS = ("none", "leader_brakes", "aggressive_follower", "upstream_joiner")
+FAULT_KINDS = ("none", "leader_brakes", "aggressive_follower", "upstream_joiner", "stopped_ahead")
 JOINER_ID = 2 * OBSTACLE_ID_BASE  # the upstream joiner's id below 1000 target-lane vehicles (joiner_id)
 FAULT_SCHEMA = {
     "kind": Field(str, "none", "", "which fault", choices=FAULT_KINDS),
@@ -44,6 +51,10 @@ FAULT_SCHEMA = {
     "join_speed": Field(float, 35.0, "m/s", "upstream_joiner: its speed (and desired speed)", 1.0, 60.0),
     "join_gap": Field(float, 30.0, "m", "upstream_joiner: its net gap behind vehicle 11 at the join", 0.0, 500.0),
     "joiner_class": Field(str, "AV", "", "upstream_joiner: its driver class", choices=("AV", "HV")),
+    "stopped_after": Field(
+        float, 1.0, "s", "stopped_ahead: from t_start of the first plan to its appearing", 0.0, 60.0
+    ),
+    "stopped_gap": Field(float, 80.0, "m", "stopped_ahead: its net gap ahead of AV_LC then", 0.0, 500.0),
 }
 
 
@@ -51,6 +62,8 @@ def apply_to_scene(scene, fault: dict, drivers: dict):
     """The scene with the fault's drivers or vehicles (a copy; the same scene without either)."""
     if fault["kind"] == "upstream_joiner":
         return with_upstream_joiner(scene, fault, drivers)
+    if fault["kind"] == "stopped_ahead":
+        return with_standing_car(scene, drivers)
     if fault["kind"] != "aggressive_follower":
         return scene
     params = DriverParams(**{f.name: getattr(scene.params, f.name).copy() for f in fields(DriverParams)})
@@ -87,6 +100,30 @@ def with_upstream_joiner(scene, fault: dict, drivers: dict):
     )
 
 
+def with_standing_car(scene, drivers: dict):
+    """The scene with the broken-down car of `stopped_ahead` appended, standing on the ramp at
+    AV_LC's position until it appears (`arm` places it)."""
+    own = driver_params([AV], drivers)
+    own.noise_sigma[:] = 0.0
+    own.model = np.array([EXTERNAL], dtype=scene.params.model.dtype)  # it stands: no acceleration
+    s, i = scene.state, scene.av_lc
+    state = PlatoonState(s.t, np.append(s.x, s.x[i]), np.append(s.v, 0.0), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
+    return replace(
+        scene,
+        state=state,
+        params=scene.params.appended(own),
+        ids=np.append(scene.ids, standing_car_id(len(scene.target_lane))),
+        roles=np.append(scene.roles, ROLE_OBSTACLE),
+        lanes=np.append(scene.lanes, RAMP_LANE),
+        leader=np.append(scene.leader, NO_LEADER),
+    )
+
+
+def standing_car_id(vehicles: int) -> int:
+    """The broken-down car's id beside `vehicles` target-lane vehicles: the joiner's + 1."""
+    return joiner_id(vehicles) + 1
+
+
 def joiner_id(vehicles: int) -> int:
     """The upstream joiner's id beside `vehicles` target-lane vehicles: twice the stopped vehicles' first."""
     return 2 * first_obstacle_id(vehicles)
@@ -98,6 +135,12 @@ def arm(sim, fault: dict, t_start: float) -> None:
         joiner = int(np.flatnonzero(sim.scene.ids == joiner_id(len(sim.scene.target_lane)))[0])
         model = AV if fault["joiner_class"] == "AV" else HV
         sim.schedule_join(joiner, sim.t0 + fault["join_after"], sim.scene.follower, model)
+        return
+    if fault["kind"] == "stopped_ahead":
+        car = int(np.flatnonzero(sim.scene.ids == standing_car_id(len(sim.scene.target_lane)))[0])
+        length = sim.scene.params.length[car]
+        sim.schedule_join(car, t_start + fault["stopped_after"], None, EXTERNAL,
+                          lambda state: state.x[sim.scene.av_lc] + fault["stopped_gap"] + length)  # fmt: skip
         return
     if fault["kind"] != "leader_brakes":
         return

@@ -17,7 +17,7 @@ import numpy as np
 from vehicle_sim.braking import BrakingEvent, BrakingMonitor
 from vehicle_sim.noise import AccelerationNoise
 from vehicle_sim.parameters import AV, EXTERNAL
-from vehicle_sim.platoon import PlatoonState, start_history, step
+from vehicle_sim.platoon import PlatoonState, collisions, start_history, step
 from vehicle_sim.scenario import ROLE_AV, ROLE_HV, TARGET_LANE, Scene
 from vehicle_sim.schedule import LaneChangeSchedule
 
@@ -76,23 +76,30 @@ class SceneSimulator(LaneChangeSchedule):
         self._external = np.zeros(self.state.x.shape[0])
         self.noise = AccelerationNoise.of(self.params, self.dt, config["seed"])
         self.prescribed: dict[int, tuple[float, Callable[[float], float]]] = {}  # index -> (from, t -> accel)
-        self.joins: list[tuple[float, int, int, int]] = []  # (time, index, behind, model) still to come
+        self.joins: list[tuple] = []  # (time, index, behind, model, place) still to come
 
     def prescribe(self, index: int, accel: Callable[[float], float], start: float) -> None:
         """From `start` on, drive vehicle `index` by the acceleration accel(t) instead of its
         driver model (a fault scenario: e.g. hard braking); integrated as every vehicle, never reversing."""
         self.prescribed[index] = (start, accel)
 
-    def schedule_join(self, index: int, t: float, behind: int, model: int) -> None:
+    def schedule_join(self, index: int, t: float, behind: int | None, model: int, place=None) -> None:
         """At time t, vehicle `index` (on the ramp, not in the target lane) enters it behind
-        vehicle `behind` (`join`)."""
-        self.joins.append((t, index, behind, model))
+        vehicle `behind` (`join`); `place(state)`, if given, is its front bumper's x then."""
+        self.joins.append((t, index, behind, model, place))
 
-    def join(self, index: int, behind: int, model: int) -> None:
-        """Vehicle `index` enters the target lane right behind vehicle `behind`, where it is now:
-        it follows `behind`, the vehicle that followed `behind` follows it, and it drives on
-        `model` from now on. The scene (lanes, leaders before the insertion) says so from here."""
+    def join(self, index: int, behind: int | None, model: int, place=None) -> None:
+        """Vehicle `index` enters the target lane right behind vehicle `behind` (None: the nearest
+        target-lane vehicle ahead of it), where it is now (or at `place(state)`): it follows
+        `behind`, the vehicle that followed `behind` follows it, and it drives on `model` from
+        now on. The scene (lanes, leaders before the insertion) says so from here."""
+        if place is not None:
+            self.state.x[index] = place(self.state)
         scene = self.scene
+        if behind is None:
+            lane = np.array(scene.target_lane)
+            ahead = lane[self.state.x[lane] - scene.params.length[lane] > self.state.x[index]]
+            behind = int(ahead[np.argmin(self.state.x[ahead])])
         leader = scene.leader.copy()
         leader[(leader == behind) & (scene.lanes == TARGET_LANE)] = index
         leader[index] = behind
@@ -165,12 +172,27 @@ class SceneSimulator(LaneChangeSchedule):
                 raise ValueError(f"AV_LC's motion is needed at t = {self.state.t:.2f} s (stage 2)")
             x_i, self.y_av_lc, v_i, a_i = av_lc(self.state.t) if callable(av_lc) else av_lc
             self.state.x[i], self.state.v[i], self.state.a[i] = x_i, v_i, a_i
+        if stage2:  # where AV_LC really is
+            collided = collisions(self.state.x, self.params, self.leader)
+        self._hold_at_contact(collided)
         for follower in np.flatnonzero(collided):
             pair = (int(self.scene.ids[follower]), int(self.scene.ids[self.leader[follower]]))
             if frozenset(pair) not in self._seen:  # once per pair, whichever is behind
                 self._seen.add(frozenset(pair))
                 self.collisions.append(CollisionEvent(self.state.t, *pair))
         return self.state
+
+    def _hold_at_contact(self, collided: np.ndarray) -> None:
+        """A driven vehicle that reached its leader stays at contact (its front at the leader's
+        rear), at no more than the leader's speed: bodies do not pass through each other, and
+        whoever follows meets the wreck where it is (a collision is still a collision: counted
+        once per pair)."""
+        s, p = self.state, self.params
+        for j in np.flatnonzero(collided & (p.model != EXTERNAL)):
+            lead = self.leader[j]
+            s.x[j] = min(s.x[j], s.x[lead] - p.length[lead])
+            if s.v[j] > s.v[lead]:
+                s.v[j], s.a[j] = s.v[lead], s.a[lead]
 
     def _inserts(self, t: float) -> bool:
         lc = self.config["lane_change"]

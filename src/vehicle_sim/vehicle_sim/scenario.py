@@ -311,7 +311,8 @@ class Scene:
 
     @property
     def obstacles(self) -> np.ndarray:
-        return np.flatnonzero(self.roles == ROLE_OBSTACLE)
+        """The stopped vehicles in AV_LC's lane (a fault's broken-down car elsewhere is not one)."""
+        return np.flatnonzero((self.roles == ROLE_OBSTACLE) & (self.lanes == self.lanes[self.av_lc]))
 
     @property
     def target_lane(self) -> list[int]:

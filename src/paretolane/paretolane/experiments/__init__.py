@@ -62,9 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--seed-draws",
         dest="seed_draws",
-        type=int,
+        type=_integers,
         help=f"random, mismatch: seed of the draws alone (default: --seed if given, else {DRAWS_SEED}, "
-        f"mismatch {MISMATCH_SEED})",
+        f"mismatch {MISMATCH_SEED}); mismatch: several, comma-separated, pools their cases with 95 %% intervals",
     )
     parser.add_argument(
         "--executor",
@@ -97,6 +97,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workzone-set", action="append", default=[], metavar="KEY=VALUE", help="workzone: a workzone.yaml override"
     )
     add_input_arguments(parser)
+
+
+def _integers(text: str) -> tuple[int, ...]:
+    """An argparse type: comma-separated whole numbers (seeds), each at least 0."""
+    try:
+        values = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not comma-separated whole numbers: {text!r}") from None
+    if any(value < 0 for value in values) or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"{text!r}: seeds must be distinct and >= 0")
+    return values
 
 
 def _numbers(low: float, high: float):

@@ -1,12 +1,15 @@
-"""`experiment faults --sweep`: the leader-brakes fault over a grid, every arm, with the onboard layer.
+"""`experiment faults --sweep`: two faults over a grid, every arm, with the onboard layer.
 
-Vehicle 10 (ahead of the gap) brakes at `decel` from `onset` after the first plan's t_start
-for `duration` (`STANDSTILL`: until it stands), then holds its speed (`vehicle_sim.faults`).
+- `leader_brakes`: vehicle 10 (ahead of the gap) brakes at `decel` from `onset` after the
+  first plan's t_start for `duration` (`STANDSTILL`: until it stands), then holds its speed;
+- `stopped_ahead`: a broken-down car appears standing in the target lane ahead of the gap,
+  `onset` after t_start, `gap` m ahead of AV_LC (`vehicle_sim.faults`).
+
 Each case runs the arms of `experiments.faults` (plan once holding its lane, plan once then
 car following, receding horizon) in the offline closed loop, whose tracker applies the
 onboard safety layer (`mpc_tracker.guard`). A case counts as avoidable when a reference
 driver in AV_LC's place at the onset, who holds its speed for REACTION s and then brakes at
-REFERENCE_DECEL to a stop, keeps a positive net gap to vehicle 10 (`reference_avoids`);
+REFERENCE_DECEL to a stop, keeps a positive net gap to the vehicle ahead (`reference_avoids`);
 otherwise contact was unavoidable for such a driver and the case is reported apart.
 Collisions are counted once per pair, as `paretolane.safety.collision_pairs` counts them;
 `av_lc_collisions` are the pairs AV_LC is one of.
@@ -18,6 +21,7 @@ import itertools
 
 import numpy as np
 from mpc_tracker.settings import load_mpc_settings
+from vehicle_sim.faults import standing_car_id
 
 from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import write_csv
@@ -25,15 +29,21 @@ from paretolane.experiments.executors import run_tasks
 from paretolane.experiments.faults import REPLAN_INTERVAL, fault_case
 from paretolane.safety import collision_pairs
 
-DECELS = (3.0, 4.5, 6.0, 7.5, 9.0)  # m/s^2
-ONSETS = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5)  # s after t_start
-DURATIONS = (1.0, 2.0, 4.0, 60.0)  # s; the last one: until it stands
-STANDSTILL = 60.0
-QUICK = ((6.0, 9.0), (0.0, 2.5), (1.0, STANDSTILL))  # --quick: the corners of the grid
+STANDSTILL = 60.0  # s of braking: until it stands
+# per fault: its parameters' names and values; --quick: the corners
+GRIDS = {
+    "leader_brakes": (("decel", "onset", "duration"),
+                      ((3.0, 4.5, 6.0, 7.5, 9.0), (0.0, 0.5, 1.0, 1.5, 2.0, 2.5), (1.0, 2.0, 4.0, STANDSTILL))),
+    "stopped_ahead": (("gap", "onset"), ((20.0, 30.0, 45.0, 60.0, 75.0, 90.0), (0.0, 0.5, 1.0, 1.5, 2.0, 2.5))),
+}  # fmt: skip
+QUICK = {
+    "leader_brakes": ((6.0, 9.0), (0.0, 2.5), (1.0, STANDSTILL)),
+    "stopped_ahead": ((30.0, 75.0), (0.0, 2.5)),
+}
 REACTION, REFERENCE_DECEL = 0.5, 6.0  # s, m/s^2: the reference driver of `reference_avoids`
 ARMS = ("plan_once", "plan_once_follow", "receding")
-HEADER = ["decel_m_s2", "onset_s", "duration_s", "avoidable", "arm", "collisions", "av_lc_collisions",
-          "min_av_lc_accel_m_s2", "guard_steps", "min_gap_to_leader_m"]  # fmt: skip
+HEADER = ["fault", "case", "avoidable", "arm", "collisions", "av_lc_collisions", "min_av_lc_accel_m_s2",
+          "guard_steps", "min_gap_ahead_m"]  # fmt: skip
 
 
 def reference_avoids(gap: float, v: float, v_leader: float, decel: float, duration: float, dt: float = 0.01) -> bool:
@@ -47,84 +57,104 @@ def reference_avoids(gap: float, v: float, v_leader: float, decel: float, durati
     return bool(np.min(gap - closing) > 0.0)
 
 
-def sweep_grid(quick: bool) -> list[tuple[float, float, float]]:
-    decels, onsets, durations = QUICK if quick else (DECELS, ONSETS, DURATIONS)
-    return list(itertools.product(decels, onsets, durations))
+def sweep_grid(quick: bool) -> list[tuple[str, dict]]:
+    """(fault, its parameters) of every case."""
+    cases = []
+    for fault, (names, values) in GRIDS.items():
+        for combination in itertools.product(*(QUICK[fault] if quick else values)):
+            cases.append((fault, dict(zip(names, combination, strict=True))))
+    return cases
+
+
+def fault_keys(fault: str, case: dict) -> dict:
+    """The scenario's `fault:` keys of one case."""
+    if fault == "leader_brakes":
+        return {"brake_decel": case["decel"], "brake_after": case["onset"], "brake_duration": case["duration"]}
+    return {"stopped_gap": case["gap"], "stopped_after": case["onset"]}
+
+
+def describe(fault: str, case: dict) -> str:
+    if fault == "leader_brakes":
+        return f"{case['decel']:g} m/s^2 from {case['onset']:g} s for {case['duration']:g} s"
+    return f"{case['gap']:g} m ahead from {case['onset']:g} s"
 
 
 def sweep_case(task: dict) -> dict:
-    """Every arm on one (decel, onset, duration): a row each, plus whether the case was avoidable."""
-    decel, onset, duration = task["case"]
-    fault = {"brake_decel": decel, "brake_after": onset, "brake_duration": duration}
-    config = {**task["config"], "fault": {**task["config"]["fault"], **fault}}
+    """Every arm on one case: a row each, with whether the case was avoidable."""
+    fault, case = task["case"]
+    config = {**task["config"], "fault": {**task["config"]["fault"], **fault_keys(fault, case)}}
     drivers, settings, mpc = task["drivers"], task["settings"], task["mpc"]
-    config, scene, state, result, t_end, arm = fault_case("leader_brakes", config, drivers, settings)
+    config, scene, state, result, t_end, arm = fault_case(fault, config, drivers, settings)
     logs = {}
     if result.selected is not None:
         for name, follow in (("plan_once", False), ("plan_once_follow", True)):
             logs[name] = closed_loop_run(scene, config, state, result.selected.decisions, mpc, t_end, arm, follow)
     receding = {**settings, "replan": {**settings["replan"], "interval": REPLAN_INTERVAL}}
     logs["receding"] = receding_run(scene, config, receding, mpc, t_end, arm, result)[0]
-    any_log = next(iter(logs.values()))
-    i, leader = any_log.column(0), any_log.column(int(scene.ids[scene.leader[scene.follower]]))
-    k = int(np.argmin(np.abs(any_log.t - (any_log.plan.t_start + onset))))  # the same in every arm: before the fault
-    gap = any_log.x_front[k, leader] - any_log.length[leader] - any_log.x_front[k, i]
-    avoidable = reference_avoids(float(gap), float(any_log.v[k, i]), float(any_log.v[k, leader]), decel, duration)
+    first = next(iter(logs.values()))  # the plan-once arm: before the fault, every arm moves the same
+    ahead_id = (
+        standing_car_id(len(scene.target_lane)) if fault == "stopped_ahead" else scene.ids[scene.leader[scene.follower]]
+    )
+    i, ahead = first.column(0), first.column(int(ahead_id))
+    k = int(np.argmin(np.abs(first.t - (first.plan.t_start + case["onset"])))) + (fault == "stopped_ahead")
+    gap = first.x_front[k, ahead] - first.length[ahead] - first.x_front[k, i]
+    decel, duration = (case["decel"], case["duration"]) if fault == "leader_brakes" else (0.0, 0.0)
+    avoidable = reference_avoids(float(gap), float(first.v[k, i]), float(first.v[k, ahead]), decel, duration)
     rows = []
     for name, log in logs.items():
         pairs = collision_pairs(log)
-        gaps = log.x_front[:, leader] - log.length[leader] - log.x_front[:, i]
-        ahead = log.x_front[:, leader] > log.x_front[:, i]
+        gaps = log.x_front[:, ahead] - log.length[ahead] - log.x_front[:, i]
+        there = (log.x_front[:, ahead] > log.x_front[:, i]) & (log.t >= log.t[k] - 1e-9)
         rows.append(
-            [decel, onset, duration, avoidable, name, len(pairs), sum(0 in p[1:] for p in pairs),
-             f"{np.nanmin(log.a[:, i]):.2f}", len(log.guard), f"{np.min(gaps[ahead]):.2f}"]
+            [fault, describe(fault, case), avoidable, name, len(pairs), sum(0 in p[1:] for p in pairs),
+             f"{np.nanmin(log.a[:, i]):.2f}", len(log.guard), f"{np.min(gaps[there]):.2f}" if there.any() else ""]
         )  # fmt: skip
     return {"rows": rows}
 
 
 def sweep_table(rows: list[list]) -> list[str]:
-    """Per arm: cases, avoidable ones, collisions in them (AV_LC's), unavoidable ones and theirs."""
+    """Per fault and arm: cases, avoidable ones, collisions in them (AV_LC's), unavoidable ones and theirs."""
     lines = [
-        "| arm | cases | avoidable | collisions (avoidable) | AV_LC's (avoidable) | unavoidable | "
-        "collisions (unavoidable) | hardest AV_LC braking (m/s^2) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| fault | arm | cases | avoidable | collisions (avoidable) | AV_LC's (avoidable) | unavoidable | "
+        "collisions (unavoidable) | AV_LC's (unavoidable) | hardest AV_LC braking (m/s^2) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for arm in ARMS:
-        mine = [r for r in rows if r[4] == arm]
-        if not mine:
-            continue
-        good, bad = [r for r in mine if r[3]], [r for r in mine if not r[3]]
-        lines.append(
-            f"| {arm} | {len(mine)} | {len(good)} | {sum(r[5] for r in good)} | {sum(r[6] for r in good)} | "
-            f"{len(bad)} | {sum(r[5] for r in bad)} | {min(float(r[7]) for r in mine):.2f} |"
-        )
+    for fault in GRIDS:
+        for arm in ARMS:
+            mine = [r for r in rows if r[0] == fault and r[3] == arm]
+            if not mine:
+                continue
+            good, bad = [r for r in mine if r[2]], [r for r in mine if not r[2]]
+            lines.append(
+                f"| {fault} | {arm} | {len(mine)} | {len(good)} | {sum(r[4] for r in good)} | "
+                f"{sum(r[5] for r in good)} | {len(bad)} | {sum(r[4] for r in bad)} | {sum(r[5] for r in bad)} | "
+                f"{min(float(r[6]) for r in mine):.2f} |"
+            )
     return lines
-
-
-def _case(row: list) -> str:
-    return f"{row[4]} {row[0]:g} m/s^2 from {row[1]:g} s for {row[2]:g} s"
 
 
 def faults_sweep(args, inputs, out) -> int:
     mpc = load_mpc_settings()
     base = {"config": inputs.scenario, "drivers": inputs.drivers, "settings": inputs.planner, "mpc": mpc}
-    tasks = [{**base, "case": case, "id": f"{case[0]:g} m/s^2 from {case[1]:g} s for {case[2]:g} s"}
-             for case in sweep_grid(args.quick)]  # fmt: skip
+    tasks = [{**base, "case": case, "id": f"{case[0]}: {describe(*case)}"} for case in sweep_grid(args.quick)]
     results = run_tasks(sweep_case, tasks, args.executor, args.jobs, args.address)
     rows = [row for result in results for row in result["rows"]]
     write_csv(out / "sweep.csv", HEADER, rows)
     table = sweep_table(rows)
-    losing = [r for r in rows if r[3] and r[6]]
+    losing = [f"{r[0]} {r[1]} ({r[3]})" for r in rows if r[2] and r[5]]
+    grids = "; ".join(
+        f"{fault}: " + ", ".join(f"{name} {list(values)}" for name, values in zip(*GRIDS[fault], strict=True))
+        for fault in GRIDS
+    )
     lines = [
-        "# Faults: vehicle 10 brakes, over a grid (onboard safety layer on)",
+        "# Faults over a grid, every arm, the onboard safety layer on",
         "",
-        f"decelerations {sorted({r[0] for r in rows})} m/s^2, onsets {sorted({r[1] for r in rows})} s after "
-        f"t_start, durations {sorted({r[2] for r in rows})} s ({STANDSTILL:g}: to a standstill); avoidable: a "
-        f"driver reacting after {REACTION:g} s at {REFERENCE_DECEL:g} m/s^2 stops short.",
+        f"{grids} (onsets in s after t_start; a duration of {STANDSTILL:g} s: to a standstill). Avoidable: a "
+        f"driver in AV_LC's place reacting after {REACTION:g} s at {REFERENCE_DECEL:g} m/s^2 stops short.",
         "",
         *table,
         "",
-        "Avoidable cases with an AV_LC collision: " + (", ".join(_case(r) for r in losing) or "none"),
+        "Avoidable cases with an AV_LC collision: " + (", ".join(losing) or "none"),
     ]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(table))

@@ -37,6 +37,7 @@ from paretolane.bench import cpu_reference
 from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import cell_inputs, write_csv
 from paretolane.experiments.executors import run_tasks
+from paretolane.experiments.intervals import bootstrap, wilson
 from paretolane.runlog import realised_costs
 from paretolane.safety import run_safety
 
@@ -86,10 +87,18 @@ def spread_overrides(drivers: dict, factor: float) -> list[str]:
     return out
 
 
-def case_tasks(args, inputs) -> list[dict]:
-    """One task per (spread, draw), in a fixed order: both noise settings of a scenario share its
-    warm-up and its plan (the RSU sees the same state either way), so a task yields two cases."""
-    seed = args.seed_draws if args.seed_draws is not None else args.seed if args.seed is not None else MISMATCH_SEED
+def draw_seeds(args) -> tuple[int, ...]:
+    """--seed-draws (one or several), else --seed, else MISMATCH_SEED."""
+    if args.seed_draws is not None:
+        return tuple(args.seed_draws)
+    return (args.seed if args.seed is not None else MISMATCH_SEED,)
+
+
+def case_tasks(args, inputs, seed: int | None = None, prefix: str = "") -> list[dict]:
+    """One task per (spread, draw) of the draws seeded with `seed` (default: the first of
+    `draw_seeds`), in a fixed order, ids led by `prefix`: both noise settings of a scenario share
+    its warm-up and its plan (the RSU sees the same state either way), so a task yields two cases."""
+    seed = draw_seeds(args)[0] if seed is None else seed
     rng = np.random.default_rng(seed)
     draws = QUICK_DRAWS if args.quick else (args.n or DRAWS)
     scenarios = []
@@ -107,7 +116,9 @@ def case_tasks(args, inputs) -> list[dict]:
     tasks = []
     for spread in QUICK_SPREADS if args.quick else SPREADS:
         for k, scenario in enumerate(scenarios):
-            task = {"id": f"spread{spread:g}-draw{k:03d}", "spread": spread, "draw": k, "arms": ARMS}
+            task = {"id": f"{prefix}spread{spread:g}-draw{k:03d}", "spread": spread, "draw": k, "arms": ARMS}
+            if prefix:
+                task["seed"] = seed
             try:
                 cell = cell_inputs(args, scenario + spread_overrides(inputs.drivers, spread) + NOISE)
             except ConfigError as error:
@@ -123,7 +134,7 @@ def run_case(task: dict) -> list[dict]:
     """Plan one scenario with the RSU's model; run the selected and the baseline plan closed-loop
     in the drawn world without and with noise: two cases (picklable in, JSON-ready out; no
     wall times, which differ run to run)."""
-    base = {key: task[key] for key in ("spread", "draw")}
+    base = {key: task[key] for key in ("spread", "draw")} | {"seed": task.get("seed")}
     cases = [{**base, "id": f"{task['id']}-noise{noise}", "noise": bool(noise)} for noise in (0, 1)]
     if "rejected" in task:
         return [{**case, "status": "REJECTED", "reason": task["rejected"]} for case in cases]
@@ -171,6 +182,7 @@ def run_case(task: dict) -> list[dict]:
                 "predicted": choice.total,
                 "realised": costs.j_lc + costs.j_tf,
                 **{k: safety[k] for k in SAFETY_KEYS},
+                "guard_steps": len(log.guard),  # commands the onboard safety layer bounded
             }
         for name, planner in planners.items():
             actions = [d.action for d in planner.log]
@@ -191,7 +203,11 @@ SAFETY_KEYS = (
 
 
 def mismatch_experiment(args, inputs, out: Path) -> int:
-    tasks = case_tasks(args, inputs)
+    seeds = draw_seeds(args)
+    if len(seeds) == 1:
+        tasks = case_tasks(args, inputs, seeds[0])
+    else:  # several draws: each one's cases under its own ids, pooled
+        tasks = [task for seed in seeds for task in case_tasks(args, inputs, seed, f"seed{seed}-")]
     folder = out / "cases"
     folder.mkdir(exist_ok=True)
     done = {}
@@ -222,6 +238,8 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
         print(f"[mismatch] {2 * len(todo)} cases in {wall:.1f} s: {rate:.2f} cases/s per worker ({args.jobs} workers)")
     results = [case for task in tasks for case in done[task["id"]]]
     write_outputs(results, out)
+    if len(seeds) > 1:
+        write_seed_summary(results, seeds, out)
     return 0
 
 
@@ -331,6 +349,73 @@ def write_outputs(results: list[dict], out: Path) -> None:
     lines += rh_lines
     lines += ["", "Files: cases.csv (one row per case), settings.csv, ttc_cdf.png, degradation.png, cases/*.json."]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def seed_rows(results: list[dict], seeds: tuple[int, ...]) -> list[dict]:
+    """Per (spread, noise) setting and arm, over the pooled draws of every seed: the collision
+    rate with its Wilson interval, the min-TTC p5 and the realised cost over the plan-once
+    selected plan's (median) each with a bootstrap interval, and each seed's value of each."""
+    rows = []
+    settings = sorted({(r["spread"], r["noise"]) for r in results})
+    for k, (spread, noise) in enumerate(settings):
+        group = [r for r in results if r["spread"] == spread and r["noise"] == noise and "selected" in r]
+        for arm in ARMS:
+            row = {"spread": spread, "noise": noise, "arm": arm, "planned": len(group)}
+            collided = [r[arm]["collisions"] > 0 for r in group]
+            row["collision_rate"] = float(np.mean(collided)) if group else np.nan
+            row["collision_low"], row["collision_high"] = wilson(sum(collided), len(group))
+            ttc = np.array([_ttc(r, arm) for r in group])
+            row["ttc_p5_s"] = _p5(ttc)
+            row["ttc_p5_low"], row["ttc_p5_high"] = bootstrap(ttc, _p5, seed=1000 + k)
+            cost = np.array([r[arm]["realised"] / r["selected"]["realised"] for r in group])
+            row["cost_ratio_median"] = float(np.median(cost)) if cost.size else np.nan
+            row["cost_ratio_low"], row["cost_ratio_high"] = bootstrap(cost, np.median, seed=2000 + k)
+            row["guard_rate"] = _rate(group, lambda r, a=arm: r[a].get("guard_steps", 0) > 0)
+            for seed in seeds:
+                own = [r for r in group if r["seed"] == seed]
+                row[f"seed{seed}_collision_rate"] = _rate(own, lambda r, a=arm: r[a]["collisions"] > 0)
+                row[f"seed{seed}_ttc_p5_s"] = _p5(np.array([_ttc(r, arm) for r in own]))
+                ratio = [r[arm]["realised"] / r["selected"]["realised"] for r in own]
+                row[f"seed{seed}_cost_ratio_median"] = float(np.median(ratio)) if ratio else np.nan
+            rows.append(row)
+    return rows
+
+
+def _p5(values: np.ndarray) -> float:
+    return float(np.percentile(values, 5, method="lower")) if values.size else np.nan
+
+
+def write_seed_summary(results: list[dict], seeds: tuple[int, ...], out: Path) -> None:
+    """seeds.csv and seeds.md: the campaign over several draws, pooled with 95 % intervals."""
+    rows = seed_rows(results, seeds)
+    write_csv(out / "seeds.csv", list(rows[0]), [list(row.values()) for row in rows])
+    per_seed = " / ".join(str(seed) for seed in seeds)
+    lines = [
+        f"# Mismatch over {len(seeds)} draws of the scenarios (seeds {', '.join(map(str, seeds))}), pooled",
+        "",
+        "Per setting and arm, over every planned case of every draw: the collision rate [Wilson 95 %], the "
+        "min-TTC p5 and the median realised cost over the plan-once selected plan's [bootstrap 95 %], each "
+        f"draw's own value (seeds {per_seed}), and the share of cases in which the onboard layer acted.",
+        "",
+        "| spread | noise | arm | planned | collisions [95 %] | per draw | min TTC p5 (s) [95 %] | per draw "
+        "| cost / selected [95 %] | per draw | layer acted |",
+        "|---:|---|---|---:|---|---|---|---|---|---|---:|",
+    ]
+    for row in rows:
+
+        def each(name: str, form: str, row=row) -> str:
+            return " / ".join(format(row[f"seed{seed}_{name}"], form) for seed in seeds)
+
+        lines.append(
+            f"| {row['spread']:g} | {'on' if row['noise'] else 'off'} | {row['arm']} | {row['planned']} "
+            f"| {row['collision_rate']:.1%} [{row['collision_low']:.1%}, {row['collision_high']:.1%}] "
+            f"| {each('collision_rate', '.0%')} "
+            f"| {row['ttc_p5_s']:.2f} [{row['ttc_p5_low']:.2f}, {row['ttc_p5_high']:.2f}] | {each('ttc_p5_s', '.2f')} "
+            f"| {row['cost_ratio_median']:.3f} [{row['cost_ratio_low']:.3f}, {row['cost_ratio_high']:.3f}] "
+            f"| {each('cost_ratio_median', '.3f')} | {row['guard_rate']:.0%} |"
+        )
+    (out / "seeds.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

@@ -29,7 +29,9 @@ RANDOM_DISTRIBUTIONS = {  # documented in docs/REPRODUCTION.md
 def random_experiment(args, inputs, out: Path) -> int:
     """Randomly drawn scenarios: the distribution of the improvement and of infeasible cases."""
     # --seed S seeds the draws as well as NSGA-II; --seed-draws varies the draws alone
-    seed = args.seed_draws if args.seed_draws is not None else args.seed if args.seed is not None else DRAWS_SEED
+    if args.seed_draws is not None and len(args.seed_draws) > 1:
+        raise ConfigError(f"--seed-draws: {','.join(map(str, args.seed_draws))}; random takes one seed")
+    seed = args.seed_draws[0] if args.seed_draws is not None else args.seed if args.seed is not None else DRAWS_SEED
     rng = np.random.default_rng(seed)
     print(f"[random] draws seeded with {seed}", flush=True)
     count = 4 if args.quick else (args.n or RANDOM_DRAWS)
