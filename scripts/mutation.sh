@@ -19,6 +19,7 @@ MODULES=(
   "src/rsu_planner/rsu_planner/evaluation.py|tests/test_planner.py|not cli and not modes and not bad_input and not split_evaluation|on"
   "src/vehicle_sim/vehicle_sim/kernels.py|tests/test_car_following.py tests/test_platoon.py||off"
   "src/vehicle_sim/vehicle_sim/platoon.py|tests/test_platoon.py||on"
+  "src/mpc_tracker/mpc_tracker/guard.py|tests/test_guard.py|not over_a_grid|on"
 )
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
 # results) are not mutated; every other mutmut 2 mutation type is.

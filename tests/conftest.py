@@ -16,12 +16,14 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
 @pytest.fixture
-def ros_env(tmp_path: Path) -> dict[str, str]:
-    """Environment for node processes: loopback profile, a private domain for this test."""
-    from paretolane.dds import node_env, private_domain_id
+def ros_env(tmp_path: Path):
+    """Environment for node processes: loopback profile, a private domain leased for this test
+    (no other test, suite or run on this machine has it meanwhile)."""
+    from paretolane.dds import DomainLease, node_env
 
-    salt = int.from_bytes(os.urandom(2), "little")  # distinct domains for tests in one run
-    return node_env(private_domain_id(salt))
+    lease = DomainLease(int.from_bytes(os.urandom(2), "little"))
+    yield node_env(lease.domain)
+    lease.release()
 
 
 @pytest.fixture

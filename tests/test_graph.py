@@ -479,9 +479,30 @@ def test_publishing_before_t0_leaves_the_run_from_t0_unchanged(ros_env, tmp_path
         return kept
 
     committed = Path(__file__).parent / "data" / "paper_default_selected.mcap"
-    assert states_from_t0(run.mcap) == states_from_t0(committed)
+    assert_same_states(states_from_t0(run.mcap), states_from_t0(committed))
     reference = read_run(committed).plan
     assert log.plan.j_lc == reference.j_lc and list(log.plan.x_coeffs) == list(reference.x_coeffs)
+
+
+COMMITTED_TOLERANCE = 1e-9  # m, m/s, m/s^2, rad: a committed log made on another CPU
+
+
+def assert_same_states(ours: list[bytes], committed: list[bytes]) -> None:
+    """The run's TrafficStates equal the committed log's: every stamp, id, lane and role exactly,
+    every float within COMMITTED_TOLERANCE. Compiled kernels and BLAS round differently on
+    another CPU (one ulp, 2.8e-17 m/s^2, seen on an AMD EPYC): a run on one machine is bit for
+    bit the same run after run (`test_same_parameters_bit_identical_runs`); any real change of
+    a model, a plan or the tracker moves some value by far more than 1e-9."""
+    from lc_ros.messages import vehicles_from_cdr
+
+    assert len(ours) == len(committed)
+    for mine, theirs in zip(ours, committed, strict=True):
+        a, b = vehicles_from_cdr(mine), vehicles_from_cdr(theirs)
+        assert a.t_ns == b.t_ns
+        for name in ("ids", "lanes", "roles"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), (a.t_ns, name)
+        for name in ("x", "y", "heading", "v", "a", "jerk", "length", "width"):
+            assert np.allclose(getattr(a, name), getattr(b, name), rtol=0.0, atol=COMMITTED_TOLERANCE), (a.t_ns, name)
 
 
 @pytest.mark.parametrize(

@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -273,6 +276,28 @@ def test_mismatch_quick_writes_outputs_and_resumes(tmp_path):
     again = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "12 cases (12 already in" in again.stdout
     assert (out / "cases.csv").read_text().splitlines() == rows
+    # a case file cut short (what a kill during a plain write left) is said in one line and run again
+    cases = sorted((out / "cases").glob("*.json"))
+    cases[0].write_text(cases[0].read_text()[:40])
+    mended = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert mended.returncode == 0 and "unreadable (JSONDecodeError); its cases run again" in mended.stdout
+    assert "12 cases (10 already in" in mended.stdout and "Traceback" not in mended.stderr
+    assert (out / "cases.csv").read_text().splitlines() == rows
+    # SIGKILL mid-campaign: every case that had ended is kept, the rerun computes only the rest
+    killed = tmp_path / "killed"
+    running = subprocess.Popen([*command[:-1], str(killed)], stdout=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while len(list((killed / "mismatch" / "cases").glob("*.json"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+    finally:
+        os.killpg(running.pid, signal.SIGKILL)
+        running.wait()
+    kept = len(list((killed / "mismatch" / "cases").glob("*.json")))
+    assert 2 <= kept < 6 and not list((killed / "mismatch" / "cases").glob("*.partial"))
+    resumed = subprocess.run([*command[:-1], str(killed)], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0 and f"12 cases ({2 * kept} already in" in resumed.stdout
+    assert (killed / "mismatch" / "cases.csv").read_text().splitlines() == rows
 
 
 def test_an_unreachable_ray_address_is_one_line_and_exit_2(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -31,3 +32,38 @@ def test_stop_kills_a_helper_that_would_outlive_its_leader(tmp_path: Path) -> No
     leader.popen.wait()
     group.stop()
     assert not group_alive(leader.popen.pid)
+
+
+def test_private_domains_are_leased_one_run_each(tmp_path):
+    """Two leases never hold one domain, in this process or across processes (an flock per
+    domain); a lease released, or its process gone, frees its domain."""
+    import fcntl
+    import tempfile
+
+    from paretolane.dds import DomainLease
+
+    def free(domain: int) -> bool:
+        with (Path(tempfile.gettempdir()) / "paretolane-dds" / f"domain-{domain}.lock").open("a") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                return False
+            return True
+
+    first, second = DomainLease(salt=3), DomainLease(salt=3)  # the same first choice
+    assert first.domain != second.domain and not free(first.domain)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import time; from paretolane.dds import DomainLease; "
+         "lease = DomainLease(salt=3); print(lease.domain, flush=True); time.sleep(30)"],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        held = int(holder.stdout.readline())
+        assert held not in (first.domain, second.domain) and not free(held)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert free(held)  # its process is gone: so is its claim
+    first.release()
+    assert free(first.domain)
+    second.release()

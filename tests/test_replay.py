@@ -26,7 +26,27 @@ def test_replay_check_reproduces_plan_and_invariants_hold(log: Path):
         timeout=120,
     )
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "plan reproduced exactly" in result.stdout and "all hold" in result.stdout
+    # committed on another machine: to rounding there, exactly on the machine that recorded it
+    reproduced = "plan reproduced exactly" in result.stdout or "plan reproduced to rounding" in result.stdout
+    assert reproduced and "all hold" in result.stdout
+
+
+def test_a_replanned_float_within_rounding_is_reproduced_and_said_so():
+    """One ulp (another CPU's arithmetic) reproduces, and the verdict says it was to rounding;
+    1e-6 relative, a list of another length, or another status does not."""
+    from paretolane.replay import Comparison
+
+    exact = Comparison()
+    assert exact.same(0.1, 0.1) and exact.same([1.0, 2], [1.0, 2]) and not exact.rounded
+    assert exact.verdict("plan") == "plan reproduced exactly"
+    rounded = Comparison()
+    assert rounded.same(1.805, 1.805 + 2.2e-16) and rounded.same([3.0, 1e-20], [3.0 + 4.4e-16, 1e-20 + 1e-25])
+    assert rounded.rounded and rounded.verdict("plan").startswith("plan reproduced to rounding")
+    changed = Comparison()
+    assert not changed.same(1.805, 1.805 * (1 + 1e-6)) and not changed.same([1.0], [1.0, 2.0])
+    assert not changed.same(0, 1) and not changed.same("plan", "switch")
+    changed.problems.append("plan.j_lc: recorded 1.805, replanned 1.806")
+    assert changed.verdict("plan").startswith("plan NOT reproduced")
 
 
 def test_replay_into_a_closed_pipe_stops_quietly():

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
-from paretolane.dds import node_env, private_domain_id
+from paretolane.dds import node_env
 from paretolane.netns import NamespaceError, TwoHosts, graph_placement, host_env, namespaces
 from test_graph import assert_none_left
 from test_smoke_dds import _bound_udp_sockets
@@ -37,9 +37,11 @@ def hosts():
         assert not set(pair.names) & set(namespaces()), "a namespace of the test was left behind"
 
 
-def test_a_traffic_state_crosses_the_link_and_sockets_stay_on_each_hosts_address(hosts, process_group, tmp_path):
+def test_a_traffic_state_crosses_the_link_and_sockets_stay_on_each_hosts_address(
+    hosts, process_group, ros_env, tmp_path
+):
     rsu, vehicle = hosts
-    domain = private_domain_id(7)
+    domain = int(ros_env["ROS_DOMAIN_ID"])  # leased for this test
     out = tmp_path / "received.json"
     listener = process_group.start(
         "listener", [*rsu.prefix, *CLI, "smoke", "listen", "--out", str(out), "--timeout", "40"], host_env(rsu, domain)

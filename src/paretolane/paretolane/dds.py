@@ -13,6 +13,7 @@ the listed hosts (no multicast, which RSU/V2X links and many wireless networks l
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import ipaddress
 import os
@@ -97,10 +98,47 @@ def private_domain_id(salt: int | None = None) -> int:
     return LOWEST_PRIVATE_DOMAIN_ID + (os.getpid() * 7 + (salt or 0)) % span
 
 
+class DomainLease:
+    """An exclusive claim on a private ROS_DOMAIN_ID among this machine's processes: an flock on a
+    file per domain under the temp folder, held until `release()` or the process ends (a killed
+    process's lock goes with it). Two runs, two suites or two tests never share a domain."""
+
+    def __init__(self, salt: int | None = None):
+        folder = Path(tempfile.gettempdir()) / "paretolane-dds"
+        folder.mkdir(exist_ok=True)
+        first = private_domain_id(salt)
+        span = HIGHEST_PRIVATE_DOMAIN_ID - LOWEST_PRIVATE_DOMAIN_ID + 1
+        for k in range(span):
+            domain = LOWEST_PRIVATE_DOMAIN_ID + (first - LOWEST_PRIVATE_DOMAIN_ID + k) % span
+            handle = (folder / f"domain-{domain}.lock").open("a")
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.domain, self._handle = domain, handle
+            return
+        raise DdsConfigError(
+            f"every private ROS_DOMAIN_ID ({LOWEST_PRIVATE_DOMAIN_ID}..{HIGHEST_PRIVATE_DOMAIN_ID}) is in use by "
+            "another run on this machine; pass --domain-id or wait for one to end"
+        )
+
+    def release(self) -> None:
+        if self._handle is not None:
+            self._handle.close()  # closing the file drops the lock
+            self._handle = None
+
+
+_HELD: list[DomainLease] = []  # the leases of this process's own runs: held until it ends
+
+
 def graph_env(domain_id: int | None) -> tuple[int, dict[str, str]]:
-    """The domain (a private one when None) and the node environment on it (DdsConfigError as node_env)."""
-    domain = private_domain_id() if domain_id is None else domain_id
-    return domain, node_env(domain)
+    """The domain (a private one, leased for this process's life, when None) and the node
+    environment on it (DdsConfigError as node_env, or when no private domain is free)."""
+    if domain_id is None:
+        _HELD.append(DomainLease())
+        domain_id = _HELD[-1].domain
+    return domain_id, node_env(domain_id)
 
 
 def loopback_profile(env: Mapping[str, str]) -> Path | None:

@@ -6,7 +6,8 @@ moves sideways as the plan's lateral quintic says, at no steeper than MAX_HEADIN
 speed tracks the plan's speed profile (the plan's acceleration plus a speed feedback), and it
 never accelerates beyond what its IDM allows behind the nearest vehicle ahead in a lane its
 body overlaps and in the lane it moves into (a leader that brakes, a queue; a vehicle beside
-it is no leader), bounded at its emergency deceleration. Where the next step's lateral move
+it is no leader), bounded at its emergency deceleration and by the onboard safety layer
+(`mpc_tracker.guard`, as the node graph's tracker bounds its commands). Where the next step's lateral move
 would overlap another vehicle (one that moved in beside it), or leave its body over the lane
 line with its centre short of it without room in the target lane for as long as its centre
 needs to get over (`room_to_enter`, at most STRADDLE_TIME), it holds its lateral position (or, over
@@ -20,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from mpc_tracker.guard import GuardSettings, guard_command
 from rsu_planner.quintic import quintic_coefficients
 from vehicle_sim.car_following import IdmParams, idm_acceleration_scalar
 
@@ -48,11 +50,14 @@ class PathFollower:
     idm: IdmParams
     max_accel: float  # the plan's acceleration bound (m/s^2)
     emergency_decel: float  # m/s^2
+    guard: GuardSettings | None = None  # the onboard safety layer (mpc_tracker.guard), if on
     held: int = field(default=0, init=False)  # steps the lateral motion was held
     holding: bool = field(default=False, init=False)  # held in the last step
 
     @classmethod
-    def from_plan(cls, plan, x: float, v: float, a: float, idm: IdmParams, max_accel: float, emergency_decel: float):
+    def from_plan(
+        cls, plan, x: float, v: float, a: float, idm: IdmParams, max_accel: float, emergency_decel: float, guard=None
+    ):
         """From a plan message (t_start, t_end, its quintics), re-anchored at the vehicle's actual
         (x, v, a) at t_start: the longitudinal quintic of the same duration, distance and end speed."""
         duration = plan.t_end - plan.t_start
@@ -60,7 +65,7 @@ class PathFollower:
         v_end = poly(plan.x_coeffs, duration, 1)
         x_coeffs = quintic_coefficients(x, v, a, x + distance, v_end, 0.0, duration)
         return cls(plan.t_start, duration, np.asarray(x_coeffs), np.asarray(plan.y_coeffs, float), x, v, idm,
-                   max_accel, emergency_decel)  # fmt: skip
+                   max_accel, emergency_decel, guard)  # fmt: skip
 
     def __post_init__(self):
         self.y = poly(self.y_coeffs, 0.0)
@@ -90,6 +95,8 @@ class PathFollower:
                 lead_x, lead_v, lead_length = leader
                 a = min(a, idm_acceleration_scalar(self.v, lead_v, lead_x - self.x, lead_length, self.idm))
         a = max(a, -self.emergency_decel)
+        if self.guard is not None:
+            a = self._guarded(a, others, width, length, lane_width, closure)
         v_next = max(self.v + a * dt, 0.0)
         if v_next == 0.0 and a < 0:  # it stops within the step: ballistic to the stop
             self.x += 0.5 * self.v * self.v / -a if self.v > 0 else 0.0
@@ -130,6 +137,17 @@ class PathFollower:
         self.y += move
         self.last_heading = math.atan2(move, dx) if dx > 1e-9 else 0.0
         return a
+
+    def _guarded(self, a: float, others, width: float, length: float, lane_width: float, closure) -> float:
+        """`a` through the onboard safety layer toward everyone ahead and the closure (a standing
+        obstacle on the origin lane), as the tracker applies it to the node graph's AV_LC."""
+        rows = [(self.x, self.y, self.v, length, width), *others]
+        if closure is not None:
+            rows.append((closure[0] + closure[1], 0.0, 0.0, closure[1], width))
+        x, y, v, lengths, widths = (np.array(column, float) for column in zip(*rows, strict=True))
+        heading = np.zeros_like(x)
+        heading[0] = self.last_heading
+        return guard_command(a, 0, x, y, heading, v, np.zeros_like(x), lengths, widths, lane_width, self.guard).accel
 
     def _may_straddle(self, to_centre: float, length: float, others, lane_width: float) -> bool:
         """Whether its body may be over the lane line with its centre `to_centre` m short of it.

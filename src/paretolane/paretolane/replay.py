@@ -4,8 +4,8 @@ Replay republishes every recorded message (the CDR bytes as recorded) on its top
 by the recorded sim time (publish_time) divided by --rate, so live tools and nodes can
 consume a log. --check needs no ROS graph: it re-runs the planner core on the recorded
 request and traffic state and requires the recorded plan to be reproduced exactly (a
-receding-horizon log: every replan, through the planner's own service), and checks
-invariants over the whole log.
+receding-horizon log: every replan, through the planner's own service; a log from another
+machine: every float to ROUNDING, said so), and checks invariants over the whole log.
 """
 
 from __future__ import annotations
@@ -28,6 +28,40 @@ from paretolane.runlog import read_run, unreadable_mcap_as_config_error
 from paretolane.safety import collision_pairs, guard_summary, run_safety, safety_line, vehicle_thresholds
 
 STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
+ROUNDING = 1e-9  # relative: a float this close to the recorded one is another CPU's rounding, not a change
+
+
+class Comparison:
+    """Replanned against recorded, field by field: the differences in words, and whether any
+    float matched only to rounding (a log recorded on another machine: compiled kernels round
+    differently there; on the recording machine everything is equal bit for bit)."""
+
+    def __init__(self):
+        self.problems: list[str] = []
+        self.rounded = False
+
+    def same(self, mine, theirs) -> bool:
+        if isinstance(mine, (list, tuple)) or isinstance(theirs, (list, tuple)):
+            return len(mine) == len(theirs) and all(self.same(a, b) for a, b in zip(mine, theirs, strict=True))
+        if mine == theirs:
+            return True
+        if (
+            isinstance(mine, float)
+            and isinstance(theirs, float)
+            and abs(mine - theirs) <= ROUNDING * max(abs(mine), abs(theirs), 1e-3)
+        ):
+            self.rounded = True
+            return True
+        return False
+
+    def verdict(self, what: str) -> str:
+        if self.problems:
+            return f"{what} NOT reproduced:\n  " + "\n  ".join(self.problems[:20])
+        if self.rounded:
+            return f"{what} reproduced to rounding (floats within {ROUNDING:g} relative: another machine's arithmetic)"
+        return f"{what} reproduced exactly"
+
+
 SELECTION_NAMES = {code: name for name, code in SELECTIONS.items()}  # LaneChangePlan.selection
 PLAN_FIELDS = ("t_start", "t_end", "wait", "duration", "v_end", "distance", "j_lc", "j_tf", "evaluations")
 
@@ -76,18 +110,18 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
     }
     state = planning_state(scene, inputs.scenario, settings)
     replanned, _ = plan_messages(plan(state, settings), state, request.vehicle_id, t_ns)
-    problems = []
+    check = Comparison()
     if replanned.status != recorded_plan.status:
-        problems.append(f"status: recorded {recorded_plan.status}, replanned {replanned.status}")
+        check.problems.append(f"status: recorded {recorded_plan.status}, replanned {replanned.status}")
     for name in PLAN_FIELDS:
-        if getattr(replanned, name) != getattr(recorded_plan, name):
-            problems.append(
+        if not check.same(getattr(replanned, name), getattr(recorded_plan, name)):
+            check.problems.append(
                 f"plan.{name}: recorded {getattr(recorded_plan, name)!r}, replanned {getattr(replanned, name)!r}"
             )
     for name in ("x_coeffs", "y_coeffs"):
-        if list(getattr(replanned, name)) != list(getattr(recorded_plan, name)):
-            problems.append(f"plan.{name} differ")
-    return problems
+        if not check.same(list(getattr(replanned, name)), list(getattr(recorded_plan, name))):
+            check.problems.append(f"plan.{name} differ")
+    return check
 
 
 RECEDING_FIELDS = ("status", "revision", "action", "t0", "t_start", "t_end", "v_end", "effective_time")
@@ -140,21 +174,24 @@ def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
                 answers += service.on_state(message.data)
             else:
                 answers += service.on_request(decoded)
-    problems = []
+    check = Comparison()
     for answer in answers:
         mine, theirs = answer.plan, recorded.get(answer.plan.request_id)
         if theirs is None:
-            problems.append(f"request {mine.request_id}: no recorded answer")
+            check.problems.append(f"request {mine.request_id}: no recorded answer")
             continue
         for name in fields:
-            if getattr(mine, name) != getattr(theirs, name):
+            if not check.same(getattr(mine, name), getattr(theirs, name)):
                 was, now = getattr(theirs, name), getattr(mine, name)
-                problems.append(f"request {mine.request_id} {name}: recorded {was!r}, replanned {now!r}")
-        if list(mine.x_coeffs) != list(theirs.x_coeffs) or list(mine.y_coeffs) != list(theirs.y_coeffs):
-            problems.append(f"request {mine.request_id}: quintics differ")
+                check.problems.append(f"request {mine.request_id} {name}: recorded {was!r}, replanned {now!r}")
+        if not (
+            check.same(list(mine.x_coeffs), list(theirs.x_coeffs))
+            and check.same(list(mine.y_coeffs), list(theirs.y_coeffs))
+        ):
+            check.problems.append(f"request {mine.request_id}: quintics differ")
     if len(answers) != len(recorded):
-        problems.append(f"{len(recorded)} plans recorded, {len(answers)} replanned")
-    return problems
+        check.problems.append(f"{len(recorded)} plans recorded, {len(answers)} replanned")
+    return check
 
 
 def invariants(log, inputs) -> list[str]:
@@ -270,13 +307,13 @@ def _main(args: argparse.Namespace) -> int:
     replans = replans_of(requests)
     vehicles = {r.vehicle_id for r in requests}
     if replans or len(vehicles) > 1:
-        problems = reproduce_through_service(args.file, inputs, requests)
+        check = reproduce_through_service(args.file, inputs, requests)
         what = f"{len(log.plans)} plans" + (
             f" (receding horizon, {len(replans)} replans)" if replans else f" of {len(vehicles)} vehicles"
         )
     else:
-        problems, what = reproduce_plan(args.file, inputs), "plan"
-    print(f"{what} reproduced exactly" if not problems else f"{what} NOT reproduced:\n  " + "\n  ".join(problems[:20]))
+        check, what = reproduce_plan(args.file, inputs), "plan"
+    print(check.verdict(what))
     broken = invariants(log, inputs)
     print(f"invariants over {len(log.t)} steps: " + ("all hold" if not broken else "\n  " + "\n  ".join(broken)))
     t0 = log.plan.t0 if log.plan is not None else log.t[0]
@@ -290,4 +327,4 @@ def _main(args: argparse.Namespace) -> int:
         )
     for text in safety["events"]:
         print(f"  {text}")
-    return 0 if not problems and not broken else 1
+    return 0 if not check.problems and not broken else 1

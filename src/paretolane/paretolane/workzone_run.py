@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import math
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from lc_ros.config_io import ConfigError
+from mpc_tracker.guard import GuardSettings
+from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim.car_following import IdmParams
 from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 
@@ -104,6 +106,7 @@ class _Run:
                              av["jam_distance"], av["s1"], av["delta"])  # fmt: skip
         self.emergency_decel = av["emergency_decel"]
         self.sim, self.coord = config["simulation"], config["coordination"]
+        self.guard = replace(GuardSettings.of(load_mpc_settings()), step=self.sim["dt"])  # the onboard layer
         self.start, self.end = config["closure"]["start"], config["closure"]["start"] + config["closure"]["length"]
         self.detector = self.end + config["detector_offset"]
         self.width = config["road"]["lane_width"]
@@ -303,7 +306,7 @@ class _Run:
             values = self.results[vid]
             self.executing[vid] = PathFollower.from_plan(
                 plan, values[POSITION][0], values[SPEED], values[ACCELERATION], self.idm,
-                self.settings["constraints"]["a_max"], self.emergency_decel,
+                self.settings["constraints"]["a_max"], self.emergency_decel, self.guard,
             )  # fmt: skip
             traci.vehicle.setSpeedMode(vid, 0)
         if not self.executing:

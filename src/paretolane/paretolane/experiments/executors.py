@@ -37,17 +37,21 @@ def run_tasks(
     jobs: int = 1,
     address: str | None = None,
     label: Callable[[dict, dict], str] = lambda task, result: str(task.get("id", "")),
+    on_result: Callable[[dict, object], None] = lambda task, result: None,
 ) -> list[dict]:
-    """function(task) for every task, results in task order, with one progress line or bar."""
+    """function(task) for every task, results in task order, with one progress line or bar;
+    `on_result(task, result)` as each one comes in (a campaign stores it at once: a kill
+    loses only the cases still running)."""
     if not tasks:
         return []
     if executor == "ray":
-        return _run_on_ray(function, tasks, jobs, address, label)
+        return _run_on_ray(function, tasks, jobs, address, label, on_result)
     results: list[dict | None] = [None] * len(tasks)
     started = time.monotonic()
     if jobs == 1:
         for k, task in enumerate(tasks):
             results[k] = function(task)
+            on_result(task, results[k])
             progress(k + 1, len(tasks), label(task, results[k]), time.monotonic() - started)
         return results
     with ProcessPoolExecutor(max_workers=jobs) as pool:
@@ -56,6 +60,7 @@ def run_tasks(
             for done, future in enumerate(as_completed(futures), start=1):
                 k = futures[future]
                 results[k] = future.result()
+                on_result(tasks[k], results[k])
                 progress(done, len(tasks), label(tasks[k], results[k]), time.monotonic() - started)
         except BaseException:  # a failed case or Ctrl-C: stop now, not after every queued case has run
             pool.shutdown(wait=True, cancel_futures=True)
@@ -78,7 +83,7 @@ def _check_reachable(address: str, timeout: float = 5.0) -> None:
         raise ConfigError(f"--address {address}: no Ray head answers there ({error.strerror or error})") from None
 
 
-def _run_on_ray(function, tasks, jobs: int, address: str | None, label) -> list[dict]:
+def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_result) -> list[dict]:
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report leaves this machine
     import ray
 
@@ -101,7 +106,9 @@ def _run_on_ray(function, tasks, jobs: int, address: str | None, label) -> list[
             ready, pending = ray.wait(pending, num_returns=1)
             done += 1
             k = index[ready[0]]
-            progress(done, len(tasks), label(tasks[k], ray.get(ready[0])), time.monotonic() - started)
+            result = ray.get(ready[0])
+            on_result(tasks[k], result)
+            progress(done, len(tasks), label(tasks[k], result), time.monotonic() - started)
         return ray.get(refs)
     finally:
         ray.shutdown()

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -212,12 +213,9 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
     folder.mkdir(exist_ok=True)
     done = {}
     for task in tasks:
-        path = folder / f"{task['id']}.json"
-        if path.exists():
-            with path.open() as handle:
-                stored = json.load(handle)
-            if stored.get("key") == task["key"]:
-                done[task["id"]] = stored["cases"]
+        stored = stored_case(folder / f"{task['id']}.json")
+        if stored is not None and stored.get("key") == task["key"]:
+            done[task["id"]] = stored["cases"]
     todo = [task for task in tasks if task["id"] not in done]
     print(f"machine speed: a fixed Python loop takes {1e3 * cpu_reference():.0f} ms (lower is faster)", flush=True)
     print(
@@ -226,13 +224,14 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
         flush=True,
     )
     started = time.monotonic()
-    fresh = run_tasks(
-        run_case, todo, args.executor, args.jobs, args.address, lambda t, r: f"{t['id']}: {r[0]['status']}"
-    )
-    wall = time.monotonic() - started
-    for task, cases in zip(todo, fresh, strict=True):
-        (folder / f"{task['id']}.json").write_text(json.dumps({"key": task["key"], "cases": cases}, indent=1))
+
+    def store(task: dict, cases: list[dict]) -> None:  # as each task ends: a kill loses only what runs
+        write_atomically(folder / f"{task['id']}.json", json.dumps({"key": task["key"], "cases": cases}, indent=1))
         done[task["id"]] = cases
+
+    run_tasks(run_case, todo, args.executor, args.jobs, args.address, lambda t, r: f"{t['id']}: {r[0]['status']}",
+              store)  # fmt: skip
+    wall = time.monotonic() - started
     if todo:
         rate = 2 * len(todo) / wall / args.jobs
         print(f"[mismatch] {2 * len(todo)} cases in {wall:.1f} s: {rate:.2f} cases/s per worker ({args.jobs} workers)")
@@ -241,6 +240,27 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
     if len(seeds) > 1:
         write_seed_summary(results, seeds, out)
     return 0
+
+
+def stored_case(path: Path) -> dict | None:
+    """A case file's contents; None if there is none, or (said in one line) if it is unreadable:
+    a write cut short by a kill before atomic writes, or a hand edit. Such a case runs again."""
+    if not path.exists():
+        return None
+    try:
+        with path.open() as handle:
+            stored = json.load(handle)
+    except (OSError, ValueError) as error:
+        print(f"[mismatch] {path}: unreadable ({type(error).__name__}); its cases run again", flush=True)
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """`text` into `path` through a temporary file and a rename: the file is whole or absent."""
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(text)
+    os.replace(partial, path)
 
 
 def _ttc(case: dict, name: str) -> float:
