@@ -194,3 +194,51 @@ def test_faults_over_a_grid_no_avoidable_collision():
                     assert float(min_accel) >= -9.0 - 1e-9
                 else:
                     assert av_lc_collisions > 0, f"{fault} {what} {arm}: without the layer AV_LC runs into it"
+
+
+def test_the_guard_codes_are_the_messages():
+    from lc_msgs.msg import ControlCommand
+
+    assert (GUARD_NONE, GUARD_SAFE_SPEED, GUARD_EMERGENCY) == (
+        ControlCommand.GUARD_NONE, ControlCommand.GUARD_SAFE_SPEED, ControlCommand.GUARD_EMERGENCY,
+    )  # fmt: skip
+
+
+def both(accel, arrays, settings=SETTINGS):
+    """The vectorised layer and its scalar reference on one scene: they must agree."""
+    vector = guard_command(accel, 0, **arrays, lane_width=LANE, s=settings)
+    scalar = guard_command_scalar(accel, 0, *arrays.values(), LANE, settings)
+    assert (vector.kind, vector.vehicle, vector.accel) == (scalar.kind, scalar.vehicle, pytest.approx(scalar.accel))
+    return vector
+
+
+def test_the_bounds_edges_alongside_and_ties():
+    # nobody ahead: the sentinel -1, no gap
+    alone = both(1.0, scene(10.0, 20.0, 0.0, y_leader=2 * LANE))
+    assert alone.kind == GUARD_NONE and alone.vehicle == -1 and alone.gap == math.inf
+    # a command exactly at the bound passes as it is; a bound exactly at -9 m/s^2 is the safe speed's
+    bound = (safe_speed(37.0, 20.0, 0.0, 6.0, 6.0, 0.1, 2.0) - 20.0) / 0.1
+    assert both(bound, scene(37.0, 20.0, 0.0)).kind == GUARD_NONE
+    slow = GuardSettings(True, 6.0, 6.0, 2.0, 9.0, step=0.5)
+    at_limit = both(0.0, scene(2.0, 4.5, 0.0), slow)  # v_safe 0 at the standstill gap: (0 - 4.5) / 0.5 = -9
+    assert at_limit.kind == GUARD_SAFE_SPEED and at_limit.accel == -9.0
+    # a vehicle exactly alongside (the same front x) is not ahead; one overlapping it from ahead is
+    beside = scene(-5.0, 20.0, 20.0)
+    assert both(1.0, beside).kind == GUARD_NONE
+    # overlapping from ahead while it steers out of that lane: it counts until its body is out now
+    # (no time to reach it), though 1 m more of it would take the body out at this heading
+    over = scene(-0.5, 20.0, 0.0, y=2.74, heading=0.1)
+    assert both(1.0, over).kind == GUARD_EMERGENCY
+    # two vehicles ahead with the same safe speed: the first of them bounds it
+    tie = scene(30.0, 20.0, 0.0)
+    tie = {k: np.append(v, v[1]) for k, v in tie.items()}
+    tie["y"][2] = 0.2
+    assert both(1.0, tie).vehicle == 1
+
+
+def test_a_slow_car_reaches_the_car_ahead_later_and_steers_further_meanwhile():
+    # 0.5 m/s, 2.1 m behind a standing car, steering at 0.5 rad: in the 4.2 s it takes to get there
+    # it moves 1.0 m sideways, out of that lane: no bound (at a 1.9 s reach it would still be in it)
+    crawl = scene(2.1, 0.5, 0.0, y=2.0, heading=0.5)
+    assert both(1.0, crawl).kind == GUARD_NONE
+    assert both(1.0, scene(2.1, 0.5, 0.0, y=2.0)).kind == GUARD_SAFE_SPEED  # straight on: it counts
