@@ -67,6 +67,17 @@ def test_demo_out_not_a_directory_or_not_creatable(tmp_path):
     assert_one_line_exit_2(cli("demo", "--out", missing, cwd=tmp_path), f"--out {missing}: cannot create")
 
 
+def test_record_out_where_nothing_can_be_written_is_one_line(tmp_path):
+    """A file in the way of the folder, a folder that cannot be made, a read-only file system
+    (/sys, even as root): one line naming --out and why, exit 2, before any node starts."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    for out, why in ((a_file / "run.mcap", "File exists"), ("/proc/paretolane/run.mcap", "No such file"),
+                     ("/sys/paretolane-run.mcap", "")):  # fmt: skip
+        done = cli("record", "--out", str(out), cwd=tmp_path)
+        assert_one_line_exit_2(done, f"--out {out}: cannot write there", why)
+
+
 def test_unknown_top_level_key_lists_every_files_keys(tmp_path):
     result = cli("plan", "--set", "nsga2.population=many", cwd=tmp_path)
     assert_one_line_exit_2(result, "unknown key 'nsga2'", "scenario name", "drivers hv, av", "planner followers")

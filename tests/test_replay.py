@@ -213,6 +213,27 @@ def test_replay_rate_paces_by_sim_time_and_topic_hz_counts_it(ros_env):
             hz.wait()
 
 
+def test_a_log_cut_off_before_the_lane_change_ends_does_not_pass():
+    """A killed tracker or recorder leaves a log that stops mid-manoeuvre: replay --check says so."""
+    from dataclasses import replace
+
+    from paretolane.inputs import Inputs
+    from paretolane.replay import invariants
+    from paretolane.runlog import PER_STEP, read_run
+    from rsu_planner.settings import load_planner_settings
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.scenario import load_scenario
+
+    log = read_run(DATA / "paper_default_selected.mcap")
+    inputs = Inputs(load_scenario(), load_drivers(), load_planner_settings())
+    keep = log.t <= 300.4 + 1e-9
+    cut = replace(log, **{name: getattr(log, name)[keep] for name in PER_STEP})
+    assert invariants(cut, inputs) == [
+        f"the log ends at t = 300.4 s, before AV_LC's lane change ends (t_end {log.plan.t_end:.1f} s)"
+    ]
+    assert invariants(log, inputs) == []
+
+
 def test_a_collision_is_counted_once_per_pair_and_standing_cars_count():
     """Vehicle 12 passes through vehicle 11 (behind it, overlapping, then ahead): one collision,
     not one each way; a vehicle driving into a standing one counts; two standing ones do not;

@@ -215,4 +215,11 @@ def main(args: argparse.Namespace) -> int:
     if args.out.exists():
         print(f"paretolane record: {args.out} exists; refusing to overwrite a recording", file=sys.stderr)
         return 2
+    try:  # the file can be made there: checked before anything starts (a read-only folder, a file in the way)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.open("wb").close()
+        args.out.unlink()
+    except OSError as error:
+        print(f"paretolane record: --out {args.out}: cannot write there ({error.strerror or error})", file=sys.stderr)
+        return 2
     return run(args.out, args.duration, args.ready_when)

@@ -223,6 +223,10 @@ def invariants(log, inputs) -> list[str]:
         if answer is None or answer.status != 0:
             continue
         name, i = "AV_LC" if vehicle == 0 else f"vehicle {vehicle}", log.column(vehicle)
+        if log.t[-1] < answer.t_end - 0.5 * dt:  # a node died, or the recorder was stopped early
+            problems.append(
+                f"the log ends at t = {log.t[-1]:.1f} s, before {name}'s lane change ends (t_end {answer.t_end:.1f} s)"
+            )
         during = (log.t >= answer.t_start) & (log.t <= answer.t_end)
         speed = log.v[during, i]
         if speed.size and (speed.min() < limits["v_min"] - 1e-6 or speed.max() > limits["v_max"] + 1e-6):
