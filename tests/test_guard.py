@@ -153,7 +153,8 @@ def test_the_tracker_records_what_the_layer_did():
 
 def test_faults_over_a_grid_no_avoidable_collision():
     """The issue's sweep: vehicle 10 brakes at 3-9 m/s^2 from 0-2.5 s after t_start for 1 s up to
-    a standstill, and a broken-down car appears ahead of the gap; every arm, the layer on: no
+    a standstill, a broken-down car appears ahead of the gap, the vehicle ahead in AV_LC's own
+    lane brakes to a standstill as the lane change begins; every arm, the layer on: no
     AV_LC collision where a 0.5 s / 6 m/s^2 driver stops short, never beyond the emergency bound;
     without the layer the same cases end in AV_LC's collision."""
     from paretolane.experiments.common import QUICK_SOLVER
@@ -180,6 +181,7 @@ def test_faults_over_a_grid_no_avoidable_collision():
     ]
     stopped = [dict(gap=75.0, onset=0.0), dict(gap=90.0, onset=2.5)]
     cases = [("leader_brakes", c) for c in leader_brakes] + [("stopped_ahead", c) for c in stopped]
+    cases.append(("origin_leader_brakes", dict(gap=30.0, decel=9.0, onset=0.0, duration=STANDSTILL)))
     without = [("leader_brakes", dict(decel=8.0, onset=0.5, duration=STANDSTILL)), ("stopped_ahead", stopped[0])]
     for guard, chosen in ((True, cases), (False, without)):  # fmt: skip
         mpc = load_mpc_settings(overrides=[f"guard.enabled={str(guard).lower()}"])

@@ -173,7 +173,9 @@ def test_leader_braking_fault_collides_only_without_the_onboard_layer():
     assert rows["plan_once_follow"][2] == 0
     rows = {row[1]: row for row in run_fault("leader_brakes", CONFIG, DRIVERS, SETTINGS, load_mpc_settings())}
     assert rows["plan_once"][2] == rows["plan_once_follow"][2] == rows["receding"][2] == 0
-    assert sorted(FAULTS) == ["aggressive_follower", "leader_brakes", "stopped_ahead", "upstream_joiner"]
+    assert sorted(FAULTS) == [
+        "aggressive_follower", "leader_brakes", "origin_leader_brakes", "stopped_ahead", "upstream_joiner",
+    ]  # fmt: skip
 
 
 def test_upstream_joiner_enters_the_next_replan_and_is_not_braked_for():

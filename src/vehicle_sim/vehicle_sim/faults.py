@@ -19,7 +19,12 @@
   too, meets it); it enters behind the nearest target-lane vehicle ahead of it, and the one
   that followed that vehicle follows it. It is a stopped vehicle (ROLE_OBSTACLE): the RSU does
   not plan with stopped vehicles in the target lane, so it is the vehicle's own safety layer
-  that must see it. Before it appears it stands on the ramp.
+  that must see it. Before it appears it stands on the ramp;
+- `origin_leader_brakes`: the origin lane has no standing cars (`lane_change.obstacle_count`
+  0) but a vehicle ahead of AV_LC, `origin_gap` m of net gap ahead at t0 at AV_LC's speed,
+  holding it (AV_LC follows it on IDM before t_start); it brakes as `leader_brakes`' vehicle
+  does (`brake_decel`, `brake_duration` from `brake_after` after t_start) while AV_LC may still
+  be in its lane.
 
 The same code runs in the simulator node (the Lockstep) and in every offline run.
 """
@@ -29,19 +34,28 @@ from __future__ import annotations
 from dataclasses import fields, replace
 
 import numpy as np
-from lc_ros.config_io import Field
+from lc_ros.config_io import ConfigError, Field
 
 from vehicle_sim.parameters import AV, EXTERNAL, HV, DriverParams, driver_params
 from vehicle_sim.platoon import NO_LEADER, PlatoonState
 from vehicle_sim.road import OBSTACLE_ID_BASE, RAMP_LANE, ROLE_AV, ROLE_HV, ROLE_OBSTACLE, first_obstacle_id
 
-FAULT_KINDS = ("none", "leader_brakes", "aggressive_follower", "upstream_joiner", "stopped_ahead")
+FAULT_KINDS = (
+    "none",
+    "leader_brakes",
+    "aggressive_follower",
+    "upstream_joiner",
+    "stopped_ahead",
+    "origin_leader_brakes",
+)
 JOINER_ID = 2 * OBSTACLE_ID_BASE  # the upstream joiner's id below 1000 target-lane vehicles (joiner_id)
 FAULT_SCHEMA = {
     "kind": Field(str, "none", "", "which fault", choices=FAULT_KINDS),
-    "brake_after": Field(float, 1.0, "s", "leader_brakes: from t_start of the first plan", 0.0, 60.0),
-    "brake_decel": Field(float, 6.0, "m/s^2", "leader_brakes: its deceleration", 0.1, 9.0),
-    "brake_duration": Field(float, 2.0, "s", "leader_brakes: how long", 0.0, 60.0),
+    "brake_after": Field(
+        float, 1.0, "s", "leader_brakes, origin_leader_brakes: from t_start of the first plan", 0.0, 60.0
+    ),
+    "brake_decel": Field(float, 6.0, "m/s^2", "leader_brakes, origin_leader_brakes: its deceleration", 0.1, 9.0),
+    "brake_duration": Field(float, 2.0, "s", "leader_brakes, origin_leader_brakes: how long", 0.0, 60.0),
     "follower_desired_speed": Field(float, 35.0, "m/s", "aggressive_follower: desired speed", 1.0, 60.0),
     "follower_accel_factor": Field(float, 2.0, "", "aggressive_follower: times the maximum acceleration", 0.1, 10.0),
     "follower_headway_factor": Field(
@@ -55,6 +69,7 @@ FAULT_SCHEMA = {
         float, 1.0, "s", "stopped_ahead: from t_start of the first plan to its appearing", 0.0, 60.0
     ),
     "stopped_gap": Field(float, 80.0, "m", "stopped_ahead: its net gap ahead of AV_LC then", 0.0, 500.0),
+    "origin_gap": Field(float, 30.0, "m", "origin_leader_brakes: its net gap ahead of AV_LC at t0", 2.0, 500.0),
 }
 
 
@@ -64,6 +79,8 @@ def apply_to_scene(scene, fault: dict, drivers: dict):
         return with_upstream_joiner(scene, fault, drivers)
     if fault["kind"] == "stopped_ahead":
         return with_standing_car(scene, drivers)
+    if fault["kind"] == "origin_leader_brakes":
+        return with_origin_leader(scene, fault, drivers)
     if fault["kind"] != "aggressive_follower":
         return scene
     params = DriverParams(**{f.name: getattr(scene.params, f.name).copy() for f in fields(DriverParams)})
@@ -119,6 +136,38 @@ def with_standing_car(scene, drivers: dict):
     )
 
 
+def with_origin_leader(scene, fault: dict, drivers: dict):
+    """The scene with `origin_leader_brakes`' vehicle appended in AV_LC's lane, `origin_gap` ahead of
+    it at its speed (a nominal AV holding that speed until it brakes), and AV_LC following it."""
+    if scene.obstacles.size:
+        raise ConfigError(
+            f"fault.kind: 'origin_leader_brakes' needs lane_change.obstacle_count 0; the scene has "
+            f"{scene.obstacles.size}"
+        )
+    own = driver_params([AV], drivers)
+    own.noise_sigma[:] = 0.0
+    own.model = np.array([EXTERNAL], dtype=scene.params.model.dtype)
+    s, i = scene.state, scene.av_lc
+    x = s.x[i] + fault["origin_gap"] + own.length[0]
+    state = PlatoonState(s.t, np.append(s.x, x), np.append(s.v, s.v[i]), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
+    leader = np.append(scene.leader, NO_LEADER)
+    leader[i] = leader.size - 1
+    return replace(
+        scene,
+        state=state,
+        params=scene.params.appended(own),
+        ids=np.append(scene.ids, origin_leader_id(len(scene.target_lane))),
+        roles=np.append(scene.roles, ROLE_AV),
+        lanes=np.append(scene.lanes, scene.lanes[i]),
+        leader=leader,
+    )
+
+
+def origin_leader_id(vehicles: int) -> int:
+    """`origin_leader_brakes`' vehicle's id beside `vehicles` target-lane vehicles: the joiner's + 2."""
+    return joiner_id(vehicles) + 2
+
+
 def standing_car_id(vehicles: int) -> int:
     """The broken-down car's id beside `vehicles` target-lane vehicles: the joiner's + 1."""
     return joiner_id(vehicles) + 1
@@ -142,12 +191,15 @@ def arm(sim, fault: dict, t_start: float) -> None:
         sim.schedule_join(car, t_start + fault["stopped_after"], None, EXTERNAL,
                           lambda state: state.x[sim.scene.av_lc] + fault["stopped_gap"] + length)  # fmt: skip
         return
-    if fault["kind"] != "leader_brakes":
+    if fault["kind"] not in ("leader_brakes", "origin_leader_brakes"):
         return
     begin, end, decel = (
         t_start + fault["brake_after"],
         t_start + fault["brake_after"] + fault["brake_duration"],
         fault["brake_decel"],
     )
-    ahead_of_gap = sim.scene.leader[sim.scene.follower]
-    sim.prescribe(ahead_of_gap, lambda t: -decel if t < end - 1e-9 else 0.0, begin)
+    if fault["kind"] == "leader_brakes":
+        braking = sim.scene.leader[sim.scene.follower]  # the vehicle ahead of the gap
+    else:
+        braking = int(np.flatnonzero(sim.scene.ids == origin_leader_id(len(sim.scene.target_lane)))[0])
+    sim.prescribe(braking, lambda t: -decel if t < end - 1e-9 else 0.0, begin)

@@ -3,7 +3,9 @@
 - `leader_brakes`: vehicle 10 (ahead of the gap) brakes at `decel` from `onset` after the
   first plan's t_start for `duration` (`STANDSTILL`: until it stands), then holds its speed;
 - `stopped_ahead`: a broken-down car appears standing in the target lane ahead of the gap,
-  `onset` after t_start, `gap` m ahead of AV_LC (`vehicle_sim.faults`).
+  `onset` after t_start, `gap` m ahead of AV_LC;
+- `origin_leader_brakes`: no standing cars; the vehicle `gap` m ahead of AV_LC in its own
+  lane brakes as `leader_brakes`' does, while AV_LC may still be in that lane (`vehicle_sim.faults`).
 
 Each case runs the arms of `experiments.faults` (plan once holding its lane, plan once then
 car following, receding horizon) in the offline closed loop, whose tracker applies the
@@ -21,7 +23,7 @@ import itertools
 
 import numpy as np
 from mpc_tracker.settings import load_mpc_settings
-from vehicle_sim.faults import standing_car_id
+from vehicle_sim.faults import origin_leader_id, standing_car_id
 
 from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import write_csv
@@ -35,10 +37,13 @@ GRIDS = {
     "leader_brakes": (("decel", "onset", "duration"),
                       ((3.0, 4.5, 6.0, 7.5, 9.0), (0.0, 0.5, 1.0, 1.5, 2.0, 2.5), (1.0, 2.0, 4.0, STANDSTILL))),
     "stopped_ahead": (("gap", "onset"), ((20.0, 30.0, 45.0, 60.0, 75.0, 90.0), (0.0, 0.5, 1.0, 1.5, 2.0, 2.5))),
+    "origin_leader_brakes": (("gap", "decel", "onset", "duration"),
+                             ((10.0, 20.0, 30.0), (3.0, 6.0, 9.0), (0.0, 1.0, 2.0), (1.0, STANDSTILL))),
 }  # fmt: skip
 QUICK = {
     "leader_brakes": ((6.0, 9.0), (0.0, 2.5), (1.0, STANDSTILL)),
     "stopped_ahead": ((30.0, 75.0), (0.0, 2.5)),
+    "origin_leader_brakes": ((10.0, 30.0), (9.0,), (0.0,), (STANDSTILL,)),
 }
 REACTION, REFERENCE_DECEL = 0.5, 6.0  # s, m/s^2: the reference driver of `reference_avoids`
 ARMS = ("plan_once", "plan_once_follow", "receding")
@@ -68,15 +73,17 @@ def sweep_grid(quick: bool) -> list[tuple[str, dict]]:
 
 def fault_keys(fault: str, case: dict) -> dict:
     """The scenario's `fault:` keys of one case."""
-    if fault == "leader_brakes":
-        return {"brake_decel": case["decel"], "brake_after": case["onset"], "brake_duration": case["duration"]}
-    return {"stopped_gap": case["gap"], "stopped_after": case["onset"]}
+    if fault == "stopped_ahead":
+        return {"stopped_gap": case["gap"], "stopped_after": case["onset"]}
+    braking = {"brake_decel": case["decel"], "brake_after": case["onset"], "brake_duration": case["duration"]}
+    return {**braking, "origin_gap": case["gap"]} if fault == "origin_leader_brakes" else braking
 
 
 def describe(fault: str, case: dict) -> str:
-    if fault == "leader_brakes":
-        return f"{case['decel']:g} m/s^2 from {case['onset']:g} s for {case['duration']:g} s"
-    return f"{case['gap']:g} m ahead from {case['onset']:g} s"
+    if fault == "stopped_ahead":
+        return f"{case['gap']:g} m ahead from {case['onset']:g} s"
+    braking = f"{case['decel']:g} m/s^2 from {case['onset']:g} s for {case['duration']:g} s"
+    return f"{case['gap']:g} m ahead, {braking}" if fault == "origin_leader_brakes" else braking
 
 
 def sweep_case(task: dict) -> dict:
@@ -92,13 +99,15 @@ def sweep_case(task: dict) -> dict:
     receding = {**settings, "replan": {**settings["replan"], "interval": REPLAN_INTERVAL}}
     logs["receding"] = receding_run(scene, config, receding, mpc, t_end, arm, result)[0]
     first = next(iter(logs.values()))  # the plan-once arm: before the fault, every arm moves the same
-    ahead_id = (
-        standing_car_id(len(scene.target_lane)) if fault == "stopped_ahead" else scene.ids[scene.leader[scene.follower]]
-    )
+    ahead_id = {
+        "leader_brakes": lambda: scene.ids[scene.leader[scene.follower]],
+        "stopped_ahead": lambda: standing_car_id(len(scene.target_lane)),
+        "origin_leader_brakes": lambda: origin_leader_id(len(scene.target_lane)),
+    }[fault]()
     i, ahead = first.column(0), first.column(int(ahead_id))
     k = int(np.argmin(np.abs(first.t - (first.plan.t_start + case["onset"])))) + (fault == "stopped_ahead")
     gap = first.x_front[k, ahead] - first.length[ahead] - first.x_front[k, i]
-    decel, duration = (case["decel"], case["duration"]) if fault == "leader_brakes" else (0.0, 0.0)
+    decel, duration = (case["decel"], case["duration"]) if "decel" in case else (0.0, 0.0)
     avoidable = reference_avoids(float(gap), float(first.v[k, i]), float(first.v[k, ahead]), decel, duration)
     rows = []
     for name, log in logs.items():

@@ -4,7 +4,9 @@ Each fault (`vehicle_sim.faults`, the scenario's `fault:`; its parameters from t
 file) makes the world differ from what the RSU predicts at t0 in one way: vehicle 10 brakes
 hard one second into the lane change (`leader_brakes`), vehicle 11 drives faster and closer
 than its class (`aggressive_follower`), or a vehicle not in the state at t0 enters the
-target lane behind vehicle 11 at 35 m/s (`upstream_joiner`).
+target lane behind vehicle 11 at 35 m/s (`upstream_joiner`), a broken-down car appears
+ahead of the gap (`stopped_ahead`), or, with no standing cars, the vehicle ahead of AV_LC in
+its own lane brakes (`origin_leader_brakes`).
 
 Every arm starts from the same first plan (the plan-once RSU's) and runs the offline closed
 loop (simulator step, MPC, bicycle): `plan_once` tracks it and then holds its lane and final
@@ -41,6 +43,8 @@ HEADER = ["fault", "arm", "collisions", "min_ttc_s", "min_net_gap_m", "min_accel
 def fault_case(name: str, config: dict, drivers: dict, settings: dict):
     """(config with the fault, its scene, the RSU's planning state, the plan-once result, t_end, arm)."""
     config = {**config, "fault": {**config["fault"], "kind": name}}
+    if name == "origin_leader_brakes":  # a moving leader in AV_LC's lane instead of the standing cars
+        config["lane_change"] = {**config["lane_change"], "obstacle_count": 0}
     scene = build_scene(config, drivers)
 
     def arm(sim, t_start):

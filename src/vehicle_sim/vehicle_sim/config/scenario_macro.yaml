@@ -29,8 +29,8 @@ lane_change:
   insertion_lateral_offset: 1.5  # |y| from which it does, with lateral_overlap (m)
   stage1_leader: obstacle    # obstacle | target_leader: whom AV_LC follows on IDM before t_start
 fault:                       # the world departs from the RSU's prediction (vehicle_sim/faults.py); none: it does not
-  kind: none                 # none | leader_brakes | aggressive_follower | upstream_joiner | stopped_ahead
-  brake_after: 1.0           # leader_brakes: the vehicle ahead of the gap brakes this long after t_start (s)
+  kind: none                 # none | leader_brakes | aggressive_follower | upstream_joiner | stopped_ahead | origin_leader_brakes
+  brake_after: 1.0           # leader_brakes: the vehicle ahead of the gap (origin_leader_brakes: of AV_LC) brakes this long after t_start (s)
   brake_decel: 6.0           # leader_brakes: at this deceleration (m/s^2)
   brake_duration: 2.0        # leader_brakes: for this long, then holds its speed (s)
   follower_desired_speed: 35.0   # aggressive_follower: the first follower's desired speed (m/s)
@@ -42,3 +42,4 @@ fault:                       # the world departs from the RSU's prediction (vehi
   joiner_class: AV               # upstream_joiner: AV (IDM) | HV (LCM), nominal values, no noise
   stopped_after: 1.0             # stopped_ahead: from t_start to a broken-down car's appearing in the target lane (s)
   stopped_gap: 80.0              # stopped_ahead: its net gap ahead of AV_LC then (m)
+  origin_gap: 30.0               # origin_leader_brakes: net gap of the vehicle ahead of AV_LC in its lane at t0 (m)
