@@ -98,42 +98,20 @@ def with_upstream_joiner(scene, fault: dict, drivers: dict):
     """The scene with the joiner appended, on the ramp, placed to reach its join point at its
     join time (where vehicle 11 would be `join_gap` ahead of it at its t0 speed)."""
     model = AV if fault["joiner_class"] == "AV" else HV
-    own = driver_params([model], drivers)  # the class's nominal driver
+    own = outside_driver(model, drivers)  # holds its speed on the ramp
     own.desired_speed[:] = fault["join_speed"]
-    own.noise_sigma[:] = 0.0
-    own.model = np.array([EXTERNAL], dtype=scene.params.model.dtype)  # holds its speed on the ramp
     s, f, after, speed = scene.state, scene.follower, fault["join_after"], fault["join_speed"]
     x_join = s.x[f] + s.v[f] * after - scene.params.length[f] - fault["join_gap"]
-    x0 = x_join - speed * after
-    state = PlatoonState(s.t, np.append(s.x, x0), np.append(s.v, speed), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
-    return replace(
-        scene,
-        state=state,
-        params=scene.params.appended(own),
-        ids=np.append(scene.ids, joiner_id(len(scene.target_lane))),
-        roles=np.append(scene.roles, ROLE_AV if model == AV else ROLE_HV),
-        lanes=np.append(scene.lanes, RAMP_LANE),
-        leader=np.append(scene.leader, NO_LEADER),
-    )
+    role = ROLE_AV if model == AV else ROLE_HV
+    return with_vehicle(scene, own, x_join - speed * after, speed, joiner_id(len(scene.target_lane)), role, RAMP_LANE)
 
 
 def with_standing_car(scene, drivers: dict):
     """The scene with the broken-down car of `stopped_ahead` appended, standing on the ramp at
     AV_LC's position until it appears (`arm` places it)."""
-    own = driver_params([AV], drivers)
-    own.noise_sigma[:] = 0.0
-    own.model = np.array([EXTERNAL], dtype=scene.params.model.dtype)  # it stands: no acceleration
-    s, i = scene.state, scene.av_lc
-    state = PlatoonState(s.t, np.append(s.x, s.x[i]), np.append(s.v, 0.0), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
-    return replace(
-        scene,
-        state=state,
-        params=scene.params.appended(own),
-        ids=np.append(scene.ids, standing_car_id(len(scene.target_lane))),
-        roles=np.append(scene.roles, ROLE_OBSTACLE),
-        lanes=np.append(scene.lanes, RAMP_LANE),
-        leader=np.append(scene.leader, NO_LEADER),
-    )
+    own = outside_driver(AV, drivers)  # it stands: no acceleration
+    x = scene.state.x[scene.av_lc]
+    return with_vehicle(scene, own, x, 0.0, standing_car_id(len(scene.target_lane)), ROLE_OBSTACLE, RAMP_LANE)
 
 
 def with_origin_leader(scene, fault: dict, drivers: dict):
@@ -144,22 +122,36 @@ def with_origin_leader(scene, fault: dict, drivers: dict):
             f"fault.kind: 'origin_leader_brakes' needs lane_change.obstacle_count 0; the scene has "
             f"{scene.obstacles.size}"
         )
-    own = driver_params([AV], drivers)
-    own.noise_sigma[:] = 0.0
-    own.model = np.array([EXTERNAL], dtype=scene.params.model.dtype)
+    own = outside_driver(AV, drivers)
     s, i = scene.state, scene.av_lc
     x = s.x[i] + fault["origin_gap"] + own.length[0]
-    state = PlatoonState(s.t, np.append(s.x, x), np.append(s.v, s.v[i]), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
-    leader = np.append(scene.leader, NO_LEADER)
-    leader[i] = leader.size - 1
+    lane = scene.lanes[i]
+    scene = with_vehicle(scene, own, x, s.v[i], origin_leader_id(len(scene.target_lane)), ROLE_AV, lane)
+    scene.leader[i] = scene.leader.size - 1  # AV_LC follows it before its lane change
+    return scene
+
+
+def outside_driver(model: int, drivers: dict):
+    """A fault vehicle's driver: its class's nominal values, no noise, driven from outside
+    (EXTERNAL: it holds its speed until an event or a join gives it a model)."""
+    own = driver_params([model], drivers)
+    own.noise_sigma[:] = 0.0
+    own.model = np.array([EXTERNAL], dtype=own.model.dtype)
+    return own
+
+
+def with_vehicle(scene, params, x: float, v: float, vehicle_id: int, role: int, lane: int):
+    """The scene with one vehicle appended (front bumper x, speed v, no acceleration), leading nobody."""
+    s = scene.state
+    state = PlatoonState(s.t, np.append(s.x, x), np.append(s.v, v), np.append(s.a, 0.0), np.append(s.jerk, 0.0))
     return replace(
         scene,
         state=state,
-        params=scene.params.appended(own),
-        ids=np.append(scene.ids, origin_leader_id(len(scene.target_lane))),
-        roles=np.append(scene.roles, ROLE_AV),
-        lanes=np.append(scene.lanes, scene.lanes[i]),
-        leader=leader,
+        params=scene.params.appended(params),
+        ids=np.append(scene.ids, vehicle_id),
+        roles=np.append(scene.roles, role),
+        lanes=np.append(scene.lanes, lane),
+        leader=np.append(scene.leader, NO_LEADER),
     )
 
 
