@@ -8,7 +8,7 @@ uses front bumpers (x_front = x + length/2 cos(heading)).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -60,6 +60,20 @@ class Vehicles:
     length: np.ndarray
     width: np.ndarray
 
+    def index_of(self, vehicle_id: int) -> int:
+        """The column of `vehicle_id`; ValueError naming it unless exactly one vehicle has that id."""
+        where = np.flatnonzero(self.ids == vehicle_id)
+        if where.size != 1:
+            raise ValueError(f"vehicle {vehicle_id} not in the traffic state")
+        return int(where[0])
+
+    def one(self, index: int) -> Vehicles:
+        """The arrays of one vehicle (length 1): what is derived from them (its front bumper) is
+        computed as for that vehicle alone, to the bit (numpy's vectorised trigonometry may round
+        otherwise with the array's length)."""
+        pick = slice(index, index + 1)
+        return Vehicles(self.t_ns, *(getattr(self, f.name)[pick] for f in fields(self)[1:]))
+
     @property
     def x_front(self) -> np.ndarray:
         return front_bumper(self.x, self.y, self.heading, self.length)[0]
@@ -90,7 +104,7 @@ def vehicles_from_cdr(data: bytes) -> Vehicles:
 
 def vehicle_from_cdr(data: bytes, vehicle_id: int) -> Vehicles:
     """One vehicle of a TrafficState's CDR bytes, checked as `vehicles_from_cdr` checks every one
-    (what the tracker needs each step)."""
+    (its own fields only: another vehicle's bad value does not hide it)."""
     t_ns, _, columns = state_cdr.decode(data, MAX_VEHICLES)
     where = np.flatnonzero(columns["id"] == vehicle_id)
     if where.size != 1:

@@ -171,25 +171,23 @@ class TrackerService:
         if plan.follow_after and t >= plan.t_end - 1e-9:
             return None  # arrived: the vehicle follows on its own model from here
         try:
-            vehicle = messages.vehicle_from_cdr(data, plan.vehicle_id)  # arrays of one vehicle
             traffic = messages.vehicles_from_cdr(data)  # every vehicle: the safety layer's view
+            i = traffic.index_of(plan.vehicle_id)
         except ValueError as error:
             self.rejections.reject(f"traffic state: {kind_of(str(error))}", str(error))
             return None
+        vehicle = traffic.one(i)  # the MPC's state from its own arrays (bit for bit as recorded)
         if vehicle.roles[0] != messages.ROLE_AV_LC:  # the simulator says it has arrived: its own model drives it
             self.drop(plan.vehicle_id, "it is no longer changing lanes in the traffic state")
             return None
         track.answered.add(t_ns)
         if track.mpc.steps == 0:  # stage switch: continue from IDM's acceleration
             track.mpc.take_over(float(vehicle.a[0]))
-        # the MPC's state from the one vehicle's arrays: numpy's vectorised cos may differ by an ulp
-        # with the array's length, and a run is bit-identical to its recording
         state = np.array([vehicle.x_front[0], vehicle.y_front[0], vehicle.heading[0], vehicle.v[0]])
         s = self.settings
         result = track.mpc.control(state, track.reference.window(t, s["prediction_horizon"] + 1, s["sample_time"]))
         if result.fallback:
             self.warn(f"vehicle {plan.vehicle_id}, t = {t:.2f} s: {result.status}")
-        i = int(np.flatnonzero(traffic.ids == plan.vehicle_id)[0])
         guard = guard_command(
             result.accel, i, traffic.x_front, traffic.y, traffic.heading, traffic.v, traffic.a, traffic.length,
             traffic.width, self.lane_width, self.guard,

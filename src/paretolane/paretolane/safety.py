@@ -43,7 +43,7 @@ def collision_pairs(log) -> list[tuple[float, int, int]]:
     return pairs
 
 
-def surrogate_measures(log, t_from: float, av_lc_id: int = 0) -> dict:
+def surrogate_measures(log, t_from: float, av_lc_id: int = 0, pairs=None) -> dict:
     """Min TTC (s, with its pair and time), max DRAC (m/s^2), min net gap (m) over every
     follower-leader pair from t_from; PET (s) of AV_LC's cut-in. None where undefined
     (nobody closing in; no cut-in; the follower never reached the point)."""
@@ -61,7 +61,7 @@ def surrogate_measures(log, t_from: float, av_lc_id: int = 0) -> dict:
     paired = np.isfinite(gap)
     closing = np.where(paired, np.nan_to_num(v) - np.take_along_axis(np.nan_to_num(v), leader, axis=1), 0.0)
     danger = paired & (closing > 0) & (gap > 0)
-    for t_contact, behind, ahead in collision_pairs(log):  # a collision ends the pair's counting
+    for t_contact, behind, ahead in collision_pairs(log) if pairs is None else pairs:  # contact ends a pair's counting
         for i, j in ((log.column(behind), log.column(ahead)), (log.column(ahead), log.column(behind))):
             danger[:, i] &= ~((leader[:, i] == j) & (t >= t_contact - 1e-9))
     ttc = np.where(danger, gap / np.where(danger, closing, 1.0), np.inf)
@@ -148,9 +148,10 @@ def run_safety(log, drivers: dict, t_from: float, av_lc_id: int = 0) -> dict:
         }
         for j in followers
     }
-    collisions = [pair for pair in collision_pairs(log) if pair[0] >= t_from - 1e-9]
+    pairs = collision_pairs(log)
+    collisions = [pair for pair in pairs if pair[0] >= t_from - 1e-9]
     return {
-        **surrogate_measures(log, t_from, av_lc_id),
+        **surrogate_measures(log, t_from, av_lc_id, pairs),
         "followers": per_follower,
         "min_follower_accel_m_s2": min((f["min_accel_m_s2"] for f in per_follower.values()), default=float("nan")),
         "min_accel_any_vehicle_m_s2": float(np.nanmin(accel[:, modelled | (log.roles == ROLE_AV_LC)])),

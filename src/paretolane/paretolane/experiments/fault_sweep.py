@@ -99,11 +99,12 @@ def sweep_case(task: dict) -> dict:
     receding = {**settings, "replan": {**settings["replan"], "interval": REPLAN_INTERVAL}}
     logs["receding"] = receding_run(scene, config, receding, mpc, t_end, arm, result)[0]
     first = next(iter(logs.values()))  # the plan-once arm: before the fault, every arm moves the same
-    ahead_id = {
-        "leader_brakes": lambda: scene.ids[scene.leader[scene.follower]],
-        "stopped_ahead": lambda: standing_car_id(len(scene.target_lane)),
-        "origin_leader_brakes": lambda: origin_leader_id(len(scene.target_lane)),
-    }[fault]()
+    if fault == "stopped_ahead":
+        ahead_id = standing_car_id(len(scene.target_lane))
+    elif fault == "origin_leader_brakes":
+        ahead_id = origin_leader_id(len(scene.target_lane))
+    else:  # the vehicle ahead of the gap
+        ahead_id = scene.ids[scene.leader[scene.follower]]
     i, ahead = first.column(0), first.column(int(ahead_id))
     k = int(np.argmin(np.abs(first.t - (first.plan.t_start + case["onset"])))) + (fault == "stopped_ahead")
     gap = first.x_front[k, ahead] - first.length[ahead] - first.x_front[k, i]
