@@ -30,7 +30,7 @@ def assert_one_line_exit_2(result: subprocess.CompletedProcess, *expected: str) 
 @pytest.mark.parametrize(
     ("name", "content", "problem"),
     [
-        ("truncated.mcap", LOG.read_bytes()[:1000], "RecordLengthLimitExceeded"),
+        ("truncated.mcap", LOG.read_bytes()[:1000], "not a readable MCAP file"),  # cut before its first message
         ("random.mcap", bytes(range(256)) * 2, "InvalidMagic"),
         ("empty.mcap", b"", "EndOfFile"),
         ("magic.mcap", b"\x89MCAP0\r\n", "not a readable MCAP file"),

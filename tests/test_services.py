@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from lc_ros.config_io import ConfigError
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
-from rsu_planner.request_queue import MAX_ENTRIES
 from rsu_planner.service import PlannerService
 from rsu_planner.settings import load_planner_settings
 from vehicle_sim.parameters import load_drivers
@@ -77,28 +76,82 @@ def test_requests_for_the_same_state_share_one_plan():
     assert first.plan.x_coeffs.tolist() == second.plan.x_coeffs.tolist() and second.front.request_id == 2
 
 
-def test_planner_queue_is_bounded():
+QUEUE = SMALL["requests"]
+DT_NS = messages.ns_from_seconds(CONFIG["dt"])
+
+
+def test_planner_queue_is_bounded_and_no_vehicle_holds_more_than_its_share():
     service = PlannerService(CONFIG, SMALL, None, lambda _: None)
-    for k in range(MAX_ENTRIES):  # for states that never come
+    for k in range(QUEUE["vehicle_share"]):  # for states that have not come
         assert service.on_request(request(k, t0=100.0 + k)) == []
-    [refusal] = service.on_request(request(999, t0=50.0))
-    assert refusal.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "already wait" in refusal.plan.reason
+    [refusal] = service.on_request(request(999, t0=50.0))  # one more for the same vehicle
+    assert refusal.plan.status == LaneChangePlan.STATUS_REJECTED and "vehicle_share" in refusal.plan.reason
+    for k in range(QUEUE["queue_entries"] - QUEUE["vehicle_share"]):  # one each for other vehicles
+        assert service.on_request(request(1000 + k, t0=100.0, vehicle_id=50 + k)) == []
+    assert len(service.queue) == QUEUE["queue_entries"]
+    [full] = service.on_request(request(5000, t0=100.0, vehicle_id=7))  # a vehicle with none: evicts vehicle 0's latest
+    assert full.plan.status == LaneChangePlan.STATUS_REJECTED and full.plan.request_id == QUEUE["vehicle_share"] - 1
+    assert "evicted" in full.plan.reason and len(service.queue) == QUEUE["queue_entries"]
+    [again] = service.on_request(request(5001, t0=101.0, vehicle_id=7))  # vehicle 0 still holds the most
+    assert again.plan.request_id == QUEUE["vehicle_share"] - 2 and "evicted" in again.plan.reason
+    even = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for k in range(QUEUE["queue_entries"]):  # one each
+        assert even.on_request(request(k, t0=100.0 + k / 100, vehicle_id=50 + k)) == []
+    [latest] = even.on_request(request(6000, t0=100.0, vehicle_id=7))  # evicts the furthest ahead
+    assert latest.plan.request_id == QUEUE["queue_entries"] - 1
+    [full] = even.on_request(request(6001, t0=100.5, vehicle_id=50))  # it holds as many as any other
+    assert full.plan.request_id == 6001 and "queue full" in full.plan.reason
 
 
-def test_a_full_queue_of_requests_whose_state_is_gone_answers_them_and_takes_the_new_one():
-    """A planner that joins late gets the last 100 requests (transient-local): their states are
-    gone. When they fill the queue, the next request first has them answered (state gone, ask
-    again) and is then planned; requests newer than the oldest kept state keep waiting."""
+def test_far_future_requests_expire_and_cannot_block_the_planner_across_runs():
+    """The attack of issue 35: a queue filled with t0 = 900 000 s refused every real request,
+    run after run. Before any state they wait; the first state answers them (EXPIRED); with a
+    state, one is REJECTED at once; the real request is then planned."""
     service = PlannerService(CONFIG, SMALL, None, lambda _: None)
-    for k in range(MAX_ENTRIES - 1):
-        assert service.on_request(request(k, t0=200.0 + k)) == []  # before t0 = 300 s: never to come
-    assert service.on_request(request(500, t0=400.0)) == []  # after it: may still come
-    service.on_state(state_bytes())  # the state at 300 s, the oldest kept from now on
-    answers = service.on_request(request(600))  # for that state: the queue is full
-    stale = [a for a in answers if a.plan.request_id < MAX_ENTRIES]
-    assert len(stale) == MAX_ENTRIES - 1 and all("no longer kept" in a.plan.reason for a in stale)
-    assert [a.plan.request_id for a in answers if a not in stale] == [600] and answers[-1].plan.status == 0
-    assert [r.request_id for r in service.pending] == [500]
+    for k in range(QUEUE["queue_entries"]):
+        assert service.on_request(request(k, t0=900_000.0 + k, vehicle_id=100 + k)) == []
+    expired = service.on_state(state_bytes())
+    assert len(expired) == QUEUE["queue_entries"] and len(service.queue) == 0
+    assert {a.plan.status for a in expired} == {LaneChangePlan.STATUS_EXPIRED}
+    assert "requests.horizon" in expired[0].plan.reason
+    [far] = service.on_request(request(500, t0=900_000.0))
+    assert far.plan.status == LaneChangePlan.STATUS_REJECTED and "past the newest traffic state" in far.plan.reason
+    [ok] = service.on_request(request(501))
+    assert ok.plan.status == LaneChangePlan.STATUS_OK
+    # within the horizon, waiting; then a new run starts below them: too far ahead now, answered
+    ahead = SCENE.state.t + QUEUE["horizon"] - 1.0
+    assert service.on_request(request(502, t0=ahead, vehicle_id=5)) == []
+    [gone] = service.on_state(state_bytes(T0_NS - messages.ns_from_seconds(2 * QUEUE["horizon"])))
+    assert (gone.plan.request_id, gone.plan.status) == (502, LaneChangePlan.STATUS_EXPIRED)
+
+
+def test_every_request_whose_state_is_gone_or_never_comes_is_answered():
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for k in range(3):
+        service.on_state(state_bytes(T0_NS + k * DT_NS))
+    [old] = service.on_request(request(1, t0=SCENE.state.t - 1.0))  # before the oldest state kept
+    assert old.plan.status == LaneChangePlan.STATUS_EXPIRED and "no longer kept" in old.plan.reason
+    [between] = service.on_request(request(2, t0=SCENE.state.t + 0.05))  # off the states' grid
+    assert between.plan.status == LaneChangePlan.STATUS_EXPIRED and "never came" in between.plan.reason
+    waiting = (T0_NS + 3 * DT_NS + DT_NS // 2) / 1e9  # ahead, off the grid: waits until a later state passes it
+    assert service.on_request(request(3, t0=waiting, vehicle_id=4)) == []
+    assert service.on_state(state_bytes(T0_NS + 3 * DT_NS)) == []
+    [passed] = service.on_state(state_bytes(T0_NS + 4 * DT_NS))
+    assert (passed.plan.request_id, passed.plan.status) == (3, LaneChangePlan.STATUS_EXPIRED)
+    assert len(service.queue) == 0
+
+
+def test_a_legitimate_request_after_a_flood_of_twenty_thousand_is_planned():
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    service.on_state(state_bytes())
+    answers = []
+    for k in range(20_000):  # distinct requests of one claimed vehicle, ahead within the horizon
+        answers += service.on_request(request(10 + k, t0=SCENE.state.t + 0.1 * (1 + k % 90), vehicle_id=9))
+    assert len(answers) + len(service.pending) == 20_000  # every refused one answered, the share waits
+    assert len(service.queue) == QUEUE["vehicle_share"]
+    assert {a.plan.status for a in answers} == {LaneChangePlan.STATUS_REJECTED}
+    [ok] = service.on_request(request(1))
+    assert ok.plan.status == LaneChangePlan.STATUS_OK
 
 
 def plan_msg(request_id: int, status: int = LaneChangePlan.STATUS_OK, t_start: float = 300.0, **fields):
@@ -335,17 +388,17 @@ def test_simultaneous_requests_are_served_in_order_each_in_the_world_the_first_c
 
 def test_a_flood_of_duplicates_takes_no_place_and_loses_nothing():
     service = PlannerService(CONFIG, SMALL, None, lambda _: None)
-    for _ in range(5 * MAX_ENTRIES):  # the same request again and again, before its state
+    for _ in range(500):  # the same request again and again, before its state
         assert service.on_request(request(7)) == []
     assert len(service.queue) == 1
-    for k in range(MAX_ENTRIES - 1):  # the queue still has room for every other (vehicle, lane, t0)
-        assert service.on_request(request(1000 + k, t0=400.0 + k)) == []
+    for k in range(QUEUE["queue_entries"] - 1):  # the queue still has room for every other (vehicle, lane, t0)
+        assert service.on_request(request(1000 + k, t0=301.0 + 0.1 * (k % 9), vehicle_id=10 + k // 9)) == []
     answers = service.on_state(state_bytes())
-    assert len(answers) == 5 * MAX_ENTRIES and {a.plan.request_id for a in answers} == {7}
+    assert len(answers) == 500 and {a.plan.request_id for a in answers} == {7}
     assert len({id(a.result) for a in answers}) == 1  # one plan
     [again] = service.on_request(request(7))  # after its answer: the same answer, at once
     assert again.plan is answers[0].plan
-    assert len(service.queue) == MAX_ENTRIES - 1
+    assert len(service.queue) == QUEUE["queue_entries"] - 1
 
 
 def test_a_request_for_a_vehicle_already_changing_lanes_or_into_its_own_lane_is_refused():

@@ -176,6 +176,14 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     for arm in ("sumo", "leftmost", "pareto"):
         assert (out / f"heatmap_1200_0.5_{arm}.png").stat().st_size > 10_000
     assert (out / "summary.png").exists() and "pareto" in (out / "summary.md").read_text()
+    # a rerun into the same folder computes nothing (each run was kept as it ended) and writes the same table
+    table = (out / "runs.csv").read_text()
+    rerun = subprocess.run(
+        ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
+        timeout=600,
+    )  # fmt: skip
+    assert rerun.returncode == 0 and "3 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
+    assert (out / "runs.csv").read_text() == table
     # the same run in this process, one worker: the same figures (any --jobs, the same result)
     from paretolane.experiments.common import QUICK_SOLVER
     from paretolane.experiments.workzone import QUICK_OVERRIDES

@@ -5,6 +5,8 @@ uint8 STATUS_INVALID_INPUT = 2  # the traffic state or request could not be used
 uint8 STATUS_ERROR = 3        # the planner failed unexpectedly; see reason
 uint8 STATUS_CANCELLED = 4    # receding horizon: the lane change is dropped before it began; AV_LC keeps its lane
 uint8 STATUS_ABORTED = 5      # receding horizon: AV_LC returns to its lane along this plan's quintics
+uint8 STATUS_EXPIRED = 6      # the request's traffic state is gone or will never come; ask again (see reason)
+uint8 STATUS_REJECTED = 7     # the request queue refused it: too far ahead, its vehicle's share, queue full (see reason)
 
 uint8 SELECTION_MIN_NORM = 0     # front point closest to the origin (paper's tangent circle)
 uint8 SELECTION_LEFTMOST = 1     # minimum J_LC ("existing algorithm" baseline)

@@ -35,6 +35,17 @@ def queue_qos():
     return reliable(LOCKSTEP_DEPTH, transient_local=True)
 
 
+def intake_qos():
+    """The planner's request reader: reliable, transient-local, keep-all. Nothing is replaced
+    unread in it, however long a plan takes (a flood of 20 000 arrives whole); a request can be
+    lost only in its sender's own writer history, before the planner can see it."""
+    from rclpy.qos import HistoryPolicy
+
+    profile = reliable(1, transient_local=True)
+    profile.history = HistoryPolicy.KEEP_ALL
+    return profile
+
+
 TOPIC_CLOCK = "/clock"
 TOPIC_STATE = "/traffic/state"
 TOPIC_REQUEST = "/rsu/lane_change_request"

@@ -18,6 +18,7 @@ and warm-starts from the previous solution shifted by one step.
 
 from __future__ import annotations
 
+import signal
 import time
 from dataclasses import dataclass
 
@@ -239,6 +240,7 @@ class LtvMpc:
                     max_iter=o["max_iter"],
                     eps_abs=o["eps_abs"],
                     eps_rel=o["eps_rel"],
+                    time_limit=o["time_limit"],
                 )
             else:
                 self.problem.update(q=q, l=lower, u=upper, Ax=ax)
@@ -247,6 +249,10 @@ class LtvMpc:
             started = time.perf_counter()
             result = self.problem.solve(raise_error=False)  # a failed solve is handled below, never raised
             solve_time = time.perf_counter() - started
+            if result.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
+                # OSQP takes a Ctrl-C that comes during its solve and returns; the process
+                # (rclpy's handler, or Python's KeyboardInterrupt) must still get it
+                signal.raise_signal(signal.SIGINT)
         except Exception as error:
             return self._fallback(ref, f"error: {error}", 0.0, 0)
         if result.info.status_val not in SOLVED or result.x is None or not np.all(np.isfinite(result.x)):

@@ -44,6 +44,7 @@ MPC_SCHEMA = {
         "max_iter": Field(int, 4000, "", "OSQP iteration limit", 1, 1_000_000),
         "eps_abs": Field(float, 1e-5, "", "OSQP absolute tolerance", 1e-12, 1.0),
         "eps_rel": Field(float, 1e-5, "", "OSQP relative tolerance", 1e-12, 1.0),
+        "time_limit": Field(float, 0.5, "s", "wall time one solve may take (then the fallback)", 1e-3, 60.0),
     },
 }
 

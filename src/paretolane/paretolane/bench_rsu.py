@@ -7,7 +7,7 @@ of the first. A burst of k requests for the same t0 comes before that state (the
 vehicle's first); the state comes; the service answers each, in its queue's order, each plan
 in the world the plans before it committed. Printed: every answer's status, the queue delay
 (from the state's arrival to its plan's start) and plan latency percentiles, and the time to
-the burst's last answer.
+the burst's last answer. Then the flood case (paretolane.bench_flood) against a real node.
 """
 
 from __future__ import annotations
@@ -53,19 +53,19 @@ def burst_state(config: dict, drivers: dict, changers: int) -> tuple[bytes, list
 
 
 def bench_rsu(args: argparse.Namespace) -> int:
+    from rsu_planner.plan_message import status_names
     from rsu_planner.service import PlannerService
     from rsu_planner.settings import load_planner_settings, prediction_overrides
     from vehicle_sim.parameters import load_drivers
 
-    from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
+    from lc_msgs.msg import LaneChangeRequest
 
     drivers = load_drivers()
     config = load_scenario(overrides=args.overrides)
     settings = load_planner_settings(overrides=prediction_overrides(drivers))
     bursts = sorted(set(args.bursts))
     state, changers, t0 = burst_state(config, drivers, max(bursts))
-    names = {LaneChangePlan.STATUS_OK: "OK", LaneChangePlan.STATUS_INFEASIBLE: "INFEASIBLE"}
-    names |= {LaneChangePlan.STATUS_INVALID_INPUT: "INVALID_INPUT", LaneChangePlan.STATUS_ERROR: "ERROR"}
+    names = status_names()
     print(f"one RSU service in this process; state: {len(changers)} lane changers in consecutive gaps at t0 = {t0:g} s")
     print(f"each burst {args.repeats}x, a new service each time (nothing committed from the last)")
     for size in bursts:
@@ -93,6 +93,10 @@ def bench_rsu(args: argparse.Namespace) -> int:
             + (" (target: 10 within 2 s)" if size == 10 else ""),
             flush=True,
         )
+    if args.flood:
+        from paretolane.bench_flood import flood_case
+
+        return flood_case(config, drivers, args.flood, args.domain_id)
     return 0
 
 
@@ -103,6 +107,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--repeats", type=at_least(int, 1), default=3, help="runs per burst, a new service each (default 3)"
     )
+    parser.add_argument(
+        "--flood", type=at_least(int, 0), default=20_000,
+        help="requests of the flood case against a real planner node, then one real (0: skip; default 20000)",
+    )  # fmt: skip
+    parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the flood case (default: private, leased)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override (e.g. target_lane.penetration=1.0)")  # fmt: skip
 

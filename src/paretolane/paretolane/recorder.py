@@ -5,8 +5,14 @@ type's .msg text followed by each dependency's text under a line of 80 '=' and
 `MSG: pkg/Type` (as rosbag2 writes it); messages `cdr`, exactly the bytes received.
 log_time = receive time (wall clock, ns); publish_time = the message's stamp (sim time):
 its first field (every stamped project type and /clock), or for a MarkerArray its first
-marker's (the receive time only for an empty one). SIGINT/SIGTERM close the file cleanly; the chunks written before an
-abrupt kill remain readable.
+marker's (the receive time only for an empty one). SIGINT/SIGTERM close the file cleanly.
+
+The file is written through (the stream flushed after each message): every chunk is in the
+file as soon as it is complete, and the chunk in progress is closed at least every
+FLUSH_INTERVAL, so a SIGKILL or a full disk loses at most that much; such a file has no
+summary and every reader of the project reads it up to its last whole chunk
+(paretolane.mcap_reader), `--recover` rewrites that part as a closed file. A recorder that
+cannot write says so in one line and exits 1 (the graph then stops the run, naming it).
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import os
 import signal
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from lc_ros.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_ns
@@ -55,6 +62,12 @@ PRIMITIVES = {
 SEPARATOR = "=" * 80
 DRAIN_ROUNDS = 200  # on stop: spin until a round brings nothing new (at most this many rounds)
 DRAIN_WAIT = 0.05  # s per drain round
+CHUNK_SIZE = 64 * 1024  # bytes of messages per chunk (before compression)
+FLUSH_INTERVAL = 1.0  # s (wall clock): the chunk in progress is closed and written at least this often
+
+
+class RecordingError(RuntimeError):
+    """The recording cannot be written (disk full, file gone): one line naming the file and the cause."""
 
 
 def _msg_file(package: str, name: str) -> Path:
@@ -104,7 +117,7 @@ class McapRecorder:
         self.path = path
         path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = path.open("wb")
-        self.writer = Writer(self._stream, chunk_size=64 * 1024)
+        self.writer = Writer(self._stream, chunk_size=CHUNK_SIZE)
         self.writer.start(profile="ros2", library="paretolane-recorder")
         self.channels, self.stamp_at, self.counts = {}, {}, {}
         for topic, (type_name, _, stamp_at) in topics.items():
@@ -112,21 +125,90 @@ class McapRecorder:
             self.channels[topic] = self.writer.register_channel(topic, "cdr", schema)
             self.stamp_at[topic] = stamp_at
             self.counts[topic] = 0
-        self.closed = False
+        self.closed, self.failed, self.flushed_at = False, None, time.monotonic()
 
     def write(self, topic: str, data: bytes, log_time: int | None = None) -> None:
+        """Add one message (RecordingError once the file cannot be written)."""
+        if self.failed is not None:
+            raise RecordingError(self.failed)
         log_time = time.time_ns() if log_time is None else log_time
         stamp = header_stamp_ns(data, self.stamp_at[topic])
-        self.writer.add_message(
-            self.channels[topic], log_time, data, stamp if stamp is not None else log_time, sequence=self.counts[topic]
-        )
+        with self._writing():
+            self.writer.add_message(
+                self.channels[topic],
+                log_time,
+                data,
+                stamp if stamp is not None else log_time,
+                sequence=self.counts[topic],
+            )
         self.counts[topic] += 1
 
+    def flush_if_due(self) -> None:
+        """Close and write the chunk in progress if FLUSH_INTERVAL has passed since the last time."""
+        if self.failed is None and time.monotonic() - self.flushed_at >= FLUSH_INTERVAL:
+            with self._writing():
+                self.writer.flush()
+            self.flushed_at = time.monotonic()
+
     def close(self) -> None:
-        if not self.closed:
-            self.writer.finish()
-            self._stream.close()
-            self.closed = True
+        """Finish the file (its summary); after a write failure only close it: what was written
+        stays readable. Never raises: a failure is in `failed`."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            if self.failed is None:
+                with self._writing():
+                    self.writer.finish()
+        except RecordingError:
+            pass  # said by `failed`
+        finally:
+            try:
+                self._stream.close()
+            except OSError as error:  # what the buffer still held: the disk took no more
+                self.failed = self.failed or f"cannot write {self.path}: {error.strerror or error}"
+
+    @contextmanager
+    def _writing(self):
+        try:
+            yield
+        except OSError as error:
+            self.failed = f"cannot write {self.path}: {error.strerror or error}"
+            raise RecordingError(self.failed) from None
+
+
+def recover(source: Path, out: Path) -> int:
+    """`paretolane record --recover SOURCE --out OUT`: the readable messages of a cut-off recording
+    (no summary) as a closed file, schemas and channels as recorded; a closed SOURCE is copied whole."""
+    from mcap.writer import Writer
+
+    from paretolane.mcap_reader import open_reader
+
+    counts: dict[str, int] = {}
+    with source.open("rb") as stream, out.open("wb") as target:
+        reader, writer = open_reader(stream), Writer(target, chunk_size=CHUNK_SIZE)
+        writer.start(profile="ros2", library="paretolane-recorder --recover")
+        schemas, channels, last = {}, {}, None
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            if channel.id not in channels:
+                if schema is not None and schema.id not in schemas:
+                    schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+                schema_id = schemas[schema.id] if schema is not None else 0
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schema_id, dict(channel.metadata)
+                )
+            writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time,
+                               sequence=message.sequence)  # fmt: skip
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            last = message.publish_time
+        writer.finish()
+    cut = "cut off" if reader.truncated else "closed already"
+    until = f", up to {last / 1e9:.2f} s (sim time)" if last is not None else ""
+    print(
+        f"recovered {sum(counts.values())} messages of {source} ({cut}){until} into {out}: "
+        + (", ".join(f"{t} {n}" for t, n in counts.items()) or "none")
+    )
+    return 0
 
 
 def _message_class(type_name: str):
@@ -171,6 +253,7 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
         waiting = list(ready_topics)
         while not stopping["flag"] and (deadline is None or time.monotonic() < deadline):
             executor.spin_once(timeout_sec=0.02 if waiting else 0.1)
+            recorder.flush_if_due()
             # discovery is pairwise: say when this recorder sees the publishers it must not miss
             if waiting and all(node.count_publishers(topic) >= 1 for topic in waiting):
                 print(f"ready: publishers seen on {', '.join(waiting)}", flush=True)
@@ -184,21 +267,37 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
             drained = total
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RecordingError:
+        pass  # reported below
     finally:
         recorder.close()
         total = sum(recorder.counts.values())
-        print(
-            f"closed {out}: {total} messages (" + ", ".join(f"{t} {n}" for t, n in recorder.counts.items() if n) + ")",
-            flush=True,
-        )
+        if recorder.failed is None:
+            print(
+                f"closed {out}: {total} messages ("
+                + ", ".join(f"{t} {n}" for t, n in recorder.counts.items() if n) + ")",
+                flush=True,
+            )  # fmt: skip
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    if recorder.failed is not None:
+        print(
+            f"paretolane record: {recorder.failed}; recording stopped after {total} messages "
+            f"(`paretolane record --recover {out} --out FILE` reads what was written)",
+            file=sys.stderr,
+            flush=True,
+        )
+        return 1
     return 0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="MCAP file to write")
+    parser.add_argument(
+        "--recover", type=Path, metavar="FILE",
+        help="write the readable messages of a cut-off recording FILE (killed recorder, full disk) to --out; no graph",
+    )  # fmt: skip
     parser.add_argument(
         "--duration", type=at_least(float, 0.0), help="stop after this many seconds (default: until Ctrl-C)"
     )
@@ -222,4 +321,12 @@ def main(args: argparse.Namespace) -> int:
     except OSError as error:
         print(f"paretolane record: --out {args.out}: cannot write there ({error.strerror or error})", file=sys.stderr)
         return 2
+    if args.recover is not None:
+        if not args.recover.is_file():
+            print(f"paretolane record: --recover {args.recover}: not found", file=sys.stderr)
+            return 2
+        from paretolane.runlog import unreadable_mcap_as_config_error
+
+        with unreadable_mcap_as_config_error(args.recover):
+            return recover(args.recover, args.out)
     return run(args.out, args.duration, args.ready_when)

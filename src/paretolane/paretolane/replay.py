@@ -67,11 +67,12 @@ PLAN_FIELDS = ("t_start", "t_end", "wait", "duration", "v_end", "distance", "j_l
 
 
 def _decoded(path: Path, topics: set[str]):
-    from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    from paretolane.mcap_reader import open_reader
+
     with path.open("rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = open_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages(topics=sorted(topics)):
             yield channel.topic, message, decoded
 
@@ -164,11 +165,12 @@ def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
     warnings: list[str] = []
     service = PlannerService(inputs.scenario, settings, None, warnings.append)
     answers = []
-    from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    from paretolane.mcap_reader import open_reader
+
     with path.open("rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = open_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages(topics=[qos.TOPIC_STATE, qos.TOPIC_REQUEST]):
             if channel.topic == qos.TOPIC_STATE:
                 answers += service.on_state(message.data)
@@ -247,20 +249,17 @@ def invariants(log, inputs) -> list[str]:
 
 def replay(path: Path, rate: float) -> int:
     import rclpy
-    from mcap.reader import make_reader
 
+    from paretolane.mcap_reader import open_reader
     from paretolane.recorder import TOPICS, _message_class
 
     rclpy.init()
     node = rclpy.create_node("paretolane_replay")
     publishers = {}
     with path.open("rb") as stream:
-        reader = make_reader(stream)
-        summary = reader.get_summary()
-        for channel in summary.channels.values():
-            type_name = summary.schemas[channel.schema_id].name
-            profile = TOPICS.get(channel.topic, (None, qos.lockstep_qos))[1]()
-            publishers[channel.topic] = node.create_publisher(_message_class(type_name), channel.topic, profile)
+        reader = open_reader(stream)
+        for topic, (type_name, profile, _) in TOPICS.items():  # every project topic (a cut-off file has no summary)
+            publishers[topic] = node.create_publisher(_message_class(type_name), topic, profile())
         time.sleep(1.0)  # let subscribers discover the publishers
         first_sim = first_wall = None
         count = 0
@@ -271,7 +270,8 @@ def replay(path: Path, rate: float) -> int:
                 due = first_wall + (message.publish_time - first_sim) / 1e9 / rate
                 while time.monotonic() < due:
                     rclpy.spin_once(node, timeout_sec=min(0.01, max(due - time.monotonic(), 0.0)))
-                publishers[channel.topic].publish(message.data)  # serialized bytes, as recorded
+                if channel.topic in publishers:  # serialized bytes, as recorded
+                    publishers[channel.topic].publish(message.data)
                 count += 1
         except KeyboardInterrupt:
             pass
@@ -319,6 +319,10 @@ def _main(args: argparse.Namespace) -> int:
         check, what = reproduce_plan(args.file, inputs), "plan"
     print(check.verdict(what))
     broken = invariants(log, inputs)
+    if log.truncated:
+        broken.insert(0, "the recording was cut off (no summary: its recorder was killed or could not write); "
+                         f"read up to its last whole chunk ({log.t[-1]:.1f} s); `paretolane record --recover` "
+                         "writes the readable part as a closed file")  # fmt: skip
     print(f"invariants over {len(log.t)} steps: " + ("all hold" if not broken else "\n  " + "\n  ".join(broken)))
     t0 = log.plan.t0 if log.plan is not None else log.t[0]
     safety = run_safety(log, inputs.drivers, t0)

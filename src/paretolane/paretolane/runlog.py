@@ -56,6 +56,7 @@ class RunLog:
     drivers: dict | None = None  # vehicle id -> {parameter: value}, the simulator's true drivers
     counts: dict = field(default_factory=dict)
     guard: list = field(default_factory=list)  # GuardEvent: every command the onboard layer bounded
+    truncated: bool = False  # the file had no summary (recorder killed, disk full): read up to its last chunk
 
     def column(self, vehicle_id: int) -> int:
         return int(np.flatnonzero(self.ids == vehicle_id)[0])
@@ -77,12 +78,13 @@ def unreadable_mcap_as_config_error(path: Path):
 
 def read_run(path: Path) -> RunLog:
     """Decode a run's MCAP with the mcap reader and the ROS 2 decoder."""
-    from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
+
+    from paretolane.mcap_reader import open_reader
 
     states, plan, front, commands, counts, drivers, plans, guard = [], None, None, [], {}, None, [], []
     with Path(path).open("rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = open_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             if channel.topic == qos.TOPIC_STATE:
@@ -106,6 +108,7 @@ def read_run(path: Path) -> RunLog:
                     guard.append(GuardEvent(t_command, decoded.vehicle_id, decoded.guard,
                                             decoded.planned_acceleration, decoded.acceleration,
                                             decoded.guard_vehicle_id, decoded.guard_gap))  # fmt: skip
+        truncated = reader.truncated
     if not states:
         raise ConfigError(f"{path}: no {qos.TOPIC_STATE} messages")
     # vehicles may enter during the run (AV_LC and the stopped vehicles at t0): NaN before they exist
@@ -126,6 +129,7 @@ def read_run(path: Path) -> RunLog:
     wall = np.array([seconds_from_ns(log_time) for log_time, _ in states])
     x_front, y_front = front_bumper(arrays["x"], arrays["y"], arrays["heading"], length)
     return RunLog(
+        truncated=truncated,
         t=t,
         wall=wall,
         ids=ids,

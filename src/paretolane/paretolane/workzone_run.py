@@ -125,6 +125,7 @@ class _Run:
         self.samples: list[tuple[float, int, float, float, int]] = []
         self.log = RsuLog()
         self.service = self._service(drivers, planner_overrides) if arm in RULES else None
+        self.clock_t = -math.inf  # the stamp of the last state the RSU was given (s)
         self.planned: dict[str, object] = {}  # OK plans before their t_start (LaneChangePlan)
         self.executing: dict[str, PathFollower] = {}
         self.results: dict = {}
@@ -240,27 +241,32 @@ class _Run:
                 continue
             if t >= self.next_request.get(vid, -math.inf) - 1e-9:
                 asking.append(vid)
-        if not asking:
-            return
+        from rsu_planner.plan_message import status_names
+
         from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
         from lc_ros import messages
 
         t_ns = messages.ns_from_seconds(t)
+        if not asking:
+            # the RSU's clock kept current, as a node's is by every state: a request is refused
+            # when its t0 is more than requests.horizon past the newest state the RSU has seen
+            if t - self.clock_t >= 0.5 * self.service.settings["requests"]["horizon"]:
+                self.service.on_state(self._state_bytes(t_ns, results, set()))
+                self.clock_t = t
+            return
+        answers = []
         for vid in asking:
             self.request_counter += 1
             self.log.requests += 1
             request = LaneChangeRequest(
                 request_id=self.request_counter, vehicle_id=self.number[vid], target_lane=TARGET_LANE, t0=t
             )
-            self.service.on_request(request)
-        names = {
-            LaneChangePlan.STATUS_OK: "OK",
-            LaneChangePlan.STATUS_INFEASIBLE: "INFEASIBLE",
-            LaneChangePlan.STATUS_INVALID_INPUT: "INVALID_INPUT",
-            LaneChangePlan.STATUS_ERROR: "ERROR",
-        }
+            answers += self.service.on_request(request)
+        answers += self.service.on_state(self._state_bytes(t_ns, results, set(asking)))
+        self.clock_t = t
+        names = status_names()
         by_number = {self.number[v]: v for v in asking}
-        for answer in self.service.on_state(self._state_bytes(t_ns, results, set(asking))):
+        for answer in answers:
             plan = answer.plan
             status = names.get(plan.status, str(plan.status))
             self.log.answers[status] = self.log.answers.get(status, 0) + 1

@@ -80,7 +80,7 @@ class RsuPlannerNode(Node):
         self.path_pub = self.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
         # states stay serialized: each step costs the planner no more than its stamp
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
-        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
+        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.intake_qos())
 
     def on_state(self, data: bytes) -> None:
         self.publish(self.service.on_state(data))

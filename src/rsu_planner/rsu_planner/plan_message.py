@@ -8,6 +8,14 @@ from rsu_planner.settings import DECISION_NAMES
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}  # LaneChangePlan.SELECTION_*
 
 
+def status_names() -> dict[int, str]:
+    """LaneChangePlan's status codes -> their names without STATUS_ (OK, INFEASIBLE, ..., REJECTED)."""
+    from lc_msgs.msg import LaneChangePlan
+
+    names = [name for name in dir(LaneChangePlan) if name.startswith("STATUS_")]
+    return {getattr(LaneChangePlan, name): name.removeprefix("STATUS_") for name in names}
+
+
 def plan_messages(result, state, vehicle_id: int, stamp_ns: int, request_id: int = 0):
     """(LaneChangePlan, ParetoFront) from a PlanResult, answering request `request_id`."""
     from lc_msgs.msg import LaneChangePlan, ParetoFront

@@ -4,10 +4,11 @@ The rsu_planner node holds one `PlannerService` and only moves messages: each ca
 hands the service what arrived and publishes the `Answer`s it returns. Messages are lc_msgs
 objects (they import without rclpy); states stay CDR bytes until a request plans from one.
 Every request is answered once: INVALID_INPUT with the reason when it or its state is
-unusable (at once for a bad request, when its state comes for a bad state), INFEASIBLE or
-OK with the plan, ERROR if the planner itself failed. Requests are served in the queue's
-order (rsu_planner.request_queue), one at a time; each vehicle's active plan is a commitment
-that the plans after it respect (rsu_planner.commitments).
+unusable (at once for a bad request, when its state comes for a bad state), EXPIRED or
+REJECTED by the queue (its state gone or never to come; too far ahead, its vehicle's share
+or the queue full), INFEASIBLE or OK with the plan, ERROR if the planner itself failed.
+Requests are served in the queue's order (rsu_planner.request_queue), one at a time; each
+vehicle's active plan is a commitment that the plans after it respect (rsu_planner.commitments).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from rsu_planner.evaluation import insertion_steps
 from rsu_planner.plan_message import decision_message, plan_messages
 from rsu_planner.planner import STATUS_OK, PlanResult, plan
 from rsu_planner.receding import RecedingPlanner, lateral_from_states
-from rsu_planner.request_queue import RequestQueue
+from rsu_planner.request_queue import EXPIRED, Refusal, RequestQueue, StateClock
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.state import planning_state
 from rsu_planner.trajectory import lane_change_motion
@@ -65,7 +66,8 @@ class PlannerService:
         self.drivers = prediction_drivers(settings)  # the RSU's own model: it observes states, not drivers
         self.error = error if error is not None else warn
         self.states: dict[int, bytes] = {}  # stamp (ns) -> serialized TrafficState, oldest first
-        self.queue = RequestQueue()
+        r = settings["requests"]
+        self.queue = RequestQueue(r["queue_entries"], r["vehicle_share"], messages.ns_from_seconds(r["horizon"]))
         self.answered: OrderedDict[int, Answer] = OrderedDict()
         self.rejections = Rejections(warn)
         self.receding = settings["replan"]["interval"] > 0  # replans: one RecedingPlanner per vehicle
@@ -89,7 +91,9 @@ class PlannerService:
         self.states[stamp_ns] = data
         while len(self.states) > STATE_MEMORY:
             self.states.pop(next(iter(self.states)))
-        return self._plan_pending() if len(self.queue) else []
+        if not len(self.queue):
+            return []
+        return self._refusals(self.queue.expire(self._clock())) + self._plan_pending()
 
     def on_request(self, msg) -> list[Answer]:
         problem = validation.request_problem(msg)
@@ -99,25 +103,27 @@ class PlannerService:
         if again is not None and _same_request(again.plan, msg):  # sent again: the answer again
             self.rejections.reject("request: sent again", f"request {msg.request_id}: answered again")
             return [again]
-        stale = self._drop_stale() if len(self.queue) >= self.queue.max_entries else []
-        refused = self.queue.add(msg, messages.ns_from_seconds(msg.t0))
-        if refused is not None:
-            return [*stale, self._refuse(msg, refused, "queue full")]
-        return stale + self._plan_pending()
+        refused = self.queue.add(msg, messages.ns_from_seconds(msg.t0), self._clock())
+        answers = self._refusals(refused)
+        if any(r is msg for refusal in refused for r in refusal.requests):
+            return answers
+        return answers + self._plan_pending()
 
-    def _drop_stale(self) -> list[Answer]:
-        """A full queue first answers the entries whose state is gone for good (t0 before the oldest
-        state kept, e.g. the old requests a late-joining planner receives): INVALID_INPUT, ask again."""
+    def _clock(self) -> StateClock:
         if not self.states:
-            return []
-        oldest = next(iter(self.states))
+            return StateClock(None, None, self.states.__contains__)
+        return StateClock(next(iter(self.states)), next(reversed(self.states)), self.states.__contains__)
+
+    def _refusals(self, refusals: list[Refusal]) -> list[Answer]:
+        """The queue's EXPIRED and REJECTED answers (rsu_planner.request_queue)."""
+        from lc_msgs.msg import LaneChangePlan
+
         answers = []
-        for entry in self.queue.take_older_than(oldest):
-            reason = (
-                f"the traffic state at t0 = {entry.t_ns / 1e9:.2f} s is no longer kept "
-                f"(the oldest is {oldest / 1e9:.2f} s); ask again"
-            )
-            answers += [self._refuse(request, reason, "state gone") for request in entry.answered_requests()]
+        for refusal in refusals:
+            expired = refusal.status == EXPIRED
+            status = LaneChangePlan.STATUS_EXPIRED if expired else LaneChangePlan.STATUS_REJECTED
+            cause = "expired" if expired else "rejected by the queue"
+            answers += [self._refuse(request, refusal.reason, cause, status) for request in refusal.requests]
         return answers
 
     def _refuse(self, request, reason: str, cause: str, status: int | None = None) -> Answer:

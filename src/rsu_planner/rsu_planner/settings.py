@@ -88,6 +88,11 @@ PLANNER_SCHEMA = {
         "optimizer": Field(str, "lean", "", "NSGA-II's implementation (the same run)", choices=("lean", "pymoo")),
     },
     "prediction": PREDICTION_SCHEMA,
+    "requests": {
+        "horizon": Field(float, 10.0, "s", "latest t0 taken past the newest traffic state", 0.1, 3600.0),
+        "queue_entries": Field(int, 100, "", "distinct (vehicle, lane, t0) waiting at most", 1, 100000),
+        "vehicle_share": Field(int, 10, "", "entries one vehicle holds at most", 1, 100000),
+    },
     "replan": {
         "interval": Field(float, 0.0, "s", "sim time between replans (0: plan once, the paper)", 0.0, 60.0),
         "latency": Field(float, 0.1, "s", "sim time from a replan's state to its use", 0.0, 5.0),

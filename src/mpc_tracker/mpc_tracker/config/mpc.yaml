@@ -31,3 +31,5 @@ osqp:
   max_iter: 4000            # OSQP iteration limit (-)
   eps_abs: 1.0e-5           # OSQP absolute tolerance (-)
   eps_rel: 1.0e-5           # OSQP relative tolerance (-)
+  time_limit: 0.5           # wall time one solve may take, then the fallback (s); solves take ~1 ms, so a stop
+                            # (SIGTERM) is never held longer than this by the solver

@@ -17,9 +17,6 @@ are not run again, and the results are the same for any --jobs and either execut
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -36,6 +33,7 @@ from vehicle_sim.scenario import WarmupError, as_observed, build_scene
 
 from paretolane.bench import cpu_reference
 from paretolane.closed_loop import closed_loop_run, receding_run
+from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import cell_inputs, write_csv
 from paretolane.experiments.executors import run_tasks
 from paretolane.experiments.intervals import bootstrap, wilson
@@ -126,7 +124,7 @@ def case_tasks(args, inputs, seed: int | None = None, prefix: str = "") -> list[
                 task["rejected"] = str(error)
             else:
                 task.update(scenario=cell.scenario, drivers=cell.drivers, planner=cell.planner, mpc=mpc)
-            task["key"] = hashlib.sha256(json.dumps(task, sort_keys=True, default=str).encode()).hexdigest()[:16]
+            task["key"] = task_key(task)
             tasks.append(task)
     return tasks
 
@@ -209,25 +207,19 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
         tasks = case_tasks(args, inputs, seeds[0])
     else:  # several draws: each one's cases under its own ids, pooled
         tasks = [task for seed in seeds for task in case_tasks(args, inputs, seed, f"seed{seed}-")]
-    folder = out / "cases"
-    folder.mkdir(exist_ok=True)
-    done = {}
-    for task in tasks:
-        stored = stored_case(folder / f"{task['id']}.json")
-        if stored is not None and stored.get("key") == task["key"]:
-            done[task["id"]] = stored["cases"]
+    cases = CaseStore(out, "mismatch")
+    done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
     todo = [task for task in tasks if task["id"] not in done]
     print(f"machine speed: a fixed Python loop takes {1e3 * cpu_reference():.0f} ms (lower is faster)", flush=True)
     print(
-        f"[mismatch] {2 * len(tasks)} cases ({2 * len(done)} already in {folder}), "
+        f"[mismatch] {2 * len(tasks)} cases ({2 * len(done)} already in {cases.folder}), "
         f"executor {args.executor}, {args.jobs} worker(s)",
         flush=True,
     )
     started = time.monotonic()
 
-    def store(task: dict, cases: list[dict]) -> None:  # as each task ends: a kill loses only what runs
-        write_atomically(folder / f"{task['id']}.json", json.dumps({"key": task["key"], "cases": cases}, indent=1))
-        done[task["id"]] = cases
+    def store(task: dict, result: list[dict]) -> None:  # as each task ends: a kill loses only what runs
+        done[task["id"]] = cases.store(task, result)
 
     run_tasks(run_case, todo, args.executor, args.jobs, args.address, lambda t, r: f"{t['id']}: {r[0]['status']}",
               store)  # fmt: skip
@@ -240,27 +232,6 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
     if len(seeds) > 1:
         write_seed_summary(results, seeds, out)
     return 0
-
-
-def stored_case(path: Path) -> dict | None:
-    """A case file's contents; None if there is none, or (said in one line) if it is unreadable:
-    a write cut short by a kill before atomic writes, or a hand edit. Such a case runs again."""
-    if not path.exists():
-        return None
-    try:
-        with path.open() as handle:
-            stored = json.load(handle)
-    except (OSError, ValueError) as error:
-        print(f"[mismatch] {path}: unreadable ({type(error).__name__}); its cases run again", flush=True)
-        return None
-    return stored if isinstance(stored, dict) else None
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """`text` into `path` through a temporary file and a rename: the file is whole or absent."""
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(text)
-    os.replace(partial, path)
 
 
 def _ttc(case: dict, name: str) -> float:

@@ -7,6 +7,7 @@ travel time and delay per vehicle, stops, every vehicle's minimum TTC, collision
 requests and answers (OK, INFEASIBLE, INVALID_INPUT), plans driven to their end, given up and
 fallbacks, and its plan latency. CSV, markdown, a summary plot and the time-space speed heatmap
 of the open lane (Fig. 11's layout) per arm and cell (first seed) under runs/experiments/workzone/.
+Each run is kept in cases/ as it ends (experiments.case_store): a rerun computes only what is missing.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from vehicle_sim.plots import pyplot, save_figure, speed_heatmap
 
+from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import QUICK_SOLVER, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
 from paretolane.workzone_run import ARMS
@@ -89,15 +91,25 @@ def workzone_experiment(args, inputs, out: Path) -> int:
 
     load_workzone(args.workzone, [*(QUICK_OVERRIDES if args.quick else []), *args.workzone_set])  # errors first
     tasks = tasks_of(args)
-    print(f"[workzone] {len(tasks)} runs ({len(ARMS)} arms), executor {args.executor}, {args.jobs} worker(s)")
-    started = time.monotonic()
-    results = run_tasks(run_case, tasks, args.executor, args.jobs, args.address,
-                        lambda task, result: f"{task['id']}: {result['discharge_veh_h']:.0f} veh/h")  # fmt: skip
-    print(f"[workzone] {len(tasks)} runs in {time.monotonic() - started:.1f} s")
-    for result in results:
+    for task in tasks:
+        task["key"] = task_key(task)
+    cases = CaseStore(out, "workzone")
+    done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
+    todo = [task for task in tasks if task["id"] not in done]
+    print(f"[workzone] {len(tasks)} runs ({len(ARMS)} arms; {len(done)} already in {cases.folder}), "
+          f"executor {args.executor}, {args.jobs} worker(s)")  # fmt: skip
+
+    def store(task: dict, result: dict) -> None:  # as each run ends (its heatmap drawn): a kill loses only what runs
         samples = result.pop("samples")
         if samples:
             heatmap(samples, result, out)
+        done[task["id"]] = cases.store(task, result)
+
+    started = time.monotonic()
+    run_tasks(run_case, todo, args.executor, args.jobs, args.address,
+              lambda task, result: f"{task['id']}: {result['discharge_veh_h']:.0f} veh/h", store)  # fmt: skip
+    print(f"[workzone] {len(todo)} runs in {time.monotonic() - started:.1f} s")
+    results = [done[task["id"]] for task in tasks]
     names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
     write_csv(out / "runs.csv", names, [[result[name] for name in names] for result in results])
     (out / "reasons.json").write_text(json.dumps({r["id"]: r["reasons"] for r in results}, indent=1))

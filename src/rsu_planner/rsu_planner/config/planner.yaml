@@ -63,6 +63,10 @@ prediction:                   # the RSU's own nominal driver model: what it assu
     delta: 4.0                # exponent (-)
     emergency_decel: 9.0      # (m/s^2)
     hard_braking_decel: 4.5   # (m/s^2)
+requests:                     # the request queue (rsu_planner/request_queue.py, docs/ROBUSTNESS.md)
+  horizon: 10.0               # latest t0 taken past the newest traffic state (s); later ones are REJECTED at once
+  queue_entries: 100          # distinct (vehicle, lane, t0) waiting for their state at most (-)
+  vehicle_share: 10           # of those, held by one vehicle at most (-); a full queue evicts the largest holder's latest
 replan:                       # the receding-horizon RSU (docs/PLANNER.md); interval 0 = plan once, the paper
   interval: 0.0               # sim time between replans while a lane change is active (s); 0 = plan once
   latency: 0.1                # sim time from the state a replan uses to the time it acts (s): fixed, deterministic
