@@ -27,12 +27,16 @@ SCENE = build_scene(CONFIG, DRIVERS)
 T0_NS = messages.ns_from_seconds(SCENE.state.t)
 
 
-def state_bytes(t_ns: int = T0_NS, x_shift: float = 0.0) -> bytes:
-    """The default scene at t0 as the simulator serializes it (optionally moved along the road)."""
+def state_bytes(t_ns: int = T0_NS, x_shift: float = 0.0, av_lc_role: int | None = None) -> bytes:
+    """The default scene at t0 as the simulator serializes it (optionally moved along the road,
+    AV_LC with another role)."""
     s, p = SCENE.state, SCENE.params
     y = np.where(SCENE.lanes == TARGET_LANE, 3.5, 0.0)
+    roles = SCENE.roles.copy()
+    if av_lc_role is not None:
+        roles[SCENE.av_lc] = av_lc_role
     columns = messages.state_columns(
-        SCENE.ids, SCENE.lanes, SCENE.roles, s.x + x_shift, y, np.zeros_like(s.x), s.v, s.a, s.jerk, p.length, p.width
+        SCENE.ids, SCENE.lanes, roles, s.x + x_shift, y, np.zeros_like(s.x), s.v, s.a, s.jerk, p.length, p.width
     )
     return messages.traffic_state_cdr(t_ns, columns)
 
@@ -343,7 +347,10 @@ def test_tracker_waits_for_a_replan_answer_and_switches_without_a_new_mpc():
         and service.tracks[0].mpc is mpc
     )
     end = T0_NS + messages.ns_from_seconds(4.2)
-    assert service.on_state(state_bytes(end)) == []  # past t_end with follow_after: AV_LC follows on its own
+    assert len(service.on_state(state_bytes(end))) == 1  # past t_end, still a lane changer: not settled yet
+    handed_back = end + messages.ns_from_seconds(0.1)
+    assert service.on_state(state_bytes(handed_back, av_lc_role=ROLE_AV)) == []  # the simulator gave it back
+    assert 0 not in service.tracks
 
 
 def test_validation_status_codes_are_the_messages():

@@ -6,7 +6,8 @@ request (plans that arrive before their request, which another topic carries, wa
 each with its own LTV-MPC (`VehicleTrack`), every command bounded by the onboard safety layer
 (`mpc_tracker.guard`) toward the vehicles ahead in the state it answers; it answers every traffic state from each plan's
 t_start on, once per stamp and vehicle, while the state shows the vehicle as a lane changer
-(ROLE_AV_LC; the simulator gives an arrived one back to its model); it keeps nothing across manoeuvres: a new plan
+(ROLE_AV_LC; the simulator gives one back to its model, published as an AV, once it has
+settled in its new lane: past t_end too); it keeps nothing across manoeuvres: a new plan
 drops the vehicle's old one, a simulation clock that goes back (a new run) drops every plan
 and its answered stamps.
 """
@@ -168,8 +169,6 @@ class TrackerService:
         t = messages.seconds_from_ns(t_ns)
         if t < plan.t_start - 1e-9 or t_ns in track.answered:
             return None
-        if plan.follow_after and t >= plan.t_end - 1e-9:
-            return None  # arrived: the vehicle follows on its own model from here
         try:
             traffic = messages.vehicles_from_cdr(data)  # every vehicle: the safety layer's view
             i = traffic.index_of(plan.vehicle_id)

@@ -24,7 +24,7 @@ from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPla
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
 from vehicle_sim.engines import close_simulator, scene_simulator
-from vehicle_sim.road import lane_y
+from vehicle_sim.road import lane_y, settled_in_lane
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
 
@@ -94,6 +94,12 @@ class TrackedRun:
                                                 action.accel, ahead, action.gap))  # fmt: skip
         return action.accel
 
+    def settled(self, centre: float) -> bool:
+        """AV_LC's plant has reached the lane centred at `centre` (vehicle_sim.road.settled_in_lane)."""
+        return self.vehicle is not None and settled_in_lane(
+            self.vehicle[1], self.vehicle[2], centre, self.config["lane_change"]
+        )
+
     def close(self) -> None:
         close_simulator(self.sim)
 
@@ -128,8 +134,9 @@ def closed_loop_run(
         if arm is not None:
             arm(sim, t_start)
         for k in range(run.steps):
-            if follow_after and not sim.finished and sim.t >= t_start + duration - 1e-9:
-                sim.finish_lane_change(config["lane_change"]["lane_width"])
+            width = config["lane_change"]["lane_width"]
+            if follow_after and not sim.finished and sim.t >= t_start + duration - 1e-9 and run.settled(width):
+                sim.finish_lane_change(width)
             run.step(k, reference)
     finally:
         run.close()
@@ -205,10 +212,11 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
                 elif decision.action == CANCEL and not sim.in_stage2():
                     sim.cancel_lane_change()
                     reference = current = None
+            width = config["lane_change"]["lane_width"]
             arrived = current is not None and not current.aborting and sim.t >= current.t_end - 1e-9
-            if arrived and sim.in_stage2():  # car following in the target lane from here on
-                sim.finish_lane_change(config["lane_change"]["lane_width"])
-            if abort_end is not None and sim.t >= abort_end - 1e-9:  # back in its lane: IDM again
+            if arrived and sim.in_stage2() and run.settled(width):  # car following in the target lane from here on
+                sim.finish_lane_change(width)
+            if abort_end is not None and sim.t >= abort_end - 1e-9 and run.settled(0.0):  # back in its lane: IDM
                 sim.end_lane_change()
                 run.vehicle, reference, abort_end, current = None, None, None, None
             run.step(k, reference)

@@ -124,7 +124,9 @@ def read_run(path: Path) -> RunLog:
             j = position[vehicle.id]
             for name in arrays:
                 arrays[name][row, j] = getattr(vehicle, name)
-            length[j], width[j], roles[j] = vehicle.length, vehicle.width, vehicle.role
+            length[j], width[j] = vehicle.length, vehicle.width
+            if roles[j] != ROLE_AV_LC:  # a lane changer stays one after it is handed back (an AV then)
+                roles[j] = vehicle.role
     t = np.array([seconds_from_ns(ns_from_stamp(msg.header.stamp)) for _, msg in states])
     wall = np.array([seconds_from_ns(log_time) for log_time, _ in states])
     x_front, y_front = front_bumper(arrays["x"], arrays["y"], arrays["heading"], length)

@@ -34,9 +34,13 @@ class ServicesRun:
     braking: list = field(default_factory=list)
 
 
-def services_run(config: dict, drivers: dict, planner_settings: dict, mpc_settings: dict) -> ServicesRun:
-    """One run of the lockstep with the planner's and tracker's services, at the nodes' default parameters."""
-    timing = Timing.of(node_file_values(SIMULATOR_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml"))
+def services_run(
+    config: dict, drivers: dict, planner_settings: dict, mpc_settings: dict, timing_overrides: dict | None = None
+) -> ServicesRun:
+    """One run of the lockstep with the planner's and tracker's services, at the nodes' default
+    parameters (`timing_overrides`: the simulator node's, e.g. receding_interval)."""
+    values = node_file_values(SIMULATOR_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml")
+    timing = Timing.of({**values, **(timing_overrides or {})})
     hold_after = node_file_values(TRACKER_PARAMETERS, "mpc_tracker", "mpc_tracker_node.yaml")["hold_after"]
     notes: list[str] = []
     lockstep = Lockstep(config, drivers, timing, REQUEST_PREFIX, notes.append, notes.append)

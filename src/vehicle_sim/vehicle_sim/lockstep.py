@@ -39,7 +39,7 @@ from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
 from vehicle_sim.engines import close_simulator, scene_simulator, sumo_scene_simulator
 from vehicle_sim.parameters import AV
-from vehicle_sim.road import lane_y
+from vehicle_sim.road import lane_y, settled_in_lane
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
 
 REQUEST_PREFIX_BITS, REQUEST_COUNTER_BITS = 47, 16  # request id = random run prefix, then a counter
@@ -248,7 +248,9 @@ class Lockstep:
         y[i] = y_lc
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
-        roles = scene.roles.copy() if self.others else scene.roles
+        roles = scene.roles.copy()
+        if self.sim.finished:  # handed back to its model (settled in the target lane): an AV, the tracker stops
+            roles[i] = ROLE_AV
         for other in self.others:
             j = other.index
             if other.arrived:  # SUMO drives it: where SUMO has it, an AV of the target lane
@@ -298,7 +300,11 @@ class Lockstep:
     def _arrivals(self) -> None:
         """A further lane changer at its t_end arrives: SUMO's IDM drives it from this step on."""
         for other in self.others:
-            if self._other_in_stage2(other) and self.t_ns >= messages.ns_from_seconds(other.plan.t_end):
+            if (
+                self._other_in_stage2(other)
+                and self.t_ns >= messages.ns_from_seconds(other.plan.t_end)
+                and self._settled(other.vehicle, self.lane_width)
+            ):
                 self.sim.finish_lane_change(self.lane_width, other.index)
                 other.arrived, other.vehicle = True, None
                 other.commands.clear()
@@ -434,11 +440,16 @@ class Lockstep:
         if self.replan_ns is None or self.plan is None:
             return
         arrived = self.abort_end_ns is None and self.t_ns >= messages.ns_from_seconds(self.plan.t_end)
-        if arrived and self._in_stage2():  # car following in the target lane from here on
+        if arrived and self._in_stage2() and self._settled(self.vehicle, self.lane_width):  # on its new lane's IDM
             self.sim.finish_lane_change(self.lane_width)
-        if self.abort_end_ns is not None and self.t_ns >= self.abort_end_ns:  # back in its lane: IDM again
+        back = self.abort_end_ns is not None and self.t_ns >= self.abort_end_ns
+        if back and self._settled(self.vehicle, 0.0):  # back in its lane: IDM again
             self.sim.end_lane_change()
             self.vehicle, self.abort_end_ns, self.plan = None, None, None
+
+    def _settled(self, vehicle: np.ndarray | None, centre: float) -> bool:
+        """A tracked plant has reached the lane centred at `centre` (vehicle_sim.road.settled_in_lane)."""
+        return vehicle is not None and settled_in_lane(vehicle[1], vehicle[2], centre, self.config["lane_change"])
 
     def _av_lc_motion(self):
         """AV_LC's (x, y, v, a) at the end of this step from the command, in stage 2; else None."""

@@ -33,3 +33,11 @@ def first_lane_changer_id(vehicles: int) -> int:
 def lane_y(lanes: np.ndarray, lane_width: float) -> np.ndarray:
     """Lateral position (m) of each lane's centre."""
     return np.select([lanes == TARGET_LANE, lanes == RAMP_LANE], [lane_width, 2.0 * lane_width], 0.0)
+
+
+def settled_in_lane(y: float, heading: float, centre: float, lane_change: dict) -> bool:
+    """Whether a tracked lane changer has reached the lane centred at `centre`: laterally within
+    `lane_change.arrival_offset` of it and straight within `arrival_heading`. Only then does the
+    simulator give it back to its car-following model, which keeps it on the centre: what is
+    left to snap is no more than these (a plan's t_end alone left up to 1.2 m)."""
+    return abs(y - centre) <= lane_change["arrival_offset"] and abs(heading) <= lane_change["arrival_heading"]

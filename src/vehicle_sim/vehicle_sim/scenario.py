@@ -71,6 +71,15 @@ SCENARIO_SCHEMA = {
         "insertion_lateral_offset": Field(
             float, 1.5, "m", "with insertion_rule=lateral_overlap: |y| from which it does", 0.0, 6.0
         ),
+        "arrival_offset": Field(
+            float,
+            0.05,
+            "m",
+            "lateral distance from the lane centre within which a tracked lane change has arrived",
+            0.001,
+            1.0,
+        ),
+        "arrival_heading": Field(float, 0.01, "rad", "|heading| within which it has arrived", 0.0001, 0.5),
         "stage1_leader": Field(
             str, "obstacle", "", "whom AV_LC follows on IDM before t_start", choices=("obstacle", "target_leader")
         ),

@@ -27,6 +27,8 @@ lane_change:
   lane_width: 3.5            # D0 (m)
   insertion_rule: t_start    # t0 | t_start | lateral_overlap: when vehicle 11 starts to follow AV_LC
   insertion_lateral_offset: 1.5  # |y| from which it does, with lateral_overlap (m)
+  arrival_offset: 0.05        # given back to its car-following model at t_end once this near the lane centre (m)
+  arrival_heading: 0.01       # ... and this straight (rad); until then the tracker holds the lane centre
   stage1_leader: obstacle    # obstacle | target_leader: whom AV_LC follows on IDM before t_start
 fault:                       # the world departs from the RSU's prediction (vehicle_sim/faults.py); none: it does not
   kind: none                 # none | leader_brakes | aggressive_follower | upstream_joiner | stopped_ahead | origin_leader_brakes
