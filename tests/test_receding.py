@@ -277,32 +277,3 @@ def test_bench_replan_prints_latency_split_and_front_quality():
     assert "warm / cold hypervolume over 3 replans: min" in out and "a cold plan with another seed / cold: min" in out
     ratios = [float(line.split("hypervolume ")[1].split(" %")[0]) for line in replans]
     assert len(ratios) == 3 and all(50.0 < r <= 105.0 for r in ratios)
-
-
-def test_a_cheaper_plan_that_comes_closer_is_not_taken_for_its_cost(scene, state, monkeypatch):
-    """A switch for cost alone keeps the active plan's least predicted RSS margin (the cancel set):
-    the same plan compared with itself comes no closer; an offset that cuts in closer behind
-    the target-lane follower's leader does; and in a run whose replans switch for cost, no cost
-    switch is taken once every cheaper plan is said to come closer."""
-    planner = RecedingPlanner(CONFIG, SETTINGS)
-    near, far = (evaluate(state, np.array([[0.0, 4.0, 20.0, offset]]), SETTINGS) for offset in (-15.0, 15.0))
-    margin = {name: planner.own_margins(state, ev)[: planner.lookahead_samples(state)].min()
-              for name, ev in (("near", near), ("far", far))}  # fmt: skip
-    closer, further = ("near", "far") if margin["near"] < margin["far"] else ("far", "near")
-    evals = {"near": near, "far": far}
-    assert planner.closer_than_active(state, near, state, near) is None
-    assert planner.closer_than_active(state, evals[further], state, evals[closer]) is None
-    reason = planner.closer_than_active(state, evals[closer], state, evals[further])
-    assert reason is not None and f"{margin[closer]:.2f} m < the active plan's {margin[further]:.2f} m" in reason
-    quick = load_planner_settings(overrides=[*prediction_overrides(DRIVERS), "solver.population=20",
-                                             "solver.generations=3", "replan.interval=0.5"])  # fmt: skip
-
-    def cost_switches():
-        _, run = receding_run(scene, CONFIG, quick, load_mpc_settings(), scene.state.t + 8.0)
-        return [d for d in run.log if d.action == "switch" and d.reason.startswith("cost")], run
-
-    switched, _ = cost_switches()
-    assert switched  # this run's replans do switch for cost
-    monkeypatch.setattr(RecedingPlanner, "closer_than_active", lambda *args: "comes closer")
-    refused, run = cost_switches()
-    assert refused == [] and any(d.action == "keep" and d.reason == "comes closer" for d in run.log)

@@ -16,8 +16,7 @@ makes once at t0, again at every replan, without ROS. Its phases:
 Each replan re-evaluates the active plan from the new state (how it continues from there)
 and runs NSGA-II warm-started from the last population moved to the new time, plus fresh
 random members, for a fixed number of generations. A new plan replaces the active one when
-it is feasible, passes the RSS check and costs `switch_margin` less without coming closer
-to a neighbour (its least predicted RSS margin no less than the active plan's); or when the active plan
+it is feasible, passes the RSS check and costs `switch_margin` less; or when the active plan
 became infeasible (at once) or failed the RSS check `unsafe_hysteresis` times in a row (held
 to its own predicted RSS margin less `prediction_tolerance`, or to the rule itself:
 `safety_check.active_against`).
@@ -165,7 +164,7 @@ class RecedingPlanner:
         state = planning_state(scene, self.config, settings, self.commitments)
         if executing:
             state = replace(state, lateral=np.asarray(lateral, float))
-        active_ok, active_reason, active_eval, own = True, "", None, None
+        active_ok, active_reason, active_eval = True, "", None
         if self.active is not None and self.active.kind == FOLLOW:
             active_ok, active_reason = False, "braking behind the target-lane leader"
         elif self.active is not None:
@@ -200,11 +199,7 @@ class RecedingPlanner:
                 return self._take(result, state, SWITCH, active_reason, wall, new_eval)
             active_total = float(active_eval.objectives[0].sum())
             if new.total < active_total * (1.0 - self.replan["switch_margin"]):
-                closer = self.closer_than_active(state, new_eval, own, active_eval)
-                if closer is None:
-                    why = f"cost {new.total:.3f} < {active_total:.3f}"
-                    return self._take(result, state, SWITCH, why, wall, new_eval)
-                return self._record(Decision(t, KEEP, self.phase, self.active, closer, wall, result))
+                return self._take(result, state, SWITCH, f"cost {new.total:.3f} < {active_total:.3f}", wall, new_eval)
             return self._record(Decision(t, KEEP, self.phase, self.active, "", wall, result))
         if active_ok and self.active is not None:
             return self._record(Decision(t, KEEP, self.phase, self.active, new_reason, wall, result))
@@ -318,19 +313,6 @@ class RecedingPlanner:
             m.y[0], m.x[0], m.vx[0], state.av_lc_length, neighbours, state.lane_width, self.rss("cancel")
         )
         return margins.min(axis=0)
-
-    def closer_than_active(self, state, new_eval, own_state, active_eval) -> str | None:
-        """Why a cheaper new plan is not taken for its cost alone: its least predicted RSS margin
-        (the `cancel` set, over the lookahead) is below the active plan's; None if it is not.
-        A switch for cost must not come closer to a neighbour (a cut-in closer than the gap held)."""
-        if new_eval is None:
-            return None
-        k = self.lookahead_samples(state)
-        new = float(self.own_margins(state, new_eval)[:k].min())
-        held = float(self.own_margins(own_state, active_eval)[:k].min())
-        if new >= held - MARGIN_TOLERANCE:
-            return None
-        return f"a cheaper plan comes closer (least RSS margin {new:.2f} m < the active plan's {held:.2f} m)"
 
     def planned_floor(self, t: float, state: PlanningState) -> np.ndarray:
         """Per lookahead sample from t: the least margin the active plan may show, min(0, its own
@@ -478,7 +460,6 @@ def abort_motion(state: PlanningState, duration: float) -> Motion:
     )  # fmt: skip
 
 
-MARGIN_TOLERANCE = 1e-6  # m: margins equal to rounding are equal (a switch is not refused over an ulp)
 BRAKING_SEEN = 0.5  # m/s^2: a leader decelerating harder than this is seen braking (`braking_on`)
 
 
