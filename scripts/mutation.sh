@@ -20,6 +20,7 @@ MODULES=(
   "src/vehicle_sim/vehicle_sim/kernels.py|tests/test_car_following.py tests/test_platoon.py||off"
   "src/vehicle_sim/vehicle_sim/platoon.py|tests/test_platoon.py||on"
   "src/mpc_tracker/mpc_tracker/guard.py|tests/test_guard.py|not over_a_grid|on"
+  "src/rsu_planner/rsu_planner/request_queue.py|tests/test_services.py|planner or queue or request or flood or share|on"
 )
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
 # results) are not mutated; every other mutmut 2 mutation type is.

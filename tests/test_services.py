@@ -145,6 +145,51 @@ def test_every_request_whose_state_is_gone_or_never_comes_is_answered():
     assert len(service.queue) == 0
 
 
+def test_queue_refusals_name_their_times_and_the_horizon_is_inclusive():
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    service.on_state(state_bytes())  # 300 s: the oldest and the newest
+    edge = SCENE.state.t + QUEUE["horizon"]
+    assert service.on_request(request(1, t0=edge)) == []  # exactly the horizon past: it waits
+    [far] = service.on_request(request(2, t0=edge + 0.1))
+    assert far.plan.reason == (
+        f"t0 = {edge + 0.1:.6g} s is more than {QUEUE['horizon']:g} s (requests.horizon) past the newest "
+        "traffic state (300.00 s)"
+    )
+    [old] = service.on_request(request(3, t0=299.0))
+    assert old.plan.reason == "the traffic state at t0 = 299 s is no longer kept (the oldest is 300.00 s); ask again"
+    service.on_state(state_bytes(T0_NS + DT_NS))
+    [off] = service.on_request(request(4, t0=300.05))
+    assert off.plan.reason == (
+        "the traffic state at t0 = 300.05 s never came (states are kept from 300.00 s, none at this t0); ask again"
+    )
+
+
+def test_one_entry_takes_a_hundred_request_ids_and_refuses_the_next_naming_its_vehicle():
+    MAX_IDS_PER_ENTRY = 100  # docs/PLANNER.md: 100 distinct ids per entry
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for k in range(MAX_IDS_PER_ENTRY):
+        assert service.on_request(request(k, t0=301.0, vehicle_id=7, target_lane=0)) == []
+    [refused] = service.on_request(request(MAX_IDS_PER_ENTRY, t0=301.0, vehicle_id=7, target_lane=0))
+    assert refused.plan.status == LaneChangePlan.STATUS_REJECTED
+    assert refused.plan.reason == f"{MAX_IDS_PER_ENTRY} request ids already wait for vehicle 7 at this t0"
+    assert len(service.pending) == MAX_IDS_PER_ENTRY
+
+
+def test_queue_ties_go_by_arrival_and_a_full_queue_evicts_the_latest_arrival():
+    """Two vehicles the state does not have (no position: a tie) at one t0 are answered in the
+    order they asked; a full queue of one entry each at one t0 evicts the one that came last."""
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for k, vehicle in enumerate((61, 60, 62)):
+        assert service.on_request(request(k, vehicle_id=vehicle)) == []
+    answers = service.on_state(state_bytes())
+    assert [a.plan.vehicle_id for a in answers] == [61, 60, 62]
+    full = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    for k in range(QUEUE["queue_entries"]):
+        assert full.on_request(request(k, t0=320.0, vehicle_id=100 + k)) == []
+    [evicted] = full.on_request(request(999, t0=320.0, vehicle_id=7))
+    assert evicted.plan.request_id == QUEUE["queue_entries"] - 1 and "evicted" in evicted.plan.reason
+
+
 def test_a_legitimate_request_after_a_flood_of_twenty_thousand_is_planned():
     service = PlannerService(CONFIG, SMALL, None, lambda _: None)
     service.on_state(state_bytes())
