@@ -244,3 +244,39 @@ def test_a_slow_car_reaches_the_car_ahead_later_and_steers_further_meanwhile():
     crawl = scene(2.1, 0.5, 0.0, y=2.0, heading=0.5)
     assert both(1.0, crawl).kind == GUARD_NONE
     assert both(1.0, scene(2.1, 0.5, 0.0, y=2.0)).kind == GUARD_SAFE_SPEED  # straight on: it counts
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        ("stopped_ahead", dict(gap=30.0, onset=0.5)),
+        ("stopped_ahead", dict(gap=45.0, onset=0.5)),
+        ("origin_leader_brakes", dict(gap=10.0, decel=6.0, onset=0.0, duration=60.0)),
+    ],
+)
+def test_a_car_stopped_half_across_the_line_stands_and_the_run_goes_on(case):
+    """The layer stops AV_LC before it has crossed (a wreck too close, unavoidable); it is
+    never handed back unsettled, so it stands tracked while the follower stops behind it. The
+    plant's braking used to leave it at 1e-168 m/s, at which the follower's LCM rate was NaN and
+    the run stopped ("non-finite jerk for vehicle 11"); a car that slow stands."""
+    from paretolane.experiments.common import QUICK_SOLVER
+    from paretolane.experiments.fault_sweep import sweep_case
+    from rsu_planner.settings import load_planner_settings, prediction_overrides
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.scenario import load_scenario
+
+    drivers = load_drivers()
+    settings = load_planner_settings(overrides=[*prediction_overrides(drivers), *QUICK_SOLVER])
+    base = {"config": load_scenario(), "drivers": drivers, "settings": settings, "mpc": load_mpc_settings()}
+    rows = sweep_case({**base, "case": case})["rows"]
+    assert {r[3] for r in rows} == {"plan_once", "plan_once_follow", "receding"}
+    assert all(float(r[6]) >= -9.0 - 1e-9 for r in rows)
+
+
+def test_a_plant_slower_than_standstill_speed_stands():
+    from vehicle_sim import bicycle
+
+    slowing = bicycle.step(np.array([0.0, 0.0, 0.0, 1.5e-6]), -1e-5, 0.0, 2.8, 0.1)  # 1.5e-6 - 1e-6 m/s
+    assert slowing[3] == 0.0 and slowing[0] == pytest.approx(1.5e-7 - 0.5e-7)
+    moving = bicycle.step(np.array([0.0, 0.0, 0.0, 3e-6]), -1e-5, 0.0, 2.8, 0.1)
+    assert moving[3] == pytest.approx(2e-6, abs=1e-15)

@@ -6,7 +6,9 @@ acceleration a and front-wheel steering angle delta:
 Eq. 12 has v_r as an input; here the speed is a state driven by a, so that the tracker
 commands acceleration (what the simulator and the jerk bound need). Integration: classic
 4th-order Runge-Kutta over one sample with the inputs held (zero-order hold); speeds are
-kept non-negative.
+kept non-negative, and a speed below STANDSTILL_SPEED is a stopped car (0): braking that eases
+off as it stops (the onboard layer's, the MPC's) otherwise leaves speeds like 1e-168 m/s, at
+which a follower's LCM rate came out NaN.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ STATE_SIZE = 4  # x, y, phi, v
 INPUT_SIZE = 2  # a, delta
 X, Y, PHI, V = range(STATE_SIZE)
 ACCEL, STEER = range(INPUT_SIZE)
+STANDSTILL_SPEED = 1e-6  # m/s: slower than this, the car stands
 
 
 def derivative(state: np.ndarray, accel, steer, wheelbase: float) -> np.ndarray:
@@ -36,7 +39,7 @@ def step(state: np.ndarray, accel: float, steer: float, wheelbase: float, dt: fl
     k3 = derivative(state + 0.5 * dt * k2, accel, steer, wheelbase)
     k4 = derivative(state + dt * k3, accel, steer, wheelbase)
     nxt = state + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    nxt[V] = max(nxt[V], 0.0)
+    nxt[V] = nxt[V] if nxt[V] >= STANDSTILL_SPEED else 0.0
     return nxt
 
 
