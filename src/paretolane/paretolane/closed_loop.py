@@ -133,8 +133,8 @@ def closed_loop_run(
         sim.schedule_lane_change(t_start)
         if arm is not None:
             arm(sim, t_start)
+        width = config["lane_change"]["lane_width"]
         for k in range(run.steps):
-            width = config["lane_change"]["lane_width"]
             if follow_after and not sim.finished and sim.t >= t_start + duration - 1e-9 and run.settled(width):
                 sim.finish_lane_change(width)
             run.step(k, reference)
@@ -197,6 +197,7 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
         every = round(r["interval"] / dt) if r["interval"] > 0 else 0
         delay = round(r["latency"] / dt)
         pending: list[tuple[int, object]] = []  # (step at which it acts, decision)
+        width = config["lane_change"]["lane_width"]
         for k in range(run.steps):
             if every and k > 0 and k % every == 0 and first.plan is not None and not sim.finished:
                 i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
@@ -212,7 +213,6 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
                 elif decision.action == CANCEL and not sim.in_stage2():
                     sim.cancel_lane_change()
                     reference = current = None
-            width = config["lane_change"]["lane_width"]
             arrived = current is not None and not current.aborting and sim.t >= current.t_end - 1e-9
             if arrived and sim.in_stage2() and run.settled(width):  # car following in the target lane from here on
                 sim.finish_lane_change(width)

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 from lc_ros import messages
 from rsu_planner.settings import DECISION_NAMES
 
 SELECTIONS = {"min_norm": 0, "leftmost": 1, "weighted_sum": 2}  # LaneChangePlan.SELECTION_*
 
 
+@cache
 def status_names() -> dict[int, str]:
     """LaneChangePlan's status codes -> their names without STATUS_ (OK, INFEASIBLE, ..., REJECTED)."""
     from lc_msgs.msg import LaneChangePlan

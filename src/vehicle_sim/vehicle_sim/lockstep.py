@@ -248,7 +248,7 @@ class Lockstep:
         y[i] = y_lc
         heading = np.zeros_like(s.x)
         heading[i] = heading_lc
-        roles = scene.roles.copy()
+        roles = scene.roles.copy() if self.others or self.sim.finished else scene.roles
         if self.sim.finished:  # handed back to its model (settled in the target lane): an AV, the tracker stops
             roles[i] = ROLE_AV
         for other in self.others:
