@@ -21,8 +21,10 @@ setup:
 demo: setup
 	@$(IN_ENV) paretolane demo $(ARGS)
 
+# pytest-xdist workers: the DDS tests lease private domains, so they run side by side
+PYTEST_WORKERS ?= 2
 test: setup lint
-	@$(IN_ENV) python -m pytest $(PYTEST_ARGS)
+	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) $(PYTEST_ARGS)
 
 # not part of `make test`: mutates the sources in place; MODULES="src/.../x.py" for one
 mutation: setup

@@ -10,7 +10,7 @@ export PATH
 # Fast DDS's defaults.
 export PARETOLANE_DDS_PROFILE="${PARETOLANE_DDS_PROFILE:-off}"
 if [ "$PARETOLANE_DDS_PROFILE" = network ]; then
-  FASTRTPS_DEFAULT_PROFILES_FILE="$(python3 -m paretolane.dds network "${PARETOLANE_DDS_ADDRESS:?}" \
+  FASTRTPS_DEFAULT_PROFILES_FILE="$(python3 -m paretolane.graph.dds network "${PARETOLANE_DDS_ADDRESS:?}" \
     $(echo "${PARETOLANE_DDS_PEERS:-}" | tr ',' ' '))"
   export FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE="$FASTRTPS_DEFAULT_PROFILES_FILE"
 fi

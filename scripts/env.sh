@@ -33,7 +33,7 @@ export PARETOLANE_ROOT="$_pl_root"
 case "${PARETOLANE_DDS_PROFILE:-loopback}" in
   off) unset FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE ;;
   network)  # this host's address and its peers' (docs/GUIDE.md, "Two hosts")
-    FASTRTPS_DEFAULT_PROFILES_FILE="$("$_pl_root/.venv/bin/python" -m paretolane.dds network \
+    FASTRTPS_DEFAULT_PROFILES_FILE="$("$_pl_root/.venv/bin/python" -m paretolane.graph.dds network \
       "${PARETOLANE_DDS_ADDRESS:?PARETOLANE_DDS_PROFILE=network needs PARETOLANE_DDS_ADDRESS}" \
       $(echo "${PARETOLANE_DDS_PEERS:-}" | tr ',' ' '))" || return 1 2>/dev/null || exit 1
     export FASTRTPS_DEFAULT_PROFILES_FILE ;;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the MCAP logs under tests/data/ from a real closed-loop run of the node graph
 # (the paper's default scenario; selected and baseline plans). Run after changing a model,
-# the planner or the tracker: tests/test_replay.py replays these files.
+# the planner or the tracker: tests/integration/test_replay.py replays these files.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"

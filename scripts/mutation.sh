@@ -12,15 +12,15 @@ cd "$(dirname "$0")/.."
 
 # module | test files | pytest -k expression (empty: all) | numba jit
 MODULES=(
-  "src/mpc_tracker/mpc_tracker/mpc.py|tests/test_mpc.py||off"
-  "src/rsu_planner/rsu_planner/ellipse.py|tests/test_planner.py|ellipse or cheap_bound or vectorised_evaluation or constraint_cases|off"
-  "src/vehicle_sim/vehicle_sim/car_following.py|tests/test_car_following.py||on"
-  "src/rsu_planner/rsu_planner/quintic.py|tests/test_mpc.py tests/test_planner.py|quintic or derivative_table or stage_switch or motion_continuous or vectorised_evaluation or cost_terms|on"
-  "src/rsu_planner/rsu_planner/evaluation.py|tests/test_planner.py|not cli and not modes and not bad_input and not split_evaluation|on"
-  "src/vehicle_sim/vehicle_sim/kernels.py|tests/test_car_following.py tests/test_platoon.py||off"
-  "src/vehicle_sim/vehicle_sim/platoon.py|tests/test_platoon.py||on"
-  "src/mpc_tracker/mpc_tracker/guard.py|tests/test_guard.py|not over_a_grid|on"
-  "src/rsu_planner/rsu_planner/request_queue.py|tests/test_services.py|planner or queue or request or flood or share|on"
+  "src/mpc_tracker/mpc_tracker/mpc.py|tests/mpc_tracker/test_mpc.py||off"
+  "src/rsu_planner/rsu_planner/ellipse.py|tests/rsu_planner/test_planner.py|ellipse or cheap_bound or vectorised_evaluation or constraint_cases|off"
+  "src/vehicle_sim/vehicle_sim/car_following.py|tests/vehicle_sim/test_car_following.py||on"
+  "src/rsu_planner/rsu_planner/quintic.py|tests/mpc_tracker/test_mpc.py tests/rsu_planner/test_planner.py|quintic or derivative_table or stage_switch or motion_continuous or vectorised_evaluation or cost_terms|on"
+  "src/rsu_planner/rsu_planner/evaluation.py|tests/rsu_planner/test_planner.py|not cli and not modes and not bad_input and not split_evaluation|on"
+  "src/vehicle_sim/vehicle_sim/kernels.py|tests/vehicle_sim/test_car_following.py tests/vehicle_sim/test_platoon.py||off"
+  "src/vehicle_sim/vehicle_sim/platoon.py|tests/vehicle_sim/test_platoon.py||on"
+  "src/mpc_tracker/mpc_tracker/guard.py|tests/mpc_tracker/test_guard.py|not over_a_grid|on"
+  "src/rsu_planner/rsu_planner/request_queue.py|tests/integration/test_services.py|planner or queue or request or flood or share|on"
 )
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
 # results) are not mutated; every other mutmut 2 mutation type is.

@@ -19,7 +19,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 def ros_env(tmp_path: Path):
     """Environment for node processes: loopback profile, a private domain leased for this test
     (no other test, suite or run on this machine has it meanwhile)."""
-    from paretolane.dds import DomainLease, node_env
+    from paretolane.graph.dds import DomainLease, node_env
 
     lease = DomainLease(int.from_bytes(os.urandom(2), "little"))
     yield node_env(lease.domain)
@@ -29,7 +29,7 @@ def ros_env(tmp_path: Path):
 @pytest.fixture
 def process_group(ros_env: dict[str, str], tmp_path: Path):
     """A ProcessGroup stopped at teardown; asserts no started process is left running."""
-    from paretolane.processes import ProcessGroup, group_alive
+    from paretolane.graph.processes import ProcessGroup, group_alive
 
     group = ProcessGroup(ros_env, tmp_path / "logs")
     try:

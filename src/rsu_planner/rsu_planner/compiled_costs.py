@@ -179,6 +179,11 @@ def assemble_motion(
     return x, y, vx, vy, ax, ay, jx, jy
 
 
+# costs_and_bounds' bound columns by name: each is the constraint of evaluation.CONSTRAINTS so named
+SPEED_MIN, SPEED_MAX, ACCELERATION, JERK, FOLLOWER_COLLISION, FOLLOWER_DECEL = range(6)
+BOUND_COLUMNS = 6
+
+
 @njit(cache=True, parallel=True)
 def costs_and_bounds(
     x, vx, vy, ax, ay, jx, jy, k_start, k_end, k_insert, target_x, target_v, target_length,
@@ -200,7 +205,7 @@ def costs_and_bounds(
     rows, samples = x.shape
     m = fx.shape[2]
     objectives = np.empty((rows, 2))
-    bounds = np.empty((rows, 6))
+    bounds = np.empty((rows, BOUND_COLUMNS))
     for row in prange(rows):
         r = np.int64(row)
         per_step = np.empty(samples)
@@ -218,10 +223,10 @@ def costs_and_bounds(
             cost = step_cost(jerk if stage2 else abs(jx[r, k]), abs(speed - av_desired), safety, weights)
             per_step[k] = cost * (1.0 if k <= k_end[r] else 0.0) if plan_end else cost
             if stage2:
-                worst[0] = max(worst[0], limits[0] - speed)
-                worst[1] = max(worst[1], speed - limits[1])
-                worst[2] = max(worst[2], math.hypot(ax[r, k], ay[r, k]) - limits[2])
-                worst[3] = max(worst[3], jerk - limits[3])
+                worst[SPEED_MIN] = max(worst[SPEED_MIN], limits[0] - speed)
+                worst[SPEED_MAX] = max(worst[SPEED_MAX], speed - limits[1])
+                worst[ACCELERATION] = max(worst[ACCELERATION], math.hypot(ax[r, k], ay[r, k]) - limits[2])
+                worst[JERK] = max(worst[JERK], jerk - limits[3])
         objectives[r, 0] = pairwise_sum(per_step, 0, samples) * dt
         follower_sums = np.zeros(m)
         follower_steps = np.empty(samples)  # one follower's, summed pairwise when it is the only one
@@ -244,6 +249,7 @@ def costs_and_bounds(
                 follower_sums[i] = pairwise_sum(follower_steps, 0, samples)
             braking = max(braking, hardest - decel_limit[i])
         objectives[r, 1] = pairwise_sum(follower_sums * follower_weights, 0, m) * dt
-        bounds[r, 0], bounds[r, 1], bounds[r, 2], bounds[r, 3] = worst[0], worst[1], worst[2], worst[3]
-        bounds[r, 4], bounds[r, 5] = overlap, braking
+        for column in (SPEED_MIN, SPEED_MAX, ACCELERATION, JERK):
+            bounds[r, column] = worst[column]
+        bounds[r, FOLLOWER_COLLISION], bounds[r, FOLLOWER_DECEL] = overlap, braking
     return objectives, bounds

@@ -14,7 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 from vehicle_sim.platoon import PlatoonState
 
-from rsu_planner.compiled_costs import contiguous, costs_and_bounds, safety_term
+from rsu_planner.compiled_costs import (
+    ACCELERATION,
+    FOLLOWER_COLLISION,
+    FOLLOWER_DECEL,
+    JERK,
+    SPEED_MAX,
+    SPEED_MIN,
+    contiguous,
+    costs_and_bounds,
+    safety_term,
+)
 from rsu_planner.ellipse import FAR, closest_approach, semi_axes
 from rsu_planner.state import PlanningState
 from rsu_planner.trajectory import Motion, lane_change_motion
@@ -247,20 +257,18 @@ def _constraints(state, motion, followers, bounds, settings) -> np.ndarray:
         g_committed = clearance(x, y, length, width, heading_c)
     else:
         g_committed = np.full(motion.x.shape[0], -np.inf)
-    return np.stack(
-        [
-            bounds[:, 0],
-            bounds[:, 1],
-            bounds[:, 2],
-            bounds[:, 3],
-            c["distance_min"] - motion.distance,
-            motion.distance - c["distance_max"],
-            g_leader,
-            g_follower,
-            g_obstacle,
-            bounds[:, 4],
-            bounds[:, 5],
-            g_committed,
-        ],
-        axis=1,
-    )
+    columns = {
+        "speed_min": bounds[:, SPEED_MIN],
+        "speed_max": bounds[:, SPEED_MAX],
+        "acceleration": bounds[:, ACCELERATION],
+        "jerk": bounds[:, JERK],
+        "distance_min": c["distance_min"] - motion.distance,
+        "distance_max": motion.distance - c["distance_max"],
+        "collision_leader": g_leader,
+        "collision_follower": g_follower,
+        "collision_obstacle": g_obstacle,
+        "follower_collision": bounds[:, FOLLOWER_COLLISION],
+        "follower_decel": bounds[:, FOLLOWER_DECEL],
+        "collision_committed": g_committed,
+    }
+    return np.stack([columns[name] for name in CONSTRAINT_NAMES], axis=1)

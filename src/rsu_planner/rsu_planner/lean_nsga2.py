@@ -10,7 +10,7 @@ until the offspring is full); rank-and-crowding survival (pymoo's `NonDominatedS
 crowding distance, the last front cut by a randomised sort) with infeasible members after every
 feasible one, by violation. Every random number is drawn from one `numpy.random.Generator` in
 pymoo's order, so a run equals `pymoo.optimize.minimize(problem, NSGA2(...), seed=...)` bit for
-bit (tested against it in `tests/test_lean_nsga2.py`): pymoo stays the reference, this loop
+bit (tested against it in `tests/rsu_planner/test_lean_nsga2.py`): pymoo stays the reference, this loop
 leaves out its Individual and Population objects (most of a short run's time).
 """
 

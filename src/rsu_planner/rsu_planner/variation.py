@@ -6,7 +6,7 @@ gathers and sums are compiled, one pass each instead of some forty small numpy c
 mating; every power is still `numpy.power` on the very arrays pymoo hands it (numpy's SIMD
 power differs from libm's `pow` in the last bit for about one value in twenty), and the random
 numbers are drawn in pymoo's order, so children and generator state equal pymoo's (tested
-against both functions in `tests/test_lean_nsga2.py`).
+against both functions in `tests/rsu_planner/test_lean_nsga2.py`).
 """
 
 from __future__ import annotations

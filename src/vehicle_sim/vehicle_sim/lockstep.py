@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from lc_ros.config_io import ConfigError
@@ -39,6 +40,7 @@ from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
 from vehicle_sim.engines import close_simulator, scene_simulator, sumo_scene_simulator
 from vehicle_sim.parameters import AV
+from vehicle_sim.replan_events import RETURNED, apply_decision, settle_lane_change
 from vehicle_sim.road import lane_y, settled_in_lane
 from vehicle_sim.scenario import ORIGIN_LANE, ROLE_AV, ROLE_HV, TARGET_LANE, TargetLaneWarmup, build_scene
 
@@ -417,21 +419,19 @@ class Lockstep:
         return True
 
     def _receding_events(self) -> None:
-        """Before this step (as `paretolane.closed_loop.receding_run` orders them): a replan's
-        answer that applies now, AV_LC's arrival (car following from t_end) or the end of a return."""
+        """Before this step, in vehicle_sim.replan_events' order (the offline loop's too): a replan's
+        answer that applies now, then AV_LC's arrival (car following from t_end) or the end of a return."""
         if self.replan is not None and self.t_ns >= self.replan[1]:
             answer, self.replan, self.replan_answer = self.replan_answer, None, None
             t = messages.seconds_from_ns(self.t_ns)
             if answer.status == validation.PLAN_STATUS_CANCELLED:
-                if self.plan is not None and not self._in_stage2():
-                    self.sim.cancel_lane_change()
+                if self.plan is not None and apply_decision(self.sim, t, None):
                     self.info(f"t = {t:.1f} s: lane change cancelled ({answer.reason})")
                 self.plan = None
                 self.stop_ns = max(self.stop_ns, self.t_ns + messages.ns_from_seconds(self.timing.infeasible_hold))
             elif answer.revision != self.revision:
                 self.plan, self.revision = answer, answer.revision
-                if not self._in_stage2():
-                    self.sim.schedule_lane_change(answer.t_start)
+                apply_decision(self.sim, t, answer.t_start)
                 self.abort_end_ns = (
                     messages.ns_from_seconds(answer.t_end) if answer.status == validation.PLAN_STATUS_ABORTED else None
                 )
@@ -439,12 +439,10 @@ class Lockstep:
                 self.info(f"t = {t:.1f} s: revision {answer.revision} ({answer.action}), t_end {answer.t_end:.1f} s")
         if self.replan_ns is None or self.plan is None:
             return
-        arrived = self.abort_end_ns is None and self.t_ns >= messages.ns_from_seconds(self.plan.t_end)
-        if arrived and self._in_stage2() and self._settled(self.vehicle, self.lane_width):  # on its new lane's IDM
-            self.sim.finish_lane_change(self.lane_width)
-        back = self.abort_end_ns is not None and self.t_ns >= self.abort_end_ns
-        if back and self._settled(self.vehicle, 0.0):  # back in its lane: IDM again
-            self.sim.end_lane_change()
+        end_reached = self.t_ns >= messages.ns_from_seconds(self.plan.t_end)
+        aborting, t = self.abort_end_ns is not None, messages.seconds_from_ns(self.t_ns)
+        settled = partial(self._settled, self.vehicle)
+        if settle_lane_change(self.sim, t, end_reached, aborting, settled, self.lane_width) == RETURNED:
             self.vehicle, self.abort_end_ns, self.plan = None, None, None
 
     def _settled(self, vehicle: np.ndarray | None, centre: float) -> bool:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from vehicle_sim.braking import BrakingEvent, BrakingMonitor
+from vehicle_sim.metrics.braking import BrakingEvent, BrakingMonitor
 from vehicle_sim.noise import AccelerationNoise
 from vehicle_sim.parameters import AV, EXTERNAL
 from vehicle_sim.platoon import PlatoonState, collisions, start_history, step

@@ -33,9 +33,10 @@ from pathlib import Path
 
 import numpy as np
 from lc_ros.config_io import ConfigError
+from traci import constants as tc
 
 from vehicle_sim import sumo_scenario
-from vehicle_sim.braking import BrakingMonitor
+from vehicle_sim.metrics.braking import BrakingMonitor
 from vehicle_sim.platoon import PlatoonState
 from vehicle_sim.road import ORIGIN_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE, first_obstacle_id
 from vehicle_sim.run import CollisionEvent
@@ -44,9 +45,19 @@ from vehicle_sim.schedule import LaneChangeSchedule
 from vehicle_sim.sumo_settings import check_supported
 
 DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
-POSITION, SPEED, ACCELERATION, LANE_INDEX = 0x42, 0x40, 0x72, 0x52  # libsumo variable ids (traci.constants)
+SPEED_MODE_OFF = 0  # no safety check: the commanded speed is driven (SUMO's speed mode bits all off)
+LANE_CHANGE_OFF = 0  # SUMO's lane-change mode: no lane change of its own
+# the vehicle variables a run subscribes to, by SUMO's own names: the one place the project names them
+POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX = (
+    tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ACCELERATION, tc.VAR_ANGLE, tc.VAR_LANE_INDEX
+)  # fmt: skip
 
 _running: list[SumoSimulator] = []  # libsumo: one instance per process
+
+
+def sumo_running() -> bool:
+    """Whether this process has a SUMO run open (libsumo runs one per process)."""
+    return bool(_running)
 
 
 class SumoError(ConfigError):
@@ -157,7 +168,7 @@ class SumoSimulator(LaneChangeSchedule):
         """The scene's vehicles keep their lanes from t0 (AV_LC's change is ParetoLane's), and their
         state comes back every step."""
         for vid in self.ids:
-            self.traci.vehicle.setLaneChangeMode(vid, 0)
+            self.traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)
             self.traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
 
     def _start_native(self, drivers: dict) -> None:
@@ -192,7 +203,7 @@ class SumoSimulator(LaneChangeSchedule):
             raise SumoError(f"SUMO did not insert vehicle(s) {', '.join(missing[:5])} of {routes}")
         self._follow_scene()
         for i in self._speeds_set:
-            traci.vehicle.setSpeedMode(self.ids[i], 0)
+            traci.vehicle.setSpeedMode(self.ids[i], SPEED_MODE_OFF)
             traci.vehicle.setSpeed(self.ids[i], float(self.state.v[i]))
         self._track_background()
         self._read()
@@ -269,7 +280,7 @@ class SumoSimulator(LaneChangeSchedule):
         for j, (start, accel) in self.prescribed.items():
             if t >= start - 1e-9:
                 vid = self.ids[j]
-                traci.vehicle.setSpeedMode(vid, 0)
+                traci.vehicle.setSpeedMode(vid, SPEED_MODE_OFF)
                 traci.vehicle.setSpeed(vid, max(float(self.state.v[j] + accel(t) * self.dt), 0.0))
         commanded = None
         if stage2:
@@ -321,7 +332,7 @@ class SumoSimulator(LaneChangeSchedule):
         lane = 1 if abs(y) > self.lane_width / 2 else 0
         edge = self.road.edges[self.road.edge_at(x) or 0]  # a hint: keepRoute=2 places it by x, y alone
         try:
-            traci.vehicle.setSpeedMode(vid, 0)
+            traci.vehicle.setSpeedMode(vid, SPEED_MODE_OFF)
             traci.vehicle.moveToXY(
                 vid, edge, lane, float(x), float(y + self.y0), 90.0 - math.degrees(heading), keepRoute=2
             )
@@ -349,7 +360,7 @@ class SumoSimulator(LaneChangeSchedule):
                 "(0 and 1 are the scene's origin and target lanes)"
             )
         if not native:
-            traci.vehicle.setLaneChangeMode(vid, 0)
+            traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)
         traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, LANE_INDEX))
         number = self._background_base + len(self.number) - len(self.ids)
         role = sumo_scenario.role_of_type(traci.vehicle.getTypeID(vid))

@@ -6,7 +6,7 @@ disallows lane 0 (netconvert then connects nothing into it: lane 0 ends at the c
 vehicle on it must change lanes or stop), and lane 0 opens again after it. Demand: Poisson
 arrivals (SUMO's `period="exp(rate)"`) of HVs (Krauss, SUMO's lane-change model) and AVs
 (SUMO's IDM at drivers.yaml's AV values) on a random lane at the entry. Which AVs SUMO or the
-RSU lets merge is the experiment's (paretolane.workzone_run).
+RSU lets merge is the experiment's (paretolane.offline.workzone_run).
 """
 
 from __future__ import annotations

@@ -19,13 +19,13 @@ from rsu_planner.planner import plan
 from rsu_planner.quintic import evaluate as polyval
 from rsu_planner.state import planning_state
 from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.metrics.safety import run_safety
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import WarmupError, build_scene
 
-from paretolane.closed_loop import plan_record, scene_log
-from paretolane.inputs import inputs_from_args
-from paretolane.runlog import RunLog
-from paretolane.safety import run_safety
+from paretolane.config.inputs import inputs_from_args
+from paretolane.offline.closed_loop import plan_record, scene_log
+from paretolane.recording.runlog import RunLog
 
 QUICK_SOLVER = ["solver.population=20", "solver.generations=6"]
 
@@ -217,7 +217,7 @@ def prescribed_motion(state, choice):
 def trajectories_safety(run, scene) -> dict:
     """Braking and collisions of an offline run (run_scene's Trajectories) from t0, for the
     target-lane vehicles behind AV_LC."""
-    from vehicle_sim.braking import EMERGENCY, HARD
+    from vehicle_sim.metrics.braking import EMERGENCY, HARD
 
     behind = [j for j in scene.target_lane if scene.state.x[j] < scene.state.x[scene.av_lc]]
     return {

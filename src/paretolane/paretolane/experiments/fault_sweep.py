@@ -13,7 +13,7 @@ onboard safety layer (`mpc_tracker.guard`). A case counts as avoidable when a re
 driver in AV_LC's place at the onset, who holds its speed for REACTION s and then brakes at
 REFERENCE_DECEL to a stop, keeps a positive net gap to the vehicle ahead (`reference_avoids`);
 otherwise contact was unavoidable for such a driver and the case is reported apart.
-Collisions are counted once per pair, as `paretolane.safety.collision_pairs` counts them;
+Collisions are counted once per pair, as `vehicle_sim.metrics.safety.collision_pairs` counts them;
 `av_lc_collisions` are the pairs AV_LC is one of.
 """
 
@@ -24,12 +24,12 @@ import itertools
 import numpy as np
 from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim.faults import origin_leader_id, standing_car_id
+from vehicle_sim.metrics.safety import collision_pairs
 
-from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import write_csv
 from paretolane.experiments.executors import run_tasks
-from paretolane.experiments.faults import REPLAN_INTERVAL, fault_case
-from paretolane.safety import collision_pairs
+from paretolane.experiments.fault_case import REPLAN_INTERVAL, fault_case
+from paretolane.offline.closed_loop import closed_loop_run, receding_run
 
 STANDSTILL = 60.0  # s of braking: until it stands
 # per fault: its parameters' names and values; --quick: the corners

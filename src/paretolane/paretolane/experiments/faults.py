@@ -21,46 +21,21 @@ from __future__ import annotations
 
 import numpy as np
 from mpc_tracker.settings import load_mpc_settings
-from rsu_planner.planner import plan
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, SWITCH
-from rsu_planner.state import planning_state
 from vehicle_sim.faults import FAULT_KINDS
-from vehicle_sim.scenario import ROLE_OBSTACLE, build_scene
+from vehicle_sim.metrics.safety import run_safety
+from vehicle_sim.scenario import ROLE_OBSTACLE
 
-from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.common import write_csv
-from paretolane.safety import run_safety
-from vehicle_sim import faults
+from paretolane.experiments.fault_case import REPLAN_INTERVAL, fault_case
+from paretolane.experiments.fault_sweep import faults_sweep
+from paretolane.offline.closed_loop import closed_loop_run, receding_run
 
-REPLAN_INTERVAL = 0.5  # s: the issue's default cadence
 FAULTS = [kind for kind in FAULT_KINDS if kind != "none"]
 
 
 HEADER = ["fault", "arm", "collisions", "min_ttc_s", "min_net_gap_m", "min_accel_m_s2", "replans", "switches",
           "cancels", "aborts", "brakes", "replan_p50_ms"]  # fmt: skip
-
-
-def fault_case(name: str, config: dict, drivers: dict, settings: dict):
-    """(config with the fault, its scene, the RSU's planning state, the plan-once result, t_end, arm)."""
-    config = {**config, "fault": {**config["fault"], "kind": name}}
-    if name == "origin_leader_brakes":  # a moving leader in AV_LC's lane instead of the standing cars
-        config["lane_change"] = {**config["lane_change"], "obstacle_count": 0}
-    scene = build_scene(config, drivers)
-
-    def arm(sim, t_start):
-        faults.arm(sim, config["fault"], t_start)
-
-    state = planning_state(scene, config, settings)
-    return config, scene, state, plan(state, settings), state.t0 + state.steps * state.dt, arm
-
-
-def plan_once_safety(name: str, config: dict, drivers: dict, settings: dict, mpc: dict, follow: bool = False):
-    """run_safety of the plan-once RSU's selected plan on the fault, offline (None: no plan)."""
-    config, scene, state, result, t_end, arm = fault_case(name, config, drivers, settings)
-    if result.selected is None:
-        return None
-    log = closed_loop_run(scene, config, state, result.selected.decisions, mpc, t_end, arm, follow)
-    return run_safety(log, drivers, state.t0)
 
 
 def run_fault(name: str, config: dict, drivers: dict, settings: dict, mpc: dict) -> list[list]:
@@ -96,8 +71,6 @@ def _measures(log, drivers: dict, t0: float) -> list:
 
 def faults_experiment(args, inputs, out) -> int:
     if getattr(args, "sweep", False):
-        from paretolane.experiments.fault_sweep import faults_sweep  # it imports this module
-
         return faults_sweep(args, inputs, out)
     mpc = load_mpc_settings()
     rows = []

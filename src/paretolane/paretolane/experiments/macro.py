@@ -13,6 +13,7 @@ from rsu_planner.state import planning_state
 from vehicle_sim.run import run_scene
 from vehicle_sim.scenario import build_scene
 
+from paretolane.config.inputs import split_overrides
 from paretolane.experiments.common import (
     event_counts,
     prescribed_motion,
@@ -20,12 +21,11 @@ from paretolane.experiments.common import (
     write_csv,
     write_summary,
 )
-from paretolane.inputs import split_overrides
 
 
 def macro_experiment(args, inputs, out: Path) -> int:
     """§V.C: both algorithms on the 200-vehicle lane: Table 1, Fig. 11, total travel time."""
-    from vehicle_sim.metrics import edie_from_trajectories, rear_travel_time
+    from vehicle_sim.metrics.flow import edie_from_trajectories, rear_travel_time
     from vehicle_sim.plots import speed_heatmap
     from vehicle_sim.scenario import load_scenario, scenario_file
 

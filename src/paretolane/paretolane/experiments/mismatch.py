@@ -28,17 +28,17 @@ from rsu_planner.planner import plan
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, SWITCH
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.state import planning_state
+from vehicle_sim.metrics.safety import run_safety
 from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import WarmupError, as_observed, build_scene
 
-from paretolane.bench import cpu_reference
-from paretolane.closed_loop import closed_loop_run, receding_run
 from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import cell_inputs, write_csv
 from paretolane.experiments.executors import run_tasks
 from paretolane.experiments.intervals import bootstrap, wilson
-from paretolane.runlog import realised_costs
-from paretolane.safety import run_safety
+from paretolane.offline.closed_loop import closed_loop_run, receding_run
+from paretolane.recording.runlog import realised_costs
+from paretolane.report.machine import cpu_reference
 
 MISMATCH_SEED = 11  # the scenario draws when no --seed-draws / --seed is given
 SPREADS, QUICK_SPREADS = (0.0, 0.5, 1.0, 1.5, 2.0), (0.0, 1.0)

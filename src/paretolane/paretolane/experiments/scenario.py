@@ -11,6 +11,7 @@ import numpy as np
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
 from rsu_planner.trajectory import lane_change_motion
+from vehicle_sim.metrics.safety import safety_line
 from vehicle_sim.scenario import build_scene
 
 from paretolane.experiments.common import (
@@ -20,9 +21,8 @@ from paretolane.experiments.common import (
     write_csv,
     write_summary,
 )
-from paretolane.plots import av_lc_plot, front_plot, trajectories_plot
-from paretolane.runlog import realised_costs
-from paretolane.safety import safety_line
+from paretolane.recording.runlog import realised_costs
+from paretolane.report.plots import av_lc_plot, front_plot, trajectories_plot
 
 
 def scenario_experiment(args, inputs, out: Path) -> int:

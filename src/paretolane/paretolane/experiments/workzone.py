@@ -2,7 +2,7 @@
 
 Per cell (demand x AV share) and arm (`sumo`: AVs merge by SUMO's lane-change model;
 `leftmost`, `pareto`: by the plan-once RSU service with the baseline's or the paper's
-selection; paretolane.workzone_run), over seeds: the discharge rate downstream of the closure,
+selection; paretolane.offline.workzone_run), over seeds: the discharge rate downstream of the closure,
 travel time and delay per vehicle, stops, every vehicle's minimum TTC, collisions, the RSU's
 requests and answers (OK, INFEASIBLE, INVALID_INPUT), plans driven to their end, given up and
 fallbacks, and its plan latency. CSV, markdown, a summary plot and the time-space speed heatmap
@@ -23,7 +23,7 @@ from vehicle_sim.plots import pyplot, save_figure, speed_heatmap
 from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import QUICK_SOLVER, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
-from paretolane.workzone_run import ARMS
+from paretolane.offline.workzone_run import ARMS
 
 DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0), (0.5,), 1
 QUICK = {"demand": (1200.0,), "penetration": (0.5,), "seeds": 1}
@@ -53,7 +53,7 @@ def run_case(task: dict) -> dict:
     from vehicle_sim.parameters import load_drivers
     from vehicle_sim.workzone_scenario import load_workzone
 
-    from paretolane.workzone_run import run_workzone
+    from paretolane.offline.workzone_run import run_workzone
 
     config = load_workzone(task["file"], task["overrides"])
     result = run_workzone(

@@ -1,0 +1,69 @@
+"""`paretolane`: the project's command line: the demo, the nodes' tools, planning, experiments, benchmarks."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+# (name, help): module paretolane.cli.<name> has add_arguments(parser) and main(args)
+COMMANDS = (
+    ("demo", "the main job: the paper's scenario in closed loop, selected vs baseline"),
+    ("run", "one closed loop over the node graph on any scenario, recorded and checked"),
+    ("smoke", "two processes exchange a TrafficState over DDS"),
+    ("scenario", "validate a scenario, warm it up, print the scene at t0"),
+    ("plan", "plan the lane change offline: NSGA-II front, selected and baseline"),
+    ("topic", "inspect a live graph: list, info, echo, hz (like ros2 topic)"),
+    ("record", "record every project topic to a rosbag2-compatible MCAP file"),
+    ("replay", "republish a recorded MCAP, or --check it against the planner core"),
+    ("experiment", "the paper's experiments, offline (CSV, markdown, PNG)"),
+    ("bench", "benchmarks that print their figures"),
+)
+STUDIES = (("convergence", "NSGA-II hypervolume vs generations against the exhaustive front"),)
+
+
+def _register(sub, table) -> None:
+    import importlib
+
+    for name, text in table:
+        module = importlib.import_module(f"paretolane.cli.{name}")
+        command = sub.add_parser(name, help=text)
+        module.add_arguments(command)
+        command.set_defaults(handler=module.main)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="paretolane",
+        description="ParetoLane: cooperative, Pareto-optimal lane-change planning on ROS 2 Jazzy.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    _register(sub, COMMANDS)
+    study = sub.add_parser("study", help="solver studies (writes CSV and PNG under runs/studies/)")
+    _register(study.add_subparsers(dest="study_command", required=True), STUDIES)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run a command. Bad input (ConfigError) exits 2 and an unsteady warm-up 1, both with
+    the message and the command's name: one place for every command."""
+    from lc_ros.config_io import EXIT_BAD_INPUT, EXIT_INTERRUPTED, ConfigError
+    from vehicle_sim.scenario import WarmupError
+
+    from paretolane.graph.dds import DdsConfigError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except (ConfigError, DdsConfigError) as error:
+        print(f"paretolane {args.command}: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except WarmupError as error:
+        print(f"paretolane {args.command}: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("paretolane: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the output's reader closed (`| head`): stop quietly, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141

@@ -1,0 +1,41 @@
+"""`paretolane replay FILE.mcap [--rate R] | --check`: republish a run, or check it against the planner core."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from lc_ros.config_io import EXIT_BAD_INPUT
+
+from paretolane.config.inputs import add_input_arguments, inputs_from_args
+from paretolane.recording.replay import check_run, replay
+from paretolane.recording.runlog import unreadable_mcap_as_config_error
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, help="a run's MCAP file")
+    parser.add_argument("--rate", type=float, default=1.0, help="sim-time rate (2 = twice as fast)")
+    parser.add_argument("--check", action="store_true", help="reproduce the plan and check invariants; no graph")
+    add_input_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.file.is_dir():
+        print(f"paretolane replay: {args.file} is a directory, not an MCAP file", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not args.file.is_file():
+        print(f"paretolane replay: {args.file} not found", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with unreadable_mcap_as_config_error(args.file):
+        return _main(args)
+
+
+def _main(args: argparse.Namespace) -> int:
+    if not args.check:
+        if args.rate <= 0:
+            print("paretolane replay: --rate must be > 0", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        return replay(args.file, args.rate)
+    inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
+    return check_run(args.file, inputs)

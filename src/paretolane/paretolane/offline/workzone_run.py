@@ -1,0 +1,392 @@
+"""One run of the work-zone bottleneck on SUMO (libsumo, in this process), one arm, no ROS.
+
+Arms: `sumo` (AVs merge by SUMO's lane-change model, strategic changes only, as the HVs'
+model leaves an ending lane), `leftmost` and `pareto` (AVs on the closing lane merge on the
+RSU's plan: the plan-once RSU service, `rsu_planner.service.PlannerService`, with the
+baseline's leftmost or the paper's tangent-circle selection). In the RSU arms an AV on lane 0
+keeps its lane (SUMO's lane changes off for it) and asks the RSU from `coordination.distance`
+before the closure, again every `retry_interval` without a plan; the RSU sees the closure as
+a stopped vehicle at its start. An OK plan is driven as planned: SUMO's IDM until t_start,
+then the quintics set every step (moveToXY, SUMO's speed logic off), the longitudinal one
+re-anchored at t_start to where SUMO's IDM brought the vehicle (same duration, distance and
+v_end); SUMO's IDM again from t_end. An AV still without a plan `fallback_distance` before the
+closure merges by SUMO's model (counted). Measured: the discharge rate at the detector,
+travel time and delay per vehicle, stops, every vehicle's minimum time to collision,
+SUMO's collisions, and the RSU's requests, answers and latencies.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from lc_ros.config_io import ConfigError
+from mpc_tracker.guard import GuardSettings
+from mpc_tracker.path_follower import PathFollower, heading_angle
+from mpc_tracker.settings import load_mpc_settings
+from vehicle_sim.car_following import IdmParams
+from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+from vehicle_sim.sumo_backend import (
+    ACCELERATION,
+    ANGLE,
+    DEFAULT_SPEED_MODE,
+    LANE_CHANGE_OFF,
+    LANE_INDEX,
+    POSITION,
+    SPEED,
+    SPEED_MODE_OFF,
+    sumo_running,
+)
+
+from vehicle_sim import workzone_scenario
+
+ARMS = ("sumo", "leftmost", "pareto")
+RULES = {"leftmost": "leftmost", "pareto": "min_norm"}
+LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
+LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic only, respecting others (SUMO's lane change mode bits)
+OBSTACLE_ID = 999_999  # the closure as the planner sees it
+STOPPED = 0.1  # m/s: below it a vehicle is stopped
+TTC_CRITICAL = 1.5  # s: a TTC below it counts as critical (a common threshold)
+
+
+@dataclass
+class RsuLog:
+    requests: int = 0
+    answers: dict[str, int] = field(default_factory=dict)
+    merged: int = 0  # plans driven to their end
+    cancelled: int = 0  # plans given up: stopped in its own lane without room to cross
+    fallbacks: int = 0
+    plan_times: list[float] = field(default_factory=list)
+    queue_delays: list[float] = field(default_factory=list)
+    reasons: dict[str, int] = field(default_factory=dict)
+
+
+def run_workzone(
+    config: dict, drivers: dict, arm: str, seed: int, folder: Path | None = None, samples=True, planner_overrides=()
+) -> dict:
+    """The arm's run of the work zone `config` (workzone_scenario.load_workzone) with SUMO seed `seed`:
+    its figures, and (with `samples`) the heatmap's samples; `planner_overrides` after the work zone's."""
+    if arm not in ARMS:
+        raise ConfigError(f"arm {arm!r}: allowed {', '.join(ARMS)}")
+    import libsumo as traci
+
+    if sumo_running():
+        raise ConfigError("a SUMO run is already open in this process (libsumo runs one)")
+    own = folder is None
+    folder = Path(tempfile.mkdtemp(prefix="paretolane-workzone-")) if own else Path(folder)
+    try:
+        network = workzone_scenario.build_network(config, folder)
+        routes = workzone_scenario.write_routes(config, drivers, folder, lane_change_av=arm == "sumo")
+        sim = config["simulation"]
+        command = [
+            "sumo", "-n", str(network), "-r", str(routes), "--step-length", f"{sim['dt']:g}", "--seed", str(seed),
+            "--step-method.ballistic", "true", "--collision.action", "warn", "--collision.mingap-factor", "0",
+            "--no-step-log", "true", "--time-to-teleport", "-1", "--no-warnings", "true",
+            "--default.action-step-length", f"{sim['dt']:g}",
+        ]  # fmt: skip
+        if sim["lateral_resolution"] > 0:
+            command += ["--lateral-resolution", f"{sim['lateral_resolution']:g}"]
+        elif sim["lane_change_duration"] > 0:
+            command += ["--lanechange.duration", f"{sim['lane_change_duration']:g}"]
+        traci.start(command)
+        try:
+            return _Run(traci, config, drivers, arm, samples, list(planner_overrides)).run()
+        finally:
+            traci.close()
+    finally:
+        if own:
+            import shutil
+
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+class _Run:
+    def __init__(self, traci, config, drivers, arm, samples, planner_overrides):
+        self.traci, self.config, self.arm, self.keep_samples = traci, config, arm, samples
+        self.av_speed = drivers["av"]["desired_speed"]
+        av = drivers["av"]
+        self.idm = IdmParams(av["max_accel"], av["desired_speed"], av["comfort_decel"], av["time_headway"],
+                             av["jam_distance"], av["s1"], av["delta"])  # fmt: skip
+        self.emergency_decel = av["emergency_decel"]
+        self.sim, self.coord = config["simulation"], config["coordination"]
+        self.guard = replace(GuardSettings.of(load_mpc_settings()), step=self.sim["dt"])  # the onboard layer
+        self.start, self.end = config["closure"]["start"], config["closure"]["start"] + config["closure"]["length"]
+        self.detector = self.end + config["detector_offset"]
+        self.width = config["road"]["lane_width"]
+        self.edges = workzone_scenario.edges(config)
+        self.number: dict[str, int] = {}
+        self.kind: dict[str, str] = {}
+        self.size: dict[str, tuple[float, float]] = {}  # length, width (m)
+        self.depart: dict[str, float] = {}
+        self.travel: dict[str, float] = {}
+        self.stops: dict[str, int] = {}
+        self.moving: dict[str, bool] = {}
+        self.min_ttc: dict[str, float] = {}
+        self.last_x: dict[str, float] = {}
+        self.crossings: list[float] = []
+        self.collisions: set[tuple[str, str]] = set()
+        self.samples: list[tuple[float, int, float, float, int]] = []
+        self.log = RsuLog()
+        self.service = self._service(drivers, planner_overrides) if arm in RULES else None
+        self.clock_t = -math.inf  # the stamp of the last state the RSU was given (s)
+        self.planned: dict[str, object] = {}  # OK plans before their t_start (LaneChangePlan)
+        self.executing: dict[str, PathFollower] = {}
+        self.results: dict = {}
+        self.next_request: dict[str, float] = {}
+        self.fallen_back: set[str] = set()
+        self.y0 = None
+        self.request_counter = 0
+
+    def _service(self, drivers, planner_overrides):
+        from rsu_planner.service import PlannerService
+        from rsu_planner.settings import load_planner_settings, prediction_overrides
+        from vehicle_sim.scenario import load_scenario
+
+        self.rsu_config = load_scenario(overrides=[f"dt={self.sim['dt']!r}", f"lane_change.lane_width={self.width!r}"])
+        overrides = [
+            *prediction_overrides(drivers),
+            *self.coord["planner_overrides"],
+            f"selection_radius={self.coord['selection_radius']!r}",
+            f"selection.rule={RULES[self.arm]}",
+            *planner_overrides,
+        ]
+        self.settings = load_planner_settings(overrides=overrides)
+        return PlannerService(self.rsu_config, self.settings, None, lambda _: None)
+
+    # ------------------------------------------------------------------ the loop
+
+    def run(self) -> dict:
+        traci, dt = self.traci, self.sim["dt"]
+        steps = round(self.sim["duration"] / dt)
+        every = max(round(self.sim["sample_interval"] / dt), 1)
+        for k in range(steps):
+            t_next = (k + 1) * dt
+            if self.service is not None:
+                self._drive_plans(t_next)
+            traci.simulationStep()
+            t = traci.simulation.getTime()
+            for vid in traci.simulation.getDepartedIDList():
+                self._departed(vid, t)
+            for vid in traci.simulation.getArrivedIDList():
+                self.travel[vid] = t - self.depart.get(vid, t)
+            results = self.results = traci.vehicle.getAllSubscriptionResults()
+            if self.y0 is None and results:
+                self.y0 = self._lane_zero_y()
+            self._measure(t, results, sample=(k + 1) % every == 0)
+            for collision in traci.simulation.getCollisions():
+                self.collisions.add((collision.collider, collision.victim))
+            if self.service is not None:
+                self._coordinate(t, results)
+        return self._figures()
+
+    def _lane_zero_y(self) -> float:
+        shape = self.traci.lane.getShape(f"{self.edges[0][0]}_0")
+        return float(shape[0][1])
+
+    def _departed(self, vid: str, t: float) -> None:
+        traci = self.traci
+        self.number[vid] = len(self.number) + 1
+        self.kind[vid] = "av" if traci.vehicle.getTypeID(vid) == "av" else "hv"
+        self.depart[vid] = t
+        self.size[vid] = (traci.vehicle.getLength(vid), traci.vehicle.getWidth(vid))
+        self.stops[vid], self.moving[vid], self.min_ttc[vid] = 0, True, math.inf
+        traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX))
+        if self.service is not None and self.kind[vid] == "av":
+            traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)
+
+    def _measure(self, t: float, results: dict, sample: bool) -> None:
+        ids = list(results)
+        if not ids:
+            return
+        x = np.array([results[v][POSITION][0] for v in ids])
+        speed = np.array([results[v][SPEED] for v in ids])
+        lane = np.array([results[v][LANE_INDEX] for v in ids])
+        length = np.array([self.size[v][0] for v in ids])
+        measuring = t >= self.sim["warmup"]
+        for j, vid in enumerate(ids):
+            before = self.last_x.get(vid)
+            if measuring and before is not None and before < self.detector <= x[j]:
+                self.crossings.append(t)
+            self.last_x[vid] = x[j]
+            if self.moving[vid] and speed[j] < STOPPED:
+                self.stops[vid] += 1
+            self.moving[vid] = speed[j] >= STOPPED
+        for value in np.unique(lane):  # time to collision with the vehicle ahead in the same lane
+            on = np.flatnonzero(lane == value)
+            order = on[np.argsort(x[on])]
+            follower, leader = order[:-1], order[1:]
+            gap = x[leader] - length[leader] - x[follower]
+            closing = speed[follower] - speed[leader]
+            ttc = np.where((closing > 0) & (gap > 0), gap / np.where(closing > 0, closing, 1.0), np.inf)
+            for j, value_ttc in zip(follower, ttc, strict=True):
+                if value_ttc < self.min_ttc[ids[j]]:
+                    self.min_ttc[ids[j]] = float(value_ttc)
+        if sample and self.keep_samples:
+            self.samples += [(t, self.number[v], x[j], speed[j], int(lane[j])) for j, v in enumerate(ids)]
+
+    # ------------------------------------------------------------------ the RSU
+
+    def _coordinate(self, t: float, results: dict) -> None:
+        """AVs on lane 0 in the coordination zone ask; answers start plans; late ones fall back."""
+        traci, coord = self.traci, self.coord
+        asking = []
+        for vid, values in results.items():
+            busy = vid in self.executing or vid in self.planned or vid in self.fallen_back
+            if self.kind[vid] != "av" or values[LANE_INDEX] != 0 or busy:
+                continue
+            x = values[POSITION][0]
+            if not (self.start - coord["distance"] <= x <= self.start):
+                continue
+            if x >= self.start - coord["fallback_distance"]:
+                self.fallen_back.add(vid)
+                self.log.fallbacks += 1
+                traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_STRATEGIC)
+                continue
+            if t >= self.next_request.get(vid, -math.inf) - 1e-9:
+                asking.append(vid)
+        from rsu_planner.plan_message import status_names
+
+        from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
+        from lc_ros import messages
+
+        t_ns = messages.ns_from_seconds(t)
+        if not asking:
+            # the RSU's clock kept current, as a node's is by every state: a request is refused
+            # when its t0 is more than requests.horizon past the newest state the RSU has seen
+            if t - self.clock_t >= 0.5 * self.service.settings["requests"]["horizon"]:
+                self.service.on_state(self._state_bytes(t_ns, results, set()))
+                self.clock_t = t
+            return
+        answers = []
+        for vid in asking:
+            self.request_counter += 1
+            self.log.requests += 1
+            request = LaneChangeRequest(
+                request_id=self.request_counter, vehicle_id=self.number[vid], target_lane=TARGET_LANE, t0=t
+            )
+            answers += self.service.on_request(request)
+        answers += self.service.on_state(self._state_bytes(t_ns, results, set(asking)))
+        self.clock_t = t
+        names = status_names()
+        by_number = {self.number[v]: v for v in asking}
+        for answer in answers:
+            plan = answer.plan
+            status = names.get(plan.status, str(plan.status))
+            self.log.answers[status] = self.log.answers.get(status, 0) + 1
+            self.log.plan_times.append(answer.plan_time)
+            self.log.queue_delays.append(answer.queue_delay)
+            vid = by_number[plan.vehicle_id]
+            if plan.status == LaneChangePlan.STATUS_OK:
+                self.planned[vid] = plan
+            else:
+                key = plan.reason.split(";")[0][:80]
+                self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
+                self.next_request[vid] = t + coord["retry_interval"]
+
+    def _state_bytes(self, t_ns: int, results: dict, asking: set[str]) -> bytes:
+        """The TrafficState the RSU plans from: lanes 0 and 1 (and 2) as this project numbers them,
+        the asking and executing AVs as lane changers, the closure as a stopped vehicle."""
+        from lc_ros import messages
+
+        rows = []
+        for vid, values in results.items():
+            x, y = values[POSITION]
+            sumo_lane = values[LANE_INDEX]
+            if sumo_lane == 0 and x > self.start:
+                continue  # beyond the taper: not on the lane the AVs leave
+            changer = vid in asking or vid in self.executing or vid in self.planned
+            role = ROLE_AV_LC if changer else (ROLE_AV if self.kind[vid] == "av" else ROLE_HV)
+            heading = math.radians(90.0 - values[ANGLE])
+            rows.append((self.number[vid], LANE_OF_SUMO.get(sumo_lane, RAMP_LANE), role, x, y - self.y0, heading,
+                         values[SPEED], values[ACCELERATION], *self.size[vid]))  # fmt: skip
+        length = self.coord["obstacle_length"]
+        rows.append((OBSTACLE_ID, ORIGIN_LANE, ROLE_OBSTACLE, self.start + length, 0.0, 0.0, 0.0, 0.0, length, 1.8))
+        ids, lanes, roles, x, y, heading, v, a, lengths, widths = (np.array(col) for col in zip(*rows, strict=True))
+        columns = messages.state_columns(ids, lanes, roles, x, y, heading, v, a, np.zeros(ids.size), lengths, widths)
+        return messages.traffic_state_cdr(t_ns, columns)
+
+    def _drive_plans(self, t_next: float) -> None:
+        """Each AV past its plan's t_start, driven to the end of the coming step (PathFollower)."""
+        traci, dt = self.traci, self.sim["dt"]
+        for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
+            plan = self.planned.pop(vid)
+            if vid not in self.results:  # (left the network)
+                continue
+            values = self.results[vid]
+            self.executing[vid] = PathFollower.from_plan(
+                plan, values[POSITION][0], values[SPEED], values[ACCELERATION], self.idm,
+                self.settings["constraints"]["a_max"], self.emergency_decel, self.guard,
+            )  # fmt: skip
+            traci.vehicle.setSpeedMode(vid, SPEED_MODE_OFF)
+        if not self.executing:
+            return
+        everyone = {
+            vid: (values[POSITION][0], values[POSITION][1] - self.y0, values[SPEED], *self.size[vid])
+            for vid, values in self.results.items()
+        }
+        closure = (self.start, self.coord["obstacle_length"])
+        for vid in list(self.executing):
+            follower = self.executing[vid]
+            others = [row for other, row in everyone.items() if other != vid]
+            length, width = self.size[vid]
+            follower.step(t_next, dt, others, width, length, self.width, closure)
+            y, heading = follower.lateral()
+            everyone[vid] = (follower.x, y, follower.v, length, width)  # where it is now, for those after it
+            edge = next((name for name, a, b in self.edges if a <= follower.x < b), self.edges[-1][0])
+            lane = 1 if y > 0.5 * self.width else 0  # (a hint: SUMO places it by its position)
+            traci.vehicle.moveToXY(vid, edge, lane, follower.x, y + self.y0, heading_angle(heading), keepRoute=2)
+            traci.vehicle.setSpeed(vid, follower.v)
+            if follower.holding and follower.v < STOPPED and y + 0.5 * width <= 0.5 * self.width:
+                # stopped in its own lane with no room to cross: the plan is given up (a cancel)
+                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+                traci.vehicle.setSpeed(vid, -1)
+                del self.executing[vid]
+                self.log.cancelled += 1
+                self.next_request[vid] = t_next + self.coord["retry_interval"]
+            elif follower.done:  # arrived: SUMO's IDM on its new lane
+                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+                traci.vehicle.setSpeed(vid, -1)
+                del self.executing[vid]
+                self.log.merged += 1
+
+    # ------------------------------------------------------------------ figures
+
+    def _figures(self) -> dict:
+        sim, road = self.sim, self.config["road"]
+        window = (sim["duration"] - sim["warmup"]) / 3600.0
+        measured = [v for v in self.travel if self.depart[v] >= sim["warmup"]]
+        free = {kind: road["length"] / min(road["speed_limit"], speed) for kind, speed in
+                (("hv", self.config["hv"]["max_speed"]), ("av", self.av_speed))}  # fmt: skip
+        travel = np.array([self.travel[v] for v in measured]) if measured else np.array([np.nan])
+        delay = np.array([self.travel[v] - free[self.kind[v]] for v in measured]) if measured else np.array([np.nan])
+        ttc = np.array([value for value in self.min_ttc.values() if math.isfinite(value)])
+        log = self.log
+        plan_ms = np.array(log.plan_times) * 1e3 if log.plan_times else np.array([np.nan])
+        return {
+            "arm": self.arm,
+            "vehicles": len(self.number),
+            "completed": len(measured),
+            "discharge_veh_h": len(self.crossings) / window,
+            "travel_time_s": float(np.mean(travel)),
+            "delay_s": float(np.mean(delay)),
+            "stops_per_vehicle": float(np.mean([self.stops[v] for v in self.number])) if self.number else 0.0,
+            "min_ttc_p5_s": float(np.percentile(ttc, 5)) if ttc.size else math.inf,
+            "min_ttc_p50_s": float(np.percentile(ttc, 50)) if ttc.size else math.inf,
+            "ttc_critical_share": float(np.sum(ttc < TTC_CRITICAL) / max(len(self.min_ttc), 1)),
+            "collisions": len(self.collisions),
+            "rsu_requests": log.requests,
+            "rsu_ok": log.answers.get("OK", 0),
+            "rsu_infeasible": log.answers.get("INFEASIBLE", 0),
+            "rsu_invalid": log.answers.get("INVALID_INPUT", 0),
+            "rsu_merged": log.merged,
+            "rsu_cancelled": log.cancelled,
+            "rsu_fallbacks": log.fallbacks,
+            "plan_p50_ms": float(np.percentile(plan_ms, 50)),
+            "plan_p90_ms": float(np.percentile(plan_ms, 90)),
+            "queue_delay_max_ms": float(max(log.queue_delays) * 1e3) if log.queue_delays else 0.0,
+            "reasons": dict(sorted(log.reasons.items(), key=lambda item: -item[1])[:3]),
+            "samples": self.samples,
+        }

@@ -1,0 +1,203 @@
+"""What a run did to the traffic: each follower's braking and jerk, braking events, collisions,
+and the surrogate safety measures (TTC, DRAC, PET, net gap).
+
+Computed from the recorded arrays alone (a RunLog, from an MCAP or an offline run), with the
+driver classes' thresholds (`hard_braking_decel`, `emergency_decel`, vehicle_sim.metrics.braking).
+
+Surrogate measures as SUMO's SSM device defines them (sumo.dlr.de/docs/Simulation/Output/SSM_Device):
+for a follower and its leader, net gap g = x_leader - length_leader - x_follower and
+closing speed dv = v_follower - v_leader; TTC = g / dv and DRAC = dv^2 / (2 g) while dv > 0;
+PET of a merge: the time from the merging vehicle leaving a point of the lane until the
+next vehicle reaches it. Two vehicles share a lane while their lateral extents overlap
+(|y_i - y_j| < (w_i + w_j) / 2): so AV_LC counts against the target-lane vehicles from the
+moment it reaches into their lane, and each vehicle's leader is the nearest such vehicle ahead.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from vehicle_sim.metrics.braking import EMERGENCY, HARD, events_from_arrays
+from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+
+
+def collision_pairs(log) -> list[tuple[float, int, int]]:
+    """(t, follower id, leader id) of every pair in one lane whose net gap is <= 0, once per pair:
+    the first contact ends the pair's counting (two bodies that pass through each other swap
+    places, which is the same collision, not a second one). A standing vehicle counts as the one
+    hit; two standing ones (a queue of collided cars) never."""
+    vehicles = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE)]
+    seen, pairs = set(), []
+    for k in range(len(log.t)):
+        present = [j for j in vehicles if np.isfinite(log.x_front[k, j])]
+        for lane in set(log.lanes[k, present].tolist()):
+            members = sorted((j for j in present if log.lanes[k, j] == lane), key=lambda j: -log.x_front[k, j])
+            for ahead, behind in itertools.pairwise(members):
+                gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
+                pair = (int(log.ids[behind]), int(log.ids[ahead]))
+                standing = log.roles[behind] == ROLE_OBSTACLE and log.roles[ahead] == ROLE_OBSTACLE
+                if gap <= 0 and not standing and frozenset(pair) not in seen:
+                    seen.add(frozenset(pair))
+                    pairs.append((float(log.t[k]), *pair))
+    return pairs
+
+
+def surrogate_measures(log, t_from: float, av_lc_id: int = 0, pairs=None) -> dict:
+    """Min TTC (s, with its pair and time), max DRAC (m/s^2), min net gap (m) over every
+    follower-leader pair from t_from; PET (s) of AV_LC's cut-in. None where undefined
+    (nobody closing in; no cut-in; the follower never reached the point)."""
+    rows = np.flatnonzero(log.t >= t_from - 1e-9)
+    t, x, v, y = log.t[rows], log.x_front[rows], log.v[rows], log.y_front[rows]
+    present = np.isfinite(x) & np.isfinite(y)
+    follows = np.isin(log.roles, (ROLE_HV, ROLE_AV, ROLE_AV_LC))  # the stopped vehicles only lead
+    x0 = np.where(present, x, 0.0)
+    overlap = np.abs(y[:, :, None] - y[:, None, :]) < 0.5 * (log.width[:, None] + log.width[None, :])
+    candidate = overlap & (x0[:, None, :] > x0[:, :, None]) & present[:, :, None] & present[:, None, :]
+    candidate &= follows[None, :, None]
+    gaps = np.where(candidate, x0[:, None, :] - log.length[None, None, :] - x0[:, :, None], np.inf)
+    leader = np.argmin(gaps, axis=2)  # (k, i) nearest vehicle ahead in the lane
+    gap = np.take_along_axis(gaps, leader[..., None], axis=2)[..., 0]
+    paired = np.isfinite(gap)
+    closing = np.where(paired, np.nan_to_num(v) - np.take_along_axis(np.nan_to_num(v), leader, axis=1), 0.0)
+    danger = paired & (closing > 0) & (gap > 0)
+    for t_contact, behind, ahead in collision_pairs(log) if pairs is None else pairs:  # contact ends a pair's counting
+        for i, j in ((log.column(behind), log.column(ahead)), (log.column(ahead), log.column(behind))):
+            danger[:, i] &= ~((leader[:, i] == j) & (t >= t_contact - 1e-9))
+    ttc = np.where(danger, gap / np.where(danger, closing, 1.0), np.inf)
+    drac = np.where(danger, closing**2 / (2 * np.where(danger, gap, 1.0)), 0.0)
+    out = {"min_ttc_s": None, "min_ttc_pair": None, "min_ttc_t": None, "max_drac_m_s2": float(drac.max(initial=0.0))}
+    if np.isfinite(ttc).any():
+        k, i = np.unravel_index(np.argmin(ttc), ttc.shape)
+        out.update(
+            min_ttc_s=float(ttc[k, i]),
+            min_ttc_pair=[int(log.ids[i]), int(log.ids[leader[k, i]])],
+            min_ttc_t=float(t[k]),
+        )
+    out["min_net_gap_m"] = float(gap[paired].min()) if paired.any() else None
+    out["pet_s"] = cut_in_pet(log, t, x, y, present, av_lc_id)
+    return out
+
+
+def cut_in_pet(log, t, x, y, present, av_lc_id: int) -> float | None:
+    """PET of the cut-in: from the first step AV_LC overlaps the target lane laterally (its
+    rear then at x_r) until the target-lane vehicle behind it reaches x_r."""
+    if av_lc_id not in log.ids:
+        return None
+    i = log.column(av_lc_id)
+    target = [
+        j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV) and np.any(log.lanes[:, j] == TARGET_LANE)
+    ]
+    if not target:
+        return None
+    lane_y = float(np.nanmedian(y[:, target]))
+    width = float(np.median(log.width[target]))
+    inside = present[:, i] & (np.abs(y[:, i] - lane_y) < 0.5 * (log.width[i] + width))
+    if not inside.any():
+        return None
+    k = int(np.argmax(inside))
+    rear = x[k, i] - log.length[i]
+    behind = [j for j in target if present[k, j] and x[k, j] < rear]
+    if not behind:
+        return None
+    follower = max(behind, key=lambda j: x[k, j])
+    reached = np.flatnonzero(present[k:, follower] & (x[k:, follower] >= rear))
+    return float(t[k + reached[0]] - t[k]) if reached.size else None
+
+
+def vehicle_thresholds(log, drivers: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(hard_braking_decel, emergency_decel) per vehicle: the recorded true drivers' where the
+    log has them (lc_msgs/DriverTable), else the driver class's."""
+    hard, emergency = class_thresholds(log.roles, drivers)
+    for j, vehicle_id in enumerate(log.ids):
+        own = (getattr(log, "drivers", None) or {}).get(int(vehicle_id))
+        if own is not None:
+            hard[j], emergency[j] = own["hard_braking_decel"], own["emergency_decel"]
+    return hard, emergency
+
+
+def class_thresholds(roles, drivers: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(hard_braking_decel, emergency_decel) per vehicle from its role's driver class."""
+    kinds = ["hv" if role == ROLE_HV else "av" for role in roles]
+    return (
+        np.array([drivers[kind]["hard_braking_decel"] for kind in kinds]),
+        np.array([drivers[kind]["emergency_decel"] for kind in kinds]),
+    )
+
+
+def run_safety(log, drivers: dict, t_from: float, av_lc_id: int = 0) -> dict:
+    """Per target-lane follower of AV_LC (behind it at t_from): min acceleration and max |jerk|
+    from t_from on; counts of hard- and emergency-braking events and of collisions; the events."""
+    rows = log.t >= t_from - 1e-9
+    t, accel, jerk = log.t[rows], log.a[rows], log.jerk[rows]
+    modelled = np.isin(log.roles, (ROLE_HV, ROLE_AV))
+    hard, emergency = vehicle_thresholds(log, drivers)
+    events = events_from_arrays(t, accel, log.ids, modelled, hard, emergency)
+    first = int(np.flatnonzero(rows)[0])
+    i = log.column(av_lc_id)
+    followers = [
+        j
+        for j in range(len(log.ids))
+        if modelled[j] and log.lanes[first, j] == TARGET_LANE and log.x_front[first, j] < log.x_front[first, i]
+    ]
+    followers.sort(key=lambda j: -log.x_front[first, j])
+    per_follower = {
+        int(log.ids[j]): {
+            "min_accel_m_s2": float(np.nanmin(accel[:, j])),
+            "max_abs_jerk_m_s3": float(np.nanmax(np.abs(jerk[:, j]))),
+        }
+        for j in followers
+    }
+    pairs = collision_pairs(log)
+    collisions = [pair for pair in pairs if pair[0] >= t_from - 1e-9]
+    return {
+        **surrogate_measures(log, t_from, av_lc_id, pairs),
+        "followers": per_follower,
+        "min_follower_accel_m_s2": min((f["min_accel_m_s2"] for f in per_follower.values()), default=float("nan")),
+        "min_accel_any_vehicle_m_s2": float(np.nanmin(accel[:, modelled | (log.roles == ROLE_AV_LC)])),
+        "hard_braking_events": sum(e.kind == HARD for e in events),
+        "emergency_braking_events": sum(e.kind == EMERGENCY for e in events),
+        "collisions": len(collisions),
+        "events": [e.describe() for e in events]
+        + [f"collision at t = {c[0]:.1f} s: vehicle {c[1]} into {c[2]}" for c in collisions],
+        "marks": [[e.kind, e.vehicle_id, e.t_start] for e in events] + [["collision", c[1], c[0]] for c in collisions],
+    }
+
+
+def safety_line(safety: dict) -> str:
+    """One line for a summary: the worst follower braking, the event counts, the SSM figures."""
+    return (
+        f"min follower acceleration {safety['min_follower_accel_m_s2']:.2f} m/s^2, "
+        f"hard braking {safety['hard_braking_events']}, emergency braking {safety['emergency_braking_events']}, "
+        f"collisions {safety['collisions']}; min TTC, max DRAC, min net gap, PET: {ssm_text(safety)}"
+    )
+
+
+def ssm_text(safety: dict) -> str:
+    """'2.55 s [0 -> 1000], 4.65 m/s^2, 11.88 m, 0.60 s' ('-' where undefined)."""
+
+    def number(value, unit: str) -> str:
+        return "-" if value is None else f"{value:.2f} {unit}"
+
+    pair = safety["min_ttc_pair"]
+    ttc = number(safety["min_ttc_s"], "s") + (f" [{pair[0]} -> {pair[1]}]" if pair else "")
+    return ", ".join(
+        [
+            ttc,
+            number(safety["max_drac_m_s2"], "m/s^2"),
+            number(safety["min_net_gap_m"], "m"),
+            number(safety["pet_s"], "s"),
+        ]
+    )
+
+
+def guard_summary(log) -> str:
+    """One line: how often the onboard safety layer overrode the plan, first when, toward whom, hardest."""
+    if not log.guard:
+        return "never acted"
+    first = log.guard[0]
+    return (
+        f"overrode {len(log.guard)} commands, first at t = {first.t:.1f} s toward vehicle "
+        f"{first.ahead_id} ({first.gap:.1f} m ahead), hardest {min(e.applied for e in log.guard):.2f} m/s^2"
+    )

@@ -1,0 +1,214 @@
+"""The work-zone bottleneck on SUMO: its network, its parameters, the path follower, the experiment."""
+
+from __future__ import annotations
+
+import csv
+import math
+import subprocess
+import xml.etree.ElementTree as ET
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from lc_ros.config_io import ConfigError
+from mpc_tracker.path_follower import PathFollower, poly, room_to_enter
+from rsu_planner.quintic import lateral_coefficients, quintic_coefficients
+from vehicle_sim.car_following import IdmParams
+from vehicle_sim.parameters import load_drivers
+from vehicle_sim.workzone_scenario import ZONE_EDGE, build_network, edges, load_workzone
+
+AV = load_drivers()["av"]
+IDM = IdmParams(AV["max_accel"], AV["desired_speed"], AV["comfort_decel"], AV["time_headway"], AV["jam_distance"],
+                AV["s1"], AV["delta"])  # fmt: skip
+DT, WIDTH, LENGTH, LANE = 0.1, 2.0, 5.0, 3.5
+
+
+def test_the_closed_lane_ends_at_the_closure_and_opens_after_it(tmp_path):
+    config = load_workzone(overrides=["road.lanes=3"])
+    network = ET.parse(build_network(config, tmp_path)).getroot()
+    route = [name for name, _, _ in edges(config)]
+    before, after = route[route.index(ZONE_EDGE) - 1], route[route.index(ZONE_EDGE) + 1]
+    into_zone = [
+        (c.get("fromLane"), c.get("toLane")) for c in network.findall("connection") if c.get("to") == ZONE_EDGE
+    ]
+    assert sorted(into_zone) == [("1", "1"), ("2", "2")]  # nothing from lane 0: a vehicle there must change lanes
+    zone_lane0 = network.find(f"./edge[@id='{ZONE_EDGE}']/lane[@index='0']")
+    assert zone_lane0.get("disallow") == "all"
+    out_of_zone = {c.get("toLane") for c in network.findall("connection") if c.get("from") == ZONE_EDGE}
+    assert "0" in out_of_zone and all(
+        c.get("to") == after for c in network.findall("connection") if c.get("from") == ZONE_EDGE
+    )
+    assert before.startswith("road")
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [
+        ("closure.start=3400", "closure.start + closure.length + detector_offset"),
+        ("coordination.distance=3000", "coordination.distance"),
+        ("simulation.warmup=900", "simulation.warmup"),
+        ("demand.av_share=1.5", "demand.av_share"),
+    ],
+)
+def test_a_bad_work_zone_is_refused_naming_the_key(override, named):
+    with pytest.raises(ConfigError, match=named.replace("+", r"\+")):
+        load_workzone(overrides=[override])
+
+
+def test_a_bad_work_zone_on_the_command_line_exits_2_with_one_line(tmp_path):
+    run = subprocess.run(
+        ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path), "--workzone-set",
+         "closure.length=2000"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert run.returncode == 2, run.stderr
+    assert "closure.start + closure.length" in run.stderr and "Traceback" not in run.stderr
+
+
+def lane_change(v0=20.0, v_end=22.0, duration=4.0, distance=None):
+    distance = duration * (v0 + v_end) / 2 if distance is None else distance
+    plan = SimpleNamespace(
+        t_start=10.0, t_end=10.0 + duration,
+        x_coeffs=quintic_coefficients(100.0, v0, 0.0, 100.0 + distance, v_end, 0.0, duration),
+        y_coeffs=lateral_coefficients(LANE, duration),
+    )  # fmt: skip
+    return plan, PathFollower.from_plan(plan, 100.0, v0, 0.0, IDM, 8.0, AV["emergency_decel"])
+
+
+def drive(follower, others_at, steps=200):
+    """Step from t_start; others_at(k) -> list of (x, y, v, length, width). Returns (y, v, a) per step."""
+    out = []
+    for k in range(steps):
+        a = follower.step(follower.t_start + (k + 1) * DT, DT, others_at(k), WIDTH, LENGTH, LANE)
+        out.append((follower.y, follower.v, a, follower.x))
+        if follower.done:
+            break
+    return np.array(out)
+
+
+def test_on_a_free_road_it_drives_the_plan():
+    plan, follower = lane_change()
+    track = drive(follower, lambda k: [])
+    assert follower.done and follower.held == 0
+    k = np.arange(1, len(track) + 1)
+    assert np.allclose(track[:, 0], [poly(plan.y_coeffs, t) for t in k * DT], atol=1e-9)
+    assert np.allclose(track[:, 1], [poly(plan.x_coeffs, t, 1) for t in k * DT], atol=0.05)
+
+
+def test_behind_a_stopped_car_it_stops_short_braking_within_a_cars_bound():
+    _, follower = lane_change(v0=25.0, v_end=25.0)
+    stopped = [(follower.x + 40.0, LANE, 0.0, 5.0, 1.8)]  # in the target lane, 40 m ahead
+    track = drive(follower, lambda k: stopped, steps=400)
+    gap = stopped[0][0] - stopped[0][3] - track[:, 3]
+    assert gap.min() > 0.0 and track[:, 1].min() >= 0.0
+    assert track[:, 2].min() >= -AV["emergency_decel"] - 1e-9
+    assert not follower.done  # it waits, still beside its lane: no room ahead to finish
+
+
+def test_it_holds_its_lateral_position_while_a_car_is_beside_it():
+    _, follower = lane_change()
+
+    def beside(k):  # a car in the target lane alongside for the first 2 s, then gone
+        return [(follower.x + 1.0, LANE, follower.v, 5.0, 1.8)] if k < 20 else []
+
+    track = drive(follower, beside)
+    assert follower.held > 0 and follower.done
+    first = track[:20, 0]
+    assert first.max() + 0.5 * WIDTH < 0.5 * LANE  # its body stayed in its own lane
+    assert track[-1, 0] == pytest.approx(LANE)
+
+
+@pytest.mark.parametrize(
+    ("y", "standing_y", "other"),
+    [
+        (0.7, 0.0, (0.5, LANE, None)),  # beside it in the target lane, its front just ahead
+        (2.5, LANE, (0.5, LANE, None)),  # mostly over; the standing car ahead in the target lane
+    ],
+)
+def test_no_car_beside_or_ahead_in_one_lane_hides_a_standing_one(y, standing_y, other):
+    """Part-way over, a car standing 12 m ahead and another car near: it stops behind the standing
+    one. (With the car beside taken as its leader, IDM's squared term of a negative gap let it
+    creep on into the standing car: 6 of 8 collisions at 1800 veh/h on SUMO.)"""
+    _, follower = lane_change(v0=3.0, v_end=3.0, duration=6.0)
+    follower.y = y
+    standing = (follower.x + 12.0, standing_y, 0.0, 5.0, 1.8)
+    ahead, other_y, speed = other
+
+    def others(k):
+        return [standing, (follower.x + ahead, other_y, follower.v if speed is None else speed, 5.0, 1.8)]
+
+    track = drive(follower, others, steps=150)
+    gap = standing[0] - standing[3] - track[:, 3]
+    assert gap.min() > 0.5 and track[-1, 1] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_it_crosses_the_lane_line_only_with_room_and_speed_and_backs_off_without():
+    """Creeping at 0.1 m/s it would straddle the line for many seconds (a model without sublanes
+    shows it to the target lane only once its centre is over): its body stays in its lane.
+    Straddling when a fast car comes up behind in the target lane: it moves back into its lane."""
+    line = 0.5 * LANE
+    _, creeping = lane_change(v0=0.1, v_end=0.1, duration=6.0)
+    track = drive(creeping, lambda k: [], steps=400)
+    assert np.all(track[:, 0] + 0.5 * WIDTH <= line + 1e-9) and creeping.held > 0
+    _, follower = lane_change(v0=8.0, v_end=8.0, duration=4.0)
+    follower.y = line - 0.5 * WIDTH + 0.3  # its body 0.3 m over the line
+    fast = (follower.x - 15.0, LANE, 20.0, 5.0, 1.8)  # 20 m/s, 20 m behind its front
+    track = drive(follower, lambda k: [fast], steps=10)
+    assert track[-1, 0] + 0.5 * WIDTH <= line + 1e-9 and track[-1, 0] < track[0, 0]
+
+
+def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides(tmp_path):
+    run = subprocess.run(
+        ["paretolane", "experiment", "workzone", "--quick", "--jobs", "2", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = tmp_path / "workzone"
+    with (out / "runs.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [row["arm"] for row in rows] == ["sumo", "leftmost", "pareto"]
+    for row in rows:
+        assert int(row["collisions"]) == 0, row["id"]
+        assert float(row["discharge_veh_h"]) > 0 and math.isfinite(float(row["delay_s"]))
+        answered = sum(int(row[key]) for key in ("rsu_ok", "rsu_infeasible", "rsu_invalid"))
+        assert answered == int(row["rsu_requests"]), row["id"]  # every request answered, none lost
+    assert int(rows[2]["rsu_requests"]) > 0 and int(rows[2]["rsu_merged"]) > 0
+    for arm in ("sumo", "leftmost", "pareto"):
+        assert (out / f"heatmap_1200_0.5_{arm}.png").stat().st_size > 10_000
+    assert (out / "summary.png").exists() and "pareto" in (out / "summary.md").read_text()
+    # a rerun into the same folder computes nothing (each run was kept as it ended) and writes the same table
+    table = (out / "runs.csv").read_text()
+    rerun = subprocess.run(
+        ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
+        timeout=600,
+    )  # fmt: skip
+    assert rerun.returncode == 0 and "3 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
+    assert (out / "runs.csv").read_text() == table
+    # the same run in this process, one worker: the same figures (any --jobs, the same result)
+    from paretolane.experiments.common import QUICK_SOLVER
+    from paretolane.experiments.workzone import QUICK_OVERRIDES
+    from paretolane.offline.workzone_run import run_workzone
+
+    config = load_workzone(overrides=[*QUICK_OVERRIDES, "demand.flow=1200.0", "demand.av_share=0.5"])
+    again = run_workzone(config, load_drivers(), "pareto", 1, samples=False, planner_overrides=QUICK_SOLVER)
+    for key in ("discharge_veh_h", "rsu_requests", "rsu_ok", "rsu_merged", "delay_s"):
+        assert float(rows[2][key]) == pytest.approx(again[key], rel=1e-12), key
+
+
+def test_room_to_cross_the_lane_line_ahead_and_behind():
+    """10 m free ahead in the target lane, and behind 2 m + 1 s of the follower's speed + its
+    closing speed^2 / 8 m/s^2 (here 20 m/s behind a 10 m/s changer: 2 + 20 + 12.5 = 34.5 m)."""
+    x = 100.0  # the changer's front bumper; its rear at 95 m
+
+    def car(front, v):
+        return [(front, LANE, v, 5.0, 1.8)]
+
+    assert room_to_enter(x, 10.0, LENGTH, [], LANE)
+    assert not room_to_enter(x, 10.0, LENGTH, car(x + 14.9, 10.0), LANE)  # its rear 9.9 m ahead
+    assert room_to_enter(x, 10.0, LENGTH, car(x + 15.1, 10.0), LANE)
+    assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 34.4, 20.0), LANE)
+    assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 34.6, 20.0), LANE)
+    assert room_to_enter(x, 10.0, LENGTH, [(x + 1.0, 0.0, 0.0, 5.0, 1.8)], LANE)  # in its own lane: not asked
+    # unseen for 3 s (a slow straddle): 2 + 60 + 12.5 = 74.5 m behind
+    assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.4, 20.0), LANE, headway=3.0)
+    assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.6, 20.0), LANE, headway=3.0)
