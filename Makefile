@@ -4,11 +4,12 @@
 SHELL := /bin/bash
 IN_ENV := scripts/in_env.sh
 
-.PHONY: setup demo test lint format shell clean help mutation
+.PHONY: setup demo test test-slow test-all lint format shell clean help mutation
 
 help:
 	@echo "make demo    run the main job (set-up included)"
-	@echo "make test    run lint and the test suite (set-up included)"
+	@echo "make test    run lint and the test suite but its slow tests (set-up included)"
+	@echo "make test-slow  the slow tests alone (graph runs, campaigns); make test-all  everything"
 	@echo "make shell   an interactive shell inside the environment"
 	@echo "make mutation  mutation testing of the formula modules (hours; report in runs/mutation/)"
 	@echo "make lint    ruff check + format check"
@@ -23,7 +24,14 @@ demo: setup
 
 # pytest-xdist workers: the DDS tests lease private domains, so they run side by side
 PYTEST_WORKERS ?= 2
+# `make test`: all but the tests marked slow (the graph runs, campaigns, floods); CI runs both
 test: setup lint
+	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) -m "not slow" $(PYTEST_ARGS)
+
+test-slow: setup
+	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) -m slow $(PYTEST_ARGS)
+
+test-all: setup lint
 	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) $(PYTEST_ARGS)
 
 # not part of `make test`: mutates the sources in place; MODULES="src/.../x.py" for one

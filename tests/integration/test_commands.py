@@ -77,6 +77,7 @@ def test_replay_check_exits_1_when_the_recorded_plan_is_not_reproduced(tmp_path)
     assert "plan NOT reproduced" in result.stdout and "invariants over" in result.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("experiment", ["table2", "random", "weights"])
 def test_results_identical_for_any_jobs(tmp_path, experiment):
     csv_name = {"table2": "table2.csv", "random": "random.csv", "weights": "weights.csv"}[experiment]

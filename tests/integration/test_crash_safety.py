@@ -73,6 +73,7 @@ def test_a_recording_flushed_as_it_goes_still_closes_whole(tmp_path):
     assert summary.statistics.message_count == 50 and summary.statistics.chunk_count >= 5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("states", [20, 300])  # within the first chunk, and over many chunks
 def test_a_recorder_killed_mid_run_leaves_every_message_written_before_the_kill(process_group, tmp_path, states):
     from mcap.reader import make_reader
@@ -188,6 +189,7 @@ def test_a_stop_during_a_long_solve_ends_the_process_within_two_seconds(tmp_path
     assert took < 2.0, f"{took:.2f} s: {out}"
 
 
+@pytest.mark.slow
 def test_a_flood_of_twenty_thousand_requests_over_dds_is_answered_and_a_real_one_planned(ros_env):
     """`paretolane bench rsu`'s flood case against a real planner node: every flooded request
     reaches the planner (its own count), and the real request after them is planned OK."""

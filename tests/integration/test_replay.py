@@ -181,6 +181,7 @@ def test_replay_republishes_recorded_messages(ros_env):
             listener.wait()
 
 
+@pytest.mark.slow
 def test_replay_rate_paces_by_sim_time_and_topic_hz_counts_it(ros_env):
     """`replay --rate 2` publishes no faster than the recorded sim time / 2 (a lower bound on its
     wall time, whatever the load), and `topic hz` reports a rate no higher than the paced 20 Hz

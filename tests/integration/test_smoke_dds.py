@@ -94,6 +94,7 @@ def _bound_udp_sockets(pid: int) -> set[tuple[str, int]]:
     return addresses
 
 
+@pytest.mark.slow
 def test_topic_list_info_echo_against_a_running_talker(process_group, ros_env):
     process_group.start("talker", [*CLI, "talk", "--duration", "30"])
     topic = [sys.executable, "-m", "paretolane.cli", "topic"]

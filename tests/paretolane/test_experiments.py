@@ -43,6 +43,7 @@ def test_scenario_quick(tmp_path):
         assert (out / name).stat().st_size > 500
 
 
+@pytest.mark.slow
 def test_sensitivity_quick_same_for_any_jobs(tmp_path):
     one = run("sensitivity", "--quick", "--jobs", "1", "--out", str(tmp_path / "a"), cwd=tmp_path)
     two = run("sensitivity", "--quick", "--jobs", "2", "--out", str(tmp_path / "b"), cwd=tmp_path)
@@ -57,6 +58,7 @@ def test_experiment_bad_input(tmp_path):
     assert result.returncode == 2 and "lane_change.speed: -2.0 out of range" in result.stderr
 
 
+@pytest.mark.slow
 def test_macro_table2_random_quick(tmp_path):
     macro = run("macro", "--quick", "--out", str(tmp_path), cwd=tmp_path)
     assert macro.returncode == 0, macro.stderr

@@ -49,3 +49,16 @@ def test_at_least_refuses_smaller_values(capsys):
 def test_commands_refuse_bad_counts_and_durations_without_a_traceback(argv):
     result = subprocess.run([sys.executable, "-m", "paretolane.cli", *argv], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "out of range" in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(("argv", "loads_models"), [(["--help"], False), (["topic", "list"], False), (["plan"], True)])
+def test_only_the_command_asked_for_is_imported(argv, loads_models):
+    """`paretolane --help` and the light commands start in a fraction of a second: the models
+    (numba's compiled kernels) load only for a command that uses them."""
+    probe = (
+        "import sys; from paretolane.cli import build_parser; build_parser(sys.argv[1:]); "
+        "print('vehicle_sim.kernels' in sys.modules)"
+    )
+    result = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == str(loads_models)

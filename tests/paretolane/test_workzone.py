@@ -157,6 +157,7 @@ def test_it_crosses_the_lane_line_only_with_room_and_speed_and_backs_off_without
     assert track[-1, 0] + 0.5 * WIDTH <= line + 1e-9 and track[-1, 0] < track[0, 0]
 
 
+@pytest.mark.slow
 def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides(tmp_path):
     run = subprocess.run(
         ["paretolane", "experiment", "workzone", "--quick", "--jobs", "2", "--out", str(tmp_path)],

@@ -22,43 +22,56 @@ COMMANDS = (
 STUDIES = (("convergence", "NSGA-II hypervolume vs generations against the exhaustive front"),)
 
 
-def _register(sub, table) -> None:
+def _register(sub, table, wanted: str | None) -> None:
+    """Every command's parser; only the one asked for (`wanted`) imports its module, so that
+    `paretolane --help` or a light command does not load the models of every other."""
     import importlib
 
     for name, text in table:
-        module = importlib.import_module(f"paretolane.cli.{name}")
         command = sub.add_parser(name, help=text)
-        module.add_arguments(command)
-        command.set_defaults(handler=module.main)
+        if name == wanted:
+            module = importlib.import_module(f"paretolane.cli.{name}")
+            module.add_arguments(command)
+            command.set_defaults(handler=module.main)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of `argv`'s command (default sys.argv[1:]); the others show their one-line help."""
+    words = [word for word in (sys.argv[1:] if argv is None else argv) if not word.startswith("-")]
     parser = argparse.ArgumentParser(
         prog="paretolane",
         description="ParetoLane: cooperative, Pareto-optimal lane-change planning on ROS 2 Jazzy.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    _register(sub, COMMANDS)
+    _register(sub, COMMANDS, words[0] if words else None)
     study = sub.add_parser("study", help="solver studies (writes CSV and PNG under runs/studies/)")
-    _register(study.add_subparsers(dest="study_command", required=True), STUDIES)
+    study_command = words[1] if len(words) > 1 and words[0] == "study" else None
+    _register(study.add_subparsers(dest="study_command", required=True), STUDIES, study_command)
     return parser
+
+
+def _warmup_error() -> type[Exception]:
+    """vehicle_sim's WarmupError, imported only when an exception is being matched (an except
+    clause's class is evaluated then): the models load only for commands that use them."""
+    from vehicle_sim.scenario import WarmupError
+
+    return WarmupError
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run a command. Bad input (ConfigError) exits 2 and an unsteady warm-up 1, both with
     the message and the command's name: one place for every command."""
     from lc_ros.config_io import EXIT_BAD_INPUT, EXIT_INTERRUPTED, ConfigError
-    from vehicle_sim.scenario import WarmupError
 
     from paretolane.graph.dds import DdsConfigError
 
-    args = build_parser().parse_args(argv)
+    args = build_parser(argv).parse_args(argv)
     try:
         return args.handler(args)
     except (ConfigError, DdsConfigError) as error:
         print(f"paretolane {args.command}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except WarmupError as error:
+    except _warmup_error() as error:
         print(f"paretolane {args.command}: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
