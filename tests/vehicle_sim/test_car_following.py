@@ -361,22 +361,3 @@ def test_compiled_kernels_equal_the_references_at_the_branch_points():
         assert cf.acc_jerk(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99) == pytest.approx(
             cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99), rel=1e-12
         )
-
-
-def test_the_array_models_are_built_on_first_use_and_equal_the_scalar_ones():
-    """Importing the models builds no ufunc (each cost a few tenths of a second at every
-    start); the first call builds it, and it gives the scalar model's value."""
-    import subprocess
-    import sys
-
-    probe = (
-        "from vehicle_sim import kernels, car_following as cf\n"
-        "names = [n for n in dir(kernels) if n.endswith('_array')]\n"
-        "assert len(names) == 6 and all(getattr(kernels, n)._ufunc is None for n in names), names\n"
-        "p = cf.LcmParams(2.0, 30.0, 3.0, 3.0, 0.0, 2.0)\n"
-        "a = cf.lcm_acceleration(20.0, 18.0, 30.0, 5.0, p)\n"
-        "assert kernels.lcm_response_array._ufunc is not None\n"
-        "assert abs(float(a) - cf.lcm_acceleration_scalar(20.0, 18.0, 30.0, 5.0, p)) < 1e-12\n"
-    )
-    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr

@@ -291,30 +291,12 @@ def _acc_rate_given(
 # ---------------------------------------------------------------- arrays of any shape (numpy ufuncs)
 
 
-class _LazyUfunc:
-    """numba's float64 ufunc of a scalar kernel, built on its first call: building one at import
-    costs a few tenths of a second each (numba caches the kernel, not the ufunc's wrapper), which
-    every process importing the models paid, used or not."""
-
-    def __init__(self, function, arguments: int):
-        self.function, self.arguments, self._ufunc = function, arguments, None
-        self.__doc__, self.__name__ = function.__doc__, function.__name__
-
-    def __call__(self, *args):
-        if self._ufunc is None:
-            if config.DISABLE_JIT:  # numpy's (slow, same values): `@vectorize` cannot type plain-Python callees
-                self._ufunc = np.vectorize(self.function, otypes=[np.float64])
-            else:
-                self._ufunc = vectorize([f"{_FLOAT}({', '.join([_FLOAT] * self.arguments)})"], cache=_CACHE)(
-                    self.function
-                )
-        return self._ufunc(*args)
-
-
 def _ufunc(arguments: int):
-    """A float64 ufunc of `arguments` inputs (numba's, or numpy's when numba's JIT is off), built
-    when first called."""
-    return lambda function: _LazyUfunc(function, arguments)
+    """numba's float64 ufunc of `arguments` inputs; numpy's (slow, same values) when numba's JIT is
+    off (NUMBA_DISABLE_JIT, which `@vectorize` ignores: it cannot type the plain-Python callees)."""
+    if config.DISABLE_JIT:
+        return lambda function: np.vectorize(function, otypes=[np.float64])
+    return vectorize([f"{_FLOAT}({', '.join([_FLOAT] * arguments)})"], cache=_CACHE)
 
 
 @_ufunc(10)
