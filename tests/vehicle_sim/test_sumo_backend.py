@@ -330,3 +330,29 @@ def test_more_lane_changers_are_checked_and_each_runs_its_own_protocol():
         assert run.waiting_for() is None and run.advance()
     finally:
         run.close()
+
+
+def test_sumo_is_driven_by_the_names_sumo_backend_defines():
+    """SUMO's variable ids and modes are named once, in sumo_backend, from SUMO's own
+    traci.constants: every subscription and mode set anywhere passes those names, never a
+    number written again (a second copy of the codes drifted from the first before)."""
+    import ast
+
+    from conftest import REPO_ROOT
+    from traci import constants
+
+    from vehicle_sim import sumo_backend
+
+    ids = ("POSITION", "SPEED", "ACCELERATION", "ANGLE", "LANE_INDEX")
+    assert [getattr(sumo_backend, name) for name in ids] == [getattr(constants, f"VAR_{name}") for name in ids]
+    written_again, callers = [], set()
+    for path in (REPO_ROOT / "src").glob("*/*/**/*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            name = getattr(getattr(node, "func", None), "attr", None)
+            if isinstance(node, ast.Call) and name in ("subscribe", "setSpeedMode", "setLaneChangeMode"):
+                callers.add(path.name)
+                if any(
+                    isinstance(n, ast.Constant) and isinstance(n.value, int) for a in node.args for n in ast.walk(a)
+                ):
+                    written_again.append(f"{path.relative_to(REPO_ROOT)}:{node.lineno}")
+    assert written_again == [] and {"sumo_backend.py", "workzone_run.py"} <= callers

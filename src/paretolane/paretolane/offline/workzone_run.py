@@ -34,6 +34,7 @@ from vehicle_sim.sumo_backend import (
     ANGLE,
     DEFAULT_SPEED_MODE,
     LANE_CHANGE_OFF,
+    LANE_CHANGE_STRATEGIC,
     LANE_INDEX,
     POSITION,
     SPEED,
@@ -46,7 +47,6 @@ from vehicle_sim import workzone_scenario
 ARMS = ("sumo", "leftmost", "pareto")
 RULES = {"leftmost": "leftmost", "pareto": "min_norm"}
 LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
-LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic only, respecting others (SUMO's lane change mode bits)
 OBSTACLE_ID = 999_999  # the closure as the planner sees it
 STOPPED = 0.1  # m/s: below it a vehicle is stopped
 TTC_CRITICAL = 1.5  # s: a TTC below it counts as critical (a common threshold)
