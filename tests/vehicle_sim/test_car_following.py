@@ -9,7 +9,6 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from vehicle_sim.car_following import IdmParams, LcmParams
-from vehicle_sim.kernels import NET_GAP_FLOOR
 
 from vehicle_sim import car_following as cf
 
@@ -298,7 +297,7 @@ def test_idm_equilibrium_gap_holds_speed_with_an_s1_term():
 
 def test_acc_jerk_in_the_cah_first_branch_at_road_speed_and_below_the_gap_floor():
     """The CAH branch where v_l^2 - 2 s a > 0 >= 2 v_l - 2 s a (20 m/s), and with the gap below
-    NET_GAP_FLOOR, where the CAH's s and IDM's are held at the floor (their gap's rate 0)."""
+    CAH_GAP_FLOOR, where the CAH's s is held at the floor (its rate 0; IDM's gap still moves)."""
     slow = IdmParams(**{**IDM_VALUES, "desired_speed": 10.5})  # IDM near its desired speed: the blend is active
     c = 0.99
 
@@ -317,7 +316,7 @@ def test_acc_jerk_in_the_cah_first_branch_at_road_speed_and_below_the_gap_floor(
         10.0, 20.0, 1.0, 30.0, 0.73
     )
     assert analytic == pytest.approx(numeric, rel=1e-5)
-    # gap 5 mm < the 1 cm floor: both s are the floor whichever way the gap moves; IDM's
+    # gap 5 mm < the 1 cm floor: the CAH's s is the floor whichever way the gap moves; IDM's
     # term is ~2e5 m/s^3 here, the CAH's share a few tenths: compared to 0.05 m/s^3 (FD: 0.003)
     numeric, analytic = along(0.1, 0.5, -0.2, 0.1, 1.0, 0.005, 5.0)
     assert analytic == pytest.approx(numeric, abs=0.05)
@@ -362,41 +361,3 @@ def test_compiled_kernels_equal_the_references_at_the_branch_points():
         assert cf.acc_jerk(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99) == pytest.approx(
             cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99), rel=1e-12
         )
-
-
-def test_the_array_models_are_built_on_first_use_and_equal_the_scalar_ones():
-    """Importing the models builds no ufunc (each cost a few tenths of a second at every
-    start); the first call builds it, and it gives the scalar model's value."""
-    import subprocess
-    import sys
-
-    probe = (
-        "from vehicle_sim import kernels, car_following as cf\n"
-        "names = [n for n in dir(kernels) if n.endswith('_array')]\n"
-        "assert len(names) == 6 and all(getattr(kernels, n)._ufunc is None for n in names), names\n"
-        "p = cf.LcmParams(2.0, 30.0, 3.0, 3.0, 0.0, 2.0)\n"
-        "a = cf.lcm_acceleration(20.0, 18.0, 30.0, 5.0, p)\n"
-        "assert kernels.lcm_response_array._ufunc is not None\n"
-        "assert abs(float(a) - cf.lcm_acceleration_scalar(20.0, 18.0, 30.0, 5.0, p)) < 1e-12\n"
-    )
-    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
-
-
-@pytest.mark.parametrize("gap", [0.0, -0.5, 0.004, NET_GAP_FLOOR])
-def test_idm_at_contact_brakes_at_its_bound_and_equals_the_scalar_reference(gap):
-    """A net gap of zero (a touching pair) or below (an overlap): IDM's s*/s is evaluated at
-    NET_GAP_FLOOR, so the demand is finite, far below any car's emergency deceleration, the
-    same in the compiled and the plain model, and raises nothing (it divided by zero: -inf
-    under numba's numpy error model, ZeroDivisionError under its python one)."""
-    p = IdmParams(
-        max_accel=1.0, desired_speed=33.0, comfort_decel=1.5, time_headway=1.5, jam_distance=2.0, s1=0.0, delta=4.0
-    )
-    leader_length = 5.0
-    spacing = leader_length + gap
-    demand = float(cf.idm_acceleration(10.0, 0.0, spacing, leader_length, p))
-    assert math.isfinite(demand) and demand < -1e3
-    assert demand == pytest.approx(cf.idm_acceleration_scalar(10.0, 0.0, spacing, leader_length, p), rel=1e-12)
-    jerk = float(cf.idm_jerk(10.0, 0.0, -9.0, 0.0, spacing, leader_length, p))
-    assert math.isfinite(jerk)
-    assert jerk == pytest.approx(cf.idm_jerk_scalar(10.0, 0.0, -9.0, 0.0, spacing, leader_length, p), rel=1e-12)

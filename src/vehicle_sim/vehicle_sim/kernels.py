@@ -46,7 +46,7 @@ P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9  # IDM'
 P_COMFORT_DECEL, P_COOLNESS, P_EMERGENCY_DECEL = 10, 11, 12  # ACC's b and c (c = 0: plain IDM); the bound
 PARAMETER_ROWS = 13
 PART_SLOTS = 6  # what a step's responses hand their rates (`_step_row`): LCM 0-1, AV 2-5
-NET_GAP_FLOOR = 0.01  # m: IDM's s*/s and the CAH's 1/s are evaluated at no smaller net gap (at contact s <= 0)
+CAH_GAP_FLOOR = 0.01  # m: the CAH's 1/s terms are evaluated at no smaller net gap (past a collision s <= 0)
 _FLOAT = "float64"
 _CACHE = True  # compiled code is cached beside the module (__pycache__), so only the first run compiles
 
@@ -139,7 +139,7 @@ def _idm_response_parts(v, v_leader, spacing, leader_length, idm):
     ratio = 0.0
     if spacing < math.inf:  # (not isfinite: compiled, it raises "invalid" on inf)
         s_star, _ = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
-        ratio = s_star / max(spacing - leader_length, NET_GAP_FLOOR)
+        ratio = s_star / (spacing - leader_length)
     return max_accel * (1.0 - power * speed_ratio - ratio * ratio), power
 
 
@@ -169,12 +169,11 @@ def _idm_rate_given(v, v_leader, a, a_leader, spacing, leader_length, idm, power
         return max_accel * (-free)
     approach_rate = v - v_leader
     s_star, dynamic = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
-    gap = max(spacing - leader_length, NET_GAP_FLOOR)
-    gap_rate = -approach_rate if spacing - leader_length > NET_GAP_FLOOR else 0.0  # held at the floor: still
+    gap = spacing - leader_length
     ratio = s_star / gap
     s1_rate = s1 * a / (2.0 * math.sqrt((v if v > 0.0 else 1.0) * desired_speed)) if v > 0.0 else 0.0
     dynamic_rate = a * time_headway + (a * approach_rate + v * (a - a_leader)) / root_ab if dynamic > 0.0 else 0.0
-    return max_accel * (-free - 2.0 * ratio * (s1_rate + dynamic_rate - ratio * gap_rate) / gap)
+    return max_accel * (-free - 2.0 * ratio * (s1_rate + dynamic_rate + ratio * approach_rate) / gap)
 
 
 # ---------------------------------------------------------------- ACC: IDM + constant-acceleration heuristic
@@ -185,8 +184,8 @@ def cah_response(v, v_leader, a_leader, gap, max_accel):
     """Constant-acceleration heuristic (Kesting, Treiber & Helbing 2010, eq. 2.3): the
     acceleration that avoids a crash if the leader keeps its acceleration a~ = min(a_l, A):
     v^2 a~ / (v_l^2 - 2 s a~) where the leader would stop first (v_l (v - v_l) <= -2 s a~),
-    else a~ - (v - v_l)^2 [v > v_l] / (2 s); s = net gap (floored at NET_GAP_FLOOR)."""
-    s = max(gap, NET_GAP_FLOOR)
+    else a~ - (v - v_l)^2 [v > v_l] / (2 s); s = net gap (floored at CAH_GAP_FLOOR)."""
+    s = max(gap, CAH_GAP_FLOOR)
     a_eff = min(a_leader, max_accel)
     stop_first = v_leader * v_leader - 2.0 * s * a_eff  # > 0 when the first case is defined
     if v_leader * (v - v_leader) <= -2.0 * s * a_eff and stop_first > 0.0:
@@ -199,8 +198,8 @@ def cah_response(v, v_leader, a_leader, gap, max_accel):
 def cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, max_accel):
     """Time derivative of `cah_response` along the motion (v' = a, v_l' = a_leader_now,
     s' = v_l - v), the leader's acceleration a~ held constant: the heuristic's own assumption."""
-    s = max(gap, NET_GAP_FLOOR)
-    s_rate = (v_leader - v) if gap > NET_GAP_FLOOR else 0.0
+    s = max(gap, CAH_GAP_FLOOR)
+    s_rate = (v_leader - v) if gap > CAH_GAP_FLOOR else 0.0
     a_eff = min(a_leader, max_accel)
     stop_first = v_leader * v_leader - 2.0 * s * a_eff
     if v_leader * (v - v_leader) <= -2.0 * s * a_eff and stop_first > 0.0:
@@ -292,30 +291,12 @@ def _acc_rate_given(
 # ---------------------------------------------------------------- arrays of any shape (numpy ufuncs)
 
 
-class _LazyUfunc:
-    """numba's float64 ufunc of a scalar kernel, built on its first call: building one at import
-    costs a few tenths of a second each (numba caches the kernel, not the ufunc's wrapper), which
-    every process importing the models paid, used or not."""
-
-    def __init__(self, function, arguments: int):
-        self.function, self.arguments, self._ufunc = function, arguments, None
-        self.__doc__, self.__name__ = function.__doc__, function.__name__
-
-    def __call__(self, *args):
-        if self._ufunc is None:
-            if config.DISABLE_JIT:  # numpy's (slow, same values): `@vectorize` cannot type plain-Python callees
-                self._ufunc = np.vectorize(self.function, otypes=[np.float64])
-            else:
-                self._ufunc = vectorize([f"{_FLOAT}({', '.join([_FLOAT] * self.arguments)})"], cache=_CACHE)(
-                    self.function
-                )
-        return self._ufunc(*args)
-
-
 def _ufunc(arguments: int):
-    """A float64 ufunc of `arguments` inputs (numba's, or numpy's when numba's JIT is off), built
-    when first called."""
-    return lambda function: _LazyUfunc(function, arguments)
+    """numba's float64 ufunc of `arguments` inputs; numpy's (slow, same values) when numba's JIT is
+    off (NUMBA_DISABLE_JIT, which `@vectorize` ignores: it cannot type the plain-Python callees)."""
+    if config.DISABLE_JIT:
+        return lambda function: np.vectorize(function, otypes=[np.float64])
+    return vectorize([f"{_FLOAT}({', '.join([_FLOAT] * arguments)})"], cache=_CACHE)
 
 
 @_ufunc(10)
