@@ -26,13 +26,13 @@ demo: setup
 PYTEST_WORKERS ?= 2
 # `make test`: all but the tests marked slow (the graph runs, campaigns, floods); CI runs both
 test: setup lint
-	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) -m "not slow" $(PYTEST_ARGS)
+	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) --dist loadgroup -m "not slow" $(PYTEST_ARGS)
 
 test-slow: setup
-	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) -m slow $(PYTEST_ARGS)
+	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) --dist loadgroup -m slow $(PYTEST_ARGS)
 
 test-all: setup lint
-	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) $(PYTEST_ARGS)
+	@$(IN_ENV) python -m pytest -n $(PYTEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 # not part of `make test`: mutates the sources in place; MODULES="src/.../x.py" for one
 mutation: setup

@@ -18,7 +18,9 @@ from paretolane.graph.netns import NamespaceError, TwoHosts, graph_placement, ho
 from test_graph import assert_none_left
 from test_smoke_dds import _bound_udp_sockets
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# one worker runs them all (make test's --dist loadgroup): each checks that no namespace of the
+# project is left, which another worker's two hosts, alive meanwhile, would fail
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.xdist_group("network_namespaces")]
 CLI = [sys.executable, "-m", "paretolane.cli"]
 
 
