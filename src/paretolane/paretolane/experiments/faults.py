@@ -70,7 +70,7 @@ def _measures(log, drivers: dict, t0: float) -> list:
 
 
 def faults_experiment(args, inputs, out) -> int:
-    if getattr(args, "sweep", False):
+    if args.sweep:  # every experiment has it (cli.experiment sets the absent options)
         return faults_sweep(args, inputs, out)
     mpc = load_mpc_settings()
     rows = []
