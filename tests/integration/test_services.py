@@ -466,3 +466,30 @@ def test_a_request_for_a_vehicle_already_changing_lanes_or_into_its_own_lane_is_
     assert "vehicle 0 is already changing lanes" in refused.plan.reason
     [own] = service.on_request(request(3, target_lane=SCENE.lanes[SCENE.av_lc]))
     assert own.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "is in lane 1 already" in own.plan.reason
+
+
+def test_a_given_up_plan_reported_as_cancelled_leaves_no_phantom_commitment():
+    """A vehicle that gives its plan up says so (a cancel request): the RSU drops its commitment
+    at once, so the vehicle may ask again mid-way through the old plan's times and other plans no
+    longer keep clear of it. Without the report the old plan refuses it ("already changing")."""
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    service.on_state(state_bytes())
+    [planned] = service.on_request(request(1))
+    assert planned.plan.status == LaneChangePlan.STATUS_OK
+    commitment = service.commitments[0]
+    given_up = commitment.t_start + 0.5
+    during = 0.5 * (commitment.t_start + commitment.t_end)
+    assert given_up < during < commitment.t_end
+    [cancelled] = service.on_request(LaneChangeRequest(request_id=2, vehicle_id=0, target_lane=0, t0=given_up,
+                                                       cancel=True))  # fmt: skip
+    assert (cancelled.plan.status, cancelled.plan.request_id) == (LaneChangePlan.STATUS_CANCELLED, 2)
+    assert cancelled.plan.reason == "given up by the vehicle" and 0 not in service.commitments
+    service.on_state(state_bytes(messages.ns_from_seconds(during)))
+    [again] = service.on_request(request(3, t0=during))
+    assert "already changing lanes" not in again.plan.reason
+    assert again.plan.status in (LaneChangePlan.STATUS_OK, LaneChangePlan.STATUS_INFEASIBLE)
+    [twice] = service.on_request(LaneChangeRequest(request_id=4, vehicle_id=7, target_lane=0, t0=during, cancel=True))
+    assert (twice.plan.status, twice.plan.reason) == (LaneChangePlan.STATUS_CANCELLED, "no active plan to cancel")
+    [both] = service.on_request(LaneChangeRequest(request_id=5, vehicle_id=0, target_lane=0, t0=during, cancel=True,
+                                                  replan=True))  # fmt: skip
+    assert both.plan.status == LaneChangePlan.STATUS_INVALID_INPUT and "replan and cancel both set" in both.plan.reason

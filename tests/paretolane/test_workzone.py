@@ -194,6 +194,7 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     again = run_workzone(config, load_drivers(), "pareto", 1, samples=False, planner_overrides=QUICK_SOLVER)
     for key in ("discharge_veh_h", "rsu_requests", "rsu_ok", "rsu_merged", "delay_s"):
         assert float(rows[2][key]) == pytest.approx(again[key], rel=1e-12), key
+    assert again["rsu_cancels_confirmed"] == again["rsu_cancelled"]  # each given-up plan reported and dropped
 
 
 def test_room_to_cross_the_lane_line_ahead_and_behind():

@@ -39,7 +39,7 @@ def _time_problem(name: str, t: float) -> Problem:
 
 def request_problem(msg) -> Problem:
     """A LaneChangeRequest: t0 within [0, MAX_SIM_TIME], a target lane of the scene, a replan's
-    latency finite within [0, MAX_REPLAN_LATENCY]."""
+    latency finite within [0, MAX_REPLAN_LATENCY]; not both a replan and a cancel."""
     problem = _time_problem("t0", msg.t0)
     if problem is not None:
         return problem
@@ -47,6 +47,9 @@ def request_problem(msg) -> Problem:
         return "unknown target lane", f"target_lane = {msg.target_lane}, allowed {LANES}"
     if not (math.isfinite(msg.latency) and 0.0 <= msg.latency <= MAX_REPLAN_LATENCY):
         return "replan latency out of range", f"latency = {msg.latency} s, allowed [0, {MAX_REPLAN_LATENCY:g}] s"
+    if msg.replan and msg.cancel:
+        detail = f"vehicle {msg.vehicle_id}: replan and cancel both set (a request is one or the other)"
+        return "request both replan and cancel", detail
     return None
 
 

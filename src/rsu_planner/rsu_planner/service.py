@@ -3,10 +3,11 @@
 The rsu_planner node holds one `PlannerService` and only moves messages: each callback
 hands the service what arrived and publishes the `Answer`s it returns. Messages are lc_msgs
 objects (they import without rclpy); states stay CDR bytes until a request plans from one.
-Every request is answered once: INVALID_INPUT with the reason when it or its state is
-unusable (at once for a bad request, when its state comes for a bad state), EXPIRED or
-REJECTED by the queue (its state gone or never to come; too far ahead, its vehicle's share
-or the queue full), INFEASIBLE or OK with the plan, ERROR if the planner itself failed.
+Every request is answered once: CANCELLED at once for a cancel (the vehicle gave its plan
+up: its commitment is dropped), INVALID_INPUT with the reason when it or its state is unusable
+(at once for a bad request, when its state comes for a bad state), EXPIRED or REJECTED by the
+queue (its state gone or never to come; too far ahead, its vehicle's share or the queue full),
+INFEASIBLE or OK with the plan, ERROR if the planner itself failed.
 Requests are served in the queue's order (rsu_planner.request_queue), one at a time; each
 vehicle's active plan is a commitment that the plans after it respect (rsu_planner.commitments).
 """
@@ -99,6 +100,8 @@ class PlannerService:
         problem = validation.request_problem(msg)
         if problem is not None:
             return [self._refuse(msg, problem[1], problem[0])]
+        if msg.cancel:
+            return [self._cancel(msg)]
         again = self.answered.get(msg.request_id)
         if again is not None and _same_request(again.plan, msg):  # sent again: the answer again
             self.rejections.reject("request: sent again", f"request {msg.request_id}: answered again")
@@ -108,6 +111,19 @@ class PlannerService:
         if any(r is msg for refusal in refused for r in refusal.requests):
             return answers
         return answers + self._plan_pending()
+
+    def _cancel(self, msg) -> Answer:
+        """The vehicle gave its plan up at t0: its commitment (and receding manoeuvre) is dropped at
+        once, so no later plan keeps clear of a lane change that will not happen; answered CANCELLED."""
+        from lc_msgs.msg import LaneChangePlan
+
+        dropped = self.commitments.pop(msg.vehicle_id, None)
+        self.manoeuvres.pop(msg.vehicle_id, None)
+        reason = "given up by the vehicle" if dropped is not None else "no active plan to cancel"
+        answer = LaneChangePlan(status=LaneChangePlan.STATUS_CANCELLED, reason=reason, vehicle_id=msg.vehicle_id,
+                                t0=msg.t0, request_id=msg.request_id)  # fmt: skip
+        answer.header.stamp = msg.header.stamp
+        return Answer(answer)
 
     def _clock(self) -> StateClock:
         if not self.states:

@@ -9,10 +9,12 @@ before the closure, again every `retry_interval` without a plan; the RSU sees th
 a stopped vehicle at its start. An OK plan is driven as planned: SUMO's IDM until t_start,
 then the quintics set every step (moveToXY, SUMO's speed logic off), the longitudinal one
 re-anchored at t_start to where SUMO's IDM brought the vehicle (same duration, distance and
-v_end); SUMO's IDM again from t_end. An AV still without a plan `fallback_distance` before the
-closure merges by SUMO's model (counted). Measured: the discharge rate at the detector,
-travel time and delay per vehicle, stops, every vehicle's minimum time to collision,
-SUMO's collisions, and the RSU's requests, answers and latencies.
+v_end); SUMO's IDM again from t_end. A plan given up (stopped in its lane without room to
+cross) is reported to the RSU (a cancel request), which drops its commitment. An AV still
+without a plan `fallback_distance` before the closure merges by SUMO's model (counted).
+Measured: the discharge rate at the detector, travel time and delay per vehicle, stops, every
+vehicle's minimum time to collision, SUMO's collisions, and the RSU's requests, answers and
+latencies.
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ class RsuLog:
     answers: dict[str, int] = field(default_factory=dict)
     merged: int = 0  # plans driven to their end
     cancelled: int = 0  # plans given up: stopped in its own lane without room to cross
+    cancels_confirmed: int = 0  # given-up plans the RSU confirmed dropping (its CANCELLED answers)
     fallbacks: int = 0
     plan_times: list[float] = field(default_factory=list)
     queue_delays: list[float] = field(default_factory=list)
@@ -286,6 +289,19 @@ class _Run:
                 self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
                 self.next_request[vid] = t + coord["retry_interval"]
 
+    def _report_cancel(self, vid: str, t: float) -> None:
+        """A given-up plan is reported: the RSU drops its commitment (no later plan keeps clear of it)."""
+        from rsu_planner.plan_message import status_names
+
+        from lc_msgs.msg import LaneChangeRequest
+
+        self.request_counter += 1
+        cancel = LaneChangeRequest(
+            request_id=self.request_counter, vehicle_id=self.number[vid], target_lane=TARGET_LANE, t0=t, cancel=True
+        )
+        for answer in self.service.on_request(cancel):
+            self.log.cancels_confirmed += status_names().get(answer.plan.status) == "CANCELLED"
+
     def _state_bytes(self, t_ns: int, results: dict, asking: set[str]) -> bytes:
         """The TrafficState the RSU plans from: lanes 0 and 1 (and 2) as this project numbers them,
         the asking and executing AVs as lane changers, the closure as a stopped vehicle."""
@@ -345,6 +361,7 @@ class _Run:
                 traci.vehicle.setSpeed(vid, -1)
                 del self.executing[vid]
                 self.log.cancelled += 1
+                self._report_cancel(vid, t_next)
                 self.next_request[vid] = t_next + self.coord["retry_interval"]
             elif follower.done:  # arrived: SUMO's IDM on its new lane
                 traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
@@ -383,6 +400,7 @@ class _Run:
             "rsu_invalid": log.answers.get("INVALID_INPUT", 0),
             "rsu_merged": log.merged,
             "rsu_cancelled": log.cancelled,
+            "rsu_cancels_confirmed": log.cancels_confirmed,
             "rsu_fallbacks": log.fallbacks,
             "plan_p50_ms": float(np.percentile(plan_ms, 50)),
             "plan_p90_ms": float(np.percentile(plan_ms, 90)),
