@@ -15,7 +15,7 @@ from mpc_tracker.path_follower import PathFollower, poly, room_to_enter
 from rsu_planner.quintic import lateral_coefficients, quintic_coefficients
 from vehicle_sim.car_following import IdmParams
 from vehicle_sim.parameters import load_drivers
-from vehicle_sim.workzone_scenario import ZONE_EDGE, build_network, edges, load_workzone
+from vehicle_sim.workzone_scenario import ZONE_EDGE, build_network, edges, load_workzone, write_routes
 
 AV = load_drivers()["av"]
 IDM = IdmParams(AV["max_accel"], AV["desired_speed"], AV["comfort_decel"], AV["time_headway"], AV["jam_distance"],
@@ -46,8 +46,10 @@ def test_the_closed_lane_ends_at_the_closure_and_opens_after_it(tmp_path):
     [
         ("closure.start=3400", "closure.start + closure.length + detector_offset"),
         ("coordination.distance=3000", "coordination.distance"),
-        ("simulation.warmup=900", "simulation.warmup"),
+        ("simulation.warmup=1500", "simulation.warmup"),
         ("demand.av_share=1.5", "demand.av_share"),
+        ("demand.flow=0", "demand.flow"),
+        ("capacity.demand=0", "capacity.demand"),
     ],
 )
 def test_a_bad_work_zone_is_refused_naming_the_key(override, named):
@@ -55,14 +57,60 @@ def test_a_bad_work_zone_is_refused_naming_the_key(override, named):
         load_workzone(overrides=[override])
 
 
-def test_a_bad_work_zone_on_the_command_line_exits_2_with_one_line(tmp_path):
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (["--workzone-set", "closure.length=2000"], "closure.start + closure.length"),
+        (["--capacity", "--workzone-set", "capacity.demand=0"], "capacity.demand"),
+        (["--arms", "sumo,fancy"], "--arms: fancy unknown"),
+    ],
+)
+def test_a_bad_work_zone_on_the_command_line_exits_2_with_one_line(tmp_path, options, named):
     run = subprocess.run(
-        ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path), "--workzone-set",
-         "closure.length=2000"],
+        ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path), *options],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert run.returncode == 2, run.stderr
-    assert "closure.start + closure.length" in run.stderr and "Traceback" not in run.stderr
+    assert named in run.stderr and "Traceback" not in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1, run.stderr
+
+
+def _arrivals(routes) -> list[tuple[str, str, str]]:
+    root = ET.parse(routes).getroot()
+    return [(v.get("depart"), v.get("departLane"), v.get("type")) for v in root.iter("vehicle")]
+
+
+def test_every_arm_of_a_seed_drives_the_same_arrivals_and_human_makes_them_all_hvs(tmp_path):
+    """Common random numbers: the arrivals are the seed's alone (not SUMO's RNG), the same whether
+    SUMO or the RSU merges the AVs; `human` swaps each AV for an HV at the same time and lane."""
+    config, drivers = load_workzone(overrides=["demand.flow=1800.0", "demand.av_share=0.5"]), load_drivers()
+    sumo = _arrivals(write_routes(config, drivers, tmp_path / "a", True, seed=3))
+    rsu = _arrivals(write_routes(config, drivers, tmp_path / "b", False, seed=3))
+    human = _arrivals(write_routes(config, drivers, tmp_path / "c", True, seed=3, humans_only=True))
+    other = _arrivals(write_routes(config, drivers, tmp_path / "d", True, seed=4))
+    assert sumo == rsu and sumo != other
+    assert [(d, lane) for d, lane, _ in human] == [(d, lane) for d, lane, _ in sumo]
+    assert {kind for _, _, kind in human} == {"hv"} and {kind for _, _, kind in sumo} == {"hv", "av"}
+    n, window = len(sumo), config["simulation"]["duration"] / 3600.0
+    assert abs(n - 1800.0 * window) < 4 * math.sqrt(1800.0 * window)  # Poisson: within four sigma
+    assert 0.4 < sum(kind == "av" for _, _, kind in sumo) / n < 0.6
+    assert {lane for _, lane, _ in sumo} == {"0", "1"}
+    for folder in ("a", "b"):  # the AVs cooperate (slow for a merging vehicle) at SUMO's default in every arm
+        types = {t.get("id"): t for t in ET.parse(tmp_path / folder / "workzone.rou.xml").getroot().iter("vType")}
+        assert "lcCooperative" not in types["av"].attrib
+
+
+def test_the_capacity_road_has_the_open_lanes_only_and_saturated_arrivals_behind_the_last(tmp_path):
+    config = load_workzone(overrides=["road.lanes=3"])
+    network = ET.parse(build_network(config, tmp_path, capacity=True)).getroot()
+    lanes = {lane.get("id") for edge in network.iter("edge") if not edge.get("function") for lane in edge.iter("lane")}
+    assert lanes and all(lane.rsplit("_", 1)[1] in ("0", "1") for lane in lanes)  # two lanes, none closed
+    assert not any(lane.get("disallow") for lane in network.iter("lane"))
+    routes = ET.parse(write_routes(config, load_drivers(), tmp_path, True, seed=1, capacity=True)).getroot()
+    vehicles = list(routes.iter("vehicle"))
+    assert {v.get("departPos") for v in vehicles} == {"last"} and {v.get("departLane") for v in vehicles} == {"0", "1"}
+    window = config["simulation"]["duration"] / 3600.0
+    assert abs(len(vehicles) - config["capacity"]["demand"] * window) < 4 * math.sqrt(3600.0 * window)
 
 
 def lane_change(v0=20.0, v_end=22.0, duration=4.0, distance=None):
@@ -167,23 +215,26 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     out = tmp_path / "workzone"
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    assert [row["arm"] for row in rows] == ["sumo", "leftmost", "pareto"]
+    assert [row["arm"] for row in rows] == ["capacity", "sumo", "human", "leftmost", "pareto"]
     for row in rows:
         assert int(row["collisions"]) == 0, row["id"]
-        assert float(row["discharge_veh_h"]) > 0 and math.isfinite(float(row["delay_s"]))
+        assert float(row["discharge_veh_h"]) > 0
+        assert math.isfinite(float(row["delay_s"])) or row["arm"] == "capacity"  # (its queue outlasts a quick run)
         answered = sum(int(row[key]) for key in ("rsu_ok", "rsu_infeasible", "rsu_invalid"))
         assert answered == int(row["rsu_requests"]), row["id"]  # every request answered, none lost
-    assert int(rows[2]["rsu_requests"]) > 0 and int(rows[2]["rsu_merged"]) > 0
-    for arm in ("sumo", "leftmost", "pareto"):
-        assert (out / f"heatmap_1200_0.5_{arm}.png").stat().st_size > 10_000
-    assert (out / "summary.png").exists() and "pareto" in (out / "summary.md").read_text()
+    pareto = rows[4]
+    assert int(pareto["rsu_requests"]) > 0 and int(pareto["rsu_merged"]) > 0
+    assert float(rows[0]["discharge_veh_h"]) > 0  # C1
+    assert (out / "heatmap_1200_0.5.png").stat().st_size > 30_000  # every arm side by side
+    text = (out / "summary.md").read_text()
+    assert (out / "summary.png").exists() and "| 1200 | 0.5 | pareto |" in text and "Paired difference" in text
     # a rerun into the same folder computes nothing (each run was kept as it ended) and writes the same table
     table = (out / "runs.csv").read_text()
     rerun = subprocess.run(
         ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
         timeout=600,
     )  # fmt: skip
-    assert rerun.returncode == 0 and "3 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
+    assert rerun.returncode == 0 and "5 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
     assert (out / "runs.csv").read_text() == table
     # the same run in this process, one worker: the same figures (any --jobs, the same result)
     from paretolane.experiments.common import QUICK_SOLVER
@@ -193,7 +244,7 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     config = load_workzone(overrides=[*QUICK_OVERRIDES, "demand.flow=1200.0", "demand.av_share=0.5"])
     again = run_workzone(config, load_drivers(), "pareto", 1, samples=False, planner_overrides=QUICK_SOLVER)
     for key in ("discharge_veh_h", "rsu_requests", "rsu_ok", "rsu_merged", "delay_s"):
-        assert float(rows[2][key]) == pytest.approx(again[key], rel=1e-12), key
+        assert float(pareto[key]) == pytest.approx(again[key], rel=1e-12), key
     assert again["rsu_cancels_confirmed"] == again["rsu_cancelled"]  # each given-up plan reported and dropped
 
 

@@ -52,6 +52,7 @@ LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic lane changes only, respectin
 POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX = (
     tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ACCELERATION, tc.VAR_ANGLE, tc.VAR_LANE_INDEX
 )  # fmt: skip
+CO2_EMISSION, FUEL_CONSUMPTION = tc.VAR_CO2EMISSION, tc.VAR_FUELCONSUMPTION  # mg/s, by its emission model
 
 _running: list[SumoSimulator] = []  # libsumo: one instance per process
 

@@ -4,9 +4,12 @@ A straight motorway along +x whose right lane (SUMO lane 0, the RSU's origin lan
 for `closure.length` from `closure.start`: the road is cut into edges, the closure's edge
 disallows lane 0 (netconvert then connects nothing into it: lane 0 ends at the closure, a
 vehicle on it must change lanes or stop), and lane 0 opens again after it. Demand: Poisson
-arrivals (SUMO's `period="exp(rate)"`) of HVs (Krauss, SUMO's lane-change model) and AVs
-(SUMO's IDM at drivers.yaml's AV values) on a random lane at the entry. Which AVs SUMO or the
-RSU lets merge is the experiment's (paretolane.offline.workzone_run).
+arrivals drawn from the run's seed (`arrivals`: time, kind, lane; the same for every arm, so
+that arms compare on the same traffic — common random numbers) of HVs (Krauss, SUMO's
+lane-change model) and AVs (SUMO's IDM at drivers.yaml's AV values). The capacity road
+(`build_network(..., capacity=True)`) has only the zone's open lanes and no closure: its
+saturated discharge is the reference C1. Which AVs SUMO or the RSU lets merge is the
+experiment's (paretolane.offline.workzone_run).
 """
 
 from __future__ import annotations
@@ -42,9 +45,14 @@ WORKZONE_SCHEMA = {
         "flow": Field(float, 1800.0, "veh/h", "vehicles entering, over all lanes", 60.0, 6000.0),
         "av_share": Field(float, 0.5, "", "share of AVs", 0.0, 1.0),
     },
+    "capacity": {
+        "demand": Field(
+            float, 3600.0, "veh/h", "the capacity run's demand, above what the open lanes carry", 600.0, 20000.0
+        ),
+    },
     "simulation": {
-        "duration": Field(float, 600.0, "s", "simulated time", 60.0, 86400.0),
-        "warmup": Field(float, 120.0, "s", "before the measurement window (discharge, travel times)", 0.0, 86400.0),
+        "duration": Field(float, 1200.0, "s", "simulated time", 60.0, 86400.0),
+        "warmup": Field(float, 300.0, "s", "before the measurement window (discharge, travel times)", 0.0, 86400.0),
         "dt": Field(float, 0.1, "s", "SUMO's step", 0.01, 1.0),
         "lateral_resolution": Field(
             float, 0.5, "m", "SUMO's sublane width (its SL2015 lane changes); 0 = no sublanes (LC2013)", 0.0, 3.5
@@ -134,10 +142,13 @@ def edges(config: dict) -> list[tuple[str, float, float]]:
     return [(name, float(a), float(b)) for name, a, b in out if b - a > 1e-6]
 
 
-def build_network(config: dict, folder: Path) -> Path:
-    """netconvert the work zone's road into folder/workzone.net.xml; ConfigError with netconvert's message."""
+def build_network(config: dict, folder: Path, capacity: bool = False) -> Path:
+    """netconvert the work zone's road into folder/workzone.net.xml; ConfigError with netconvert's message.
+    `capacity`: the capacity road instead, the zone's open lanes only and no closure (the same edges)."""
     folder.mkdir(parents=True, exist_ok=True)
-    road = config["road"]
+    road = dict(config["road"])
+    if capacity:
+        road["lanes"] -= 1
     route = edges(config)
     xs = [route[0][1]] + [b for _, _, b in route]
     nodes, edge_file, out = folder / "workzone.nod.xml", folder / "workzone.edg.xml", folder / "workzone.net.xml"
@@ -150,20 +161,39 @@ def build_network(config: dict, folder: Path) -> Path:
             f'id="{name}" from="n{k}" to="n{k + 1}" numLanes="{road["lanes"]}" speed="{road["speed_limit"]:g}" '
             f'width="{road["lane_width"]:g}"'
         )
-        closed = '<lane index="0" disallow="all"/>' if name == ZONE_EDGE else ""
+        closed = '<lane index="0" disallow="all"/>' if name == ZONE_EDGE and not capacity else ""
         lines.append(f"  <edge {attrs}>{closed}</edge>\n" if closed else f"  <edge {attrs}/>\n")
     edge_file.write_text("<edges>\n" + "".join(lines) + "</edges>\n")
     return netconvert(nodes, edge_file, out, "workzone")
 
 
-def write_routes(config: dict, drivers: dict, folder: Path, lane_change_av: bool) -> Path:
-    """vTypes and the two Poisson flows (SUMO's seeded `exp` periods) into folder/workzone.rou.xml.
+def arrivals(config: dict, seed: int, capacity: bool = False) -> list[tuple[float, str, int]]:
+    """(depart time s, kind "hv"/"av", SUMO lane) of every vehicle, drawn from `seed` alone: Poisson
+    arrivals at demand.flow (capacity.demand on the capacity road), each an AV with probability
+    demand.av_share, on a lane drawn uniformly. Every arm of one seed drives the same arrivals."""
+    rng = np.random.default_rng(seed)
+    lanes = config["road"]["lanes"] - (1 if capacity else 0)
+    flow = config["capacity"]["demand"] if capacity else config["demand"]["flow"]
+    share, duration = config["demand"]["av_share"], config["simulation"]["duration"]
+    out, t = [], 0.0
+    while True:
+        t += rng.exponential(3600.0 / flow)
+        if t >= duration:
+            return out
+        kind = "av" if rng.random() < share else "hv"
+        out.append((round(t, 1), kind, int(rng.integers(lanes))))
+
+
+def write_routes(
+    config: dict, drivers: dict, folder: Path, lane_change_av: bool, seed: int, humans_only=False, capacity=False
+) -> Path:
+    """vTypes and the seed's arrivals (`arrivals`) into folder/workzone.rou.xml.
 
     `lane_change_av`: whether SUMO's lane-change model moves the AVs (only strategically: to
-    leave the closing lane); else they keep their lane unless moved from outside (the RSU)."""
+    leave the closing lane); else they keep their lane unless moved from outside (the RSU).
+    `humans_only`: every arrival an HV (the reference without automation, on the same arrivals).
+    `capacity`: the capacity road's saturated arrivals, each inserted behind the last vehicle."""
     hv, av = config["hv"], drivers["av"]
-    flow, share = config["demand"]["flow"], config["demand"]["av_share"]
-    duration = config["simulation"]["duration"]
     root = ET.Element("routes")
     ET.SubElement(
         root, "vType", id="hv", carFollowModel="Krauss", accel=f"{hv['accel']:g}", decel=f"{hv['decel']:g}",
@@ -177,17 +207,19 @@ def write_routes(config: dict, drivers: dict, folder: Path, lane_change_av: bool
         delta=f"{av['delta']:g}", maxSpeed=f"{av['desired_speed']:g}", length=f"{av['length']:g}",
         width=f"{av['width']:g}", speedDev="0",
     )  # fmt: skip
-    if lane_change_av:  # strategic changes only: SUMO merges it, as it would leave any ending lane
-        av_attrs.update(lcSpeedGain="0", lcKeepRight="0", lcCooperative="0")
+    if lane_change_av:  # strategic changes only: SUMO merges it, as it would leave any ending lane; it
+        # cooperates (slows for a vehicle that must merge ahead of it) at SUMO's default, as in the RSU arms
+        av_attrs.update(lcSpeedGain="0", lcKeepRight="0")
     ET.SubElement(root, "vType", av_attrs)
     ET.SubElement(root, "route", id="road", edges=" ".join(name for name, _, _ in edges(config)))
-    for kind, rate in (("hv", flow * (1.0 - share) / 3600.0), ("av", flow * share / 3600.0)):
-        if rate > 0:
-            ET.SubElement(
-                root, "flow", id=kind, type=kind, route="road", begin="0", end=f"{duration:g}",
-                period=f"exp({rate:.9g})", departLane="random", departSpeed="max", departPos="base",
-            )  # fmt: skip
+    position = "last" if capacity else "base"
+    for k, (depart, kind, lane) in enumerate(arrivals(config, seed, capacity)):
+        ET.SubElement(
+            root, "vehicle", id=f"v{k}", type="hv" if humans_only else kind, route="road", depart=f"{depart:.1f}",
+            departLane=str(lane), departSpeed="max", departPos=position,
+        )  # fmt: skip
     ET.indent(root)
+    folder.mkdir(parents=True, exist_ok=True)
     path = folder / "workzone.rou.xml"
     ET.ElementTree(root).write(path, encoding="unicode")
     return path

@@ -73,6 +73,8 @@ GROUP_DEFAULTS = {
         "lanes": None,
         "workzone": None,
         "workzone_set": [],
+        "arms": None,
+        "capacity": False,
     },
 }
 
@@ -109,10 +111,20 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
         )  # fmt: skip
     elif group == "workzone":
         parser.add_argument(
-            "--demand", type=_numbers(60.0, 6000.0), help="demands (veh/h), comma-separated (default 1200,1800)"
+            "--demand", type=_numbers(60.0, 6000.0), help="demands (veh/h), comma-separated (default 1200,1800,2400)"
         )
         parser.add_argument("--penetration", type=_numbers(0.0, 1.0), help="AV shares, comma-separated (default 0.5)")
-        parser.add_argument("--seeds", type=at_least(int, 1), help="SUMO seeds per cell (default 1)")
+        parser.add_argument(
+            "--seeds", type=at_least(int, 1), help="seeds per cell, paired across the arms (default 5; --quick 1)"
+        )
+        parser.add_argument(
+            "--arms", type=lambda text: [a.strip() for a in text.split(",") if a.strip()],
+            help="arms, comma-separated (default all: sumo,human,leftmost,pareto; sumo always, the reference)",
+        )  # fmt: skip
+        parser.add_argument(
+            "--capacity", action="store_true",
+            help="only the capacity reference C1: the zone's open lanes at saturated demand, per AV share and seed",
+        )  # fmt: skip
         parser.add_argument("--lanes", type=int, choices=(2, 3), help="lanes (default: the file's, 2)")
         parser.add_argument("--workzone", type=Path, help="its parameter file (default: the shipped workzone.yaml)")
         parser.add_argument(

@@ -1,4 +1,5 @@
-"""Confidence intervals for campaign figures: a rate (Wilson score) and any statistic (bootstrap).
+"""Confidence intervals for campaign figures: a rate (Wilson score), any statistic (bootstrap),
+and the mean of independent replications and of paired differences (Student's t).
 
 Both are deterministic: the bootstrap draws from a generator seeded by the caller, so that a
 campaign's summary is the same on every run.
@@ -39,3 +40,27 @@ def bootstrap(values, statistic, seed: int, resamples: int = BOOTSTRAP_RESAMPLES
     estimates = np.array([statistic(values[row]) for row in picks])
     low, high = np.percentile(estimates, [2.5, 97.5])
     return float(low), float(high)
+
+
+def t_interval(values, level: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean of independent replications (seeds): mean +- t(n-1) s / sqrt(n)
+    (Law 2015, Simulation Modeling and Analysis, eq. 4.12); (nan, nan) with fewer than two values.
+    Equal values give the point itself."""
+    from scipy import stats
+
+    values = np.asarray(values, float)
+    if values.size < 2:
+        return math.nan, math.nan
+    mean = float(values.mean())
+    half = float(stats.t.ppf(0.5 + 0.5 * level, values.size - 1) * values.std(ddof=1) / math.sqrt(values.size))
+    return mean - half, mean + half
+
+
+def paired_t_interval(values, reference, level: float = 0.95) -> tuple[float, float, float]:
+    """Mean difference values - reference over paired replications (the same seeds: common random
+    numbers) and its Student-t interval (Law 2015, §10.2.1, the paired-t confidence interval);
+    (nan, nan, nan) without pairs."""
+    differences = np.asarray(values, float) - np.asarray(reference, float)
+    if differences.size == 0:
+        return math.nan, math.nan, math.nan
+    return (float(differences.mean()), *t_interval(differences, level))

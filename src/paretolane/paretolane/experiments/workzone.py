@@ -1,13 +1,16 @@
 """`paretolane experiment workzone`: the RSU serving every AV at a work-zone bottleneck, on SUMO.
 
-Per cell (demand x AV share) and arm (`sumo`: AVs merge by SUMO's lane-change model;
-`leftmost`, `pareto`: by the plan-once RSU service with the baseline's or the paper's
-selection; paretolane.offline.workzone_run), over seeds: the discharge rate downstream of the closure,
-travel time and delay per vehicle, stops, every vehicle's minimum TTC, collisions, the RSU's
-requests and answers (OK, INFEASIBLE, INVALID_INPUT), plans driven to their end, given up and
-fallbacks, and its plan latency. CSV, markdown, a summary plot and the time-space speed heatmap
-of the open lane (Fig. 11's layout) per arm and cell (first seed) under runs/experiments/workzone/.
-Each run is kept in cases/ as it ends (experiments.case_store): a rerun computes only what is missing.
+Per cell (demand x AV share) and arm (paretolane.offline.workzone_run: `sumo`, `human`,
+`leftmost`, `pareto`), over seeds paired across the arms (each seed's arrivals are the same in
+every arm): the discharge rate downstream of the closure, travel time and delay per vehicle,
+stops, CO2 and fuel, every vehicle's minimum TTC, collisions, the RSU's requests and answers,
+plans driven to their end, given up and fallbacks, and its plan latency. Per AV share and seed
+the capacity reference C1 (saturated demand on the zone's open lanes, no closure); each arm's
+capacity drop against it. Summary: means with Student-t 95 % intervals over the seeds and each
+arm's paired difference to `sumo` with its interval; CSV, markdown, a summary plot and per cell
+the open lane's time-space speed diagrams of every arm side by side (first seed) under
+runs/experiments/workzone/. Each run is kept in cases/ as it ends (experiments.case_store):
+a rerun computes only what is missing.
 """
 
 from __future__ import annotations
@@ -18,14 +21,16 @@ import time
 from pathlib import Path
 
 import numpy as np
-from vehicle_sim.plots import pyplot, save_figure, speed_heatmap
+from lc_ros.config_io import ConfigError
+from vehicle_sim.plots import pyplot, save_figure, speed_heatmaps
 
 from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import QUICK_SOLVER, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
-from paretolane.offline.workzone_run import ARMS
+from paretolane.experiments.intervals import paired_t_interval, t_interval
+from paretolane.offline.workzone_run import ARMS, CAPACITY
 
-DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0), (0.5,), 1
+DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0, 2400.0), (0.5,), 5
 QUICK = {"demand": (1200.0,), "penetration": (0.5,), "seeds": 1}
 QUICK_OVERRIDES = ["simulation.duration=240.0", "simulation.warmup=60.0"]
 FIGURES = (
@@ -33,6 +38,8 @@ FIGURES = (
     ("travel_time_s", "travel time (s)", "{:.1f}"),
     ("delay_s", "delay (s/veh)", "{:.1f}"),
     ("stops_per_vehicle", "stops/veh", "{:.2f}"),
+    ("co2_g_per_vehicle", "CO2 (g/veh)", "{:.0f}"),
+    ("fuel_g_per_vehicle", "fuel (g/veh)", "{:.0f}"),
     ("min_ttc_p5_s", "min TTC p5 (s)", "{:.2f}"),
     ("ttc_critical_share", "TTC < 1.5 s (share of vehicles)", "{:.3f}"),
     ("collisions", "collisions", "{:.0f}"),
@@ -46,6 +53,11 @@ FIGURES = (
     ("plan_p50_ms", "plan p50 (ms)", "{:.0f}"),
     ("plan_p90_ms", "plan p90 (ms)", "{:.0f}"),
 )
+# the figures reported with intervals and as paired differences to `sumo`
+HEADLINE = ("discharge_veh_h", "delay_s", "stops_per_vehicle", "co2_g_per_vehicle", "min_ttc_p5_s",
+            "ttc_critical_share", "collisions")  # fmt: skip
+LABELS = {key: (label, fmt) for key, label, fmt in FIGURES}
+REFERENCE_ARM = "sumo"
 
 
 def run_case(task: dict) -> dict:
@@ -63,6 +75,17 @@ def run_case(task: dict) -> dict:
             "seed": task["seed"]}  # fmt: skip
 
 
+def arms_of(args) -> tuple[str, ...]:
+    """The arms asked for (--arms), in ARMS' order; `sumo` always (the paired reference); none with --capacity."""
+    if args.capacity:
+        return ()
+    asked = set(args.arms or ARMS)
+    unknown = asked - set(ARMS)
+    if unknown:
+        raise ConfigError(f"--arms: {', '.join(sorted(unknown))} unknown; allowed {', '.join(ARMS)}")
+    return tuple(arm for arm in ARMS if arm in asked or arm == REFERENCE_ARM)
+
+
 def tasks_of(args) -> list[dict]:
     quick = args.quick
     demands = QUICK["demand"] if quick else (args.demand or DEMANDS)
@@ -71,17 +94,24 @@ def tasks_of(args) -> list[dict]:
     overrides = [*(QUICK_OVERRIDES if quick else []), *args.workzone_set]
     if args.lanes:
         overrides.append(f"road.lanes={args.lanes}")
+    planner = list(QUICK_SOLVER) if quick else []
     tasks = []
+
+    def add(arm: str, demand: float, share: float, seed: int, cell: list[str]) -> None:
+        tasks.append({
+            "id": f"{arm}-{demand:g}-{share:g}-s{seed}", "arm": arm, "demand": demand, "penetration": share,
+            "seed": seed, "file": args.workzone, "overrides": [*overrides, *cell],
+            "samples": seed == 1 and arm != CAPACITY, "planner": planner,
+        })  # fmt: skip
+
+    for share in shares:
+        for seed in range(1, seeds + 1):  # C1: one per share and seed (it has no demand of its own)
+            add(CAPACITY, 0.0, share, seed, [f"demand.av_share={share!r}"])
     for demand in demands:
         for share in shares:
             for seed in range(1, seeds + 1):
-                for arm in ARMS:
-                    cell = [f"demand.flow={demand!r}", f"demand.av_share={share!r}"]
-                    tasks.append({
-                        "id": f"{arm}-{demand:g}-{share:g}-s{seed}", "arm": arm, "demand": demand, "penetration": share,
-                        "seed": seed, "file": args.workzone, "overrides": [*overrides, *cell], "samples": seed == 1,
-                        "planner": list(QUICK_SOLVER) if quick else [],
-                    })  # fmt: skip
+                for arm in arms_of(args):
+                    add(arm, demand, share, seed, [f"demand.flow={demand!r}", f"demand.av_share={share!r}"])
     return tasks
 
 
@@ -96,13 +126,16 @@ def workzone_experiment(args, inputs, out: Path) -> int:
     cases = CaseStore(out, "workzone")
     done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
     todo = [task for task in tasks if task["id"] not in done]
-    print(f"[workzone] {len(tasks)} runs ({len(ARMS)} arms; {len(done)} already in {cases.folder}), "
-          f"executor {args.executor}, {args.jobs} worker(s)")  # fmt: skip
+    arms = arms_of(args)
+    print(f"[workzone] {len(tasks)} runs ({len(arms)} arms and the capacity reference; {len(done)} already in "
+          f"{cases.folder}), executor {args.executor}, {args.jobs} worker(s)")  # fmt: skip
+    samples_dir = out / "samples"
+    samples_dir.mkdir(parents=True, exist_ok=True)
 
-    def store(task: dict, result: dict) -> None:  # as each run ends (its heatmap drawn): a kill loses only what runs
+    def store(task: dict, result: dict) -> None:  # as each run ends: a kill loses only what runs
         samples = result.pop("samples")
         if samples:
-            heatmap(samples, result, out)
+            save_open_lane(samples, samples_dir / f"{task['id']}.npz")
         done[task["id"]] = cases.store(task, result)
 
     started = time.monotonic()
@@ -113,73 +146,162 @@ def workzone_experiment(args, inputs, out: Path) -> int:
     names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
     write_csv(out / "runs.csv", names, [[result[name] for name in names] for result in results])
     (out / "reasons.json").write_text(json.dumps({r["id"]: r["reasons"] for r in results}, indent=1))
-    rows = cell_means(results)
-    summary_plot(rows, out)
-    write_summary(out, summary(rows, args))
+    runs = [r for r in results if r["arm"] != CAPACITY]
+    capacity = capacity_rows([r for r in results if r["arm"] == CAPACITY])
+    rows = cell_stats(runs, arms, capacity)
+    if rows:
+        summary_plot(rows, arms, out)
+        for demand, share in sorted({(r["demand"], r["penetration"]) for r in rows}):
+            heatmap_panels(samples_dir, arms, demand, share, out)
+    write_summary(out, summary(rows, capacity, arms))
     return 0
 
 
-def cell_means(results: list[dict]) -> list[dict]:
-    """Per (demand, penetration, arm): the mean of each figure over the seeds."""
+def capacity_rows(results: list[dict]) -> dict[float, dict]:
+    """Per AV share: C1's mean and 95 % interval over the seeds, and each seed's value (by seed)."""
+    out = {}
+    for share in sorted({r["penetration"] for r in results}):
+        runs = {r["seed"]: r["discharge_veh_h"] for r in results if r["penetration"] == share}
+        values = list(runs.values())
+        out[share] = {"mean": float(np.mean(values)), "ci": t_interval(values), "seeds": len(values), "by_seed": runs}
+    return out
+
+
+def cell_stats(results: list[dict], arms, capacity: dict) -> list[dict]:
+    """Per (demand, penetration, arm): each figure's mean over the seeds; for the headline figures
+    its 95 % interval and the paired difference to `sumo` (same seeds) with its interval; the
+    capacity drop 1 - discharge / C1 (paired by seed)."""
     rows = []
-    keys = sorted({(r["demand"], r["penetration"]) for r in results})
-    for demand, share in keys:
-        for arm in ARMS:
-            runs = [r for r in results if (r["demand"], r["penetration"], r["arm"]) == (demand, share, arm)]
+    for demand, share in sorted({(r["demand"], r["penetration"]) for r in results}):
+        cell = [r for r in results if (r["demand"], r["penetration"]) == (demand, share)]
+        by_arm = {arm: {r["seed"]: r for r in cell if r["arm"] == arm} for arm in arms}
+        reference = by_arm[REFERENCE_ARM]
+        for arm in arms:
+            runs = by_arm[arm]
             row = {"demand": demand, "penetration": share, "arm": arm, "seeds": len(runs)}
             for key, _, _ in FIGURES:
-                values = [r[key] for r in runs if r[key] is not None and not math.isnan(r[key])]
+                values = _finite(r[key] for r in runs.values())
                 row[key] = float(np.mean(values)) if values else math.nan
+            for key in HEADLINE:
+                row[f"{key}_ci"] = t_interval(_finite(r[key] for r in runs.values()))
+                seeds = sorted(set(runs) & set(reference))
+                pairs = [(runs[s][key], reference[s][key]) for s in seeds]
+                pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b)]
+                row[f"{key}_diff"] = paired_t_interval([a for a, _ in pairs], [b for _, b in pairs])
+            c1 = capacity.get(share, {}).get("by_seed", {})
+            drops = [1.0 - runs[s]["discharge_veh_h"] / c1[s] for s in sorted(runs) if s in c1]
+            row["capacity_drop"] = float(np.mean(drops)) if drops else math.nan
+            row["capacity_drop_ci"] = t_interval(drops)
             rows.append(row)
     return rows
 
 
-def summary(rows: list[dict], args) -> str:
-    head = "| demand (veh/h) | AV share | arm | " + " | ".join(label for _, label, _ in FIGURES) + " |"
+def _finite(values) -> list[float]:
+    return [float(v) for v in values if v is not None and math.isfinite(v)]
+
+
+def _with_interval(mean: float, interval: tuple[float, float], fmt: str) -> str:
+    if math.isnan(mean):
+        return "-"
+    if math.isnan(interval[0]):
+        return fmt.format(mean)
+    return f"{fmt.format(mean)} [{fmt.format(interval[0])}, {fmt.format(interval[1])}]"
+
+
+def summary(rows: list[dict], capacity: dict, arms) -> str:
     lines = [
         "# Work-zone bottleneck on SUMO: who merges the AVs",
         "",
-        "Arms: `sumo` = SUMO's lane-change model; `leftmost` / `pareto` = the plan-once RSU (baseline /",
-        "tangent-circle selection). Means over the seeds; RSU figures are per run. docs/WORKZONE.md reads them.",
+        "Arms: `sumo` = SUMO's lane-change model; `human` = the same arrivals, every vehicle an HV;",
+        "`leftmost` / `pareto` = the plan-once RSU (baseline / tangent-circle selection). Seeds are",
+        "paired across the arms (the same arrivals). Means over the seeds with Student-t 95 %",
+        "intervals in brackets (none with one seed). docs/WORKZONE.md reads them.",
         "",
-        head,
-        "|" + "---|" * (3 + len(FIGURES)),
+        "## Capacity reference C1 (the zone's open lanes, no closure, saturated demand)",
+        "",
+        "| AV share | seeds | C1 (veh/h) |",
+        "|---|---|---|",
+    ]
+    for share, c in capacity.items():
+        lines.append(f"| {share:g} | {c['seeds']} | {_with_interval(c['mean'], c['ci'], '{:.0f}')} |")
+    head = ["demand (veh/h)", "AV share", "arm", "seeds", *(LABELS[k][0] for k in HEADLINE), "capacity drop vs C1"]
+    lines += ["", "## Headline figures", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        cells = [_with_interval(row[k], row[f"{k}_ci"], LABELS[k][1]) for k in HEADLINE]
+        drop = _with_interval(row["capacity_drop"], row["capacity_drop_ci"], "{:.3f}")
+        lines.append(f"| {row['demand']:g} | {row['penetration']:g} | {row['arm']} | {row['seeds']} | "
+                     + " | ".join(cells) + f" | {drop} |")  # fmt: skip
+    head = ["demand (veh/h)", "AV share", "arm", *(LABELS[k][0] for k in HEADLINE)]
+    lines += [
+        "",
+        f"## Paired difference to `{REFERENCE_ARM}` (arm minus `{REFERENCE_ARM}`, same seeds; 95 % interval)",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for row in (r for r in rows if r["arm"] != REFERENCE_ARM):
+        cells = [_with_interval(row[f"{k}_diff"][0], row[f"{k}_diff"][1:], LABELS[k][1]) for k in HEADLINE]
+        lines.append(f"| {row['demand']:g} | {row['penetration']:g} | {row['arm']} | " + " | ".join(cells) + " |")
+    head = ["demand (veh/h)", "AV share", "arm", *(label for key, label, _ in FIGURES if key not in HEADLINE)]
+    lines += [
+        "",
+        "## Every figure (means over the seeds)",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
     ]
     for row in rows:
-        cells = [fmt.format(row[key]) if not math.isnan(row[key]) else "-" for key, _, fmt in FIGURES]
+        cells = [fmt.format(row[key]) if not math.isnan(row[key]) else "-" for key, _, fmt in FIGURES
+                 if key not in HEADLINE]  # fmt: skip
         lines.append(f"| {row['demand']:g} | {row['penetration']:g} | {row['arm']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
-def heatmap(samples: list, result: dict, out: Path) -> None:
-    """The open lane's time-space speed diagram of one run (paper Fig. 11's layout)."""
-    open_lane = [s for s in samples if s[4] == 1]
-    if not open_lane:
-        return
-    times = np.unique([s[0] for s in open_lane])
-    ids = np.unique([s[1] for s in open_lane])
-    row, col = {t: k for k, t in enumerate(times)}, {v: k for k, v in enumerate(ids)}
-    x, v = np.full((times.size, ids.size), np.nan), np.full((times.size, ids.size), np.nan)
-    for t, vid, xk, vk, _ in open_lane:
-        x[row[t], col[vid]], v[row[t], col[vid]] = xk, vk
-    name = f"heatmap_{result['demand']:g}_{result['penetration']:g}_{result['arm']}.png"
-    title = f"open lane, {result['demand']:g} veh/h, AV share {result['penetration']:g}: {result['arm']}"
-    speed_heatmap(times, x, v, out / name, title=title)
+def save_open_lane(samples: list, path: Path) -> None:
+    """The open lane's samples of one run (time, vehicle number, x, speed), for its time-space diagram."""
+    open_lane = np.array([s[:4] for s in samples if s[4] == 1], float).reshape(-1, 4)
+    np.savez_compressed(path, samples=open_lane)
 
 
-def summary_plot(rows: list[dict], out: Path) -> None:
+def heatmap_panels(samples_dir: Path, arms, demand: float, share: float, out: Path) -> Path | None:
+    """The open lane's time-space speed diagrams of every arm of one cell, side by side (Fig. 11's
+    layout, one colour scale), from the first seed's samples; None without them."""
+    panels = []
+    for arm in arms:
+        path = samples_dir / f"{arm}-{demand:g}-{share:g}-s1.npz"
+        if not path.exists():
+            continue
+        samples = np.load(path)["samples"]
+        if not samples.size:
+            continue
+        times, t_index = np.unique(samples[:, 0], return_inverse=True)
+        ids, v_index = np.unique(samples[:, 1], return_inverse=True)
+        x, v = np.full((times.size, ids.size), np.nan), np.full((times.size, ids.size), np.nan)
+        x[t_index, v_index], v[t_index, v_index] = samples[:, 2], samples[:, 3]
+        panels.append((arm, times, x, v))
+    if not panels:
+        return None
+    name = f"heatmap_{demand:g}_{share:g}.png"
+    return speed_heatmaps(panels, out / name, title=f"open lane, {demand:g} veh/h, AV share {share:g} (seed 1)")
+
+
+def summary_plot(rows: list[dict], arms, out: Path) -> None:
+    """Discharge, delay and min-TTC p5 per cell and arm, with the 95 % intervals as error bars."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     cells = sorted({(r["demand"], r["penetration"]) for r in rows})
     labels = [f"{d:g} veh/h\nAV {p:g}" for d, p in cells]
-    width = 0.8 / len(ARMS)
-    for ax, (key, label, _) in zip(axes, (FIGURES[0], FIGURES[2], FIGURES[4]), strict=True):
-        for k, arm in enumerate(ARMS):
-            values = [
-                next(r[key] for r in rows if (r["demand"], r["penetration"], r["arm"]) == (*c, arm)) for c in cells
-            ]
-            ax.bar(np.arange(len(cells)) + (k - 1) * width, values, width, label=arm)
+    width = 0.8 / len(arms)
+    for ax, key in zip(axes, ("discharge_veh_h", "delay_s", "min_ttc_p5_s"), strict=True):
+        for k, arm in enumerate(arms):
+            picked = [next(r for r in rows if (r["demand"], r["penetration"], r["arm"]) == (*c, arm)) for c in cells]
+            means = np.array([r[key] for r in picked])
+            low = np.array([r[f"{key}_ci"][0] for r in picked])
+            high = np.array([r[f"{key}_ci"][1] for r in picked])
+            errors = np.where(np.isnan(low), 0.0, [means - low, high - means])
+            ax.bar(np.arange(len(cells)) + (k - 0.5 * (len(arms) - 1)) * width, means, width, yerr=errors,
+                   capsize=2, label=arm)  # fmt: skip
         ax.set_xticks(np.arange(len(cells)), labels)
-        ax.set_title(label)
+        ax.set_title(LABELS[key][0])
     axes[0].legend()
     save_figure(fig, out / "summary.png")

@@ -1,7 +1,8 @@
 """One run of the work-zone bottleneck on SUMO (libsumo, in this process), one arm, no ROS.
 
 Arms: `sumo` (AVs merge by SUMO's lane-change model, strategic changes only, as the HVs'
-model leaves an ending lane), `leftmost` and `pareto` (AVs on the closing lane merge on the
+model leaves an ending lane), `human` (the same arrivals, every vehicle an HV: the reference
+without automation), `leftmost` and `pareto` (AVs on the closing lane merge on the
 RSU's plan: the plan-once RSU service, `rsu_planner.service.PlannerService`, with the
 baseline's leftmost or the paper's tangent-circle selection). In the RSU arms an AV on lane 0
 keeps its lane (SUMO's lane changes off for it) and asks the RSU from `coordination.distance`
@@ -12,9 +13,13 @@ re-anchored at t_start to where SUMO's IDM brought the vehicle (same duration, d
 v_end); SUMO's IDM again from t_end. A plan given up (stopped in its lane without room to
 cross) is reported to the RSU (a cancel request), which drops its commitment. An AV still
 without a plan `fallback_distance` before the closure merges by SUMO's model (counted).
-Measured: the discharge rate at the detector, travel time and delay per vehicle, stops, every
-vehicle's minimum time to collision, SUMO's collisions, and the RSU's requests, answers and
-latencies.
+`capacity` is no arm but the reference C1: the capacity road (the zone's open lanes, no
+closure) at saturated demand, SUMO driving everyone. Measured: the discharge rate at the
+detector, travel time and delay per vehicle (its delay counts its wait to enter the road, as
+SUMO's tripinfo departDelay; both of the vehicles that arrived in the measured window and left
+the road), stops, CO2 and fuel per vehicle (SUMO's
+emission model, its default class), every vehicle's minimum time to collision, SUMO's
+collisions, and the RSU's requests, answers and latencies.
 """
 
 from __future__ import annotations
@@ -34,7 +39,9 @@ from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, ROLE_AV, ROLE_AV_LC, ROLE_H
 from vehicle_sim.sumo_backend import (
     ACCELERATION,
     ANGLE,
+    CO2_EMISSION,
     DEFAULT_SPEED_MODE,
+    FUEL_CONSUMPTION,
     LANE_CHANGE_OFF,
     LANE_CHANGE_STRATEGIC,
     LANE_INDEX,
@@ -46,7 +53,8 @@ from vehicle_sim.sumo_backend import (
 
 from vehicle_sim import workzone_scenario
 
-ARMS = ("sumo", "leftmost", "pareto")
+ARMS = ("sumo", "human", "leftmost", "pareto")
+CAPACITY = "capacity"  # the reference run: saturated demand on the capacity road
 RULES = {"leftmost": "leftmost", "pareto": "min_norm"}
 LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
 OBSTACLE_ID = 999_999  # the closure as the planner sees it
@@ -72,8 +80,8 @@ def run_workzone(
 ) -> dict:
     """The arm's run of the work zone `config` (workzone_scenario.load_workzone) with SUMO seed `seed`:
     its figures, and (with `samples`) the heatmap's samples; `planner_overrides` after the work zone's."""
-    if arm not in ARMS:
-        raise ConfigError(f"arm {arm!r}: allowed {', '.join(ARMS)}")
+    if arm not in (*ARMS, CAPACITY):
+        raise ConfigError(f"arm {arm!r}: allowed {', '.join((*ARMS, CAPACITY))}")
     import libsumo as traci
 
     if sumo_running():
@@ -81,8 +89,11 @@ def run_workzone(
     own = folder is None
     folder = Path(tempfile.mkdtemp(prefix="paretolane-workzone-")) if own else Path(folder)
     try:
-        network = workzone_scenario.build_network(config, folder)
-        routes = workzone_scenario.write_routes(config, drivers, folder, lane_change_av=arm == "sumo")
+        capacity = arm == CAPACITY
+        network = workzone_scenario.build_network(config, folder, capacity=capacity)
+        routes = workzone_scenario.write_routes(
+            config, drivers, folder, arm not in RULES, seed, humans_only=arm == "human", capacity=capacity
+        )
         sim = config["simulation"]
         command = [
             "sumo", "-n", str(network), "-r", str(routes), "--step-length", f"{sim['dt']:g}", "--seed", str(seed),
@@ -124,10 +135,13 @@ class _Run:
         self.kind: dict[str, str] = {}
         self.size: dict[str, tuple[float, float]] = {}  # length, width (m)
         self.depart: dict[str, float] = {}
+        self.entry_wait: dict[str, float] = {}  # s between its arrival and its insertion (SUMO's departDelay)
         self.travel: dict[str, float] = {}
         self.stops: dict[str, int] = {}
         self.moving: dict[str, bool] = {}
         self.min_ttc: dict[str, float] = {}
+        self.co2: dict[str, float] = {}  # mg emitted so far
+        self.fuel: dict[str, float] = {}  # mg burnt so far
         self.last_x: dict[str, float] = {}
         self.crossings: list[float] = []
         self.collisions: set[tuple[str, str]] = set()
@@ -194,9 +208,11 @@ class _Run:
         self.number[vid] = len(self.number) + 1
         self.kind[vid] = "av" if traci.vehicle.getTypeID(vid) == "av" else "hv"
         self.depart[vid] = t
+        self.entry_wait[vid] = traci.vehicle.getDepartDelay(vid)  # queued at the entry: part of its delay
         self.size[vid] = (traci.vehicle.getLength(vid), traci.vehicle.getWidth(vid))
         self.stops[vid], self.moving[vid], self.min_ttc[vid] = 0, True, math.inf
-        traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX))
+        self.co2[vid] = self.fuel[vid] = 0.0
+        traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX, CO2_EMISSION, FUEL_CONSUMPTION))
         if self.service is not None and self.kind[vid] == "av":
             traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)
 
@@ -209,7 +225,10 @@ class _Run:
         lane = np.array([results[v][LANE_INDEX] for v in ids])
         length = np.array([self.size[v][0] for v in ids])
         measuring = t >= self.sim["warmup"]
+        dt = self.sim["dt"]
         for j, vid in enumerate(ids):
+            self.co2[vid] += results[vid][CO2_EMISSION] * dt
+            self.fuel[vid] += results[vid][FUEL_CONSUMPTION] * dt
             before = self.last_x.get(vid)
             if measuring and before is not None and before < self.detector <= x[j]:
                 self.crossings.append(t)
@@ -374,11 +393,12 @@ class _Run:
     def _figures(self) -> dict:
         sim, road = self.sim, self.config["road"]
         window = (sim["duration"] - sim["warmup"]) / 3600.0
-        measured = [v for v in self.travel if self.depart[v] >= sim["warmup"]]
+        measured = [v for v in self.travel if self.depart[v] - self.entry_wait[v] >= sim["warmup"]]
         free = {kind: road["length"] / min(road["speed_limit"], speed) for kind, speed in
                 (("hv", self.config["hv"]["max_speed"]), ("av", self.av_speed))}  # fmt: skip
         travel = np.array([self.travel[v] for v in measured]) if measured else np.array([np.nan])
-        delay = np.array([self.travel[v] - free[self.kind[v]] for v in measured]) if measured else np.array([np.nan])
+        delays = [self.travel[v] + self.entry_wait[v] - free[self.kind[v]] for v in measured]
+        delay = np.array(delays) if measured else np.array([np.nan])
         ttc = np.array([value for value in self.min_ttc.values() if math.isfinite(value)])
         log = self.log
         plan_ms = np.array(log.plan_times) * 1e3 if log.plan_times else np.array([np.nan])
@@ -390,6 +410,8 @@ class _Run:
             "travel_time_s": float(np.mean(travel)),
             "delay_s": float(np.mean(delay)),
             "stops_per_vehicle": float(np.mean([self.stops[v] for v in self.number])) if self.number else 0.0,
+            "co2_g_per_vehicle": float(np.mean([self.co2[v] for v in measured])) * 1e-3 if measured else math.nan,
+            "fuel_g_per_vehicle": float(np.mean([self.fuel[v] for v in measured])) * 1e-3 if measured else math.nan,
             "min_ttc_p5_s": float(np.percentile(ttc, 5)) if ttc.size else math.inf,
             "min_ttc_p50_s": float(np.percentile(ttc, 50)) if ttc.size else math.inf,
             "ttc_critical_share": float(np.sum(ttc < TTC_CRITICAL) / max(len(self.min_ttc), 1)),

@@ -11,11 +11,13 @@ closure:
   length: 500.0            # closed length (m); lane 0 opens again after it
 detector_offset: 100.0     # discharge detector, downstream of the closure's end (m)
 demand:
-  flow: 1800.0             # entering vehicles over all lanes, Poisson arrivals (veh/h)
+  flow: 1800.0             # entering vehicles over all lanes, Poisson arrivals drawn from the seed (veh/h)
   av_share: 0.5            # share of AVs (-)
+capacity:
+  demand: 3600.0           # the capacity run (C1): demand on the zone's open lanes alone, above what they carry (veh/h)
 simulation:
-  duration: 600.0          # simulated time (s)
-  warmup: 120.0            # before the measurement window of discharge and travel times (s)
+  duration: 1200.0         # simulated time (s)
+  warmup: 300.0            # before the measurement window of discharge and travel times (s)
   dt: 0.1                  # SUMO step (s)
   lateral_resolution: 0.0  # SUMO sublane width (m); 0: no sublanes, SUMO LC2013 (with 0.5 m, SL2015, vehicles stuck at the
                            # lane end half in the open lane collapse its discharge to ~270 veh/h: docs/WORKZONE.md)
