@@ -15,7 +15,15 @@ from mpc_tracker.path_follower import PathFollower, poly, room_to_enter
 from rsu_planner.quintic import lateral_coefficients, quintic_coefficients
 from vehicle_sim.car_following import IdmParams
 from vehicle_sim.parameters import load_drivers
-from vehicle_sim.workzone_scenario import ZONE_EDGE, build_network, edges, load_workzone, write_routes
+from vehicle_sim.workzone_scenario import (
+    CAPACITY,
+    ZIPPER,
+    ZONE_EDGE,
+    build_network,
+    edges,
+    load_workzone,
+    write_routes,
+)
 
 AV = load_drivers()["av"]
 IDM = IdmParams(AV["max_accel"], AV["desired_speed"], AV["comfort_decel"], AV["time_headway"], AV["jam_distance"],
@@ -100,9 +108,21 @@ def test_every_arm_of_a_seed_drives_the_same_arrivals_and_human_makes_them_all_h
         assert "lcCooperative" not in types["av"].attrib
 
 
+def test_the_zipper_road_merges_lanes_0_and_1_into_the_zones_one_lane_at_a_zipper_junction(tmp_path):
+    config = load_workzone()
+    network = ET.parse(build_network(config, tmp_path, ZIPPER)).getroot()
+    zone = next(e for e in network.iter("edge") if e.get("id") == ZONE_EDGE)
+    assert [lane.get("index") for lane in zone.iter("lane")] == ["0"]
+    taper = next(j for j in network.iter("junction") if j.get("type") == "zipper")
+    into_zone = sorted(
+        (c.get("fromLane"), c.get("toLane")) for c in network.iter("connection") if c.get("to") == ZONE_EDGE
+    )
+    assert into_zone == [("0", "0"), ("1", "0")] and taper.get("id") == "n5"  # at x = closure.start
+
+
 def test_the_capacity_road_has_the_open_lanes_only_and_saturated_arrivals_behind_the_last(tmp_path):
     config = load_workzone(overrides=["road.lanes=3"])
-    network = ET.parse(build_network(config, tmp_path, capacity=True)).getroot()
+    network = ET.parse(build_network(config, tmp_path, CAPACITY)).getroot()
     lanes = {lane.get("id") for edge in network.iter("edge") if not edge.get("function") for lane in edge.iter("lane")}
     assert lanes and all(lane.rsplit("_", 1)[1] in ("0", "1") for lane in lanes)  # two lanes, none closed
     assert not any(lane.get("disallow") for lane in network.iter("lane"))
@@ -215,16 +235,25 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     out = tmp_path / "workzone"
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    assert [row["arm"] for row in rows] == ["capacity", "sumo", "human", "leftmost", "pareto"]
+    assert [row["arm"] for row in rows] == [
+        "capacity",
+        "capacity",
+        "sumo",
+        "sumo-zipper",
+        "human",
+        "leftmost",
+        "pareto",
+    ]
+    assert [row["penetration"] for row in rows[:2]] == ["0.0", "0.5"]  # C1 of HVs alone (human's) and of the mix
     for row in rows:
         assert int(row["collisions"]) == 0, row["id"]
         assert float(row["discharge_veh_h"]) > 0
         assert math.isfinite(float(row["delay_s"])) or row["arm"] == "capacity"  # (its queue outlasts a quick run)
         answered = sum(int(row[key]) for key in ("rsu_ok", "rsu_infeasible", "rsu_invalid"))
         assert answered == int(row["rsu_requests"]), row["id"]  # every request answered, none lost
-    pareto = rows[4]
+    pareto = rows[6]
     assert int(pareto["rsu_requests"]) > 0 and int(pareto["rsu_merged"]) > 0
-    assert float(rows[0]["discharge_veh_h"]) > 0  # C1
+    assert float(rows[1]["discharge_veh_h"]) > 0  # C1
     assert (out / "heatmap_1200_0.5.png").stat().st_size > 30_000  # every arm side by side
     text = (out / "summary.md").read_text()
     assert (out / "summary.png").exists() and "| 1200 | 0.5 | pareto |" in text and "Paired difference" in text
@@ -234,7 +263,7 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
         ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
         timeout=600,
     )  # fmt: skip
-    assert rerun.returncode == 0 and "5 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
+    assert rerun.returncode == 0 and "7 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
     assert (out / "runs.csv").read_text() == table
     # the same run in this process, one worker: the same figures (any --jobs, the same result)
     from paretolane.experiments.common import QUICK_SOLVER

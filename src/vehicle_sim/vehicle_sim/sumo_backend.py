@@ -53,6 +53,7 @@ POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX = (
     tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ACCELERATION, tc.VAR_ANGLE, tc.VAR_LANE_INDEX
 )  # fmt: skip
 CO2_EMISSION, FUEL_CONSUMPTION = tc.VAR_CO2EMISSION, tc.VAR_FUELCONSUMPTION  # mg/s, by its emission model
+ROAD_ID = tc.VAR_ROAD_ID  # the edge a vehicle is on
 
 _running: list[SumoSimulator] = []  # libsumo: one instance per process
 

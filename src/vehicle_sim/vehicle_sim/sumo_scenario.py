@@ -87,11 +87,12 @@ def build_network(settings: dict, folder: Path, x_start: float, x_end: float, la
     return netconvert(nodes, edges, folder / "road.net.xml", "sumo.network")
 
 
-def netconvert(nodes: Path, edges: Path, out: Path, key: str) -> Path:
-    """netconvert nodes + edges into `out` along the road frame's x (no offset normalisation, no
-    turnarounds or internal links); ConfigError under `key` with netconvert's message."""
+def netconvert(nodes: Path, edges: Path, out: Path, key: str, connections: Path | None = None) -> Path:
+    """netconvert nodes + edges (+ lane `connections`) into `out` along the road frame's x (no offset
+    normalisation, no turnarounds or internal links); ConfigError under `key` with netconvert's message."""
+    extra = ["-x", str(connections)] if connections is not None else []
     result = subprocess.run(
-        [sumo_binary("netconvert"), "-n", str(nodes), "-e", str(edges), "-o", str(out),
+        [sumo_binary("netconvert"), "-n", str(nodes), "-e", str(edges), *extra, "-o", str(out),
          "--offset.disable-normalization", "--no-turnarounds", "--no-internal-links", "--no-warnings"],
         capture_output=True, text=True, check=False,
     )  # fmt: skip

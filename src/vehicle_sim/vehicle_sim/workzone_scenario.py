@@ -7,9 +7,10 @@ vehicle on it must change lanes or stop), and lane 0 opens again after it. Deman
 arrivals drawn from the run's seed (`arrivals`: time, kind, lane; the same for every arm, so
 that arms compare on the same traffic — common random numbers) of HVs (Krauss, SUMO's
 lane-change model) and AVs (SUMO's IDM at drivers.yaml's AV values). The capacity road
-(`build_network(..., capacity=True)`) has only the zone's open lanes and no closure: its
-saturated discharge is the reference C1. Which AVs SUMO or the RSU lets merge is the
-experiment's (paretolane.offline.workzone_run).
+(`build_network(..., CAPACITY)`) has only the zone's open lanes and no closure: its saturated
+discharge is the reference C1; the zipper road (`ZIPPER`) ends lane 0 at SUMO's zipper
+junction. Which AVs SUMO or the RSU lets merge is the experiment's
+(paretolane.offline.workzone_run).
 """
 
 from __future__ import annotations
@@ -142,29 +143,44 @@ def edges(config: dict) -> list[tuple[str, float, float]]:
     return [(name, float(a), float(b)) for name, a, b in out if b - a > 1e-6]
 
 
-def build_network(config: dict, folder: Path, capacity: bool = False) -> Path:
+CLOSED, CAPACITY, ZIPPER = "closed", "capacity", "zipper"  # the road's layouts
+
+
+def build_network(config: dict, folder: Path, layout: str = CLOSED) -> Path:
     """netconvert the work zone's road into folder/workzone.net.xml; ConfigError with netconvert's message.
-    `capacity`: the capacity road instead, the zone's open lanes only and no closure (the same edges)."""
+
+    Layouts: `closed` (the zone's edge disallows lane 0), `capacity` (the zone's open lanes only, no
+    closure: the road of C1) and `zipper` (the zone's edge has one lane fewer, its first node is SUMO's
+    zipper junction: lanes 0 and 1 take turns into the zone's lane 0, the field's late merge)."""
     folder.mkdir(parents=True, exist_ok=True)
-    road = dict(config["road"])
-    if capacity:
-        road["lanes"] -= 1
-    route = edges(config)
+    lanes = config["road"]["lanes"]
+    road, route = config["road"], edges(config)
     xs = [route[0][1]] + [b for _, _, b in route]
+    zone = next(k for k, (name, _, _) in enumerate(route) if name == ZONE_EDGE)
     nodes, edge_file, out = folder / "workzone.nod.xml", folder / "workzone.edg.xml", folder / "workzone.net.xml"
+    kinds = {zone: ' type="zipper"'} if layout == ZIPPER else {}
     nodes.write_text(
-        "<nodes>\n" + "".join(f'  <node id="n{k}" x="{x:.3f}" y="0"/>\n' for k, x in enumerate(xs)) + "</nodes>\n"
+        "<nodes>\n"
+        + "".join(f'  <node id="n{k}" x="{x:.3f}" y="0"{kinds.get(k, "")}/>\n' for k, x in enumerate(xs))
+        + "</nodes>\n"
     )
-    lines = []
+    lines, connections = [], None
     for k, (name, _, _) in enumerate(route):
-        attrs = (
-            f'id="{name}" from="n{k}" to="n{k + 1}" numLanes="{road["lanes"]}" speed="{road["speed_limit"]:g}" '
-            f'width="{road["lane_width"]:g}"'
-        )
-        closed = '<lane index="0" disallow="all"/>' if name == ZONE_EDGE and not capacity else ""
+        count = lanes - 1 if layout == CAPACITY or (layout == ZIPPER and name == ZONE_EDGE) else lanes
+        attrs = f'id="{name}" from="n{k}" to="n{k + 1}" numLanes="{count}" speed="{road["speed_limit"]:g}" ' \
+                f'width="{road["lane_width"]:g}"'  # fmt: skip
+        closed = '<lane index="0" disallow="all"/>' if name == ZONE_EDGE and layout == CLOSED else ""
         lines.append(f"  <edge {attrs}>{closed}</edge>\n" if closed else f"  <edge {attrs}/>\n")
     edge_file.write_text("<edges>\n" + "".join(lines) + "</edges>\n")
-    return netconvert(nodes, edge_file, out, "workzone")
+    if layout == ZIPPER:  # lane 0 and lane 1 into the zone's lane 0 (the others one down), and out one up
+        before, after = route[zone - 1][0], route[zone + 1][0]
+        pairs = [(before, ZONE_EDGE, 0, 0), *((before, ZONE_EDGE, j, j - 1) for j in range(1, lanes))]
+        pairs += [(ZONE_EDGE, after, j, j + 1) for j in range(lanes - 1)]
+        connections = folder / "workzone.con.xml"
+        connections.write_text("<connections>\n" + "".join(
+            f'  <connection from="{a}" to="{b}" fromLane="{i}" toLane="{j}"/>\n' for a, b, i, j in pairs
+        ) + "</connections>\n")  # fmt: skip
+    return netconvert(nodes, edge_file, out, "workzone", connections)
 
 
 def arrivals(config: dict, seed: int, capacity: bool = False) -> list[tuple[float, str, int]]:

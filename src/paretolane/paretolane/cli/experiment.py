@@ -119,7 +119,7 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
         )
         parser.add_argument(
             "--arms", type=lambda text: [a.strip() for a in text.split(",") if a.strip()],
-            help="arms, comma-separated (default all: sumo,human,leftmost,pareto; sumo always, the reference)",
+            help="arms, comma-separated (default all: sumo,sumo-zipper,human,leftmost,pareto; sumo always)",
         )  # fmt: skip
         parser.add_argument(
             "--capacity", action="store_true",

@@ -1,16 +1,17 @@
 """`paretolane experiment workzone`: the RSU serving every AV at a work-zone bottleneck, on SUMO.
 
 Per cell (demand x AV share) and arm (paretolane.offline.workzone_run: `sumo`, `human`,
-`leftmost`, `pareto`), over seeds paired across the arms (each seed's arrivals are the same in
-every arm): the discharge rate downstream of the closure, travel time and delay per vehicle,
-stops, CO2 and fuel, every vehicle's minimum TTC, collisions, the RSU's requests and answers,
-plans driven to their end, given up and fallbacks, and its plan latency. Per AV share and seed
-the capacity reference C1 (saturated demand on the zone's open lanes, no closure); each arm's
-capacity drop against it. Summary: means with Student-t 95 % intervals over the seeds and each
-arm's paired difference to `sumo` with its interval; CSV, markdown, a summary plot and per cell
-the open lane's time-space speed diagrams of every arm side by side (first seed) under
-runs/experiments/workzone/. Each run is kept in cases/ as it ends (experiments.case_store):
-a rerun computes only what is missing.
+`sumo-zipper`, `leftmost`, `pareto`), over seeds paired across the arms (each seed's arrivals
+are the same in every arm): the discharge rate downstream of the closure, travel time and delay
+per vehicle, stops, CO2 and fuel, every vehicle's minimum TTC, collisions, the RSU's requests
+and answers, plans driven to their end, given up and fallbacks, and its plan latency. Per AV
+share and seed the capacity reference C1 (saturated demand on the zone's open lanes, no
+closure); each arm's capacity drop against it (the `human` arm's against C1 of HVs alone).
+Summary: means with Student-t 95 % intervals over the seeds and each arm's paired difference to
+`sumo` with its interval; CSV, markdown, a summary plot and per cell the open lane's time-space
+speed diagrams of every arm side by side (first seed) under runs/experiments/workzone/. Each
+run is kept in cases/ as it ends (experiments.case_store): a rerun computes only what is
+missing.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ QUICK = {"demand": (1200.0,), "penetration": (0.5,), "seeds": 1}
 QUICK_OVERRIDES = ["simulation.duration=240.0", "simulation.warmup=60.0"]
 FIGURES = (
     ("discharge_veh_h", "discharge (veh/h)", "{:.0f}"),
+    ("entered_veh_h", "entered (veh/h)", "{:.0f}"),
     ("travel_time_s", "travel time (s)", "{:.1f}"),
     ("delay_s", "delay (s/veh)", "{:.1f}"),
     ("stops_per_vehicle", "stops/veh", "{:.2f}"),
@@ -54,7 +56,7 @@ FIGURES = (
     ("plan_p90_ms", "plan p90 (ms)", "{:.0f}"),
 )
 # the figures reported with intervals and as paired differences to `sumo`
-HEADLINE = ("discharge_veh_h", "delay_s", "stops_per_vehicle", "co2_g_per_vehicle", "min_ttc_p5_s",
+HEADLINE = ("discharge_veh_h", "entered_veh_h", "delay_s", "stops_per_vehicle", "co2_g_per_vehicle", "min_ttc_p5_s",
             "ttc_critical_share", "collisions")  # fmt: skip
 LABELS = {key: (label, fmt) for key, label, fmt in FIGURES}
 REFERENCE_ARM = "sumo"
@@ -104,8 +106,9 @@ def tasks_of(args) -> list[dict]:
             "samples": seed == 1 and arm != CAPACITY, "planner": planner,
         })  # fmt: skip
 
-    for share in shares:
-        for seed in range(1, seeds + 1):  # C1: one per share and seed (it has no demand of its own)
+    capacity_shares = sorted({*shares, *((0.0,) if "human" in arms_of(args) or args.capacity else ())})
+    for share in capacity_shares:  # C1: per share and seed (no demand of its own); `human`'s is share 0's
+        for seed in range(1, seeds + 1):
             add(CAPACITY, 0.0, share, seed, [f"demand.av_share={share!r}"])
     for demand in demands:
         for share in shares:
@@ -188,7 +191,7 @@ def cell_stats(results: list[dict], arms, capacity: dict) -> list[dict]:
                 pairs = [(runs[s][key], reference[s][key]) for s in seeds]
                 pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b)]
                 row[f"{key}_diff"] = paired_t_interval([a for a, _ in pairs], [b for _, b in pairs])
-            c1 = capacity.get(share, {}).get("by_seed", {})
+            c1 = capacity.get(0.0 if arm == "human" else share, {}).get("by_seed", {})
             drops = [1.0 - runs[s]["discharge_veh_h"] / c1[s] for s in sorted(runs) if s in c1]
             row["capacity_drop"] = float(np.mean(drops)) if drops else math.nan
             row["capacity_drop_ci"] = t_interval(drops)
@@ -212,7 +215,8 @@ def summary(rows: list[dict], capacity: dict, arms) -> str:
     lines = [
         "# Work-zone bottleneck on SUMO: who merges the AVs",
         "",
-        "Arms: `sumo` = SUMO's lane-change model; `human` = the same arrivals, every vehicle an HV;",
+        "Arms: `sumo` = SUMO's lane-change model; `sumo-zipper` = the same, lane 0 ending at SUMO's zipper",
+        "junction; `human` = the same arrivals, every vehicle an HV (its capacity drop against C1 at share 0);",
         "`leftmost` / `pareto` = the plan-once RSU (baseline / tangent-circle selection). Seeds are",
         "paired across the arms (the same arrivals). Means over the seeds with Student-t 95 %",
         "intervals in brackets (none with one seed). docs/WORKZONE.md reads them.",

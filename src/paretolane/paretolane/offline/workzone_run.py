@@ -1,25 +1,27 @@
 """One run of the work-zone bottleneck on SUMO (libsumo, in this process), one arm, no ROS.
 
-Arms: `sumo` (AVs merge by SUMO's lane-change model, strategic changes only, as the HVs'
-model leaves an ending lane), `human` (the same arrivals, every vehicle an HV: the reference
-without automation), `leftmost` and `pareto` (AVs on the closing lane merge on the
-RSU's plan: the plan-once RSU service, `rsu_planner.service.PlannerService`, with the
-baseline's leftmost or the paper's tangent-circle selection). In the RSU arms an AV on lane 0
-keeps its lane (SUMO's lane changes off for it) and asks the RSU from `coordination.distance`
-before the closure, again every `retry_interval` without a plan; the RSU sees the closure as
-a stopped vehicle at its start. An OK plan is driven as planned: SUMO's IDM until t_start,
-then the quintics set every step (moveToXY, SUMO's speed logic off), the longitudinal one
-re-anchored at t_start to where SUMO's IDM brought the vehicle (same duration, distance and
-v_end); SUMO's IDM again from t_end. A plan given up (stopped in its lane without room to
-cross) is reported to the RSU (a cancel request), which drops its commitment. An AV still
-without a plan `fallback_distance` before the closure merges by SUMO's model (counted).
+Arms: `sumo` (AVs merge by SUMO's lane-change model, strategic changes only, as the HVs' model
+leaves an ending lane), `sumo-zipper` (the same, with lane 0 ending at SUMO's zipper junction
+at the taper: the field's late merge, the zone one lane narrower), `human` (the same arrivals,
+every vehicle an HV: the reference without automation), `leftmost` and `pareto` (AVs on the
+closing lane merge on the RSU's plan: the plan-once RSU service,
+`rsu_planner.service.PlannerService`, with the baseline's leftmost or the paper's
+tangent-circle selection). In the RSU arms an AV on lane 0 keeps its lane (SUMO's lane changes
+off for it) and asks the RSU from `coordination.distance` before the closure, again every
+`retry_interval` without a plan; the RSU sees the closure as a stopped vehicle at its start. An
+OK plan is driven as planned: SUMO's IDM until t_start, then the quintics set every step
+(moveToXY, SUMO's speed logic off), the longitudinal one re-anchored at t_start to where SUMO's
+IDM brought the vehicle (same duration, distance and v_end); SUMO's IDM again from t_end. A
+plan given up (stopped in its lane without room to cross) is reported to the RSU (a cancel
+request), which drops its commitment. An AV still without a plan `fallback_distance` before the
+closure merges by SUMO's model (counted).
 `capacity` is no arm but the reference C1: the capacity road (the zone's open lanes, no
 closure) at saturated demand, SUMO driving everyone. Measured: the discharge rate at the
 detector, travel time and delay per vehicle (its delay counts its wait to enter the road, as
 SUMO's tripinfo departDelay; both of the vehicles that arrived in the measured window and left
-the road), stops, CO2 and fuel per vehicle (SUMO's
-emission model, its default class), every vehicle's minimum time to collision, SUMO's
-collisions, and the RSU's requests, answers and latencies.
+the road), stops, CO2 and fuel per vehicle (SUMO's emission model, its default class), every
+vehicle's minimum time to collision, SUMO's collisions, and the RSU's requests, answers and
+latencies.
 """
 
 from __future__ import annotations
@@ -46,16 +48,19 @@ from vehicle_sim.sumo_backend import (
     LANE_CHANGE_STRATEGIC,
     LANE_INDEX,
     POSITION,
+    ROAD_ID,
     SPEED,
     SPEED_MODE_OFF,
     sumo_running,
 )
+from vehicle_sim.workzone_scenario import ZONE_EDGE
 
 from vehicle_sim import workzone_scenario
 
-ARMS = ("sumo", "human", "leftmost", "pareto")
+ARMS = ("sumo", "sumo-zipper", "human", "leftmost", "pareto")
 CAPACITY = "capacity"  # the reference run: saturated demand on the capacity road
 RULES = {"leftmost": "leftmost", "pareto": "min_norm"}
+LAYOUTS = {"sumo-zipper": workzone_scenario.ZIPPER, CAPACITY: workzone_scenario.CAPACITY}
 LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
 OBSTACLE_ID = 999_999  # the closure as the planner sees it
 STOPPED = 0.1  # m/s: below it a vehicle is stopped
@@ -90,7 +95,7 @@ def run_workzone(
     folder = Path(tempfile.mkdtemp(prefix="paretolane-workzone-")) if own else Path(folder)
     try:
         capacity = arm == CAPACITY
-        network = workzone_scenario.build_network(config, folder, capacity=capacity)
+        network = workzone_scenario.build_network(config, folder, LAYOUTS.get(arm, workzone_scenario.CLOSED))
         routes = workzone_scenario.write_routes(
             config, drivers, folder, arm not in RULES, seed, humans_only=arm == "human", capacity=capacity
         )
@@ -212,7 +217,8 @@ class _Run:
         self.size[vid] = (traci.vehicle.getLength(vid), traci.vehicle.getWidth(vid))
         self.stops[vid], self.moving[vid], self.min_ttc[vid] = 0, True, math.inf
         self.co2[vid] = self.fuel[vid] = 0.0
-        traci.vehicle.subscribe(vid, (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX, CO2_EMISSION, FUEL_CONSUMPTION))
+        variables = (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX, CO2_EMISSION, FUEL_CONSUMPTION, ROAD_ID)
+        traci.vehicle.subscribe(vid, variables)
         if self.service is not None and self.kind[vid] == "av":
             traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)
 
@@ -222,7 +228,9 @@ class _Run:
             return
         x = np.array([results[v][POSITION][0] for v in ids])
         speed = np.array([results[v][SPEED] for v in ids])
-        lane = np.array([results[v][LANE_INDEX] for v in ids])
+        # the lanes as on the closed road: the zipper road's zone has no lane 0, its lane j is lane j + 1
+        narrowed = self.arm == "sumo-zipper"
+        lane = np.array([results[v][LANE_INDEX] + (narrowed and results[v][ROAD_ID] == ZONE_EDGE) for v in ids])
         length = np.array([self.size[v][0] for v in ids])
         measuring = t >= self.sim["warmup"]
         dt = self.sim["dt"]
@@ -407,6 +415,7 @@ class _Run:
             "vehicles": len(self.number),
             "completed": len(measured),
             "discharge_veh_h": len(self.crossings) / window,
+            "entered_veh_h": sum(sim["warmup"] <= t < sim["duration"] for t in self.depart.values()) / window,
             "travel_time_s": float(np.mean(travel)),
             "delay_s": float(np.mean(delay)),
             "stops_per_vehicle": float(np.mean([self.stops[v] for v in self.number])) if self.number else 0.0,
