@@ -235,15 +235,8 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     out = tmp_path / "workzone"
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    assert [row["arm"] for row in rows] == [
-        "capacity",
-        "capacity",
-        "sumo",
-        "sumo-zipper",
-        "human",
-        "leftmost",
-        "pareto",
-    ]
+    arms = ["capacity", "capacity", "sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative"]
+    assert [row["arm"] for row in rows] == arms
     assert [row["penetration"] for row in rows[:2]] == ["0.0", "0.5"]  # C1 of HVs alone (human's) and of the mix
     for row in rows:
         assert int(row["collisions"]) == 0, row["id"]
@@ -251,8 +244,9 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
         assert math.isfinite(float(row["delay_s"])) or row["arm"] == "capacity"  # (its queue outlasts a quick run)
         answered = sum(int(row[key]) for key in ("rsu_ok", "rsu_infeasible", "rsu_invalid"))
         assert answered == int(row["rsu_requests"]), row["id"]  # every request answered, none lost
-    pareto = rows[6]
+    pareto, cooperative = rows[6], rows[7]
     assert int(pareto["rsu_requests"]) > 0 and int(pareto["rsu_merged"]) > 0
+    assert int(cooperative["rsu_requests"]) > 0 and int(cooperative["rsu_merged"]) > 0
     assert float(rows[1]["discharge_veh_h"]) > 0  # C1
     assert (out / "heatmap_1200_0.5.png").stat().st_size > 30_000  # every arm side by side
     text = (out / "summary.md").read_text()
@@ -263,7 +257,7 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
         ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
         timeout=600,
     )  # fmt: skip
-    assert rerun.returncode == 0 and "7 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
+    assert rerun.returncode == 0 and "8 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
     assert (out / "runs.csv").read_text() == table
     # the same run in this process, one worker: the same figures (any --jobs, the same result)
     from paretolane.experiments.common import QUICK_SOLVER
@@ -275,6 +269,10 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     for key in ("discharge_veh_h", "rsu_requests", "rsu_ok", "rsu_merged", "delay_s"):
         assert float(pareto[key]) == pytest.approx(again[key], rel=1e-12), key
     assert again["rsu_cancels_confirmed"] == again["rsu_cancelled"]  # each given-up plan reported and dropped
+    advised = run_workzone(config, load_drivers(), "cooperative", 1, samples=False, planner_overrides=QUICK_SOLVER)
+    assert advised["advice"].get("invite", 0) > 0  # AVs behind planned gaps were asked to open them
+    assert sum(advised["advice"].values()) == advised["rsu_ok"]  # one advice (or its status) per plan
+    assert advised["rsu_cancels_confirmed"] == advised["rsu_cancelled"]
 
 
 def test_room_to_cross_the_lane_line_ahead_and_behind():

@@ -48,6 +48,7 @@ DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
 SPEED_MODE_OFF = 0  # no safety check: the commanded speed is driven (SUMO's speed mode bits all off)
 LANE_CHANGE_OFF = 0  # SUMO's lane-change mode: no lane change of its own
 LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic lane changes only, respecting others (its mode bits)
+LANE_CHANGE_ON_REQUEST = 512  # none of its own; a TraCI changeLane is done respecting others' gaps, speed adapted
 # the vehicle variables a run subscribes to, by SUMO's own names: the one place the project names them
 POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX = (
     tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ACCELERATION, tc.VAR_ANGLE, tc.VAR_LANE_INDEX

@@ -88,6 +88,12 @@ WORKZONE_SCHEMA = {
         ),
         "planner_overrides": Field(list, [], "", "planner.yaml overrides for the work zone (key=value strings)"),
     },
+    "cooperative": {
+        "distance": Field(float, 1000.0, "m", "before the closure from which an AV on lane 0 asks", 50.0, 5000.0),
+        "space_headway": Field(float, 2.0, "m", "gap advice: standstill gap to the changer", 0.0, 50.0),
+        "change_rate": Field(float, 1.0, "1/s", "gap advice: openGap's rate of adapting the headway", 0.01, 1.0),
+        "grace": Field(float, 2.0, "s", "after t_end before an undone lane change is given up", 0.0, 30.0),
+    },
     "hv": {
         "accel": Field(float, 2.0, "m/s^2", "Krauss accel", 0.1, 10.0),
         "decel": Field(float, 4.0, "m/s^2", "Krauss decel", 0.1, 9.0),
@@ -116,6 +122,11 @@ def load_workzone(path: Path | str | None = None, overrides=()) -> dict:
     if closure["start"] - config["coordination"]["distance"] < 0:
         raise ConfigError(
             f"coordination.distance: {config['coordination']['distance']:g} m reaches before the road's entry "
+            f"(closure.start {closure['start']:g} m)"
+        )
+    if closure["start"] - config["cooperative"]["distance"] < 0:
+        raise ConfigError(
+            f"cooperative.distance: {config['cooperative']['distance']:g} m reaches before the road's entry "
             f"(closure.start {closure['start']:g} m)"
         )
     if config["simulation"]["warmup"] >= config["simulation"]["duration"]:

@@ -119,7 +119,8 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
         )
         parser.add_argument(
             "--arms", type=lambda text: [a.strip() for a in text.split(",") if a.strip()],
-            help="arms, comma-separated (default all: sumo,sumo-zipper,human,leftmost,pareto; sumo always)",
+            help="arms, comma-separated, or all (default sumo,sumo-zipper,human,cooperative; --quick all; "
+            "the others: leftmost,pareto; sumo always)",
         )  # fmt: skip
         parser.add_argument(
             "--capacity", action="store_true",

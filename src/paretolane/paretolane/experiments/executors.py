@@ -13,6 +13,7 @@ import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 
 from lc_ros.config_io import ConfigError
 
@@ -38,28 +39,37 @@ def run_tasks(
     address: str | None = None,
     label: Callable[[dict, dict], str] = lambda task, result: str(task.get("id", "")),
     on_result: Callable[[dict, object], None] = lambda task, result: None,
+    fresh_process: bool = False,
 ) -> list[dict]:
     """function(task) for every task, results in task order, with one progress line or bar;
     `on_result(task, result)` as each one comes in (a campaign stores it at once: a kill
-    loses only the cases still running)."""
+    loses only the cases still running). `fresh_process`: each task in a process of its own
+    (libsumo is not safe to start again in a process that ran another network: it crashed so).
+    A worker that dies is a ConfigError naming its task (the finished ones are kept)."""
     if not tasks:
         return []
     if executor == "ray":
-        return _run_on_ray(function, tasks, jobs, address, label, on_result)
+        return _run_on_ray(function, tasks, jobs, address, label, on_result, fresh_process)
     results: list[dict | None] = [None] * len(tasks)
     started = time.monotonic()
-    if jobs == 1:
+    if jobs == 1 and not fresh_process:
         for k, task in enumerate(tasks):
             results[k] = function(task)
             on_result(task, results[k])
             progress(k + 1, len(tasks), label(task, results[k]), time.monotonic() - started)
         return results
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1 if fresh_process else None) as pool:
         futures = {pool.submit(on_one_thread, function, task): k for k, task in enumerate(tasks)}
         try:
             for done, future in enumerate(as_completed(futures), start=1):
                 k = futures[future]
-                results[k] = future.result()
+                try:
+                    results[k] = future.result()
+                except BrokenProcessPool:
+                    raise ConfigError(
+                        f"a worker process died running {tasks[k].get('id', k)} (a crash in native code); "
+                        f"the {done - 1} cases that ended are kept: run again to resume"
+                    ) from None
                 on_result(tasks[k], results[k])
                 progress(done, len(tasks), label(tasks[k], results[k]), time.monotonic() - started)
         except BaseException:  # a failed case or Ctrl-C: stop now, not after every queued case has run
@@ -83,7 +93,7 @@ def _check_reachable(address: str, timeout: float = 5.0) -> None:
         raise ConfigError(f"--address {address}: no Ray head answers there ({error.strerror or error})") from None
 
 
-def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_result) -> list[dict]:
+def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_result, fresh_process=False) -> list[dict]:
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report leaves this machine
     import ray
 
@@ -98,7 +108,7 @@ def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_resul
         where = f"--address {address}" if address else "a local Ray"
         raise ConfigError(f"{where}: cannot start or join Ray ({type(error).__name__}: {error})") from None
     try:
-        remote = ray.remote(on_one_thread)
+        remote = ray.remote(max_calls=1)(on_one_thread) if fresh_process else ray.remote(on_one_thread)
         refs = [remote.remote(function, task) for task in tasks]
         index = {ref: k for k, ref in enumerate(refs)}
         pending, started, done = list(refs), time.monotonic(), 0

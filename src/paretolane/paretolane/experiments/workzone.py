@@ -32,6 +32,8 @@ from paretolane.experiments.intervals import paired_t_interval, t_interval
 from paretolane.offline.workzone_run import ARMS, CAPACITY
 
 DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0, 2400.0), (0.5,), 5
+# the default campaign's arms; the plan-once RSU arms (leftmost, pareto: 4-5x slower) with --arms all
+DEFAULT_ARMS = ("sumo", "sumo-zipper", "human", "cooperative")
 QUICK = {"demand": (1200.0,), "penetration": (0.5,), "seeds": 1}
 QUICK_OVERRIDES = ["simulation.duration=240.0", "simulation.warmup=60.0"]
 FIGURES = (
@@ -78,13 +80,14 @@ def run_case(task: dict) -> dict:
 
 
 def arms_of(args) -> tuple[str, ...]:
-    """The arms asked for (--arms), in ARMS' order; `sumo` always (the paired reference); none with --capacity."""
+    """The arms asked for (--arms; `all`; default DEFAULT_ARMS, --quick every arm), in ARMS' order;
+    `sumo` always (the paired reference); none with --capacity."""
     if args.capacity:
         return ()
-    asked = set(args.arms or ARMS)
-    unknown = asked - set(ARMS)
+    unknown = set(args.arms or ()) - {*ARMS, "all"}
     if unknown:
-        raise ConfigError(f"--arms: {', '.join(sorted(unknown))} unknown; allowed {', '.join(ARMS)}")
+        raise ConfigError(f"--arms: {', '.join(sorted(unknown))} unknown; allowed {', '.join(ARMS)} or all")
+    asked = set(ARMS if args.quick or args.arms == ["all"] else (args.arms or DEFAULT_ARMS))
     return tuple(arm for arm in ARMS if arm in asked or arm == REFERENCE_ARM)
 
 
@@ -143,7 +146,8 @@ def workzone_experiment(args, inputs, out: Path) -> int:
 
     started = time.monotonic()
     run_tasks(run_case, todo, args.executor, args.jobs, args.address,
-              lambda task, result: f"{task['id']}: {result['discharge_veh_h']:.0f} veh/h", store)  # fmt: skip
+              lambda task, result: f"{task['id']}: {result['discharge_veh_h']:.0f} veh/h", store,
+              fresh_process=True)  # fmt: skip
     print(f"[workzone] {len(todo)} runs in {time.monotonic() - started:.1f} s")
     results = [done[task["id"]] for task in tasks]
     names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]

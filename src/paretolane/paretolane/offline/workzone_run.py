@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from lc_ros.config_io import ConfigError
 from mpc_tracker.guard import GuardSettings
-from mpc_tracker.path_follower import PathFollower, heading_angle
+from mpc_tracker.path_follower import PathFollower, heading_angle, poly
 from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim.car_following import IdmParams
 from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
@@ -45,6 +45,7 @@ from vehicle_sim.sumo_backend import (
     DEFAULT_SPEED_MODE,
     FUEL_CONSUMPTION,
     LANE_CHANGE_OFF,
+    LANE_CHANGE_ON_REQUEST,
     LANE_CHANGE_STRATEGIC,
     LANE_INDEX,
     POSITION,
@@ -57,9 +58,10 @@ from vehicle_sim.workzone_scenario import ZONE_EDGE
 
 from vehicle_sim import workzone_scenario
 
-ARMS = ("sumo", "sumo-zipper", "human", "leftmost", "pareto")
+ARMS = ("sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative")
+COOPERATIVE = "cooperative"
 CAPACITY = "capacity"  # the reference run: saturated demand on the capacity road
-RULES = {"leftmost": "leftmost", "pareto": "min_norm"}
+RULES = {"leftmost": "leftmost", "pareto": "min_norm", COOPERATIVE: "min_norm"}
 LAYOUTS = {"sumo-zipper": workzone_scenario.ZIPPER, CAPACITY: workzone_scenario.CAPACITY}
 LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
 OBSTACLE_ID = 999_999  # the closure as the planner sees it
@@ -78,6 +80,7 @@ class RsuLog:
     plan_times: list[float] = field(default_factory=list)
     queue_delays: list[float] = field(default_factory=list)
     reasons: dict[str, int] = field(default_factory=dict)
+    advice: dict[str, int] = field(default_factory=dict)  # cooperative: gap advice by status (merge_advice)
 
 
 def run_workzone(
@@ -96,8 +99,9 @@ def run_workzone(
     try:
         capacity = arm == CAPACITY
         network = workzone_scenario.build_network(config, folder, LAYOUTS.get(arm, workzone_scenario.CLOSED))
+        sumo_types = arm not in RULES or arm == COOPERATIVE  # the AVs' vType as SUMO's arm has it
         routes = workzone_scenario.write_routes(
-            config, drivers, folder, arm not in RULES, seed, humans_only=arm == "human", capacity=capacity
+            config, drivers, folder, sumo_types, seed, humans_only=arm == "human", capacity=capacity
         )
         sim = config["simulation"]
         command = [
@@ -156,6 +160,9 @@ class _Run:
         self.clock_t = -math.inf  # the stamp of the last state the RSU was given (s)
         self.planned: dict[str, object] = {}  # OK plans before their t_start (LaneChangePlan)
         self.executing: dict[str, PathFollower] = {}
+        self.changing: dict[str, object] = {}  # cooperative: plans whose lane change SUMO drives (LaneChangePlan)
+        self.zone_entered: set[str] = set()  # cooperative: AVs whose lane changes the RSU now decides
+        self.av_headway = av["time_headway"]
         self.results: dict = {}
         self.next_request: dict[str, float] = {}
         self.fallen_back: set[str] = set()
@@ -219,8 +226,8 @@ class _Run:
         self.co2[vid] = self.fuel[vid] = 0.0
         variables = (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX, CO2_EMISSION, FUEL_CONSUMPTION, ROAD_ID)
         traci.vehicle.subscribe(vid, variables)
-        if self.service is not None and self.kind[vid] == "av":
-            traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)
+        if self.service is not None and self.kind[vid] == "av" and self.arm != COOPERATIVE:
+            traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)  # (cooperative: no lock before the zone)
 
     def _measure(self, t: float, results: dict, sample: bool) -> None:
         ids = list(results)
@@ -263,13 +270,17 @@ class _Run:
         """AVs on lane 0 in the coordination zone ask; answers start plans; late ones fall back."""
         traci, coord = self.traci, self.coord
         asking = []
+        distance = self.config["cooperative"]["distance"] if self.arm == COOPERATIVE else coord["distance"]
         for vid, values in results.items():
-            busy = vid in self.executing or vid in self.planned or vid in self.fallen_back
+            busy = vid in self.executing or vid in self.planned or vid in self.changing or vid in self.fallen_back
             if self.kind[vid] != "av" or values[LANE_INDEX] != 0 or busy:
                 continue
             x = values[POSITION][0]
-            if not (self.start - coord["distance"] <= x <= self.start):
+            if not (self.start - distance <= x <= self.start):
                 continue
+            if self.arm == COOPERATIVE and vid not in self.zone_entered:  # from here the RSU decides its change
+                self.zone_entered.add(vid)
+                traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_ON_REQUEST)
             if x >= self.start - coord["fallback_distance"]:
                 self.fallen_back.add(vid)
                 self.log.fallbacks += 1
@@ -311,10 +322,60 @@ class _Run:
             vid = by_number[plan.vehicle_id]
             if plan.status == LaneChangePlan.STATUS_OK:
                 self.planned[vid] = plan
+                if self.arm == COOPERATIVE:
+                    self._advise(vid, plan, t, results)
             else:
                 key = plan.reason.split(";")[0][:80]
                 self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
                 self.next_request[vid] = t + coord["retry_interval"]
+
+    def _advise(self, vid: str, plan, t: float, results: dict) -> None:
+        """Cooperative: the AV that becomes the changer's follower is asked to open its gap (merge_advice),
+        applied as SUMO's openGap toward the changer until the plan's end."""
+        from rsu_planner.merge_advice import INVITE, gap_advice
+
+        ids = list(results)
+        c = self.config["cooperative"]
+        advice = gap_advice(
+            vid, ids, [results[v][LANE_INDEX] for v in ids], [results[v][POSITION][0] for v in ids],
+            [self.kind[v] == "av" for v in ids], 0, 1, time_headway=self.av_headway,
+            space_headway=c["space_headway"], until=plan.t_end + c["grace"],
+            max_decel=self.settings["constraints"]["follower_decel_max"],
+        )  # fmt: skip
+        self.log.advice[advice.status] = self.log.advice.get(advice.status, 0) + 1
+        if advice.status == INVITE:
+            self.traci.vehicle.openGap(advice.vehicle, advice.time_headway, advice.space_headway, advice.until - t,
+                                       c["change_rate"], advice.max_decel, vid)  # fmt: skip
+
+    def _drive_by_sumo(self, t_next: float) -> None:
+        """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
+        lanes), at the plan's speed where SUMO's safe speed allows; done once in lane 1; given up (reported)
+        when still in lane 0 `grace` after t_end."""
+        traci, grace = self.traci, self.config["cooperative"]["grace"]
+        for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
+            plan = self.planned.pop(vid)
+            if vid in self.results:
+                self.changing[vid] = plan
+                traci.vehicle.changeLane(vid, 1, plan.t_end - plan.t_start + grace)
+        for vid in list(self.changing):
+            plan = self.changing[vid]
+            if vid not in self.results:  # (left the network)
+                del self.changing[vid]
+                continue
+            if self.results[vid][LANE_INDEX] == 1:  # over: SUMO drives it on, strategic changes only
+                traci.vehicle.setSpeed(vid, -1)
+                traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_STRATEGIC)
+                del self.changing[vid]
+                self.log.merged += 1
+            elif t_next > plan.t_end + grace:
+                traci.vehicle.setSpeed(vid, -1)
+                del self.changing[vid]
+                self.log.cancelled += 1
+                self._report_cancel(vid, t_next)
+                self.next_request[vid] = t_next + self.coord["retry_interval"]
+            else:
+                tau = min(t_next, plan.t_end) - plan.t_start
+                traci.vehicle.setSpeed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0))
 
     def _report_cancel(self, vid: str, t: float) -> None:
         """A given-up plan is reported: the RSU drops its commitment (no later plan keeps clear of it)."""
@@ -340,7 +401,7 @@ class _Run:
             sumo_lane = values[LANE_INDEX]
             if sumo_lane == 0 and x > self.start:
                 continue  # beyond the taper: not on the lane the AVs leave
-            changer = vid in asking or vid in self.executing or vid in self.planned
+            changer = vid in asking or vid in self.executing or vid in self.planned or vid in self.changing
             role = ROLE_AV_LC if changer else (ROLE_AV if self.kind[vid] == "av" else ROLE_HV)
             heading = math.radians(90.0 - values[ANGLE])
             rows.append((self.number[vid], LANE_OF_SUMO.get(sumo_lane, RAMP_LANE), role, x, y - self.y0, heading,
@@ -354,6 +415,8 @@ class _Run:
     def _drive_plans(self, t_next: float) -> None:
         """Each AV past its plan's t_start, driven to the end of the coming step (PathFollower)."""
         traci, dt = self.traci, self.sim["dt"]
+        if self.arm == COOPERATIVE:
+            return self._drive_by_sumo(t_next)
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
             plan = self.planned.pop(vid)
             if vid not in self.results:  # (left the network)
@@ -432,6 +495,7 @@ class _Run:
             "rsu_merged": log.merged,
             "rsu_cancelled": log.cancelled,
             "rsu_cancels_confirmed": log.cancels_confirmed,
+            "advice": dict(sorted(log.advice.items())),
             "rsu_fallbacks": log.fallbacks,
             "plan_p50_ms": float(np.percentile(plan_ms, 50)),
             "plan_p90_ms": float(np.percentile(plan_ms, 90)),
