@@ -46,6 +46,9 @@ from vehicle_sim.sumo_settings import check_supported
 
 DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
 SPEED_MODE_OFF = 0  # no safety check: the commanded speed is driven (SUMO's speed mode bits all off)
+# SUMO's checks but its comfortable deceleration (bit 2): with that bit a commanded speed is never
+# reached faster than `decel`, even where the safe speed needs harder braking (it drove into a stopped car)
+SPEED_MODE_BRAKE_HARD = DEFAULT_SPEED_MODE & ~4
 LANE_CHANGE_OFF = 0  # SUMO's lane-change mode: no lane change of its own
 LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic lane changes only, respecting others (its mode bits)
 LANE_CHANGE_ON_REQUEST = 512  # none of its own; a TraCI changeLane is done respecting others' gaps, speed adapted

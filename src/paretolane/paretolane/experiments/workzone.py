@@ -46,7 +46,7 @@ FIGURES = (
     ("fuel_g_per_vehicle", "fuel (g/veh)", "{:.0f}"),
     ("min_ttc_p5_s", "min TTC p5 (s)", "{:.2f}"),
     ("ttc_critical_share", "TTC < 1.5 s (share of vehicles)", "{:.3f}"),
-    ("collisions", "collisions", "{:.0f}"),
+    ("collisions", "collisions per run", "{:.2f}"),  # (a mean: one in three seeds is 0.33, never rounded away)
     ("rsu_requests", "RSU requests", "{:.0f}"),
     ("rsu_ok", "OK", "{:.0f}"),
     ("rsu_infeasible", "INFEASIBLE", "{:.0f}"),

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 from lc_ros.config_io import ConfigError
-from mpc_tracker.guard import GuardSettings
+from mpc_tracker.guard import GuardSettings, guard_command
 from mpc_tracker.path_follower import PathFollower, heading_angle, poly
 from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim.car_following import IdmParams
@@ -51,6 +51,7 @@ from vehicle_sim.sumo_backend import (
     POSITION,
     ROAD_ID,
     SPEED,
+    SPEED_MODE_BRAKE_HARD,
     SPEED_MODE_OFF,
     sumo_running,
 )
@@ -349,13 +350,15 @@ class _Run:
 
     def _drive_by_sumo(self, t_next: float) -> None:
         """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
-        lanes), at the plan's speed where SUMO's safe speed allows; done once in lane 1; given up (reported)
-        when still in lane 0 `grace` after t_end."""
+        lanes), at the plan's speed bounded by the onboard safety layer (mpc_tracker.guard: the safe speed
+        toward every vehicle ahead in a lane its body occupies and the closure, to 9 m/s^2) and SUMO's safe
+        speed; done once in lane 1; given up (reported) when still in lane 0 `grace` after t_end."""
         traci, grace = self.traci, self.config["cooperative"]["grace"]
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
             plan = self.planned.pop(vid)
             if vid in self.results:
                 self.changing[vid] = plan
+                traci.vehicle.setSpeedMode(vid, SPEED_MODE_BRAKE_HARD)
                 traci.vehicle.changeLane(vid, 1, plan.t_end - plan.t_start + grace)
         for vid in list(self.changing):
             plan = self.changing[vid]
@@ -364,18 +367,42 @@ class _Run:
                 continue
             if self.results[vid][LANE_INDEX] == 1:  # over: SUMO drives it on, strategic changes only
                 traci.vehicle.setSpeed(vid, -1)
+                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
                 traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_STRATEGIC)
                 del self.changing[vid]
                 self.log.merged += 1
             elif t_next > plan.t_end + grace:
                 traci.vehicle.setSpeed(vid, -1)
+                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
                 del self.changing[vid]
                 self.log.cancelled += 1
                 self._report_cancel(vid, t_next)
                 self.next_request[vid] = t_next + self.coord["retry_interval"]
             else:
                 tau = min(t_next, plan.t_end) - plan.t_start
-                traci.vehicle.setSpeed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0))
+                traci.vehicle.setSpeed(vid, self._guarded_speed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0)))
+
+    def _guarded_speed(self, vid: str, wanted: float) -> float:
+        """The speed `wanted` for the next step through the onboard safety layer (mpc_tracker.guard),
+        toward everyone ahead in a lane the vehicle's body occupies and the closure (a standing obstacle)."""
+        dt = self.sim["dt"]
+        order = [vid, *(other for other in self.results if other != vid)]
+        rows = [
+            (
+                self.results[v][POSITION][0],
+                self.results[v][POSITION][1] - self.y0,
+                math.radians(90.0 - self.results[v][ANGLE]),
+                self.results[v][SPEED],
+                *self.size[v],
+            )
+            for v in order
+        ]
+        length = self.coord["obstacle_length"]
+        rows.append((self.start + length, 0.0, 0.0, 0.0, length, self.size[vid][1]))
+        x, y, heading, v, lengths, widths = (np.array(column, float) for column in zip(*rows, strict=True))
+        accel = guard_command((wanted - v[0]) / dt, 0, x, y, heading, v, np.zeros_like(x), lengths, widths,
+                              self.width, self.guard).accel  # fmt: skip
+        return max(float(v[0]) + accel * dt, 0.0)
 
     def _report_cancel(self, vid: str, t: float) -> None:
         """A given-up plan is reported: the RSU drops its commitment (no later plan keeps clear of it)."""
