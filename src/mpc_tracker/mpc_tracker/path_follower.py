@@ -38,6 +38,18 @@ def poly(c, tau: float, derivative: int = 0) -> float:
     return float(np.polyval(c[::-1], tau))
 
 
+def guarded_accel(accel: float, rows, headings, closure, lane_width: float, guard: GuardSettings) -> float:
+    """`accel` of the vehicle rows[0] through the onboard safety layer (mpc_tracker.guard) toward everyone
+    ahead in a lane its body occupies; rows (x_front, y, v, length, width) in road coordinates, their
+    headings; `closure` (start, length) or None: a standing obstacle on the origin lane."""
+    if closure is not None:
+        rows = [*rows, (closure[0] + closure[1], 0.0, 0.0, closure[1], rows[0][4])]
+        headings = [*headings, 0.0]
+    x, y, v, lengths, widths = (np.array(column, float) for column in zip(*rows, strict=True))
+    heading = np.array(headings, float)
+    return guard_command(accel, 0, x, y, heading, v, np.zeros_like(x), lengths, widths, lane_width, guard).accel
+
+
 @dataclass
 class PathFollower:
     """One lane change from its start: x, v the front bumper's position and speed (m, m/s)."""
@@ -140,15 +152,10 @@ class PathFollower:
         return a
 
     def _guarded(self, a: float, others, width: float, length: float, lane_width: float, closure) -> float:
-        """`a` through the onboard safety layer toward everyone ahead and the closure (a standing
-        obstacle on the origin lane), as the tracker applies it to the node graph's AV_LC."""
+        """`a` through the onboard safety layer, as the tracker applies it to the node graph's AV_LC."""
         rows = [(self.x, self.y, self.v, length, width), *others]
-        if closure is not None:
-            rows.append((closure[0] + closure[1], 0.0, 0.0, closure[1], width))
-        x, y, v, lengths, widths = (np.array(column, float) for column in zip(*rows, strict=True))
-        heading = np.zeros_like(x)
-        heading[0] = self.last_heading
-        return guard_command(a, 0, x, y, heading, v, np.zeros_like(x), lengths, widths, lane_width, self.guard).accel
+        headings = [self.last_heading, *(0.0 for _ in others)]
+        return guarded_accel(a, rows, headings, closure, lane_width, self.guard)
 
     def _may_straddle(self, to_centre: float, length: float, others, lane_width: float) -> bool:
         """Whether its body may be over the lane line with its centre `to_centre` m short of it.

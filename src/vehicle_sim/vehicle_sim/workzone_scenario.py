@@ -119,16 +119,12 @@ def load_workzone(path: Path | str | None = None, overrides=()) -> dict:
             f"closure.start + closure.length + detector_offset = {end + config['detector_offset']:g} m; "
             f"allowed < road.length {road['length']:g} m"
         )
-    if closure["start"] - config["coordination"]["distance"] < 0:
-        raise ConfigError(
-            f"coordination.distance: {config['coordination']['distance']:g} m reaches before the road's entry "
-            f"(closure.start {closure['start']:g} m)"
-        )
-    if closure["start"] - config["cooperative"]["distance"] < 0:
-        raise ConfigError(
-            f"cooperative.distance: {config['cooperative']['distance']:g} m reaches before the road's entry "
-            f"(closure.start {closure['start']:g} m)"
-        )
+    for section in ("coordination", "cooperative"):
+        if closure["start"] - config[section]["distance"] < 0:
+            raise ConfigError(
+                f"{section}.distance: {config[section]['distance']:g} m reaches before the road's entry "
+                f"(closure.start {closure['start']:g} m)"
+            )
     if config["simulation"]["warmup"] >= config["simulation"]["duration"]:
         raise ConfigError(
             f"simulation.warmup: {config['simulation']['warmup']:g} s; allowed < simulation.duration "

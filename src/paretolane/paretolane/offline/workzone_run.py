@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 from lc_ros.config_io import ConfigError
-from mpc_tracker.guard import GuardSettings, guard_command
-from mpc_tracker.path_follower import PathFollower, heading_angle, poly
+from mpc_tracker.guard import GuardSettings
+from mpc_tracker.path_follower import PathFollower, guarded_accel, heading_angle, poly
 from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim.car_following import IdmParams
 from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
@@ -366,43 +366,26 @@ class _Run:
                 del self.changing[vid]
                 continue
             if self.results[vid][LANE_INDEX] == 1:  # over: SUMO drives it on, strategic changes only
-                traci.vehicle.setSpeed(vid, -1)
-                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
                 traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_STRATEGIC)
-                del self.changing[vid]
-                self.log.merged += 1
+                self._hand_back(vid, self.changing, t_next, merged=True)
             elif t_next > plan.t_end + grace:
-                traci.vehicle.setSpeed(vid, -1)
-                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
-                del self.changing[vid]
-                self.log.cancelled += 1
-                self._report_cancel(vid, t_next)
-                self.next_request[vid] = t_next + self.coord["retry_interval"]
+                self._hand_back(vid, self.changing, t_next, merged=False)
             else:
                 tau = min(t_next, plan.t_end) - plan.t_start
                 traci.vehicle.setSpeed(vid, self._guarded_speed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0)))
 
     def _guarded_speed(self, vid: str, wanted: float) -> float:
-        """The speed `wanted` for the next step through the onboard safety layer (mpc_tracker.guard),
-        toward everyone ahead in a lane the vehicle's body occupies and the closure (a standing obstacle)."""
-        dt = self.sim["dt"]
-        order = [vid, *(other for other in self.results if other != vid)]
-        rows = [
-            (
-                self.results[v][POSITION][0],
-                self.results[v][POSITION][1] - self.y0,
-                math.radians(90.0 - self.results[v][ANGLE]),
-                self.results[v][SPEED],
-                *self.size[v],
-            )
-            for v in order
-        ]
-        length = self.coord["obstacle_length"]
-        rows.append((self.start + length, 0.0, 0.0, 0.0, length, self.size[vid][1]))
-        x, y, heading, v, lengths, widths = (np.array(column, float) for column in zip(*rows, strict=True))
-        accel = guard_command((wanted - v[0]) / dt, 0, x, y, heading, v, np.zeros_like(x), lengths, widths,
-                              self.width, self.guard).accel  # fmt: skip
-        return max(float(v[0]) + accel * dt, 0.0)
+        """The speed `wanted` for the next step through the onboard safety layer (path_follower.guarded_accel),
+        toward everyone ahead in a lane the vehicle's body occupies and the closure."""
+        dt, results = self.sim["dt"], self.results
+        order = [vid, *(other for other in results if other != vid)]
+        rows = [(results[v][POSITION][0], results[v][POSITION][1] - self.y0, results[v][SPEED], *self.size[v])
+                for v in order]  # fmt: skip
+        headings = [math.radians(90.0 - results[v][ANGLE]) for v in order]
+        v0 = results[vid][SPEED]
+        closure = (self.start, self.coord["obstacle_length"])
+        accel = guarded_accel((wanted - v0) / dt, rows, headings, closure, self.width, self.guard)
+        return max(float(v0) + accel * dt, 0.0)
 
     def _report_cancel(self, vid: str, t: float) -> None:
         """A given-up plan is reported: the RSU drops its commitment (no later plan keeps clear of it)."""
@@ -441,9 +424,9 @@ class _Run:
 
     def _drive_plans(self, t_next: float) -> None:
         """Each AV past its plan's t_start, driven to the end of the coming step (PathFollower)."""
-        traci, dt = self.traci, self.sim["dt"]
         if self.arm == COOPERATIVE:
             return self._drive_by_sumo(t_next)
+        traci, dt = self.traci, self.sim["dt"]
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
             plan = self.planned.pop(vid)
             if vid not in self.results:  # (left the network)
@@ -474,17 +457,22 @@ class _Run:
             traci.vehicle.setSpeed(vid, follower.v)
             if follower.holding and follower.v < STOPPED and y + 0.5 * width <= 0.5 * self.width:
                 # stopped in its own lane with no room to cross: the plan is given up (a cancel)
-                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
-                traci.vehicle.setSpeed(vid, -1)
-                del self.executing[vid]
-                self.log.cancelled += 1
-                self._report_cancel(vid, t_next)
-                self.next_request[vid] = t_next + self.coord["retry_interval"]
+                self._hand_back(vid, self.executing, t_next, merged=False)
             elif follower.done:  # arrived: SUMO's IDM on its new lane
-                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
-                traci.vehicle.setSpeed(vid, -1)
-                del self.executing[vid]
-                self.log.merged += 1
+                self._hand_back(vid, self.executing, t_next, merged=True)
+
+    def _hand_back(self, vid: str, driven: dict, t: float, merged: bool) -> None:
+        """A plan's end: SUMO's own speed logic drives the vehicle again; merged, or given up (counted,
+        reported to the RSU, asked again after retry_interval)."""
+        self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+        self.traci.vehicle.setSpeed(vid, -1)
+        del driven[vid]
+        if merged:
+            self.log.merged += 1
+            return
+        self.log.cancelled += 1
+        self._report_cancel(vid, t)
+        self.next_request[vid] = t + self.coord["retry_interval"]
 
     # ------------------------------------------------------------------ figures
 
