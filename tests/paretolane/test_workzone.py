@@ -292,3 +292,78 @@ def test_room_to_cross_the_lane_line_ahead_and_behind():
     # unseen for 3 s (a slow straddle): 2 + 60 + 12.5 = 74.5 m behind
     assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.4, 20.0), LANE, headway=3.0)
     assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.6, 20.0), LANE, headway=3.0)
+
+
+def _approach(tmp_path, v0: float, gap: float, guarded: bool):
+    """An AV at v0 commanded toward a car standing `gap` m ahead in its lane on real SUMO: the cooperative
+    arm's way (guarded) or the first version's (its plan's speed under SUMO's default speed mode).
+    Its least net gap and hardest deceleration, and whether SUMO saw a collision."""
+    import libsumo as traci
+    from mpc_tracker.guard import GuardSettings
+    from mpc_tracker.settings import load_mpc_settings
+    from paretolane.offline.workzone_run import _Run
+    from vehicle_sim.sumo_backend import ANGLE, DEFAULT_SPEED_MODE, POSITION, SPEED, SPEED_MODE_GUARDED
+
+    network = build_network(load_workzone(), tmp_path, CAPACITY)  # one lane, no closure
+    routes = tmp_path / "approach.rou.xml"
+    routes.write_text(
+        f'<routes><vType id="av" carFollowModel="IDM" accel="{AV["max_accel"]}" decel="{AV["comfort_decel"]}" '
+        f'emergencyDecel="9" tau="{AV["time_headway"]}" minGap="2" length="5" width="2"/>'
+        '<route id="r" edges="road0 road1"/>'
+        '<vehicle id="standing" type="av" route="r" depart="0" departPos="300" departSpeed="0"/>'
+        f'<vehicle id="ego" type="av" route="r" depart="0" departPos="{295.0 - gap:.3f}" departSpeed="{v0}" '
+        'insertionChecks="none"/>'
+        "</routes>"
+    )
+    traci.start(["sumo", "-n", str(network), "-r", str(routes), "--step-length", "0.1", "--no-step-log", "true",
+                 "--step-method.ballistic", "true",
+                 "--collision.action", "warn", "--collision.mingap-factor", "0", "--no-warnings", "true"])  # fmt: skip
+    try:
+        traci.simulationStep()
+        for vid in ("standing", "ego"):
+            traci.vehicle.subscribe(vid, (POSITION, SPEED, ANGLE))
+        assert traci.vehicle.getSpeed("ego") == v0  # inserted where asked, at v0
+        traci.vehicle.setSpeed("standing", 0.0)
+        traci.vehicle.setSpeedMode("ego", SPEED_MODE_GUARDED if guarded else DEFAULT_SPEED_MODE)
+        guard = GuardSettings.of(load_mpc_settings())
+        gaps, decels, collided = [], [], False
+        for _ in range(200):
+            results = traci.vehicle.getAllSubscriptionResults()
+            fake = SimpleNamespace(sim={"dt": 0.1}, results=results, y0=results["ego"][POSITION][1],
+                                   size={"standing": (5.0, 2.0), "ego": (5.0, 2.0)}, coord={"obstacle_length": 5.0},
+                                   start=1e6, width=LANE, guard=guard)  # fmt: skip
+            speed = _Run._guarded_speed(fake, "ego", v0) if guarded else v0  # the plan keeps v0
+            traci.vehicle.setSpeed("ego", speed)
+            before = results["ego"][SPEED]
+            traci.simulationStep()
+            collided |= bool(traci.simulation.getCollisions())
+            after = traci.vehicle.getAllSubscriptionResults()
+            gaps.append(after["standing"][POSITION][0] - 5.0 - after["ego"][POSITION][0])
+            decels.append((before - after["ego"][SPEED]) / 0.1)
+        return min(gaps), max(decels), collided
+    finally:
+        traci.close()
+
+
+APPROACHES = [(v0, gap) for v0 in (6.0, 10.0, 14.0) for gap in (14.0, 30.0, 60.0, 120.0)]  # all stoppable at 9
+
+
+@pytest.mark.parametrize(("v0", "gap"), APPROACHES)
+def test_a_cooperative_changer_stops_short_of_a_standing_car(tmp_path, v0, gap):
+    """The first cooperative arm drove into a car standing at the lane end: SUMO's default speed mode
+    reaches a commanded speed no faster than the AV's comfortable 1.67 m/s^2. Swept over approach speed
+    and gap: guarded, it never reaches the standing car; the old way collides wherever 1.67 m/s^2 from
+    the start does not suffice (and at 14 m/s from 30 m, where it brakes too gently too long)."""
+    least_gap, _, collided = _approach(tmp_path / "new", v0, gap, guarded=True)
+    assert not collided and least_gap > 0.0
+    _, _, old_collided = _approach(tmp_path / "old", v0, gap, guarded=False)
+    assert old_collided == (v0 * v0 / (2 * AV["comfort_decel"]) > gap or (v0, gap) == (14.0, 30.0))
+
+
+@pytest.mark.xfail(strict=True, reason="open: SUMO's safe speed (kept on) brakes beyond 9 m/s^2 from close approaches")
+def test_a_cooperative_changer_never_brakes_beyond_a_cars_bound(tmp_path):
+    """Physics first: over the same sweep no step brakes beyond 9 m/s^2. Fails today: SUMO's IDM safe
+    speed brakes at 9.7-47 m/s^2 (14 m/s from 14-30 m, 10 m/s from 14-25 m); without it (speed mode 26)
+    the guard alone stays within 9 m/s^2 but the cooperative arm discharged 20 % less (1800 veh/h, seed 1)."""
+    hardest = max(_approach(tmp_path / f"{v0}-{gap}", v0, gap, guarded=True)[1] for v0, gap in APPROACHES)
+    assert hardest <= 9.0 + 1e-6

@@ -46,9 +46,11 @@ from vehicle_sim.sumo_settings import check_supported
 
 DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
 SPEED_MODE_OFF = 0  # no safety check: the commanded speed is driven (SUMO's speed mode bits all off)
-# SUMO's checks but its comfortable deceleration (bit 2): with that bit a commanded speed is never
-# reached faster than `decel`, even where the safe speed needs harder braking (it drove into a stopped car)
-SPEED_MODE_BRAKE_HARD = DEFAULT_SPEED_MODE & ~4
+# a speed commanded under an onboard safety layer: SUMO's checks but its deceleration bound (bit 2), with
+# which a commanded speed is reached no faster than `decel` (a changer drove into a standing car). Its safe
+# speed (bit 0) stays: without it the work zone's cooperative arm discharged 20 % less (seed 1), but with it
+# SUMO's IDM brakes beyond 9 m/s^2 from a close approach (tests/paretolane/test_workzone.py; open)
+SPEED_MODE_GUARDED = DEFAULT_SPEED_MODE & ~4
 LANE_CHANGE_OFF = 0  # SUMO's lane-change mode: no lane change of its own
 LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic lane changes only, respecting others (its mode bits)
 LANE_CHANGE_ON_REQUEST = 512  # none of its own; a TraCI changeLane is done respecting others' gaps, speed adapted

@@ -44,6 +44,7 @@ FIGURES = (
     ("stops_per_vehicle", "stops/veh", "{:.2f}"),
     ("co2_g_per_vehicle", "CO2 (g/veh)", "{:.0f}"),
     ("fuel_g_per_vehicle", "fuel (g/veh)", "{:.0f}"),
+    ("hardest_braking_ms2", "hardest braking (m/s^2)", "{:.2f}"),
     ("min_ttc_p5_s", "min TTC p5 (s)", "{:.2f}"),
     ("ttc_critical_share", "TTC < 1.5 s (share of vehicles)", "{:.3f}"),
     ("collisions", "collisions per run", "{:.2f}"),  # (a mean: one in three seeds is 0.33, never rounded away)

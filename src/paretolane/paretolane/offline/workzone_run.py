@@ -51,7 +51,7 @@ from vehicle_sim.sumo_backend import (
     POSITION,
     ROAD_ID,
     SPEED,
-    SPEED_MODE_BRAKE_HARD,
+    SPEED_MODE_GUARDED,
     SPEED_MODE_OFF,
     sumo_running,
 )
@@ -150,6 +150,7 @@ class _Run:
         self.stops: dict[str, int] = {}
         self.moving: dict[str, bool] = {}
         self.min_ttc: dict[str, float] = {}
+        self.hardest_braking = 0.0  # m/s^2, the most negative acceleration of any vehicle in any step
         self.co2: dict[str, float] = {}  # mg emitted so far
         self.fuel: dict[str, float] = {}  # mg burnt so far
         self.last_x: dict[str, float] = {}
@@ -236,6 +237,7 @@ class _Run:
             return
         x = np.array([results[v][POSITION][0] for v in ids])
         speed = np.array([results[v][SPEED] for v in ids])
+        self.hardest_braking = min(self.hardest_braking, min(results[v][ACCELERATION] for v in ids))
         # the lanes as on the closed road: the zipper road's zone has no lane 0, its lane j is lane j + 1
         narrowed = self.arm == "sumo-zipper"
         lane = np.array([results[v][LANE_INDEX] + (narrowed and results[v][ROAD_ID] == ZONE_EDGE) for v in ids])
@@ -352,13 +354,14 @@ class _Run:
         """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
         lanes), at the plan's speed bounded by the onboard safety layer (mpc_tracker.guard: the safe speed
         toward every vehicle ahead in a lane its body occupies and the closure, to 9 m/s^2) and SUMO's safe
-        speed; done once in lane 1; given up (reported) when still in lane 0 `grace` after t_end."""
+        speed (SPEED_MODE_GUARDED); done once in lane 1; given up (reported) when still in lane 0 `grace`
+        after t_end."""
         traci, grace = self.traci, self.config["cooperative"]["grace"]
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
             plan = self.planned.pop(vid)
             if vid in self.results:
                 self.changing[vid] = plan
-                traci.vehicle.setSpeedMode(vid, SPEED_MODE_BRAKE_HARD)
+                traci.vehicle.setSpeedMode(vid, SPEED_MODE_GUARDED)
                 traci.vehicle.changeLane(vid, 1, plan.t_end - plan.t_start + grace)
         for vid in list(self.changing):
             plan = self.changing[vid]
@@ -499,6 +502,7 @@ class _Run:
             "stops_per_vehicle": float(np.mean([self.stops[v] for v in self.number])) if self.number else 0.0,
             "co2_g_per_vehicle": float(np.mean([self.co2[v] for v in measured])) * 1e-3 if measured else math.nan,
             "fuel_g_per_vehicle": float(np.mean([self.fuel[v] for v in measured])) * 1e-3 if measured else math.nan,
+            "hardest_braking_ms2": self.hardest_braking,
             "min_ttc_p5_s": float(np.percentile(ttc, 5)) if ttc.size else math.inf,
             "min_ttc_p50_s": float(np.percentile(ttc, 50)) if ttc.size else math.inf,
             "ttc_critical_share": float(np.sum(ttc < TTC_CRITICAL) / max(len(self.min_ttc), 1)),
