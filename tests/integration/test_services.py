@@ -203,6 +203,46 @@ def test_a_legitimate_request_after_a_flood_of_twenty_thousand_is_planned():
     assert ok.plan.status == LaneChangePlan.STATUS_OK
 
 
+def test_a_batch_taken_at_once_puts_the_plan_before_the_floods_refusals_and_answers_as_one_at_a_time():
+    """`on_requests` (the node's intake: what waits in the reader, taken at once): every request
+    gets the answer it gets alone, the plan first, however many refusals came before it."""
+    flood = [request(10 + k, t0=9e5 + k, vehicle_id=5000 + k) for k in range(300)]
+    batched = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    batched.on_state(state_bytes())
+    answers = batched.on_requests([*flood, request(1)])
+    assert answers[0].plan.request_id == 1 and answers[0].plan.status == LaneChangePlan.STATUS_OK
+    alone = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    alone.on_state(state_bytes())
+    one_at_a_time = [a for msg in [*flood, request(1)] for a in alone.on_request(msg)]
+    assert sorted((a.plan.request_id, a.plan.status, a.plan.reason) for a in answers) == sorted(
+        (a.plan.request_id, a.plan.status, a.plan.reason) for a in one_at_a_time
+    )
+    assert len(answers) == 301 and batched.rejections.counts == alone.rejections.counts
+
+
+def test_requests_taken_serialized_are_read_and_bytes_that_are_none_counted_unanswered():
+    from rclpy.serialization import serialize_message
+
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    service.on_state(state_bytes())
+    good = bytes(serialize_message(request(1)))
+    answers = service.on_serialized_requests([b"", good[:-3], good, b"\x00\x01\x00\x00" + b"\xff" * 64])
+    assert [(a.plan.request_id, a.plan.status) for a in answers] == [(1, LaneChangePlan.STATUS_OK)]
+    assert service.rejections.counts == {"request: not a LaneChangeRequest": 3}
+
+
+def test_a_cancel_in_a_batch_cancels_the_plan_asked_before_it():
+    """A request and its cancel taken in one batch: planned, then given up, no commitment left
+    (the cancel is a barrier; admitted first, it would find no plan and leave a phantom)."""
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    service.on_state(state_bytes())
+    cancel = LaneChangeRequest(request_id=2, vehicle_id=0, target_lane=0, t0=SCENE.state.t, cancel=True)
+    answers = {a.plan.request_id: a.plan for a in service.on_requests([request(1), cancel])}
+    assert answers[1].status == LaneChangePlan.STATUS_OK
+    assert (answers[2].status, answers[2].reason) == (LaneChangePlan.STATUS_CANCELLED, "given up by the vehicle")
+    assert 0 not in service.commitments
+
+
 def plan_msg(request_id: int, status: int = LaneChangePlan.STATUS_OK, t_start: float = 300.0, **fields):
     msg = LaneChangePlan(status=status, request_id=request_id, vehicle_id=0, t0=300.0, t_start=t_start)
     msg.t_end = t_start + 4.0

@@ -212,3 +212,54 @@ def test_traffic_state_cdr_big_endian_and_malformed_bytes():
         vehicles_from_cdr(bytes(serialize_message(msg)))
     one = vehicle_from_cdr(bytes(serialize_message(msg)), int(columns["id"][2]))  # only its own fields checked
     assert one.ids.tolist() == [int(columns["id"][2])] and one.v[0] == columns["v"][2]
+
+
+@pytest.mark.parametrize("frame_id", ["", "a", "road", "abcdefg", "abcdefgh", "ü" * 5])  # every alignment of request_id
+@pytest.mark.parametrize("seed", range(4))
+def test_a_request_read_from_its_cdr_equals_rclpys_deserialization(frame_id, seed):
+    """lc_ros.request_cdr reads what rclpy wrote, for any field values (extremes included)."""
+    import random
+
+    from lc_ros.request_cdr import request_from_cdr
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from lc_msgs.msg import LaneChangeRequest
+
+    rng = random.Random(seed)
+    msg = LaneChangeRequest(
+        request_id=rng.choice([0, 2**64 - 1, rng.randrange(2**64)]),
+        vehicle_id=rng.choice([0, 2**32 - 1, rng.randrange(2**32)]),
+        target_lane=rng.randrange(-128, 128),
+        t0=rng.choice([0.0, -1e300, math.inf, rng.gauss(0.0, 1e3)]),
+        replan=bool(seed % 2),
+        latency=rng.gauss(0.0, 1.0),
+        cancel=bool(seed // 2),
+    )
+    msg.header.stamp.sec, msg.header.stamp.nanosec = rng.randrange(-(2**31), 2**31), rng.randrange(2**32)
+    msg.header.frame_id = frame_id
+    data = bytes(serialize_message(msg))
+    assert request_from_cdr(data) == deserialize_message(data, LaneChangeRequest) == msg
+
+
+def test_a_request_in_big_endian_cdr_and_bytes_that_are_none_are_told_apart():
+    from lc_ros.request_cdr import request_from_cdr
+    from rclpy.serialization import serialize_message
+
+    from lc_msgs.msg import LaneChangeRequest
+
+    msg = LaneChangeRequest(request_id=7, vehicle_id=9, target_lane=-1, t0=300.5, latency=0.25, cancel=True)
+    msg.header.stamp.sec, msg.header.frame_id = 300, "road"
+    little = bytes(serialize_message(msg))
+    big = bytearray(b"\x00\x00\x00\x00") + little[4:]  # by hand: stamp, length, "road", request_id at 28, ...
+    for offset, size in [(4, 4), (8, 4), (12, 4), (28, 8), (36, 4), (44, 8), (60, 8)]:
+        big[offset : offset + size] = big[offset : offset + size][::-1]
+    assert request_from_cdr(bytes(big)) == msg
+    for bad, problem in [
+        (b"", "0 bytes"),
+        (little[:10], "10 bytes"),
+        (little[:-1], f"{len(little) - 1} bytes"),
+        (little[:12] + b"\xff\xff\xff\xff" + little[16:], "frame_id length 4294967295"),
+        (little[:16] + b"\xff" + little[17:], "not a LaneChangeRequest"),  # frame_id not UTF-8
+    ]:
+        with pytest.raises(ValueError, match=problem):
+            request_from_cdr(bad)

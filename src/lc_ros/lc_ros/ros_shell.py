@@ -87,3 +87,16 @@ def spin_until_stopped(node) -> None:
             executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def take_waiting(subscription, limit: int) -> list:
+    """Up to `limit` messages already waiting in `subscription`'s reader, taken now without
+    waiting (what the executor would hand its callback one spin at a time)."""
+    taken = []
+    with subscription.handle:
+        while len(taken) < limit:
+            message = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+            if message is None:
+                break
+            taken.append(message[0])
+    return taken

@@ -37,7 +37,7 @@ STAMP_FIRST = ENCAPSULATION  # the first field is a builtin_interfaces/Time (a H
 STAMP_OF_FIRST_ELEMENT = ENCAPSULATION + 4  # a sequence of stamped messages (MarkerArray): after its length
 
 
-def _endian(data: bytes) -> str:
+def byte_order(data: bytes) -> str:
     """numpy/struct byte order of CDR bytes, from the encapsulation header."""
     return ">" if data[1] == CDR_BIG_ENDIAN_ID else "<"
 
@@ -49,7 +49,7 @@ def header_stamp_ns(data: bytes, offset: int = STAMP_FIRST) -> int | None:
     """
     if len(data) < offset + 8:
         return None
-    endian = _endian(data)
+    endian = byte_order(data)
     if offset == STAMP_OF_FIRST_ELEMENT and struct.unpack_from(f"{endian}I", data, STAMP_FIRST)[0] == 0:
         return None
     sec, nanosec = struct.unpack_from(f"{endian}iI", data, offset)
@@ -113,7 +113,7 @@ def decode(data: bytes, max_vehicles: int) -> tuple[int, str, dict[str, np.ndarr
     size = len(data)
     if size < ENCAPSULATION + 12:
         raise ValueError(f"malformed TrafficState: {size} bytes, too short for its header")
-    endian = _endian(data)
+    endian = byte_order(data)
     payload = memoryview(data)[ENCAPSULATION:]
     frame_length = int(np.frombuffer(payload, endian + "u4", 1, 8)[0])
     first = _first_vehicle(max(frame_length - 1, 0))

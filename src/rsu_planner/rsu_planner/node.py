@@ -16,7 +16,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
-from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped, start_node
+from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped, start_node, take_waiting
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from vehicle_sim.node_inputs import scenario
@@ -25,6 +25,7 @@ from vehicle_sim.scenario import SceneInputError
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
 from lc_ros import qos
 from rsu_planner.node_parameters import NODE_PARAMETERS
+from rsu_planner.outbox import AnswerOutbox
 from rsu_planner.parallel import SplitEvaluator
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.quintic import evaluate as polyval
@@ -75,20 +76,41 @@ class RsuPlannerNode(Node):
         log = self.get_logger()
         on_wall_time = not self.get_parameter("use_sim_time").value  # the lockstep runs on /clock
         self.service = PlannerService(config, settings, self.evaluator, log.warning, log.error, on_wall_time)
+        self.intake_batch = p["intake_batch"]
+        self.outbox = AnswerOutbox(p["refusal_backlog"], p["refusals_per_turn"], self.service.rejections)
+        self.refusals_waiting = self.create_guard_condition(self.publish_refusals)
         self.plan_pub = self.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.queue_qos())
         self.front_pub = self.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
         self.path_pub = self.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
         # states stay serialized: each step costs the planner no more than its stamp
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
-        self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.intake_qos())
+        # requests stay serialized until the service reads them (lc_ros.request_cdr): under a
+        # flood, rclpy's typed take was most of each request's cost
+        self.request_sub = self.create_subscription(
+            LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.intake_qos(), raw=True
+        )
 
     def on_state(self, data: bytes) -> None:
         self.publish(self.service.on_state(data))
 
-    def on_request(self, msg) -> None:
-        self.publish(self.service.on_request(msg))
+    def on_request(self, data: bytes) -> None:
+        """This request and every other already waiting, admitted together (rsu_planner.outbox)."""
+        batch = [data, *take_waiting(self.request_sub, self.intake_batch - 1)]
+        self.publish(self.service.on_serialized_requests(batch))
+
+    def publish_refusals(self) -> None:
+        """One turn of the refusal backlog; the guard condition calls again while any wait, after
+        the executor has looked at the readers (a new request is admitted and planned first)."""
+        self._send(self.outbox.turn())
+        if len(self.outbox):
+            self.refusals_waiting.trigger()
 
     def publish(self, answers: list[Answer]) -> None:
+        self._send(self.outbox.sort(answers))
+        if len(self.outbox):
+            self.refusals_waiting.trigger()
+
+    def _send(self, answers: list[Answer]) -> None:
         for answer in answers:
             if not self.context.ok():  # SIGINT arrived while planning: nothing left to publish on
                 self.get_logger().info(f"stopped while planning for t0 = {answer.plan.t0:.2f} s; no plan published")

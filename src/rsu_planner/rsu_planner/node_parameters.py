@@ -23,4 +23,7 @@ NODE_PARAMETERS = {
         int, 2, "", "processes that share each population's evaluation (1 = this one only)", 1, MAX_PROCESSES
     ),
     "warm_up_plan": Field(bool, True, "", "plan once on the configured scenario at start, unpublished"),
+    "intake_batch": Field(int, 5000, "", "requests taken at once, all admitted before any is planned", 1, 10**6),
+    "refusal_backlog": Field(int, 20000, "", "refusals waiting to be published; beyond, the oldest dropped", 1, 10**7),
+    "refusals_per_turn": Field(int, 100, "", "refusals published between two looks at the request reader", 1, 10**6),
 }

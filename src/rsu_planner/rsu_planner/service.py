@@ -27,7 +27,7 @@ from lc_ros.rejections import Rejections, kind_of
 from vehicle_sim.road import ROLE_AV, ROLE_AV_LC
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, SceneInputError, scene_from_state
 
-from lc_ros import messages, state_cdr, validation
+from lc_ros import messages, request_cdr, state_cdr, validation
 from rsu_planner.commitments import Commitment, commitment_from_motion
 from rsu_planner.evaluation import insertion_steps
 from rsu_planner.plan_message import decision_message, plan_messages
@@ -97,6 +97,35 @@ class PlannerService:
         return self._refusals(self.queue.expire(self._clock())) + self._plan_pending()
 
     def on_request(self, msg) -> list[Answer]:
+        return self.on_requests([msg])
+
+    def on_serialized_requests(self, batch: list[bytes]) -> list[Answer]:
+        """`on_requests` for requests as the node takes them, CDR bytes (lc_ros.request_cdr);
+        bytes that are no LaneChangeRequest are counted and logged, and get no answer (they
+        name no request)."""
+        requests = []
+        for data in batch:
+            try:
+                requests.append(request_cdr.request_from_cdr(data))
+            except ValueError as error:
+                self.rejections.reject("request: not a LaneChangeRequest", str(error))
+        return self.on_requests(requests)
+
+    def on_requests(self, requests: list) -> list[Answer]:
+        """Requests that arrived together: each admitted (checked, queued or answered at once)
+        before any is planned; the plans first, then the admission's answers, so that a flood's
+        refusals taken in the same batch never delay a plan. A cancel is a barrier: what came
+        before it is planned before it, as if each request had come alone."""
+        plans, admitted = [], []
+        for msg in requests:
+            if msg.cancel:
+                plans += self._plan_pending()
+            admitted += self._admit(msg)
+        return plans + self._plan_pending() + admitted
+
+    def _admit(self, msg) -> list[Answer]:
+        """A request checked and queued; the answers it gets at once (its refusal, its cancel's,
+        a repeat's earlier answer, or those of an entry it evicts)."""
         problem = validation.request_problem(msg)
         if problem is not None:
             return [self._refuse(msg, problem[1], problem[0])]
@@ -106,11 +135,7 @@ class PlannerService:
         if again is not None and _same_request(again.plan, msg):  # sent again: the answer again
             self.rejections.reject("request: sent again", f"request {msg.request_id}: answered again")
             return [again]
-        refused = self.queue.add(msg, messages.ns_from_seconds(msg.t0), self._clock())
-        answers = self._refusals(refused)
-        if any(r is msg for refusal in refused for r in refusal.requests):
-            return answers
-        return answers + self._plan_pending()
+        return self._refusals(self.queue.add(msg, messages.ns_from_seconds(msg.t0), self._clock()))
 
     def _cancel(self, msg) -> Answer:
         """The vehicle gave its plan up at t0: its commitment (and receding manoeuvre) is dropped at

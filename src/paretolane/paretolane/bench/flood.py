@@ -3,8 +3,10 @@
 One rsu_planner process on a private loopback domain; this process publishes one traffic
 state (bench.scenes.burst_state, five lane changers), then `flood` distinct requests as the attack
 of issue 35 sent them (t0 = 900 000 s and on, one claimed vehicle per request, none in the
-state), as fast as rclpy publishes, from a writer deep enough to keep them all; then one
-legitimate request for the first of them planned OK here. Printed: requests sent, answers received by status,
+state), as fast as rclpy publishes, from a writer deep enough to keep them all; then, from
+its own writer as a vehicle's would be (the planner's reader interleaves writers; one writer's
+samples arrive in order), one legitimate request for the first lane changer planned OK here.
+Printed: requests sent, answers received by status,
 requests lost (sent, never answered: an answer the planner published that a reader lagging
 more than the plan writer's depth behind the flood never got), the legitimate request's status and its latency from
 its publication, and the planner's own count of what it refused (its exit line).
@@ -100,7 +102,8 @@ def _flood(state: bytes, vehicle: int, t0: float, flood: int, alive):
     try:
         node = rclpy.create_node("paretolane_bench_flood")
         state_pub = node.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
-        request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.reliable(flood + 1, True))
+        request_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.reliable(flood, True))
+        vehicle_pub = node.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.queue_qos())  # its own writer
         answers: dict[int, tuple[int, float]] = {}
         node.create_subscription(
             LaneChangePlan,
@@ -109,7 +112,8 @@ def _flood(state: bytes, vehicle: int, t0: float, flood: int, alive):
             qos.intake_qos(),
         )
         deadline = time.monotonic() + DISCOVERY_TIMEOUT
-        while (request_pub.get_subscription_count() < 1 or state_pub.get_subscription_count() < 1) and alive():
+        publishers = (request_pub, vehicle_pub, state_pub)
+        while any(p.get_subscription_count() < 1 for p in publishers) and alive():
             if time.monotonic() > deadline:
                 return None
             rclpy.spin_once(node, timeout_sec=0.1)
@@ -124,7 +128,7 @@ def _flood(state: bytes, vehicle: int, t0: float, flood: int, alive):
             )
         legit_id = flood + 1
         sent_at = time.perf_counter()
-        request_pub.publish(LaneChangeRequest(request_id=legit_id, vehicle_id=vehicle, target_lane=0, t0=t0))
+        vehicle_pub.publish(LaneChangeRequest(request_id=legit_id, vehicle_id=vehicle, target_lane=0, t0=t0))
         send_time = sent_at - started
         last, count = time.perf_counter(), 0
         while alive():

@@ -5,3 +5,6 @@ planner_file: ""            # planner settings YAML ("" = the shipped planner.ya
 selection_rule: ""          # the front point published: min_norm, leftmost or weighted_sum ("" = the file's)
 evaluation_processes: 2     # processes sharing each population's evaluation (1-16; 1 = the node alone); same plan for any value
 warm_up_plan: true          # plan once on the configured scenario at start, unpublished, so the first request is planned at full speed
+intake_batch: 5000          # requests taken from the reader at once (1-10^6); all admitted (checked, queued) before any is planned, so a flood's refusals never hold a plan
+refusal_backlog: 20000      # refusals (INVALID_INPUT, REJECTED, EXPIRED) waiting to be published (1-10^7); beyond, the oldest is dropped unsent and counted
+refusals_per_turn: 100      # refusals published between two looks at the request reader (1-10^6): a plan waits for at most this many (~0.4 ms each)
