@@ -302,7 +302,7 @@ def _approach(tmp_path, v0: float, gap: float, guarded: bool):
     from mpc_tracker.guard import GuardSettings
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.offline.workzone_run import _Run
-    from vehicle_sim.sumo_backend import ANGLE, DEFAULT_SPEED_MODE, POSITION, SPEED, SPEED_MODE_GUARDED
+    from vehicle_sim.sumo_backend import ANGLE, DEFAULT_SPEED_MODE, POSITION, SPEED, bound_braking
 
     network = build_network(load_workzone(), tmp_path, CAPACITY)  # one lane, no closure
     routes = tmp_path / "approach.rou.xml"
@@ -324,7 +324,7 @@ def _approach(tmp_path, v0: float, gap: float, guarded: bool):
             traci.vehicle.subscribe(vid, (POSITION, SPEED, ANGLE))
         assert traci.vehicle.getSpeed("ego") == v0  # inserted where asked, at v0
         traci.vehicle.setSpeed("standing", 0.0)
-        traci.vehicle.setSpeedMode("ego", SPEED_MODE_GUARDED if guarded else DEFAULT_SPEED_MODE)
+        traci.vehicle.setSpeedMode("ego", DEFAULT_SPEED_MODE)
         guard = GuardSettings.of(load_mpc_settings())
         gaps, decels, collided = [], [], False
         for _ in range(200):
@@ -332,9 +332,12 @@ def _approach(tmp_path, v0: float, gap: float, guarded: bool):
             fake = SimpleNamespace(sim={"dt": 0.1}, results=results, y0=results["ego"][POSITION][1],
                                    size={"standing": (5.0, 2.0), "ego": (5.0, 2.0)}, coord={"obstacle_length": 5.0},
                                    start=1e6, width=LANE, guard=guard)  # fmt: skip
-            speed = _Run._guarded_speed(fake, "ego", v0) if guarded else v0  # the plan keeps v0
-            traci.vehicle.setSpeed("ego", speed)
             before = results["ego"][SPEED]
+            speed = v0  # the plan keeps v0
+            if guarded:  # as the cooperative arm drives it
+                speed = _Run._guarded_speed(fake, "ego", v0)
+                bound_braking(traci, "ego", before, speed, 0.1, AV["comfort_decel"], guard.emergency_decel)
+            traci.vehicle.setSpeed("ego", speed)
             traci.simulationStep()
             collided |= bool(traci.simulation.getCollisions())
             after = traci.vehicle.getAllSubscriptionResults()
@@ -360,10 +363,9 @@ def test_a_cooperative_changer_stops_short_of_a_standing_car(tmp_path, v0, gap):
     assert old_collided == (v0 * v0 / (2 * AV["comfort_decel"]) > gap or (v0, gap) == (14.0, 30.0))
 
 
-@pytest.mark.xfail(strict=True, reason="open: SUMO's safe speed (kept on) brakes beyond 9 m/s^2 from close approaches")
 def test_a_cooperative_changer_never_brakes_beyond_a_cars_bound(tmp_path):
-    """Physics first: over the same sweep no step brakes beyond 9 m/s^2. Fails today: SUMO's IDM safe
-    speed brakes at 9.7-47 m/s^2 (14 m/s from 14-30 m, 10 m/s from 14-25 m); without it (speed mode 26)
-    the guard alone stays within 9 m/s^2 but the cooperative arm discharged 20 % less (1800 veh/h, seed 1)."""
+    """Physics first: over the same sweep no step brakes beyond 9 m/s^2. With SUMO's deceleration bound
+    off (speed mode 27, the arm's first guarded mode) its IDM safe speed braked at 9.7-47 m/s^2 (14 m/s
+    from 14-30 m, 10 m/s from 14-25 m); bound_braking keeps the bound, raised to 9 m/s^2 when needed."""
     hardest = max(_approach(tmp_path / f"{v0}-{gap}", v0, gap, guarded=True)[1] for v0, gap in APPROACHES)
     assert hardest <= 9.0 + 1e-6

@@ -46,11 +46,6 @@ from vehicle_sim.sumo_settings import check_supported
 
 DEFAULT_SPEED_MODE = 31  # SUMO's: every safety check on
 SPEED_MODE_OFF = 0  # no safety check: the commanded speed is driven (SUMO's speed mode bits all off)
-# a speed commanded under an onboard safety layer: SUMO's checks but its deceleration bound (bit 2), with
-# which a commanded speed is reached no faster than `decel` (a changer drove into a standing car). Its safe
-# speed (bit 0) stays: without it the work zone's cooperative arm discharged 20 % less (seed 1), but with it
-# SUMO's IDM brakes beyond 9 m/s^2 from a close approach (tests/paretolane/test_workzone.py; open)
-SPEED_MODE_GUARDED = DEFAULT_SPEED_MODE & ~4
 LANE_CHANGE_OFF = 0  # SUMO's lane-change mode: no lane change of its own
 LANE_CHANGE_STRATEGIC = 1 | 512 | 1024  # strategic lane changes only, respecting others (its mode bits)
 LANE_CHANGE_ON_REQUEST = 512  # none of its own; a TraCI changeLane is done respecting others' gaps, speed adapted
@@ -62,6 +57,25 @@ CO2_EMISSION, FUEL_CONSUMPTION = tc.VAR_CO2EMISSION, tc.VAR_FUELCONSUMPTION  # m
 ROAD_ID = tc.VAR_ROAD_ID  # the edge a vehicle is on
 
 _running: list[SumoSimulator] = []  # libsumo: one instance per process
+
+
+def bound_braking(traci, vid: str, v_now: float, v_next: float, dt: float, decel: float, emergency_decel: float):
+    """One step's braking bound for a vehicle whose commanded speed comes through an onboard safety layer,
+    driven under SUMO's full speed mode (DEFAULT_SPEED_MODE: its deceleration bound on, so that neither
+    the command nor SUMO's own safe speed brakes beyond `emergency_decel`): `decel` (its type's, so that
+    SUMO's model drives as it does), raised to `emergency_decel` for a step whose command `v_next` needs
+    harder braking. With the bound at `decel` alone a commanded stop came too late (a changer drove into
+    a standing car); with the bound off (speed mode 27) SUMO's IDM braked at up to 47 m/s^2 from close
+    approaches; with it raised for good, SUMO's IDM (b = `emergency_decel`) braked later and harder and
+    the work zone's cooperative arm discharged 6 % less (tests/paretolane/test_workzone.py, docs/WORKZONE.md)."""
+    harder = (v_now - v_next) / dt > decel + 1e-9
+    traci.vehicle.setDecel(vid, emergency_decel if harder else decel)
+
+
+def release_guarded(traci, vid: str) -> None:
+    """SUMO's own speed logic again, at its type's deceleration (after `bound_braking`)."""
+    traci.vehicle.setDecel(vid, traci.vehicletype.getDecel(traci.vehicle.getTypeID(vid)))
+    traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
 
 
 def sumo_running() -> bool:

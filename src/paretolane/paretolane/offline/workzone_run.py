@@ -51,8 +51,9 @@ from vehicle_sim.sumo_backend import (
     POSITION,
     ROAD_ID,
     SPEED,
-    SPEED_MODE_GUARDED,
     SPEED_MODE_OFF,
+    bound_braking,
+    release_guarded,
     sumo_running,
 )
 from vehicle_sim.workzone_scenario import ZONE_EDGE
@@ -165,6 +166,7 @@ class _Run:
         self.changing: dict[str, object] = {}  # cooperative: plans whose lane change SUMO drives (LaneChangePlan)
         self.zone_entered: set[str] = set()  # cooperative: AVs whose lane changes the RSU now decides
         self.av_headway = av["time_headway"]
+        self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
         self.results: dict = {}
         self.next_request: dict[str, float] = {}
         self.fallen_back: set[str] = set()
@@ -354,14 +356,14 @@ class _Run:
         """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
         lanes), at the plan's speed bounded by the onboard safety layer (mpc_tracker.guard: the safe speed
         toward every vehicle ahead in a lane its body occupies and the closure, to 9 m/s^2) and SUMO's safe
-        speed (SPEED_MODE_GUARDED); done once in lane 1; given up (reported) when still in lane 0 `grace`
-        after t_end."""
+        speed, every step's braking bounded at the layer's emergency deceleration (bound_braking); done
+        once in lane 1; given up (reported) when still in lane 0 `grace` after t_end."""
         traci, grace = self.traci, self.config["cooperative"]["grace"]
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
             plan = self.planned.pop(vid)
             if vid in self.results:
                 self.changing[vid] = plan
-                traci.vehicle.setSpeedMode(vid, SPEED_MODE_GUARDED)
+                traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
                 traci.vehicle.changeLane(vid, 1, plan.t_end - plan.t_start + grace)
         for vid in list(self.changing):
             plan = self.changing[vid]
@@ -375,7 +377,10 @@ class _Run:
                 self._hand_back(vid, self.changing, t_next, merged=False)
             else:
                 tau = min(t_next, plan.t_end) - plan.t_start
-                traci.vehicle.setSpeed(vid, self._guarded_speed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0)))
+                speed = self._guarded_speed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0))
+                bound_braking(traci, vid, self.results[vid][SPEED], speed, self.sim["dt"], self.av_decel,
+                              self.guard.emergency_decel)  # fmt: skip
+                traci.vehicle.setSpeed(vid, speed)
 
     def _guarded_speed(self, vid: str, wanted: float) -> float:
         """The speed `wanted` for the next step through the onboard safety layer (path_follower.guarded_accel),
@@ -467,7 +472,7 @@ class _Run:
     def _hand_back(self, vid: str, driven: dict, t: float, merged: bool) -> None:
         """A plan's end: SUMO's own speed logic drives the vehicle again; merged, or given up (counted,
         reported to the RSU, asked again after retry_interval)."""
-        self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+        release_guarded(self.traci, vid)
         self.traci.vehicle.setSpeed(vid, -1)
         del driven[vid]
         if merged:
