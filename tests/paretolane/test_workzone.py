@@ -302,7 +302,7 @@ def _approach(tmp_path, v0: float, gap: float, guarded: bool):
     from mpc_tracker.guard import GuardSettings
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.offline.workzone_run import _Run
-    from vehicle_sim.sumo_backend import ANGLE, DEFAULT_SPEED_MODE, POSITION, SPEED, bound_braking
+    from vehicle_sim.sumo_backend import ANGLE, DEFAULT_SPEED_MODE, POSITION, SPEED, braking_bound
 
     network = build_network(load_workzone(), tmp_path, CAPACITY)  # one lane, no closure
     routes = tmp_path / "approach.rou.xml"
@@ -336,7 +336,9 @@ def _approach(tmp_path, v0: float, gap: float, guarded: bool):
             speed = v0  # the plan keeps v0
             if guarded:  # as the cooperative arm drives it
                 speed = _Run._guarded_speed(fake, "ego", v0)
-                bound_braking(traci, "ego", before, speed, 0.1, AV["comfort_decel"], guard.emergency_decel)
+                traci.vehicle.setDecel(
+                    "ego", braking_bound(before, speed, 0.1, AV["comfort_decel"], guard.emergency_decel)
+                )
             traci.vehicle.setSpeed("ego", speed)
             traci.simulationStep()
             collided |= bool(traci.simulation.getCollisions())
@@ -366,6 +368,6 @@ def test_a_cooperative_changer_stops_short_of_a_standing_car(tmp_path, v0, gap):
 def test_a_cooperative_changer_never_brakes_beyond_a_cars_bound(tmp_path):
     """Physics first: over the same sweep no step brakes beyond 9 m/s^2. With SUMO's deceleration bound
     off (speed mode 27, the arm's first guarded mode) its IDM safe speed braked at 9.7-47 m/s^2 (14 m/s
-    from 14-30 m, 10 m/s from 14-25 m); bound_braking keeps the bound, raised to 9 m/s^2 when needed."""
+    from 14-30 m, 10 m/s from 14-25 m); braking_bound keeps the bound, raised to 9 m/s^2 when needed."""
     hardest = max(_approach(tmp_path / f"{v0}-{gap}", v0, gap, guarded=True)[1] for v0, gap in APPROACHES)
     assert hardest <= 9.0 + 1e-6

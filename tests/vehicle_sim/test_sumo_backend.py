@@ -356,3 +356,12 @@ def test_sumo_is_driven_by_the_names_sumo_backend_defines():
                 ):
                     written_again.append(f"{path.relative_to(REPO_ROOT)}:{node.lineno}")
     assert written_again == [] and {"sumo_backend.py", "workzone_run.py"} <= callers
+
+
+@pytest.mark.parametrize(("v_next", "bound"), [(10.0, 1.67), (9.833, 1.67), (9.832, 9.0), (9.0, 9.0), (12.0, 1.67)])
+def test_the_braking_bound_is_raised_only_for_a_step_that_brakes_harder_than_decel(v_next, bound):
+    """From 10 m/s in 0.1 s: up to 1.67 m/s^2 of braking (to 9.833 m/s) SUMO keeps the type's decel;
+    harder, the bound is the layer's 9 m/s^2 (what the command needs is then let through)."""
+    from vehicle_sim.sumo_backend import braking_bound
+
+    assert braking_bound(10.0, v_next, 0.1, 1.67, 9.0) == bound

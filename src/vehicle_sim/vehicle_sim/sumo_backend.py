@@ -59,23 +59,16 @@ ROAD_ID = tc.VAR_ROAD_ID  # the edge a vehicle is on
 _running: list[SumoSimulator] = []  # libsumo: one instance per process
 
 
-def bound_braking(traci, vid: str, v_now: float, v_next: float, dt: float, decel: float, emergency_decel: float):
-    """One step's braking bound for a vehicle whose commanded speed comes through an onboard safety layer,
-    driven under SUMO's full speed mode (DEFAULT_SPEED_MODE: its deceleration bound on, so that neither
-    the command nor SUMO's own safe speed brakes beyond `emergency_decel`): `decel` (its type's, so that
-    SUMO's model drives as it does), raised to `emergency_decel` for a step whose command `v_next` needs
-    harder braking. With the bound at `decel` alone a commanded stop came too late (a changer drove into
-    a standing car); with the bound off (speed mode 27) SUMO's IDM braked at up to 47 m/s^2 from close
-    approaches; with it raised for good, SUMO's IDM (b = `emergency_decel`) braked later and harder and
-    the work zone's cooperative arm discharged 6 % less (tests/paretolane/test_workzone.py, docs/WORKZONE.md)."""
-    harder = (v_now - v_next) / dt > decel + 1e-9
-    traci.vehicle.setDecel(vid, emergency_decel if harder else decel)
-
-
-def release_guarded(traci, vid: str) -> None:
-    """SUMO's own speed logic again, at its type's deceleration (after `bound_braking`)."""
-    traci.vehicle.setDecel(vid, traci.vehicletype.getDecel(traci.vehicle.getTypeID(vid)))
-    traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+def braking_bound(v_now: float, v_next: float, dt: float, decel: float, emergency_decel: float) -> float:
+    """SUMO's `decel` for one step of a vehicle whose commanded speed comes through an onboard safety
+    layer, driven under SUMO's full speed mode (DEFAULT_SPEED_MODE: its deceleration bound on, so that
+    neither the command nor SUMO's own safe speed brakes beyond `emergency_decel`): `decel` (its type's,
+    so that SUMO's model drives as it does), raised to `emergency_decel` for a step whose command
+    `v_next` needs harder braking. With the bound at `decel` alone a commanded stop came too late (a
+    changer drove into a standing car); with the bound off (speed mode 27) SUMO's IDM braked at up to
+    47 m/s^2 from close approaches; raised for good, SUMO's IDM (b = `emergency_decel`) braked later
+    and harder and the work zone's cooperative arm discharged 6 % less (tests/paretolane/test_workzone.py)."""
+    return emergency_decel if (v_now - v_next) / dt > decel + 1e-9 else decel
 
 
 def sumo_running() -> bool:

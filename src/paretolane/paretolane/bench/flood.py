@@ -15,6 +15,7 @@ its publication, and the planner's own count of what it refused (its exit line).
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -56,13 +57,13 @@ def flood_case(config: dict, drivers: dict, flood: int, domain_id: int | None) -
     os.environ.update(env)  # this process's own participant: the same private loopback domain
     state, changers, t0 = burst_state(config, drivers, FEASIBLE_SEARCH)
     vehicle = _feasible_changer(config, drivers, state, changers, t0)
-    folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-flood-"))
     print(f"flood: one rsu_planner node on ROS_DOMAIN_ID {domain}; {flood} requests, then one real", flush=True)
     try:
         planner = _executable("rsu_planner_node")
     except GraphError as error:
         print(f"paretolane bench rsu: {error}", file=sys.stderr)
         return 1
+    folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-flood-"))  # kept when something fails
     with ProcessGroup(env, folder) as group:
         process = group.start("rsu_planner", [planner])
         try:
@@ -72,7 +73,9 @@ def flood_case(config: dict, drivers: dict, flood: int, domain_id: int | None) -
         refused = [line for line in process.log_tail(40).splitlines() if "rejected messages" in line]
     if result is None:
         print(f"paretolane bench rsu: the planner did not start or match; its log:\n{process.log_tail()}")
+        print(f"its logs kept in {folder}")
         return 1
+    shutil.rmtree(folder)
     sent, statuses, legit_status, latency, send_time = result
     answered = sum(statuses.values())
     print(

@@ -52,8 +52,7 @@ from vehicle_sim.sumo_backend import (
     ROAD_ID,
     SPEED,
     SPEED_MODE_OFF,
-    bound_braking,
-    release_guarded,
+    braking_bound,
     sumo_running,
 )
 from vehicle_sim.workzone_scenario import ZONE_EDGE
@@ -167,6 +166,7 @@ class _Run:
         self.zone_entered: set[str] = set()  # cooperative: AVs whose lane changes the RSU now decides
         self.av_headway = av["time_headway"]
         self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
+        self.decel_set: dict[str, float] = {}  # cooperative: a changer's decel as last set (braking_bound)
         self.results: dict = {}
         self.next_request: dict[str, float] = {}
         self.fallen_back: set[str] = set()
@@ -356,7 +356,7 @@ class _Run:
         """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
         lanes), at the plan's speed bounded by the onboard safety layer (mpc_tracker.guard: the safe speed
         toward every vehicle ahead in a lane its body occupies and the closure, to 9 m/s^2) and SUMO's safe
-        speed, every step's braking bounded at the layer's emergency deceleration (bound_braking); done
+        speed, every step's braking bounded at the layer's emergency deceleration (braking_bound); done
         once in lane 1; given up (reported) when still in lane 0 `grace` after t_end."""
         traci, grace = self.traci, self.config["cooperative"]["grace"]
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
@@ -378,8 +378,11 @@ class _Run:
             else:
                 tau = min(t_next, plan.t_end) - plan.t_start
                 speed = self._guarded_speed(vid, max(poly(plan.x_coeffs, tau, 1), 0.0))
-                bound_braking(traci, vid, self.results[vid][SPEED], speed, self.sim["dt"], self.av_decel,
-                              self.guard.emergency_decel)  # fmt: skip
+                bound = braking_bound(self.results[vid][SPEED], speed, self.sim["dt"], self.av_decel,
+                                      self.guard.emergency_decel)  # fmt: skip
+                if bound != self.decel_set.get(vid, self.av_decel):  # (set on a change only)
+                    traci.vehicle.setDecel(vid, bound)
+                    self.decel_set[vid] = bound
                 traci.vehicle.setSpeed(vid, speed)
 
     def _guarded_speed(self, vid: str, wanted: float) -> float:
@@ -472,7 +475,9 @@ class _Run:
     def _hand_back(self, vid: str, driven: dict, t: float, merged: bool) -> None:
         """A plan's end: SUMO's own speed logic drives the vehicle again; merged, or given up (counted,
         reported to the RSU, asked again after retry_interval)."""
-        release_guarded(self.traci, vid)
+        if self.decel_set.pop(vid, self.av_decel) != self.av_decel:
+            self.traci.vehicle.setDecel(vid, self.av_decel)
+        self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
         self.traci.vehicle.setSpeed(vid, -1)
         del driven[vid]
         if merged:
