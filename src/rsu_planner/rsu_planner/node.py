@@ -102,15 +102,12 @@ class RsuPlannerNode(Node):
         """One turn of the refusal backlog; the guard condition calls again while any wait, after
         the executor has looked at the readers (a new request is admitted and planned first)."""
         self._send(self.outbox.turn())
-        if len(self.outbox):
-            self.refusals_waiting.trigger()
 
     def publish(self, answers: list[Answer]) -> None:
         self._send(self.outbox.sort(answers))
-        if len(self.outbox):
-            self.refusals_waiting.trigger()
 
     def _send(self, answers: list[Answer]) -> None:
+        """Publish `answers`; while refusals wait, the guard condition brings the next turn."""
         for answer in answers:
             if not self.context.ok():  # SIGINT arrived while planning: nothing left to publish on
                 self.get_logger().info(f"stopped while planning for t0 = {answer.plan.t0:.2f} s; no plan published")
@@ -120,6 +117,8 @@ class RsuPlannerNode(Node):
                 self.front_pub.publish(answer.front)
             if answer.result is not None:
                 self.describe(answer)
+        if len(self.outbox):
+            self.refusals_waiting.trigger()
 
     def describe(self, answer: Answer) -> None:
         """The plan's path for visualisation, and one log line."""

@@ -64,10 +64,7 @@ def braking_bound(v_now: float, v_next: float, dt: float, decel: float, emergenc
     layer, driven under SUMO's full speed mode (DEFAULT_SPEED_MODE: its deceleration bound on, so that
     neither the command nor SUMO's own safe speed brakes beyond `emergency_decel`): `decel` (its type's,
     so that SUMO's model drives as it does), raised to `emergency_decel` for a step whose command
-    `v_next` needs harder braking. With the bound at `decel` alone a commanded stop came too late (a
-    changer drove into a standing car); with the bound off (speed mode 27) SUMO's IDM braked at up to
-    47 m/s^2 from close approaches; raised for good, SUMO's IDM (b = `emergency_decel`) braked later
-    and harder and the work zone's cooperative arm discharged 6 % less (tests/paretolane/test_workzone.py)."""
+    `v_next` needs harder braking. Why not the bound off or raised for good: docs/WORKZONE.md."""
     return emergency_decel if (v_now - v_next) / dt > decel + 1e-9 else decel
 
 
