@@ -131,9 +131,12 @@ def test_a_full_disk_stops_the_recorder_in_one_line_and_what_was_written_is_reco
 
 
 LONG_SOLVE = r"""
-import signal, sys, time
+import faulthandler, signal, sys, time
 import numpy as np
 import rclpy
+START_DISPOSITION = signal.getsignal(signal.SIGINT)  # inherited through exec, as is the mask
+# a mask blocking SIGINT, inherited from the thread that started us, would hide what is tested
+INHERITED_BLOCKED = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 sys.path.insert(0, sys.argv[1])
 from references import lane_change_reference
 from mpc_tracker.mpc import LtvMpc
@@ -146,7 +149,9 @@ DT = settings["sample_time"]
 state = np.array([0.0, 0.3, 0.0, 20.0])
 mpc.control(state, ref.window(DT, settings["prediction_horizon"] + 1, DT))  # sets the problem up
 mpc.problem.update_settings(check_termination=0, max_iter=10**9)  # every solve runs to its time limit
+faulthandler.register(signal.SIGUSR1, all_threads=True)  # the test's look inside, should it hang
 print("solving", flush=True)
+print("SIGINT at start:", START_DISPOSITION, "inherited blocked:", sorted(INHERITED_BLOCKED), flush=True)
 k, result = 1, None
 try:  # as lc_ros.ros_shell.spin_until_stopped: a Ctrl-C is a KeyboardInterrupt (rclpy chains Python's handler)
     while rclpy.ok():
@@ -178,7 +183,13 @@ def test_a_stop_during_a_long_solve_ends_the_process_within_two_seconds(tmp_path
             with pytest.raises(subprocess.TimeoutExpired):  # what the time limit is for
                 process.wait(timeout=2.0)
             return
-        process.wait(timeout=10.0)
+        try:
+            process.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            os.kill(process.pid, signal.SIGUSR1)  # its threads' stacks, for the failure message
+            time.sleep(1.0)
+            os.killpg(process.pid, signal.SIGKILL)
+            pytest.fail(f"not stopped 10 s after {stop.name}:\n{process.communicate()[0]}")
         took = time.monotonic() - sent
     finally:
         if process.poll() is None:
