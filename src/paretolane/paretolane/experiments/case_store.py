@@ -4,7 +4,8 @@ One JSON file per task under `<out>/cases/`, written through a temporary file an
 (whole or absent), holding the task's key (a hash of everything the task is computed from)
 and its result. A file that cannot be read (a write cut short before writes were atomic, a
 hand edit) is said in one line and its task runs again; a key that differs (other inputs)
-runs it again too.
+runs it again too, and so does a result without a figure today's code reports (stored by
+older code: said in one line).
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ def task_key(task: dict) -> str:
 
 
 class CaseStore:
-    def __init__(self, out: Path, label: str):
-        self.folder, self.label = out / "cases", label
+    def __init__(self, out: Path, label: str, fields: tuple[str, ...] = ()):
+        """`fields`: the names every stored result (a dict, or each dict of a list) must hold."""
+        self.folder, self.label, self.fields = out / "cases", label, fields
         self.folder.mkdir(parents=True, exist_ok=True)
 
     def load(self, task: dict):
@@ -38,7 +40,14 @@ class CaseStore:
             return None
         if not isinstance(stored, dict) or stored.get("key") != task["key"]:
             return None
-        return stored.get("cases")
+        result = stored.get("cases")
+        records = result if isinstance(result, list) else [result]
+        missing = sorted({name for record in records for name in self.fields if name not in (record or {})})
+        if missing:
+            print(f"[{self.label}] {path}: no {', '.join(missing)} (stored by older code); its cases run again",
+                  flush=True)  # fmt: skip
+            return None
+        return result
 
     def store(self, task: dict, result) -> object:
         """Write `result` for `task` atomically; the result as a rerun will read it (JSON round trip)."""

@@ -130,7 +130,8 @@ def workzone_experiment(args, inputs, out: Path) -> int:
     tasks = tasks_of(args)
     for task in tasks:
         task["key"] = task_key(task)
-    cases = CaseStore(out, "workzone")
+    names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
+    cases = CaseStore(out, "workzone", fields=(*names, "reasons"))
     done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
     todo = [task for task in tasks if task["id"] not in done]
     arms = arms_of(args)
@@ -151,7 +152,6 @@ def workzone_experiment(args, inputs, out: Path) -> int:
               fresh_process=True)  # fmt: skip
     print(f"[workzone] {len(todo)} runs in {time.monotonic() - started:.1f} s")
     results = [done[task["id"]] for task in tasks]
-    names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
     write_csv(out / "runs.csv", names, [[result[name] for name in names] for result in results])
     (out / "reasons.json").write_text(json.dumps({r["id"]: r["reasons"] for r in results}, indent=1))
     runs = [r for r in results if r["arm"] != CAPACITY]
