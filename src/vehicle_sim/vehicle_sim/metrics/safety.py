@@ -15,8 +15,6 @@ moment it reaches into their lane, and each vehicle's leader is the nearest such
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 from vehicle_sim.metrics.braking import EMERGENCY, HARD, events_from_arrays
@@ -24,23 +22,38 @@ from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TA
 
 
 def collision_pairs(log) -> list[tuple[float, int, int]]:
-    """(t, follower id, leader id) of every pair in one lane whose net gap is <= 0, once per pair:
-    the first contact ends the pair's counting (two bodies that pass through each other swap
-    places, which is the same collision, not a second one). A standing vehicle counts as the one
-    hit; two standing ones (a queue of collided cars) never."""
-    vehicles = [j for j in range(len(log.ids)) if log.roles[j] in (ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE)]
+    """(t, follower id, leader id) of every pair of bodies that touch (net gap <= 0 while their
+    lateral extents overlap: the lane convention of the surrogate measures, so a car half across
+    the line counts against both lanes), once per pair: the first contact ends the pair's counting
+    (two bodies that pass through each other swap places, which is the same collision, not a
+    second one). A standing vehicle counts as the one hit; two standing ones (a queue of collided
+    cars) never. Ordered by time, then by the leader's position (frontmost first)."""
+    vehicles = np.flatnonzero(np.isin(log.roles, (ROLE_HV, ROLE_AV, ROLE_AV_LC, ROLE_OBSTACLE)))
+    if vehicles.size < 2:
+        return []
+    x, y = log.x_front[:, vehicles], log.y_front[:, vehicles]
+    length, width, ids = log.length[vehicles], log.width[vehicles], log.ids[vehicles]
+    standing = log.roles[vehicles] == ROLE_OBSTACLE
+    present = np.isfinite(x) & np.isfinite(y)
+    x0, y0 = np.where(present, x, 0.0), np.where(present, y, 0.0)
+    n = vehicles.size
+    order = np.arange(n)
+    # j ahead of i: further on, or level with it and earlier in the log (each pair once)
+    ahead = (x0[:, None, :] > x0[:, :, None]) | ((x0[:, None, :] == x0[:, :, None]) & (order[None, :] < order[:, None]))
+    touching = (
+        ahead
+        & present[:, :, None]
+        & present[:, None, :]
+        & (np.abs(y0[:, :, None] - y0[:, None, :]) < 0.5 * (width[:, None] + width[None, :]))
+        & (x0[:, None, :] - length[None, None, :] - x0[:, :, None] <= 0)
+        & ~(standing[:, None] & standing[None, :])[None]
+    )
     seen, pairs = set(), []
-    for k in range(len(log.t)):
-        present = [j for j in vehicles if np.isfinite(log.x_front[k, j])]
-        for lane in set(log.lanes[k, present].tolist()):
-            members = sorted((j for j in present if log.lanes[k, j] == lane), key=lambda j: -log.x_front[k, j])
-            for ahead, behind in itertools.pairwise(members):
-                gap = log.x_front[k, ahead] - log.length[ahead] - log.x_front[k, behind]
-                pair = (int(log.ids[behind]), int(log.ids[ahead]))
-                standing = log.roles[behind] == ROLE_OBSTACLE and log.roles[ahead] == ROLE_OBSTACLE
-                if gap <= 0 and not standing and frozenset(pair) not in seen:
-                    seen.add(frozenset(pair))
-                    pairs.append((float(log.t[k]), *pair))
+    for k, behind, leader in sorted(zip(*np.nonzero(touching), strict=True), key=lambda c: (c[0], -x0[c[0], c[2]])):
+        pair = (int(ids[behind]), int(ids[leader]))
+        if frozenset(pair) not in seen:
+            seen.add(frozenset(pair))
+            pairs.append((float(log.t[k]), *pair))
     return pairs
 
 
