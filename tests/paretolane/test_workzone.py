@@ -292,6 +292,12 @@ def test_room_to_cross_the_lane_line_ahead_and_behind():
     # unseen for 3 s (a slow straddle): 2 + 60 + 12.5 = 74.5 m behind
     assert not room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.4, 20.0), LANE, headway=3.0)
     assert room_to_enter(x, 10.0, LENGTH, car(95.0 - 74.6, 20.0), LANE, headway=3.0)
+    # a car alongside is never room: level with it, its front just behind or just ahead
+    for front in (x, x - 0.01, x - 3.0, x - 4.99, x + 0.01, x + 3.0):
+        assert not room_to_enter(x, 10.0, LENGTH, car(front, 10.0), LANE), front
+    # in the lane is within half a lane of its centre, either side (a car moving in or out)
+    for offset in (-1.7, 1.7):
+        assert not room_to_enter(x, 10.0, LENGTH, [(x + 14.9, LANE + offset, 10.0, 5.0, 1.8)], LANE), offset
 
 
 def _approach(tmp_path, v0: float, gap: float, guarded: bool):

@@ -368,6 +368,28 @@ def test_vectorised_evaluation_equals_scalar_reference_with_one_follower():
     _assert_equals_scalar_reference(state, settings)
 
 
+def test_each_follower_is_held_to_its_own_braking_limit_and_weighed_by_its_own_weight(paper_state):
+    """Followers with different braking limits (their undisturbed braking above
+    follower_decel_max, each its own) and different weights: the kernels index each follower's
+    own, as the scalar reference does (every follower of the default state shares one limit,
+    which hid a kernel reading follower 0's for all)."""
+    m = paper_state.follower_weights.size
+    limit = SETTINGS["constraints"]["follower_decel_max"]
+    state = replace(
+        paper_state,
+        # the first follower (the one that brakes hardest) never binds: the next ones do, each at its own
+        follower_decel_undisturbed=limit + np.r_[5.0, np.linspace(0.0, 1.0, m - 1)],
+        follower_weights=np.linspace(2.0, 0.5, m) / np.linspace(2.0, 0.5, m).sum(),
+    )
+    _assert_equals_scalar_reference(state, SETTINGS)
+    rng = np.random.default_rng(11)
+    decisions = np.round(rng.uniform((0, 3, 15, -15), (3, 8, 30, 15), (10, 4)), 1)
+    column = CONSTRAINT_NAMES.index("follower_decel")
+    shared = evaluate(paper_state, decisions, SETTINGS).constraints[:, column]
+    own = evaluate(state, decisions, SETTINGS).constraints[:, column]
+    assert not np.allclose(own, shared)  # the limits matter here: the test can tell them apart
+
+
 def _assert_equals_scalar_reference(state, settings, low=(0, 3, 15, -15), high=(3, 8, 30, 15), atol=1e-9):
     rng = np.random.default_rng(11)
     decisions = np.round(rng.uniform(low, high, (10, 4)), 1)

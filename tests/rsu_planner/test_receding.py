@@ -278,3 +278,50 @@ def test_bench_replan_prints_latency_split_and_front_quality():
     assert "warm / cold hypervolume over 3 replans: min" in out and "a cold plan with another seed / cold: min" in out
     ratios = [float(line.split("hypervolume ")[1].split(" %")[0]) for line in replans]
     assert len(ratios) == 3 and all(50.0 < r <= 105.0 for r in ratios)
+
+
+def _unsafe_active_plan(monkeypatch):
+    """The active plan's RSS check fails at every replan and no new plan is acceptable: what the
+    planner then does is its decision logic alone (the checks themselves are tested above)."""
+    from rsu_planner.safety_check import GapCheck
+
+    check = RecedingPlanner.gap_check
+
+    def active_unsafe(self, state, ev, params, floor=None):
+        if floor is None:  # an abort's own check (the active plan's passes its floor)
+            return check(self, state, ev, params)
+        return GapCheck(False, -1.0, "vehicle 11 too close (test)")
+
+    monkeypatch.setattr(RecedingPlanner, "gap_check", active_unsafe)
+    monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (False, "no acceptable plan (test)", None))
+
+
+@pytest.mark.parametrize("hysteresis", [1, 2, 3])
+def test_the_active_plan_is_given_up_at_the_hysteresis_count_not_before(scene, monkeypatch, hysteresis):
+    """`unsafe_hysteresis` failed checks in a row give the plan up (executing from t0: a return
+    or a brake); one fewer keeps it."""
+    settings = {**SETTINGS, "replan": {**SETTINGS["replan"], "unsafe_hysteresis": hysteresis}}
+    planner = RecedingPlanner(CONFIG, settings)
+    assert planner.start(scene).action == "plan"
+    _unsafe_active_plan(monkeypatch)
+    decisions = [planner.update(scene) for _ in range(hysteresis)]
+    assert [d.action for d in decisions[:-1]] == ["keep"] * (hysteresis - 1) and planner.phase == EXECUTE
+    assert decisions[-1].action in ("abort", "brake"), decisions[-1]
+    assert f"active plan unsafe {hysteresis}x" in decisions[-1].reason
+
+
+@pytest.mark.parametrize("return_clear", [True, False])
+def test_a_given_up_plan_returns_when_the_return_is_clear_and_brakes_when_not(scene, monkeypatch, return_clear):
+    """The abort gate: a return that passed its own checks (`abort_plan`, tested on its own
+    elsewhere) is taken, once, and kept; without one, AV_LC brakes behind its leader."""
+    planner = RecedingPlanner(CONFIG, SETTINGS)
+    assert planner.start(scene).action == "plan"
+    _unsafe_active_plan(monkeypatch)
+    back = replace(planner.active, kind="return")
+    monkeypatch.setattr(RecedingPlanner, "abort_plan", lambda *args: back if return_clear else None)
+    decisions = [planner.update(scene) for _ in range(SETTINGS["replan"]["unsafe_hysteresis"])]
+    if return_clear:
+        assert decisions[-1].action == "abort" and planner.active is back and planner.phase == "ABORTING"
+        assert planner.update(scene).action == "keep"
+    else:
+        assert decisions[-1].action == "brake" and planner.active.kind == "follow" and planner.phase == EXECUTE
