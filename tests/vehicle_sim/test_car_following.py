@@ -9,8 +9,10 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from vehicle_sim.car_following import IdmParams, LcmParams
+from vehicle_sim.kernels import NET_GAP_FLOOR
 
 from vehicle_sim import car_following as cf
+from vehicle_sim import kernels
 
 # LCM defaults of drivers.yaml: A, v_desire, b, B, tau
 LCM_VALUES = dict(
@@ -297,7 +299,7 @@ def test_idm_equilibrium_gap_holds_speed_with_an_s1_term():
 
 def test_acc_jerk_in_the_cah_first_branch_at_road_speed_and_below_the_gap_floor():
     """The CAH branch where v_l^2 - 2 s a > 0 >= 2 v_l - 2 s a (20 m/s), and with the gap below
-    CAH_GAP_FLOOR, where the CAH's s is held at the floor (its rate 0; IDM's gap still moves)."""
+    NET_GAP_FLOOR, where the CAH's s is held at the floor (its rate 0; IDM's gap still moves)."""
     slow = IdmParams(**{**IDM_VALUES, "desired_speed": 10.5})  # IDM near its desired speed: the blend is active
     c = 0.99
 
@@ -361,3 +363,31 @@ def test_compiled_kernels_equal_the_references_at_the_branch_points():
         assert cf.acc_jerk(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99) == pytest.approx(
             cf.acc_jerk_scalar(v, v_l, a, a_l_now, a_l, spacing, 5.0, p, 0.99), rel=1e-12
         )
+
+
+@pytest.mark.parametrize("net_gap", [0.0, -0.0])
+def test_idm_at_contact_is_the_floors_hardest_braking_not_a_division_by_zero(net_gap):
+    """Eq. 5 divides by the net gap: at contact (0, where the simulator holds a vehicle that
+    reaches its leader) the compiled kernel raised ZeroDivisionError and the arrays gave -inf.
+    Every form gives NET_GAP_FLOOR's value there (finite, far beyond any car's braking: the
+    simulator bounds it), and its rate holds the gap."""
+    idm = IdmParams(**IDM_VALUES)
+    args = (10.0, 5.0, net_gap, 0.0)  # spacing = net gap: no rounding in s - l
+    floor = cf.idm_acceleration_scalar(10.0, 5.0, NET_GAP_FLOOR, 0.0, idm)
+    assert math.isfinite(floor) and floor < -1e5
+    assert cf.idm_acceleration_scalar(*args, idm) == floor
+    assert kernels.idm_response(*args, tuple(cf._idm_arguments(idm))) == pytest.approx(floor, rel=1e-12)
+    assert cf.idm_acceleration(*(np.array([a]) for a in args), idm)[0] == pytest.approx(floor, rel=1e-12)
+    jerk = cf.idm_jerk_scalar(10.0, 5.0, -9.0, 0.0, net_gap, 0.0, idm)
+    array_jerk = cf.idm_jerk(*(np.array([a]) for a in (10.0, 5.0, -9.0, 0.0, net_gap)), 0.0, idm)[0]
+    assert math.isfinite(jerk) and array_jerk == pytest.approx(jerk, rel=1e-12)
+    # by hand (s1 = 0): A [-delta (v/v0)^(delta-1) a/v0 - 2 (s*/g) s*' / g] at g = the floor, no g' term
+    v, v_l, a, p = 10.0, 5.0, -9.0, idm
+    root_ab = 2 * math.sqrt(p.max_accel * p.comfort_decel)
+    s_star = p.jam_distance + v * p.time_headway + v * (v - v_l) / root_ab
+    s_star_rate = a * p.time_headway + (a * (v - v_l) + v * a) / root_ab
+    free = p.delta * (v / p.desired_speed) ** (p.delta - 1) * a / p.desired_speed
+    g = NET_GAP_FLOOR
+    assert jerk == pytest.approx(p.max_accel * (-free - 2 * (s_star / g) * s_star_rate / g), rel=1e-12)
+    acc = cf.acc_acceleration_scalar(10.0, 5.0, 0.0, net_gap, 0.0, idm, 0.99)
+    assert math.isfinite(acc) and acc < -1e3

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from vehicle_sim import kernels
-from vehicle_sim.kernels import CAH_GAP_FLOOR, LCM_EXPONENT_CAP
+from vehicle_sim.kernels import LCM_EXPONENT_CAP, NET_GAP_FLOOR
 
 Array = Any  # np.ndarray of any shape, or a float
 
@@ -173,7 +173,8 @@ def idm_acceleration_scalar(v: float, v_leader: float, spacing: float, leader_le
     """One vehicle, plain math: reference for `idm_acceleration`."""
     dynamic = v * p.time_headway + v * (v - v_leader) / (2 * math.sqrt(p.max_accel * p.comfort_decel))
     s_star = p.jam_distance + p.s1 * math.sqrt(max(v, 0.0) / p.desired_speed) + max(dynamic, 0.0)
-    interaction = (s_star / (spacing - leader_length)) ** 2 if math.isfinite(spacing) else 0.0
+    gap = spacing - leader_length
+    interaction = (s_star / (gap if gap != 0 else NET_GAP_FLOOR)) ** 2 if math.isfinite(spacing) else 0.0
     return p.max_accel * (1 - (v / p.desired_speed) ** p.delta - interaction)
 
 
@@ -202,15 +203,17 @@ def idm_jerk_scalar(
         return -p.max_accel * free
     s_star = p.jam_distance + p.s1 * math.sqrt(ratio_v) + max(dynamic, 0.0)
     gap = spacing - leader_length
+    gap_closing = dv if gap != 0 else 0.0  # at contact the gap is held at the floor
+    gap = gap if gap != 0 else NET_GAP_FLOOR
     s1_rate = p.s1 * a / (2 * math.sqrt(v * p.desired_speed)) if v > 0 else 0.0
     dynamic_rate = a * p.time_headway + (a * dv + v * (a - a_leader)) / root_ab if dynamic > 0 else 0.0
     ratio = s_star / gap
-    return p.max_accel * (-free - 2 * ratio * (s1_rate + dynamic_rate + ratio * dv) / gap)
+    return p.max_accel * (-free - 2 * ratio * (s1_rate + dynamic_rate + ratio * gap_closing) / gap)
 
 
 def cah_acceleration_scalar(v: float, v_leader: float, a_leader: float, gap: float, max_accel: float) -> float:
     """One vehicle, plain math: the constant-acceleration heuristic (Kesting et al. 2010, eq. 2.3)."""
-    s = max(gap, CAH_GAP_FLOOR)
+    s = max(gap, NET_GAP_FLOOR)
     a_eff = min(a_leader, max_accel)
     if v_leader * (v - v_leader) <= -2 * s * a_eff and v_leader**2 - 2 * s * a_eff > 0:
         return v * v * a_eff / (v_leader**2 - 2 * s * a_eff)
@@ -251,8 +254,8 @@ def acc_jerk_scalar(
     a_cah = cah_acceleration_scalar(v, v_leader, a_leader, gap, p.max_accel)
     if a_idm >= a_cah:
         return rate_idm
-    s = max(gap, CAH_GAP_FLOOR)
-    s_rate = v_leader - v if gap > CAH_GAP_FLOOR else 0.0
+    s = max(gap, NET_GAP_FLOOR)
+    s_rate = v_leader - v if gap > NET_GAP_FLOOR else 0.0
     a_eff = min(a_leader, p.max_accel)
     if v_leader * (v - v_leader) <= -2 * s * a_eff and v_leader**2 - 2 * s * a_eff > 0:
         d = v_leader**2 - 2 * s * a_eff

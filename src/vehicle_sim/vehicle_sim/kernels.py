@@ -46,7 +46,9 @@ P_TIME_HEADWAY, P_JAM_DISTANCE, P_S1, P_DELTA, P_ROOT_AB = 5, 6, 7, 8, 9  # IDM'
 P_COMFORT_DECEL, P_COOLNESS, P_EMERGENCY_DECEL = 10, 11, 12  # ACC's b and c (c = 0: plain IDM); the bound
 PARAMETER_ROWS = 13
 PART_SLOTS = 6  # what a step's responses hand their rates (`_step_row`): LCM 0-1, AV 2-5
-CAH_GAP_FLOOR = 0.01  # m: the CAH's 1/s terms are evaluated at no smaller net gap (past a collision s <= 0)
+# m: the net gap s the CAH's 1/s terms are evaluated at no less than, and IDM's (s*/s)^2 (eq. 5) at
+# contact (s = 0, where it divides by zero: a vehicle held at contact); there the gap's rate is 0
+NET_GAP_FLOOR = 0.01
 _FLOAT = "float64"
 _CACHE = True  # compiled code is cached beside the module (__pycache__), so only the first run compiles
 
@@ -139,14 +141,15 @@ def _idm_response_parts(v, v_leader, spacing, leader_length, idm):
     ratio = 0.0
     if spacing < math.inf:  # (not isfinite: compiled, it raises "invalid" on inf)
         s_star, _ = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
-        ratio = s_star / (spacing - leader_length)
+        gap = spacing - leader_length
+        ratio = s_star / (gap if gap != 0.0 else NET_GAP_FLOOR)
     return max_accel * (1.0 - power * speed_ratio - ratio * ratio), power
 
 
 @njit(cache=_CACHE)
 def idm_response(v, v_leader, spacing, leader_length, idm):
-    """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader;
-    idm = (A, v0, T, s_jam, s1, delta, 2 sqrt(A b))."""
+    """Eq. 5: A [1 - (v/v0)^delta - (s*/(s - l_leader))^2], net gap s - l_leader (NET_GAP_FLOOR
+    at contact, s = l_leader); idm = (A, v0, T, s_jam, s1, delta, 2 sqrt(A b))."""
     return _idm_response_parts(v, v_leader, spacing, leader_length, idm)[0]
 
 
@@ -170,10 +173,12 @@ def _idm_rate_given(v, v_leader, a, a_leader, spacing, leader_length, idm, power
     approach_rate = v - v_leader
     s_star, dynamic = idm_desired_gap(v, v_leader, speed_ratio, time_headway, jam, s1, root_ab)
     gap = spacing - leader_length
+    closing = approach_rate if gap != 0.0 else 0.0  # -g', 0 at contact (the gap held at the floor)
+    gap = gap if gap != 0.0 else NET_GAP_FLOOR
     ratio = s_star / gap
     s1_rate = s1 * a / (2.0 * math.sqrt((v if v > 0.0 else 1.0) * desired_speed)) if v > 0.0 else 0.0
     dynamic_rate = a * time_headway + (a * approach_rate + v * (a - a_leader)) / root_ab if dynamic > 0.0 else 0.0
-    return max_accel * (-free - 2.0 * ratio * (s1_rate + dynamic_rate + ratio * approach_rate) / gap)
+    return max_accel * (-free - 2.0 * ratio * (s1_rate + dynamic_rate + ratio * closing) / gap)
 
 
 # ---------------------------------------------------------------- ACC: IDM + constant-acceleration heuristic
@@ -184,8 +189,8 @@ def cah_response(v, v_leader, a_leader, gap, max_accel):
     """Constant-acceleration heuristic (Kesting, Treiber & Helbing 2010, eq. 2.3): the
     acceleration that avoids a crash if the leader keeps its acceleration a~ = min(a_l, A):
     v^2 a~ / (v_l^2 - 2 s a~) where the leader would stop first (v_l (v - v_l) <= -2 s a~),
-    else a~ - (v - v_l)^2 [v > v_l] / (2 s); s = net gap (floored at CAH_GAP_FLOOR)."""
-    s = max(gap, CAH_GAP_FLOOR)
+    else a~ - (v - v_l)^2 [v > v_l] / (2 s); s = net gap (floored at NET_GAP_FLOOR)."""
+    s = max(gap, NET_GAP_FLOOR)
     a_eff = min(a_leader, max_accel)
     stop_first = v_leader * v_leader - 2.0 * s * a_eff  # > 0 when the first case is defined
     if v_leader * (v - v_leader) <= -2.0 * s * a_eff and stop_first > 0.0:
@@ -198,8 +203,8 @@ def cah_response(v, v_leader, a_leader, gap, max_accel):
 def cah_rate(v, v_leader, a, a_leader_now, a_leader, gap, max_accel):
     """Time derivative of `cah_response` along the motion (v' = a, v_l' = a_leader_now,
     s' = v_l - v), the leader's acceleration a~ held constant: the heuristic's own assumption."""
-    s = max(gap, CAH_GAP_FLOOR)
-    s_rate = (v_leader - v) if gap > CAH_GAP_FLOOR else 0.0
+    s = max(gap, NET_GAP_FLOOR)
+    s_rate = (v_leader - v) if gap > NET_GAP_FLOOR else 0.0
     a_eff = min(a_leader, max_accel)
     stop_first = v_leader * v_leader - 2.0 * s * a_eff
     if v_leader * (v - v_leader) <= -2.0 * s * a_eff and stop_first > 0.0:
