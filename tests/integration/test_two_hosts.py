@@ -103,9 +103,12 @@ def test_bench_link_prints_sizes_and_delivery_times(ros_env):
     sizes = {
         line.split()[0] + line.split()[1]: int(line.split()[-4])
         for line in done.stdout.splitlines()
-        if "vehicles)" in line
+        if "vehicles)" in line and "kbit/s" in line
     }
     assert sizes["/traffic/state(20"] < sizes["/traffic/state(200"] < sizes["/traffic/state(1000"]
+    signed = [line for line in done.stdout.splitlines() if " sign " in line and "verify" in line]
+    assert len(signed) == len(sizes) + 5 and all(" +8" in line or " +9" in line for line in signed), signed
+    assert "1000 vehicles: one signed state per step +" in done.stdout
     assert "plan delivery on loopback (5 plans): p50" in done.stdout
     assert "across two namespaces" in done.stdout or "not measured" in done.stdout
     assert not [name for name in namespaces() if name.startswith("pl")]

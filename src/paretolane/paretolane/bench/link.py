@@ -114,6 +114,43 @@ def delivery_ms(sender_env, receiver_env, count: int, sender_prefix=(), receiver
     return json.loads(out)
 
 
+def signing_costs(sizes: dict[str, int], repeats: int = 200) -> None:
+    """Sign and verify p50 per message (lc_ros.v2x_auth, real keys in a temporary folder) and the
+    bytes signing adds, for one TrafficState per step and for every vehicle signing its own
+    10 Hz status message (as each vehicle signs its CAM), against the V2X link's budget."""
+    import tempfile
+    import time
+
+    from lc_ros.v2x_auth import Signer, Verifier, make_keys
+
+    with tempfile.TemporaryDirectory(prefix="paretolane-keys-") as folder:
+        make_keys(Path(folder) / "keys", ("rsu",))
+        signer = Signer.from_folder(Path(folder) / "keys", "rsu")
+        verifier = Verifier.from_folder(Path(folder) / "keys", window_ns=10**9)
+    print(f"signing (ECDSA P-256, SHA-256; p50 of {repeats} messages each, this machine):")
+    added = []
+    for topic, size in sizes.items():
+        payload = bytes(size)
+        signing, checking = [], []
+        for k in range(repeats):
+            started = time.perf_counter()
+            envelope = signer.sign(payload, k)
+            signing.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            verifier.check(payload, envelope, k)
+            checking.append(time.perf_counter() - started)
+        added.append(envelope.size)
+        print(f"  {topic:36} sign {1e6 * np.median(signing):6.0f} us, verify {1e6 * np.median(checking):6.0f} us, "
+              f"+{envelope.size} B ({100 * envelope.size / size:.1f} %)")  # fmt: skip
+    extra = max(added)
+    for n in (20, 200, 1000):
+        one = extra * 8 * SIM_RATE_HZ / 1e3
+        each = n * extra * 8 * SIM_RATE_HZ / 1e6
+        print(f"  {n} vehicles: one signed state per step +{one:.1f} kbit/s; each vehicle signing its own "
+              f"status +{each:.3f} Mbit/s ({100 * each / LINK_MBIT_S:.0f} % of "
+              f"{LINK_MBIT_S:g} Mbit/s)")  # fmt: skip
+
+
 def bench_link(args) -> int:
     from paretolane.graph.dds import graph_env
     from paretolane.graph.netns import NamespaceError, TwoHosts, host_env
@@ -151,6 +188,7 @@ def bench_link(args) -> int:
         print(
             f"  every step with {n} vehicles: {total / 1e6:.3f} Mbit/s, {share:.1f} % of a {LINK_MBIT_S:g} Mbit/s link"
         )
+    signing_costs(sizes)
     domain, env = graph_env(args.domain_id)
     loopback = delivery_ms(env, env, args.messages)
     p50, p90 = np.percentile(loopback, [50, 90])

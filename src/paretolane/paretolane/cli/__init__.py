@@ -18,6 +18,7 @@ COMMANDS = (
     ("replay", "republish a recorded MCAP, or --check it against the planner core"),
     ("experiment", "the paper's experiments, offline (CSV, markdown, PNG)"),
     ("bench", "benchmarks that print their figures"),
+    ("keys", "make a deployment's V2X keys: a root and each signer's ECDSA P-256 key and certificate"),
 )
 STUDIES = (("convergence", "NSGA-II hypervolume vs generations against the exhaustive front"),)
 
