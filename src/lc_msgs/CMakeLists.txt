@@ -34,6 +34,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ParetoFront.msg"
   "msg/ControlCommand.msg"
   "msg/DriverTable.msg"
+  "msg/Signature.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

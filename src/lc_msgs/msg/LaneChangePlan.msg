@@ -41,3 +41,4 @@ uint32 revision          # 1 for a manoeuvre's first plan, +1 for each new one; 
 string action            # the replan's decision: plan, keep, switch, cancel, abort, brake, finish, none ("": plan once)
 float64 effective_time   # sim time from which this answer applies (s): t0 + the request's latency
 bool follow_after        # from t_end AV_LC follows the vehicle ahead on its own car-following model (no commands)
+lc_msgs/Signature auth  # the RSU's signature (lc_ros.v2x_auth); empty when the RSU runs without keys

@@ -17,7 +17,7 @@ from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped, 
 from rclpy.node import Node
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
-from lc_ros import qos
+from lc_ros import qos, signed_messages
 from mpc_tracker.node_parameters import NODE_PARAMETERS
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
@@ -32,6 +32,7 @@ class MpcTrackerNode(Node):
         settings = load_mpc_settings(p["mpc_file"] or None, overrides(self, "overrides", "tracker overrides key=value"))
         log = self.get_logger()
         self.service = TrackerService(settings, p["hold_after"], log.info, log.warning, p["lane_width"])
+        self.verifier = signed_messages.plan_verifier(p)  # plans checked, or none (no keys_folder)
         self.control_pub = self.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
         self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
         self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())
@@ -42,7 +43,9 @@ class MpcTrackerNode(Node):
         self.publish(self.service.on_request(msg))
 
     def on_plan(self, msg) -> None:
-        self.publish(self.service.on_plan(msg))
+        now = self.get_clock().now().nanoseconds
+        if not signed_messages.rejected(msg, self.verifier, now, self.service.rejections):
+            self.publish(self.service.on_plan(msg))
 
     def on_state(self, data: bytes) -> None:
         self.publish(self.service.on_state(data))

@@ -23,7 +23,7 @@ from vehicle_sim.node_inputs import scenario
 from vehicle_sim.scenario import SceneInputError
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
-from lc_ros import qos
+from lc_ros import qos, signed_messages
 from rsu_planner.node_parameters import NODE_PARAMETERS
 from rsu_planner.outbox import AnswerOutbox
 from rsu_planner.parallel import SplitEvaluator
@@ -63,6 +63,7 @@ class RsuPlannerNode(Node):
         super().__init__("rsu_planner")
         config = scenario(self)  # ConfigError: main reports it; the RSU reads no driver file
         p = declare_parameters(self, NODE_PARAMETERS, "rsu_planner", "rsu_planner_node.yaml")
+        self.signer = signed_messages.plan_signer(p)  # every answer signed, or none (no keys_folder)
         planner_overrides = overrides(self, "planner_overrides", "planner overrides key=value")
         rule = p["selection_rule"]
         settings = load_planner_settings(
@@ -112,6 +113,8 @@ class RsuPlannerNode(Node):
             if not self.context.ok():  # SIGINT arrived while planning: nothing left to publish on
                 self.get_logger().info(f"stopped while planning for t0 = {answer.plan.t0:.2f} s; no plan published")
                 return
+            if self.signer is not None:
+                signed_messages.sign(answer.plan, self.signer, self.get_clock().now().nanoseconds)
             self.plan_pub.publish(answer.plan)
             if answer.front is not None:
                 self.front_pub.publish(answer.front)

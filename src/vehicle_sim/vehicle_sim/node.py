@@ -29,7 +29,7 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from lc_msgs.msg import ControlCommand, DriverTable, LaneChangePlan, LaneChangeRequest, TrafficState
-from lc_ros import messages, qos
+from lc_ros import messages, qos, signed_messages
 from vehicle_sim.lockstep import REQUEST_COUNTER_BITS, REQUEST_PREFIX_BITS, Lockstep, MissingInputError, Outbox, Timing
 from vehicle_sim.node_inputs import scenario_and_drivers
 from vehicle_sim.node_parameters import NODE_PARAMETERS
@@ -47,6 +47,7 @@ class VehicleSimNode(Node):
     def __init__(self):
         super().__init__("vehicle_sim")
         self.p = declare_parameters(self, NODE_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml")
+        self.verifier = signed_messages.plan_verifier(self.p)  # plans checked, or none (no keys_folder)
         self.config, drivers = scenario_and_drivers(self)  # ConfigError, WarmupError: main reports them
         if self.p["backend"]:
             self.config["backend"] = self.p["backend"]
@@ -60,12 +61,17 @@ class VehicleSimNode(Node):
         self.request_pub = self.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.queue_qos())
         self.markers_pub = self.create_publisher(MarkerArray, qos.TOPIC_MARKERS, qos.lockstep_qos())
         self.drivers_pub = self.create_publisher(DriverTable, qos.TOPIC_DRIVERS, qos.latched_qos())
-        self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.lockstep.on_plan, qos.queue_qos())
+        self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())
         self.create_subscription(ControlCommand, qos.TOPIC_CONTROL, self.lockstep.on_command, qos.lockstep_qos())
         self.vehicle_markers = messages.VehicleMarkers()
         self.phases = PhaseTimer()  # where the wall time goes; restarted once the subscribers are there
         self.executor_ = LeanExecutor(context=self.context)  # one for the run, its wait set reused
         self.executor_.add_node(self)
+
+    def on_plan(self, msg) -> None:
+        """The plan to the lockstep, once its signature holds at the simulation's time (with keys)."""
+        if not signed_messages.rejected(msg, self.verifier, self.lockstep.t_ns, self.lockstep.rejections):
+            self.lockstep.on_plan(msg)
 
     def publish(self, out: Outbox) -> None:
         """The state first, as numpy-written CDR bytes (the tracker answers it while the rest goes out)."""

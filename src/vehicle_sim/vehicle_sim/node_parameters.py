@@ -5,6 +5,7 @@ that tools can check an option against a node's range without importing the node
 from __future__ import annotations
 
 from lc_ros.config_io import Field
+from lc_ros.signed_messages import CHECKING_PARAMETERS
 
 # their values are in config/vehicle_sim_node.yaml
 NODE_PARAMETERS = {
@@ -35,4 +36,5 @@ NODE_PARAMETERS = {
     ),
     "sumo_folder": Field(str, "", "", "write the SUMO backend's network and routes here ('' = a temporary folder)"),
     "timing_file": Field(str, "", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"),
+    **CHECKING_PARAMETERS,
 }

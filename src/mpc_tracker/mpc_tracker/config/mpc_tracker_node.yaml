@@ -4,3 +4,5 @@
 mpc_file: ""                # tracker parameters YAML ("" = the shipped mpc.yaml)
 hold_after: 120.0           # lane-keeping reference kept after t_end (s), 0..3600
 lane_width: 3.5             # lane width of the road: the onboard safety layer's lane bands (m), 2..6
+keys_folder: ""             # V2X keys (`paretolane keys init`): a plan not signed by a certified signer is rejected ("" = nothing checked)
+auth_window: 1.0            # a signed plan generated further than this from the node's clock is rejected (s), 0.01..3600

@@ -18,6 +18,7 @@ from vehicle_sim.sumo_settings import BACKENDS
 from paretolane.config.modes import add_mode_argument
 from paretolane.config.options import field_type
 from paretolane.demo.runs import PUBLISH_LEAD, RUN_TIMEOUT, run_demo
+from paretolane.graph.launch import UNSIGNED_HELP
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="local (default): every node on loopback; ns: rsu_planner in one private network namespace, "
         "the other nodes in another, joined by a veth pair (needs root; removed afterwards)",
     )
+    parser.add_argument("--unsigned", action="store_true", help=UNSIGNED_HELP)
 
 
 def main(args: argparse.Namespace) -> int:

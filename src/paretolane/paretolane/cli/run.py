@@ -21,6 +21,7 @@ from paretolane.config.inputs import resolve_scenario
 from paretolane.config.modes import add_mode_argument, mode_overrides
 from paretolane.config.options import field_type
 from paretolane.demo.runs import RUN_TIMEOUT
+from paretolane.graph.launch import UNSIGNED_HELP
 
 RULES = ("min_norm", "leftmost", "weighted_sum")
 
@@ -42,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--timeout", type=field_type(RUN_TIMEOUT), default=RUN_TIMEOUT.default, help="s allowed for the run"
     )
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
+    parser.add_argument("--unsigned", action="store_true", help=UNSIGNED_HELP)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -51,7 +53,7 @@ def main(args: argparse.Namespace) -> int:
 
     from paretolane.cli.replay import main as replay_main
     from paretolane.graph.dds import graph_env
-    from paretolane.graph.launch import GraphError, node_list, run_graph
+    from paretolane.graph.launch import GraphError, node_list, run_graph, run_keys
 
     path = resolve_scenario(args.scenario)
     driver_overrides, planner_overrides = mode_overrides(args.mode)
@@ -68,13 +70,15 @@ def main(args: argparse.Namespace) -> int:
     planner = [f"scenario_file:={path}"] + (
         [f"planner_overrides:={node_list(planner_overrides)}"] if planner_overrides else []
     )
-    what = f"{config['name']} ({args.mode} mode, {config['backend']} traffic)"
+    keys = run_keys(folder, args.unsigned)
+    signed = "unsigned" if keys is None else "signed"
+    what = f"{config['name']} ({args.mode} mode, {config['backend']} traffic, plans {signed})"
     print(f"paretolane run: {what} on ROS_DOMAIN_ID={domain}, output {folder}", flush=True)
     try:
         run = run_graph(
             folder / "run.mcap", env, folder / "logs", args.rule, timeout=args.timeout,
             sim_parameters=[f"scenario_file:={path}", f"sumo_folder:={folder / 'sumo'}", *extra],
-            planner_parameters=planner + extra,
+            planner_parameters=planner + extra, keys=keys,
         )  # fmt: skip
     except GraphError as error:
         print(f"paretolane run: {error}\nlogs in {folder / 'logs'}", file=sys.stderr)

@@ -24,7 +24,7 @@ from paretolane.config.inputs import planner_with_prediction
 from paretolane.config.modes import mode_overrides
 from paretolane.demo.report import finish, summarise
 from paretolane.graph.dds import graph_env
-from paretolane.graph.launch import GraphError, node_list, run_graph
+from paretolane.graph.launch import GraphError, node_list, run_graph, run_keys
 from paretolane.graph.netns import NamespaceError, TwoHosts, graph_placement
 
 RUNS = (("selected", "min_norm", "run.mcap"), ("baseline", "leftmost", "baseline.mcap"))
@@ -49,6 +49,7 @@ def run_demo(args: argparse.Namespace) -> int:
         latest.symlink_to(stamp)
     except OSError as error:
         raise ConfigError(f"--out {args.out}: cannot create the run folder there ({error.strerror})") from None
+    keys = run_keys(folder, args.unsigned)
     driver_overrides, planner_overrides = mode_overrides(args.mode)
     config, drivers = load_scenario(), load_drivers(overrides=driver_overrides)
     planner_overrides = planner_with_prediction(planner_overrides, drivers)
@@ -60,10 +61,11 @@ def run_demo(args: argparse.Namespace) -> int:
         "mode": args.mode,
         "backend": args.backend,
         "followers_listed": settings["followers"],
+        "signed": keys is not None,
     }
     print(
         f"paretolane demo: {config['name']} ({args.mode} mode, {args.backend} traffic) on ROS_DOMAIN_ID={domain}, "
-        f"output {folder}"
+        f"output {folder}; plans {'unsigned' if keys is None else 'signed (ECDSA P-256, keys in keys/)'}"
     )
     drivers_param = [f"driver_overrides:={node_list(driver_overrides)}"] if driver_overrides else []
     planner_param = [f"planner_overrides:={node_list(planner_overrides)}"] if planner_overrides else []
@@ -87,7 +89,7 @@ def run_demo(args: argparse.Namespace) -> int:
         print(f"two hosts: rsu_planner in {rsu.name} ({rsu.address}), the rest in {vehicle.name} ({vehicle.address})")
     try:
         status = run_both(
-            args, folder, env, results, settings, drivers, drivers_param, planner_param, placement, receding
+            args, folder, env, results, settings, drivers, drivers_param, planner_param, placement, receding, keys
         )
     finally:
         hosts.__exit__(None, None, None)
@@ -96,7 +98,7 @@ def run_demo(args: argparse.Namespace) -> int:
     return finish(args, folder, results, config)
 
 
-def run_both(args, folder, env, results, settings, drivers, drivers_param, planner_param, placement, receding):
+def run_both(args, folder, env, results, settings, drivers, drivers_param, planner_param, placement, receding, keys):
     """The selected and the baseline closed loop, then the receding-horizon run on a fault
     (`receding`: its simulator and planner parameters); an exit status if one failed, else None."""
     for name, rule, filename in (*RUNS, RECEDING):
@@ -115,6 +117,7 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
                 sim_parameters=[f"publish_lead:={float(args.publish_lead)}", *drivers_param, *extra_sim],
                 planner_parameters=planner_parameters,
                 placement=placement,
+                keys=keys,
             )
         except GraphError as error:
             print(f"paretolane demo: {error}", file=sys.stderr)

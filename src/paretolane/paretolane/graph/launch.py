@@ -62,6 +62,22 @@ def node_list(values: list[str]) -> str:
     return "[" + ", ".join(f"'{v}'" for v in values) + "]"
 
 
+UNSIGNED_HELP = (
+    "run without V2X signatures (default: keys of its own in the run folder's keys/, as `paretolane keys init` "
+    "makes them: the RSU signs every plan, the tracker and the simulator take only plans whose signature holds)"
+)
+
+
+def run_keys(folder: Path, unsigned: bool) -> Path | None:
+    """A run's own V2X deployment (`folder`/keys: a root, the RSU's and the vehicles' keys), or None."""
+    if unsigned:
+        return None
+    from lc_ros.v2x_auth import make_keys
+
+    make_keys(folder / "keys")
+    return folder / "keys"
+
+
 def run_graph(
     out_mcap: Path,
     env: dict[str, str],
@@ -71,8 +87,11 @@ def run_graph(
     planner_parameters: list[str] = (),
     timeout: float = 600.0,
     placement: dict | None = None,
+    keys: Path | None = None,
 ) -> GraphRun:
     """Recorder, planner, tracker and simulator as separate processes; returns when the simulator ends.
+    With `keys` (`paretolane keys init`) the planner signs every plan and the tracker and the
+    simulator take only plans whose signature holds.
 
     `placement` puts nodes on other hosts: node name -> (argv prefix, environment), e.g.
     `ip netns exec NS` and that namespace's DDS profile (paretolane.graph.netns); the others run
@@ -102,7 +121,8 @@ def run_graph(
         )
         # the planner and tracker start beside the recorder (they publish only once the simulator
         # asks); the simulator starts once the recorder has opened its file and seen their publishers
-        ros_args = ["--ros-args", "-p", "use_sim_time:=true"]
+        signed = [] if keys is None else ["-p", f"keys_folder:={Path(keys).resolve()}"]
+        ros_args = ["--ros-args", "-p", "use_sim_time:=true", *signed]
         planner = [_executable("rsu_planner_node"), *ros_args, "-p", f"selection_rule:={selection_rule}"]
         start("rsu_planner", planner + [x for p in planner_parameters for x in ("-p", p)])
         start("mpc_tracker", [_executable("mpc_tracker_node"), *ros_args])
@@ -117,6 +137,7 @@ def run_graph(
                 "expected_subscribers:=3",
                 "-p",
                 f"timing_file:={(log_dir / TIMING_FILE).resolve()}",
+                *signed,
                 *[x for p in sim_parameters for x in ("-p", p)],
             ],
         )

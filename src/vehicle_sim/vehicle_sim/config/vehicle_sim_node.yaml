@@ -15,3 +15,5 @@ publish_lead: 0.0           # time before t0 from which the warming-up target la
 backend: ""                 # traffic engine from t0: builtin | sumo ("" = the scenario's backend key)
 sumo_folder: ""             # write the SUMO backend's network and routes here ("" = a temporary folder, removed)
 timing_file: ""             # write the real-time factor and wall time per phase here as JSON ("" = none)
+keys_folder: ""             # V2X keys (`paretolane keys init`): a plan not signed by a certified signer is rejected ("" = nothing checked)
+auth_window: 1.0            # a signed plan generated further than this from the node's clock is rejected (s), 0.01..3600
