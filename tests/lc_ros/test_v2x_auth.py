@@ -131,3 +131,11 @@ def test_keys_init_command_makes_a_folder_and_refuses_to_overwrite_it(tmp_path):
     again = subprocess.run([*command, str(tmp_path / "k")], capture_output=True, text=True, timeout=60)
     assert again.returncode == 2 and "Traceback" not in again.stderr
     assert again.stderr.strip().endswith("keys are never overwritten") and len(again.stderr.strip().splitlines()) == 1
+
+
+def test_a_long_run_keeps_no_more_than_two_windows_of_sequence_numbers(keys):
+    rsu, vehicle = Signer.from_folder(keys, "rsu"), Verifier.from_folder(keys, WINDOW)
+    payload = b"state"
+    for _ in range(3 * REPLAY_WINDOW):
+        assert vehicle.check(payload, rsu.sign(payload, NOW), NOW) is None
+    assert len(vehicle._seen["rsu"]) <= 2 * REPLAY_WINDOW + 1 and vehicle.accepted == 3 * REPLAY_WINDOW

@@ -149,7 +149,9 @@ class Verifier:
         seen.add(envelope.sequence)
         if envelope.sequence > highest:
             self._highest[envelope.signer] = envelope.sequence
-            seen.difference_update({s for s in seen if s <= envelope.sequence - REPLAY_WINDOW})
+        if len(seen) > 2 * REPLAY_WINDOW:  # forget what the window has passed (now and then: each look costs O(n))
+            floor = self._highest[envelope.signer] - REPLAY_WINDOW
+            seen.difference_update({s for s in seen if s <= floor})
         return None
 
     def summary(self) -> str:
