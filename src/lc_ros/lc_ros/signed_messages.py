@@ -25,12 +25,12 @@ CHECKING_PARAMETERS = {
 }
 
 
-def plan_signer(p: dict) -> Signer | None:
+def node_signer(p: dict) -> Signer | None:
     """The node's signer from its parameters, or None without keys (KeyFolderError: a one-line error)."""
     return Signer.from_folder(p["keys_folder"], p["signer"]) if p["keys_folder"] else None
 
 
-def plan_verifier(p: dict) -> Verifier | None:
+def node_verifier(p: dict) -> Verifier | None:
     """The node's verifier from its parameters, or None without keys."""
     return Verifier.from_folder(p["keys_folder"], round(p["auth_window"] * 1e9)) if p["keys_folder"] else None
 
@@ -87,10 +87,8 @@ def sign(msg, signer: Signer, generation_ns: int):
 
 def check(msg, verifier: Verifier, now_ns: int) -> str | None:
     """None if `msg`'s signature holds (lc_ros.v2x_auth.Verifier.check), else the cause."""
-    auth = msg.auth
-    envelope = None
-    if len(auth.signature):
-        envelope = Envelope(auth.signer, auth.generation_ns, auth.sequence, bytes(auth.signature))
+    auth = msg.auth  # an empty signature is the verifier's "unsigned"
+    envelope = Envelope(auth.signer, auth.generation_ns, auth.sequence, bytes(auth.signature))
     return verifier.check(canonical_bytes(msg), envelope, now_ns)
 
 

@@ -1,7 +1,7 @@
 """Signed V2X messages: who sent a message, when, and that nobody changed it on the way.
 
 As IEEE 1609.2 and ETSI TS 103 097 sign an ITS message: the signer's name, the generation time
-and a sequence number travel with the payload (the message's CDR bytes), and one ECDSA P-256
+and a sequence number travel with the payload (bytes: lc_ros.signed_messages encodes a message), and one ECDSA P-256
 signature (SHA-256) covers all four. Every node's key is certified (X.509) by the deployment's
 root (`make_keys`). A receiver trusts the certificates its root issued and rejects a message
 that is unsigned, from a signer it does not know, wrongly signed, generated outside its time
@@ -104,7 +104,7 @@ class Verifier:
         """Every certificate in `folder` that its root (root.crt) issued and that is valid `now`."""
         folder = Path(folder)
         root = _certificate(folder / f"{ROOT}.crt")
-        keys = {}
+        keys, moment = {}, now or datetime.datetime.now(datetime.UTC)
         for path in sorted(folder.glob("*.crt")):
             if path.stem == ROOT:
                 continue
@@ -113,7 +113,6 @@ class Verifier:
                 certificate.verify_directly_issued_by(root)
             except (ValueError, TypeError, InvalidSignature):
                 raise KeyFolderError(f"{path}: not issued by {folder / (ROOT + '.crt')}") from None
-            moment = now or datetime.datetime.now(datetime.UTC)
             if not certificate.not_valid_before_utc <= moment <= certificate.not_valid_after_utc:
                 raise KeyFolderError(f"{path}: not valid now (valid {certificate.not_valid_before_utc:%Y-%m-%d} to "
                                 f"{certificate.not_valid_after_utc:%Y-%m-%d})")  # fmt: skip

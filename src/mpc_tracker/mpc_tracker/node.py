@@ -32,7 +32,7 @@ class MpcTrackerNode(Node):
         settings = load_mpc_settings(p["mpc_file"] or None, overrides(self, "overrides", "tracker overrides key=value"))
         log = self.get_logger()
         self.service = TrackerService(settings, p["hold_after"], log.info, log.warning, p["lane_width"])
-        self.verifier = signed_messages.plan_verifier(p)  # plans checked, or none (no keys_folder)
+        self.verifier = signed_messages.node_verifier(p)  # plans checked, or none (no keys_folder)
         self.control_pub = self.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
         self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
         self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())

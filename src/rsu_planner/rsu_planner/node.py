@@ -63,7 +63,7 @@ class RsuPlannerNode(Node):
         super().__init__("rsu_planner")
         config = scenario(self)  # ConfigError: main reports it; the RSU reads no driver file
         p = declare_parameters(self, NODE_PARAMETERS, "rsu_planner", "rsu_planner_node.yaml")
-        self.signer = signed_messages.plan_signer(p)  # every answer signed, or none (no keys_folder)
+        self.signer = signed_messages.node_signer(p)  # every answer signed, or none (no keys_folder)
         planner_overrides = overrides(self, "planner_overrides", "planner overrides key=value")
         rule = p["selection_rule"]
         settings = load_planner_settings(

@@ -47,7 +47,7 @@ class VehicleSimNode(Node):
     def __init__(self):
         super().__init__("vehicle_sim")
         self.p = declare_parameters(self, NODE_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml")
-        self.verifier = signed_messages.plan_verifier(self.p)  # plans checked, or none (no keys_folder)
+        self.verifier = signed_messages.node_verifier(self.p)  # plans checked, or none (no keys_folder)
         self.config, drivers = scenario_and_drivers(self)  # ConfigError, WarmupError: main reports them
         if self.p["backend"]:
             self.config["backend"] = self.p["backend"]

@@ -13,23 +13,25 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from lc_ros.config_io import Field
     from lc_ros.v2x_auth import CERTIFICATE_DAYS, DEFAULT_SIGNERS
+
+    from paretolane.config.options import field_type
+
+    validity = Field(int, CERTIFICATE_DAYS, "days", "certificate validity", 1, 3650)
 
     action = parser.add_subparsers(dest="action", required=True)
     init = action.add_parser("init", help="make a root and each signer's key pair and certificate in DIR")
     init.add_argument("folder", type=Path, metavar="DIR", help="a new or empty folder")
     init.add_argument("--signer", action="append", metavar="NAME",
                       help=f"a signer to certify (repeat; default {', '.join(DEFAULT_SIGNERS)})")  # fmt: skip
-    init.add_argument("--days", type=int, default=CERTIFICATE_DAYS,
+    init.add_argument("--days", type=field_type(validity), default=CERTIFICATE_DAYS,
                       help=f"certificate validity in days (default {CERTIFICATE_DAYS})")  # fmt: skip
 
 
 def main(args: argparse.Namespace) -> int:
-    from lc_ros.config_io import ConfigError
     from lc_ros.v2x_auth import DEFAULT_SIGNERS, make_keys
 
-    if not 1 <= args.days <= 3650:
-        raise ConfigError(f"--days {args.days} out of range; allowed [1, 3650]")
     signers = args.signer or list(DEFAULT_SIGNERS)
     written = make_keys(args.folder, signers, args.days)
     print(

@@ -20,6 +20,8 @@ import numpy as np
 from vehicle_sim.metrics.braking import EMERGENCY, HARD, events_from_arrays
 from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 
+PAIR_CELLS = 2_000_000  # (step, vehicle, vehicle) cells `collision_pairs` holds at once: bounded memory
+
 
 def collision_pairs(log) -> list[tuple[float, int, int]]:
     """(t, follower id, leader id) of every pair of bodies that touch (net gap <= 0 while their
@@ -36,24 +38,29 @@ def collision_pairs(log) -> list[tuple[float, int, int]]:
     standing = log.roles[vehicles] == ROLE_OBSTACLE
     present = np.isfinite(x) & np.isfinite(y)
     x0, y0 = np.where(present, x, 0.0), np.where(present, y, 0.0)
-    n = vehicles.size
-    order = np.arange(n)
-    # j ahead of i: further on, or level with it and earlier in the log (each pair once)
-    ahead = (x0[:, None, :] > x0[:, :, None]) | ((x0[:, None, :] == x0[:, :, None]) & (order[None, :] < order[:, None]))
-    touching = (
-        ahead
-        & present[:, :, None]
-        & present[:, None, :]
-        & (np.abs(y0[:, :, None] - y0[:, None, :]) < 0.5 * (width[:, None] + width[None, :]))
-        & (x0[:, None, :] - length[None, None, :] - x0[:, :, None] <= 0)
-        & ~(standing[:, None] & standing[None, :])[None]
-    )
+    order = np.arange(vehicles.size)
+    beside = 0.5 * (width[:, None] + width[None, :])
+    both_standing = standing[:, None] & standing[None, :]
     seen, pairs = set(), []
-    for k, behind, leader in sorted(zip(*np.nonzero(touching), strict=True), key=lambda c: (c[0], -x0[c[0], c[2]])):
-        pair = (int(ids[behind]), int(ids[leader]))
-        if frozenset(pair) not in seen:
-            seen.add(frozenset(pair))
-            pairs.append((float(log.t[k]), *pair))
+    rows = max(1, PAIR_CELLS // vehicles.size**2)  # steps per block: (steps, n, n) arrays of bounded size
+    for first in range(0, len(log.t), rows):
+        xb, yb, pb = x0[first : first + rows], y0[first : first + rows], present[first : first + rows]
+        # j ahead of i: further on, or level with it and earlier in the log (each pair once)
+        level = (xb[:, None, :] == xb[:, :, None]) & (order[None, :] < order[:, None])
+        ahead = (xb[:, None, :] > xb[:, :, None]) | level
+        touching = (
+            ahead
+            & pb[:, :, None]
+            & pb[:, None, :]
+            & (np.abs(yb[:, :, None] - yb[:, None, :]) < beside)
+            & (xb[:, None, :] - length[None, None, :] - xb[:, :, None] <= 0)
+            & ~both_standing[None]
+        )
+        for k, behind, leader in sorted(zip(*np.nonzero(touching), strict=True), key=lambda c: (c[0], -xb[c[0], c[2]])):
+            pair = (int(ids[behind]), int(ids[leader]))
+            if frozenset(pair) not in seen:
+                seen.add(frozenset(pair))
+                pairs.append((float(log.t[first + k]), *pair))
     return pairs
 
 
