@@ -728,15 +728,16 @@ def test_graph_on_sumo_equals_the_offline_loop_on_sumo_and_replays(ros_env, tmp_
     from paretolane.graph.launch import run_graph
     from paretolane.offline.closed_loop import closed_loop_run
     from paretolane.recording.runlog import read_run
-    from rsu_planner.planner import plan
     from rsu_planner.settings import load_planner_settings
     from rsu_planner.state import planning_state
+    from rsu_planner.trajectory import lane_change_start
     from vehicle_sim.parameters import load_drivers
     from vehicle_sim.scenario import build_scene, load_scenario
 
     run = run_graph(
         tmp_path / "sumo.mcap", ros_env, tmp_path / "logs", "min_norm",
         sim_parameters=["backend:=sumo", f"sumo_folder:={tmp_path / 'sumo'}"],
+        planner_parameters=["overrides:=['backend=sumo']"],  # the RSU predicts the world SUMO drives
     )  # fmt: skip
     assert (tmp_path / "sumo" / "road.net.xml").is_file() and (tmp_path / "sumo" / "scene.rou.xml").is_file()
     assert run.timing["engine_step_s"] > 0
@@ -746,8 +747,14 @@ def test_graph_on_sumo_equals_the_offline_loop_on_sumo_and_replays(ros_env, tmp_
     config = load_scenario(overrides=["backend=sumo"])
     scene = build_scene(config, drivers)
     state = planning_state(scene, config, settings)
-    decisions = plan(state, settings).selected.decisions
-    assert log.plan.t_start == pytest.approx(state.t0 + decisions[0])
+    # the graph's plan, driven offline from the same scene: the RSU planned from SUMO's state at t0,
+    # which is the scene's to 5e-7 m (SUMO's departure positions), and in SUMO's world a front moves
+    # with that (the builtin world's did not); the distance offset from the plan's distance
+    recorded = log.plan
+    _, _, _, _, natural = lane_change_start(state, np.array([[recorded.wait, recorded.duration, recorded.v_end, 0.0]]))
+    offset = round(float(recorded.distance - natural[0]) * 10) / 10  # decisions are on a 0.1 grid
+    decisions = np.array([recorded.wait, recorded.duration, recorded.v_end, offset])
+    assert recorded.t_start == pytest.approx(state.t0 + decisions[0])
     offline = closed_loop_run(scene, config, state, decisions, load_mpc_settings(), log.t[-1])
     k0 = int(np.flatnonzero(log.t >= offline.t[0] - 1e-9)[0])
     columns = [list(log.ids).index(v) for v in offline.ids]

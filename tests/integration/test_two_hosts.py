@@ -89,7 +89,7 @@ def recorded(path: Path) -> tuple[list[bytes], list, bytes | None]:
             if channel.topic == "/traffic/state":
                 states.append(message.data)
             elif channel.topic == "/traffic/drivers":
-                drivers = message.data[4:]  # after the CDR header: the stamp, ids, names, values
+                drivers = message.data[4:]  # after the CDR header: the stamp, ids, names, values, engine
     plan = read_run(path).plan
     fields = [getattr(plan, name) for name in PLAN_FIELDS] + [list(plan.x_coeffs), list(plan.y_coeffs)]
     return states, fields, drivers

@@ -16,7 +16,8 @@ from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import follower_weights, planning_state
 from rsu_planner.trajectory import lane_change_motion, natural_distance
-from vehicle_sim.parameters import HV, load_drivers
+from vehicle_sim.engines import OVER_THE_LINE
+from vehicle_sim.parameters import AV, HV, load_drivers
 from vehicle_sim.scenario import build_scene, load_scenario
 
 SETTINGS = load_planner_settings()
@@ -342,6 +343,7 @@ def test_vectorised_evaluation_equals_scalar_reference(paper_state):
     [
         (["lane_change.insertion_rule=lateral_overlap"], ["cost_horizon=plan_end", "costs.safety_sign=paper"]),
         (["lane_change.insertion_rule=t0"], ["costs.safety_form=ttc"]),
+        (["backend=sumo"], []),  # the followers see AV_LC at lateral overlap, its own cost switches at t_start
     ],
 )
 def test_vectorised_evaluation_equals_scalar_reference_across_options(scenario, planner):
@@ -356,6 +358,28 @@ def test_vectorised_evaluation_equals_scalar_reference_across_options(scenario, 
     followers = replace(state.followers, a=np.linspace(-0.6, 0.4, state.followers.a.size))
     # about the default scenario's plan (wait 0, 3.6 s, 25.1 m/s, 3.1 m): few followers collide
     _assert_equals_scalar_reference(replace(state, followers=followers), settings, (0, 3, 23, 0), (1, 5, 28, 6))
+
+
+@pytest.mark.parametrize("lane_width", [3.0, 3.5])
+def test_on_sumo_the_rsu_predicts_sumo_s_models_and_its_moment_of_seeing_a_changer(lane_width):
+    """SUMO drives its AVs on IDM (no cut-in heuristic) and its followers see a changer once its
+    centre is over the line: the RSU predicts that (vehicle_sim.engines), while AV_LC's own cost
+    keeps the scenario's rule; the builtin world stays as configured."""
+    drivers = load_drivers()
+    settings = load_planner_settings(overrides=prediction_overrides(drivers))
+    assert settings["prediction"]["av"]["model"] == "acc"
+    width = [f"lane_change.lane_width={lane_width}"]
+    for backend, seen, acc in (
+        ("builtin", ("t_start", 1.5), True),
+        ("sumo", ("lateral_overlap", lane_width / 2 + OVER_THE_LINE), False),
+    ):
+        config = load_scenario(overrides=[f"backend={backend}", *width])
+        state = planning_state(build_scene(config, drivers), config, settings)
+        assert (state.insertion_rule, state.insertion_offset) == seen
+        assert (state.own_leader_rule, state.own_leader_offset) == ("t_start", 1.5)
+        avs = state.follower_params.model == AV
+        assert avs.any() and bool(np.all(state.follower_params.coolness[avs] > 0)) is acc
+        assert config["lane_change"]["insertion_rule"] == "t_start"  # the scenario itself is not changed
 
 
 def test_vectorised_evaluation_equals_scalar_reference_with_one_follower():

@@ -8,10 +8,11 @@ import pytest
 from lc_ros.config_io import ConfigError
 from mpc_tracker.settings import load_mpc_settings
 from paretolane.offline.closed_loop import closed_loop_run
+from rsu_planner.evaluation import predicted_braking
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import planning_state
-from vehicle_sim.engines import scene_simulator
+from vehicle_sim.engines import OVER_THE_LINE, followers_see, scene_simulator
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import build_scene, load_scenario
@@ -51,23 +52,26 @@ def test_sumo_idm_platoon_equals_the_builtin_one(method, rms_bound):
     assert b[-1, scene.av_lc] == 0.0 and s[-1, scene.av_lc] == 0.0  # AV_LC stopped behind the obstacles
 
 
-def test_av_lc_pose_set_from_outside_and_followers_react(tmp_path):
-    """From t_start AV_LC is where the plant puts it (road frame), SUMO's followers see it by its
-    lateral position, and the run's files are in the folder given."""
-    config = load_scenario(overrides=ALL_IDM)
+@pytest.mark.parametrize("sublane", [0.25, 0.5, 1.75])
+def test_av_lc_pose_set_from_outside_and_followers_see_it_once_its_centre_is_over(tmp_path, sublane):
+    """From t_start AV_LC is where the plant puts it (road frame); SUMO's follower takes it as its
+    leader from the first step its centre is over the lane line, at any sublane width (what
+    `engines.followers_see` tells the RSU); the run's files are in the folder given."""
+    config = load_scenario(overrides=[*ALL_IDM, f"sumo.lateral_resolution={sublane}"])
+    assert followers_see(config) == ("lateral_overlap", 1.75 + OVER_THE_LINE)
     scene = build_scene(config, IDM_DRIVERS)
     i, t0 = scene.av_lc, scene.state.t
     with SumoSimulator(scene, config, tmp_path) as sumo:
         sumo.schedule_lane_change(t0)
         x, v = float(scene.state.x[i]), float(scene.state.v[i])
-        for k in range(40):  # 4 s: y from 0 to the target lane at 0.875 m/s, 1 m/s^2
+        for k in range(40):  # 4 s: y from 0 to the target lane at 1 m/s (over 1.75 m from step 18), 1 m/s^2
             v += 0.1
             x += v * 0.1
-            y = min(3.5, 0.0875 * (k + 1))
+            y = min(3.5, 0.1 * (k + 1))
             sumo.advance((x, y, v, 1.0))
             assert sumo.state.x[i] == pytest.approx(x, abs=1e-6) and sumo.state.v[i] == pytest.approx(v, abs=1e-6)
             assert sumo.lateral[i] == pytest.approx(y, abs=1e-6) and sumo.state.a[i] == 1.0
-        assert sumo.insertion_time is not None and t0 < sumo.insertion_time < t0 + 4.0
+        assert sumo.insertion_time == pytest.approx(t0 + 1.8, abs=1e-9)
         assert sumo.sumo_lanes[i] == 1  # SUMO has it in the target lane
         sumo.finish_lane_change(3.5)
         sumo.advance()
@@ -203,30 +207,62 @@ def test_a_collision_sumo_detects_is_an_event():
         assert sumo.collisions[0].t == pytest.approx(t0 + 0.1 * np.ceil(gap / 2.0 - 1e-9), abs=0.11)
 
 
-def test_closed_loop_on_sumo_plans_the_same_at_t0_and_reports_braking():
-    """The plan reached at t0 is the builtin's (the same state at t0); SUMO's IDM follower, which
-    sees AV_LC only when it reaches its sublanes and has no cut-in heuristic, brakes harder than
-    the RSU predicted: an emergency-braking event at the bound, never beyond it."""
+def _plan_and_run_on_sumo(config: dict, plan_config: dict):
+    """(planning state, predicted follower braking, log): the RSU plans in `plan_config`'s world
+    and the plan is driven on SUMO (`config`) from the same scene."""
     drivers = load_drivers()
     settings = load_planner_settings(overrides=prediction_overrides(drivers))
-    results = {}
-    for backend in ("builtin", "sumo"):
-        config = load_scenario(overrides=[f"backend={backend}"])
-        scene = build_scene(config, drivers)
-        state = planning_state(scene, config, settings)
-        result = plan(state, settings)
-        assert result.status == STATUS_OK
-        log = closed_loop_run(
-            scene, config, state, result.selected.decisions, load_mpc_settings(), state.t0 + 20, follow_after=True
-        )
-        results[backend] = (result, log)
-    (b_plan, b_log), (s_plan, s_log) = results["builtin"], results["sumo"]
-    assert np.array_equal(b_plan.front_decisions, s_plan.front_decisions)
-    av_lc = s_log.column(0)
-    assert s_log.y_front[-1, av_lc] == pytest.approx(3.5, abs=0.05)  # arrived in the target lane
-    assert s_log.a.min() >= -9.0 - 1e-9 and np.all(s_log.v >= 0)  # no car does what a car cannot
-    follower = s_log.column(11)
-    assert s_log.a[:, follower].min() < b_log.a[:, follower].min() - 1.0
+    scene = build_scene(config, drivers)
+    state = planning_state(scene, plan_config, settings)
+    result = plan(state, settings)
+    assert result.status == STATUS_OK
+    decisions = result.selected.decisions
+    log = closed_loop_run(scene, config, state, decisions, load_mpc_settings(), state.t0 + 20, follow_after=True)
+    return state, predicted_braking(state, decisions), log
+
+
+CROSSING_ONTO_A_STANDING_CAR = pytest.mark.xfail(
+    strict=True,
+    reason="the selected plan (6 s at 25 m/s) runs AV_LC up on the standing car while its body is still "
+    "in the origin lane: the onboard layer brakes it to 21 m/s and follower 11, on IDM, meets a slower "
+    "AV_LC than planned (-9 m/s^2); the planner has no constraint for that stretch (docs/SUMO.md)",
+)
+
+
+@pytest.mark.parametrize(
+    "distance", [15.0, 20.0, 25.0, pytest.param(30.0, marks=CROSSING_ONTO_A_STANDING_CAR)]
+)  # AV_LC's start ahead of the gap's follower (m)
+def test_on_sumo_the_rsu_predicts_the_follower_braking_sumo_drives(distance):
+    """The RSU plans in SUMO's world (its IDM for the AVs, a changer seen once its centre is over):
+    the first follower within 1 m/s^2 of its predicted hardest braking (SUMO sees the tracked AV_LC
+    over the line a step before or after the plan's when the plan is on the line at a step: IDM's
+    answer to a cut-in moves by up to ~1 m/s^2 with that step), none more than 1 m/s^2 harder than
+    predicted or beyond 5 m/s^2, the onboard layer never acting; AV_LC arrives and no car does what
+    a car cannot."""
+    config = load_scenario(overrides=["backend=sumo", f"lane_change.distance_to_follower={distance}"])
+    state, predicted, log = _plan_and_run_on_sumo(config, config)
+    assert (state.insertion_rule, state.insertion_offset, state.own_leader_rule) == (
+        "lateral_overlap",
+        1.75 + OVER_THE_LINE,
+        "t_start",
+    )
+    realised = {v: float(log.a[:, log.column(v)].min()) for v in predicted}
+    first = int(state.follower_ids[0])
+    assert not log.guard, log.guard[:2]
+    assert realised[first] == pytest.approx(predicted[first], abs=1.0), (realised, predicted)
+    assert all(realised[v] >= predicted[v] - 1.0 for v in predicted), (realised, predicted)
+    assert min(realised.values()) > -load_planner_settings()["constraints"]["follower_decel_max"] - 1.0
+    assert log.y_front[-1, log.column(0)] == pytest.approx(3.5, abs=0.05)  # arrived in the target lane
+    assert log.a.min() >= -9.0 - 1e-9 and np.all(log.v >= 0)
+
+
+def test_a_plan_made_in_the_builtin_world_is_an_emergency_on_sumo():
+    """Why the RSU predicts SUMO's world: the builtin world's plan (ACC followers that see AV_LC from
+    t_start) driven on SUMO makes follower 11 brake at the 9 m/s^2 bound (it predicted -2.79)."""
+    config = load_scenario(overrides=["backend=sumo"])
+    _, predicted, log = _plan_and_run_on_sumo(config, load_scenario())
+    assert predicted[11] > -3.0
+    assert log.a[:, log.column(11)].min() == pytest.approx(-9.0, abs=1e-6)
 
 
 def test_engine_choice_and_one_instance_per_process():

@@ -186,7 +186,7 @@ BOUND_COLUMNS = 6
 
 @njit(cache=True, parallel=True)
 def costs_and_bounds(
-    x, vx, vy, ax, ay, jx, jy, k_start, k_end, k_insert, target_x, target_v, target_length,
+    x, vx, vy, ax, ay, jx, jy, k_start, k_end, k_own_leader, target_x, target_v, target_length,
     stage1_leader_x, stage1_leader_v, stage1_leader_length, fx, fv, fa, fjerk, lead_x, lead_v,
     lengths, desired, follower_weights, decel_limit, av_desired, weights, v_small, approaching, ttc,
     plan_end, dt, limits,
@@ -197,7 +197,7 @@ def costs_and_bounds(
     decel_limit.
 
     AV_LC (rows of x .. jy) behind its stage-1 leader, and behind the target-lane leader
-    (target_x, target_v, target_length: (1 or N, K+1)) from k_insert; the m followers (fx, fv,
+    (target_x, target_v, target_length: (1 or N, K+1)) from k_own_leader; the m followers (fx, fv,
     fa, fjerk: (N, K+1, m)) each behind the one ahead, the first behind lead_x, lead_v (N, K+1);
     lengths (m + 1,) the lengths of the vehicle ahead of each (the virtual leader's first).
     `plan_end`: only the steps up to t_end count.
@@ -214,7 +214,7 @@ def costs_and_bounds(
             stage2 = k_start[r] <= k <= k_end[r]
             speed = math.hypot(vx[r, k], vy[r, k])
             jerk = math.hypot(jx[r, k], jy[r, k])
-            if k >= k_insert[r]:
+            if k >= k_own_leader[r]:
                 leader_x, leader_v = broadcast_at(target_x, r, k), broadcast_at(target_v, r, k)
                 leader_length = broadcast_at(target_length, r, k)
             else:

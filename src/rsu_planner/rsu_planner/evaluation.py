@@ -69,12 +69,22 @@ class Evaluation:
 
 def insertion_steps(state: PlanningState, motion: Motion) -> np.ndarray:
     """Step from which the first follower follows AV_LC, per candidate (K+1: never)."""
-    if state.insertion_rule == "t0":
+    return steps_by_rule(state.insertion_rule, state.insertion_offset, state.steps, motion)
+
+
+def own_leader_steps(state: PlanningState, motion: Motion) -> np.ndarray:
+    """Step from which AV_LC's cost takes the gap's leader as its own, per candidate (K+1: never)."""
+    return steps_by_rule(state.own_leader_rule, state.own_leader_offset, state.steps, motion)
+
+
+def steps_by_rule(rule: str, offset: float, steps: int, motion: Motion) -> np.ndarray:
+    """The first step of the insertion `rule` (t0, t_start, lateral_overlap at |y| >= offset)."""
+    if rule == "t0":
         return np.zeros_like(motion.k_start)
-    if state.insertion_rule == "t_start":
+    if rule == "t_start":
         return motion.k_start.copy()
-    over = np.abs(motion.y) >= state.insertion_offset
-    return np.where(over.any(axis=1), over.argmax(axis=1), state.steps + 1)
+    over = np.abs(motion.y) >= offset
+    return np.where(over.any(axis=1), over.argmax(axis=1), steps + 1)
 
 
 def predict_followers(state: PlanningState, motion: Motion) -> FollowerPrediction:
@@ -179,6 +189,14 @@ def evaluate(state: PlanningState, decisions: np.ndarray, settings: dict) -> Eva
     return evaluate_motion(state, lane_change_motion(state, decisions), settings)
 
 
+def predicted_braking(state, decisions) -> dict[int, float]:
+    """Each follower's hardest acceleration (m/s^2) over the horizon as the RSU predicts it for the
+    plan `decisions` (its own models: set beside the realised one: `replay --check`, the demo, the work zone)."""
+    followers = predict_followers(state, lane_change_motion(state, np.asarray(decisions, float)[None, :]))
+    minimum = followers.a[0].min(axis=0)
+    return {int(vehicle): float(a) for vehicle, a in zip(state.follower_ids, minimum, strict=True)}
+
+
 def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Evaluation:
     """Objectives and constraints of AV_LC's sampled motions (a lane change's, or an abort's)."""
     followers = predict_followers(state, motion)
@@ -193,7 +211,7 @@ def evaluate_motion(state: PlanningState, motion: Motion, settings: dict) -> Eva
     objectives, bounds = costs_and_bounds(
         *contiguous(motion.x, motion.vx, motion.vy, motion.ax, motion.ay, motion.jx, motion.jy),
         *contiguous(motion.k_start, motion.k_end),
-        followers.k_insert, target_x, target_v, target_len, state.stage1_leader_x, state.stage1_leader_v,
+        own_leader_steps(state, motion), target_x, target_v, target_len, state.stage1_leader_x, state.stage1_leader_v,
         float(state.stage1_leader_length), followers.x, followers.v, followers.a, followers.jerk,
         followers.leader_x, followers.leader_v, state.follower_params.length,
         state.follower_params.desired_speed[1:], state.follower_weights,

@@ -91,6 +91,15 @@ def _terms(comfort, efficiency, safety, costs):
     )
 
 
+def _first_step(rule: str, offset: float, k_start: int, lc: list, steps: int) -> int:
+    """The first step of an insertion rule (K+1: never), one candidate's motion `lc` step by step."""
+    if rule == "t0":
+        return 0
+    if rule == "t_start":
+        return k_start
+    return next((k for k in range(steps + 1) if abs(lc[k][1]) >= offset), steps + 1)
+
+
 def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[float, float, list[float]]:
     """(J_LC, J_TF, constraints) of one decision [wait, duration, v_end, distance_offset]."""
     wait, duration, v_end, offset = (float(d) for d in decision)
@@ -126,14 +135,9 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
         else:
             after = (k - k_end) * dt
             lc.append((_poly(cx, duration, 0) + v_end * after, d_end, v_end, 0.0, 0.0, 0.0, 0.0, 0.0))
-    # insertion step
-    rule = state.insertion_rule
-    if rule == "t0":
-        k_insert = 0
-    elif rule == "t_start":
-        k_insert = k_start
-    else:
-        k_insert = next((k for k in range(steps + 1) if abs(lc[k][1]) >= state.insertion_offset), steps + 1)
+    # insertion steps: the followers', and AV_LC's own switch to the gap's leader
+    k_insert = _first_step(state.insertion_rule, state.insertion_offset, k_start, lc, steps)
+    k_own_leader = _first_step(state.own_leader_rule, state.own_leader_offset, k_start, lc, steps)
     lead = state.leader
     # the vehicles in the gap at step k: its leader, the commitments that joined it, AV_LC once inserted
     joining = [c for c in state.committed if c.joins_gap]
@@ -176,7 +180,7 @@ def evaluate_scalar(state: PlanningState, decision, settings: dict) -> tuple[flo
         x_k, _, vx, vy, _, _, jx, jy = lc[k]
         in_stage2 = k_start <= k <= k_end
         jerk = math.hypot(jx, jy) if in_stage2 else abs(jx)
-        if k >= k_insert:  # the nearest in the gap ahead of AV_LC (the gap's leader when none is)
+        if k >= k_own_leader:  # the nearest in the gap ahead of AV_LC (the gap's leader when none is)
             ahead = [q for q in in_gap(k) if q[0] > x_k] or in_gap(k)[:1]
             lx, lv, _, ll = min(ahead, key=lambda q: q[0])
         else:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from vehicle_sim.engines import engine_drivers, followers_see
 from vehicle_sim.parameters import AV, EXTERNAL, DriverParams
 from vehicle_sim.platoon import (
     Leaders,
@@ -46,8 +47,10 @@ class PlanningState:
     dt: float
     steps: int  # K: prediction to t0 + K dt
     lane_width: float  # D0 (m): origin lane centre y = 0, target lane centre y = D0
-    insertion_rule: str
-    insertion_offset: float
+    insertion_rule: str  # from when the followers follow AV_LC (the engine's: engines.followers_see)
+    insertion_offset: float  # |y| from which they do, with lateral_overlap (m)
+    own_leader_rule: str  # from when AV_LC's own cost counts the gap's leader as its leader (the scenario's)
+    own_leader_offset: float  # (m)
     # AV_LC
     av_lc_id: int
     av_lc_length: float
@@ -254,14 +257,17 @@ def planning_state(
 
     Whatever drivers the scene holds, the planner predicts with its own nominal model
     (`settings["prediction"]`): it knows the observed state and sizes, not the drivers.
-    `commitments`: other vehicles' active plans, part of the world it plans in."""
-    scene = as_observed(scene, prediction_drivers(settings))
+    `commitments`: other vehicles' active plans, part of the world it plans in. Its models are
+    the ones the scenario's engine drives (`vehicle_sim.engines`: on SUMO, SUMO's
+    IDM for the AVs and SUMO's moment of seeing a lane changer)."""
+    scene = as_observed(scene, engine_drivers(config, prediction_drivers(settings)))
     dt = config["dt"]
     decisions = settings["decisions"]
     horizon = decisions["wait"][1] + decisions["duration"][1] + settings["settle_time"]
     steps = round(horizon / dt)
     t0 = scene.state.t
     lc = config["lane_change"]
+    seen_rule, seen_offset = followers_see(config)
     i, f = scene.av_lc, scene.follower
     m = min(settings["followers"], int(np.sum(scene.lanes == scene.lanes[f])) - f)
     followers = np.arange(f, f + m)
@@ -316,8 +322,10 @@ def planning_state(
         dt=dt,
         steps=steps,
         lane_width=lc["lane_width"],
-        insertion_rule=lc["insertion_rule"],
-        insertion_offset=lc["insertion_lateral_offset"],
+        insertion_rule=seen_rule,
+        insertion_offset=seen_offset,
+        own_leader_rule=lc["insertion_rule"],
+        own_leader_offset=lc["insertion_lateral_offset"],
         av_lc_id=int(scene.ids[i]),
         av_lc_length=float(scene.params.length[i]),
         av_lc_width=float(scene.params.width[i]),

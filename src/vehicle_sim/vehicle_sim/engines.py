@@ -18,6 +18,34 @@ def scene_simulator(scene: Scene, config: dict, folder: Path | str | None = None
     return SceneSimulator(scene, config)
 
 
+# m past the lane line that counts as over it: a quintic lane change is exactly on the line at its
+# midpoint, so a tie that rounding would decide differently in the kernels and the scalar reference
+OVER_THE_LINE = 1e-6
+
+
+def engine_drivers(config: dict, drivers: dict) -> dict:
+    """`drivers` with the car-following models the scenario's engine drives, for a model that predicts
+    it (the RSU): the builtin engine drives the drivers' own, SUMO its own (`sumo_drivers`)."""
+    return sumo_drivers(drivers) if config["backend"] == "sumo" else drivers
+
+
+def sumo_drivers(drivers: dict) -> dict:
+    """`drivers` as SUMO drives them: its AVs on its IDM, without the constant-acceleration heuristic
+    (`av.model: idm`; `sumo_scenario` and `workzone_scenario` write their vTypes). A new dict."""
+    return {**drivers, "av": {**drivers["av"], "model": "idm"}}
+
+
+def followers_see(config: dict) -> tuple[str, float]:
+    """(insertion rule, lateral offset): from when the engine's target-lane followers follow a lane
+    changer. The builtin engine: the scenario's `lane_change.insertion_rule`; SUMO: once the
+    changer's centre is over the lane line (`lateral_overlap` at half a lane width) — it places a
+    changer moved by moveToXY in the lane its centre is in, at any sublane width (measured)."""
+    lane_change = config["lane_change"]
+    if config["backend"] == "sumo":
+        return "lateral_overlap", lane_change["lane_width"] / 2 + OVER_THE_LINE
+    return lane_change["insertion_rule"], lane_change["insertion_lateral_offset"]
+
+
 def close_simulator(sim) -> None:
     """End a SUMO run; nothing to do for the builtin simulator."""
     close = getattr(sim, "close", None)

@@ -83,7 +83,7 @@ class Outbox:
     t_ns: int
     columns: dict[str, np.ndarray]
     requests: list[Request] = field(default_factory=list)
-    drivers: tuple | None = None  # (ids, names, values (n, k)) once, when the scene is built
+    drivers: tuple | None = None  # (ids, names, values (n, k), engine) once, when the scene is built
 
 
 @dataclass
@@ -231,7 +231,7 @@ class Lockstep:
         drivers = None
         if not self._drivers_published:  # the true drivers, for the recording (drawn ones too)
             self._drivers_published = True
-            drivers = (self.scene.ids.copy(), *self.scene.params.table())
+            drivers = (self.scene.ids.copy(), *self.scene.params.table(), self.config["backend"])
         return Outbox(self.t_ns, self._scene_columns(), requests, drivers)
 
     def _target_lane_columns(self) -> dict[str, np.ndarray]:

@@ -79,8 +79,8 @@ class VehicleSimNode(Node):
         self.clock_pub.publish(Clock(clock=messages.stamp(out.t_ns)))
         self.markers_pub.publish(self.vehicle_markers(out.t_ns, out.columns))
         if out.drivers is not None:
-            ids, names, values = out.drivers
-            table = DriverTable(header=Header(stamp=messages.stamp(out.t_ns)), names=names)
+            ids, names, values, engine = out.drivers
+            table = DriverTable(header=Header(stamp=messages.stamp(out.t_ns)), names=names, engine=engine)
             table.ids, table.values = ids.astype(np.uint32).tolist(), values.ravel().tolist()
             self.drivers_pub.publish(table)
         for request in out.requests:

@@ -40,7 +40,9 @@ SUMO_SCHEMA = {
     "step_method": Field(
         str, "ballistic", "", "SUMO's integration (ballistic: as vehicle_sim)", choices=("ballistic", "euler")
     ),
-    "lateral_resolution": Field(float, 0.5, "m", "sublane width: followers see a partly changed vehicle", 0.05, 3.5),
+    "lateral_resolution": Field(
+        float, 0.5, "m", "SUMO's sublane width (a changer moved by moveToXY is seen once its centre is over)", 0.05, 3.5
+    ),
     "hv_sigma": Field(float, 0.0, "", "Krauss driver imperfection of the HVs (0: deterministic)", 0.0, 1.0),
     "road_behind": Field(float, 200.0, "m", "built road behind the last vehicle at t0", 10.0, 10000.0),
     "road_ahead_margin": Field(float, 500.0, "m", "built road beyond the farthest a vehicle can go", 0.0, 100000.0),

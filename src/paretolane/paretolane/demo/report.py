@@ -11,13 +11,15 @@ from vehicle_sim.metrics.safety import guard_summary, run_safety, ssm_text
 from vehicle_sim.scenario import ROLE_HV
 from vehicle_sim.wall_clock import SIMULATOR_PHASES
 
+from paretolane.config.inputs import Inputs
 from paretolane.config.modes import DEFAULT_MODE
 from paretolane.graph.launch import GraphRun
+from paretolane.recording.replay import reproduce_plan
 from paretolane.recording.runlog import read_run, realised_costs
 from paretolane.report.plots import av_lc_plot, front_plot, trajectories_plot
 
 
-def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
+def summarise(name: str, run: GraphRun, settings: dict, drivers: dict, config: dict | None = None) -> dict:
     log = read_run(run.mcap)
     plan = log.plan
     replans = [p.action for p in log.plans[1:] if getattr(p, "action", "")]
@@ -66,6 +68,7 @@ def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
                 "evaluations": plan.evaluations,
             },
             "predicted": {"j_lc": plan.j_lc, "j_tf": plan.j_tf, "total": plan.j_lc + plan.j_tf},
+            "predicted_braking_m_s2": predicted_braking_of(run.mcap, config, drivers, settings),
             "realised": {"j_lc": costs.j_lc, "j_tf": costs.j_tf, "total": costs.j_lc + costs.j_tf},
             "tracking": {
                 "lateral_rms_m": float(np.sqrt(np.mean(lateral**2))),
@@ -85,6 +88,21 @@ def summarise(name: str, run: GraphRun, settings: dict, drivers: dict) -> dict:
     )
     entry["_log"], entry["_costs"] = log, costs
     return entry
+
+
+def predicted_braking_of(mcap: Path, config: dict | None, drivers: dict, settings: dict) -> dict[str, float]:
+    """Each follower's hardest braking as the RSU predicted it for the recorded plan (re-derived from
+    the log as `replay --check` does, in the world `config` names); {} without a config."""
+    if config is None:
+        return {}
+    check = reproduce_plan(mcap, Inputs(config, drivers, settings))
+    return {str(v): a for v, a in getattr(check, "predicted_braking", {}).items()}
+
+
+def predicted_text(result: dict, vehicle: int) -> str:
+    """The RSU's predicted hardest braking of `vehicle` for the run's plan, or '-' without one."""
+    value = result.get("predicted_braking_m_s2", {}).get(str(vehicle))
+    return "-" if value is None else f"{value:.2f}"
 
 
 def write_report(folder: Path, results: dict, scenario_name: str) -> None:
@@ -152,8 +170,10 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
     ids = list(sel.get("safety", {}).get("followers", {}))
     for vehicle in ids[: results["followers_listed"]]:  # the planner's m followers, one row each
         row(
-            f"follower {vehicle}: min acceleration (m/s^2), max abs jerk (m/s^3)",
-            lambda r, v=vehicle: "{min_accel_m_s2:.2f}, {max_abs_jerk_m_s3:.1f}".format(**r["safety"]["followers"][v]),
+            f"follower {vehicle}: min acceleration (m/s^2) realised / predicted, max abs jerk (m/s^3)",
+            lambda r, v=vehicle: "{min_accel_m_s2:.2f} / {predicted}, {max_abs_jerk_m_s3:.1f}".format(
+                **r["safety"]["followers"][v], predicted=predicted_text(r, v)
+            ),
         )
     row("every follower: min acceleration (m/s^2)", lambda r: f"{r['safety']['min_follower_accel_m_s2']:.2f}")
     row("min TTC (s) [pair], max DRAC (m/s^2), min net gap (m), cut-in PET (s)", lambda r: ssm_text(r["safety"]))

@@ -103,8 +103,9 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
     (`receding`: its simulator and planner parameters); an exit status if one failed, else None."""
     for name, rule, filename in (*RUNS, RECEDING):
         extra_sim, planner_parameters = receding if name == "receding" else ([], planner_param)
-        if args.backend != "builtin":
+        if args.backend != "builtin":  # the RSU predicts the engine that drives the world (engines.as_engine_drives)
             extra_sim = [*extra_sim, f"backend:={args.backend}", f"sumo_folder:={folder / 'sumo' / name}"]
+            planner_parameters = [*planner_parameters, f"overrides:={node_list([f'backend={args.backend}'])}"]
         print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)
         started = time.monotonic()
         try:
@@ -125,7 +126,8 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
         except KeyboardInterrupt:
             print("paretolane demo: interrupted; every node process stopped", file=sys.stderr)
             return EXIT_INTERRUPTED
-        results[name] = summarise(name, run, settings, drivers)
+        world = None if name == "receding" else load_scenario(overrides=[f"backend={args.backend}"])
+        results[name] = summarise(name, run, settings, drivers, world)  # world: the one the RSU planned in
         if name == "receding":  # the plan-once RSU on the same fault, offline (the same code as the graph)
             from mpc_tracker.settings import load_mpc_settings
 

@@ -11,9 +11,11 @@ machine: every float to ROUNDING, said so), and checks invariants over the whole
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from rsu_planner.evaluation import predicted_braking
 from rsu_planner.plan_message import SELECTIONS, plan_messages
 from rsu_planner.planner import plan
 from rsu_planner.state import planning_state
@@ -35,6 +37,7 @@ class Comparison:
     def __init__(self):
         self.problems: list[str] = []
         self.rounded = False
+        self.predicted_braking: dict[int, float] = {}  # follower id -> the plan's predicted min acceleration
 
     def same(self, mine, theirs) -> bool:
         if isinstance(mine, (list, tuple)) or isinstance(theirs, (list, tuple)):
@@ -73,7 +76,7 @@ def _decoded(path: Path, topics: set[str]):
             yield channel.topic, message, decoded
 
 
-def reproduce_plan(path: Path, inputs) -> list[str]:
+def reproduce_plan(path: Path, inputs) -> Comparison | list[str]:
     """Re-plan from the recorded request and state; differences from the recorded plan, in words."""
     request = recorded_plan = None
     states = {}
@@ -106,8 +109,11 @@ def reproduce_plan(path: Path, inputs) -> list[str]:
         },
     }
     state = planning_state(scene, inputs.scenario, settings)
-    replanned, _ = plan_messages(plan(state, settings), state, request.vehicle_id, t_ns)
+    result = plan(state, settings)
+    replanned, _ = plan_messages(result, state, request.vehicle_id, t_ns)
     check = Comparison()
+    if result.selected is not None:
+        check.predicted_braking = predicted_braking(state, result.selected.decisions)
     if replanned.status != recorded_plan.status:
         check.problems.append(f"status: recorded {recorded_plan.status}, replanned {replanned.status}")
     for name in PLAN_FIELDS:
@@ -281,6 +287,9 @@ def check_run(path: Path, inputs) -> int:
     """`replay --check`: every plan of the run reproduced from its recorded inputs, the
     invariants over every step, the safety figures printed; 0 when all hold."""
     log = read_run(path)
+    if log.engine and log.engine != inputs.scenario["backend"]:  # re-plan in the world the run had
+        print(f"traffic engine: {log.engine} (the recording's), not the scenario's {inputs.scenario['backend']}")
+        inputs = replace(inputs, scenario={**inputs.scenario, "backend": log.engine})
     requests = recorded_requests(path)
     replans = replans_of(requests)
     vehicles = {r.vehicle_id for r in requests}
@@ -302,9 +311,11 @@ def check_run(path: Path, inputs) -> int:
     safety = run_safety(log, inputs.drivers, t0)
     print(f"safety from t0 = {t0:.1f} s: {safety_line(safety)}")
     print(f"onboard safety layer: {guard_summary(log)}")
+    predicted = getattr(check, "predicted_braking", {})
     for vehicle, figures in safety["followers"].items():
+        planned = f" (predicted {predicted[vehicle]:.2f})" if vehicle in predicted else ""
         print(
-            f"  follower {vehicle}: min acceleration {figures['min_accel_m_s2']:.2f} m/s^2, "
+            f"  follower {vehicle}: min acceleration {figures['min_accel_m_s2']:.2f} m/s^2{planned}, "
             f"max |jerk| {figures['max_abs_jerk_m_s3']:.1f} m/s^3"
         )
     for text in safety["events"]:

@@ -54,6 +54,7 @@ class RunLog:
     front: object | None = None
     commands: list = field(default_factory=list)  # (t, accel, steer, vehicle id)
     drivers: dict | None = None  # vehicle id -> {parameter: value}, the simulator's true drivers
+    engine: str = ""  # the traffic engine that drove them (DriverTable.engine; '' in older recordings)
     counts: dict = field(default_factory=dict)
     guard: list = field(default_factory=list)  # GuardEvent: every command the onboard layer bounded
     truncated: bool = False  # the file had no summary (recorder killed, disk full): read up to its last chunk
@@ -83,6 +84,7 @@ def read_run(path: Path) -> RunLog:
     from paretolane.recording.reader import open_reader
 
     states, plan, front, commands, counts, drivers, plans, guard = [], None, None, [], {}, None, [], []
+    engine = ""
     with Path(path).open("rb") as stream:
         reader = open_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages():
@@ -101,6 +103,7 @@ def read_run(path: Path) -> RunLog:
                     int(vehicle_id): dict(zip(names, decoded.values[k * width : (k + 1) * width], strict=True))
                     for k, vehicle_id in enumerate(decoded.ids)
                 }
+                engine = getattr(decoded, "engine", "")
             elif channel.topic == qos.TOPIC_CONTROL:
                 t_command = seconds_from_ns(ns_from_stamp(decoded.header.stamp))
                 commands.append((t_command, decoded.acceleration, decoded.steering_angle, decoded.vehicle_id))
@@ -151,6 +154,7 @@ def read_run(path: Path) -> RunLog:
         commands=commands,
         counts=counts,
         drivers=drivers,
+        engine=engine,
         guard=guard,
     )
 
