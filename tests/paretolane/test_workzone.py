@@ -273,6 +273,23 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     assert advised["advice"].get("invite", 0) > 0  # AVs behind planned gaps were asked to open them
     assert sum(advised["advice"].values()) == advised["rsu_ok"]  # one advice (or its status) per plan
     assert advised["rsu_cancels_confirmed"] == advised["rsu_cancelled"]
+    # each OK plan's followers watched beside the RSU's prediction for them
+    assert advised["rsu_ok"] <= advised["braking_pairs"] <= 3 * advised["rsu_ok"]
+    assert math.isfinite(advised["braking_excess_mean_ms2"]) and 0.0 <= advised["braking_beyond_1ms2_share"] <= 1.0
+    assert int(rows[2]["braking_pairs"]) == 0 and rows[2]["braking_excess_mean_ms2"] == "nan"  # `sumo`: no RSU
+
+
+def test_braking_against_prediction_by_hand():
+    """Excess = predicted - realised hardest acceleration (positive: braked harder than predicted)."""
+    from paretolane.offline.workzone_run import braking_against_prediction
+
+    figures = braking_against_prediction([(-2.0, -2.5), (-1.0, -3.0), (-3.0, -2.0), (-1.0, -1.0)])
+    assert figures["braking_pairs"] == 4
+    assert figures["braking_excess_mean_ms2"] == pytest.approx((0.5 + 2.0 - 1.0 + 0.0) / 4)
+    assert figures["braking_excess_p95_ms2"] == pytest.approx(np.percentile([0.5, 2.0, -1.0, 0.0], 95))
+    assert figures["braking_beyond_1ms2_share"] == 0.25  # only the second: 2 m/s^2 harder
+    empty = braking_against_prediction([])
+    assert empty["braking_pairs"] == 0 and all(math.isnan(empty[k]) for k in empty if k != "braking_pairs")
 
 
 def test_room_to_cross_the_lane_line_ahead_and_behind():

@@ -51,6 +51,7 @@ class Answer:
     result: PlanResult | None = None
     queue_delay: float = 0.0  # s from the call that made it plannable (its request or state) to its plan's start
     plan_time: float = 0.0  # s its plan took (shared by the requests of one entry)
+    state: object | None = None  # the PlanningState it was planned in (None for a refusal)
 
 
 class PlannerService:
@@ -249,7 +250,7 @@ class PlannerService:
         except Exception as error:  # the planner's own failure: answered, logged, the node stays up
             self.error(traceback.format_exc())
             return self._refuse(request, f"planner failed: {error}", "planner failed", LaneChangePlan.STATUS_ERROR)
-        return Answer(plan_msg, front_msg, result)
+        return Answer(plan_msg, front_msg, result, state=state)
 
     def _commit(self, vehicle_id: int, state, result: PlanResult) -> None:
         """The plan-once RSU's plan becomes the vehicle's commitment (or its last one is dropped)."""
@@ -284,7 +285,7 @@ class PlannerService:
             plan_msg, front_msg = plan_messages(result, state, request.vehicle_id, t_ns, request.request_id)
             plan_msg.revision = planner.active.revision if planner.active is not None else 0
             plan_msg.action, plan_msg.effective_time, plan_msg.follow_after = planner.log[-1].action, effective, True
-            return Answer(plan_msg, front_msg, result)
+            return Answer(plan_msg, front_msg, result, state=state)
         before = self.states[t_ns - messages.ns_from_seconds(self.config["dt"])]
         i = int(np.flatnonzero(vehicles.ids == request.vehicle_id)[0])
         previous = messages.vehicles_from_cdr(before)

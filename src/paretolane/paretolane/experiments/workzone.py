@@ -29,7 +29,7 @@ from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import QUICK_SOLVER, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
 from paretolane.experiments.intervals import paired_t_interval, t_interval
-from paretolane.offline.workzone_run import ARMS, CAPACITY
+from paretolane.offline.workzone_run import ARMS, CAPACITY, RULES, braking_against_prediction
 
 DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0, 2400.0), (0.5,), 5
 # the default campaign's arms; the plan-once RSU arms (leftmost, pareto: 4-5x slower) with --arms all
@@ -57,7 +57,13 @@ FIGURES = (
     ("rsu_fallbacks", "fallbacks to SUMO", "{:.0f}"),
     ("plan_p50_ms", "plan p50 (ms)", "{:.0f}"),
     ("plan_p90_ms", "plan p90 (ms)", "{:.0f}"),
+    ("braking_pairs", "(plan, follower) pairs", "{:.0f}"),
+    ("braking_excess_mean_ms2", "follower braking beyond predicted: mean (m/s^2)", "{:.2f}"),
+    ("braking_excess_p95_ms2", "p95 (m/s^2)", "{:.2f}"),
+    ("braking_beyond_1ms2_share", "share > 1 m/s^2 beyond", "{:.3f}"),
 )
+# the RSU arms' figures of predicted against realised follower braking (workzone_run.braking_against_prediction)
+PREDICTION_FIGURES = ("braking_pairs", "braking_excess_mean_ms2", "braking_excess_p95_ms2", "braking_beyond_1ms2_share")
 # the figures reported with intervals and as paired differences to `sumo`
 HEADLINE = ("discharge_veh_h", "entered_veh_h", "delay_s", "stops_per_vehicle", "co2_g_per_vehicle", "min_ttc_p5_s",
             "ttc_critical_share", "collisions")  # fmt: skip
@@ -131,8 +137,8 @@ def workzone_experiment(args, inputs, out: Path) -> int:
     for task in tasks:
         task["key"] = task_key(task)
     names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
-    cases = CaseStore(out, "workzone", fields=(*names, "reasons"))
-    done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
+    cases = CaseStore(out, "workzone", fields=tuple(n for n in (*names, "reasons") if n not in PREDICTION_FIGURES))
+    done = {task["id"]: stored for task in tasks if (stored := stored_case(cases, task)) is not None}
     todo = [task for task in tasks if task["id"] not in done]
     arms = arms_of(args)
     print(f"[workzone] {len(tasks)} runs ({len(arms)} arms and the capacity reference; {len(done)} already in "
@@ -163,6 +169,18 @@ def workzone_experiment(args, inputs, out: Path) -> int:
             heatmap_panels(samples_dir, arms, demand, share, out)
     write_summary(out, summary(rows, capacity, arms))
     return 0
+
+
+def stored_case(cases: CaseStore, task: dict) -> dict | None:
+    """The stored result of `task`; one stored before the prediction figures had none: an arm
+    without an RSU gets them empty, an RSU arm runs again (said in one line)."""
+    stored = cases.load(task)
+    if stored is None or all(key in stored for key in PREDICTION_FIGURES):
+        return stored
+    if task["arm"] in RULES:
+        print(f"[workzone] {task['id']}: stored without the predicted follower braking; it runs again", flush=True)
+        return None
+    return {**stored, **braking_against_prediction([])}
 
 
 def capacity_rows(results: list[dict]) -> dict[float, dict]:

@@ -70,6 +70,22 @@ STOPPED = 0.1  # m/s: below it a vehicle is stopped
 TTC_CRITICAL = 1.5  # s: a TTC below it counts as critical (a common threshold)
 
 
+def braking_against_prediction(pairs: list[tuple[float, float]]) -> dict:
+    """How much harder the followers braked than the RSU predicted for them, over (predicted, realised)
+    hardest-acceleration pairs (m/s^2): their number, the mean and p95 excess (realised below
+    predicted: positive) and the share more than 1 m/s^2 harder than predicted."""
+    if not pairs:
+        return {"braking_pairs": 0, "braking_excess_mean_ms2": math.nan, "braking_excess_p95_ms2": math.nan,
+                "braking_beyond_1ms2_share": math.nan}  # fmt: skip
+    excess = np.array([predicted - realised for predicted, realised in pairs])
+    return {
+        "braking_pairs": len(pairs),
+        "braking_excess_mean_ms2": float(excess.mean()),
+        "braking_excess_p95_ms2": float(np.percentile(excess, 95)),
+        "braking_beyond_1ms2_share": float(np.mean(excess > 1.0)),
+    }
+
+
 @dataclass
 class RsuLog:
     requests: int = 0
@@ -82,6 +98,8 @@ class RsuLog:
     queue_delays: list[float] = field(default_factory=list)
     reasons: dict[str, int] = field(default_factory=dict)
     advice: dict[str, int] = field(default_factory=dict)  # cooperative: gap advice by status (merge_advice)
+    # per OK plan and listed follower: (predicted, realised) hardest acceleration (m/s^2) from t0 to t_end + grace
+    follower_braking: list[tuple[float, float]] = field(default_factory=list)
 
 
 def run_workzone(
@@ -168,6 +186,9 @@ class _Run:
         self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
         self.decel_set: dict[str, float] = {}  # cooperative: a changer's decel as last set (braking_bound)
         self.results: dict = {}
+        self.watched: dict[
+            str, tuple[float, dict[str, list[float]]]
+        ] = {}  # changer -> (until, follower -> [pred, real])
         self.next_request: dict[str, float] = {}
         self.fallen_back: set[str] = set()
         self.y0 = None
@@ -176,11 +197,12 @@ class _Run:
     def _service(self, drivers, planner_overrides):
         from rsu_planner.service import PlannerService
         from rsu_planner.settings import load_planner_settings, prediction_overrides
+        from vehicle_sim.engines import sumo_drivers
         from vehicle_sim.scenario import load_scenario
 
         self.rsu_config = load_scenario(overrides=[f"dt={self.sim['dt']!r}", f"lane_change.lane_width={self.width!r}"])
         overrides = [
-            *prediction_overrides(drivers),
+            *prediction_overrides(sumo_drivers(drivers)),  # the RSU predicts the AVs as SUMO drives them
             *self.coord["planner_overrides"],
             f"selection_radius={self.coord['selection_radius']!r}",
             f"selection.rule={RULES[self.arm]}",
@@ -209,6 +231,7 @@ class _Run:
             if self.y0 is None and results:
                 self.y0 = self._lane_zero_y()
             self._measure(t, results, sample=(k + 1) % every == 0)
+            self._watch_followers(t, results)
             for collision in traci.simulation.getCollisions():
                 self.collisions.add((collision.collider, collision.victim))
             if self.service is not None:
@@ -327,12 +350,33 @@ class _Run:
             vid = by_number[plan.vehicle_id]
             if plan.status == LaneChangePlan.STATUS_OK:
                 self.planned[vid] = plan
+                self._watch(vid, answer, t)
                 if self.arm == COOPERATIVE:
                     self._advise(vid, plan, t, results)
             else:
                 key = plan.reason.split(";")[0][:80]
                 self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
                 self.next_request[vid] = t + coord["retry_interval"]
+
+    def _watch(self, vid: str, answer, t: float) -> None:
+        """From the plan's t0 to t_end + grace, each listed follower's hardest acceleration, beside the one
+        the RSU predicted for it (a vehicle that is not in SUMO, e.g. an empty lane's stand-in, is not)."""
+        from rsu_planner.evaluation import predicted_braking
+
+        by_number = {number: other for other, number in self.number.items()}
+        predicted = predicted_braking(answer.state, answer.result.selected.decisions)
+        followers = {by_number[n]: [a, math.inf] for n, a in predicted.items() if n in by_number}
+        self.watched[vid] = (answer.plan.t_end + self.config["cooperative"]["grace"], followers)
+
+    def _watch_followers(self, t: float, results: dict) -> None:
+        for vid in list(self.watched):
+            until, followers = self.watched[vid]
+            for other, pair in followers.items():
+                if other in results:
+                    pair[1] = min(pair[1], results[other][ACCELERATION])
+            if t >= until - 1e-9:
+                del self.watched[vid]
+                self.log.follower_braking += [(p, r) for p, r in followers.values() if math.isfinite(r)]
 
     def _advise(self, vid: str, plan, t: float, results: dict) -> None:
         """Cooperative: the AV that becomes the changer's follower is asked to open its gap (merge_advice),
@@ -528,6 +572,7 @@ class _Run:
             "rsu_fallbacks": log.fallbacks,
             "plan_p50_ms": float(np.percentile(plan_ms, 50)),
             "plan_p90_ms": float(np.percentile(plan_ms, 90)),
+            **braking_against_prediction(log.follower_braking),
             "queue_delay_max_ms": float(max(log.queue_delays) * 1e3) if log.queue_delays else 0.0,
             "reasons": dict(sorted(log.reasons.items(), key=lambda item: -item[1])[:3]),
             "samples": self.samples,
