@@ -16,7 +16,7 @@ from rsu_planner.scalar_reference import evaluate_scalar
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import follower_weights, planning_state
 from rsu_planner.trajectory import lane_change_motion, natural_distance
-from vehicle_sim.engines import OVER_THE_LINE
+from vehicle_sim.engines import LINE_TOLERANCE
 from vehicle_sim.parameters import AV, HV, load_drivers
 from vehicle_sim.scenario import build_scene, load_scenario
 
@@ -371,7 +371,7 @@ def test_on_sumo_the_rsu_predicts_sumo_s_models_and_its_moment_of_seeing_a_chang
     width = [f"lane_change.lane_width={lane_width}"]
     for backend, seen, acc in (
         ("builtin", ("t_start", 1.5), True),
-        ("sumo", ("lateral_overlap", lane_width / 2 + OVER_THE_LINE), False),
+        ("sumo", ("lateral_overlap", lane_width / 2 - LINE_TOLERANCE), False),
     ):
         config = load_scenario(overrides=[f"backend={backend}", *width])
         state = planning_state(build_scene(config, drivers), config, settings)

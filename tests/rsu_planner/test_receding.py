@@ -245,8 +245,11 @@ def test_wall_clock_cap_ends_a_run_only_off_simulation_time(scene, state):
         load_planner_settings(overrides=["replan.max_wall_ms=5", "solver.optimizer=pymoo"])
 
 
-def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
-    """After BRAKE (vehicle 10 braking), a replan whose plan passes every check switches to it."""
+@pytest.mark.parametrize("ends_later", [False, True])
+def test_an_acceptable_new_plan_replaces_a_braking_one_unless_it_ends_later(monkeypatch, ends_later):
+    """After BRAKE (vehicle 10 braking), a replan whose plan passes every check switches to it, unless
+    it would end later than the braking plan's lateral motion: then AV_LC brakes on to the end (on
+    SUMO's world, switching back each time, it never arrived: 567 replans over the graph)."""
     import paretolane.experiments.fault_case as fault_runs
 
     config, scene, _, _, t_end, arm = fault_runs.fault_case("leader_brakes", CONFIG, DRIVERS, SETTINGS)
@@ -256,10 +259,15 @@ def test_an_acceptable_new_plan_replaces_a_braking_one(monkeypatch):
     _, planner = receding_run(scene, config, receding, load_mpc_settings(), braked + 0.25, arm)  # just after it
     assert planner.active.kind == "follow" and planner.phase == EXECUTE
     monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, "", None))
-    later = replace(scene, state=replace(scene.state, t=planner.active.t_start + 0.5))  # before its t_end
+    now = planner.active.t_start + 0.5  # before its t_end
+    later = replace(scene, state=replace(scene.state, t=now))
+    planner.active = replace(planner.active, t_end=now + (0.1 if ends_later else 60.0))  # 60 s: after any plan
     switches = planner.switches
     decision = planner.update(later, (3.0, 0.1, 0.0))
-    assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == switches + 1
+    if ends_later:
+        assert decision.action == "keep" and decision.plan.kind == "follow" and planner.switches == switches
+    else:
+        assert decision.action == "switch" and decision.plan.kind == "quintic" and planner.switches == switches + 1
 
 
 def test_bench_replan_prints_latency_split_and_front_quality():
@@ -325,3 +333,30 @@ def test_a_given_up_plan_returns_when_the_return_is_clear_and_brakes_when_not(sc
         assert planner.update(scene).action == "keep"
     else:
         assert decisions[-1].action == "brake" and planner.active.kind == "follow" and planner.phase == EXECUTE
+
+
+@pytest.mark.parametrize("ends_later", [False, True])
+def test_while_crossing_a_cheaper_plan_is_taken_only_if_it_does_not_end_later(scene, monkeypatch, ends_later):
+    """The switch gate in EXECUTE: a feasible, safe new plan that costs less replaces a good active
+    plan only if it arrives no later (each cheaper, longer plan put the arrival off on SUMO)."""
+    import rsu_planner.receding as receding
+    from rsu_planner.planner import Choice
+
+    planner = RecedingPlanner(CONFIG, SETTINGS)
+    assert planner.start(scene).action == "plan"
+    active_end, real_plan = planner.active.t_end, receding.plan
+
+    def cheaper(state, settings, **options):  # the real replan, its selected point made cheaper and timed
+        result = real_plan(state, settings, **options)
+        decisions = result.selected.decisions.copy()
+        decisions[:2] = 0.0, active_end - state.t0 + (0.5 if ends_later else -0.5)
+        return replace(result, selected=Choice(decisions, 0.0, 0.0))
+
+    monkeypatch.setattr(receding, "plan", cheaper)
+    monkeypatch.setattr(RecedingPlanner, "_acceptable", lambda *args: (True, "", None))
+    decision = planner.update(scene)
+    assert planner.phase == EXECUTE
+    if ends_later:
+        assert decision.action == "keep" and planner.active.t_end == active_end
+    else:
+        assert decision.action == "switch" and planner.active.t_end == pytest.approx(active_end - 0.5)

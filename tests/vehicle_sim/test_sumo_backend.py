@@ -12,7 +12,7 @@ from rsu_planner.evaluation import predicted_braking
 from rsu_planner.planner import STATUS_OK, plan
 from rsu_planner.settings import load_planner_settings, prediction_overrides
 from rsu_planner.state import planning_state
-from vehicle_sim.engines import OVER_THE_LINE, followers_see, scene_simulator
+from vehicle_sim.engines import LINE_TOLERANCE, followers_see, scene_simulator
 from vehicle_sim.parameters import load_drivers
 from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import build_scene, load_scenario
@@ -58,7 +58,7 @@ def test_av_lc_pose_set_from_outside_and_followers_see_it_once_its_centre_is_ove
     leader from the first step its centre is over the lane line, at any sublane width (what
     `engines.followers_see` tells the RSU); the run's files are in the folder given."""
     config = load_scenario(overrides=[*ALL_IDM, f"sumo.lateral_resolution={sublane}"])
-    assert followers_see(config) == ("lateral_overlap", 1.75 + OVER_THE_LINE)
+    assert followers_see(config) == ("lateral_overlap", 1.75 - LINE_TOLERANCE)
     scene = build_scene(config, IDM_DRIVERS)
     i, t0 = scene.av_lc, scene.state.t
     with SumoSimulator(scene, config, tmp_path) as sumo:
@@ -221,37 +221,26 @@ def _plan_and_run_on_sumo(config: dict, plan_config: dict):
     return state, predicted_braking(state, decisions), log
 
 
-CROSSING_ONTO_A_STANDING_CAR = pytest.mark.xfail(
-    strict=True,
-    reason="the selected plan (6 s at 25 m/s) runs AV_LC up on the standing car while its body is still "
-    "in the origin lane: the onboard layer brakes it to 21 m/s and follower 11, on IDM, meets a slower "
-    "AV_LC than planned (-9 m/s^2); the planner has no constraint for that stretch (docs/SUMO.md)",
-)
-
-
-@pytest.mark.parametrize(
-    "distance", [15.0, 20.0, 25.0, pytest.param(30.0, marks=CROSSING_ONTO_A_STANDING_CAR)]
-)  # AV_LC's start ahead of the gap's follower (m)
+@pytest.mark.parametrize("distance", [15.0, 20.0, 25.0, 30.0])  # AV_LC's start ahead of the gap's follower (m)
 def test_on_sumo_the_rsu_predicts_the_follower_braking_sumo_drives(distance):
     """The RSU plans in SUMO's world (its IDM for the AVs, a changer seen once its centre is over):
-    the first follower within 1 m/s^2 of its predicted hardest braking (SUMO sees the tracked AV_LC
-    over the line a step before or after the plan's when the plan is on the line at a step: IDM's
-    answer to a cut-in moves by up to ~1 m/s^2 with that step), none more than 1 m/s^2 harder than
-    predicted or beyond 5 m/s^2, the onboard layer never acting; AV_LC arrives and no car does what
-    a car cannot."""
+    the first follower within 0.3 m/s^2 of its predicted hardest braking, none more than 0.3 m/s^2
+    harder than predicted or beyond the planner's follower limit by more, the onboard layer never
+    acting; AV_LC arrives and no car does what a car cannot. (With a plan exactly on the line at a
+    step counted as not yet over, SUMO saw the tracked car a step earlier: -4.55 against -3.91.)"""
     config = load_scenario(overrides=["backend=sumo", f"lane_change.distance_to_follower={distance}"])
     state, predicted, log = _plan_and_run_on_sumo(config, config)
     assert (state.insertion_rule, state.insertion_offset, state.own_leader_rule) == (
         "lateral_overlap",
-        1.75 + OVER_THE_LINE,
+        1.75 - LINE_TOLERANCE,
         "t_start",
     )
     realised = {v: float(log.a[:, log.column(v)].min()) for v in predicted}
     first = int(state.follower_ids[0])
     assert not log.guard, log.guard[:2]
-    assert realised[first] == pytest.approx(predicted[first], abs=1.0), (realised, predicted)
-    assert all(realised[v] >= predicted[v] - 1.0 for v in predicted), (realised, predicted)
-    assert min(realised.values()) > -load_planner_settings()["constraints"]["follower_decel_max"] - 1.0
+    assert realised[first] == pytest.approx(predicted[first], abs=0.3), (realised, predicted)
+    assert all(realised[v] >= predicted[v] - 0.3 for v in predicted), (realised, predicted)
+    assert min(realised.values()) > -load_planner_settings()["constraints"]["follower_decel_max"] - 0.3
     assert log.y_front[-1, log.column(0)] == pytest.approx(3.5, abs=0.05)  # arrived in the target lane
     assert log.a.min() >= -9.0 - 1e-9 and np.all(log.v >= 0)
 

@@ -195,10 +195,16 @@ class RecedingPlanner:
             new = result.selected
             if self.active is None:
                 return self._take(result, state, PLAN, "a new execution point", wall, new_eval)
+            # crossing, a new plan may not put the arrival off unless the active one is unsafe: cost falls
+            # with a longer manoeuvre, and switches that each end later never arrive; braking behind the
+            # target-lane leader (FOLLOW) is the safest motion left and ends its lateral motion as it is
+            later = executing and state.t0 + float(new.decisions[0] + new.decisions[1]) > self.active.t_end + 1e-9
+            if self.active.kind == FOLLOW and later:
+                return self._record(Decision(t, KEEP, self.phase, self.active, f"{active_reason} to the end", wall))
             if not active_ok:  # (an active FOLLOW plan is never ok: braking, it has no quintic to judge)
                 return self._take(result, state, SWITCH, active_reason, wall, new_eval)
             active_total = float(active_eval.objectives[0].sum())
-            if new.total < active_total * (1.0 - self.replan["switch_margin"]):
+            if new.total < active_total * (1.0 - self.replan["switch_margin"]) and not later:
                 return self._take(result, state, SWITCH, f"cost {new.total:.3f} < {active_total:.3f}", wall, new_eval)
             return self._record(Decision(t, KEEP, self.phase, self.active, "", wall, result))
         if active_ok and self.active is not None:

@@ -18,9 +18,10 @@ def scene_simulator(scene: Scene, config: dict, folder: Path | str | None = None
     return SceneSimulator(scene, config)
 
 
-# m past the lane line that counts as over it: a quintic lane change is exactly on the line at its
-# midpoint, so a tie that rounding would decide differently in the kernels and the scalar reference
-OVER_THE_LINE = 1e-6
+# m: a centre this close to the lane line counts as over it. A quintic lane change is exactly on
+# the line at its midpoint, and a tracked car a hair either side: the tie is decided the conservative
+# way (seen), and alike in the kernels and the scalar reference, whose rounding differs there
+LINE_TOLERANCE = 1e-6
 
 
 def engine_drivers(config: dict, drivers: dict) -> dict:
@@ -38,11 +39,12 @@ def sumo_drivers(drivers: dict) -> dict:
 def followers_see(config: dict) -> tuple[str, float]:
     """(insertion rule, lateral offset): from when the engine's target-lane followers follow a lane
     changer. The builtin engine: the scenario's `lane_change.insertion_rule`; SUMO: once the
-    changer's centre is over the lane line (`lateral_overlap` at half a lane width) — it places a
-    changer moved by moveToXY in the lane its centre is in, at any sublane width (measured)."""
+    changer's centre is over the lane line (`lateral_overlap` at half a lane width, less
+    LINE_TOLERANCE) — it places a changer moved by moveToXY in the lane its centre is in, at any
+    sublane width (measured)."""
     lane_change = config["lane_change"]
     if config["backend"] == "sumo":
-        return "lateral_overlap", lane_change["lane_width"] / 2 + OVER_THE_LINE
+        return "lateral_overlap", lane_change["lane_width"] / 2 - LINE_TOLERANCE
     return lane_change["insertion_rule"], lane_change["insertion_lateral_offset"]
 
 
