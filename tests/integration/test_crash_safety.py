@@ -134,6 +134,8 @@ LONG_SOLVE = r"""
 import faulthandler, signal, sys, time
 import numpy as np
 import rclpy
+if sys.argv[3] == "ignored":  # as a background job's child inherits it (`make test &`, nohup)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 START_DISPOSITION = signal.getsignal(signal.SIGINT)  # inherited through exec, as is the mask
 # a mask blocking SIGINT, inherited from the thread that started us, would hide what is tested
 INHERITED_BLOCKED = signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
@@ -155,24 +157,28 @@ print("SIGINT at start:", START_DISPOSITION, "inherited blocked:", sorted(INHERI
 k, result = 1, None
 try:  # as lc_ros.ros_shell.spin_until_stopped: a Ctrl-C is a KeyboardInterrupt (rclpy chains Python's handler)
     while rclpy.ok():
-        k += 1
+        k, result = k + 1, None
         result = mpc.control(state, ref.window(k * DT, settings["prediction_horizon"] + 1, DT))
 except KeyboardInterrupt:
     pass
-print("stopped after", k, "solves:", result.status if result else "none", flush=True)
+print("stopped after", k, "solves:", result.status if result else "in the solve it interrupted", flush=True)
 """
 
 
-@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize(
+    ("stop", "sigint"), [(signal.SIGINT, "default"), (signal.SIGINT, "ignored"), (signal.SIGTERM, "default")]
+)
 @pytest.mark.parametrize("time_limit", [0.3, 1.0, 30.0])
-def test_a_stop_during_a_long_solve_ends_the_process_within_two_seconds(tmp_path, stop, time_limit):
+def test_a_stop_during_a_long_solve_ends_the_process_within_two_seconds(tmp_path, stop, sigint, time_limit):
     """OSQP takes a Ctrl-C that comes during its solve (it returns 'interrupted'); the tracker
-    hands it on to the process. SIGTERM waits for the solve: osqp.time_limit bounds it (a
+    hands it on to the process and stops in that call, also where SIGINT came ignored (a background
+    job's child: rclpy's handler alone took it, from its own thread, and now and then only after
+    the next 30 s solve had begun). SIGTERM waits for the solve: osqp.time_limit bounds it (a
     30 s limit is only stopped in time by SIGINT)."""
     from conftest import REPO_ROOT
 
-    process = subprocess.Popen([sys.executable, "-c", LONG_SOLVE, str(REPO_ROOT / "tests"), str(time_limit)],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    argv = [sys.executable, "-c", LONG_SOLVE, str(REPO_ROOT / "tests"), str(time_limit), sigint]
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                start_new_session=True)  # fmt: skip
     try:
         assert process.stdout.readline().strip() == "solving"
@@ -198,6 +204,8 @@ def test_a_stop_during_a_long_solve_ends_the_process_within_two_seconds(tmp_path
     out = process.stdout.read()
     assert "stopped after" in out and "Traceback" not in out, out
     assert took < 2.0, f"{took:.2f} s: {out}"
+    if stop == signal.SIGINT:
+        assert "in the solve it interrupted" in out, out
 
 
 @pytest.mark.slow

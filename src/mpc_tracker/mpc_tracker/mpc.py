@@ -253,6 +253,9 @@ class LtvMpc:
                 # OSQP takes a Ctrl-C that comes during its solve and returns; the process
                 # (rclpy's handler, or Python's KeyboardInterrupt) must still get it
                 signal.raise_signal(signal.SIGINT)
+                # inherited ignored (a background job's child) only rclpy's handler takes it, from
+                # its own thread and maybe after the next solve has begun: stop here, as Ctrl-C does
+                raise KeyboardInterrupt
         except Exception as error:
             return self._fallback(ref, f"error: {error}", 0.0, 0)
         if result.info.status_val not in SOLVED or result.x is None or not np.all(np.isfinite(result.x)):
