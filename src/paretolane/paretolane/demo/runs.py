@@ -103,7 +103,7 @@ def run_both(args, folder, env, results, settings, drivers, drivers_param, plann
     (`receding`: its simulator and planner parameters); an exit status if one failed, else None."""
     for name, rule, filename in (*RUNS, RECEDING):
         extra_sim, planner_parameters = receding if name == "receding" else ([], planner_param)
-        if args.backend != "builtin":  # the RSU predicts the engine that drives the world (engines.as_engine_drives)
+        if args.backend != "builtin":  # the RSU predicts the world that engine drives (vehicle_sim.engines)
             extra_sim = [*extra_sim, f"backend:={args.backend}", f"sumo_folder:={folder / 'sumo' / name}"]
             planner_parameters = [*planner_parameters, f"overrides:={node_list([f'backend={args.backend}'])}"]
         print(f"[{name}] starting recorder, rsu_planner ({rule}), mpc_tracker, vehicle_sim ...", flush=True)

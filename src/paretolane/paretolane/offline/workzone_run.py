@@ -186,9 +186,8 @@ class _Run:
         self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
         self.decel_set: dict[str, float] = {}  # cooperative: a changer's decel as last set (braking_bound)
         self.results: dict = {}
-        self.watched: dict[
-            str, tuple[float, dict[str, list[float]]]
-        ] = {}  # changer -> (until, follower -> [pred, real])
+        # a planned changer -> (until when, each follower -> [predicted, realised hardest acceleration])
+        self.watched: dict[str, tuple[float, dict[str, list[float]]]] = {}
         self.next_request: dict[str, float] = {}
         self.fallen_back: set[str] = set()
         self.y0 = None
@@ -350,7 +349,7 @@ class _Run:
             vid = by_number[plan.vehicle_id]
             if plan.status == LaneChangePlan.STATUS_OK:
                 self.planned[vid] = plan
-                self._watch(vid, answer, t)
+                self._watch(vid, answer)
                 if self.arm == COOPERATIVE:
                     self._advise(vid, plan, t, results)
             else:
@@ -358,7 +357,7 @@ class _Run:
                 self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
                 self.next_request[vid] = t + coord["retry_interval"]
 
-    def _watch(self, vid: str, answer, t: float) -> None:
+    def _watch(self, vid: str, answer) -> None:
         """From the plan's t0 to t_end + grace, each listed follower's hardest acceleration, beside the one
         the RSU predicted for it (a vehicle that is not in SUMO, e.g. an empty lane's stand-in, is not)."""
         from rsu_planner.evaluation import predicted_braking
