@@ -68,8 +68,11 @@ def test_lean_executor_serves_subscriptions_in_order_and_parameter_services(ros_
 
 
 STOPS = r"""
+import faulthandler
+import signal
 import rclpy
 from lc_ros.ros_shell import spin_until_stopped
+faulthandler.register(signal.SIGUSR1, all_threads=True)  # the test asks where it hangs, if it does
 rclpy.init()
 node = rclpy.create_node("stops")
 print("spinning", flush=True)
@@ -78,15 +81,32 @@ print("stopped", flush=True)
 """
 
 
-def test_lean_executor_wakes_on_ctrl_c(ros_env):
+def _ignore_sigint() -> None:  # what a shell without job control gives a job it starts with `&`
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("inherited", ["default", "ignored"])
+def test_lean_executor_wakes_on_ctrl_c(ros_env, inherited):
     process = subprocess.Popen(
-        [sys.executable, "-c", STOPS], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        [sys.executable, "-c", STOPS],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        preexec_fn=_ignore_sigint if inherited == "ignored" else None,
     )
     try:
         assert process.stdout.readline().strip() == "spinning"
         time.sleep(0.5)
         process.send_signal(signal.SIGINT)
-        output, _ = process.communicate(timeout=20)
+        try:
+            output, _ = process.communicate(timeout=20)
+        except subprocess.TimeoutExpired:  # seen once under a full suite: say where it waits
+            process.send_signal(signal.SIGUSR1)
+            time.sleep(2)
+            process.kill()
+            output, _ = process.communicate()
+            pytest.fail("no exit 20 s after SIGINT; its threads:\n" + output)
     finally:
         if process.poll() is None:
             process.kill()
