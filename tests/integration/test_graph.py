@@ -828,8 +828,8 @@ def test_two_lane_changers_on_sumo_over_the_graph_equal_the_services_loop_and_re
     recorded = {}
     with mcap.open("rb") as stream:
         for _, _, message in make_reader(stream).iter_messages(topics=["/traffic/state"]):
-            recorded[state_cdr.header_stamp_ns(message.data)] = message.data
-    assert recorded == alone.states
+            recorded[state_cdr.header_stamp_ns(message.data)] = state_cdr.signed_part(message.data)
+    assert recorded == {t_ns: state_cdr.signed_part(data) for t_ns, data in alone.states.items()}  # but signatures
     t_end_ns = messages.ns_from_seconds(plans[1500].t_end)
     for t_ns, data in recorded.items():  # a lane changer until its t_end, then an AV on SUMO's model
         vehicles = messages.vehicles_from_cdr(data)

@@ -267,3 +267,29 @@ def test_a_collision_is_counted_once_per_pair_and_standing_cars_count():
     log.x_front[k, log.column(0)] = log.x_front[k, standing] - 1.0  # AV_LC inside the standing car, one lane
     log.lanes[k, log.column(0)] = log.lanes[k, standing]
     assert (0, 1000) in [(p[1], p[2]) for p in collision_pairs(log)]
+
+
+def test_a_message_recorded_before_its_kind_was_signed_reads_as_unsigned_today():
+    """tests/data was recorded before states had an auth: replayed to today's nodes, each gets
+    an empty one (lc_ros.state_cdr.with_empty_auth) and reads as it was; its requests, of an
+    older layout still, are published as recorded."""
+    from mcap.reader import make_reader
+    from paretolane.recording.recorder import recorded_before_auth
+    from rclpy.serialization import deserialize_message
+
+    from lc_msgs.msg import Signature, TrafficState
+    from lc_ros import state_cdr
+
+    upgraded_topics = set()
+    with (DATA / "paper_default_selected.mcap").open("rb") as stream:
+        for schema, channel, message in make_reader(stream).iter_messages():
+            if not recorded_before_auth(schema.data, schema.name):
+                continue
+            upgraded_topics.add(channel.topic)
+            upgraded = state_cdr.with_empty_auth(message.data)
+            msg = deserialize_message(upgraded, TrafficState)
+            assert msg.auth == Signature() and state_cdr.auth_of(upgraded) == ("", 0, 0, b"")
+            assert (
+                state_cdr.decode(upgraded, 100)[2]["x"].tolist() == state_cdr.decode(message.data, 100)[2]["x"].tolist()
+            )
+    assert upgraded_topics == {"/traffic/state"}

@@ -231,6 +231,32 @@ def test_requests_taken_serialized_are_read_and_bytes_that_are_none_counted_unan
     assert service.rejections.counts == {"request: not a LaneChangeRequest": 3}
 
 
+def test_a_request_whose_signature_fails_is_neither_queued_nor_answered(tmp_path):
+    """The node's check (`admit`) runs on each request read from its bytes, before admission."""
+    from lc_ros.v2x_auth import Signer, Verifier, make_keys
+    from rclpy.serialization import serialize_message
+
+    from lc_ros import signed_messages
+
+    make_keys(tmp_path / "keys")
+    verifier, simulator = (
+        Verifier.from_folder(tmp_path / "keys", 10**9),
+        Signer.from_folder(tmp_path / "keys", "simulator"),
+    )
+    service = PlannerService(CONFIG, SMALL, None, lambda _: None)
+    now = round(SCENE.state.t * 1e9)
+
+    def admit(msg) -> bool:
+        return not signed_messages.rejected(msg, verifier, now, service.rejections)
+
+    unsigned, signed = request(1), signed_messages.sign(request(2), simulator, now)
+    batch = [bytes(serialize_message(unsigned)), bytes(serialize_message(signed))]
+    assert service.on_serialized_requests(batch, admit) == [] and [r.request_id for r in service.pending] == [2]
+    assert service.rejections.counts == {"LaneChangeRequest: unsigned": 1}
+    answers = service.on_state(state_bytes())
+    assert [(a.plan.request_id, a.plan.status) for a in answers] == [(2, LaneChangePlan.STATUS_OK)]
+
+
 def test_a_cancel_in_a_batch_cancels_the_plan_asked_before_it():
     """A request and its cancel taken in one batch: planned, then given up, no commitment left
     (the cancel is a barrier; admitted first, it would find no plan and leave a phantom)."""

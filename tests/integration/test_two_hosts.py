@@ -79,15 +79,16 @@ PLAN_FIELDS = ("status", "t0", "t_start", "t_end", "x_start", "wait", "duration"
 
 
 def recorded(path: Path) -> tuple[list[bytes], list, bytes | None]:
-    """Every TrafficState's bytes, the plan's fields (not its request id and wall time, which
-    differ run to run) and the driver table's bytes, as recorded."""
+    """Every TrafficState's bytes (not its signature), the plan's fields (not its request id and
+    wall time) and the driver table's bytes, as recorded: what must not differ run to run."""
+    from lc_ros.state_cdr import signed_part
     from paretolane.recording.runlog import read_run
 
     states, drivers = [], None
     with path.open("rb") as stream:
         for _, channel, message in make_reader(stream).iter_messages():
             if channel.topic == "/traffic/state":
-                states.append(message.data)
+                states.append(signed_part(message.data))
             elif channel.topic == "/traffic/drivers":
                 drivers = message.data[4:]  # after the CDR header: the stamp, ids, names, values, engine
     plan = read_run(path).plan

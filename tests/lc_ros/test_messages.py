@@ -157,21 +157,30 @@ def _random_state(rng, frame_id: str, n: int):
 
 @pytest.mark.parametrize("frame_id", ["road", "", "a", "abcd", "abcdefgh"])  # every alignment of the vehicles
 @pytest.mark.parametrize("n", [0, 1, 2, 7])
-def test_traffic_state_cdr_equals_rclpy_serialization(frame_id, n):
+@pytest.mark.parametrize("signer", ["", "sim", "simulator"])  # every alignment of the auth's numbers
+def test_traffic_state_cdr_equals_rclpy_serialization(frame_id, n, signer):
     """numpy's CDR bytes are rclpy's (its padding bytes aside, which rclpy leaves unset) and
-    read back the same; rclpy's bytes decode to the same columns."""
+    read back the same, their auth too; rclpy's bytes decode to the same columns."""
     import numpy as np
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from lc_msgs.msg import TrafficState
+    from lc_msgs.msg import Signature, TrafficState
     from lc_ros import state_cdr
 
     columns, msg = _random_state(np.random.default_rng(n), frame_id, n)
+    auth = (signer, -7 if signer else 0, 2**63 + 5 if signer else 0, bytes(range(71)) if signer else b"")
+    msg.auth = Signature(signer=auth[0], generation_ns=auth[1], sequence=auth[2], signature=auth[3])
     reference = bytes(serialize_message(msg))
     encoded = state_cdr.encode(301_500_000_000, frame_id, columns)
+    if signer:
+        encoded = state_cdr.with_auth(encoded, *auth)
     assert len(encoded) == len(reference)
     back = deserialize_message(encoded, TrafficState)
-    assert back.header == msg.header and back.vehicles == msg.vehicles
+    assert back.header == msg.header and back.vehicles == msg.vehicles and back.auth == msg.auth
+    assert state_cdr.auth_of(reference) == state_cdr.auth_of(encoded) == auth
+    assert state_cdr.signed_part(encoded) == state_cdr.encode(301_500_000_000, frame_id, columns)[
+        : len(state_cdr.signed_part(encoded))
+    ] and state_cdr.auth_of(state_cdr.signed_part(encoded)) == ("", 0, 0, b"")
     for data in (reference, encoded):
         t_ns, frame, decoded = state_cdr.decode(data, 100)
         assert t_ns == 301_500_000_000 and frame == frame_id
@@ -201,7 +210,10 @@ def test_traffic_state_cdr_big_endian_and_malformed_bytes():
     with pytest.raises(ValueError, match="malformed TrafficState: 10 bytes, too short for its header"):
         vehicles_from_cdr(little[:10])
     with pytest.raises(ValueError, match="3 vehicles need 244"):
-        vehicles_from_cdr(little[:-1])
+        vehicles_from_cdr(state_cdr.signed_part(little)[:-1])
+    for cut in (1, 20, len(little) - 246):  # in its signature, its numbers, its signer
+        with pytest.raises(ValueError, match="malformed auth"):
+            state_cdr.auth_of(little[:-cut])
     with pytest.raises(ValueError, match="oversized TrafficState: 3 vehicles > 2"):
         state_cdr.decode(little, 2)
     with pytest.raises(ValueError, match="vehicle 7 not in the traffic state"):
@@ -237,6 +249,9 @@ def test_a_request_read_from_its_cdr_equals_rclpys_deserialization(frame_id, see
     )
     msg.header.stamp.sec, msg.header.stamp.nanosec = rng.randrange(-(2**31), 2**31), rng.randrange(2**32)
     msg.header.frame_id = frame_id
+    if seed:  # signed, its numbers at every alignment
+        msg.auth.signer, msg.auth.generation_ns = "simulator"[: 2 * seed + 1], rng.randrange(-(2**63), 2**63)
+        msg.auth.sequence, msg.auth.signature = rng.randrange(2**64), bytes(rng.randrange(256) for _ in range(72))
     data = bytes(serialize_message(msg))
     assert request_from_cdr(data) == deserialize_message(data, LaneChangeRequest) == msg
 
@@ -251,7 +266,7 @@ def test_a_request_in_big_endian_cdr_and_bytes_that_are_none_are_told_apart():
     msg.header.stamp.sec, msg.header.frame_id = 300, "road"
     little = bytes(serialize_message(msg))
     big = bytearray(b"\x00\x00\x00\x00") + little[4:]  # by hand: stamp, length, "road", request_id at 28, ...
-    for offset, size in [(4, 4), (8, 4), (12, 4), (28, 8), (36, 4), (44, 8), (60, 8)]:
+    for offset, size in [(4, 4), (8, 4), (12, 4), (28, 8), (36, 4), (44, 8), (60, 8), (72, 4)]:  # 72: the signer
         big[offset : offset + size] = big[offset : offset + size][::-1]
     assert request_from_cdr(bytes(big)) == msg
     for bad, problem in [

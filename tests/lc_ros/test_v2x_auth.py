@@ -11,6 +11,7 @@ from cryptography.hazmat.primitives.asymmetric import ec
 from lc_ros.v2x_auth import (
     BAD_SIGNATURE,
     EXPIRED,
+    NOT_PERMITTED,
     REPLAY_WINDOW,
     REPLAYED,
     UNKNOWN_SIGNER,
@@ -37,7 +38,7 @@ def keys(tmp_path_factory):
 def test_a_signed_message_is_accepted_once_and_its_replay_rejected(keys):
     rsu, vehicle = Signer.from_folder(keys, "rsu"), Verifier.from_folder(keys, WINDOW)
     envelope = rsu.sign(PLAN, NOW)
-    assert envelope.signer == "rsu" and envelope.sequence == 1 and 68 <= len(envelope.signature) <= 72
+    assert envelope.signer == "rsu" and 68 <= len(envelope.signature) <= 72
     assert envelope.size == 3 + 16 + len(envelope.signature)
     assert vehicle.check(PLAN, envelope, NOW + 50 * 10**6) is None  # 50 ms late: within the window
     assert vehicle.check(PLAN, envelope, NOW + 60 * 10**6) == REPLAYED
@@ -67,6 +68,37 @@ def test_every_forgery_is_rejected_for_its_own_cause(keys, tmp_path):
     assert vehicle.check(PLAN, envelope, NOW) is None  # the real one still passes after all of them
     assert vehicle.rejections == {BAD_SIGNATURE: 8, UNKNOWN_SIGNER: 1, UNSIGNED: 2}
     assert vehicle.summary() == "1 accepted, rejected: unsigned 2, unknown signer 1, bad signature 8"
+
+
+def test_a_signer_started_again_goes_on_above_what_was_accepted(keys):
+    """A simulator runs once per run; the RSU's verifier lives across runs: the new process's
+    first message must not look like a replay of the last one's."""
+    vehicle = Verifier.from_folder(keys, WINDOW)
+    first_run = Signer.from_folder(keys, "simulator")
+    for _ in range(3):
+        assert vehicle.check(PLAN, first_run.sign(PLAN, NOW), NOW) is None
+    second_run = Signer.from_folder(keys, "simulator")
+    envelope = second_run.sign(PLAN, NOW)
+    assert envelope.sequence > first_run.sequence and vehicle.check(PLAN, envelope, NOW) is None
+
+
+def test_only_the_permitted_signers_of_a_kind_are_taken(keys):
+    """The vehicle's own key cannot make a plan, nor the RSU's a command."""
+    vehicle = Verifier.from_folder(keys, WINDOW)
+    own = Signer.from_folder(keys, "vehicle-0").sign(PLAN, NOW)
+    assert vehicle.check(PLAN, own, NOW, permitted=("rsu",)) == NOT_PERMITTED
+    assert vehicle.check(PLAN, own, NOW, permitted=("vehicle-0",)) is None
+    forged = Envelope("vehicle-0", NOW, own.sequence + 1, own.signature)  # the name alone is not enough
+    assert vehicle.check(PLAN, forged, NOW, permitted=("vehicle-0",)) == BAD_SIGNATURE
+    assert vehicle.rejections == {NOT_PERMITTED: 1, BAD_SIGNATURE: 1}
+
+
+def test_without_a_clock_yet_the_window_is_not_judged_but_the_rest_is(keys):
+    vehicle = Verifier.from_folder(keys, WINDOW)
+    envelope = Signer.from_folder(keys, "rsu").sign(PLAN, NOW)
+    assert vehicle.check(PLAN, envelope, None) is None
+    assert vehicle.check(PLAN, envelope, None) == REPLAYED
+    assert vehicle.check(PLAN[1:], envelope, None) == BAD_SIGNATURE
 
 
 @pytest.mark.parametrize("offset_ms", [-1500, -1001, 1001, 30_000])

@@ -11,3 +11,4 @@ float64 planned_acceleration  # the tracker's command before the layer (m/s^2)
 uint8 guard              # GUARD_*: whether and how the layer overrode the plan's command
 uint32 guard_vehicle_id  # with guard != GUARD_NONE: the vehicle ahead it acted on
 float64 guard_gap        # with guard != GUARD_NONE: net gap to that vehicle (m)
+lc_msgs/Signature auth   # the vehicle's own signature (in-vehicle: only its key is taken); empty when unsigned

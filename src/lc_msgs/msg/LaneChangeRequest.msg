@@ -7,3 +7,4 @@ float64 t0               # decision time (s, simulation time)
 bool replan              # a replan of this vehicle's active lane change from the state at t0 (receding horizon)
 float64 latency          # a replan's answer applies at t0 + latency (s of sim time); the simulator waits for it there
 bool cancel              # plan once: the vehicle gave up its active plan at t0; the RSU drops its commitment, answers CANCELLED
+lc_msgs/Signature auth   # the vehicle side's signature (lc_ros.v2x_auth); empty when unsigned

@@ -10,3 +10,4 @@ float64[] v_end          # per member: final longitudinal speed (m/s)
 float64[] distance       # per member: x_end - x_start (m)
 int32 selected_index     # member chosen by the plan's selection rule (-1: none)
 int32 baseline_index     # leftmost member, minimum J_LC (-1: none)
+lc_msgs/Signature auth   # the RSU's signature (lc_ros.v2x_auth); empty when the RSU runs without keys

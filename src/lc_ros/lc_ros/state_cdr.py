@@ -12,7 +12,10 @@ Layout (plain CDR, XCDR1, as rmw_fastrtps_cpp writes it): a 4-byte encapsulation
 (0x00 0x01 little endian, 0x00 0x00 big endian; two option bytes), then, aligned relative
 to the byte after it: header.stamp (int32 sec, uint32 nanosec), header.frame_id (uint32
 length with its NUL, the characters, NUL), the vehicles' uint32 count (aligned to 4),
-then per VehicleState: uint32 id, int8 lane, uint8 role, eight float64 aligned to 8.
+then per VehicleState: uint32 id, int8 lane, uint8 role, eight float64 aligned to 8; then
+the auth lc_msgs/Signature: signer (a string, as frame_id), generation_ns int64 and sequence
+uint64 (aligned to 8), the signature's uint8 count (aligned to 4) and bytes. A signature covers
+the bytes before it (`signed_part`): written here, they are the same on every machine.
 """
 
 from __future__ import annotations
@@ -82,7 +85,95 @@ def _first_vehicle(frame_id_bytes: int) -> int:
 
 
 def encode(t_ns: int, frame_id: str, columns: dict[str, np.ndarray]) -> bytes:
-    """The CDR bytes of a TrafficState (little endian) from per-vehicle columns named as FIELDS."""
+    """The CDR bytes of a TrafficState (little endian) from per-vehicle columns named as FIELDS,
+    unsigned (an empty auth)."""
+    body = _encode_body(t_ns, frame_id, columns)
+    return body + auth_bytes(len(body) - ENCAPSULATION, "", 0, 0, b"")
+
+
+def auth_bytes(offset: int, signer: str, generation_ns: int, sequence: int, signature: bytes, endian="<") -> bytes:
+    """An lc_msgs/Signature starting at payload offset `offset` (little endian unless `endian` '>')."""
+    name = signer.encode()
+    at_name = _align(offset, 4)
+    at_numbers = _align(at_name + 4 + len(name) + 1, 8)
+    at_count = at_numbers + 16  # already 4-aligned
+    out = bytearray(at_count + 4 + len(signature) - offset)
+    struct.pack_into(f"{endian}I{len(name)}s", out, at_name - offset, len(name) + 1, name)
+    struct.pack_into(f"{endian}qQI", out, at_numbers - offset, generation_ns, sequence, len(signature))
+    out[at_count + 4 - offset :] = signature
+    return bytes(out)
+
+
+def with_empty_auth(data: bytes) -> bytes:
+    """CDR bytes of a message recorded before its kind had an auth (its last field) with an
+    empty one appended: what today's type reads (a recording replayed to today's nodes)."""
+    padding = data[3] & 0x3 if len(data) >= ENCAPSULATION else 0  # XCDR1's option bits: padding at the end
+    body = data[:2] + b"\x00\x00" + data[4 : len(data) - padding]
+    return body + auth_bytes(len(body) - ENCAPSULATION, "", 0, 0, b"", byte_order(body))
+
+
+def signed_part(data: bytes) -> bytes:
+    """A TrafficState's bytes before its auth: what its signature covers (ValueError if malformed)."""
+    return bytes(memoryview(data)[: ENCAPSULATION + _vehicles_end(data)])
+
+
+def with_auth(data: bytes, signer: str, generation_ns: int, sequence: int, signature: bytes) -> bytes:
+    """`data` (little endian, as `encode` writes) with its auth replaced."""
+    part = signed_part(data)
+    return part + auth_bytes(len(part) - ENCAPSULATION, signer, generation_ns, sequence, signature)
+
+
+def auth_of(data: bytes) -> tuple[str, int, int, bytes]:
+    """(signer, generation_ns, sequence, signature) of a TrafficState's auth; ValueError if malformed
+    (a state without one, as recorded before states were signed, reads as unsigned)."""
+    offset = _vehicles_end(data)
+    if offset == len(data) - ENCAPSULATION:
+        return "", 0, 0, b""
+    return read_auth(data, offset)
+
+
+def read_auth(data: bytes, offset: int) -> tuple[str, int, int, bytes]:
+    """The lc_msgs/Signature at payload offset `offset` of CDR bytes (any message's auth);
+    ValueError naming what does not fit."""
+    endian, payload = byte_order(data), memoryview(data)[ENCAPSULATION:]
+    try:
+        at_name = _align(offset, 4)
+        (length,) = struct.unpack_from(f"{endian}I", payload, at_name)
+        if length < 1 or at_name + 4 + length > len(payload):
+            raise ValueError(f"malformed auth: signer length {length} in {len(data)} bytes")
+        signer = bytes(payload[at_name + 4 : at_name + 3 + length]).decode(errors="replace")
+        at_numbers = _align(at_name + 4 + length, 8)
+        generation_ns, sequence, count = struct.unpack_from(f"{endian}qQI", payload, at_numbers)
+    except struct.error:
+        raise ValueError(f"malformed auth: it does not fit the {len(data)} bytes") from None
+    first = at_numbers + 20
+    if first + count > len(payload):
+        raise ValueError(f"malformed auth: a {count}-byte signature in {len(data)} bytes")
+    return signer, generation_ns, sequence, bytes(payload[first : first + count])
+
+
+def _vehicles_end(data: bytes) -> int:
+    """Payload offset just after the last VehicleState (ValueError if the bytes end before it)."""
+    size = len(data)
+    if size < ENCAPSULATION + 12:
+        raise ValueError(f"malformed TrafficState: {size} bytes, too short for its header")
+    endian, payload = byte_order(data), memoryview(data)[ENCAPSULATION:]
+    frame_length = int(np.frombuffer(payload, endian + "u4", 1, 8)[0])
+    first = _first_vehicle(max(frame_length - 1, 0))
+    if frame_length < 1 or first > len(payload):
+        raise ValueError(f"malformed TrafficState: frame_id length {frame_length} in {size} bytes")
+    n = int(np.frombuffer(payload, endian + "u4", 1, first - 4)[0])
+    if n == 0:
+        return first
+    aligned = RECORDS[endian, FIRST_FLOAT_ALIGNED].itemsize
+    head = aligned if first % FLOAT_SIZE == 0 else RECORDS[endian, FIRST_FLOAT_MISALIGNED].itemsize
+    end = first + head + (n - 1) * aligned
+    if end > len(payload):
+        raise ValueError(f"malformed TrafficState: {size} bytes, {n} vehicles need {end + ENCAPSULATION}")
+    return end
+
+
+def _encode_body(t_ns: int, frame_id: str, columns: dict[str, np.ndarray]) -> bytes:
     frame = frame_id.encode()
     n = len(columns["id"])
     first = _first_vehicle(len(frame))

@@ -5,14 +5,17 @@ and a sequence number travel with the payload (bytes: lc_ros.signed_messages enc
 signature (SHA-256) covers all four. Every node's key is certified (X.509) by the deployment's
 root (`make_keys`). A receiver trusts the certificates its root issued and rejects a message
 that is unsigned, from a signer it does not know, wrongly signed, generated outside its time
-window, or replayed (a sequence number it has accepted before, or too old to tell): each
-counted per cause (`REJECT_CAUSES`), never raised. Plain functions and classes, no ROS.
+window, replayed (a sequence number it has accepted before, or too old to tell), or from a
+signer not permitted to send that kind of message (1609.2 puts the permissions in the
+certificate; here the receiver names the signers it takes each kind from): each counted per
+cause (`REJECT_CAUSES`), never raised. Plain functions and classes, no ROS.
 """
 
 from __future__ import annotations
 
 import datetime
 import os
+import time
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,12 +28,13 @@ from cryptography.x509.oid import NameOID
 
 from lc_ros.config_io import ConfigError
 
-UNSIGNED, UNKNOWN_SIGNER, BAD_SIGNATURE, EXPIRED, REPLAYED = (
-    "unsigned", "unknown signer", "bad signature", "expired", "replayed",
+UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED, BAD_SIGNATURE, EXPIRED, REPLAYED = (
+    "unsigned", "unknown signer", "signer not permitted", "bad signature", "expired", "replayed",
 )  # fmt: skip
-REJECT_CAUSES = (UNSIGNED, UNKNOWN_SIGNER, BAD_SIGNATURE, EXPIRED, REPLAYED)
+REJECT_CAUSES = (UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED, BAD_SIGNATURE, EXPIRED, REPLAYED)
 ROOT = "root"
-DEFAULT_SIGNERS = ("rsu", "simulator", "vehicle-0")  # the RSU; the vehicles' and sensors' V2X side; AV_LC
+RSU, SIMULATOR, VEHICLE = "rsu", "simulator", "vehicle-0"  # the RSU; the vehicles' and sensors' V2X side; AV_LC
+DEFAULT_SIGNERS = (RSU, SIMULATOR, VEHICLE)
 CERTIFICATE_DAYS = 365  # validity of the certificates `make_keys` issues (days)
 REPLAY_WINDOW = 4096  # sequence numbers below a signer's highest accepted one still judged one by one (-)
 _CURVE = ec.SECP256R1()  # P-256, as IEEE 1609.2's ecdsaNistP256
@@ -65,11 +69,19 @@ def signed_bytes(payload: bytes, signer: str, generation_ns: int, sequence: int)
     ])  # fmt: skip
 
 
+def first_sequence() -> int:
+    """Where a signer's sequence numbers start: the wall clock in microseconds, so that a node
+    started again (a simulator runs once per run) goes on above what its receivers accepted
+    before, rather than from 1 (which they would take for a replay)."""
+    return time.time_ns() // 1000
+
+
 class Signer:
     """One node's signing key: `sign` gives each payload its envelope."""
 
-    def __init__(self, name: str, key: ec.EllipticCurvePrivateKey):
-        self.name, self._key, self.sequence = name, key, 0
+    def __init__(self, name: str, key: ec.EllipticCurvePrivateKey, sequence: int | None = None):
+        self.name, self._key = name, key
+        self.sequence = first_sequence() if sequence is None else sequence
 
     @classmethod
     def from_folder(cls, folder: Path, name: str) -> Signer:
@@ -119,27 +131,33 @@ class Verifier:
             keys[_common_name(certificate)] = certificate.public_key()
         return cls(keys, window_ns)
 
-    def check(self, payload: bytes, envelope: Envelope | None, now_ns: int) -> str | None:
-        """None if the message may be used, else the cause it is rejected for (counted)."""
-        cause = self._cause(payload, envelope, now_ns)
+    def check(
+        self, payload: bytes, envelope: Envelope | None, now_ns: int | None, permitted: tuple[str, ...] | None = None
+    ) -> str | None:
+        """None if the message may be used, else the cause it is rejected for (counted).
+        `now_ns` None: the receiver has no clock yet (a simulated graph before its first /clock),
+        so the time window is not judged; `permitted`: the signers it takes this kind from (None: any)."""
+        cause = self._cause(payload, envelope, now_ns, permitted)
         if cause is None:
             self.accepted += 1
         else:
             self.rejections[cause] += 1
         return cause
 
-    def _cause(self, payload: bytes, envelope: Envelope | None, now_ns: int) -> str | None:
+    def _cause(self, payload, envelope, now_ns, permitted) -> str | None:
         if envelope is None or not envelope.signature:
             return UNSIGNED
         key = self.keys.get(envelope.signer)
         if key is None:
             return UNKNOWN_SIGNER
+        if permitted is not None and envelope.signer not in permitted:
+            return NOT_PERMITTED
         data = signed_bytes(payload, envelope.signer, envelope.generation_ns, envelope.sequence)
         try:
             key.verify(envelope.signature, data, ec.ECDSA(_HASH))
         except (InvalidSignature, ValueError):
             return BAD_SIGNATURE
-        if abs(now_ns - envelope.generation_ns) > self.window_ns:
+        if now_ns is not None and abs(now_ns - envelope.generation_ns) > self.window_ns:
             return EXPIRED
         highest = self._highest.get(envelope.signer, 0)
         seen = self._seen.setdefault(envelope.signer, set())

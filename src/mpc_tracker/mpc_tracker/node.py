@@ -17,7 +17,7 @@ from lc_ros.ros_shell import declare_parameters, overrides, spin_until_stopped, 
 from rclpy.node import Node
 
 from lc_msgs.msg import ControlCommand, LaneChangePlan, LaneChangeRequest, TrafficState
-from lc_ros import qos, signed_messages
+from lc_ros import messages, qos, signed_messages
 from mpc_tracker.node_parameters import NODE_PARAMETERS
 from mpc_tracker.service import TrackerService
 from mpc_tracker.settings import load_mpc_settings
@@ -32,7 +32,8 @@ class MpcTrackerNode(Node):
         settings = load_mpc_settings(p["mpc_file"] or None, overrides(self, "overrides", "tracker overrides key=value"))
         log = self.get_logger()
         self.service = TrackerService(settings, p["hold_after"], log.info, log.warning, p["lane_width"])
-        self.verifier = signed_messages.node_verifier(p)  # plans checked, or none (no keys_folder)
+        # with keys: plans, states and requests checked, commands signed (lc_ros.signed_messages)
+        self.signer, self.verifier = signed_messages.node_signer(p), signed_messages.node_verifier(p)
         self.control_pub = self.create_publisher(ControlCommand, qos.TOPIC_CONTROL, qos.lockstep_qos())
         self.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, self.on_request, qos.queue_qos())
         self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())
@@ -40,18 +41,23 @@ class MpcTrackerNode(Node):
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
 
     def on_request(self, msg) -> None:
-        self.publish(self.service.on_request(msg))
+        if not signed_messages.rejected(msg, self.verifier, signed_messages.node_now(self), self.service.rejections):
+            self.publish(self.service.on_request(msg))
 
     def on_plan(self, msg) -> None:
-        now = self.get_clock().now().nanoseconds
-        if not signed_messages.rejected(msg, self.verifier, now, self.service.rejections):
+        if not signed_messages.rejected(msg, self.verifier, signed_messages.node_now(self), self.service.rejections):
             self.publish(self.service.on_plan(msg))
 
     def on_state(self, data: bytes) -> None:
-        self.publish(self.service.on_state(data))
+        now = signed_messages.node_now(self)
+        if not signed_messages.state_rejected(data, self.verifier, now, self.service.rejections):
+            self.publish(self.service.on_state(data))
 
     def publish(self, commands: list) -> None:
+        """Each command, signed with AV_LC's key at the time of the state it answers (with keys)."""
         for command in commands:
+            if self.signer is not None:
+                signed_messages.sign(command, self.signer, messages.ns_from_stamp(command.header.stamp))
             self.control_pub.publish(command)
 
 

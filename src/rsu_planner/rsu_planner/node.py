@@ -63,7 +63,8 @@ class RsuPlannerNode(Node):
         super().__init__("rsu_planner")
         config = scenario(self)  # ConfigError: main reports it; the RSU reads no driver file
         p = declare_parameters(self, NODE_PARAMETERS, "rsu_planner", "rsu_planner_node.yaml")
-        self.signer = signed_messages.node_signer(p)  # every answer signed, or none (no keys_folder)
+        # with keys: plans and fronts signed, states and requests checked (lc_ros.signed_messages)
+        self.signer, self.verifier = signed_messages.node_signer(p), signed_messages.node_verifier(p)
         planner_overrides = overrides(self, "planner_overrides", "planner overrides key=value")
         rule = p["selection_rule"]
         settings = load_planner_settings(
@@ -92,12 +93,19 @@ class RsuPlannerNode(Node):
         )
 
     def on_state(self, data: bytes) -> None:
-        self.publish(self.service.on_state(data))
+        """Checked before it is kept (with keys): a forged state must not take a real one's stamp."""
+        now = signed_messages.node_now(self)
+        if not signed_messages.state_rejected(data, self.verifier, now, self.service.rejections):
+            self.publish(self.service.on_state(data))
 
     def on_request(self, data: bytes) -> None:
         """This request and every other already waiting, admitted together (rsu_planner.outbox)."""
         batch = [data, *take_waiting(self.request_sub, self.intake_batch - 1)]
-        self.publish(self.service.on_serialized_requests(batch))
+        self.publish(self.service.on_serialized_requests(batch, self.signature_holds))
+
+    def signature_holds(self, msg) -> bool:
+        now = signed_messages.node_now(self)
+        return not signed_messages.rejected(msg, self.verifier, now, self.service.rejections)
 
     def publish_refusals(self) -> None:
         """One turn of the refusal backlog; the guard condition calls again while any wait, after
@@ -114,7 +122,10 @@ class RsuPlannerNode(Node):
                 self.get_logger().info(f"stopped while planning for t0 = {answer.plan.t0:.2f} s; no plan published")
                 return
             if self.signer is not None:
-                signed_messages.sign(answer.plan, self.signer, self.get_clock().now().nanoseconds)
+                now = self.get_clock().now().nanoseconds
+                signed_messages.sign(answer.plan, self.signer, now)
+                if answer.front is not None:
+                    signed_messages.sign(answer.front, self.signer, now)
             self.plan_pub.publish(answer.plan)
             if answer.front is not None:
                 self.front_pub.publish(answer.front)

@@ -5,7 +5,8 @@ that tools can check an option against a node's range without importing the node
 from __future__ import annotations
 
 from lc_ros.config_io import Field
-from lc_ros.signed_messages import SIGNING_PARAMETERS
+from lc_ros.signed_messages import auth_parameters
+from lc_ros.v2x_auth import RSU
 
 from rsu_planner.parallel import MAX_PROCESSES
 from rsu_planner.plan_message import SELECTIONS
@@ -27,5 +28,5 @@ NODE_PARAMETERS = {
     "intake_batch": Field(int, 5000, "", "requests taken at once, all admitted before any is planned", 1, 10**6),
     "refusal_backlog": Field(int, 20000, "", "refusals waiting to be published; beyond, the oldest dropped", 1, 10**7),
     "refusals_per_turn": Field(int, 100, "", "refusals published between two looks at the request reader", 1, 10**6),
-    **SIGNING_PARAMETERS,
+    **auth_parameters(RSU),
 }

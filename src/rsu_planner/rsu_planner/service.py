@@ -100,16 +100,19 @@ class PlannerService:
     def on_request(self, msg) -> list[Answer]:
         return self.on_requests([msg])
 
-    def on_serialized_requests(self, batch: list[bytes]) -> list[Answer]:
+    def on_serialized_requests(self, batch: list[bytes], admit: Callable[[object], bool] | None = None) -> list[Answer]:
         """`on_requests` for requests as the node takes them, CDR bytes (lc_ros.request_cdr);
         bytes that are no LaneChangeRequest are counted and logged, and get no answer (they
-        name no request)."""
+        name no request); nor does a request `admit` refuses (its signature: the node's check)."""
         requests = []
         for data in batch:
             try:
-                requests.append(request_cdr.request_from_cdr(data))
+                msg = request_cdr.request_from_cdr(data)
             except ValueError as error:
                 self.rejections.reject("request: not a LaneChangeRequest", str(error))
+                continue
+            if admit is None or admit(msg):
+                requests.append(msg)
         return self.on_requests(requests)
 
     def on_requests(self, requests: list) -> list[Answer]:

@@ -47,7 +47,8 @@ class VehicleSimNode(Node):
     def __init__(self):
         super().__init__("vehicle_sim")
         self.p = declare_parameters(self, NODE_PARAMETERS, "vehicle_sim", "vehicle_sim_node.yaml")
-        self.verifier = signed_messages.node_verifier(self.p)  # plans checked, or none (no keys_folder)
+        # with keys: states and requests signed, plans and commands checked (lc_ros.signed_messages)
+        self.signer, self.verifier = signed_messages.node_signer(self.p), signed_messages.node_verifier(self.p)
         self.config, drivers = scenario_and_drivers(self)  # ConfigError, WarmupError: main reports them
         if self.p["backend"]:
             self.config["backend"] = self.p["backend"]
@@ -62,7 +63,7 @@ class VehicleSimNode(Node):
         self.markers_pub = self.create_publisher(MarkerArray, qos.TOPIC_MARKERS, qos.lockstep_qos())
         self.drivers_pub = self.create_publisher(DriverTable, qos.TOPIC_DRIVERS, qos.latched_qos())
         self.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, self.on_plan, qos.queue_qos())
-        self.create_subscription(ControlCommand, qos.TOPIC_CONTROL, self.lockstep.on_command, qos.lockstep_qos())
+        self.create_subscription(ControlCommand, qos.TOPIC_CONTROL, self.on_command, qos.lockstep_qos())
         self.vehicle_markers = messages.VehicleMarkers()
         self.phases = PhaseTimer()  # where the wall time goes; restarted once the subscribers are there
         self.executor_ = LeanExecutor(context=self.context)  # one for the run, its wait set reused
@@ -73,9 +74,17 @@ class VehicleSimNode(Node):
         if not signed_messages.rejected(msg, self.verifier, self.lockstep.t_ns, self.lockstep.rejections):
             self.lockstep.on_plan(msg)
 
+    def on_command(self, msg) -> None:
+        """The command to the lockstep, once its signature holds (with keys: AV_LC's own)."""
+        if not signed_messages.rejected(msg, self.verifier, self.lockstep.t_ns, self.lockstep.rejections):
+            self.lockstep.on_command(msg)
+
     def publish(self, out: Outbox) -> None:
         """The state first, as numpy-written CDR bytes (the tracker answers it while the rest goes out)."""
-        self.state_pub.publish(messages.traffic_state_cdr(out.t_ns, out.columns))
+        state = messages.traffic_state_cdr(out.t_ns, out.columns)
+        if self.signer is not None:
+            state = signed_messages.sign_state(state, self.signer, out.t_ns)
+        self.state_pub.publish(state)
         self.clock_pub.publish(Clock(clock=messages.stamp(out.t_ns)))
         self.markers_pub.publish(self.vehicle_markers(out.t_ns, out.columns))
         if out.drivers is not None:
@@ -84,7 +93,10 @@ class VehicleSimNode(Node):
             table.ids, table.values = ids.astype(np.uint32).tolist(), values.ravel().tolist()
             self.drivers_pub.publish(table)
         for request in out.requests:
-            self.request_pub.publish(request.message())
+            message = request.message()
+            if self.signer is not None:
+                signed_messages.sign(message, self.signer, out.t_ns)
+            self.request_pub.publish(message)
 
     def wait_for_subscribers(self) -> None:
         expected, deadline = self.p["expected_subscribers"], time.monotonic() + self.p["startup_timeout"]

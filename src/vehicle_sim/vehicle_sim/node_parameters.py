@@ -5,7 +5,8 @@ that tools can check an option against a node's range without importing the node
 from __future__ import annotations
 
 from lc_ros.config_io import Field
-from lc_ros.signed_messages import CHECKING_PARAMETERS
+from lc_ros.signed_messages import auth_parameters
+from lc_ros.v2x_auth import SIMULATOR
 
 # their values are in config/vehicle_sim_node.yaml
 NODE_PARAMETERS = {
@@ -36,5 +37,5 @@ NODE_PARAMETERS = {
     ),
     "sumo_folder": Field(str, "", "", "write the SUMO backend's network and routes here ('' = a temporary folder)"),
     "timing_file": Field(str, "", "", "write the real-time factor and wall time per phase here as JSON ('' = none)"),
-    **CHECKING_PARAMETERS,
+    **auth_parameters(SIMULATOR),
 }

@@ -23,7 +23,7 @@ def bench_graph(args: argparse.Namespace) -> int:
 
     from paretolane.config.inputs import resolve_scenario
     from paretolane.graph.dds import graph_env
-    from paretolane.graph.launch import GraphError, node_list, run_graph
+    from paretolane.graph.launch import GraphError, node_list, run_graph, run_keys
     from paretolane.recording.runlog import read_run
 
     try:  # checked before anything starts: exit 2 naming the file or key
@@ -63,6 +63,8 @@ def bench_graph(args: argparse.Namespace) -> int:
     reference_before = cpu_reference()
     print(f"machine speed: a fixed Python loop takes {1e3 * reference_before:.0f} ms (lower is faster)", flush=True)
     folder = Path(tempfile.mkdtemp(prefix="paretolane-bench-graph-"))  # kept when something fails
+    keys = run_keys(folder, unsigned=not args.signed)
+    print("signed: every message signed and checked" if keys else "unsigned", flush=True)
     factors, seconds, reference, engine_steps = [], {phase: [] for phase in SIMULATOR_PHASES}, None, []
     for k in range(args.runs):
         try:
@@ -73,6 +75,7 @@ def bench_graph(args: argparse.Namespace) -> int:
                 args.rule,
                 sim_parameters=sim_parameters,
                 planner_parameters=planner_parameters,
+                keys=keys,
             )
         except GraphError as error:
             print(f"paretolane bench graph: {error}\nlogs and recordings kept in {folder}", file=sys.stderr)

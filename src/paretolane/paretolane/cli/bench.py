@@ -89,6 +89,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p_graph.add_argument(
         "--planner-set", action="append", default=[], metavar="KEY=VALUE", help="a planner.yaml override (repeatable)"
     )
+    p_graph.add_argument(
+        "--signed",
+        action="store_true",
+        help="every V2X and in-vehicle message signed and checked, as in the demo (keys of its own; default unsigned)",
+    )
     p_graph.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, from the pid)")
     p_graph.set_defaults(bench_handler=bench_graph)
     p_replan = sub.add_parser(

@@ -11,12 +11,18 @@ from lc_ros.config_io import EXIT_BAD_INPUT
 from paretolane.config.inputs import add_input_arguments, inputs_from_args
 from paretolane.recording.replay import check_run, replay
 from paretolane.recording.runlog import unreadable_mcap_as_config_error
+from paretolane.recording.signatures import run_keys_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", type=Path, help="a run's MCAP file")
     parser.add_argument("--rate", type=float, default=1.0, help="sim-time rate (2 = twice as fast)")
     parser.add_argument("--check", action="store_true", help="reproduce the plan and check invariants; no graph")
+    parser.add_argument(
+        "--keys",
+        type=Path,
+        help="with --check: check every signature with these V2X keys (default: the run folder's keys/, if any)",
+    )
     add_input_arguments(parser)
 
 
@@ -38,4 +44,4 @@ def _main(args: argparse.Namespace) -> int:
             return EXIT_BAD_INPUT
         return replay(args.file, args.rate)
     inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
-    return check_run(args.file, inputs)
+    return check_run(args.file, inputs, args.keys or run_keys_folder(args.file))

@@ -64,7 +64,8 @@ def node_list(values: list[str]) -> str:
 
 UNSIGNED_HELP = (
     "run without V2X signatures (default: keys of its own in the run folder's keys/, as `paretolane keys init` "
-    "makes them: the RSU signs every plan, the tracker and the simulator take only plans whose signature holds)"
+    "makes them: the RSU signs plans and fronts, the simulator states and requests, the tracker commands; each "
+    "node takes only messages whose signature holds, from the signer permitted to send them)"
 )
 
 
@@ -90,8 +91,8 @@ def run_graph(
     keys: Path | None = None,
 ) -> GraphRun:
     """Recorder, planner, tracker and simulator as separate processes; returns when the simulator ends.
-    With `keys` (`paretolane keys init`) the planner signs every plan and the tracker and the
-    simulator take only plans whose signature holds.
+    With `keys` (`paretolane keys init`) every message a node acts on is signed and checked
+    (lc_ros.signed_messages: who may send what).
 
     `placement` puts nodes on other hosts: node name -> (argv prefix, environment), e.g.
     `ip netns exec NS` and that namespace's DDS profile (paretolane.graph.netns); the others run

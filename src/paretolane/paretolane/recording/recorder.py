@@ -106,6 +106,19 @@ def ros2msg_schema(type_name: str) -> bytes:
     return "\n".join(part.rstrip("\n") for part in parts).encode() + b"\n"
 
 
+def recorded_before_auth(schema_data: bytes, type_name: str) -> bool:
+    """Whether a recording's schema is today's `type_name` but for its last field, the auth (a
+    recording made before that kind was signed: `lc_ros.state_cdr.with_empty_auth` reads it)."""
+    try:
+        top = _msg_file(*type_name.split("/")[::2]).read_text().rstrip("\n").splitlines()
+    except (FileNotFoundError, TypeError):  # not one of ours (or no pkg/msg/Type name)
+        return False
+    if not top or not top[-1].startswith("lc_msgs/Signature auth"):
+        return False
+    recorded = schema_data.decode(errors="replace").split(SEPARATOR)[0].rstrip("\n").splitlines()
+    return recorded == top[:-1]
+
+
 class McapRecorder:
     """An open MCAP file with one channel per topic."""
 

@@ -24,6 +24,7 @@ from vehicle_sim.scenario import ROLE_AV, ROLE_HV, scene_from_state
 
 from lc_ros import messages, qos
 from paretolane.recording.runlog import read_run
+from paretolane.recording.signatures import check_signatures
 
 STATES_KEPT = 1000  # first traffic states kept while looking for the request's t0
 ROUNDING = 1e-9  # relative: a float this close to the recorded one is another CPU's rounding, not a change
@@ -251,9 +252,10 @@ def invariants(log, inputs) -> list[str]:
 
 def replay(path: Path, rate: float) -> int:
     import rclpy
+    from lc_ros.state_cdr import with_empty_auth
 
     from paretolane.recording.reader import open_reader
-    from paretolane.recording.recorder import TOPICS, _message_class
+    from paretolane.recording.recorder import TOPICS, _message_class, recorded_before_auth
 
     rclpy.init()
     node = rclpy.create_node("paretolane_replay")
@@ -264,16 +266,20 @@ def replay(path: Path, rate: float) -> int:
             publishers[topic] = node.create_publisher(_message_class(type_name), topic, profile())
         time.sleep(1.0)  # let subscribers discover the publishers
         first_sim = first_wall = None
-        count = 0
+        count, upgrade = 0, {}  # schema id -> recorded before its kind had an auth
         try:
-            for _, channel, message in reader.iter_messages(log_time_order=True):
+            for schema, channel, message in reader.iter_messages(log_time_order=True):
                 if first_sim is None:
                     first_sim, first_wall = message.publish_time, time.monotonic()
                 due = first_wall + (message.publish_time - first_sim) / 1e9 / rate
                 while time.monotonic() < due:
                     rclpy.spin_once(node, timeout_sec=min(0.01, max(due - time.monotonic(), 0.0)))
                 if channel.topic in publishers:  # serialized bytes, as recorded
-                    publishers[channel.topic].publish(message.data)
+                    if schema.id not in upgrade:
+                        upgrade[schema.id] = recorded_before_auth(schema.data, schema.name)
+                    publishers[channel.topic].publish(
+                        with_empty_auth(message.data) if upgrade[schema.id] else message.data
+                    )
                 count += 1
         except KeyboardInterrupt:
             pass
@@ -283,9 +289,15 @@ def replay(path: Path, rate: float) -> int:
     return 0
 
 
-def check_run(path: Path, inputs) -> int:
-    """`replay --check`: every plan of the run reproduced from its recorded inputs, the
-    invariants over every step, the safety figures printed; 0 when all hold."""
+def check_run(path: Path, inputs, keys: Path | None = None) -> int:
+    """`replay --check`: with `keys`, every signature checked (a message whose signature fails
+    is a problem: the reproduction below would read it as the run's); every plan of the run
+    reproduced from its recorded inputs, the invariants over every step, the safety figures
+    printed; 0 when all hold."""
+    signatures = None
+    if keys is not None:
+        signatures = check_signatures(path, keys)
+        print(f"{signatures.line()} (keys {keys})")
     log = read_run(path)
     if log.engine and log.engine != inputs.scenario["backend"]:  # re-plan in the world the run had
         print(f"traffic engine: {log.engine} (the recording's), not the scenario's {inputs.scenario['backend']}")
@@ -320,4 +332,7 @@ def check_run(path: Path, inputs) -> int:
         )
     for text in safety["events"]:
         print(f"  {text}")
-    return 0 if not check.problems and not broken else 1
+    forged = signatures is not None and signatures.rejected > 0
+    if forged:
+        print(f"{signatures.rejected} recorded messages fail their signature: forged or changed")
+    return 0 if not check.problems and not broken and not forged else 1

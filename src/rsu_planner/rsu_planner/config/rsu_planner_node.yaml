@@ -8,5 +8,6 @@ warm_up_plan: true          # plan once on the configured scenario at start, unp
 intake_batch: 5000          # requests taken from the reader at once (1-10^6); all admitted (checked, queued) before any is planned, so a flood's refusals never hold a plan
 refusal_backlog: 20000      # refusals (INVALID_INPUT, REJECTED, EXPIRED) waiting to be published (1-10^7); beyond, the oldest is dropped unsent and counted
 refusals_per_turn: 100      # refusals published between two looks at the request reader (1-10^6): a plan waits for at most this many (~0.4 ms each)
-keys_folder: ""             # V2X keys (`paretolane keys init`): every answer on /rsu/plan signed with <signer>.key ("" = unsigned)
+keys_folder: ""             # V2X keys (`paretolane keys init`): signs plans and fronts; takes states and requests only from the simulator ("" = unsigned, nothing checked)
 signer: rsu                 # this node's signer name: its key <keys_folder>/<signer>.key, its certificate <signer>.crt
+auth_window: 1.0            # a signed message generated further than this from the node's clock is rejected (s), 0.01..3600

@@ -15,5 +15,6 @@ publish_lead: 0.0           # time before t0 from which the warming-up target la
 backend: ""                 # traffic engine from t0: builtin | sumo ("" = the scenario's backend key)
 sumo_folder: ""             # write the SUMO backend's network and routes here ("" = a temporary folder, removed)
 timing_file: ""             # write the real-time factor and wall time per phase here as JSON ("" = none)
-keys_folder: ""             # V2X keys (`paretolane keys init`): a plan not signed by a certified signer is rejected ("" = nothing checked)
-auth_window: 1.0            # a signed plan generated further than this from the node's clock is rejected (s), 0.01..3600
+keys_folder: ""             # V2X keys (`paretolane keys init`): signs states and requests; takes plans only from the RSU, commands only from AV_LC's own key ("" = unsigned, nothing checked)
+signer: simulator           # this node's signer name: its key <keys_folder>/<signer>.key, its certificate <signer>.crt
+auth_window: 1.0            # a signed message generated further than this from the node's clock is rejected (s), 0.01..3600
