@@ -45,3 +45,17 @@ if [ ! -f "ros_ws/install/.build-$src_hash" ]; then
   rm -f ros_ws/install/.build-*
   touch "ros_ws/install/.build-$src_hash"
 fi
+
+# nftables, for the DDS firewall (paretolane.graph.firewall) and its test in network
+# namespaces; needs root and apt (Debian): elsewhere the test is skipped, said so here.
+if ! command -v nft >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "[setup] installing Debian's nftables (the DDS firewall test)"
+    if ! DEBIAN_FRONTEND=noninteractive apt-get install -y -q nftables >"$root/.venv/apt-nftables.log" 2>&1; then
+      tail -20 "$root/.venv/apt-nftables.log" >&2
+      echo "[setup] apt-get install nftables failed; the firewall test will be skipped" >&2
+    fi
+  else
+    echo "[setup] nft not found and not root with apt-get: the firewall test will be skipped" >&2
+  fi
+fi

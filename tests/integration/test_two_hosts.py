@@ -127,3 +127,81 @@ def test_network_profile_is_unicast_on_the_hosts_address_and_refuses_bad_input()
     base = {k: v for k, v in os.environ.items() if "PROFILES_FILE" not in k}
     with pytest.raises(DdsConfigError, match="needs PARETOLANE_DDS_ADDRESS"):
         node_env(5, {**base, "PARETOLANE_DDS_PROFILE": "network"})
+
+
+INJECTOR = r"""
+import sys, time
+import rclpy
+from lc_msgs.msg import LaneChangePlan
+from lc_ros import qos
+rclpy.init()
+node = rclpy.create_node("intruder")
+plans = node.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.queue_qos())
+deadline = time.monotonic() + float(sys.argv[1])
+while time.monotonic() < deadline:
+    plans.publish(LaneChangePlan(request_id=7, status=LaneChangePlan.STATUS_INFEASIBLE, reason="injected"))
+    rclpy.spin_once(node, timeout_sec=0.1)
+"""
+LISTENER = r"""
+import sys, time
+import rclpy
+from lc_msgs.msg import LaneChangePlan
+from lc_ros import qos
+rclpy.init()
+node = rclpy.create_node("vehicle_side")
+received = []
+node.create_subscription(LaneChangePlan, qos.TOPIC_PLAN, received.append, qos.queue_qos())
+deadline = time.monotonic() + float(sys.argv[1])
+while time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.1)
+print("plans received", len(received), flush=True)
+"""
+
+
+def test_a_host_on_the_link_that_is_not_a_peer_gets_nothing_through_the_firewall(process_group, ros_env, tmp_path):
+    """A third namespace on the RSU's and the vehicle's link injects plans: they arrive while
+    the DDS ports are open to the link, none once the generated nftables rules are loaded in
+    the two hosts, while the RSU and the vehicle still talk."""
+    from dataclasses import replace
+
+    from paretolane.graph import firewall
+    from paretolane.graph.netns import SharedLink
+
+    if subprocess.run(["sh", "-c", "command -v nft"], capture_output=True).returncode != 0:
+        pytest.skip("nft not installed (scripts/setup.sh installs Debian's nftables)")
+    link = SharedLink(("rsu", "veh", "other"))
+    try:
+        hosts = link.__enter__()
+    except NamespaceError as error:
+        pytest.skip(f"this machine refuses to create a network namespace: {error}")
+    try:
+        rsu, vehicle, intruder = hosts
+        rsu, vehicle = replace(rsu, peer=vehicle.address), replace(vehicle, peer=rsu.address)  # the deployment's peers
+        domain = int(ros_env["ROS_DOMAIN_ID"])
+
+        def injected(phase: str) -> int:
+            listener = process_group.start(f"listener_{phase}", [*vehicle.prefix, sys.executable, "-c", LISTENER, "12"],
+                                           host_env(vehicle, domain))  # fmt: skip
+            process_group.start(f"intruder_{phase}", [*intruder.prefix, sys.executable, "-c", INJECTOR, "12"],
+                                host_env(intruder, domain))  # fmt: skip
+            listener.popen.wait(timeout=60)
+            text = listener.log_path.read_text()
+            assert listener.popen.returncode == 0 and "plans received" in text, text
+            return int(text.split("plans received")[1].split()[0])
+
+        assert injected("open") > 0  # the attack: the ports are open to anyone on the link
+        for host in (rsu, vehicle):
+            firewall.apply(firewall.nft_ruleset(host.address, [host.peer], domain), host.prefix)
+        assert injected("closed") == 0 and firewall.dropped(vehicle.prefix) > 0
+        out = tmp_path / "received.json"
+        listener = process_group.start("smoke_listen", [*vehicle.prefix, *CLI, "smoke", "listen", "--out", str(out),
+                                                        "--timeout", "40"], host_env(vehicle, domain))  # fmt: skip
+        process_group.start(
+            "smoke_talk", [*rsu.prefix, *CLI, "smoke", "talk", "--duration", "40"], host_env(rsu, domain)
+        )
+        listener.popen.wait(timeout=60)
+        assert listener.popen.returncode == 0 and json.loads(out.read_text())["vehicles"][1]["v"] == 21.0
+    finally:
+        process_group.stop()
+        link.remove()
+    assert not {link.switch, *link.names} & set(namespaces()), "a namespace of the test was left behind"

@@ -41,7 +41,31 @@ def _ip(*args: str) -> None:
         raise NamespaceError(f"ip {' '.join(args)}: {done.stderr.strip() or done.returncode}")
 
 
-class TwoHosts:
+def _move_in(host: Host, link: str, prefix_length: int) -> None:
+    """Put veth end `link` into `host`'s namespace with its address, and bring it and lo up."""
+    _ip("link", "set", link, "netns", host.name)
+    _ip("-n", host.name, "addr", "add", f"{host.address}/{prefix_length}", "dev", link)
+    _ip("-n", host.name, "link", "set", link, "up")
+    _ip("-n", host.name, "link", "set", "lo", "up")
+
+
+class _Namespaces:
+    """Network namespaces a `with` block made: deleted on exit (their veth ends go with them)."""
+
+    created: list[str]
+
+    def __exit__(self, *exc) -> bool:
+        self.remove()
+        return False
+
+    def remove(self) -> None:
+        """Delete the namespaces this object created."""
+        while self.created:
+            name = self.created.pop()
+            subprocess.run(["ip", "netns", "del", name], capture_output=True, timeout=30)
+
+
+class TwoHosts(_Namespaces):
     """`with TwoHosts() as (rsu, vehicle):` two namespaces joined by a veth pair."""
 
     def __init__(self, tag: int | None = None):
@@ -62,24 +86,51 @@ class TwoHosts:
                 self.created.append(name)
             _ip("link", "add", self.links[0], "type", "veth", "peer", "name", self.links[1])
             for host, link in zip((self.rsu, self.vehicle), self.links, strict=True):
-                _ip("link", "set", link, "netns", host.name)
-                _ip("-n", host.name, "addr", "add", f"{host.address}/30", "dev", link)
-                _ip("-n", host.name, "link", "set", link, "up")
-                _ip("-n", host.name, "link", "set", "lo", "up")
+                _move_in(host, link, 30)
         except BaseException:
             self.remove()
             raise
         return self.rsu, self.vehicle
 
-    def __exit__(self, *exc) -> bool:
-        self.remove()
-        return False
 
-    def remove(self) -> None:
-        """Delete the namespaces this object created (their veth ends go with them)."""
-        while self.created:
-            name = self.created.pop()
-            subprocess.run(["ip", "netns", "del", name], capture_output=True, timeout=30)
+class SharedLink(_Namespaces):
+    """`with SharedLink(("rsu", "veh", "other")) as hosts:` one namespace per role on one link
+    (a bridge in a switch namespace of its own, as hosts on one Ethernet segment or radio
+    channel), addresses from 10.232.0.0/16 (a /29 per run, from the process id); each host's
+    `peer` lists every other host. Removed on exit, also on an exception or Ctrl-C."""
+
+    def __init__(self, roles: tuple[str, ...], tag: int | None = None):
+        if not 2 <= len(roles) <= 6:
+            raise ValueError(f"a shared link holds 2-6 hosts (a /29), not {len(roles)}")
+        tag = os.getpid() if tag is None else tag
+        block = (tag % 8192) * 8  # the /29's network address within 10.232.0.0/16
+        addresses = [f"10.232.{(block + k + 1) // 256}.{(block + k + 1) % 256}" for k in range(len(roles))]
+        self.switch = f"pl{tag}-sw"
+        self.names = tuple(f"pl{tag}-{role}" for role in roles)
+        self.links = [(f"pl{tag % 100000}h{k}", f"pl{tag % 100000}s{k}") for k in range(len(roles))]
+        self.hosts = tuple(
+            Host(name, address, ",".join(a for a in addresses if a != address))
+            for name, address in zip(self.names, addresses, strict=True)
+        )
+        self.created: list[str] = []
+
+    def __enter__(self) -> tuple[Host, ...]:
+        try:
+            for name in (self.switch, *self.names):
+                _ip("netns", "add", name)
+                self.created.append(name)
+            _ip("-n", self.switch, "link", "add", "br0", "type", "bridge")
+            _ip("-n", self.switch, "link", "set", "br0", "up")
+            for host, (inside, outside) in zip(self.hosts, self.links, strict=True):
+                _ip("link", "add", inside, "type", "veth", "peer", "name", outside)
+                _ip("link", "set", outside, "netns", self.switch)
+                _ip("-n", self.switch, "link", "set", outside, "master", "br0")
+                _ip("-n", self.switch, "link", "set", outside, "up")
+                _move_in(host, inside, 29)
+        except BaseException:
+            self.remove()
+            raise
+        return self.hosts
 
 
 def namespaces() -> list[str]:
