@@ -35,6 +35,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControlCommand.msg"
   "msg/DriverTable.msg"
   "msg/Signature.msg"
+  "msg/VehicleEvent.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

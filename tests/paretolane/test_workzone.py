@@ -322,9 +322,9 @@ def _approach(tmp_path, v0: float, gap: float, guarded: bool):
     arm's way (guarded) or the first version's (its plan's speed under SUMO's default speed mode).
     Its least net gap and hardest deceleration, and whether SUMO saw a collision."""
     import libsumo as traci
-    from mpc_tracker.guard import GuardSettings
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.offline.workzone_run import _Run
+    from vehicle_sim.onboard_guard import GuardSettings
     from vehicle_sim.sumo_backend import ANGLE, DEFAULT_SPEED_MODE, POSITION, SPEED, braking_bound
 
     network = build_network(load_workzone(), tmp_path, CAPACITY)  # one lane, no closure

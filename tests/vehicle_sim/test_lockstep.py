@@ -144,3 +144,33 @@ def test_an_upstream_joiner_is_published_on_the_ramp_then_in_the_target_lane():
         outbox = run.outbox()
     ramp, target = [(t, 2, 2 * width) for t in (300.0, 300.1, 300.2, 300.3, 300.4, 300.5)], [(300.6, 0, width)]
     assert lanes[:7] == ramp + target and all(entry[1:] == (0, width) for entry in lanes[6:])
+
+
+def test_the_watchdog_must_be_below_the_step_timeout_and_have_the_fallbacks_settings():
+    from lc_ros.config_io import ConfigError
+
+    with pytest.raises(ConfigError, match=r"watchdog: 2 s; allowed 0 \(off\) or below step_timeout 2 s"):
+        lockstep(watchdog=2.0)
+    with pytest.raises(ConfigError, match="with the fallback's settings"):
+        lockstep(watchdog=1.0)  # no FallbackSettings given
+
+
+def test_a_silent_rsu_lets_the_run_go_on_with_av_lc_in_its_lane():
+    from vehicle_sim.fallback import FallbackSettings
+    from vehicle_sim.onboard_guard import GuardSettings
+
+    fallback = FallbackSettings(2.0, 1.0, 0.5, 0.1, GuardSettings(True, 6.0, 6.0, 2.0, 9.0, 0.1))
+    lines: list[str] = []
+    t = Timing(**{**TIMING.__dict__, "publish_lead": 0.0, "watchdog": 1.0})
+    run = Lockstep(CONFIG, DRIVERS, t, PREFIX, lines.append, lines.append, None, fallback)
+    run.outbox()
+    run.timed_out(10.0)
+    run.timed_out(10.9)  # within the watchdog: still waiting
+    assert run.waiting_for() is not None and run.events == []
+    run.timed_out(11.1)
+    assert run.waiting_for() is None and run.rsu_silent
+    assert run.events == ["t = 300.00 s: no plan within the 1 s watchdog: the RSU is silent; AV_LC keeps its lane "
+                          "and asks no more"]  # fmt: skip
+    while run.advance():
+        assert run.outbox().requests == []  # it asks no more
+    assert run.t_ns == messages.ns_from_seconds(301.0)  # the infeasible hold, then the end

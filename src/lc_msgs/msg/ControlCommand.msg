@@ -1,6 +1,6 @@
 # Command from the tracker to AV_LC's actuators (kinematic bicycle model, paper eq. 12).
 uint8 GUARD_NONE = 0        # the tracker's command as it is
-uint8 GUARD_SAFE_SPEED = 1  # bounded by the onboard safety layer's safe speed (mpc_tracker/guard.py)
+uint8 GUARD_SAFE_SPEED = 1  # bounded by the onboard safety layer's safe speed (vehicle_sim/onboard_guard.py)
 uint8 GUARD_EMERGENCY = 2   # the layer brakes at the emergency deceleration
 
 std_msgs/Header header   # stamp = simulation time of the state the command answers

@@ -53,5 +53,6 @@ TOPIC_PLAN = "/rsu/plan"
 TOPIC_FRONT = "/rsu/pareto_front"
 TOPIC_CONTROL = "/av_lc/control"
 TOPIC_DRIVERS = "/traffic/drivers"
+TOPIC_EVENTS = "/traffic/events"  # lc_msgs/VehicleEvent: what a vehicle did on its own (the watchdog)
 TOPIC_MARKERS = "/viz/vehicles"
 TOPIC_PLAN_PATH = "/viz/plan_path"

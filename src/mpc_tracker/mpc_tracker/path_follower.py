@@ -7,7 +7,7 @@ speed tracks the plan's speed profile (the plan's acceleration plus a speed feed
 never accelerates beyond what its IDM allows behind the nearest vehicle ahead in a lane its
 body overlaps and in the lane it moves into (a leader that brakes, a queue; a vehicle beside
 it is no leader), bounded at its emergency deceleration and by the onboard safety layer
-(`mpc_tracker.guard`, as the node graph's tracker bounds its commands). Where the next step's lateral move
+(`vehicle_sim.onboard_guard`, as the node graph's tracker bounds its commands). Where the next step's lateral move
 would overlap another vehicle (one that moved in beside it), or leave its body over the lane
 line with its centre short of it without room in the target lane for as long as its centre
 needs to get over (`room_to_enter`, at most STRADDLE_TIME), it holds its lateral position (or, over
@@ -23,8 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from rsu_planner.quintic import quintic_coefficients
 from vehicle_sim.car_following import IdmParams, idm_acceleration_scalar
-
-from mpc_tracker.guard import GuardSettings, guard_command
+from vehicle_sim.onboard_guard import GuardSettings, guard_command
 
 SPEED_GAIN = 1.0  # 1/s: the speed feedback on the plan's profile
 MAX_HEADING = math.radians(30.0)  # the steepest it moves sideways relative to the road (a car at low speed)
@@ -39,7 +38,7 @@ def poly(c, tau: float, derivative: int = 0) -> float:
 
 
 def guarded_accel(accel: float, rows, headings, closure, lane_width: float, guard: GuardSettings) -> float:
-    """`accel` of the vehicle rows[0] through the onboard safety layer (mpc_tracker.guard) toward everyone
+    """`accel` of the vehicle rows[0] through the onboard safety layer (vehicle_sim.onboard_guard) toward everyone
     ahead in a lane its body occupies; rows (x_front, y, v, length, width) in road coordinates, their
     headings; `closure` (start, length) or None: a standing obstacle on the origin lane."""
     if closure is not None:
@@ -63,7 +62,7 @@ class PathFollower:
     idm: IdmParams
     max_accel: float  # the plan's acceleration bound (m/s^2)
     emergency_decel: float  # m/s^2
-    guard: GuardSettings | None = None  # the onboard safety layer (mpc_tracker.guard), if on
+    guard: GuardSettings | None = None  # the onboard safety layer (vehicle_sim.onboard_guard), if on
     held: int = field(default=0, init=False)  # steps the lateral motion was held
     holding: bool = field(default=False, init=False)  # held in the last step
 

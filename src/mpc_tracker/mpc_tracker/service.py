@@ -4,8 +4,9 @@ The mpc_tracker node holds one `TrackerService` and publishes the ControlCommand
 It tracks, per vehicle, the answer to the latest request it saw for that vehicle, once per
 request (plans that arrive before their request, which another topic carries, wait for it),
 each with its own LTV-MPC (`VehicleTrack`), every command bounded by the onboard safety layer
-(`mpc_tracker.guard`) toward the vehicles ahead in the state it answers; it answers every traffic state from each plan's
-t_start on, once per stamp and vehicle, while the state shows the vehicle as a lane changer
+(`vehicle_sim.onboard_guard`) toward the vehicles ahead in the state it answers; it answers
+every traffic state from each plan's t_start on, once per stamp and vehicle, while the state
+shows the vehicle as a lane changer
 (ROLE_AV_LC; the simulator gives one back to its model, published as an AV, once it has
 settled in its new lane: past t_end too); it keeps nothing across manoeuvres: a new plan
 drops the vehicle's old one, a simulation clock that goes back (a new run) drops every plan
@@ -18,9 +19,9 @@ from collections.abc import Callable
 
 import numpy as np
 from lc_ros.rejections import Rejections, kind_of
+from vehicle_sim.onboard_guard import GuardSettings, guard_command
 
 from lc_ros import messages, state_cdr, validation
-from mpc_tracker.guard import GuardSettings, guard_command
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
 

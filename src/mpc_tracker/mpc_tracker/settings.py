@@ -34,7 +34,7 @@ MPC_SCHEMA = {
     },
     "fallback": {"brake_decel": Field(float, 3.0, "m/s^2", "safe braking deceleration", _POS, 10.0)},
     "guard": {
-        "enabled": Field(bool, True, "", "the onboard safety layer bounds every command (mpc_tracker.guard)"),
+        "enabled": Field(bool, True, "", "the onboard safety layer bounds every command (vehicle_sim.onboard_guard)"),
         "decel": Field(float, 6.0, "m/s^2", "b: braking the safe speed leaves room for", 0.5, 12.0),
         "leader_decel": Field(float, 6.0, "m/s^2", "b_l: least braking assumed of a vehicle ahead", 0.5, 12.0),
         "standstill_gap": Field(float, 2.0, "m", "s0: net gap kept to a standing vehicle ahead", 0.0, 20.0),

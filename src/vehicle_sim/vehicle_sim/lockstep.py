@@ -19,6 +19,15 @@ every step waits for the command stamped with its state and drives AV_LC's bicyc
 with it. The stepping itself is the scenario's backend from t0 (vehicle_sim.engines: the
 builtin SceneSimulator, as in every offline run, or SUMO); `close()` ends a SUMO run.
 
+With a `watchdog` (s of wall clock, shorter than the step timeout) the run never waits longer
+for an input than it: no plan for a request, the RSU is silent: AV_LC keeps its lane and asks
+no more; no replan answer: no more replans are asked for (a tracker that waits for the answer goes
+silent in turn); no
+command for AV_LC in stage 2: the car drives itself from that step (vehicle_sim.fallback:
+finish or abort the lane change, the onboard safety layer bounding it) and is given back to its
+car-following model once settled. Each is an event (`events`, logged and published); a run
+whose inputs all come in time is the same with or without it.
+
 A scene with further lane changers (`lane_change.more_lane_changers`, SUMO) runs each one's
 side of the protocol as AV_LC's, plan once (`LaneChanger`): its own requests from t0, its
 plan, its commands from its t_start, its bicycle plant; at its t_end it arrives (SUMO's IDM
@@ -39,6 +48,7 @@ from lc_ros.rejections import Rejections
 from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
 from vehicle_sim.engines import close_simulator, scene_simulator, sumo_scene_simulator
+from vehicle_sim.fallback import FallbackSettings, fallback_command, fallback_lane
 from vehicle_sim.parameters import AV
 from vehicle_sim.replan_events import RETURNED, apply_decision, settle_lane_change
 from vehicle_sim.road import lane_y, settled_in_lane
@@ -114,6 +124,7 @@ class Timing:
     wheelbase: float  # m, AV_LC's bicycle plant
     receding_interval: float = 0.0  # s between replan requests while a lane change is active (0: plan once)
     receding_latency: float = 0.1  # s from a replan's state to the step its answer applies at
+    watchdog: float = 0.0  # s of wall clock an input is waited for before the vehicle goes on without it (0: off)
 
     @classmethod
     def of(cls, parameters: dict) -> Timing:
@@ -133,7 +144,13 @@ class Lockstep:
         info: Callable[[str], None],
         warn: Callable[[str], None],
         sumo_folder: str | None = None,
+        fallback: FallbackSettings | None = None,
     ):
+        if timing.watchdog > 0 and (timing.watchdog >= timing.step_timeout or fallback is None):
+            raise ConfigError(
+                f"watchdog: {timing.watchdog:g} s; allowed 0 (off) or below step_timeout {timing.step_timeout:g} s, "
+                "with the fallback's settings"
+            )
         if 0 < timing.receding_interval < timing.receding_latency:
             raise ConfigError(
                 f"receding_interval: {timing.receding_interval:g} s is shorter than receding_latency "
@@ -188,6 +205,11 @@ class Lockstep:
         self.revision = 0  # of the plan in use
         self.abort_end_ns: int | None = None
         self.others: list[LaneChanger] = []  # the further lane changers, once the scene is there
+        self.fallback = fallback
+        self.rsu_silent = False  # the watchdog saw no answer: no more requests or replans this run
+        self.tracker_silent = False  # the watchdog saw no command: AV_LC asks for no further lane change
+        self.fallback_lane: float | None = None  # the lane centre AV_LC drives itself to (the watchdog took it)
+        self.events: list[str] = []  # what the watchdog did, in order (the node logs and publishes each)
         self._enter_at_t0()  # nothing of the warm-up published (publish_lead 0): the scene starts now
 
     def _enter_at_t0(self) -> None:
@@ -209,18 +231,28 @@ class Lockstep:
         self._arrivals()
         requests = []
         av_lc_id = int(self.scene.ids[self.scene.av_lc])
-        if self.replan_ns is not None and self.t_ns >= self.replan_ns and not self.sim.finished:
+        if (
+            self.replan_ns is not None
+            and self.t_ns >= self.replan_ns
+            and not self.sim.finished
+            and not self._on_its_own
+        ):
             self.requests_made += 1
             request_id = self.request_prefix + self.requests_made
             latency_ns = messages.ns_from_seconds(self.timing.receding_latency)
             self.replan, self.replan_answer = (request_id, self.t_ns + latency_ns), None
             self.replan_ns += messages.ns_from_seconds(self.timing.receding_interval)
             requests.append(Request(request_id, av_lc_id, TARGET_LANE, self.t_ns, True, self.timing.receding_latency))
-        elif self.replan_ns is None and self.sim.t_start is None and self.t_ns >= self.next_request_ns:
+        elif (
+            self.replan_ns is None
+            and self.sim.t_start is None
+            and self.t_ns >= self.next_request_ns
+            and not self._on_its_own
+        ):
             self.requests_made += 1
             self.request_id, self.plan = self.request_prefix + self.requests_made, None
             requests.append(Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns))
-        for other in self.others:
+        for other in [] if self.rsu_silent else self.others:
             if (other.plan is None and other.request_id is None) or (
                 other.plan is not None and other.plan.status != validation.PLAN_STATUS_OK
                 and self.t_ns >= other.next_request_ns
@@ -276,13 +308,23 @@ class Lockstep:
         if self.request_id is not None and self.plan is None:
             t0 = self.t_ns / 1e9
             return f"plan on /rsu/plan for request {self.request_id} at t0 = {t0:.2f} s"
-        if self.replan is not None and self.t_ns >= self.replan[1] and self.replan_answer is None:
+        if (
+            self.replan is not None
+            and self.t_ns >= self.replan[1]
+            and self.replan_answer is None
+            and not self.rsu_silent
+        ):
             return f"replan answer on /rsu/plan for request {self.replan[0]} at t = {self.t_ns / 1e9:.2f} s"
         for other in self.others:
             if other.request_id is not None and other.plan is None:
                 return f"plan on /rsu/plan for request {other.request_id} (vehicle {other.vehicle_id})"
         self._receding_events()  # what applies at this step decides whether it needs a command
-        if self.t_ns < self.end_ns and self._in_stage2() and self.t_ns not in self.commands:
+        if (
+            self.t_ns < self.end_ns
+            and self._in_stage2()
+            and self.fallback_lane is None
+            and self.t_ns not in self.commands
+        ):
             return f"control command on /av_lc/control for t = {self.t_ns / 1e9:.2f} s"
         for other in self.others:
             if self.t_ns < self.end_ns and self._other_in_stage2(other) and self.t_ns not in other.commands:
@@ -320,8 +362,44 @@ class Lockstep:
             return
         if self._waiting_since is None or self._waiting_since[0] != what:
             self._waiting_since = (what, now)
+        elif self.timing.watchdog > 0 and now - self._waiting_since[1] > self.timing.watchdog and self._watchdog():
+            self._waiting_since = None
         elif now - self._waiting_since[1] > self.timing.step_timeout:
             raise MissingInputError(f"no {what} within {self.timing.step_timeout:g} s")
+
+    def _watchdog(self) -> bool:
+        """Go on without what this step waits for (module docstring); False where the watchdog does
+        not cover it (a further lane changer's command: the step timeout then ends the run)."""
+        t, late = self.t_ns / 1e9, f"within the {self.timing.watchdog:g} s watchdog"
+        if self.request_id is not None and self.plan is None:
+            self.rsu_silent, self.request_id = True, None
+            self._event(f"t = {t:.2f} s: no plan {late}: the RSU is silent; AV_LC keeps its lane and asks no more")
+        elif self.replan is not None and self.t_ns >= self.replan[1] and self.replan_answer is None:
+            self.rsu_silent = True
+            self._event(f"t = {t:.2f} s: no replan answer {late}: the RSU is silent; no more replans")
+        elif any(o.request_id is not None and o.plan is None for o in self.others):
+            self.rsu_silent = True
+            for other in self.others:
+                if other.request_id is not None and other.plan is None:
+                    other.request_id = None
+            self._event(f"t = {t:.2f} s: no plan {late} for a further lane changer: the RSU is silent")
+        elif self._in_stage2() and self.t_ns not in self.commands:
+            self.tracker_silent = True
+            self.fallback_lane = fallback_lane(self.vehicle[1], self.lane_width) if self.vehicle is not None else 0.0
+            where = "completes the lane change" if self.fallback_lane else "returns to its lane"
+            self._event(f"t = {t:.2f} s: no command {late}: AV_LC drives itself and {where}")
+        else:
+            return False
+        return True
+
+    @property
+    def _on_its_own(self) -> bool:
+        """The watchdog has seen the RSU or the tracker silent: AV_LC asks for nothing more."""
+        return self.rsu_silent or self.tracker_silent
+
+    def _event(self, text: str) -> None:
+        self.events.append(text)
+        self.warn(f"watchdog: {text}")
 
     def _in_stage2(self) -> bool:
         return self.sim.in_stage2(messages.seconds_from_ns(self.t_ns))
@@ -408,6 +486,7 @@ class Lockstep:
             self._enter_at_t0()
         else:
             self._receding_events()
+            self._fallback_settles()
             if self.t_ns >= self.end_ns:
                 return False
             if self.others:
@@ -421,10 +500,16 @@ class Lockstep:
     def _receding_events(self) -> None:
         """Before this step, in vehicle_sim.replan_events' order (the offline loop's too): a replan's
         answer that applies now, then AV_LC's arrival (car following from t_end) or the end of a return."""
-        if self.replan is not None and self.t_ns >= self.replan[1]:
+        if (
+            self.replan is not None
+            and self.t_ns >= self.replan[1]
+            and (self.replan_answer is not None or self.rsu_silent)
+        ):
             answer, self.replan, self.replan_answer = self.replan_answer, None, None
             t = messages.seconds_from_ns(self.t_ns)
-            if answer.status == validation.PLAN_STATUS_CANCELLED:
+            if answer is None:  # the RSU went silent (the watchdog): the active plan is driven on
+                pass
+            elif answer.status == validation.PLAN_STATUS_CANCELLED:
                 if self.plan is not None and apply_decision(self.sim, t, None):
                     self.info(f"t = {t:.1f} s: lane change cancelled ({answer.reason})")
                 self.plan = None
@@ -450,13 +535,42 @@ class Lockstep:
         return vehicle is not None and settled_in_lane(vehicle[1], vehicle[2], centre, self.config["lane_change"])
 
     def _av_lc_motion(self):
-        """AV_LC's (x, y, v, a) at the end of this step from the command, in stage 2; else None."""
+        """AV_LC's (x, y, v, a) at the end of this step from the command (or its own fallback's),
+        in stage 2; else None."""
         if not self._in_stage2():
             return None
         if self.vehicle is None:
             self.vehicle = self._plant_at(self.scene.av_lc)
-        self.vehicle, motion = self._drive(self.vehicle, self.commands)
+        if self.fallback_lane is not None:
+            self.vehicle, motion = self._drive_itself(self.vehicle)
+        else:
+            self.vehicle, motion = self._drive(self.vehicle, self.commands)
         return motion
+
+    def _drive_itself(self, vehicle: np.ndarray):
+        """The plant one step on by the car's own fallback (vehicle_sim.fallback) on this step's state."""
+        traffic = messages.vehicles_from_cdr(messages.traffic_state_cdr(self.t_ns, self._scene_columns()))
+        ego = traffic.index_of(int(self.scene.ids[self.scene.av_lc]))
+        accel, steer, _ = fallback_command(
+            ego, traffic, self.fallback_lane, self.lane_width, self.timing.wheelbase, self.fallback
+        )
+        self.commands.clear()  # a late command from a tracker that comes back is not taken any more
+        vehicle = bicycle.step(vehicle, accel, steer, self.timing.wheelbase, self.config["dt"])
+        return vehicle, (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), accel)
+
+    def _fallback_settles(self) -> None:
+        """AV_LC driving itself has settled in the lane it went to: its car-following model takes it
+        there (the target lane: arrived; its own: the lane change aborted)."""
+        if self.fallback_lane is None or not self._in_stage2() or not self._settled(self.vehicle, self.fallback_lane):
+            return
+        t = messages.seconds_from_ns(self.t_ns)
+        if self.fallback_lane > 0:
+            self.sim.finish_lane_change(self.lane_width)
+            self._event(f"t = {t:.2f} s: AV_LC settled in the target lane; car following there")
+        else:
+            self.sim.end_lane_change()
+            self._event(f"t = {t:.2f} s: AV_LC settled back in its lane; car following there")
+        self.vehicle, self.fallback_lane, self.replan_ns = None, None, None
 
     def _other_motion(self, other: LaneChanger):
         """A further lane changer's (x, y, v, a) at the end of this step, in its stage 2; else None."""

@@ -28,8 +28,9 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from lc_msgs.msg import ControlCommand, DriverTable, LaneChangePlan, LaneChangeRequest, TrafficState
+from lc_msgs.msg import ControlCommand, DriverTable, LaneChangePlan, LaneChangeRequest, TrafficState, VehicleEvent
 from lc_ros import messages, qos, signed_messages
+from vehicle_sim.fallback import FallbackSettings
 from vehicle_sim.lockstep import REQUEST_COUNTER_BITS, REQUEST_PREFIX_BITS, Lockstep, MissingInputError, Outbox, Timing
 from vehicle_sim.node_inputs import scenario_and_drivers
 from vehicle_sim.node_parameters import NODE_PARAMETERS
@@ -56,7 +57,12 @@ class VehicleSimNode(Node):
         timing = Timing.of(self.p)
         prefix = secrets.randbits(REQUEST_PREFIX_BITS) << REQUEST_COUNTER_BITS  # request ids unique across runs
         log = self.get_logger()
-        self.lockstep = Lockstep(self.config, drivers, timing, prefix, log.info, log.warning, self.p["sumo_folder"])
+        fallback = FallbackSettings.of(self.p, self.config["dt"])  # the car's own driving, if the tracker goes silent
+        self.lockstep = Lockstep(
+            self.config, drivers, timing, prefix, log.info, log.warning, self.p["sumo_folder"], fallback
+        )
+        self.events_pub = self.create_publisher(VehicleEvent, qos.TOPIC_EVENTS, qos.queue_qos())
+        self.events_published = 0
         self.clock_pub = self.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
         self.state_pub = self.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
         self.request_pub = self.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.queue_qos())
@@ -92,11 +98,21 @@ class VehicleSimNode(Node):
             table = DriverTable(header=Header(stamp=messages.stamp(out.t_ns)), names=names, engine=engine)
             table.ids, table.values = ids.astype(np.uint32).tolist(), values.ravel().tolist()
             self.drivers_pub.publish(table)
+        self.publish_events(out.t_ns)
         for request in out.requests:
             message = request.message()
             if self.signer is not None:
                 signed_messages.sign(message, self.signer, out.t_ns)
             self.request_pub.publish(message)
+
+    def publish_events(self, t_ns: int) -> None:
+        """The watchdog's events since the last call (lc_msgs/VehicleEvent)."""
+        lockstep = self.lockstep
+        for text in lockstep.events[self.events_published :]:
+            event = VehicleEvent(header=Header(stamp=messages.stamp(t_ns)), text=text)
+            event.vehicle_id = int(lockstep.scene.ids[lockstep.scene.av_lc]) if lockstep.scene is not None else 0
+            self.events_pub.publish(event)
+        self.events_published = len(lockstep.events)
 
     def wait_for_subscribers(self) -> None:
         expected, deadline = self.p["expected_subscribers"], time.monotonic() + self.p["startup_timeout"]
@@ -135,7 +151,8 @@ class VehicleSimNode(Node):
         """Deliver the last messages, then log the run's figures and write the timing file."""
         wall, log, lockstep = self.phases.elapsed(), self.get_logger(), self.lockstep
         if self.context.ok():  # reliable delivery of the last messages: recorders must not miss them
-            for publisher in (self.state_pub, self.clock_pub, self.request_pub, self.drivers_pub):
+            self.publish_events(lockstep.t_ns)
+            for publisher in (self.state_pub, self.clock_pub, self.request_pub, self.drivers_pub, self.events_pub):
                 publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
         simulated = lockstep.steps * self.config["dt"]
         factor = simulated / max(wall, 1e-9)

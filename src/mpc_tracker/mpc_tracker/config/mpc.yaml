@@ -21,7 +21,7 @@ bounds:
   steer_rate_max: 0.5       # |d delta/dt| (rad/s)
 fallback:
   brake_decel: 3.0          # deceleration of the safe braking command (m/s^2)
-guard:                      # onboard safety layer (mpc_tracker/guard.py): Gipps' safe speed to every vehicle ahead
+guard:                      # onboard safety layer (vehicle_sim/onboard_guard.py): Gipps' safe speed to every vehicle ahead
   enabled: true             # bound every command by it (false: the plan's command as it is) (-)
   decel: 6.0                # b, braking the safe speed leaves room for (m/s^2)
   leader_decel: 6.0         # b_l, least braking assumed of a vehicle ahead; harder if seen braking harder (m/s^2)

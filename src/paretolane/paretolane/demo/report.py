@@ -181,7 +181,7 @@ def write_report(folder: Path, results: dict, scenario_name: str) -> None:
         "hard / emergency braking events, collisions",
         lambda r: "{hard_braking_events} / {emergency_braking_events}, {collisions}".format(**r["safety"]),
     )
-    row("onboard safety layer (mpc_tracker.guard)", lambda r: r["onboard_layer"])
+    row("onboard safety layer (vehicle_sim.onboard_guard)", lambda r: r["onboard_layer"])
     for name, entry in (("selected", sel), ("baseline", base)):
         for text in entry.get("safety", {}).get("events", []):
             lines.append(f"- {name}: {text}")

@@ -9,7 +9,7 @@
 
 Each case runs the arms of `experiments.faults` (plan once holding its lane, plan once then
 car following, receding horizon) in the offline closed loop, whose tracker applies the
-onboard safety layer (`mpc_tracker.guard`). A case counts as avoidable when a reference
+onboard safety layer (`vehicle_sim.onboard_guard`). A case counts as avoidable when a reference
 driver in AV_LC's place at the onset, who holds its speed for REACTION s and then brakes at
 REFERENCE_DECEL to a stop, keeps a positive net gap to the vehicle ahead (`reference_avoids`);
 otherwise contact was unavoidable for such a driver and the case is reported apart.

@@ -79,6 +79,12 @@ def run_keys(folder: Path, unsigned: bool) -> Path | None:
     return folder / "keys"
 
 
+def _stopped(process) -> str:
+    status = process.popen.returncode
+    how = f"exited with status {status}" if status else "stopped unexpectedly"
+    return f"node {process.name} {how}:\n{process.log_tail()}"
+
+
 def run_graph(
     out_mcap: Path,
     env: dict[str, str],
@@ -144,19 +150,18 @@ def run_graph(
         )
         deadline = time.monotonic() + timeout
         while sim.popen.poll() is None:
-            failed = group.failed()
-            if failed:
-                raise GraphError(
-                    f"node {failed[0].name} exited with status {failed[0].popen.returncode}:\n{failed[0].log_tail()}"
-                )
-            gone = next((p for p in group.processes if p is not sim and p.popen.poll() is not None), None)
-            if gone is not None:
-                raise GraphError(f"node {gone.name} stopped unexpectedly:\n{gone.log_tail()}")
+            # the recorder gone ends the run; the planner or the tracker gone, the simulator goes on
+            # without it (its watchdog: the car stays safe on its own) and the run fails at its end
+            if recorder.popen.poll() is not None:
+                raise GraphError(_stopped(recorder))
             if time.monotonic() > deadline:
                 raise GraphError(f"simulation did not finish within {timeout:g} s")
             time.sleep(POLL)
         if sim.popen.returncode != 0:
             raise GraphError(f"node vehicle_sim exited with status {sim.popen.returncode}:\n{sim.log_tail()}")
+        gone = next((p for p in group.processes if p is not sim and p.popen.poll() is not None), None)
+        if gone is not None:
+            raise GraphError(_stopped(gone) + "\n(the simulator finished the run without it: its recording is kept)")
     # the group is stopped: the recorder has closed the MCAP on SIGINT
     if recorder.popen.returncode != 0:
         raise GraphError(f"recorder exited with status {recorder.popen.returncode}:\n{recorder.log_tail()}")

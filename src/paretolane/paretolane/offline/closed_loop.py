@@ -17,13 +17,13 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
-from mpc_tracker.guard import GuardSettings, guard_command
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPlanner, lateral_from_states
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
 from vehicle_sim.engines import close_simulator, scene_simulator
+from vehicle_sim.onboard_guard import GuardSettings, guard_command
 from vehicle_sim.replan_events import RETURNED, apply_decision, settle_lane_change
 from vehicle_sim.road import lane_y, settled_in_lane
 from vehicle_sim.run import SceneSimulator
@@ -79,7 +79,7 @@ class TrackedRun:
         self.record(k + 1)
 
     def _guarded(self, accel: float) -> float:
-        """The MPC's command through the onboard layer (`mpc_tracker.guard`), as the tracker applies it."""
+        """The MPC's command through the onboard layer (`vehicle_sim.onboard_guard`), as the tracker applies it."""
         sim, i = self.sim, self.scene.av_lc
         y = lane_y(sim.scene.lanes, self.config["lane_change"]["lane_width"])
         y[i] = self.vehicle[1]

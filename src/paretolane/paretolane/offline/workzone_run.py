@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 from lc_ros.config_io import ConfigError
-from mpc_tracker.guard import GuardSettings
 from mpc_tracker.path_follower import PathFollower, guarded_accel, heading_angle, poly
 from mpc_tracker.settings import load_mpc_settings
 from vehicle_sim.car_following import IdmParams
+from vehicle_sim.onboard_guard import GuardSettings
 from vehicle_sim.road import ORIGIN_LANE, RAMP_LANE, ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
 from vehicle_sim.sumo_backend import (
     ACCELERATION,
@@ -397,7 +397,7 @@ class _Run:
 
     def _drive_by_sumo(self, t_next: float) -> None:
         """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
-        lanes), at the plan's speed bounded by the onboard safety layer (mpc_tracker.guard: the safe speed
+        lanes), at the plan's speed bounded by the onboard safety layer (vehicle_sim.onboard_guard: the safe speed
         toward every vehicle ahead in a lane its body occupies and the closure, to 9 m/s^2) and SUMO's safe
         speed, every step's braking bounded at the layer's emergency deceleration (braking_bound); done
         once in lane 1; given up (reported) when still in lane 0 `grace` after t_end."""

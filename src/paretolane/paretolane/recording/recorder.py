@@ -37,6 +37,7 @@ TOPICS = {
     qos.TOPIC_FRONT: ("lc_msgs/msg/ParetoFront", qos.latched_qos, STAMP_FIRST),
     qos.TOPIC_CONTROL: ("lc_msgs/msg/ControlCommand", qos.lockstep_qos, STAMP_FIRST),
     qos.TOPIC_DRIVERS: ("lc_msgs/msg/DriverTable", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_EVENTS: ("lc_msgs/msg/VehicleEvent", qos.queue_qos, STAMP_FIRST),
     qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", qos.latched_qos, STAMP_FIRST),
     qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", qos.lockstep_qos, STAMP_OF_FIRST_ELEMENT),
 }

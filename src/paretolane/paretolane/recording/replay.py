@@ -39,6 +39,7 @@ class Comparison:
         self.problems: list[str] = []
         self.rounded = False
         self.predicted_braking: dict[int, float] = {}  # follower id -> the plan's predicted min acceleration
+        self.unanswered = 0  # requests made after the RSU went silent (the watchdog's event): no answer to compare
 
     def same(self, mine, theirs) -> bool:
         if isinstance(mine, (list, tuple)) or isinstance(theirs, (list, tuple)):
@@ -57,6 +58,8 @@ class Comparison:
     def verdict(self, what: str) -> str:
         if self.problems:
             return f"{what} NOT reproduced:\n  " + "\n  ".join(self.problems[:20])
+        if self.unanswered:
+            what += f" ({self.unanswered} later requests unanswered: the RSU went silent)"
         if self.rounded:
             return f"{what} reproduced to rounding (floats within {ROUNDING:g} relative: another machine's arithmetic)"
         return f"{what} reproduced exactly"
@@ -180,8 +183,13 @@ def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
             else:
                 answers += service.on_request(decoded)
     check = Comparison()
+    silent = any("the RSU is silent" in e.text for _, _, e in _decoded(path, {qos.TOPIC_EVENTS}))
+    unanswered = 0
     for answer in answers:
         mine, theirs = answer.plan, recorded.get(answer.plan.request_id)
+        if theirs is None and silent and mine.t0 >= max(p.t0 for p in recorded.values()):
+            unanswered += 1  # asked after the RSU went silent (the simulator's watchdog): never answered
+            continue
         if theirs is None:
             check.problems.append(f"request {mine.request_id}: no recorded answer")
             continue
@@ -194,8 +202,9 @@ def reproduce_through_service(path: Path, inputs, requests: list) -> list[str]:
             and check.same(list(mine.y_coeffs), list(theirs.y_coeffs))
         ):
             check.problems.append(f"request {mine.request_id}: quintics differ")
-    if len(answers) != len(recorded):
+    if len(answers) - unanswered != len(recorded):
         check.problems.append(f"{len(recorded)} plans recorded, {len(answers)} replanned")
+    check.unanswered = unanswered
     return check
 
 
@@ -323,6 +332,8 @@ def check_run(path: Path, inputs, keys: Path | None = None) -> int:
     safety = run_safety(log, inputs.drivers, t0)
     print(f"safety from t0 = {t0:.1f} s: {safety_line(safety)}")
     print(f"onboard safety layer: {guard_summary(log)}")
+    for _, _, event in _decoded(path, {qos.TOPIC_EVENTS}):  # what the vehicle did on its own (watchdog)
+        print(f"vehicle {event.vehicle_id} on its own: {event.text}")
     predicted = getattr(check, "predicted_braking", {})
     for vehicle, figures in safety["followers"].items():
         planned = f" (predicted {predicted[vehicle]:.2f})" if vehicle in predicted else ""

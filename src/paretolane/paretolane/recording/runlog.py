@@ -21,11 +21,11 @@ PER_STEP = ("t", "wall", "lanes", "x_front", "y_front", "heading", "v", "a", "je
 
 @dataclass(frozen=True)
 class GuardEvent:
-    """A step at which the onboard safety layer (mpc_tracker.guard) bounded a lane changer's command."""
+    """A step at which the onboard safety layer (vehicle_sim.onboard_guard) bounded a lane changer's command."""
 
     t: float  # s, the state the command answers
     vehicle_id: int
-    kind: int  # mpc_tracker.guard.GUARD_SAFE_SPEED or GUARD_EMERGENCY
+    kind: int  # vehicle_sim.onboard_guard.GUARD_SAFE_SPEED or GUARD_EMERGENCY
     planned: float  # m/s^2, the tracker's command
     applied: float  # m/s^2, the command after the layer
     ahead_id: int  # the vehicle ahead that bounded it

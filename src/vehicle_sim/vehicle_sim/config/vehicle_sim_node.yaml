@@ -4,6 +4,15 @@
 expected_subscribers: 0     # wait for this many /traffic/state subscribers before publishing (-), 0..100
 startup_timeout: 30.0       # time to wait for those subscribers (s), 0..600
 step_timeout: 20.0          # time to wait for a step's input, the plan or a command, before exit status 3 (s), 0.1..600
+watchdog: 10.0              # wall time an input is waited for before the vehicle goes on without it: a silent RSU leaves AV_LC in its lane, a silent tracker hands it to its own fallback (s), 0 = off, below step_timeout
+fallback_lateral_time: 2.0  # the car's own fallback: time to close its lateral offset to the lane centre (s), 0.1..60
+fallback_max_lateral_speed: 1.0  # the fallback's fastest sideways motion (m/s), 0.1..5
+fallback_heading_time: 0.5  # the fallback: time to reach the heading that lateral speed needs (s), 0.05..10
+fallback_max_steer: 0.1     # the fallback's steering bound (rad), 0.01..0.6
+fallback_decel: 6.0         # its safety layer (vehicle_sim.onboard_guard): braking the safe speed leaves room for (m/s^2), 1..9
+fallback_leader_decel: 6.0  # its safety layer: least braking assumed of a vehicle ahead (m/s^2), 1..12
+fallback_standstill_gap: 2.0  # its safety layer: net gap kept to a standing vehicle ahead (m), 0..20
+fallback_emergency_decel: 9.0  # its safety layer: the hardest it brakes, a car's emergency deceleration (m/s^2), 1..12
 tail: 10.0                  # time simulated after t_end (s), 0..600
 infeasible_hold: 30.0       # time simulated after t0 while no plan is feasible (s), 0..600
 replan_interval: 1.0        # time between lane-change requests while no plan is feasible (s), 0.1..60

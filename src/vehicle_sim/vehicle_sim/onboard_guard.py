@@ -1,5 +1,9 @@
 """The onboard longitudinal safety layer: no plan drives the car into a vehicle ahead of it.
 
+The car's, whoever drives it: the tracker bounds every command with it (mpc_tracker.service),
+the plan-once work-zone arms' path follower too, and the car's own fallback when the tracker
+goes silent (vehicle_sim.fallback).
+
 Whatever the tracker commands is bounded, every control step, by a safe speed toward every
 vehicle ahead in every lane the car's body occupies when it reaches that vehicle. Lanes are
 bands `lane_width` wide centred on y = k lane_width (the road frame of lc_msgs/VehicleState);

@@ -1,4 +1,4 @@
-"""The onboard safety layer (mpc_tracker.guard): Gipps' safe speed by hand, the lane bands, who
+"""The onboard safety layer (vehicle_sim.onboard_guard): Gipps' safe speed by hand, the lane bands, who
 counts as ahead, the emergency bound, the scalar reference, the tracker applying it, and the
 leader-brakes fault over a grid (experiments.fault_sweep) with every arm."""
 
@@ -8,7 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from mpc_tracker.guard import (
+from mpc_tracker.settings import load_mpc_settings
+from vehicle_sim.onboard_guard import (
     GUARD_EMERGENCY,
     GUARD_NONE,
     GUARD_SAFE_SPEED,
@@ -18,7 +19,6 @@ from mpc_tracker.guard import (
     guard_command_scalar,
     safe_speed,
 )
-from mpc_tracker.settings import load_mpc_settings
 
 SETTINGS = GuardSettings(True, decel=6.0, leader_decel=6.0, standstill_gap=2.0, emergency_decel=9.0, step=0.1)
 LANE = 3.5
