@@ -19,7 +19,8 @@ MODULES=(
   "src/rsu_planner/rsu_planner/evaluation.py|tests/rsu_planner/test_planner.py|not cli and not modes and not bad_input and not split_evaluation|on"
   "src/vehicle_sim/vehicle_sim/kernels.py|tests/vehicle_sim/test_car_following.py tests/vehicle_sim/test_platoon.py||off"
   "src/vehicle_sim/vehicle_sim/platoon.py|tests/vehicle_sim/test_platoon.py||on"
-  "src/mpc_tracker/mpc_tracker/guard.py|tests/mpc_tracker/test_guard.py|not over_a_grid|on"
+  "src/vehicle_sim/vehicle_sim/onboard_guard.py|tests/vehicle_sim/test_onboard_guard.py|not over_a_grid|on"
+  "src/vehicle_sim/vehicle_sim/fallback.py|tests/vehicle_sim/test_fallback.py tests/integration/test_watchdog.py|not over_the_graph|off"
   "src/rsu_planner/rsu_planner/request_queue.py|tests/integration/test_services.py|planner or queue or request or flood or share|on"
 )
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
