@@ -49,10 +49,12 @@ def sweep_tracker(clean, after: float, timing=None):
     y = assert_safe(run)
     assert run.events[0].startswith(f"t = {t_start + after:.2f} s: no command")
     over = y[: round((after + t_start - 300.0) / CONFIG["dt"]) + 1][-1] > LANE / 2  # where it was then
-    if over:  # past the line: it completes the lane change and is given back to its model there
-        assert "completes the lane change" in run.events[0] and "settled in the target lane" in run.events[1]
+    completes = "completes the lane change" in run.events[0]
+    assert completes or not over  # over the line, it never turns back
+    if completes:  # over the line or the target lane clear: on, and given back to its model there
+        assert "settled in the target lane" in run.events[1]
         assert y[-1] == pytest.approx(LANE, abs=CONFIG["lane_change"]["arrival_offset"])
-    else:  # not yet over: it returns to its lane, or stands behind the stopped car, inside its lane
+    else:  # not over, the target lane not clear: back to its lane, or standing behind the stopped car in it
         assert "returns to its lane" in run.events[0]
         assert abs(y[-1]) + 0.5 * float(vehicles_from_cdr(next(iter(run.states.values()))).width.max()) < LANE / 2
     return run

@@ -2,14 +2,17 @@
 lane change on its own and never brakes beyond the onboard safety layer.
 
 The lockstep hands AV_LC to it once no command has come within the watchdog
-(vehicle_sim.lockstep). Which lane: the one its centre is in (over the line, the target lane:
-the lane change is completed; not yet, its own lane: it is aborted), the conservative choice
-that never crosses the line again. Lateral: toward that lane's centre at a lateral speed of
-(y_ref - y) / `lateral_time`, at most `max_lateral_speed`, reached through the heading within
-`heading_time`; the steering that turns the kinematic bicycle at that rate (phi' = v tan(delta)
-/ l, paper eq. 12), at most `max_steer`. Longitudinal: its speed held (a command of 0) and
-bounded by the onboard safety layer (vehicle_sim.onboard_guard) toward every vehicle ahead in
-a lane its body occupies: Gipps' car following, braking at most at the emergency deceleration.
+(vehicle_sim.lockstep). Which lane, decided once when it takes over, on the car's own check:
+the target lane (the lane change completed) when its centre is already over the line or the
+target lane is clear by the onboard layer's own rule (`target_lane_clear`: Gipps' safe speed
+of the car behind the target lane's leader, and of the target lane's follower behind the car,
+at least their speeds now); else its own lane (the lane change aborted). Lateral: toward that
+lane's centre at a lateral speed of (y_ref - y) / `lateral_time`, at most `max_lateral_speed`,
+reached through the heading within `heading_time`; the steering that turns the kinematic
+bicycle at that rate (phi' = v tan(delta) / l, paper eq. 12), at most `max_steer`.
+Longitudinal: its speed held (a command of 0) and bounded by the onboard safety layer
+(vehicle_sim.onboard_guard) toward every vehicle ahead in a lane its body occupies: Gipps' car
+following, braking at most at the emergency deceleration.
 """
 
 from __future__ import annotations
@@ -17,7 +20,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from vehicle_sim.onboard_guard import MIN_SPEED, GuardAction, GuardSettings, guard_command
+import numpy as np
+
+from vehicle_sim.onboard_guard import MIN_SPEED, GuardAction, GuardSettings, band_range, guard_command, safe_speed
 
 
 @dataclass(frozen=True)
@@ -40,10 +45,40 @@ class FallbackSettings:
                    p["fallback_max_steer"], guard)  # fmt: skip
 
 
-def fallback_lane(y: float, lane_width: float) -> float:
+def fallback_lane(y: float, lane_width: float, clear: bool) -> float:
     """The centre the car goes to: the target lane's (y = lane_width) once its centre is over the
-    line, else its own (y = 0)."""
-    return lane_width if y > 0.5 * lane_width else 0.0
+    line or that lane is `clear`, else its own (y = 0)."""
+    return lane_width if y > 0.5 * lane_width or clear else 0.0
+
+
+def target_lane_clear(ego: int, traffic, lane_width: float, guard: GuardSettings) -> bool:
+    """Whether the car may enter the target lane (centred at y = lane_width) now: toward the
+    nearest vehicle ahead in it and for the nearest one behind it toward the car, Gipps' safe
+    speed (vehicle_sim.onboard_guard.safe_speed, the layer's b, b_l, s0 and step) is at least
+    the speed each drives at now. `traffic`: lc_msgs Vehicles, every vehicle as the state shows it."""
+    x_front, v, length = np.asarray(traffic.x_front, float), np.asarray(traffic.v, float), np.asarray(traffic.length)
+    low, high = band_range(np.asarray(traffic.y, float), np.asarray(traffic.width, float), lane_width)
+    in_target = (low <= 1) & (high >= 1)
+    in_target[ego] = False
+    ahead = np.flatnonzero(in_target & (x_front > x_front[ego]))
+    behind = np.flatnonzero(in_target & (x_front <= x_front[ego]))
+    if ahead.size:
+        leader = ahead[np.argmin(x_front[ahead])]
+        gap = x_front[leader] - length[leader] - x_front[ego]
+        if (
+            safe_speed(gap, v[ego], v[leader], guard.leader_decel, guard.decel, guard.step, guard.standstill_gap)
+            < v[ego]
+        ):
+            return False
+    if behind.size:
+        follower = behind[np.argmax(x_front[behind])]
+        gap = x_front[ego] - length[ego] - x_front[follower]
+        if (
+            safe_speed(gap, v[follower], v[ego], guard.leader_decel, guard.decel, guard.step, guard.standstill_gap)
+            < v[follower]
+        ):
+            return False
+    return True
 
 
 def fallback_steering(y: float, heading: float, v: float, y_ref: float, wheelbase: float, s: FallbackSettings) -> float:

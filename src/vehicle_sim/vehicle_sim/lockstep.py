@@ -48,7 +48,7 @@ from lc_ros.rejections import Rejections
 from lc_ros import messages, validation
 from vehicle_sim import bicycle, faults
 from vehicle_sim.engines import close_simulator, scene_simulator, sumo_scene_simulator
-from vehicle_sim.fallback import FallbackSettings, fallback_command, fallback_lane
+from vehicle_sim.fallback import FallbackSettings, fallback_command, fallback_lane, target_lane_clear
 from vehicle_sim.parameters import AV
 from vehicle_sim.replan_events import RETURNED, apply_decision, settle_lane_change
 from vehicle_sim.road import lane_y, settled_in_lane
@@ -385,7 +385,11 @@ class Lockstep:
             self._event(f"t = {t:.2f} s: no plan {late} for a further lane changer: the RSU is silent")
         elif self._in_stage2() and self.t_ns not in self.commands:
             self.tracker_silent = True
-            self.fallback_lane = fallback_lane(self.vehicle[1], self.lane_width) if self.vehicle is not None else 0.0
+            traffic = messages.vehicles_from_cdr(messages.traffic_state_cdr(self.t_ns, self._scene_columns()))
+            ego = traffic.index_of(int(self.scene.ids[self.scene.av_lc]))
+            clear = target_lane_clear(ego, traffic, self.lane_width, self.fallback.guard)
+            y = self.vehicle[1] if self.vehicle is not None else 0.0
+            self.fallback_lane = fallback_lane(y, self.lane_width, clear)
             where = "completes the lane change" if self.fallback_lane else "returns to its lane"
             self._event(f"t = {t:.2f} s: no command {late}: AV_LC drives itself and {where}")
         else:
@@ -522,7 +526,7 @@ class Lockstep:
                 )
                 self.stop_ns = messages.ns_from_seconds(answer.t_end + self.timing.tail)
                 self.info(f"t = {t:.1f} s: revision {answer.revision} ({answer.action}), t_end {answer.t_end:.1f} s")
-        if self.replan_ns is None or self.plan is None:
+        if self.replan_ns is None or self.plan is None or self.fallback_lane is not None:  # the fallback ends it
             return
         end_reached = self.t_ns >= messages.ns_from_seconds(self.plan.t_end)
         aborting, t = self.abort_end_ns is not None, messages.seconds_from_ns(self.t_ns)
