@@ -62,20 +62,16 @@ def target_lane_clear(ego: int, traffic, lane_width: float, guard: GuardSettings
     in_target[ego] = False
     ahead = np.flatnonzero(in_target & (x_front > x_front[ego]))
     behind = np.flatnonzero(in_target & (x_front <= x_front[ego]))
+    pairs = []  # (rear, front) pairs that must keep their speed
     if ahead.size:
-        leader = ahead[np.argmin(x_front[ahead])]
-        gap = x_front[leader] - length[leader] - x_front[ego]
-        if (
-            safe_speed(gap, v[ego], v[leader], guard.leader_decel, guard.decel, guard.step, guard.standstill_gap)
-            < v[ego]
-        ):
-            return False
+        pairs.append((ego, int(ahead[np.argmin(x_front[ahead])])))
     if behind.size:
-        follower = behind[np.argmax(x_front[behind])]
-        gap = x_front[ego] - length[ego] - x_front[follower]
+        pairs.append((int(behind[np.argmax(x_front[behind])]), ego))
+    for rear, front in pairs:
+        gap = x_front[front] - length[front] - x_front[rear]
         if (
-            safe_speed(gap, v[follower], v[ego], guard.leader_decel, guard.decel, guard.step, guard.standstill_gap)
-            < v[follower]
+            safe_speed(gap, v[rear], v[front], guard.leader_decel, guard.decel, guard.step, guard.standstill_gap)
+            < v[rear]
         ):
             return False
     return True
