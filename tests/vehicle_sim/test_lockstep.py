@@ -146,13 +146,16 @@ def test_an_upstream_joiner_is_published_on_the_ramp_then_in_the_target_lane():
     assert lanes[:7] == ramp + target and all(entry[1:] == (0, width) for entry in lanes[6:])
 
 
-def test_the_watchdog_must_be_below_the_step_timeout_and_have_the_fallbacks_settings():
+def test_a_watchdog_needs_the_fallbacks_settings_and_acts_only_below_the_step_timeout():
     from lc_ros.config_io import ConfigError
 
-    with pytest.raises(ConfigError, match=r"watchdog: 2 s; allowed 0 \(off\) or below step_timeout 2 s"):
-        lockstep(watchdog=2.0)
-    with pytest.raises(ConfigError, match="with the fallback's settings"):
+    with pytest.raises(ConfigError, match="watchdog: 1 s needs the fallback's settings"):
         lockstep(watchdog=1.0)  # no FallbackSettings given
+    run, _ = at_t0()
+    run.timing = Timing(**{**TIMING.__dict__, "watchdog": 5.0})  # at or above step_timeout 2 s: never acts
+    run.timed_out(10.0)
+    with pytest.raises(MissingInputError, match="within 2 s"):
+        run.timed_out(12.1)
 
 
 def test_a_silent_rsu_lets_the_run_go_on_with_av_lc_in_its_lane():

@@ -19,14 +19,14 @@ every step waits for the command stamped with its state and drives AV_LC's bicyc
 with it. The stepping itself is the scenario's backend from t0 (vehicle_sim.engines: the
 builtin SceneSimulator, as in every offline run, or SUMO); `close()` ends a SUMO run.
 
-With a `watchdog` (s of wall clock, shorter than the step timeout) the run never waits longer
-for an input than it: no plan for a request, the RSU is silent: AV_LC keeps its lane and asks
-no more; no replan answer: no more replans are asked for (a tracker that waits for the answer goes
-silent in turn); no
-command for AV_LC in stage 2: the car drives itself from that step (vehicle_sim.fallback:
-finish or abort the lane change, the onboard safety layer bounding it) and is given back to its
-car-following model once settled. Each is an event (`events`, logged and published); a run
-whose inputs all come in time is the same with or without it.
+With a `watchdog` (s of wall clock; one at or above the step timeout never acts: that ends the
+run first) the run never waits longer for an input than it: no plan for a request, the RSU is
+silent: AV_LC keeps its lane and asks no more; no replan answer: no more replans are asked for
+(a tracker that waits for the answer goes silent in turn); no command for AV_LC in stage 2:
+the car drives itself from that step (vehicle_sim.fallback: finish or abort the lane change,
+the onboard safety layer bounding it) and is given back to its car-following model once
+settled. Each is an event (`events`, logged and published); a run whose inputs all come in
+time is the same with or without it.
 
 A scene with further lane changers (`lane_change.more_lane_changers`, SUMO) runs each one's
 side of the protocol as AV_LC's, plan once (`LaneChanger`): its own requests from t0, its
@@ -146,11 +146,8 @@ class Lockstep:
         sumo_folder: str | None = None,
         fallback: FallbackSettings | None = None,
     ):
-        if timing.watchdog > 0 and (timing.watchdog >= timing.step_timeout or fallback is None):
-            raise ConfigError(
-                f"watchdog: {timing.watchdog:g} s; allowed 0 (off) or below step_timeout {timing.step_timeout:g} s, "
-                "with the fallback's settings"
-            )
+        if timing.watchdog > 0 and fallback is None:
+            raise ConfigError(f"watchdog: {timing.watchdog:g} s needs the fallback's settings (or 0: off)")
         if 0 < timing.receding_interval < timing.receding_latency:
             raise ConfigError(
                 f"receding_interval: {timing.receding_interval:g} s is shorter than receding_latency "

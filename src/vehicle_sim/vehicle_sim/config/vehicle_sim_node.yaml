@@ -4,7 +4,7 @@
 expected_subscribers: 0     # wait for this many /traffic/state subscribers before publishing (-), 0..100
 startup_timeout: 30.0       # time to wait for those subscribers (s), 0..600
 step_timeout: 20.0          # time to wait for a step's input, the plan or a command, before exit status 3 (s), 0.1..600
-watchdog: 10.0              # wall time an input is waited for before the vehicle goes on without it: a silent RSU leaves AV_LC in its lane, a silent tracker hands it to its own fallback (s), 0 = off, below step_timeout
+watchdog: 10.0              # wall time an input is waited for before the vehicle goes on without it: a silent RSU leaves AV_LC in its lane, a silent tracker hands it to its own fallback (s), 0 = off; at or above step_timeout it never acts
 fallback_lateral_time: 2.0  # the car's own fallback: time to close its lateral offset to the lane centre (s), 0.1..60
 fallback_max_lateral_speed: 1.0  # the fallback's fastest sideways motion (m/s), 0.1..5
 fallback_heading_time: 0.5  # the fallback: time to reach the heading that lateral speed needs (s), 0.05..10
