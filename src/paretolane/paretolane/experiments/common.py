@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import subprocess
 import sys
 import time
@@ -46,7 +47,8 @@ PAPER_V_B = {
     "peak_lateral_speed": 1.1,
 }
 
-PROGRESS_WIDTH = 30  # characters of the bar on a terminal
+PROGRESS_COLUMNS = 100  # characters of the progress bar's line on a terminal
+PROGRESS_TEXT = 40  # characters of the last task's label beside it
 
 
 def provenance(args: argparse.Namespace, inputs) -> dict:
@@ -99,30 +101,52 @@ class SerialPool:
         return SimpleNamespace(result=lambda: function(*args))
 
 
-def progress(done: int, total: int, text: str, elapsed: float) -> None:
-    """A bar with ETA on a terminal; one plain line per cell elsewhere (CI logs)."""
-    eta = elapsed / done * (total - done)
-    if sys.stdout.isatty():
-        filled = round(PROGRESS_WIDTH * done / total)
-        bar = "#" * filled + "-" * (PROGRESS_WIDTH - filled)
-        end = "\n" if done == total else ""
-        print(f"\r  [{bar}] {done}/{total} {elapsed:.0f} s, ETA {eta:.0f} s  {text[:40]:40}", end=end, flush=True)
-    else:
-        print(f"  [{done}/{total}] {text} ({elapsed:.1f} s, ETA {eta:.0f} s)", flush=True)
+class Progress:
+    """A campaign's progress: one tqdm bar with its ETA on a terminal; elsewhere (CI logs) one
+    plain line per finished task. `step(text)` as each one ends."""
+
+    def __init__(self, total: int):
+        self.total, self.done, self.started = total, 0, time.monotonic()
+        self.bar = None
+        if _terminal_columns() > 0:  # a terminal that has a size (a pty of 0 x 0 shows tqdm nothing)
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, ncols=PROGRESS_COLUMNS, file=sys.stdout, leave=True)
+
+    def step(self, text: str) -> None:
+        self.done += 1
+        if self.bar is not None:
+            self.bar.set_postfix_str(text[:PROGRESS_TEXT], refresh=False)
+            self.bar.update(1)
+            if self.done == self.total:
+                self.bar.close()
+            return
+        elapsed = time.monotonic() - self.started
+        eta = elapsed / self.done * (self.total - self.done)
+        print(f"  [{self.done}/{self.total}] {text} ({elapsed:.1f} s, ETA {eta:.0f} s)", flush=True)
+
+
+def _terminal_columns() -> int:
+    if not sys.stdout.isatty():
+        return 0
+    try:
+        return os.get_terminal_size(sys.stdout.fileno()).columns
+    except (OSError, ValueError):
+        return 0
 
 
 def run_cells(args, cells) -> list[tuple]:
     """Plan every (label, inputs) cell, in parallel with --jobs; results in cell order."""
-    results, started = [], time.monotonic()
+    results, bar = [], Progress(len(cells))
     with ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else SerialPool() as pool:
         futures = [pool.submit(plan_cell, cell_inputs) for _, cell_inputs in cells]
-        for k, ((label, _), future) in enumerate(zip(cells, futures, strict=True), start=1):
+        for (label, _), future in zip(cells, futures, strict=True):
             try:
                 cell = future.result()
             except (ConfigError, WarmupError) as error:
                 cell = {"status": "REJECTED", "reason": str(error), "front": []}
             results.append((label, cell))
-            progress(k, len(cells), f"{label}: {cell['status']}", time.monotonic() - started)
+            bar.step(f"{label}: {cell['status']}")
     return results
 
 

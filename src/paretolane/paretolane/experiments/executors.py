@@ -10,14 +10,13 @@ reporting) when no --address is given, and shut down after; an existing cluster 
 from __future__ import annotations
 
 import os
-import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
 from lc_ros.config_io import ConfigError
 
-from paretolane.experiments.common import progress
+from paretolane.experiments.common import Progress
 
 EXECUTORS = ("pool", "ray")
 
@@ -51,12 +50,12 @@ def run_tasks(
     if executor == "ray":
         return _run_on_ray(function, tasks, jobs, address, label, on_result, fresh_process)
     results: list[dict | None] = [None] * len(tasks)
-    started = time.monotonic()
+    bar = Progress(len(tasks))
     if jobs == 1 and not fresh_process:
         for k, task in enumerate(tasks):
             results[k] = function(task)
             on_result(task, results[k])
-            progress(k + 1, len(tasks), label(task, results[k]), time.monotonic() - started)
+            bar.step(label(task, results[k]))
         return results
     with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1 if fresh_process else None) as pool:
         futures = {pool.submit(on_one_thread, function, task): k for k, task in enumerate(tasks)}
@@ -71,7 +70,7 @@ def run_tasks(
                         f"the {done - 1} cases that ended are kept: run again to resume"
                     ) from None
                 on_result(tasks[k], results[k])
-                progress(done, len(tasks), label(tasks[k], results[k]), time.monotonic() - started)
+                bar.step(label(tasks[k], results[k]))
         except BaseException:  # a failed case or Ctrl-C: stop now, not after every queued case has run
             pool.shutdown(wait=True, cancel_futures=True)
             raise
@@ -111,14 +110,13 @@ def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_resul
         remote = ray.remote(max_calls=1)(on_one_thread) if fresh_process else ray.remote(on_one_thread)
         refs = [remote.remote(function, task) for task in tasks]
         index = {ref: k for k, ref in enumerate(refs)}
-        pending, started, done = list(refs), time.monotonic(), 0
+        pending, bar = list(refs), Progress(len(tasks))
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            done += 1
             k = index[ready[0]]
             result = ray.get(ready[0])
             on_result(tasks[k], result)
-            progress(done, len(tasks), label(tasks[k], result), time.monotonic() - started)
+            bar.step(label(tasks[k], result))
         return ray.get(refs)
     finally:
         ray.shutdown()
