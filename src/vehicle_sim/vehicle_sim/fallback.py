@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle_sim.onboard_guard import MIN_SPEED, GuardAction, GuardSettings, band_range, guard_command, safe_speed
+from vehicle_sim.onboard_guard import MIN_SPEED, GuardSettings, band_range, guard_command, safe_speed
 
 
 @dataclass(frozen=True)
@@ -87,13 +87,13 @@ def fallback_steering(y: float, heading: float, v: float, y_ref: float, wheelbas
 
 
 def fallback_command(ego: int, traffic, y_ref: float, lane_width: float, wheelbase: float, s: FallbackSettings):
-    """(acceleration, steering, the layer's action) for vehicle `ego` of `traffic` (lc_ros.messages.
-    Vehicles: every vehicle as the state shows it) going to the lane centred at `y_ref`."""
+    """(acceleration, steering) for vehicle `ego` of `traffic` (lc_ros.messages.Vehicles: every
+    vehicle as the state shows it) going to the lane centred at `y_ref`."""
     steer = fallback_steering(
         float(traffic.y_front[ego]), float(traffic.heading[ego]), float(traffic.v[ego]), y_ref, wheelbase, s
     )
-    action: GuardAction = guard_command(
+    action = guard_command(
         0.0, ego, traffic.x_front, traffic.y, traffic.heading, traffic.v, traffic.a, traffic.length,
         traffic.width, lane_width, s.guard,
     )  # fmt: skip
-    return action.accel, steer, action
+    return action.accel, steer

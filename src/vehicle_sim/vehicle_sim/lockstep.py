@@ -249,7 +249,7 @@ class Lockstep:
             self.requests_made += 1
             self.request_id, self.plan = self.request_prefix + self.requests_made, None
             requests.append(Request(self.request_id, av_lc_id, TARGET_LANE, self.t_ns))
-        for other in [] if self.rsu_silent else self.others:
+        for other in () if self.rsu_silent else self.others:  # a silent RSU: nobody asks again
             if (other.plan is None and other.request_id is None) or (
                 other.plan is not None and other.plan.status != validation.PLAN_STATUS_OK
                 and self.t_ns >= other.next_request_ns
@@ -382,8 +382,7 @@ class Lockstep:
             self._event(f"t = {t:.2f} s: no plan {late} for a further lane changer: the RSU is silent")
         elif self._in_stage2() and self.t_ns not in self.commands:
             self.tracker_silent = True
-            traffic = messages.vehicles_from_cdr(messages.traffic_state_cdr(self.t_ns, self._scene_columns()))
-            ego = traffic.index_of(int(self.scene.ids[self.scene.av_lc]))
+            traffic, ego = self._as_seen()
             clear = target_lane_clear(ego, traffic, self.lane_width, self.fallback.guard)
             y = self.vehicle[1] if self.vehicle is not None else 0.0
             self.fallback_lane = fallback_lane(y, self.lane_width, clear)
@@ -550,14 +549,17 @@ class Lockstep:
 
     def _drive_itself(self, vehicle: np.ndarray):
         """The plant one step on by the car's own fallback (vehicle_sim.fallback) on this step's state."""
-        traffic = messages.vehicles_from_cdr(messages.traffic_state_cdr(self.t_ns, self._scene_columns()))
-        ego = traffic.index_of(int(self.scene.ids[self.scene.av_lc]))
-        accel, steer, _ = fallback_command(
-            ego, traffic, self.fallback_lane, self.lane_width, self.timing.wheelbase, self.fallback
-        )
+        traffic, ego = self._as_seen()
+        accel, steer = fallback_command(ego, traffic, self.fallback_lane, self.lane_width, self.timing.wheelbase,
+                                        self.fallback)  # fmt: skip
         self.commands.clear()  # a late command from a tracker that comes back is not taken any more
-        vehicle = bicycle.step(vehicle, accel, steer, self.timing.wheelbase, self.config["dt"])
-        return vehicle, (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), accel)
+        return self._step_plant(vehicle, accel, steer)
+
+    def _as_seen(self):
+        """(lc_ros.messages.Vehicles, AV_LC's index): this step's state as the published TrafficState
+        shows it, what the tracker sees (front bumpers from centres, to the bit)."""
+        traffic = messages.vehicles_from_cdr(messages.traffic_state_cdr(self.t_ns, self._scene_columns()))
+        return traffic, traffic.index_of(int(self.scene.ids[self.scene.av_lc]))
 
     def _fallback_settles(self) -> None:
         """AV_LC driving itself has settled in the lane it went to: its car-following model takes it
@@ -591,10 +593,12 @@ class Lockstep:
         command = commands.pop(self.t_ns)
         for stale in [stamp for stamp in commands if stamp < self.t_ns]:
             del commands[stale]
-        vehicle = bicycle.step(
-            vehicle, command.acceleration, command.steering_angle, self.timing.wheelbase, self.config["dt"]
-        )
-        return vehicle, (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), command.acceleration)
+        return self._step_plant(vehicle, command.acceleration, command.steering_angle)
+
+    def _step_plant(self, vehicle: np.ndarray, accel: float, steer: float):
+        """The bicycle plant one step on: its new state and the engine's (x, y, v, a)."""
+        vehicle = bicycle.step(vehicle, accel, steer, self.timing.wheelbase, self.config["dt"])
+        return vehicle, (vehicle[0], vehicle[1], vehicle[3] * math.cos(vehicle[2]), accel)
 
     def close(self) -> None:
         if self.sim is not None:

@@ -12,15 +12,15 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lc_ros import qos
+from lc_ros.signed_messages import PERMITTED
+
+from paretolane.recording.recorder import TOPICS
 
 SIGNED_TOPICS = {
-    qos.TOPIC_STATE: "TrafficState",
-    qos.TOPIC_REQUEST: "LaneChangeRequest",
-    qos.TOPIC_PLAN: "LaneChangePlan",
-    qos.TOPIC_FRONT: "ParetoFront",
-    qos.TOPIC_CONTROL: "ControlCommand",
-}  # topic -> the kind lc_ros.signed_messages.PERMITTED names
+    topic: type_name.rsplit("/", 1)[1]
+    for topic, (type_name, _, _) in TOPICS.items()
+    if type_name.rsplit("/", 1)[1] in PERMITTED
+}  # recorded topic -> the kind lc_ros.signed_messages.PERMITTED names
 
 
 @dataclass
@@ -50,7 +50,7 @@ def run_keys_folder(mcap: Path) -> Path | None:
 
 def check_signatures(path: Path, keys: Path) -> SignatureCheck:
     """Every signed kind in the MCAP at `path` checked with the certificates in `keys`."""
-    from lc_ros.signed_messages import PERMITTED, canonical_bytes
+    from lc_ros.signed_messages import canonical_bytes
     from lc_ros.state_cdr import auth_of, signed_part
     from lc_ros.v2x_auth import Envelope, Verifier
     from rclpy.serialization import deserialize_message
