@@ -38,3 +38,17 @@ python3-ray-pip:
   debian:
     pip:
       packages: [ray]
+python3-commonroad-io-pip:
+  ubuntu:
+    pip:
+      packages: [commonroad-io]
+  debian:
+    pip:
+      packages: [commonroad-io]
+python3-commonroad-reactive-planner-pip:
+  ubuntu:
+    pip:
+      packages: [commonroad-reactive-planner]
+  debian:
+    pip:
+      packages: [commonroad-reactive-planner]

@@ -10,11 +10,14 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
     && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /paretolane
-COPY requirements.in ./
+COPY requirements.in requirements-peers.txt ./
 # Same pins as requirements.in, less what the ROS image provides through apt
-# (ros-jazzy-* wheels, colcon, catkin_pkg).
+# (ros-jazzy-* wheels, colcon, catkin_pkg); then the peers' CommonRoad stack as
+# scripts/setup.sh installs it (--no-deps: requirements-peers.txt says why).
 RUN grep -vE '^(ros-jazzy-|colcon-|catkin-pkg)' requirements.in \
-      | pip3 install --no-cache-dir --break-system-packages -r /dev/stdin
+      | pip3 install --no-cache-dir --break-system-packages -r /dev/stdin \
+    && pip3 install --no-cache-dir --break-system-packages --no-deps -r requirements-peers.txt
+ENV PROTOCOL_BUFFERS_PYTHON_IMPLEMENTATION=python
 
 COPY src ./src
 COPY config ./config

@@ -29,6 +29,9 @@ for _pl_pkg in "$_pl_root"/ros_ws/install/*/lib/*/; do
 done
 export PATH
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# commonroad-io 2024.3's protobuf files load only on protobuf's pure-Python implementation
+# (requirements-peers.txt; the peers also set it themselves when imported first)
+export PROTOCOL_BUFFERS_PYTHON_IMPLEMENTATION=python
 export PARETOLANE_ROOT="$_pl_root"
 case "${PARETOLANE_DDS_PROFILE:-loopback}" in
   off) unset FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE ;;

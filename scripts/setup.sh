@@ -10,13 +10,20 @@ python="${PYTHON:-python3}"
 
 hash_of() { sha256sum "$@" | sha256sum | cut -c1-16; }
 
-req_hash=$(hash_of requirements.txt)
+req_hash=$(hash_of requirements.txt requirements-peers.txt)
 if [ ! -f "$venv/.requirements-$req_hash" ]; then
   echo "[setup] creating $venv and installing pinned requirements (about a minute the first time)"
   "$python" -m venv "$venv"
   if ! "$venv/bin/pip" install --disable-pip-version-check -r requirements.txt >"$venv/pip-install.log" 2>&1; then
     grep -v '^WARNING: Location' "$venv/pip-install.log" | tail -40 >&2
     echo "[setup] pip install failed; full log: $venv/pip-install.log" >&2
+    exit 1
+  fi
+  # the peers' CommonRoad stack, its dependencies pinned in the file itself (why --no-deps: its header)
+  if ! "$venv/bin/pip" install --disable-pip-version-check --no-deps -r requirements-peers.txt \
+      >>"$venv/pip-install.log" 2>&1; then
+    grep -v '^WARNING: Location' "$venv/pip-install.log" | tail -40 >&2
+    echo "[setup] pip install of requirements-peers.txt failed; full log: $venv/pip-install.log" >&2
     exit 1
   fi
   rm -f "$venv"/.requirements-*

@@ -21,6 +21,10 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
   <exec_depend>python3-ray-pip</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- the peers (experiment peers, CommonRoad export); pinned in requirements-peers.txt -->
+  <exec_depend>python3-commonroad-io-pip</exec_depend>
+  <exec_depend>python3-commonroad-reactive-planner-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

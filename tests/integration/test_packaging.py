@@ -137,6 +137,9 @@ ROSDEP_KEYS = {  # import name -> the rosdep key package.xml must declare for it
     "mcap": "python3-mcap-pip",
     "mcap_ros2": "python3-mcap-ros2-support-pip",
     "ray": "python3-ray-pip",
+    "commonroad": "python3-commonroad-io-pip",
+    "commonroad_rp": "python3-commonroad-reactive-planner-pip",
+    "commonroad_clcs": "python3-commonroad-reactive-planner-pip",  # comes with the planner
 }
 
 
@@ -145,7 +148,7 @@ def test_package_xml_declares_every_third_party_import(package):
     """What a package's modules import from PyPI is in its package.xml (rosdep install pulls it);
     the -pip keys are defined in config/rosdep.yaml."""
     imported = set()
-    for module in (REPO_ROOT / "src" / package / package).glob("*.py"):
+    for module in (REPO_ROOT / "src" / package / package).rglob("*.py"):
         imported |= set(re.findall(r"^\s*(?:import|from)\s+([A-Za-z_0-9]+)", module.read_text(), re.MULTILINE))
     declared = set(
         re.findall(r"<exec_depend>([^<]+)</exec_depend>", (REPO_ROOT / "src" / package / "package.xml").read_text())

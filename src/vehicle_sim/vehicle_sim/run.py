@@ -77,6 +77,8 @@ class SceneSimulator(LaneChangeSchedule):
         self.noise = AccelerationNoise.of(self.params, self.dt, config["seed"])
         self.prescribed: dict[int, tuple[float, Callable[[float], float]]] = {}  # index -> (from, t -> accel)
         self.joins: list[tuple] = []  # (time, index, behind, model, place) still to come
+        # a planner on the car picks its gap as it goes: AV_LC enters the one it is beside at the insertion
+        self.insert_beside = False
 
     def prescribe(self, index: int, accel: Callable[[float], float], start: float) -> None:
         """From `start` on, drive vehicle `index` by the acceleration accel(t) instead of its
@@ -128,7 +130,7 @@ class SceneSimulator(LaneChangeSchedule):
         """AV_LC has arrived in the target lane: from now on it follows the vehicle ahead of the
         gap on its own car-following model (IDM), its motion no longer comes from outside."""
         if self.insertion_time is None:
-            self.leader = self.scene.leaders_after_insertion()
+            self.leader = self._insertion_leaders()
             self.insertion_time = self.t
         self.params.model[self.scene.av_lc] = AV
         self.y_av_lc = lane_width
@@ -149,7 +151,7 @@ class SceneSimulator(LaneChangeSchedule):
             self.joins.remove(join)
             self.join(*join[1:])
         if self.insertion_time is None and self.t_start is not None and self._inserts(t):
-            self.leader = self.scene.leaders_after_insertion()
+            self.leader = self._insertion_leaders()
             self.insertion_time = t
         if self.noise is not None:  # the drivers' noise over this step (0 for AV_LC and the obstacles)
             self._external[:] = self.noise.value
@@ -181,6 +183,21 @@ class SceneSimulator(LaneChangeSchedule):
                 self._seen.add(frozenset(pair))
                 self.collisions.append(CollisionEvent(self.state.t, *pair))
         return self.state
+
+    def _insertion_leaders(self) -> np.ndarray:
+        """Leaders once AV_LC is in the target lane: the scene's gap (the follower follows AV_LC),
+        or with `insert_beside` the gap AV_LC is beside now (by front bumper: the nearest
+        target-lane vehicle ahead leads it, the nearest behind follows it)."""
+        if not self.insert_beside:
+            return self.scene.leaders_after_insertion()
+        i, x = self.scene.av_lc, self.state.x
+        lane = np.array(self.scene.target_lane)
+        ahead, behind = lane[x[lane] >= x[i]], lane[x[lane] < x[i]]
+        leader = self.scene.leader.copy()
+        leader[i] = int(ahead[np.argmin(x[ahead])]) if ahead.size else -1
+        if behind.size:
+            leader[int(behind[np.argmax(x[behind])])] = i
+        return leader
 
     def _hold_at_contact(self, collided: np.ndarray) -> None:
         """A driven vehicle that reached its leader stays at contact (its front at the leader's

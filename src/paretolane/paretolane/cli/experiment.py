@@ -1,10 +1,13 @@
-"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights | mismatch | faults | workzone`.
+"""`paretolane experiment scenario | sensitivity | macro | table2 | random | weights | mismatch | faults | workzone
+| peers`.
 
 The paper's §V.B, §V.D (Fig. 14, Table 2) and §V.C, randomly drawn scenarios, and the §V.B
 plan over the cost weights the paper does not state (experiments.weights), and the
 plan-once RSU against drivers who are not its model (experiments.mismatch), and the
 plan-once against the receding-horizon RSU on deterministic faults (experiments.faults), and
-the RSU serving every AV at a work-zone bottleneck on SUMO (experiments.workzone).
+the RSU serving every AV at a work-zone bottleneck on SUMO (experiments.workzone), and the
+RSU against the planners users would run instead: MOBIL and CommonRoad's Frenet planner
+(experiments.peers).
 
 Each experiment calls the cores (no ROS graph), is deterministic, prints progress, and
 writes CSV + markdown + PNG under runs/experiments/<name>/ with a metadata.json recording
@@ -29,6 +32,7 @@ from paretolane.experiments.executors import EXECUTORS
 from paretolane.experiments.faults import faults_experiment
 from paretolane.experiments.macro import macro_experiment
 from paretolane.experiments.mismatch import DRAWS, MISMATCH_SEED, mismatch_experiment
+from paretolane.experiments.peers import PEER_DRAWS, peers_experiment
 from paretolane.experiments.random_draws import DRAWS_SEED, RANDOM_DRAWS, random_experiment
 from paretolane.experiments.scenario import scenario_experiment
 from paretolane.experiments.sensitivity import sensitivity_experiment
@@ -59,6 +63,11 @@ EXPERIMENTS = {
         "the RSU serving every AV at a work-zone bottleneck, on SUMO",
         ("executor", "workzone"),
     ),
+    "peers": (
+        peers_experiment,
+        "the RSU against MOBIL and CommonRoad's Frenet planner on the same scenes, closed loop",
+        ("n", "seed_draws", "executor"),
+    ),
 }
 # each group's options and the value an experiment without them reads (its runner reads args.<dest>)
 GROUP_DEFAULTS = {
@@ -88,7 +97,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> None:
     if group == "n":
-        default = RANDOM_DRAWS if name == "random" else DRAWS
+        default = {"random": RANDOM_DRAWS, "peers": PEER_DRAWS}.get(name, DRAWS)
         parser.add_argument("--n", type=at_least(int, 1), help=f"scenarios per setting (default {default})")
     elif group == "seed_draws":
         default = DRAWS_SEED if name == "random" else MISMATCH_SEED

@@ -23,6 +23,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         help="with --check: check every signature with these V2X keys (default: the run folder's keys/, if any)",
     )
+    parser.add_argument(
+        "--export-commonroad",
+        dest="commonroad",
+        type=Path,
+        metavar="OUT.xml",
+        help="write the run as a CommonRoad scenario: every vehicle a dynamic obstacle on its recorded trajectory",
+    )
     add_input_arguments(parser)
 
 
@@ -38,6 +45,10 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _main(args: argparse.Namespace) -> int:
+    if args.commonroad:  # the road's lane width: the scenario's (--scenario, as --check reads it)
+        return export_commonroad(
+            args.file, args.commonroad, inputs_from_args(args).scenario["lane_change"]["lane_width"]
+        )
     if not args.check:
         if args.rate <= 0:
             print("paretolane replay: --rate must be > 0", file=sys.stderr)
@@ -45,3 +56,21 @@ def _main(args: argparse.Namespace) -> int:
         return replay(args.file, args.rate)
     inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
     return check_run(args.file, inputs, args.keys or run_keys_folder(args.file))
+
+
+def export_commonroad(path: Path, out: Path, lane_width: float) -> int:
+    """The recorded run as a CommonRoad XML file (paretolane.peers.commonroad_scene.export_run)."""
+    from paretolane.peers.commonroad_scene import export_run
+    from paretolane.recording.runlog import read_run
+
+    if not out.parent.is_dir():
+        print(f"paretolane replay: --export-commonroad {out}: no such folder {out.parent}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    log = read_run(path)
+    try:
+        obstacles, steps = export_run(log, out, lane_width, f"{path}")
+    except ValueError as error:
+        print(f"paretolane replay: {path}: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"wrote {out}: {obstacles} vehicles on their recorded trajectories, {steps} steps")
+    return 0

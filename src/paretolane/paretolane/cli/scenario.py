@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
 import yaml
-from lc_ros.config_io import schema_yaml
+from lc_ros.config_io import ConfigError, schema_yaml
 from vehicle_sim.scenario import (
     SCENARIO_SCHEMA,
     build_scene,
@@ -24,8 +25,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--heatmap", dest="out", type=Path, help="also run from t0 and write a Fig. 11 speed heatmap PNG"
     )
     parser.add_argument(
-        "--horizon", type=at_least(float, 0.1), default=40.0, help="seconds after t0 to run with --heatmap"
-    )
+        "--horizon", type=at_least(float, 0.1), default=40.0,
+        help="seconds after t0 to run with --heatmap, and of the obstacles' prediction with --export-commonroad",
+    )  # fmt: skip
+    parser.add_argument(
+        "--export-commonroad", dest="commonroad", type=Path, metavar="OUT.xml",
+        help="write the scene at t0 as a CommonRoad scenario: the road, every vehicle but AV_LC as an "
+        "obstacle at constant velocity, AV_LC's planning problem to the target lane",
+    )  # fmt: skip
 
 
 def main(args: argparse.Namespace) -> int:
@@ -45,7 +52,26 @@ def main(args: argparse.Namespace) -> int:
         if len(scene.obstacles)
         else ""
     )
+    if args.commonroad:
+        write_scene_commonroad(config, scene, args.commonroad, args.horizon)
     return write_heatmap(config, scene, args.out, args.horizon) if args.out else 0
+
+
+def write_scene_commonroad(config: dict, scene, out: Path, horizon: float) -> None:
+    """The scene at t0 as a CommonRoad XML file (paretolane.peers.commonroad_scene)."""
+    from paretolane.peers.commonroad_scene import commonroad_scene, scene_snapshot, write_commonroad
+
+    if not out.parent.is_dir():
+        raise ConfigError(f"--export-commonroad {out}: no such folder {out.parent}")
+    width, dt = config["lane_change"]["lane_width"], config["dt"]
+    snapshot = scene_snapshot(scene, width)
+    steps = round(horizon / dt)
+    reach = float(np.max(snapshot.x_front)) + float(np.max(snapshot.v)) * horizon
+    scenario, problem = commonroad_scene(snapshot, scene.av_lc, width, dt, steps,
+                                         float(np.min(snapshot.x_front)) - 200.0, reach + 200.0,
+                                         name=config["name"])  # fmt: skip
+    write_commonroad(out, scenario, problem, f"paretolane scenario {config['name']}")
+    print(f"wrote {out}: {len(scenario.dynamic_obstacles)} obstacles, {steps} steps of {dt:g} s")
 
 
 def write_heatmap(config: dict, scene, out: Path, horizon: float) -> int:

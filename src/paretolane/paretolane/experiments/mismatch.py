@@ -93,13 +93,9 @@ def draw_seeds(args) -> tuple[int, ...]:
     return (args.seed if args.seed is not None else MISMATCH_SEED,)
 
 
-def case_tasks(args, inputs, seed: int | None = None, prefix: str = "") -> list[dict]:
-    """One task per (spread, draw) of the draws seeded with `seed` (default: the first of
-    `draw_seeds`), in a fixed order, ids led by `prefix`: both noise settings of a scenario share
-    its warm-up and its plan (the RSU sees the same state either way), so a task yields two cases."""
-    seed = draw_seeds(args)[0] if seed is None else seed
+def scenario_draws(seed: int, draws: int) -> list[list[str]]:
+    """The scenario overrides of `draws` scenes drawn from SCENARIO_DISTRIBUTIONS with `seed`."""
     rng = np.random.default_rng(seed)
-    draws = QUICK_DRAWS if args.quick else (args.n or DRAWS)
     scenarios = []
     for _ in range(draws):
         draw = {key: float(np.round(rng.uniform(*bounds), 1)) for key, bounds in SCENARIO_DISTRIBUTIONS.items()}
@@ -111,6 +107,15 @@ def case_tasks(args, inputs, seed: int | None = None, prefix: str = "") -> list[
                 f"target_lane.initial_speed={draw['target_lane.lead_speed']}",
             ]
         )
+    return scenarios
+
+
+def case_tasks(args, inputs, seed: int | None = None, prefix: str = "") -> list[dict]:
+    """One task per (spread, draw) of the draws seeded with `seed` (default: the first of
+    `draw_seeds`), in a fixed order, ids led by `prefix`: both noise settings of a scenario share
+    its warm-up and its plan (the RSU sees the same state either way), so a task yields two cases."""
+    seed = draw_seeds(args)[0] if seed is None else seed
+    scenarios = scenario_draws(seed, QUICK_DRAWS if args.quick else (args.n or DRAWS))
     mpc = load_mpc_settings()
     tasks = []
     for spread in QUICK_SPREADS if args.quick else SPREADS:
