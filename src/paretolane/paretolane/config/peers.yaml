@@ -8,6 +8,5 @@ mobil:
 frenet:
   replan_every: 3              # steps between plans: the reactive planner's replanning_frequency default (0.3 s at 0.1 s) (-)
   horizon_steps: 60            # its time_steps_computation default: the plan's horizon in steps of dt (-)
-  start_offset: 0.2            # AV_LC's lateral offset from which its lane change counts as started (m)
   road_behind: 200.0           # road modelled behind the rearmost vehicle (m)
   road_ahead: 600.0            # road modelled beyond the foremost vehicle (m)

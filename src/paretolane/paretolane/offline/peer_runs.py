@@ -9,9 +9,10 @@ bicycle plant, onboard safety layer), on the same scenes and drivers as the RSU'
 - `frenet_run`: CommonRoad's reactive planner (`peers.frenet`) drives AV_LC from t0, a new
   plan every `frenet.replan_every` steps from the state then; when it finds none the tracker
   keeps the last one (lane keeping past its end); with none at all, AV_LC brakes in its lane
-  at the tracker's fallback deceleration. Its lane change counts as started when AV_LC's
-  lateral offset reaches `frenet.start_offset`; the target lane's follower reacts from then
-  (the scenario's t_start rule; the lateral_overlap and t0 rules as the scenario says).
+  at the tracker's fallback deceleration. Its lane change counts as started when AV_LC's body
+  reaches the lane line (lateral offset (lane width - its width) / 2: a drift inside its lane
+  is no lane change); the target lane's follower reacts from then (the scenario's t_start
+  rule; the lateral_overlap and t0 rules as the scenario says).
 
 Both enter the gap AV_LC is beside when it goes (`SceneSimulator.insert_beside`), not a gap
 chosen beforehand, and hand AV_LC back to IDM in the target lane once its plant has settled
@@ -103,21 +104,27 @@ def mobil_run(scene, config: dict, settings: dict, mpc: dict, t_end: float, mobi
     return PeerRun(log, t_start, times, reason="" if t_start is not None else f"MOBIL's last verdict: {last}")
 
 
-def frenet_config(config: dict, frenet: dict) -> dict:
+def line_offset(config: dict, width: float) -> float:
+    """AV_LC's lateral offset (m) at which its body (of `width`) reaches the lane line."""
+    return (config["lane_change"]["lane_width"] - width) / 2
+
+
+def frenet_config(config: dict, width: float) -> dict:
     """The scenario for a Frenet run: its follower reacts when the lane change starts, which for a
-    planner without an execution point is the moment AV_LC leaves its lane centre."""
+    planner without an execution point is the moment AV_LC's body reaches the lane line."""
     lc = config["lane_change"]
     if lc["insertion_rule"] != "t_start":
         return config
     return {**config, "lane_change": {**lc, "insertion_rule": "lateral_overlap",
-                                      "insertion_lateral_offset": frenet["start_offset"]}}  # fmt: skip
+                                      "insertion_lateral_offset": line_offset(config, width)}}  # fmt: skip
 
 
 def frenet_run(scene, config: dict, settings: dict, mpc: dict, t_end: float, frenet: dict, planner) -> PeerRun:
     """The scene from t0 to t_end with `planner` (a peers.frenet.FrenetPlanner) driving AV_LC."""
     from paretolane.peers.commonroad_scene import Snapshot
 
-    config = frenet_config(config, frenet)
+    start = line_offset(config, float(scene.params.width[scene.av_lc]))
+    config = frenet_config(config, float(scene.params.width[scene.av_lc]))
     desired = float(as_observed(scene, prediction_drivers(settings)).params.desired_speed[scene.av_lc])
     width = config["lane_change"]["lane_width"]
     run = TrackedRun(scene, config, mpc, t_end)
@@ -149,7 +156,7 @@ def frenet_run(scene, config: dict, settings: dict, mpc: dict, t_end: float, fre
                     if reference is None:
                         reference = braking_reference(sim.t, float(s.x[i]), float(y[i]), float(v[i]),
                                                       mpc["fallback"]["brake_decel"], t_end)  # fmt: skip
-            if result.t_start is None and abs(sim.y_av_lc) >= frenet["start_offset"]:
+            if result.t_start is None and abs(sim.y_av_lc) >= start:
                 result.t_start = sim.t
             if not sim.finished and result.t_start is not None and run.settled(width):
                 sim.finish_lane_change(width)

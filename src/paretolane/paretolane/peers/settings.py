@@ -18,9 +18,6 @@ PEERS_SCHEMA = {
     "frenet": {
         "replan_every": Field(int, 3, "", "simulator steps between the reactive planner's plans", 1, 100),
         "horizon_steps": Field(int, 60, "", "the plan's horizon in steps of dt", 10, 200),
-        "start_offset": Field(
-            float, 0.2, "m", "AV_LC's lateral offset from which its lane change counts as started", 0.01, 2.0
-        ),
         "road_behind": Field(float, 200.0, "m", "road modelled behind the rearmost vehicle", 10.0, 5000.0),
         "road_ahead": Field(float, 600.0, "m", "road modelled beyond the foremost vehicle", 100.0, 10000.0),
     },
