@@ -1,4 +1,4 @@
-"""Collisions and the surrogate safety measures (SUMO's SSM definitions) on hand-built scenes.
+"""Collisions and the surrogate safety measures (SUMO's SSM definitions, lanes by occupancy) on hand-built scenes.
 
 Every expectation is computed by hand: a stopped leader, bodies that already overlap, a car
 half across the line, a cut-in from the side, a car alongside in the other lane, a pile-up.
@@ -71,8 +71,9 @@ def test_a_car_alongside_in_the_other_lane_is_nobodys_leader():
 
 def test_a_cut_in_counts_from_the_step_its_body_reaches_the_lane():
     """AV_LC moves 1 m/step toward the target lane 15 m (net) ahead of a follower closing at
-    10 m/s: no pair at y = 0 and 1 (|3.5 - 1| = 2.5 >= 2), a pair from y = 2 (1.5 < 2) with TTC
-    15 / 10 = 1.5 s at that step (the gap then closes 1 m per step: 14 m, TTC 1.4 s)."""
+    10 m/s: no pair at y = 0 (its body reaches 1 m, the line is at 1.75 m), a pair from y = 1
+    (its body reaches 2 m, over the line: the lane-occupancy convention) with TTC 14 / 10 = 1.4 s
+    at that step; the gap then closes 1 m per step."""
     y = [[0.0, 3.5], [1.0, 3.5], [2.0, 3.5], [3.0, 3.5]]
     x = [[20.0 + 2.0 * k, 0.0 + 3.0 * k] for k in range(4)]  # AV_LC 20 m/s, follower 30 m/s
     v = [[20.0, 30.0]] * 4
@@ -82,8 +83,29 @@ def test_a_cut_in_counts_from_the_step_its_body_reaches_the_lane():
     assert m["min_ttc_s"] == pytest.approx(1.2)
     assert m["min_ttc_t"] == pytest.approx(T0 + 3 * DT)
     assert m["min_ttc_pair"] == [5, 0]
-    before = surrogate_measures(scene(x[:2], v[:2], y[:2], [ROLE_AV_LC, ROLE_HV], ids=[0, 5]), T0)
+    before = surrogate_measures(scene(x[:1], v[:1], y[:1], [ROLE_AV_LC, ROLE_HV], ids=[0, 5]), T0)
     assert before["min_ttc_s"] is None  # not yet in the lane
+    crossing = surrogate_measures(scene(x[:2], v[:2], y[:2], [ROLE_AV_LC, ROLE_HV], ids=[0, 5]), T0)
+    assert crossing["min_ttc_s"] == pytest.approx(1.4) and crossing["min_ttc_t"] == pytest.approx(T0 + DT)
+
+
+@pytest.mark.parametrize("y_av_lc, in_old_lane", [(0.0, True), (1.5, True), (2.5, True), (2.8, False), (3.5, False)])
+def test_a_car_straddling_the_line_counts_against_both_lanes(y_av_lc, in_old_lane):
+    """AV_LC (2 m wide) at 20 m/s, a standing car 30 m (net) ahead in its old lane and a follower
+    10 m (net) behind it in the target lane at 25 m/s: the standing car is its leader while its
+    body still reaches into the old lane (y - 1 < 1.75: TTC 30 / 20 = 1.5 s), and the follower
+    follows it from the moment its body reaches the target lane (y + 1 > 1.75: TTC 10 / 5 = 2 s);
+    bodies beside each other never touch here (the car's centre is 1.5-3.5 m from theirs)."""
+    x = [[40.0, 75.0, 25.0]]  # AV_LC, the standing car (rear at 70 m), the follower (front at 25 m)
+    log = scene(x, [[20.0, 0.0, 25.0]], [[y_av_lc, 0.0, 3.5]], [ROLE_AV_LC, ROLE_OBSTACLE, ROLE_HV],
+                lanes=[[ORIGIN_LANE, ORIGIN_LANE, TARGET_LANE]], ids=[0, 1000, 5])  # fmt: skip
+    m = surrogate_measures(log, T0, lane_width=3.5)
+    in_target = y_av_lc + 1.0 > 1.75
+    expected = [ttc for ttc, counts in ((1.5, in_old_lane), (2.0, in_target)) if counts]
+    assert m["min_ttc_s"] == pytest.approx(min(expected))
+    assert m["min_ttc_pair"] == ([0, 1000] if in_old_lane else [5, 0])
+    assert m["max_drac_m_s2"] == pytest.approx(max((20.0**2 / 60.0) if in_old_lane else 0.0,
+                                                   (5.0**2 / 20.0) if in_target else 0.0))  # fmt: skip
 
 
 def test_a_pile_up_counts_each_pair_that_touches_once_and_two_standing_cars_never():

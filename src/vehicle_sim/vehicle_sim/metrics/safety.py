@@ -8,9 +8,13 @@ Surrogate measures as SUMO's SSM device defines them (sumo.dlr.de/docs/Simulatio
 for a follower and its leader, net gap g = x_leader - length_leader - x_follower and
 closing speed dv = v_follower - v_leader; TTC = g / dv and DRAC = dv^2 / (2 g) while dv > 0;
 PET of a merge: the time from the merging vehicle leaving a point of the lane until the
-next vehicle reaches it. Two vehicles share a lane while their lateral extents overlap
-(|y_i - y_j| < (w_i + w_j) / 2): so AV_LC counts against the target-lane vehicles from the
-moment it reaches into their lane, and each vehicle's leader is the nearest such vehicle ahead.
+next vehicle reaches it. TTC, DRAC and the net gap take the lane-occupancy convention (SUMO's
+SSM device and CommonRoad-CriMe read it so, the conservative one): a vehicle is in every lane
+its body reaches into (`onboard_guard.band_range`, lanes `lane_width` wide centred on
+y = k lane_width), so a car changing lanes counts against the vehicles ahead in both lanes
+from the moment its body crosses the line until it has left the old lane wholly, and each
+vehicle's leader is the nearest vehicle ahead sharing a lane with it. Collisions are bodies
+that touch: their lateral extents overlap (|y_i - y_j| < (w_i + w_j) / 2) with no net gap.
 """
 
 from __future__ import annotations
@@ -18,7 +22,10 @@ from __future__ import annotations
 import numpy as np
 
 from vehicle_sim.metrics.braking import EMERGENCY, HARD, events_from_arrays
-from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, TARGET_LANE
+from vehicle_sim.onboard_guard import band_range
+from vehicle_sim.scenario import ROLE_AV, ROLE_AV_LC, ROLE_HV, ROLE_OBSTACLE, SCENARIO_SCHEMA, TARGET_LANE
+
+DEFAULT_LANE_WIDTH = SCENARIO_SCHEMA["lane_change"]["lane_width"].default  # m
 
 PAIR_CELLS = 2_000_000  # (step, vehicle, vehicle) cells `collision_pairs` holds at once: bounded memory
 
@@ -64,37 +71,55 @@ def collision_pairs(log) -> list[tuple[float, int, int]]:
     return pairs
 
 
-def surrogate_measures(log, t_from: float, av_lc_id: int = 0, pairs=None) -> dict:
+def lane_width_of(log) -> float:
+    """The road's lane width, read off the log: the lateral position of the vehicles recorded on
+    the target lane (lane_y: its centre is one lane width from the origin lane's); the default
+    scenario's where that says nothing (nobody there, or a log whose lanes are all at y = 0)."""
+    target = (log.lanes == TARGET_LANE) & (log.roles != ROLE_AV_LC)[None, :] & np.isfinite(log.y_front)
+    width = float(np.median(log.y_front[target])) if target.any() else 0.0
+    return width if width > 0 else DEFAULT_LANE_WIDTH
+
+
+def surrogate_measures(log, t_from: float, av_lc_id: int = 0, pairs=None, lane_width: float | None = None) -> dict:
     """Min TTC (s, with its pair and time), max DRAC (m/s^2), min net gap (m) over every
-    follower-leader pair from t_from; PET (s) of AV_LC's cut-in. None where undefined
-    (nobody closing in; no cut-in; the follower never reached the point)."""
+    follower-leader pair from t_from, lanes by occupancy (module docstring; `lane_width` default:
+    `lane_width_of(log)`); PET (s) of AV_LC's cut-in. None where undefined (nobody closing in;
+    no cut-in; the follower never reached the point)."""
     rows = np.flatnonzero(log.t >= t_from - 1e-9)
     t, x, v, y = log.t[rows], log.x_front[rows], log.v[rows], log.y_front[rows]
     present = np.isfinite(x) & np.isfinite(y)
     follows = np.isin(log.roles, (ROLE_HV, ROLE_AV, ROLE_AV_LC))  # the stopped vehicles only lead
     x0 = np.where(present, x, 0.0)
-    overlap = np.abs(y[:, :, None] - y[:, None, :]) < 0.5 * (log.width[:, None] + log.width[None, :])
-    candidate = overlap & (x0[:, None, :] > x0[:, :, None]) & present[:, :, None] & present[:, None, :]
-    candidate &= follows[None, :, None]
-    gaps = np.where(candidate, x0[:, None, :] - log.length[None, None, :] - x0[:, :, None], np.inf)
-    leader = np.argmin(gaps, axis=2)  # (k, i) nearest vehicle ahead in the lane
-    gap = np.take_along_axis(gaps, leader[..., None], axis=2)[..., 0]
-    paired = np.isfinite(gap)
-    closing = np.where(paired, np.nan_to_num(v) - np.take_along_axis(np.nan_to_num(v), leader, axis=1), 0.0)
-    danger = paired & (closing > 0) & (gap > 0)
-    for t_contact, behind, ahead in collision_pairs(log) if pairs is None else pairs:  # contact ends a pair's counting
-        for i, j in ((log.column(behind), log.column(ahead)), (log.column(ahead), log.column(behind))):
-            danger[:, i] &= ~((leader[:, i] == j) & (t >= t_contact - 1e-9))
-    ttc = np.where(danger, gap / np.where(danger, closing, 1.0), np.inf)
-    drac = np.where(danger, closing**2 / (2 * np.where(danger, gap, 1.0)), 0.0)
+    low, high = band_range(np.where(present, y, 0.0), log.width[None, :], lane_width or lane_width_of(log))
+    ahead = (x0[:, None, :] > x0[:, :, None]) & present[:, :, None] & present[:, None, :] & follows[None, :, None]
+    contacts = collision_pairs(log) if pairs is None else pairs
+    ttc, drac, gap, leader = [], [], [], []  # per lane band: each follower's nearest vehicle ahead in it
+    for lane in range(int(np.min(low[present], initial=0)), int(np.max(high[present], initial=0)) + 1):
+        inside = (low <= lane) & (lane <= high)
+        gaps = np.where(ahead & inside[:, :, None] & inside[:, None, :],
+                        x0[:, None, :] - log.length[None, None, :] - x0[:, :, None], np.inf)  # fmt: skip
+        nearest = np.argmin(gaps, axis=2)  # (k, i)
+        g = np.take_along_axis(gaps, nearest[..., None], axis=2)[..., 0]
+        speed = np.nan_to_num(v)
+        closing = np.where(np.isfinite(g), speed - np.take_along_axis(speed, nearest, axis=1), 0.0)
+        danger = np.isfinite(g) & (closing > 0) & (g > 0)
+        for t_contact, behind, front in contacts:  # contact ends a pair's counting
+            for i, j in ((log.column(behind), log.column(front)), (log.column(front), log.column(behind))):
+                danger[:, i] &= ~((nearest[:, i] == j) & (t >= t_contact - 1e-9))
+        ttc.append(np.where(danger, g / np.where(danger, closing, 1.0), np.inf))
+        drac.append(np.where(danger, closing**2 / (2 * np.where(danger, g, 1.0)), 0.0))
+        gap.append(g)
+        leader.append(nearest)
+    ttc, drac, gap, leader = (np.stack(q) for q in (ttc, drac, gap, leader))  # (lanes, k, i)
     out = {"min_ttc_s": None, "min_ttc_pair": None, "min_ttc_t": None, "max_drac_m_s2": float(drac.max(initial=0.0))}
     if np.isfinite(ttc).any():
-        k, i = np.unravel_index(np.argmin(ttc), ttc.shape)
+        lane, k, i = np.unravel_index(np.argmin(ttc), ttc.shape)
         out.update(
-            min_ttc_s=float(ttc[k, i]),
-            min_ttc_pair=[int(log.ids[i]), int(log.ids[leader[k, i]])],
+            min_ttc_s=float(ttc[lane, k, i]),
+            min_ttc_pair=[int(log.ids[i]), int(log.ids[leader[lane, k, i]])],
             min_ttc_t=float(t[k]),
         )
+    paired = np.isfinite(gap)
     out["min_net_gap_m"] = float(gap[paired].min()) if paired.any() else None
     out["pet_s"] = cut_in_pet(log, t, x, y, present, av_lc_id)
     return out
