@@ -8,5 +8,7 @@ mobil:
 frenet:
   replan_every: 3              # steps between plans: the reactive planner's replanning_frequency default (0.3 s at 0.1 s) (-)
   horizon_steps: 60            # its time_steps_computation default: the plan's horizon in steps of dt (-)
+  replan_longitudinal_deviation: 2.5  # farther along the road from its last plan, it plans from the car (Apollo's default) (m)
+  replan_lateral_deviation: 0.5       # the same across the road (Apollo's default) (m)
   road_behind: 200.0           # road modelled behind the rearmost vehicle (m)
   road_ahead: 600.0            # road modelled beyond the foremost vehicle (m)

@@ -140,6 +140,7 @@ def _frenet_planner(scene, config: dict, mpc: dict, frenet: dict):
         config["lane_change"]["lane_width"], float(scene.params.length[i]), float(scene.params.width[i]),
         mpc["wheelbase"], -mpc["bounds"]["accel_min"], frenet["horizon_steps"], config["dt"],
         frenet["road_behind"], frenet["road_ahead"],
+        (frenet["replan_longitudinal_deviation"], frenet["replan_lateral_deviation"]),
     )  # fmt: skip
 
 

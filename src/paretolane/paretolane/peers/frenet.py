@@ -39,12 +39,14 @@ class FrenetPlanner:
     """One vehicle's reactive planner; `plan` from a snapshot of every vehicle."""
 
     def __init__(self, lane_width: float, length: float, width: float, wheelbase: float, accel_max: float,
-                 horizon_steps: int, dt: float, road_behind: float, road_ahead: float):  # fmt: skip
+                 horizon_steps: int, dt: float, road_behind: float, road_ahead: float,
+                 deviation: tuple[float, float] = (np.inf, np.inf)):  # fmt: skip
         require_python_protobuf()
         from commonroad_rp.utility.config import ReactivePlannerConfiguration
 
         self.lane_width, self.dt, self.steps = lane_width, dt, horizon_steps
         self.road_behind, self.road_ahead = road_behind, road_ahead
+        self.deviation = deviation  # (longitudinal, lateral) m: farther from the last plan, plan from the car
         config = ReactivePlannerConfiguration()
         config.planning.dt, config.planning.time_steps_computation = dt, horizon_steps
         config.planning.planning_horizon = dt * horizon_steps
@@ -63,8 +65,9 @@ class FrenetPlanner:
 
     def plan(self, snapshot: Snapshot, ego: int, t_now: float, desired_speed: float) -> FrenetPlan:
         """A trajectory for `ego` over the horizon from t_now: from its own last plan's state at
-        t_now while that plan lasts (Werling et al.'s temporal consistency, as the planner's
-        example replans), else from `ego`'s state in `snapshot`; the others from `snapshot`."""
+        t_now while that plan lasts and the car is within `deviation` of it (Werling et al.'s
+        temporal consistency, as the planner's example replans; Apollo's replanning rule), else
+        from `ego`'s state in `snapshot`; the others from `snapshot`."""
         from commonroad_clcs.config import CLCSParams
         from commonroad_rp.reactive_planner import ReactivePlanner
         from commonroad_rp.utility.utils_coordinate_system import CoordinateSystem
@@ -78,7 +81,7 @@ class FrenetPlanner:
             self.frame = CoordinateSystem(np.c_[line, np.full_like(line, self.lane_width)], clcs_params=CLCSParams())
         scenario, problem = commonroad_scene(snapshot, ego, self.lane_width, self.dt, self.steps, *self.road)
         self.config.update(scenario=scenario, planning_problem=problem)
-        initial = self._continued(t_now)
+        initial = self._continued(t_now, snapshot, ego)
         planner = ReactivePlanner(self.config)
         planner.set_reference_path(coordinate_system=self.frame)
         if initial is not None:
@@ -88,6 +91,8 @@ class FrenetPlanner:
             optimal = planner.plan()
         except (AssertionError, ValueError, RuntimeError) as error:  # outside its curvilinear frame, say
             return FrenetPlan(None, time.perf_counter() - started, f"planner error: {error}")
+        except TypeError as error:  # 2025.1's standstill branch formats a None cost when nothing was sampled
+            return FrenetPlan(None, time.perf_counter() - started, f"planner error at a standstill: {error}")
         wall = time.perf_counter() - started
         if optimal is None:
             reasons = {k: v for k, v in planner.infeasible_reason_dict.items() if v}
@@ -108,14 +113,21 @@ class FrenetPlanner:
         )
         return FrenetPlan(reference, wall, "")
 
-    def _continued(self, t_now: float):
+    def _continued(self, t_now: float, snapshot: Snapshot, ego: int):
         """(Cartesian state, (longitudinal, lateral) curvilinear state) of the last plan at t_now,
-        renumbered to time step 0 (the scenario's now), or None past its end."""
+        renumbered to time step 0 (the scenario's now); None past its end or where the car is
+        farther from it than `deviation` (its rear axle against the plan's)."""
         if self.previous is None:
             return None
         t_plan, states, lon, lat = self.previous
         k = round((t_now - t_plan) / self.dt)
         if not 0 <= k < len(states):
+            return None
+        h = snapshot.heading[ego]
+        back = self.config.vehicle.wb_rear_axle + snapshot.length[ego] / 2
+        rear = (snapshot.x_front[ego] - back * np.cos(h), snapshot.y[ego] - back * np.sin(h))
+        planned = states[k].position
+        if abs(rear[0] - planned[0]) > self.deviation[0] or abs(rear[1] - planned[1]) > self.deviation[1]:
             return None
         state = copy.deepcopy(states[k])
         state.time_step = 0

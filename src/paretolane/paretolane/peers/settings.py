@@ -18,6 +18,12 @@ PEERS_SCHEMA = {
     "frenet": {
         "replan_every": Field(int, 3, "", "simulator steps between the reactive planner's plans", 1, 100),
         "horizon_steps": Field(int, 60, "", "the plan's horizon in steps of dt", 10, 200),
+        "replan_longitudinal_deviation": Field(
+            float, 2.5, "m", "farther along the road from its last plan, it plans from the car's state", 0.0, 100.0
+        ),
+        "replan_lateral_deviation": Field(
+            float, 0.5, "m", "farther across the road from its last plan, it plans from the car's state", 0.0, 10.0
+        ),
         "road_behind": Field(float, 200.0, "m", "road modelled behind the rearmost vehicle", 10.0, 5000.0),
         "road_ahead": Field(float, 600.0, "m", "road modelled beyond the foremost vehicle", 100.0, 10000.0),
     },
