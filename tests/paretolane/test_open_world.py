@@ -21,7 +21,7 @@ from rsu_planner.settings import PREDICTION_SCHEMA, load_planner_settings
 from rsu_planner.state import planning_state
 from scipy.stats import truncnorm
 from vehicle_sim.driver_draws import class_values, draw, nominal
-from vehicle_sim.metrics.safety import surrogate_measures
+from vehicle_sim.metrics.safety import collision_pairs, surrogate_measures
 from vehicle_sim.noise import AccelerationNoise
 from vehicle_sim.parameters import AV, EXTERNAL, HV, driver_params, load_drivers, nominal_drivers
 from vehicle_sim.platoon import PlatoonState, start_history, step
@@ -341,7 +341,9 @@ def test_a_failing_case_stops_the_pool_at_once(tmp_path):
 def test_the_active_plan_held_to_its_own_prediction_raises_no_false_alarm():
     """Spread 0 without noise: the world drives as predicted. Held to the RSS rule itself the
     monitor gives up draw 20's plan (it aborts: closer than the rule asks, as planned);
-    held to the plan's own predicted margin (the default) it keeps it; neither collides."""
+    held to the plan's own predicted margin (the default) it keeps it; neither collides (by
+    lane occupancy the smallest net gap is -0.17 m: two vehicles alongside while one straddles
+    the line, their bodies apart)."""
     from mpc_tracker.settings import load_mpc_settings
     from paretolane.config.inputs import inputs_from_args
     from paretolane.experiments.mismatch import REPLAN_INTERVAL, case_tasks
@@ -365,7 +367,7 @@ def test_the_active_plan_held_to_its_own_prediction_raises_no_false_alarm():
         }
         log, planner = receding_run(scene, config, receding, load_mpc_settings(), t_end, None, first)
         actions[against] = [d.action for d in planner.log]
-        assert surrogate_measures(log, state.t0)["min_net_gap_m"] > 0
+        assert collision_pairs(log) == []
     assert {"cancel", "abort"} & set(actions["rule"])  # a false alarm: the world drove as predicted
     assert not {"cancel", "abort", "brake"} & set(actions["plan"])
 

@@ -92,7 +92,7 @@ def main(args: argparse.Namespace) -> int:
     print(f"replay --check {run.mcap}:", flush=True)
     check = argparse.Namespace(
         file=run.mcap, check=True, rate=1.0, scenario=path, macro=False, drivers=None, planner=None, seed=None,
-        mode=args.mode, overrides=[], keys=None,
+        mode=args.mode, overrides=[], keys=None, commonroad=None,
     )  # fmt: skip
     return replay_main(check)
 
