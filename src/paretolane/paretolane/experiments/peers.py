@@ -115,20 +115,20 @@ def run_peer_case(task: dict) -> dict:
     for p in peers["mobil"]["politeness"]:
         name = f"mobil-p{p:g}"
         run = mobil_run(scene, config, settings, mpc, t_end, peers["mobil"], p)
-        _peer_result(case, name, run, measure, lambda r: r.log.plan.duration)
+        _peer_result(case, name, run, measure)
     planner = _frenet_planner(scene, config, mpc, peers["frenet"])
     run = frenet_run(scene, config, settings, mpc, t_end, peers["frenet"], planner)
-    _peer_result(case, "frenet", run, measure, lambda r: r.log.plan.duration)
+    _peer_result(case, "frenet", run, measure)
     return case
 
 
-def _peer_result(case: dict, name: str, run, measure, duration) -> None:
+def _peer_result(case: dict, name: str, run, measure) -> None:
     case["latency_ms"][name] = [1e3 * t for t in run.plan_times]
     if run.t_start is None:
         reason = "no lane change by the horizon's end" + (f"; {run.reason}" if run.reason else "")
         case["arms"][name] = {"changed": False, "reason": reason}
         return
-    measure(name, run.log, run.t_start, duration(run))
+    measure(name, run.log, run.t_start, run.log.plan.duration)
     case["arms"][name]["plan_failures"] = run.failures
 
 

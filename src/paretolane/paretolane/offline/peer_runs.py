@@ -163,10 +163,9 @@ def frenet_run(scene, config: dict, settings: dict, mpc: dict, t_end: float, fre
             run.step(k, reference)
     finally:
         run.close()
-    result.log = run.log(_started_record(sim.t0, result.t_start, sim.insertion_time or t_end))
-    if result.t_start is not None:
-        result.log.plan.t_end = _settled_time(result.log, width, config)
-        result.log.plan.duration = result.log.plan.t_end - result.t_start
+    result.log = run.log(None)
+    if result.t_start is not None:  # the lane change ends where the plant settles in the target lane
+        result.log.plan = _started_record(sim.t0, result.t_start, _settled_time(result.log, width, config))
     return result
 
 
