@@ -235,7 +235,8 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
     out = tmp_path / "workzone"
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    arms = ["capacity", "capacity", "sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative"]
+    arms = ["capacity", "capacity", "sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative",
+            "cooperative-fifo"]  # fmt: skip
     assert [row["arm"] for row in rows] == arms
     assert [row["penetration"] for row in rows[:2]] == ["0.0", "0.5"]  # C1 of HVs alone (human's) and of the mix
     for row in rows:
@@ -257,7 +258,7 @@ def test_the_work_zone_experiment_runs_answers_every_request_and_nobody_collides
         ["paretolane", "experiment", "workzone", "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
         timeout=600,
     )  # fmt: skip
-    assert rerun.returncode == 0 and "8 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
+    assert rerun.returncode == 0 and "9 already in" in rerun.stdout and "0 runs in" in rerun.stdout, rerun.stdout
     assert (out / "runs.csv").read_text() == table
     # the same run in this process, one worker: the same figures (any --jobs, the same result)
     from paretolane.experiments.common import QUICK_SOLVER
@@ -394,3 +395,15 @@ def test_a_cooperative_changer_never_brakes_beyond_a_cars_bound(tmp_path):
     from 14-30 m, 10 m/s from 14-25 m); braking_bound keeps the bound, raised to 9 m/s^2 when needed."""
     hardest = max(_approach(tmp_path / f"{v0}-{gap}", v0, gap, guarded=True)[1] for v0, gap in APPROACHES)
     assert hardest <= 9.0 + 1e-6
+
+
+def test_the_blocking_cause_names_every_bit_sumo_sets_toward_the_open_lane():
+    import traci.constants as tc
+    from paretolane.offline.workzone_run import blocking_cause
+
+    assert blocking_cause(0) == "none"
+    assert blocking_cause(tc.LCA_BLOCKED_BY_LEFT_LEADER) == "leader"
+    both = tc.LCA_BLOCKED_BY_LEFT_LEADER | tc.LCA_BLOCKED_BY_LEFT_FOLLOWER | tc.LCA_OVERLAPPING
+    assert blocking_cause(both | tc.LCA_LEFT | tc.LCA_TRACI) == "leader+follower+overlapping"
+    assert blocking_cause(tc.LCA_BLOCKED_BY_RIGHT_LEADER) == "none"  # the other side: not the open lane
+    assert blocking_cause(tc.LCA_INSUFFICIENT_SPACE | tc.LCA_INSUFFICIENT_SPEED) == "space+speed"

@@ -93,6 +93,10 @@ WORKZONE_SCHEMA = {
         "space_headway": Field(float, 2.0, "m", "gap advice: standstill gap to the changer", 0.0, 50.0),
         "change_rate": Field(float, 1.0, "1/s", "gap advice: openGap's rate of adapting the headway", 0.01, 1.0),
         "grace": Field(float, 2.0, "s", "after t_end before an undone lane change is given up", 0.0, 30.0),
+        "assertive": Field(
+            float, 1.0, "", "SUMO's lcAssertive for an AV on a plan (LC2013 divides its gaps by it)", 1.0, 10.0
+        ),
+        "batch_interval": Field(float, 0.1, "s", "between the RSU's batches of pending requests", 0.1, 5.0),
     },
     "hv": {
         "accel": Field(float, 2.0, "m/s^2", "Krauss accel", 0.1, 10.0),

@@ -55,6 +55,7 @@ FIGURES = (
     ("rsu_merged", "merged on plan", "{:.0f}"),
     ("rsu_cancelled", "plans given up", "{:.0f}"),
     ("rsu_fallbacks", "fallbacks to SUMO", "{:.0f}"),
+    ("rsu_held", "held for a later batch (zipper)", "{:.0f}"),
     ("plan_p50_ms", "plan p50 (ms)", "{:.0f}"),
     ("plan_p90_ms", "plan p90 (ms)", "{:.0f}"),
     ("braking_pairs", "(plan, follower) pairs", "{:.0f}"),
@@ -69,6 +70,7 @@ HEADLINE = ("discharge_veh_h", "entered_veh_h", "delay_s", "stops_per_vehicle", 
             "ttc_critical_share", "collisions")  # fmt: skip
 LABELS = {key: (label, fmt) for key, label, fmt in FIGURES}
 REFERENCE_ARM = "sumo"
+ORDER_PAIR = ("cooperative", "cooperative-fifo")  # zipper against FIFO merge sequencing, paired by seed
 
 
 def run_case(task: dict) -> dict:
@@ -137,7 +139,8 @@ def workzone_experiment(args, inputs, out: Path) -> int:
     for task in tasks:
         task["key"] = task_key(task)
     names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
-    cases = CaseStore(out, "workzone", fields=tuple(n for n in (*names, "reasons") if n not in PREDICTION_FIGURES))
+    stored = tuple(n for n in (*names, "reasons", "blocked") if n not in PREDICTION_FIGURES)
+    cases = CaseStore(out, "workzone", fields=stored)
     done = {task["id"]: stored for task in tasks if (stored := stored_case(cases, task)) is not None}
     todo = [task for task in tasks if task["id"] not in done]
     arms = arms_of(args)
@@ -167,8 +170,26 @@ def workzone_experiment(args, inputs, out: Path) -> int:
         summary_plot(rows, arms, out)
         for demand, share in sorted({(r["demand"], r["penetration"]) for r in rows}):
             heatmap_panels(samples_dir, arms, demand, share, out)
-    write_summary(out, summary(rows, capacity, arms))
+    write_summary(out, summary(rows, capacity, arms) + blocked_summary(runs))
     return 0
+
+
+def blocked_summary(runs: list[dict]) -> str:
+    """The cooperative arms' given-up plans by what SUMO's lane-change model said blocked them at the
+    end (summed over the seeds), a markdown section; empty without any."""
+    totals: dict[tuple, dict[str, int]] = {}
+    for run in runs:
+        for cause, count in (run.get("blocked") or {}).items():
+            cell = totals.setdefault((run["demand"], run["penetration"], run["arm"]), {})
+            cell[cause] = cell.get(cause, 0) + count
+    if not totals:
+        return ""
+    lines = ["", "## Given-up plans by what blocked SUMO's lane change at the end (its LCA_* state; all seeds)", "",
+             "| demand (veh/h) | AV share | arm | causes |", "|---|---|---|---|"]  # fmt: skip
+    for (demand, share, arm), causes in sorted(totals.items()):
+        text = ", ".join(f"{cause} {count}" for cause, count in sorted(causes.items(), key=lambda item: -item[1]))
+        lines.append(f"| {demand:g} | {share:g} | {arm} | {text} |")
+    return "\n".join(lines) + "\n"
 
 
 def stored_case(cases: CaseStore, task: dict) -> dict | None:
@@ -210,16 +231,22 @@ def cell_stats(results: list[dict], arms, capacity: dict) -> list[dict]:
                 row[key] = float(np.mean(values)) if values else math.nan
             for key in HEADLINE:
                 row[f"{key}_ci"] = t_interval(_finite(r[key] for r in runs.values()))
-                seeds = sorted(set(runs) & set(reference))
-                pairs = [(runs[s][key], reference[s][key]) for s in seeds]
-                pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b)]
-                row[f"{key}_diff"] = paired_t_interval([a for a, _ in pairs], [b for _, b in pairs])
+                row[f"{key}_diff"] = _paired(runs, reference, key)
+                if arm == ORDER_PAIR[0] and by_arm.get(ORDER_PAIR[1]):
+                    row[f"{key}_diff_order"] = _paired(runs, by_arm[ORDER_PAIR[1]], key)
             c1 = capacity.get(0.0 if arm == "human" else share, {}).get("by_seed", {})
             drops = [1.0 - runs[s]["discharge_veh_h"] / c1[s] for s in sorted(runs) if s in c1]
             row["capacity_drop"] = float(np.mean(drops)) if drops else math.nan
             row["capacity_drop_ci"] = t_interval(drops)
             rows.append(row)
     return rows
+
+
+def _paired(runs: dict, reference: dict, key: str) -> tuple[float, float, float]:
+    """The mean paired difference of `key` between two arms' runs (by seed) and its 95 % interval."""
+    pairs = [(runs[s][key], reference[s][key]) for s in sorted(set(runs) & set(reference))]
+    pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b)]
+    return paired_t_interval([a for a, _ in pairs], [b for _, b in pairs])
 
 
 def _finite(values) -> list[float]:
@@ -240,7 +267,9 @@ def summary(rows: list[dict], capacity: dict, arms) -> str:
         "",
         "Arms: `sumo` = SUMO's lane-change model; `sumo-zipper` = the same, lane 0 ending at SUMO's zipper",
         "junction; `human` = the same arrivals, every vehicle an HV (its capacity drop against C1 at share 0);",
-        "`leftmost` / `pareto` = the plan-once RSU (baseline / tangent-circle selection). Seeds are",
+        "`leftmost` / `pareto` = the plan-once RSU (baseline / tangent-circle selection); `cooperative` =",
+        "the RSU as shipped (zipper merge order), `cooperative-fifo` = the same with every pending request",
+        "planned at once (first come, first served). Seeds are",
         "paired across the arms (the same arrivals). Means over the seeds with Student-t 95 %",
         "intervals in brackets (none with one seed). docs/WORKZONE.md reads them.",
         "",
@@ -269,6 +298,15 @@ def summary(rows: list[dict], capacity: dict, arms) -> str:
     for row in (r for r in rows if r["arm"] != REFERENCE_ARM):
         cells = [_with_interval(row[f"{k}_diff"][0], row[f"{k}_diff"][1:], LABELS[k][1]) for k in HEADLINE]
         lines.append(f"| {row['demand']:g} | {row['penetration']:g} | {row['arm']} | " + " | ".join(cells) + " |")
+    ordered = [r for r in rows if f"{HEADLINE[0]}_diff_order" in r]
+    if ordered:
+        head = ["demand (veh/h)", "AV share", *(LABELS[k][0] for k in HEADLINE)]
+        lines += ["", f"## Merge order: `{ORDER_PAIR[0]}` (zipper) minus `{ORDER_PAIR[1]}` (same seeds; 95 % interval)",
+                  "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]  # fmt: skip
+        for row in ordered:
+            cells = [_with_interval(row[f"{k}_diff_order"][0], row[f"{k}_diff_order"][1:], LABELS[k][1])
+                     for k in HEADLINE]  # fmt: skip
+            lines.append(f"| {row['demand']:g} | {row['penetration']:g} | " + " | ".join(cells) + " |")
     head = ["demand (veh/h)", "AV share", "arm", *(label for key, label, _ in FIGURES if key not in HEADLINE)]
     lines += [
         "",

@@ -59,10 +59,12 @@ from vehicle_sim.workzone_scenario import ZONE_EDGE
 
 from vehicle_sim import workzone_scenario
 
-ARMS = ("sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative")
+ARMS = ("sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative", "cooperative-fifo")
 COOPERATIVE = "cooperative"
+# the cooperative arms and their merge order (rsu_planner.merge_order): the shipped one and FIFO beside it
+MERGE_ORDERS = {COOPERATIVE: "zipper", "cooperative-fifo": "fifo"}
 CAPACITY = "capacity"  # the reference run: saturated demand on the capacity road
-RULES = {"leftmost": "leftmost", "pareto": "min_norm", COOPERATIVE: "min_norm"}
+RULES = {"leftmost": "leftmost", "pareto": "min_norm", **dict.fromkeys(MERGE_ORDERS, "min_norm")}
 LAYOUTS = {"sumo-zipper": workzone_scenario.ZIPPER, CAPACITY: workzone_scenario.CAPACITY}
 LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
 OBSTACLE_ID = 999_999  # the closure as the planner sees it
@@ -86,6 +88,16 @@ def braking_against_prediction(pairs: list[tuple[float, float]]) -> dict:
     }
 
 
+def blocking_cause(state: int) -> str:
+    """What SUMO's lane-change state (its LCA_* bits, toward the left) says keeps a vehicle from changing."""
+    import traci.constants as tc
+
+    causes = [name for bit, name in ((tc.LCA_BLOCKED_BY_LEFT_LEADER, "leader"), (tc.LCA_BLOCKED_BY_LEFT_FOLLOWER,
+              "follower"), (tc.LCA_OVERLAPPING, "overlapping"), (tc.LCA_INSUFFICIENT_SPACE, "space"),
+              (tc.LCA_INSUFFICIENT_SPEED, "speed")) if state & bit]  # fmt: skip
+    return "+".join(causes) or "none"
+
+
 @dataclass
 class RsuLog:
     requests: int = 0
@@ -98,6 +110,8 @@ class RsuLog:
     queue_delays: list[float] = field(default_factory=list)
     reasons: dict[str, int] = field(default_factory=dict)
     advice: dict[str, int] = field(default_factory=dict)  # cooperative: gap advice by status (merge_advice)
+    held: int = 0  # cooperative, zipper order: pending requests held for a later batch (merge_order)
+    blocked: dict[str, int] = field(default_factory=dict)  # cooperative: given-up plans by what SUMO said blocked them
     # per OK plan and listed follower: (predicted, realised) hardest acceleration (m/s^2) from t0 to t_end + grace
     follower_braking: list[tuple[float, float]] = field(default_factory=list)
 
@@ -118,7 +132,7 @@ def run_workzone(
     try:
         capacity = arm == CAPACITY
         network = workzone_scenario.build_network(config, folder, LAYOUTS.get(arm, workzone_scenario.CLOSED))
-        sumo_types = arm not in RULES or arm == COOPERATIVE  # the AVs' vType as SUMO's arm has it
+        sumo_types = arm not in RULES or arm in MERGE_ORDERS  # the AVs' vType as SUMO's arm has it
         routes = workzone_scenario.write_routes(
             config, drivers, folder, sumo_types, seed, humans_only=arm == "human", capacity=capacity
         )
@@ -148,6 +162,7 @@ def run_workzone(
 class _Run:
     def __init__(self, traci, config, drivers, arm, samples, planner_overrides):
         self.traci, self.config, self.arm, self.keep_samples = traci, config, arm, samples
+        self.cooperative = arm in MERGE_ORDERS
         self.av_speed = drivers["av"]["desired_speed"]
         av = drivers["av"]
         self.idm = IdmParams(av["max_accel"], av["desired_speed"], av["comfort_decel"], av["time_headway"],
@@ -182,8 +197,9 @@ class _Run:
         self.executing: dict[str, PathFollower] = {}
         self.changing: dict[str, object] = {}  # cooperative: plans whose lane change SUMO drives (LaneChangePlan)
         self.zone_entered: set[str] = set()  # cooperative: AVs whose lane changes the RSU now decides
-        self.av_headway = av["time_headway"]
+        self.av_headway, self.av_jam = av["time_headway"], av["jam_distance"]
         self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
+        self.assertive: set[str] = set()  # cooperative: changers whose lcAssertive is set above 1
         self.decel_set: dict[str, float] = {}  # cooperative: a changer's decel as last set (braking_bound)
         self.results: dict = {}
         # a planned changer -> (until when, each follower -> [predicted, realised hardest acceleration])
@@ -252,7 +268,7 @@ class _Run:
         self.co2[vid] = self.fuel[vid] = 0.0
         variables = (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX, CO2_EMISSION, FUEL_CONSUMPTION, ROAD_ID)
         traci.vehicle.subscribe(vid, variables)
-        if self.service is not None and self.kind[vid] == "av" and self.arm != COOPERATIVE:
+        if self.service is not None and self.kind[vid] == "av" and not self.cooperative:
             traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)  # (cooperative: no lock before the zone)
 
     def _measure(self, t: float, results: dict, sample: bool) -> None:
@@ -297,7 +313,7 @@ class _Run:
         """AVs on lane 0 in the coordination zone ask; answers start plans; late ones fall back."""
         traci, coord = self.traci, self.coord
         asking = []
-        distance = self.config["cooperative"]["distance"] if self.arm == COOPERATIVE else coord["distance"]
+        distance = self.config["cooperative"]["distance"] if self.cooperative else coord["distance"]
         for vid, values in results.items():
             busy = vid in self.executing or vid in self.planned or vid in self.changing or vid in self.fallen_back
             if self.kind[vid] != "av" or values[LANE_INDEX] != 0 or busy:
@@ -305,7 +321,7 @@ class _Run:
             x = values[POSITION][0]
             if not (self.start - distance <= x <= self.start):
                 continue
-            if self.arm == COOPERATIVE and vid not in self.zone_entered:  # from here the RSU decides its change
+            if self.cooperative and vid not in self.zone_entered:  # from here the RSU decides its change
                 self.zone_entered.add(vid)
                 traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_ON_REQUEST)
             if x >= self.start - coord["fallback_distance"]:
@@ -315,6 +331,8 @@ class _Run:
                 continue
             if t >= self.next_request.get(vid, -math.inf) - 1e-9:
                 asking.append(vid)
+        if self.cooperative:
+            asking = self._sequenced(t, asking, results)
         from rsu_planner.plan_message import status_names
 
         from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
@@ -350,12 +368,30 @@ class _Run:
             if plan.status == LaneChangePlan.STATUS_OK:
                 self.planned[vid] = plan
                 self._watch(vid, answer)
-                if self.arm == COOPERATIVE:
+                if self.cooperative:
                     self._advise(vid, plan, t, results)
             else:
                 key = plan.reason.split(";")[0][:80]
                 self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
                 self.next_request[vid] = t + coord["retry_interval"]
+
+    def _sequenced(self, t: float, asking: list[str], results: dict) -> list[str]:
+        """Cooperative: the pending requests taken every `batch_interval`, and in zipper order only those
+        whose slot is the gap beside them (rsu_planner.merge_order); the held ones ask next batch."""
+        from rsu_planner.merge_order import PLAN, merge_slots
+
+        c, dt = self.config["cooperative"], self.sim["dt"]
+        if not asking or round(t / dt) % max(round(c["batch_interval"] / dt), 1):
+            return []
+        ids = list(results)
+        slots = merge_slots(
+            asking, [*self.planned, *self.changing], ids, [results[v][LANE_INDEX] for v in ids],
+            [results[v][POSITION][0] for v in ids], [self.size[v][0] for v in ids],
+            [results[v][SPEED] for v in ids], 0, 1, order=MERGE_ORDERS[self.arm], time_headway=self.av_headway,
+            jam_distance=self.av_jam,
+        )  # fmt: skip
+        self.log.held += sum(slot.status != PLAN for slot in slots)
+        return [slot.changer for slot in slots if slot.status == PLAN]
 
     def _watch(self, vid: str, answer) -> None:
         """From the plan's t0 to t_end + grace, each listed follower's hardest acceleration, beside the one
@@ -407,6 +443,7 @@ class _Run:
             if vid in self.results:
                 self.changing[vid] = plan
                 traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
+                self._set_assertive(vid, self.config["cooperative"]["assertive"])
                 traci.vehicle.changeLane(vid, 1, plan.t_end - plan.t_start + grace)
         for vid in list(self.changing):
             plan = self.changing[vid]
@@ -417,6 +454,8 @@ class _Run:
                 traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_STRATEGIC)
                 self._hand_back(vid, self.changing, t_next, merged=True)
             elif t_next > plan.t_end + grace:
+                cause = blocking_cause(traci.vehicle.getLaneChangeState(vid, 1)[1])
+                self.log.blocked[cause] = self.log.blocked.get(cause, 0) + 1
                 self._hand_back(vid, self.changing, t_next, merged=False)
             else:
                 tau = min(t_next, plan.t_end) - plan.t_start
@@ -427,6 +466,13 @@ class _Run:
                     traci.vehicle.setDecel(vid, bound)
                     self.decel_set[vid] = bound
                 traci.vehicle.setSpeed(vid, speed)
+
+    def _set_assertive(self, vid: str, value: float) -> None:
+        """SUMO's lcAssertive for `vid` (LC2013 divides the gaps it requires by it; 1: its type's default)."""
+        if value == 1.0 and vid not in self.assertive:
+            return  # (never set: nothing to restore)
+        self.traci.vehicle.setParameter(vid, "laneChangeModel.lcAssertive", f"{value:g}")
+        (self.assertive.discard if value == 1.0 else self.assertive.add)(vid)
 
     def _guarded_speed(self, vid: str, wanted: float) -> float:
         """The speed `wanted` for the next step through the onboard safety layer (path_follower.guarded_accel),
@@ -478,7 +524,7 @@ class _Run:
 
     def _drive_plans(self, t_next: float) -> None:
         """Each AV past its plan's t_start, driven to the end of the coming step (PathFollower)."""
-        if self.arm == COOPERATIVE:
+        if self.cooperative:
             return self._drive_by_sumo(t_next)
         traci, dt = self.traci, self.sim["dt"]
         for vid in [v for v, plan in self.planned.items() if t_next > plan.t_start + 1e-9]:
@@ -520,6 +566,8 @@ class _Run:
         reported to the RSU, asked again after retry_interval)."""
         if self.decel_set.pop(vid, self.av_decel) != self.av_decel:
             self.traci.vehicle.setDecel(vid, self.av_decel)
+        if self.cooperative:
+            self._set_assertive(vid, 1.0)
         self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
         self.traci.vehicle.setSpeed(vid, -1)
         del driven[vid]
@@ -568,6 +616,8 @@ class _Run:
             "rsu_cancelled": log.cancelled,
             "rsu_cancels_confirmed": log.cancels_confirmed,
             "advice": dict(sorted(log.advice.items())),
+            "rsu_held": log.held,
+            "blocked": dict(sorted(log.blocked.items())),
             "rsu_fallbacks": log.fallbacks,
             "plan_p50_ms": float(np.percentile(plan_ms, 50)),
             "plan_p90_ms": float(np.percentile(plan_ms, 90)),
