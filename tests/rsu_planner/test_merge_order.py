@@ -91,3 +91,32 @@ def test_a_changer_that_left_or_is_over_gets_a_status_not_a_slot():
 def test_an_unknown_order_is_a_clear_error():
     with pytest.raises(ValueError, match="merge order 'lifo': allowed fifo, zipper"):
         slots(["c1"], TWO_BESIDE_ONE_GAP, order="lifo")
+
+
+def test_ahead_of_the_whole_open_lane_is_open_road_too():
+    rows = [("A", TARGET, 80.0, 10.0), ("c0", ORIGIN, 120.0, 10.0), ("c1", ORIGIN, 110.0, 10.0)]
+    out = slots(["c0", "c1"], rows)
+    assert [(s.status, s.slot, s.leader, s.follower) for s in out] == [(PLAN, 0, None, "A")] * 2
+
+
+def test_the_spacing_a_gap_needs_is_at_the_followers_speed():
+    """Net 45 m: at the follower's 5 m/s a changer takes 5 + 2 + 8 = 15 m, so three fit (at the
+    leader's 30 m/s only one would)."""
+    fast_leader = [("A", TARGET, 130.0, 30.0), ("B", TARGET, 80.0, 5.0)]
+    rows = fast_leader + [(f"c{k}", ORIGIN, 110.0 - k, 5.0) for k in range(4)]
+    assert [s.status for s in slots([f"c{k}" for k in range(4)], rows)] == [PLAN, PLAN, PLAN, HELD]
+
+
+def test_a_changer_already_over_holds_no_gap_of_the_closing_lane():
+    """c1, on a plan, is already in the open lane between A and B: it is one of the open lane's
+    vehicles, not a changer beside a gap; c2 ahead of it goes into A-c1."""
+    rows = [("A", TARGET, 130.0, 10.0), ("c1", TARGET, 85.0, 10.0), ("B", TARGET, 60.0, 10.0),
+            ("c2", ORIGIN, 120.0, 10.0)]  # fmt: skip
+    out = slots(["c2"], rows, active=["c1"])
+    assert (out[0].status, out[0].leader, out[0].follower) == (PLAN, "A", "c1")
+
+
+def test_level_changers_keep_the_request_queues_order():
+    rows = [*OPEN_LANE, ("c1", ORIGIN, 100.0, 10.0), ("c2", ORIGIN, 100.0, 10.0)]
+    assert [(s.changer, s.status) for s in slots(["c2", "c1"], rows)] == [("c2", PLAN), ("c1", HELD)]
+    assert [(s.changer, s.status) for s in slots(["c1", "c2"], rows)] == [("c1", PLAN), ("c2", HELD)]
