@@ -167,9 +167,10 @@ def test_bad_peer_parameters_are_one_line_errors(override, key):
 
 
 @pytest.mark.slow
-def test_experiment_peers_quick(tmp_path):
+def test_experiment_peers_quick(tmp_path, capsys):
     """Every arm on the quick scenes; each either changed lanes or says why; no collision of the
-    RSU's arms; the default scene's figures again from a case run in this process."""
+    RSU's arms; a rerun into the folder computes nothing; the default scene's figures again from a
+    case run in this process."""
     from paretolane.cli import experiment
     from paretolane.experiments.peers import peer_tasks, run_peer_case
 
@@ -187,6 +188,12 @@ def test_experiment_peers_quick(tmp_path):
         if r["arm"] in ("pareto", "leftmost"):
             assert r["changed"] == "1" and float(r["collisions"]) == 0
     assert (out / "summary.png").stat().st_size > 0 and "| frenet |" in (out / "summary.md").read_text()
+    table = (out / "cases.csv").read_text()
+    capsys.readouterr()
+    assert experiment.main(args) == 0  # each scene was kept as it ended
+    said = capsys.readouterr().out
+    assert "3 scenes already in" in said and "0 scenes in" in said, said
+    assert (out / "cases.csv").read_text() == table
     args.quick = True
     task = next(t for t in peer_tasks(args, experiment.inputs_from_args(args)) if t["id"] == "default")
     case = run_peer_case(task)

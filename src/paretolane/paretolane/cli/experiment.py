@@ -129,7 +129,7 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
         parser.add_argument(
             "--arms", type=lambda text: [a.strip() for a in text.split(",") if a.strip()],
             help="arms, comma-separated, or all (default sumo,sumo-zipper,human,cooperative; --quick all; "
-            "the others: leftmost,pareto; sumo always)",
+            "the others: leftmost,pareto,cooperative-fifo; sumo always)",
         )  # fmt: skip
         parser.add_argument(
             "--capacity", action="store_true",

@@ -29,7 +29,7 @@ from vehicle_sim.metrics.safety import run_safety
 from vehicle_sim.plots import pyplot, save_figure
 from vehicle_sim.scenario import WarmupError, as_observed, build_scene
 
-from paretolane.experiments.case_store import task_key
+from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import cell_inputs, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
 from paretolane.experiments.intervals import paired_t_interval, t_interval
@@ -150,11 +150,20 @@ def peers_experiment(args, inputs, out: Path) -> int:
     print(
         f"[peers] {len(tasks)} scenes x {len(names)} arms, executor {args.executor}, {args.jobs} worker(s)", flush=True
     )
+    cases = CaseStore(out, "peers", fields=("id", "status"))
+    done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
+    todo = [task for task in tasks if task["id"] not in done]
+    if done:
+        print(f"[peers] {len(done)} scenes already in {cases.folder}", flush=True)
     started = time.monotonic()
-    results = run_tasks(run_peer_case, tasks, args.executor, args.jobs, args.address,
-                        lambda t, r: f"{t['id']}: {r['status']}")  # fmt: skip
-    print(f"[peers] {len(tasks)} scenes in {time.monotonic() - started:.1f} s", flush=True)
-    write_outputs(results, names, out)
+
+    def store(task: dict, result: dict) -> None:  # as each scene ends: a kill loses only what runs
+        done[task["id"]] = cases.store(task, result)
+
+    run_tasks(run_peer_case, todo, args.executor, args.jobs, args.address, lambda t, r: f"{t['id']}: {r['status']}",
+              store)  # fmt: skip
+    print(f"[peers] {len(todo)} scenes in {time.monotonic() - started:.1f} s", flush=True)
+    write_outputs([done[task["id"]] for task in tasks], names, out)
     return 0
 
 

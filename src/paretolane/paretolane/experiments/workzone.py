@@ -32,7 +32,8 @@ from paretolane.experiments.intervals import paired_t_interval, t_interval
 from paretolane.offline.workzone_run import ARMS, CAPACITY, RULES, braking_against_prediction
 
 DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0, 2400.0), (0.5,), 5
-# the default campaign's arms; the plan-once RSU arms (leftmost, pareto: 4-5x slower) with --arms all
+# the default campaign's arms; with --arms all also the plan-once RSU arms (leftmost, pareto: 4-5x slower) and
+# cooperative-fifo (the merge order's comparison)
 DEFAULT_ARMS = ("sumo", "sumo-zipper", "human", "cooperative")
 QUICK = {"demand": (1200.0,), "penetration": (0.5,), "seeds": 1}
 QUICK_OVERRIDES = ["simulation.duration=240.0", "simulation.warmup=60.0"]
