@@ -49,6 +49,13 @@ class CaseStore:
             return None
         return result
 
+    def split(self, tasks: list[dict], load=None) -> tuple[dict, list[dict]]:
+        """The stored results by task id, and the tasks still to run (in order); `load(task)`
+        reads one (default: `self.load`)."""
+        load = self.load if load is None else load
+        done = {task["id"]: stored for task in tasks if (stored := load(task)) is not None}
+        return done, [task for task in tasks if task["id"] not in done]
+
     def store(self, task: dict, result) -> object:
         """Write `result` for `task` atomically; the result as a rerun will read it (JSON round trip)."""
         text = json.dumps({"key": task["key"], "cases": result}, indent=1, default=_plain)

@@ -213,8 +213,7 @@ def mismatch_experiment(args, inputs, out: Path) -> int:
     else:  # several draws: each one's cases under its own ids, pooled
         tasks = [task for seed in seeds for task in case_tasks(args, inputs, seed, f"seed{seed}-")]
     cases = CaseStore(out, "mismatch")
-    done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
-    todo = [task for task in tasks if task["id"] not in done]
+    done, todo = cases.split(tasks)
     print(f"machine speed: a fixed Python loop takes {1e3 * cpu_reference():.0f} ms (lower is faster)", flush=True)
     print(
         f"[mismatch] {2 * len(tasks)} cases ({2 * len(done)} already in {cases.folder}), "

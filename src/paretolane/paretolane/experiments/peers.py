@@ -151,8 +151,7 @@ def peers_experiment(args, inputs, out: Path) -> int:
         f"[peers] {len(tasks)} scenes x {len(names)} arms, executor {args.executor}, {args.jobs} worker(s)", flush=True
     )
     cases = CaseStore(out, "peers", fields=("id", "status"))
-    done = {task["id"]: stored for task in tasks if (stored := cases.load(task)) is not None}
-    todo = [task for task in tasks if task["id"] not in done]
+    done, todo = cases.split(tasks)
     if done:
         print(f"[peers] {len(done)} scenes already in {cases.folder}", flush=True)
     started = time.monotonic()

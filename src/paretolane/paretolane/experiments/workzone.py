@@ -142,8 +142,7 @@ def workzone_experiment(args, inputs, out: Path) -> int:
     names = ["id", "arm", "demand", "penetration", "seed", "vehicles", "completed", *(key for key, _, _ in FIGURES)]
     stored = tuple(n for n in (*names, "reasons", "blocked") if n not in PREDICTION_FIGURES)
     cases = CaseStore(out, "workzone", fields=stored)
-    done = {task["id"]: stored for task in tasks if (stored := stored_case(cases, task)) is not None}
-    todo = [task for task in tasks if task["id"] not in done]
+    done, todo = cases.split(tasks, lambda task: stored_case(cases, task))
     arms = arms_of(args)
     print(f"[workzone] {len(tasks)} runs ({len(arms)} arms and the capacity reference; {len(done)} already in "
           f"{cases.folder}), executor {args.executor}, {args.jobs} worker(s)")  # fmt: skip

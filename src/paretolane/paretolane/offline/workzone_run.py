@@ -199,7 +199,7 @@ class _Run:
         self.zone_entered: set[str] = set()  # cooperative: AVs whose lane changes the RSU now decides
         self.av_headway, self.av_jam = av["time_headway"], av["jam_distance"]
         self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
-        self.assertive: set[str] = set()  # cooperative: changers whose lcAssertive is set above 1
+        self.assertive = config["cooperative"]["assertive"]  # SUMO's lcAssertive for a changer on a plan
         self.decel_set: dict[str, float] = {}  # cooperative: a changer's decel as last set (braking_bound)
         self.results: dict = {}
         # a planned changer -> (until when, each follower -> [predicted, realised hardest acceleration])
@@ -443,7 +443,7 @@ class _Run:
             if vid in self.results:
                 self.changing[vid] = plan
                 traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
-                self._set_assertive(vid, self.config["cooperative"]["assertive"])
+                self._set_assertive(vid, self.assertive)
                 traci.vehicle.changeLane(vid, 1, plan.t_end - plan.t_start + grace)
         for vid in list(self.changing):
             plan = self.changing[vid]
@@ -469,10 +469,8 @@ class _Run:
 
     def _set_assertive(self, vid: str, value: float) -> None:
         """SUMO's lcAssertive for `vid` (LC2013 divides the gaps it requires by it; 1: its type's default)."""
-        if value == 1.0 and vid not in self.assertive:
-            return  # (never set: nothing to restore)
-        self.traci.vehicle.setParameter(vid, "laneChangeModel.lcAssertive", f"{value:g}")
-        (self.assertive.discard if value == 1.0 else self.assertive.add)(vid)
+        if self.assertive != 1.0:  # (at SUMO's default nothing is set, nothing restored)
+            self.traci.vehicle.setParameter(vid, "laneChangeModel.lcAssertive", f"{value:g}")
 
     def _guarded_speed(self, vid: str, wanted: float) -> float:
         """The speed `wanted` for the next step through the onboard safety layer (path_follower.guarded_accel),
@@ -567,7 +565,7 @@ class _Run:
         if self.decel_set.pop(vid, self.av_decel) != self.av_decel:
             self.traci.vehicle.setDecel(vid, self.av_decel)
         if self.cooperative:
-            self._set_assertive(vid, 1.0)
+            self._set_assertive(vid, 1.0)  # (set at its t_start: every changer handed back here had it)
         self.traci.vehicle.setSpeedMode(vid, DEFAULT_SPEED_MODE)
         self.traci.vehicle.setSpeed(vid, -1)
         del driven[vid]
