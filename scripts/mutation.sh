@@ -23,6 +23,7 @@ MODULES=(
   "src/vehicle_sim/vehicle_sim/fallback.py|tests/vehicle_sim/test_fallback.py tests/integration/test_watchdog.py|not over_the_graph|off"
   "src/rsu_planner/rsu_planner/request_queue.py|tests/integration/test_services.py|planner or queue or request or flood or share|on"
   "src/rsu_planner/rsu_planner/merge_order.py|tests/rsu_planner/test_merge_order.py||off"
+  "src/rsu_planner/rsu_planner/merge_coordinator.py|tests/rsu_planner/test_merge_coordinator.py||on"
 )
 # Message texts, f-strings and decorators (numba's @njit: removing it changes speed, not
 # results) are not mutated; every other mutmut 2 mutation type is.

@@ -36,6 +36,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DriverTable.msg"
   "msg/Signature.msg"
   "msg/VehicleEvent.msg"
+  "msg/MergeAdvice.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

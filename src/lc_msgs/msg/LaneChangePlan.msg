@@ -7,6 +7,7 @@ uint8 STATUS_CANCELLED = 4    # the lane change is dropped (receding horizon: be
 uint8 STATUS_ABORTED = 5      # receding horizon: AV_LC returns to its lane along this plan's quintics
 uint8 STATUS_EXPIRED = 6      # the request's traffic state is gone or will never come; ask again (see reason)
 uint8 STATUS_REJECTED = 7     # the request queue refused it: too far ahead, its vehicle's share, queue full (see reason)
+uint8 STATUS_HELD = 8         # merge sequencing: its slot is a gap behind the one beside it; ask again next batch (see reason)
 
 uint8 SELECTION_MIN_NORM = 0     # front point closest to the origin (paper's tangent circle)
 uint8 SELECTION_LEFTMOST = 1     # minimum J_LC ("existing algorithm" baseline)

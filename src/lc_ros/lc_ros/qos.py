@@ -56,3 +56,4 @@ TOPIC_DRIVERS = "/traffic/drivers"
 TOPIC_EVENTS = "/traffic/events"  # lc_msgs/VehicleEvent: what a vehicle did on its own (the watchdog)
 TOPIC_MARKERS = "/viz/vehicles"
 TOPIC_PLAN_PATH = "/viz/plan_path"
+TOPIC_ADVICE = "/rsu/merge_advice"  # lc_msgs/MergeAdvice: with each OK plan at a lane drop (merge sequencing)

@@ -31,6 +31,7 @@ def auth_parameters(signer: str) -> dict[str, Field]:
 PERMITTED = {
     "LaneChangePlan": (RSU,),
     "ParetoFront": (RSU,),
+    "MergeAdvice": (RSU,),
     "TrafficState": (SIMULATOR,),
     "LaneChangeRequest": (SIMULATOR,),
     "ControlCommand": (VEHICLE,),  # in-vehicle: the vehicle's own key, which no V2X sender holds

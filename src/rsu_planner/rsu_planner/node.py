@@ -3,7 +3,10 @@
 Subscribes /traffic/state and /rsu/lane_change_request; publishes /rsu/plan and
 /rsu/pareto_front (transient-local: late joiners get the last ones) and a nav_msgs/Path
 of the plan for visualisation. The decisions are rsu_planner.service.PlannerService's
-(ROS-free, unit-tested); this node moves messages. A bad request or an unplannable state
+(ROS-free, unit-tested); this node moves messages. With a merge order (planner.yaml
+`merge.order`: a lane drop) the service sits behind rsu_planner.merge_coordinator: each state's
+requests are sequenced together (the waiting ones are taken before the state is read), some
+answered HELD, and each OK plan's gap advice goes out on /rsu/merge_advice. A bad request or an unplannable state
 is answered INVALID_INPUT or INFEASIBLE with the reason; the node never goes down over a
 message.
 """
@@ -22,8 +25,9 @@ from rclpy.node import Node
 from vehicle_sim.node_inputs import scenario
 from vehicle_sim.scenario import SceneInputError
 
-from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, ParetoFront, TrafficState
+from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, MergeAdvice, ParetoFront, TrafficState
 from lc_ros import qos, signed_messages
+from rsu_planner.merge_coordinator import Advice, MergeCoordinator, MergeSettings
 from rsu_planner.node_parameters import NODE_PARAMETERS
 from rsu_planner.outbox import AnswerOutbox
 from rsu_planner.parallel import SplitEvaluator
@@ -78,12 +82,15 @@ class RsuPlannerNode(Node):
         log = self.get_logger()
         on_wall_time = not self.get_parameter("use_sim_time").value  # the lockstep runs on /clock
         self.service = PlannerService(config, settings, self.evaluator, log.warning, log.error, on_wall_time)
+        ordered = settings["merge"]["order"] != "none"  # a lane drop: the requests sequenced, gap advice sent
+        self.intake = MergeCoordinator(self.service, MergeSettings.of(settings)) if ordered else self.service
         self.intake_batch = p["intake_batch"]
         self.outbox = AnswerOutbox(p["refusal_backlog"], p["refusals_per_turn"], self.service.rejections)
         self.refusals_waiting = self.create_guard_condition(self.publish_refusals)
         self.plan_pub = self.create_publisher(LaneChangePlan, qos.TOPIC_PLAN, qos.queue_qos())
         self.front_pub = self.create_publisher(ParetoFront, qos.TOPIC_FRONT, qos.latched_qos())
         self.path_pub = self.create_publisher(Path, qos.TOPIC_PLAN_PATH, qos.latched_qos())
+        self.advice_pub = self.create_publisher(MergeAdvice, qos.TOPIC_ADVICE, qos.queue_qos()) if ordered else None
         # states stay serialized: each step costs the planner no more than its stamp
         self.create_subscription(TrafficState, qos.TOPIC_STATE, self.on_state, qos.lockstep_qos(), raw=True)
         # requests stay serialized until the service reads them (lc_ros.request_cdr): under a
@@ -95,13 +102,31 @@ class RsuPlannerNode(Node):
     def on_state(self, data: bytes) -> None:
         """Checked before it is kept (with keys): a forged state must not take a real one's stamp."""
         now = signed_messages.node_now(self)
-        if not signed_messages.state_rejected(data, self.verifier, now, self.service.rejections):
+        if signed_messages.state_rejected(data, self.verifier, now, self.service.rejections):
+            return
+        if self.advice_pub is None:
             self.publish(self.service.on_state(data))
+            return
+        self.take_requests([])  # the state's batch: every request already delivered is in it
+        answers, advice = self.intake.on_state(data)
+        self.publish(answers)
+        self.publish_advice(advice)
 
     def on_request(self, data: bytes) -> None:
         """This request and every other already waiting, admitted together (rsu_planner.outbox)."""
-        batch = [data, *take_waiting(self.request_sub, self.intake_batch - 1)]
-        self.publish(self.service.on_serialized_requests(batch, self.signature_holds))
+        self.take_requests([data])
+
+    def take_requests(self, first: list[bytes]) -> None:
+        batch = [*first, *take_waiting(self.request_sub, self.intake_batch - len(first))]
+        if batch:
+            self.publish(self.intake.on_serialized_requests(batch, self.signature_holds))
+
+    def publish_advice(self, advice: list[Advice]) -> None:
+        for one in advice:
+            msg = one.message()
+            if self.signer is not None:
+                signed_messages.sign(msg, self.signer, self.get_clock().now().nanoseconds)
+            self.advice_pub.publish(msg)
 
     def signature_holds(self, msg) -> bool:
         now = signed_messages.node_now(self)

@@ -104,16 +104,7 @@ class PlannerService:
         """`on_requests` for requests as the node takes them, CDR bytes (lc_ros.request_cdr);
         bytes that are no LaneChangeRequest are counted and logged, and get no answer (they
         name no request); nor does a request `admit` refuses (its signature: the node's check)."""
-        requests = []
-        for data in batch:
-            try:
-                msg = request_cdr.request_from_cdr(data)
-            except ValueError as error:
-                self.rejections.reject("request: not a LaneChangeRequest", str(error))
-                continue
-            if admit is None or admit(msg):
-                requests.append(msg)
-        return self.on_requests(requests)
+        return self.on_requests(parse_requests(batch, self.rejections, admit))
 
     def on_requests(self, requests: list) -> list[Answer]:
         """Requests that arrived together: each admitted (checked, queued or answered at once)
@@ -315,6 +306,21 @@ class PlannerService:
             self.commitments[vehicle_id] = planner.active.commitment
         else:
             self.commitments.pop(vehicle_id, None)
+
+
+def parse_requests(batch: list[bytes], rejections: Rejections, admit: Callable[[object], bool] | None = None) -> list:
+    """The LaneChangeRequests in `batch` (CDR bytes, lc_ros.request_cdr) that `admit` takes (None: all);
+    bytes that are no LaneChangeRequest are counted in `rejections` and logged."""
+    requests = []
+    for data in batch:
+        try:
+            msg = request_cdr.request_from_cdr(data)
+        except ValueError as error:
+            rejections.reject("request: not a LaneChangeRequest", str(error))
+            continue
+        if admit is None or admit(msg):
+            requests.append(msg)
+    return requests
 
 
 def _check_request(request, vehicles, commitment: Commitment | None) -> None:

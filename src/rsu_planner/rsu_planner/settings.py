@@ -10,6 +10,8 @@ from pathlib import Path
 from lc_ros.config_io import ConfigError, Field, load_config
 from vehicle_sim.parameters import DRIVER_SCHEMA, nominal_drivers
 
+from rsu_planner.merge_order import ORDERS as MERGE_ORDERS
+
 DECISION_NAMES = ("wait", "duration", "v_end", "distance_offset")
 SELECTION_RULES = ("min_norm", "leftmost", "weighted_sum")
 _POS = 1e-9
@@ -92,6 +94,19 @@ PLANNER_SCHEMA = {
         "horizon": Field(float, 10.0, "s", "latest t0 taken past the newest traffic state", 0.1, 3600.0),
         "queue_entries": Field(int, 100, "", "distinct (vehicle, lane, t0) waiting at most", 1, 100000),
         "vehicle_share": Field(int, 10, "", "entries one vehicle holds at most", 1, 100000),
+    },
+    "merge": {
+        "order": Field(
+            str,
+            "none",
+            "",
+            "merge sequencing at a lane drop (none: each request as it comes)",
+            choices=("none", *MERGE_ORDERS),
+        ),
+        "time_headway": Field(float, 1.6, "s", "the changers' time headway in a gap, and the advice's", 0.0, 10.0),
+        "jam_distance": Field(float, 2.0, "m", "the changers' standstill gap in a gap", 0.0, 50.0),
+        "advice_space_headway": Field(float, 2.0, "m", "gap advice: the invited AV's standstill gap", 0.0, 50.0),
+        "advice_grace": Field(float, 2.0, "s", "gap advice holds to the plan's t_end plus this", 0.0, 60.0),
     },
     "replan": {
         "interval": Field(float, 0.0, "s", "sim time between replans (0: plan once, the paper)", 0.0, 60.0),

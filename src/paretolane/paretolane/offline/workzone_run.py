@@ -57,14 +57,11 @@ from vehicle_sim.sumo_backend import (
 )
 from vehicle_sim.workzone_scenario import ZONE_EDGE
 
+from paretolane.config.workzone_rsu import MERGE_ORDERS, RULES, rsu_settings
 from vehicle_sim import workzone_scenario
 
 ARMS = ("sumo", "sumo-zipper", "human", "leftmost", "pareto", "cooperative", "cooperative-fifo")
-COOPERATIVE = "cooperative"
-# the cooperative arms and their merge order (rsu_planner.merge_order): the shipped one and FIFO beside it
-MERGE_ORDERS = {COOPERATIVE: "zipper", "cooperative-fifo": "fifo"}
 CAPACITY = "capacity"  # the reference run: saturated demand on the capacity road
-RULES = {"leftmost": "leftmost", "pareto": "min_norm", **dict.fromkeys(MERGE_ORDERS, "min_norm")}
 LAYOUTS = {"sumo-zipper": workzone_scenario.ZIPPER, CAPACITY: workzone_scenario.CAPACITY}
 LANE_OF_SUMO = {0: ORIGIN_LANE, 1: TARGET_LANE, 2: RAMP_LANE}  # SUMO lane -> this project's (2: not planned on)
 OBSTACLE_ID = 999_999  # the closure as the planner sees it
@@ -117,10 +114,18 @@ class RsuLog:
 
 
 def run_workzone(
-    config: dict, drivers: dict, arm: str, seed: int, folder: Path | None = None, samples=True, planner_overrides=()
+    config: dict,
+    drivers: dict,
+    arm: str,
+    seed: int,
+    folder: Path | None = None,
+    samples=True,
+    planner_overrides=(),
+    rsu=None,
 ) -> dict:
     """The arm's run of the work zone `config` (workzone_scenario.load_workzone) with SUMO seed `seed`:
-    its figures, and (with `samples`) the heatmap's samples; `planner_overrides` after the work zone's."""
+    its figures, and (with `samples`) the heatmap's samples; `planner_overrides` after the work zone's.
+    `rsu`: how the RSU arms reach the RSU (rsu_planner.in_process.InProcessRsu's three calls; None: one here)."""
     if arm not in (*ARMS, CAPACITY):
         raise ConfigError(f"arm {arm!r}: allowed {', '.join((*ARMS, CAPACITY))}")
     import libsumo as traci
@@ -149,7 +154,7 @@ def run_workzone(
             command += ["--lanechange.duration", f"{sim['lane_change_duration']:g}"]
         traci.start(command)
         try:
-            return _Run(traci, config, drivers, arm, samples, list(planner_overrides)).run()
+            return _Run(traci, config, drivers, arm, samples, list(planner_overrides), rsu).run()
         finally:
             traci.close()
     finally:
@@ -160,7 +165,7 @@ def run_workzone(
 
 
 class _Run:
-    def __init__(self, traci, config, drivers, arm, samples, planner_overrides):
+    def __init__(self, traci, config, drivers, arm, samples, planner_overrides, rsu=None):
         self.traci, self.config, self.arm, self.keep_samples = traci, config, arm, samples
         self.cooperative = arm in MERGE_ORDERS
         self.av_speed = drivers["av"]["desired_speed"]
@@ -191,13 +196,12 @@ class _Run:
         self.collisions: set[tuple[str, str]] = set()
         self.samples: list[tuple[float, int, float, float, int]] = []
         self.log = RsuLog()
-        self.service = self._service(drivers, planner_overrides) if arm in RULES else None
+        self.rsu = self._rsu(drivers, planner_overrides, rsu) if arm in RULES else None
         self.clock_t = -math.inf  # the stamp of the last state the RSU was given (s)
         self.planned: dict[str, object] = {}  # OK plans before their t_start (LaneChangePlan)
         self.executing: dict[str, PathFollower] = {}
         self.changing: dict[str, object] = {}  # cooperative: plans whose lane change SUMO drives (LaneChangePlan)
         self.zone_entered: set[str] = set()  # cooperative: AVs whose lane changes the RSU now decides
-        self.av_headway, self.av_jam = av["time_headway"], av["jam_distance"]
         self.av_decel = av["comfort_decel"]  # m/s^2: the AVs' SUMO decel (their vType's)
         self.assertive = config["cooperative"]["assertive"]  # SUMO's lcAssertive for a changer on a plan
         self.decel_set: dict[str, float] = {}  # cooperative: a changer's decel as last set (braking_bound)
@@ -209,22 +213,12 @@ class _Run:
         self.y0 = None
         self.request_counter = 0
 
-    def _service(self, drivers, planner_overrides):
-        from rsu_planner.service import PlannerService
-        from rsu_planner.settings import load_planner_settings, prediction_overrides
-        from vehicle_sim.engines import sumo_drivers
-        from vehicle_sim.scenario import load_scenario
+    def _rsu(self, drivers, planner_overrides, rsu):
+        """The RSU link (`rsu`, or one in this process); the planner settings the vehicles drive by."""
+        from rsu_planner.in_process import InProcessRsu
 
-        self.rsu_config = load_scenario(overrides=[f"dt={self.sim['dt']!r}", f"lane_change.lane_width={self.width!r}"])
-        overrides = [
-            *prediction_overrides(sumo_drivers(drivers)),  # the RSU predicts the AVs as SUMO drives them
-            *self.coord["planner_overrides"],
-            f"selection_radius={self.coord['selection_radius']!r}",
-            f"selection.rule={RULES[self.arm]}",
-            *planner_overrides,
-        ]
-        self.settings = load_planner_settings(overrides=overrides)
-        return PlannerService(self.rsu_config, self.settings, None, lambda _: None)
+        scenario, self.settings = rsu_settings(self.config, drivers, self.arm, planner_overrides)
+        return rsu if rsu is not None else InProcessRsu(scenario, self.settings)
 
     # ------------------------------------------------------------------ the loop
 
@@ -234,7 +228,7 @@ class _Run:
         every = max(round(self.sim["sample_interval"] / dt), 1)
         for k in range(steps):
             t_next = (k + 1) * dt
-            if self.service is not None:
+            if self.rsu is not None:
                 self._drive_plans(t_next)
             traci.simulationStep()
             t = traci.simulation.getTime()
@@ -249,7 +243,7 @@ class _Run:
             self._watch_followers(t, results)
             for collision in traci.simulation.getCollisions():
                 self.collisions.add((collision.collider, collision.victim))
-            if self.service is not None:
+            if self.rsu is not None:
                 self._coordinate(t, results)
         return self._figures()
 
@@ -268,7 +262,7 @@ class _Run:
         self.co2[vid] = self.fuel[vid] = 0.0
         variables = (POSITION, SPEED, ACCELERATION, ANGLE, LANE_INDEX, CO2_EMISSION, FUEL_CONSUMPTION, ROAD_ID)
         traci.vehicle.subscribe(vid, variables)
-        if self.service is not None and self.kind[vid] == "av" and not self.cooperative:
+        if self.rsu is not None and self.kind[vid] == "av" and not self.cooperative:
             traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_OFF)  # (cooperative: no lock before the zone)
 
     def _measure(self, t: float, results: dict, sample: bool) -> None:
@@ -331,8 +325,8 @@ class _Run:
                 continue
             if t >= self.next_request.get(vid, -math.inf) - 1e-9:
                 asking.append(vid)
-        if self.cooperative:
-            asking = self._sequenced(t, asking, results)
+        if self.cooperative and self._between_batches(t):
+            asking = []
         from rsu_planner.plan_message import status_names
 
         from lc_msgs.msg import LaneChangePlan, LaneChangeRequest
@@ -342,19 +336,19 @@ class _Run:
         if not asking:
             # the RSU's clock kept current, as a node's is by every state: a request is refused
             # when its t0 is more than requests.horizon past the newest state the RSU has seen
-            if t - self.clock_t >= 0.5 * self.service.settings["requests"]["horizon"]:
-                self.service.on_state(self._state_bytes(t_ns, results, set()))
+            if self.rsu.wants_every_state or t - self.clock_t >= 0.5 * self.settings["requests"]["horizon"]:
+                self.rsu.state(self._state_bytes(t_ns, results, set()))
                 self.clock_t = t
             return
-        answers = []
+        requests = []
         for vid in asking:
             self.request_counter += 1
             self.log.requests += 1
-            request = LaneChangeRequest(
+            requests.append(LaneChangeRequest(
                 request_id=self.request_counter, vehicle_id=self.number[vid], target_lane=TARGET_LANE, t0=t
-            )
-            answers += self.service.on_request(request)
-        answers += self.service.on_state(self._state_bytes(t_ns, results, set(asking)))
+            ))  # fmt: skip
+            requests[-1].header.stamp = messages.stamp(t_ns)
+        answers, advice = self.rsu.exchange(requests, self._state_bytes(t_ns, results, set(asking)))
         self.clock_t = t
         names = status_names()
         by_number = {self.number[v]: v for v in asking}
@@ -362,42 +356,34 @@ class _Run:
             plan = answer.plan
             status = names.get(plan.status, str(plan.status))
             self.log.answers[status] = self.log.answers.get(status, 0) + 1
+            vid = by_number[plan.vehicle_id]
+            if plan.status == LaneChangePlan.STATUS_HELD:  # merge order: its slot is further back, asks next batch
+                self.log.held += 1
+                continue
             self.log.plan_times.append(answer.plan_time)
             self.log.queue_delays.append(answer.queue_delay)
-            vid = by_number[plan.vehicle_id]
             if plan.status == LaneChangePlan.STATUS_OK:
                 self.planned[vid] = plan
                 self._watch(vid, answer)
-                if self.cooperative:
-                    self._advise(vid, plan, t, results)
             else:
                 key = plan.reason.split(";")[0][:80]
                 self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
                 self.next_request[vid] = t + coord["retry_interval"]
+        for one in advice:
+            self._advise(one, t)
 
-    def _sequenced(self, t: float, asking: list[str], results: dict) -> list[str]:
-        """Cooperative: the pending requests taken every `batch_interval`, and in zipper order only those
-        whose slot is the gap beside them (rsu_planner.merge_order); the held ones ask next batch."""
-        from rsu_planner.merge_order import PLAN, merge_slots
-
-        c, dt = self.config["cooperative"], self.sim["dt"]
-        if not asking or round(t / dt) % max(round(c["batch_interval"] / dt), 1):
-            return []
-        ids = list(results)
-        slots = merge_slots(
-            asking, [*self.planned, *self.changing], ids, [results[v][LANE_INDEX] for v in ids],
-            [results[v][POSITION][0] for v in ids], [self.size[v][0] for v in ids],
-            [results[v][SPEED] for v in ids], 0, 1, order=MERGE_ORDERS[self.arm], time_headway=self.av_headway,
-            jam_distance=self.av_jam,
-        )  # fmt: skip
-        self.log.held += sum(slot.status != PLAN for slot in slots)
-        return [slot.changer for slot in slots if slot.status == PLAN]
+    def _between_batches(self, t: float) -> bool:
+        """Cooperative: the AVs ask every `batch_interval`, the RSU sequencing each batch together."""
+        dt = self.sim["dt"]
+        return bool(round(t / dt) % max(round(self.config["cooperative"]["batch_interval"] / dt), 1))
 
     def _watch(self, vid: str, answer) -> None:
         """From the plan's t0 to t_end + grace, each listed follower's hardest acceleration, beside the one
         the RSU predicted for it (a vehicle that is not in SUMO, e.g. an empty lane's stand-in, is not)."""
         from rsu_planner.evaluation import predicted_braking
 
+        if answer.state is None:  # (an answer over the graph: the RSU's prediction is not sent)
+            return
         by_number = {number: other for other, number in self.number.items()}
         predicted = predicted_braking(answer.state, answer.result.selected.decisions)
         followers = {by_number[n]: [a, math.inf] for n, a in predicted.items() if n in by_number}
@@ -413,23 +399,19 @@ class _Run:
                 del self.watched[vid]
                 self.log.follower_braking += [(p, r) for p, r in followers.values() if math.isfinite(r)]
 
-    def _advise(self, vid: str, plan, t: float, results: dict) -> None:
-        """Cooperative: the AV that becomes the changer's follower is asked to open its gap (merge_advice),
-        applied as SUMO's openGap toward the changer until the plan's end."""
-        from rsu_planner.merge_advice import INVITE, gap_advice
+    def _advise(self, one, t: float) -> None:
+        """Cooperative: the RSU's gap advice (rsu_planner.merge_coordinator) to the AV that becomes an OK
+        plan's follower, applied as SUMO's openGap toward the changer until the advice's end."""
+        from rsu_planner.merge_advice import INVITE
 
-        ids = list(results)
-        c = self.config["cooperative"]
-        advice = gap_advice(
-            vid, ids, [results[v][LANE_INDEX] for v in ids], [results[v][POSITION][0] for v in ids],
-            [self.kind[v] == "av" for v in ids], 0, 1, time_headway=self.av_headway,
-            space_headway=c["space_headway"], until=plan.t_end + c["grace"],
-            max_decel=self.settings["constraints"]["follower_decel_max"],
-        )  # fmt: skip
+        advice = one.advice
         self.log.advice[advice.status] = self.log.advice.get(advice.status, 0) + 1
-        if advice.status == INVITE:
-            self.traci.vehicle.openGap(advice.vehicle, advice.time_headway, advice.space_headway, advice.until - t,
-                                       c["change_rate"], advice.max_decel, vid)  # fmt: skip
+        by_number = {number: vid for vid, number in self.number.items()}
+        vehicle, changer = by_number.get(advice.vehicle), by_number.get(advice.changer)
+        if advice.status == INVITE and vehicle in self.results and changer in self.results:
+            rate = self.config["cooperative"]["change_rate"]
+            self.traci.vehicle.openGap(vehicle, advice.time_headway, advice.space_headway, advice.until - t, rate,
+                                       advice.max_decel, changer)  # fmt: skip
 
     def _drive_by_sumo(self, t_next: float) -> None:
         """Cooperative: from t_start SUMO's own lane change moves the AV over (its followers see it in both
@@ -490,12 +472,14 @@ class _Run:
         from rsu_planner.plan_message import status_names
 
         from lc_msgs.msg import LaneChangeRequest
+        from lc_ros import messages
 
         self.request_counter += 1
         cancel = LaneChangeRequest(
             request_id=self.request_counter, vehicle_id=self.number[vid], target_lane=TARGET_LANE, t0=t, cancel=True
         )
-        for answer in self.service.on_request(cancel):
+        cancel.header.stamp = messages.stamp(messages.ns_from_seconds(t))
+        for answer in self.rsu.cancel(cancel):
             self.log.cancels_confirmed += status_names().get(answer.plan.status) == "CANCELLED"
 
     def _state_bytes(self, t_ns: int, results: dict, asking: set[str]) -> bytes:

@@ -67,6 +67,12 @@ requests:                     # the request queue (rsu_planner/request_queue.py,
   horizon: 10.0               # latest t0 taken past the newest traffic state (s); later ones are REJECTED at once
   queue_entries: 100          # distinct (vehicle, lane, t0) waiting for their state at most (-)
   vehicle_share: 10           # of those, held by one vehicle at most (-); a full queue evicts the largest holder's latest
+merge:                        # merge sequencing at a lane drop (rsu_planner/merge_coordinator.py, docs/WORKZONE.md)
+  order: none                 # none: each request planned as it comes; zipper: one changer per gap, front to back, the rest HELD; fifo: every pending one planned
+  time_headway: 1.6           # the changers' time headway in a gap, and the advice's to its changer (s): the AVs'
+  jam_distance: 2.0           # the changers' standstill gap in a gap (m)
+  advice_space_headway: 2.0   # gap advice: the standstill gap the invited AV keeps to the changer (m)
+  advice_grace: 2.0           # gap advice holds to the plan's t_end plus this (s)
 replan:                       # the receding-horizon RSU (docs/PLANNER.md); interval 0 = plan once, the paper
   interval: 0.0               # sim time between replans while a lane change is active (s); 0 = plan once
   latency: 0.1                # sim time from the state a replan uses to the time it acts (s): fixed, deterministic
