@@ -15,8 +15,8 @@ DOMAIN_PACKAGES = ("lc_ros", "vehicle_sim", "rsu_planner", "mpc_tracker")
 # paretolane's rooms, lowest first: a room imports only rooms of a lower level
 LEVELS = {
     "config": 0, "recording": 0, "report": 0, "peers": 0,
-    "graph": 1, "offline": 1,
-    "experiments": 2,
+    "offline": 1,
+    "experiments": 2, "graph": 2,
     "demo": 3, "bench": 3,
     "cli": 4,
 }  # fmt: skip

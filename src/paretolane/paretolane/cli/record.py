@@ -26,6 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="TOPIC",
         help="print 'ready' once publishers on these topics are discovered",
     )
+    parser.add_argument(
+        "--metadata", nargs="*", default=[], metavar="KEY=VALUE",
+        help="written into the file as its `paretolane` metadata record (what the run was: replay --check reads it)",
+    )  # fmt: skip
 
 
 def main(args: argparse.Namespace) -> int:
@@ -47,4 +51,8 @@ def main(args: argparse.Namespace) -> int:
 
         with unreadable_mcap_as_config_error(args.recover):
             return recover(args.recover, args.out)
-    return run(args.out, args.duration, args.ready_when)
+    metadata = dict(item.partition("=")[::2] for item in args.metadata)
+    if any(not key for key in metadata):
+        print(f"paretolane record: --metadata {args.metadata}: each entry is KEY=VALUE", file=sys.stderr)
+        return 2
+    return run(args.out, args.duration, args.ready_when, metadata)

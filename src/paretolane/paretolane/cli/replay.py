@@ -54,6 +54,11 @@ def _main(args: argparse.Namespace) -> int:
             print("paretolane replay: --rate must be > 0", file=sys.stderr)
             return EXIT_BAD_INPUT
         return replay(args.file, args.rate)
+    from paretolane.recording.workzone_check import workzone_run_info
+
+    info = workzone_run_info(args.file)
+    if info is not None:  # a work-zone run over the graph (`paretolane run --scenario workzone`)
+        return check_workzone_run(args.file, info, args.keys or run_keys_folder(args.file))
     inputs = inputs_from_args(args)  # ConfigError: cli.main reports it
     return check_run(args.file, inputs, args.keys or run_keys_folder(args.file))
 
@@ -74,3 +79,25 @@ def export_commonroad(path: Path, out: Path, lane_width: float) -> int:
         return EXIT_BAD_INPUT
     print(f"wrote {out}: {obstacles} vehicles on their recorded trajectories, {steps} steps")
     return 0
+
+
+def check_workzone_run(path: Path, info: dict, keys: Path | None = None) -> int:
+    """`replay --check` of a work-zone recording: with `keys` every signature checked; a fresh RSU with the
+    run's settings re-derives every answer and advice; the invariants; 0 when all hold."""
+    from rsu_planner.in_process import InProcessRsu
+    from vehicle_sim.parameters import load_drivers
+    from vehicle_sim.workzone_scenario import load_workzone
+
+    from paretolane.config.workzone_rsu import rsu_settings
+    from paretolane.recording.workzone_check import check_workzone
+
+    config, drivers = load_workzone(overrides=info["overrides"]), load_drivers(overrides=info["driver_overrides"])
+    signatures = None
+    if keys is not None:
+        from paretolane.recording.signatures import check_signatures
+
+        signatures = check_signatures(path, keys)
+        print(f"{signatures.line()} (keys {keys})")
+    passed, report = check_workzone(path, InProcessRsu(*rsu_settings(config, drivers, info["arm"])))
+    print(report)
+    return 0 if passed and (signatures is None or not signatures.rejected) else 1

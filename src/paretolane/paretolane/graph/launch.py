@@ -85,6 +85,23 @@ def _stopped(process) -> str:
     return f"node {process.name} {how}:\n{process.log_tail()}"
 
 
+def supervise(group: ProcessGroup, sim: NodeProcess, recorder: NodeProcess, timeout: float) -> None:
+    """Until the simulator `sim` has ended the run; GraphError when the recorder stops first, the run
+    takes longer than `timeout` s, the simulator fails, or another node is gone at its end."""
+    deadline = time.monotonic() + timeout
+    while sim.popen.poll() is None:
+        if recorder.popen.poll() is not None:
+            raise GraphError(_stopped(recorder))
+        if time.monotonic() > deadline:
+            raise GraphError(f"simulation did not finish within {timeout:g} s")
+        time.sleep(POLL)
+    if sim.popen.returncode != 0:
+        raise GraphError(f"node {sim.name} exited with status {sim.popen.returncode}:\n{sim.log_tail()}")
+    gone = next((p for p in group.processes if p is not sim and p.popen.poll() is not None), None)
+    if gone is not None:
+        raise GraphError(_stopped(gone) + "\n(the simulator finished the run without it: its recording is kept)")
+
+
 def run_graph(
     out_mcap: Path,
     env: dict[str, str],
@@ -148,20 +165,9 @@ def run_graph(
                 *[x for p in sim_parameters for x in ("-p", p)],
             ],
         )
-        deadline = time.monotonic() + timeout
-        while sim.popen.poll() is None:
-            # the recorder gone ends the run; the planner or the tracker gone, the simulator goes on
-            # without it (its watchdog: the car stays safe on its own) and the run fails at its end
-            if recorder.popen.poll() is not None:
-                raise GraphError(_stopped(recorder))
-            if time.monotonic() > deadline:
-                raise GraphError(f"simulation did not finish within {timeout:g} s")
-            time.sleep(POLL)
-        if sim.popen.returncode != 0:
-            raise GraphError(f"node vehicle_sim exited with status {sim.popen.returncode}:\n{sim.log_tail()}")
-        gone = next((p for p in group.processes if p is not sim and p.popen.poll() is not None), None)
-        if gone is not None:
-            raise GraphError(_stopped(gone) + "\n(the simulator finished the run without it: its recording is kept)")
+        # the recorder gone ends the run; the planner or the tracker gone, the simulator goes on
+        # without it (its watchdog: the car stays safe on its own) and the run fails at its end
+        supervise(group, sim, recorder, timeout)
     # the group is stopped: the recorder has closed the MCAP on SIGINT
     if recorder.popen.returncode != 0:
         raise GraphError(f"recorder exited with status {recorder.popen.returncode}:\n{recorder.log_tail()}")

@@ -28,6 +28,7 @@ from lc_ros.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_n
 
 from lc_ros import qos
 
+METADATA = "paretolane"  # the name of the metadata record `record --metadata` writes
 # topic -> (type, QoS profile factory, where its stamp is)
 TOPICS = {
     qos.TOPIC_CLOCK: ("rosgraph_msgs/msg/Clock", qos.lockstep_qos, STAMP_FIRST),
@@ -39,6 +40,7 @@ TOPICS = {
     qos.TOPIC_DRIVERS: ("lc_msgs/msg/DriverTable", qos.latched_qos, STAMP_FIRST),
     qos.TOPIC_EVENTS: ("lc_msgs/msg/VehicleEvent", qos.queue_qos, STAMP_FIRST),
     qos.TOPIC_PLAN_PATH: ("nav_msgs/msg/Path", qos.latched_qos, STAMP_FIRST),
+    qos.TOPIC_ADVICE: ("lc_msgs/msg/MergeAdvice", qos.queue_qos, STAMP_FIRST),
     qos.TOPIC_MARKERS: ("visualization_msgs/msg/MarkerArray", qos.lockstep_qos, STAMP_OF_FIRST_ELEMENT),
 }
 PRIMITIVES = {
@@ -123,7 +125,7 @@ def recorded_before_auth(schema_data: bytes, type_name: str) -> bool:
 class McapRecorder:
     """An open MCAP file with one channel per topic."""
 
-    def __init__(self, path: Path, topics: dict = TOPICS):
+    def __init__(self, path: Path, topics: dict = TOPICS, metadata: dict[str, str] | None = None):
         from mcap.writer import Writer
 
         self.path = path
@@ -131,6 +133,8 @@ class McapRecorder:
         self._stream = path.open("wb")
         self.writer = Writer(self._stream, chunk_size=CHUNK_SIZE)
         self.writer.start(profile="ros2", library="paretolane-recorder")
+        if metadata:
+            self.writer.add_metadata(METADATA, metadata)
         self.channels, self.stamp_at, self.counts = {}, {}, {}
         for topic, (type_name, _, stamp_at) in topics.items():
             schema = self.writer.register_schema(type_name, "ros2msg", ros2msg_schema(type_name))
@@ -230,7 +234,7 @@ def _message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
+def run(out: Path, duration: float | None, ready_topics: list[str] = (), metadata: dict[str, str] | None = None) -> int:
     import rclpy
     from lc_ros.lean_executor import LeanExecutor
     from rclpy.executors import ExternalShutdownException
@@ -245,7 +249,7 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = ()) -> int:
     # handlers first: a stop that comes while starting up must still leave a valid file
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    recorder = McapRecorder(out)
+    recorder = McapRecorder(out, metadata=metadata)
     node = None
     try:
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
