@@ -407,3 +407,12 @@ def test_the_blocking_cause_names_every_bit_sumo_sets_toward_the_open_lane():
     assert blocking_cause(both | tc.LCA_LEFT | tc.LCA_TRACI) == "leader+follower+overlapping"
     assert blocking_cause(tc.LCA_BLOCKED_BY_RIGHT_LEADER) == "none"  # the other side: not the open lane
     assert blocking_cause(tc.LCA_INSUFFICIENT_SPACE | tc.LCA_INSUFFICIENT_SPEED) == "space+speed"
+
+
+def test_a_crashed_run_is_listed_in_the_summary_with_how_it_ended():
+    from paretolane.experiments.workzone import crashed_summary
+
+    assert crashed_summary({}) == ""
+    text = crashed_summary({"cooperative-3600-0.5-s3": "killed by SIGSEGV", "sumo-1800-0.5-s2": "killed by SIGABRT"})
+    assert "## Runs that crashed (left out of every figure and pair above; a rerun runs them again)" in text
+    assert text.index("| cooperative-3600-0.5-s3 | killed by SIGSEGV |") < text.index("| sumo-1800-0.5-s2 |")

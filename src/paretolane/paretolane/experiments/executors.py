@@ -10,6 +10,7 @@ reporting) when no --address is given, and shut down after; an existing cluster 
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -39,25 +40,30 @@ def run_tasks(
     label: Callable[[dict, dict], str] = lambda task, result: str(task.get("id", "")),
     on_result: Callable[[dict, object], None] = lambda task, result: None,
     fresh_process: bool = False,
+    on_crash: Callable[[dict, str], None] | None = None,
 ) -> list[dict]:
     """function(task) for every task, results in task order, with one progress line or bar;
     `on_result(task, result)` as each one comes in (a campaign stores it at once: a kill
     loses only the cases still running). `fresh_process`: each task in a process of its own
     (libsumo is not safe to start again in a process that ran another network: it crashed so).
-    A worker that dies is a ConfigError naming its task (the finished ones are kept)."""
+    A worker that dies (a crash in native code) is a ConfigError naming its task (the finished
+    ones are kept); with `on_crash` and `fresh_process` it is `on_crash(task, cause)` instead,
+    its result None, and the other tasks go on."""
     if not tasks:
         return []
     if executor == "ray":
-        return _run_on_ray(function, tasks, jobs, address, label, on_result, fresh_process)
+        return _run_on_ray(function, tasks, jobs, address, label, on_result, fresh_process, on_crash)
+    if fresh_process:
+        return _each_in_own_process(function, tasks, jobs, label, on_result, on_crash)
     results: list[dict | None] = [None] * len(tasks)
     bar = Progress(len(tasks))
-    if jobs == 1 and not fresh_process:
+    if jobs == 1:
         for k, task in enumerate(tasks):
             results[k] = function(task)
             on_result(task, results[k])
             bar.step(label(task, results[k]))
         return results
-    with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1 if fresh_process else None) as pool:
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(on_one_thread, function, task): k for k, task in enumerate(tasks)}
         try:
             for done, future in enumerate(as_completed(futures), start=1):
@@ -77,6 +83,72 @@ def run_tasks(
     return results
 
 
+def _in_child(function, task: dict, sender) -> None:
+    """A task's process: its result (or its exception) sent back to the campaign."""
+    try:
+        sender.send(("result", on_one_thread(function, task)))
+    except BaseException as error:  # (Ctrl-C too: the campaign stops every task then)
+        sender.send(("error", error))
+    finally:
+        sender.close()
+
+
+def crash_cause(exit_code: int) -> str:
+    """How a task's process ended without its result, in words (a negative code: the signal)."""
+    if exit_code < 0:
+        try:
+            return f"killed by {signal.Signals(-exit_code).name}"
+        except ValueError:
+            return f"killed by signal {-exit_code}"
+    return f"exited with status {exit_code} before its result"
+
+
+def _each_in_own_process(function, tasks, jobs: int, label, on_result, on_crash) -> list:
+    """Every task in a process of its own, `jobs` at a time; a process that dies is known by its
+    own exit (a pool cannot tell which of its running tasks broke it)."""
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    results: list = [None] * len(tasks)
+    bar, queue, running = Progress(len(tasks)), list(range(len(tasks))), {}
+    try:
+        while queue or running:
+            while queue and len(running) < jobs:
+                k = queue.pop(0)
+                receiver, sender = multiprocessing.Pipe(duplex=False)
+                process = multiprocessing.Process(target=_in_child, args=(function, tasks[k], sender), daemon=True)
+                process.start()
+                sender.close()  # (the child's end: the receiver sees EOF once the child is gone)
+                running[k] = (process, receiver)
+            wait([receiver for _, receiver in running.values()])
+            for k in [k for k, (_, receiver) in running.items() if receiver.poll()]:
+                process, receiver = running.pop(k)
+                try:
+                    kind, payload = receiver.recv()
+                except EOFError:  # gone without a word: native code crashed it
+                    process.join()
+                    cause = crash_cause(process.exitcode)
+                    if on_crash is None:
+                        raise ConfigError(
+                            f"a worker process died running {tasks[k].get('id', k)} ({cause}: a crash in native "
+                            f"code); the cases that ended are kept: run again to resume"
+                        ) from None
+                    on_crash(tasks[k], cause)
+                    bar.step(f"{tasks[k].get('id', k)}: {cause}")
+                    continue
+                process.join()
+                if kind == "error":
+                    raise payload
+                results[k] = payload
+                on_result(tasks[k], payload)
+                bar.step(label(tasks[k], payload))
+    finally:  # a failed case or Ctrl-C: the others stop now
+        for process, _ in running.values():
+            process.terminate()
+            process.join()
+    return results
+
+
 def _check_reachable(address: str, timeout: float = 5.0) -> None:
     """ConfigError unless a TCP connection to HOST:PORT (a Ray head's GCS port) opens: Ray
     itself retries an unreachable address for minutes."""
@@ -92,7 +164,7 @@ def _check_reachable(address: str, timeout: float = 5.0) -> None:
         raise ConfigError(f"--address {address}: no Ray head answers there ({error.strerror or error})") from None
 
 
-def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_result, fresh_process=False) -> list[dict]:
+def _run_on_ray(function, tasks, jobs: int, address, label, on_result, fresh_process=False, on_crash=None) -> list:
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report leaves this machine
     import ray
 
@@ -110,13 +182,23 @@ def _run_on_ray(function, tasks, jobs: int, address: str | None, label, on_resul
         remote = ray.remote(max_calls=1)(on_one_thread) if fresh_process else ray.remote(on_one_thread)
         refs = [remote.remote(function, task) for task in tasks]
         index = {ref: k for k, ref in enumerate(refs)}
-        pending, bar = list(refs), Progress(len(tasks))
+        pending, bar, results = list(refs), Progress(len(tasks)), [None] * len(tasks)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             k = index[ready[0]]
-            result = ray.get(ready[0])
+            try:
+                result = ray.get(ready[0])
+            except ray.exceptions.WorkerCrashedError:  # (after Ray's own retries)
+                if on_crash is None:
+                    raise ConfigError(
+                        f"a Ray worker died running {tasks[k].get('id', k)}; run again to resume"
+                    ) from None
+                on_crash(tasks[k], "its Ray worker crashed")
+                bar.step(f"{tasks[k].get('id', k)}: its Ray worker crashed")
+                continue
+            results[k] = result
             on_result(tasks[k], result)
             bar.step(label(tasks[k], result))
-        return ray.get(refs)
+        return results
     finally:
         ray.shutdown()

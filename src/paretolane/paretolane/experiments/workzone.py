@@ -155,12 +155,18 @@ def workzone_experiment(args, inputs, out: Path) -> int:
             save_open_lane(samples, samples_dir / f"{task['id']}.npz")
         done[task["id"]] = cases.store(task, result)
 
+    crashed: dict[str, str] = {}
+
+    def crash(task: dict, cause: str) -> None:  # SUMO died in it: recorded, the campaign goes on
+        crashed[task["id"]] = cause
+        print(f"[workzone] {task['id']}: its process {cause}; left out, a rerun runs it again", flush=True)
+
     started = time.monotonic()
     run_tasks(run_case, todo, args.executor, args.jobs, args.address,
               lambda task, result: f"{task['id']}: {result['discharge_veh_h']:.0f} veh/h", store,
-              fresh_process=True)  # fmt: skip
+              fresh_process=True, on_crash=crash)  # fmt: skip
     print(f"[workzone] {len(todo)} runs in {time.monotonic() - started:.1f} s")
-    results = [done[task["id"]] for task in tasks]
+    results = [done[task["id"]] for task in tasks if task["id"] in done]
     write_csv(out / "runs.csv", names, [[result[name] for name in names] for result in results])
     (out / "reasons.json").write_text(json.dumps({r["id"]: r["reasons"] for r in results}, indent=1))
     runs = [r for r in results if r["arm"] != CAPACITY]
@@ -170,8 +176,8 @@ def workzone_experiment(args, inputs, out: Path) -> int:
         summary_plot(rows, arms, out)
         for demand, share in sorted({(r["demand"], r["penetration"]) for r in rows}):
             heatmap_panels(samples_dir, arms, demand, share, out)
-    write_summary(out, summary(rows, capacity, arms) + blocked_summary(runs))
-    return 0
+    write_summary(out, summary(rows, capacity, arms) + blocked_summary(runs) + crashed_summary(crashed))
+    return 1 if crashed else 0
 
 
 def blocked_summary(runs: list[dict]) -> str:
@@ -189,6 +195,16 @@ def blocked_summary(runs: list[dict]) -> str:
     for (demand, share, arm), causes in sorted(totals.items()):
         text = ", ".join(f"{cause} {count}" for cause, count in sorted(causes.items(), key=lambda item: -item[1]))
         lines.append(f"| {demand:g} | {share:g} | {arm} | {text} |")
+    return "\n".join(lines) + "\n"
+
+
+def crashed_summary(crashed: dict[str, str]) -> str:
+    """The runs whose process died (a crash in SUMO's native code), a markdown section; empty without any."""
+    if not crashed:
+        return ""
+    lines = ["", "## Runs that crashed (left out of every figure and pair above; a rerun runs them again)", "",
+             "| run | how its process ended |", "|---|---|"]  # fmt: skip
+    lines += [f"| {run} | {cause} |" for run, cause in sorted(crashed.items())]
     return "\n".join(lines) + "\n"
 
 
