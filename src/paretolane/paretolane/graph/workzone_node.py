@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 import rclpy
-from lc_ros.config_io import EXIT_BAD_INPUT, ConfigError
-from lc_ros.ros_shell import declare, overrides, start_node
+from lc_ros.config_io import EXIT_BAD_INPUT, Field
+from lc_ros.ros_shell import declare_parameters, overrides, start_node
 from lc_ros.signed_messages import auth_parameters
 from lc_ros.v2x_auth import SIMULATOR
 from rclpy.duration import Duration
@@ -29,9 +29,23 @@ from rosgraph_msgs.msg import Clock
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, MergeAdvice, TrafficState
 from lc_ros import messages, qos, signed_messages, state_cdr
+from paretolane.config.workzone_rsu import COOPERATIVE, RULES
 
 DISCOVERY_TIMEOUT = 60.0  # s for the RSU and the recorder to match this node's topics
 ACKNOWLEDGED_EVERY = qos.LOCKSTEP_DEPTH // 2  # states between two waits for every reader to have them
+# the node's own parameters (defaults: config/workzone_sim_node.yaml); the work zone's: `overrides`
+NODE_PARAMETERS = {
+    "workzone_file": Field(str, "", "", "work-zone YAML ('' = the shipped workzone.yaml)"),
+    "arm": Field(str, COOPERATIVE, "", "the RSU arm", choices=tuple(RULES)),
+    "seed": Field(int, 1, "", "SUMO's seed: the arrivals and the drivers' imperfection", 0, 2**31 - 1),
+    "figures_file": Field(str, "", "", "where the run's figures go (JSON; '' = nowhere)"),
+    "sumo_folder": Field(str, "", "", "SUMO's network and route files ('' = a temporary folder)"),
+    "answer_timeout": Field(float, 120.0, "s", "longest wait for an answer, an advice or a delivery", 0.1, 3600.0),
+    "expected_subscribers": Field(
+        int, 2, "", "readers of the state to wait for before the run (RSU, recorder)", 1, 100
+    ),
+    **auth_parameters(SIMULATOR),
+}
 
 
 class AnswerTimeoutError(RuntimeError):
@@ -130,26 +144,14 @@ class WorkzoneSimNode(Node):
         from vehicle_sim.parameters import load_drivers
         from vehicle_sim.workzone_scenario import load_workzone
 
-        from paretolane.offline.workzone_run import ARMS
-
-        workzone_file = declare(self, "workzone_file", "", "work-zone YAML ('' = the shipped workzone.yaml)")
-        self.config = load_workzone(
-            workzone_file or None, overrides(self, "overrides", "work-zone overrides key=value")
-        )
+        p = declare_parameters(self, NODE_PARAMETERS, "paretolane", "workzone_sim_node.yaml")
+        zone_overrides = overrides(self, "overrides", "work-zone overrides key=value")
+        self.config = load_workzone(p["workzone_file"] or None, zone_overrides)
         self.drivers = load_drivers(overrides=overrides(self, "driver_overrides", "driver overrides key=value"))
-        self.arm = declare(self, "arm", "cooperative", f"the RSU arm: one of {', '.join(ARMS)}")
-        self.seed = declare(self, "seed", 1, "SUMO's seed (the arrivals and the drivers' imperfection)")
-        self.figures_file = declare(self, "figures_file", "", "where the run's figures go (JSON; '' = nowhere)")
-        self.sumo_folder = declare(self, "sumo_folder", "", "SUMO's network and route files ('' = a temporary one)")
-        self.timeout = declare(self, "answer_timeout", 120.0, "s an answer or advice may take")
-        self.expected = declare(self, "expected_subscribers", 2, "readers of the state to wait for (RSU, recorder)")
-        auth = {
-            name: declare(self, name, field.default, field.help) for name, field in auth_parameters(SIMULATOR).items()
-        }
+        self.arm, self.seed, self.figures_file = p["arm"], p["seed"], p["figures_file"]
+        self.sumo_folder, self.timeout, self.expected = p["sumo_folder"], p["answer_timeout"], p["expected_subscribers"]
         # with keys: states and requests signed, plans and advice checked (KeyFolderError: a one-line error)
-        self.signer, self.verifier = signed_messages.node_signer(auth), signed_messages.node_verifier(auth)
-        if self.arm not in ARMS or self.arm in ("sumo", "sumo-zipper", "human"):
-            raise ConfigError(f"arm {self.arm!r}: allowed the RSU arms leftmost, pareto, cooperative, cooperative-fifo")
+        self.signer, self.verifier = signed_messages.node_signer(p), signed_messages.node_verifier(p)
         self.state_pub = self.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
         self.clock_pub = self.create_publisher(Clock, qos.TOPIC_CLOCK, qos.lockstep_qos())
         self.request_pub = self.create_publisher(LaneChangeRequest, qos.TOPIC_REQUEST, qos.queue_qos())
