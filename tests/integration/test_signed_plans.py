@@ -142,7 +142,8 @@ def test_forgeries_are_taken_without_keys_and_rejected_with_them(process_group, 
     from paretolane.recording.signatures import SIGNED_TOPICS, check_signatures
 
     clean_check, forged_check = check_signatures(clean.mcap, keys), check_signatures(signed.mcap, keys)
-    assert clean_check.rejected == 0 and set(clean_check.held) == set(SIGNED_TOPICS), clean_check.line()
+    carried = set(SIGNED_TOPICS) - {"/rsu/merge_advice"}  # (the paper's scene has no lane drop: no gap advice)
+    assert clean_check.rejected == 0 and set(clean_check.held) == carried, clean_check.line()
     assert forged_check.held == clean_check.held, forged_check.line()
     assert forged_check.failed["/rsu/plan"] == {"unsigned": 1, "bad signature": 2, "signer not permitted": 1}
     assert forged_check.failed["/rsu/lane_change_request"] == {"unsigned": 1}

@@ -27,6 +27,11 @@ def test_the_work_zone_over_the_graph_equals_the_offline_run_and_its_recording_c
     assert result.returncode == 0, result.stdout + result.stderr
     assert "offline run: every figure equal to the graph's" in result.stdout
     assert "gap advice reproduced exactly" in result.stdout and "invariants hold" in result.stdout
+    # signed by default: every kind it carries checked (no tracker here: no /av_lc/control)
+    [signatures] = [line for line in result.stdout.splitlines() if line.startswith("signatures hold: ")]
+    assert "rejected" not in signatures
+    assert all(topic in signatures for topic in ("/traffic/state", "/rsu/lane_change_request", "/rsu/plan",
+                                                  "/rsu/merge_advice"))  # fmt: skip
     [mcap] = tmp_path.glob("*/run.mcap")
     _, schemas, counts = mcap_summary(mcap)
     assert schemas["/rsu/merge_advice"] == "lc_msgs/msg/MergeAdvice"
