@@ -25,11 +25,12 @@ import numpy as np
 from lc_ros.config_io import ConfigError
 from vehicle_sim.plots import pyplot, save_figure, speed_heatmaps
 
+from paretolane.config.workzone_rsu import RULES
 from paretolane.experiments.case_store import CaseStore, task_key
 from paretolane.experiments.common import QUICK_SOLVER, write_csv, write_summary
 from paretolane.experiments.executors import run_tasks
 from paretolane.experiments.intervals import paired_t_interval, t_interval
-from paretolane.offline.workzone_run import ARMS, CAPACITY, RULES, braking_against_prediction
+from paretolane.offline.workzone_run import ARMS, CAPACITY, braking_against_prediction
 
 DEMANDS, PENETRATIONS, SEEDS = (1200.0, 1800.0, 2400.0), (0.5,), 5
 # the default campaign's arms; with --arms all also the plan-once RSU arms (leftmost, pareto: 4-5x slower) and
