@@ -58,6 +58,7 @@ def test_the_closed_lane_ends_at_the_closure_and_opens_after_it(tmp_path):
         ("demand.av_share=1.5", "demand.av_share"),
         ("demand.flow=0", "demand.flow"),
         ("capacity.demand=0", "capacity.demand"),
+        ("cooperative.fallback_distance=1000.0", "allowed < cooperative.distance 1000 m"),
     ],
 )
 def test_a_bad_work_zone_is_refused_naming_the_key(override, named):

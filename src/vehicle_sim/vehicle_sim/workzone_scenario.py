@@ -97,6 +97,9 @@ WORKZONE_SCHEMA = {
             float, 1.0, "", "SUMO's lcAssertive for an AV on a plan (LC2013 divides its gaps by it)", 1.0, 10.0
         ),
         "batch_interval": Field(float, 0.1, "s", "between the RSU's batches of pending requests", 0.1, 5.0),
+        "fallback_distance": Field(
+            float, 200.0, "m", "before the closure an AV without its lane change merges by SUMO's model", 0.0, 2000.0
+        ),
     },
     "hv": {
         "accel": Field(float, 2.0, "m/s^2", "Krauss accel", 0.1, 10.0),
@@ -122,6 +125,12 @@ def load_workzone(path: Path | str | None = None, overrides=()) -> dict:
         raise ConfigError(
             f"closure.start + closure.length + detector_offset = {end + config['detector_offset']:g} m; "
             f"allowed < road.length {road['length']:g} m"
+        )
+    c = config["cooperative"]
+    if c["fallback_distance"] >= c["distance"]:
+        raise ConfigError(
+            f"cooperative.fallback_distance: {c['fallback_distance']:g} m; allowed < cooperative.distance "
+            f"{c['distance']:g} m (where the AVs start to ask)"
         )
     for section in ("coordination", "cooperative"):
         if closure["start"] - config[section]["distance"] < 0:

@@ -14,7 +14,7 @@ OK plan is driven as planned: SUMO's IDM until t_start, then the quintics set ev
 IDM brought the vehicle (same duration, distance and v_end); SUMO's IDM again from t_end. A
 plan given up (stopped in its lane without room to cross) is reported to the RSU (a cancel
 request), which drops its commitment. An AV still without a plan `fallback_distance` before the
-closure merges by SUMO's model (counted).
+closure merges by SUMO's model (counted; the cooperative arms: `cooperative.fallback_distance`).
 `capacity` is no arm but the reference C1: the capacity road (the zone's open lanes, no
 closure) at saturated demand, SUMO driving everyone. Measured: the discharge rate at the
 detector, travel time and delay per vehicle (its delay counts its wait to enter the road, as
@@ -318,7 +318,7 @@ class _Run:
             if self.cooperative and vid not in self.zone_entered:  # from here the RSU decides its change
                 self.zone_entered.add(vid)
                 traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_ON_REQUEST)
-            if x >= self.start - coord["fallback_distance"]:
+            if x >= self.start - (self.config["cooperative"] if self.cooperative else coord)["fallback_distance"]:
                 self.fallen_back.add(vid)
                 self.log.fallbacks += 1
                 traci.vehicle.setLaneChangeMode(vid, LANE_CHANGE_STRATEGIC)

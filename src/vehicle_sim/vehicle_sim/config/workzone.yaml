@@ -38,6 +38,8 @@ cooperative:               # the `cooperative` arm (docs/WORKZONE.md)
   grace: 2.0               # a plan whose lane change SUMO has not done this long after t_end is given up (s)
   assertive: 1.0           # SUMO's lcAssertive for an AV on an OK plan: LC2013 divides the gaps it requires by it (-)
   batch_interval: 0.1      # the RSU takes the pending requests together this often (s); 0.5 discharged less (docs)
+  fallback_distance: 200.0 # an AV still without its lane change this close to the closure merges by SUMO's model (m);
+                           # 40 m (the plan-once arms') left AVs to merge from the lane's end: share 1.0 collapsed (docs)
 hv:                        # human drivers: SUMO's Krauss model and its lane-change model (LC2013 / SL2015)
   accel: 2.0               # (m/s^2)
   decel: 4.0               # (m/s^2)
