@@ -138,7 +138,8 @@ class MergeCoordinator:
             else:  # planned, or refused by the planner (gone, not in its origin lane)
                 passed.append(msg)
         answers = self.service.on_requests(passed) + self.service.on_state(data)
-        advice = [self._advice(answer.plan, vehicles) for answer in answers if answer.plan.status == OK]
+        is_av = np.isin(vehicles.roles, (ROLE_AV, ROLE_AV_LC))  # (once per state, not per plan)
+        advice = [self._advice(answer.plan, vehicles, is_av) for answer in answers if answer.plan.status == OK]
         return answers + held, advice
 
     def _slots(self, batch: list, vehicles):
@@ -160,9 +161,8 @@ class MergeCoordinator:
         plan.header.stamp = msg.header.stamp
         return Answer(plan)
 
-    def _advice(self, plan, vehicles) -> Advice:
+    def _advice(self, plan, vehicles, is_av) -> Advice:
         m = self.merge
-        is_av = np.isin(vehicles.roles, (ROLE_AV, ROLE_AV_LC))
         advice = gap_advice(plan.vehicle_id, vehicles.ids, vehicles.lanes, vehicles.x_front, is_av, ORIGIN_LANE,
                             TARGET_LANE, time_headway=m.time_headway, space_headway=m.space_headway,
                             until=plan.t_end + m.grace, max_decel=m.max_decel)  # fmt: skip

@@ -180,6 +180,7 @@ class _Run:
         self.width = config["road"]["lane_width"]
         self.edges = workzone_scenario.edges(config)
         self.number: dict[str, int] = {}
+        self.vehicle_of: dict[int, str] = {}  # number -> SUMO id (the inverse of `number`)
         self.kind: dict[str, str] = {}
         self.size: dict[str, tuple[float, float]] = {}  # length, width (m)
         self.depart: dict[str, float] = {}
@@ -254,6 +255,7 @@ class _Run:
     def _departed(self, vid: str, t: float) -> None:
         traci = self.traci
         self.number[vid] = len(self.number) + 1
+        self.vehicle_of[self.number[vid]] = vid
         self.kind[vid] = "av" if traci.vehicle.getTypeID(vid) == "av" else "hv"
         self.depart[vid] = t
         self.entry_wait[vid] = traci.vehicle.getDepartDelay(vid)  # queued at the entry: part of its delay
@@ -384,9 +386,8 @@ class _Run:
 
         if answer.state is None:  # (an answer over the graph: the RSU's prediction is not sent)
             return
-        by_number = {number: other for other, number in self.number.items()}
         predicted = predicted_braking(answer.state, answer.result.selected.decisions)
-        followers = {by_number[n]: [a, math.inf] for n, a in predicted.items() if n in by_number}
+        followers = {self.vehicle_of[n]: [a, math.inf] for n, a in predicted.items() if n in self.vehicle_of}
         self.watched[vid] = (answer.plan.t_end + self.config["cooperative"]["grace"], followers)
 
     def _watch_followers(self, t: float, results: dict) -> None:
@@ -406,8 +407,7 @@ class _Run:
 
         advice = one.advice
         self.log.advice[advice.status] = self.log.advice.get(advice.status, 0) + 1
-        by_number = {number: vid for vid, number in self.number.items()}
-        vehicle, changer = by_number.get(advice.vehicle), by_number.get(advice.changer)
+        vehicle, changer = self.vehicle_of.get(advice.vehicle), self.vehicle_of.get(advice.changer)
         if advice.status == INVITE and vehicle in self.results and changer in self.results:
             rate = self.config["cooperative"]["change_rate"]
             self.traci.vehicle.openGap(vehicle, advice.time_headway, advice.space_headway, advice.until - t, rate,
