@@ -17,7 +17,7 @@ x-paretolane: &paretolane
 
 services:
   # The graph as separate containers on one DDS network. Start order does not matter:
-  # the simulator waits (expected_subscribers) for the planner, the tracker and the recorder.
+  # the simulator waits (expected_readers, by name) for the planner, the tracker and the recorder.
   rsu_planner:
     <<: *paretolane
     environment: {<<: *environment, PARETOLANE_DDS_ADDRESS: 10.232.0.10}
@@ -38,7 +38,8 @@ services:
     <<: *paretolane
     environment: {<<: *environment, PARETOLANE_DDS_ADDRESS: 10.232.0.13}
     networks: {dds: {ipv4_address: 10.232.0.13}}
-    command: ["vehicle_sim_node", "--ros-args", "-p", "expected_subscribers:=3"]
+    command: ["vehicle_sim_node", "--ros-args", "-p", "expected_subscribers:=3",
+              "-p", "expected_readers:=paretolane_recorder,rsu_planner,mpc_tracker"]
     depends_on: [rsu_planner, mpc_tracker, recorder]
 
 networks:

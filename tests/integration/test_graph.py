@@ -608,6 +608,36 @@ def wait_for_text(process, text: str, timeout: float = 60.0) -> str:
     return log
 
 
+BYSTANDER = r"""
+import rclpy
+from rclpy.node import Node
+from lc_msgs.msg import LaneChangeRequest, TrafficState
+from lc_ros import qos
+rclpy.init()
+node = Node("bystander")
+node.create_subscription(TrafficState, qos.TOPIC_STATE, lambda m: None, qos.lockstep_qos())
+node.create_subscription(LaneChangeRequest, qos.TOPIC_REQUEST, lambda m: None, qos.queue_qos())
+print("reading", flush=True)
+rclpy.spin(node)
+"""
+
+
+def test_simulator_waits_for_its_named_readers_not_any_reader(process_group):
+    """A third party reading the state makes the count, never a named reader: the simulator waits
+    for the planner by name (and gives up naming it); counting alone, the bystander lets it start."""
+    bystander = process_group.start("bystander", [sys.executable, "-c", BYSTANDER])
+    wait_for_text(bystander, "reading")
+    waits = ["-p", "expected_subscribers:=1", "-p", "startup_timeout:=3.0", "-p", "step_timeout:=0.5"]
+    named = process_group.start(
+        "vehicle_sim_named", ["vehicle_sim_node", "--ros-args", *waits, "-p", "expected_readers:=rsu_planner"]
+    )
+    assert named.popen.wait(timeout=120) == 3, named.log_tail()
+    assert "no 1 subscriber(s) (rsu_planner) on /traffic/state within 3 s" in named.log_path.read_text()
+    counted = process_group.start("vehicle_sim_counted", ["vehicle_sim_node", "--ros-args", *waits])
+    assert counted.popen.wait(timeout=120) == 3, counted.log_tail()
+    assert "no plan on /rsu/plan for request" in counted.log_path.read_text()  # it started: the request went out
+
+
 def test_simulator_without_a_planner_exits_3_naming_the_missing_plan(process_group):
     sim = process_group.start("vehicle_sim", ["vehicle_sim_node", "--ros-args", "-p", "step_timeout:=0.5"])
     assert sim.popen.wait(timeout=120) == 3, sim.log_tail()

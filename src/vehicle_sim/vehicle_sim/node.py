@@ -29,7 +29,7 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from lc_msgs.msg import ControlCommand, DriverTable, LaneChangePlan, LaneChangeRequest, TrafficState, VehicleEvent
-from lc_ros import messages, qos, signed_messages
+from lc_ros import discovery, messages, qos, signed_messages
 from vehicle_sim.fallback import FallbackSettings
 from vehicle_sim.lockstep import REQUEST_COUNTER_BITS, REQUEST_PREFIX_BITS, Lockstep, MissingInputError, Outbox, Timing
 from vehicle_sim.node_inputs import scenario_and_drivers
@@ -115,14 +115,17 @@ class VehicleSimNode(Node):
         self.events_published = len(lockstep.events)
 
     def wait_for_subscribers(self) -> None:
+        """Until `expected_subscribers` read the state, the `expected_readers` among them, all matched."""
         expected, deadline = self.p["expected_subscribers"], time.monotonic() + self.p["startup_timeout"]
+        names = discovery.node_names(self.p["expected_readers"])
         while not (
-            self.state_pub.get_subscription_count() >= expected
+            discovery.publisher_ready(self, self.state_pub, expected, names)
             and (expected == 0 or self.request_pub.get_subscription_count() >= 1)
         ):
             if time.monotonic() > deadline:
+                named = f" ({', '.join(names)})" if names else ""
                 raise MissingInputError(
-                    f"no {expected} subscriber(s) on {qos.TOPIC_STATE} within {self.p['startup_timeout']:g} s"
+                    f"no {expected} subscriber(s){named} on {qos.TOPIC_STATE} within {self.p['startup_timeout']:g} s"
                 )
             self.executor_.spin_once(timeout_sec=SPIN_WAIT)
 

@@ -13,6 +13,9 @@ NODE_PARAMETERS = {
     "expected_subscribers": Field(
         int, 0, "", "wait for this many /traffic/state subscribers before publishing", 0, 100
     ),
+    "expected_readers": Field(
+        str, "", "", "nodes that must read /traffic/state before publishing, comma-separated ('' = any)"
+    ),
     "startup_timeout": Field(float, 30.0, "s", "time to wait for those subscribers", 0.0, 600.0),
     "step_timeout": Field(float, 20.0, "s", "time to wait for a step's input (plan, command)", 0.1, 600.0),
     "watchdog": Field(

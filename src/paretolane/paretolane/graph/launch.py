@@ -11,6 +11,7 @@ from pathlib import Path
 
 from lc_ros import qos
 from paretolane.graph.processes import NodeProcess, ProcessGroup
+from paretolane.recording.recorder import NODE_NAME as RECORDER_NODE
 
 STARTUP_TIMEOUT = 120.0  # s for the recorder to open its file and see the planner and tracker: a fresh
 # checkout's first planner compiles its kernels and plans once before it publishes (tens of s on a busy machine)
@@ -159,6 +160,8 @@ def run_graph(
                 "--ros-args",
                 "-p",
                 "expected_subscribers:=3",
+                "-p",
+                f"expected_readers:={RECORDER_NODE},rsu_planner,mpc_tracker",  # not any third reader
                 "-p",
                 f"timing_file:={(log_dir / TIMING_FILE).resolve()}",
                 *signed,

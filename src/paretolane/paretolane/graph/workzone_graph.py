@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lc_ros import qos
-from paretolane.graph.launch import GraphError, _executable, _wait_for_log, node_list, supervise
+from paretolane.graph.launch import RECORDER_NODE, GraphError, _executable, _wait_for_log, node_list, supervise
 from paretolane.graph.processes import ProcessGroup
 
 FIGURES_FILE = "figures.json"  # the simulator's figures, in the run folder
@@ -63,7 +63,8 @@ def run_workzone_graph(
         _wait_for_log(group, recorder, "recording", "recorder did not open its file", finish_first=True)
         _wait_for_log(group, recorder, "ready:", "recorder did not discover the planner")
         sim = [f"arm:={arm}", f"seed:={seed}", f"figures_file:={(folder / FIGURES_FILE).resolve()}",
-               f"sumo_folder:={(folder / 'sumo').resolve()}"]  # fmt: skip
+               f"sumo_folder:={(folder / 'sumo').resolve()}",
+               f"expected_readers:={RECORDER_NODE},rsu_planner"]  # fmt: skip
         sim += [f"overrides:={node_list(overrides)}"] if overrides else []
         argv = [sys.executable, "-m", "paretolane.graph.workzone_node", "--ros-args", *signed]
         sim = group.start("workzone_sim", argv + [x for p in sim for x in ("-p", p)])

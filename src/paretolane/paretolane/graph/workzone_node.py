@@ -28,7 +28,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from lc_msgs.msg import LaneChangePlan, LaneChangeRequest, MergeAdvice, TrafficState
-from lc_ros import messages, qos, signed_messages, state_cdr
+from lc_ros import discovery, messages, qos, signed_messages, state_cdr
 from paretolane.config.workzone_rsu import COOPERATIVE, RULES
 
 DISCOVERY_TIMEOUT = 60.0  # s for the RSU and the recorder to match this node's topics
@@ -44,6 +44,7 @@ NODE_PARAMETERS = {
     "expected_subscribers": Field(
         int, 2, "", "readers of the state to wait for before the run (RSU, recorder)", 1, 100
     ),
+    "expected_readers": Field(str, "", "", "nodes among them that must read state and requests, comma-separated"),
     **auth_parameters(SIMULATOR),
 }
 
@@ -150,6 +151,7 @@ class WorkzoneSimNode(Node):
         self.drivers = load_drivers(overrides=overrides(self, "driver_overrides", "driver overrides key=value"))
         self.arm, self.seed, self.figures_file = p["arm"], p["seed"], p["figures_file"]
         self.sumo_folder, self.timeout, self.expected = p["sumo_folder"], p["answer_timeout"], p["expected_subscribers"]
+        self.expected_readers = discovery.node_names(p["expected_readers"])
         # with keys: states and requests signed, plans and advice checked (KeyFolderError: a one-line error)
         self.signer, self.verifier = signed_messages.node_signer(p), signed_messages.node_verifier(p)
         self.state_pub = self.create_publisher(TrafficState, qos.TOPIC_STATE, qos.lockstep_qos())
@@ -168,10 +170,11 @@ class WorkzoneSimNode(Node):
         return taken
 
     def wait_for_peers(self) -> None:
-        """Until the RSU and the recorder read the state and the requests and the RSU's plans are matched."""
-        deadline = time.monotonic() + DISCOVERY_TIMEOUT
-        while not (self.state_pub.get_subscription_count() >= self.expected
-                   and self.request_pub.get_subscription_count() >= self.expected
+        """Until the RSU and the recorder read the state and the requests (the `expected_readers` among
+        the readers, every reader matched: lc_ros.discovery) and the RSU's plans are matched."""
+        deadline, names = time.monotonic() + DISCOVERY_TIMEOUT, self.expected_readers
+        while not (discovery.publisher_ready(self, self.state_pub, self.expected, names)
+                   and discovery.publisher_ready(self, self.request_pub, self.expected, names)
                    and self.count_publishers(qos.TOPIC_PLAN) >= 1):  # fmt: skip
             if time.monotonic() > deadline:
                 raise AnswerTimeoutError(f"the RSU and the recorder were not seen within {DISCOVERY_TIMEOUT:g} s")

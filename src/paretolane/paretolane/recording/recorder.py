@@ -28,6 +28,7 @@ from lc_ros.state_cdr import STAMP_FIRST, STAMP_OF_FIRST_ELEMENT, header_stamp_n
 
 from lc_ros import qos
 
+NODE_NAME = "paretolane_recorder"  # the recorder's node: a reader the simulators wait for by name
 METADATA = "paretolane"  # the name of the metadata record `record --metadata` writes
 # topic -> (type, QoS profile factory, where its stamp is)
 TOPICS = {
@@ -253,7 +254,7 @@ def run(out: Path, duration: float | None, ready_topics: list[str] = (), metadat
     node = None
     try:
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        node = Node("paretolane_recorder")
+        node = Node(NODE_NAME)
         for topic, (type_name, qos_profile, _) in TOPICS.items():
             node.create_subscription(
                 _message_class(type_name),

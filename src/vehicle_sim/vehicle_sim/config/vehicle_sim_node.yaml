@@ -2,6 +2,7 @@
 # Ranges and meanings: NODE_PARAMETERS in vehicle_sim/node_parameters.py. The scenario and driver
 # parameters come from scenario_file / drivers_file (scenario_default.yaml, drivers.yaml).
 expected_subscribers: 0     # wait for this many /traffic/state subscribers before publishing (-), 0..100
+expected_readers: ""        # nodes among them that must read /traffic/state, comma-separated ("" = any); each seen, every reader matched
 startup_timeout: 30.0       # time to wait for those subscribers (s), 0..600
 step_timeout: 20.0          # time to wait for a step's input, the plan or a command, before exit status 3 (s), 0.1..600
 watchdog: 10.0              # wall time an input is waited for before the vehicle goes on without it: a silent RSU leaves AV_LC in its lane, a silent tracker hands it to its own fallback (s), 0 = off; at or above step_timeout it never acts
