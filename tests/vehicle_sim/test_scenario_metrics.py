@@ -295,3 +295,31 @@ def test_stage1_leader_option_round_trips_through_a_traffic_state():
     assert np.array_equal(rebuilt.leader, scene.leader)
     run = run_scene(scene, config, t_end=301.0)
     assert run.a[1, scene.av_lc] > 0  # following the faster vehicle 10, AV_LC accelerates in stage 1
+
+
+@pytest.mark.parametrize("delay", [2.0, 4.0, 6.0])
+def test_a_lane_change_started_later_than_its_scene_enters_the_gap_beside_it_nobody_jumps_back(delay):
+    """A plan made after the scene (asked again after a lost answer) starts where the scene's gap
+    has passed AV_LC: its follower is level or ahead. AV_LC enters the gap it is beside; no vehicle
+    moves backwards or jumps (before, the scene's follower was put at AV_LC's rear in one step). A
+    start level with a car is still a contact (no plan starts so: here the start times are any)."""
+    from vehicle_sim.run import SceneSimulator
+
+    config = load_scenario()
+    scene = build_scene(config)
+    sim = SceneSimulator(scene, config)
+    i, follower, dt = scene.av_lc, scene.follower, config["dt"]
+    t_start = sim.t + delay
+    sim.schedule_lane_change(t_start)
+    xs = [sim.state.x.copy()]
+    while sim.t < t_start + 2.0 - 1e-9:
+        x, v = sim.state.x[i], sim.state.v[i]
+        sim.advance((x + v * dt, 0.0, v, 0.0) if sim.in_stage2() else None)
+        xs.append(sim.state.x.copy())
+    steps = np.diff(np.array(xs), axis=0)
+    moving = scene.roles != ROLE_OBSTACLE
+    assert (steps[:, moving] >= -1e-9).all() and (steps[:, moving] <= 40.0 * dt).all()  # nobody jumps
+    behind = sim.leader == i
+    assert behind.sum() == 1 and sim.state.x[np.flatnonzero(behind)[0]] < sim.state.x[i]
+    if delay >= 4.0:  # by then the scene's follower has passed AV_LC: another one follows it
+        assert not behind[follower]

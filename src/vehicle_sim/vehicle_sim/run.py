@@ -187,8 +187,12 @@ class SceneSimulator(LaneChangeSchedule):
     def _insertion_leaders(self) -> np.ndarray:
         """Leaders once AV_LC is in the target lane: the scene's gap (the follower follows AV_LC),
         or with `insert_beside` the gap AV_LC is beside now (by front bumper: the nearest
-        target-lane vehicle ahead leads it, the nearest behind follows it)."""
-        if not self.insert_beside:
+        target-lane vehicle ahead leads it, the nearest behind follows it). The scene's gap only
+        while AV_LC fits in it: a plan made later than the scene (a request asked again, a
+        replan after a cancel) may take another gap, and a follower made to follow a car it is
+        level with or ahead of would be put at its rear (`_hold_at_contact`), moved back in one
+        step; AV_LC enters the gap it is beside then."""
+        if not self.insert_beside and self._fits_scene_gap():
             return self.scene.leaders_after_insertion()
         i, x = self.scene.av_lc, self.state.x
         lane = np.array(self.scene.target_lane)
@@ -198,6 +202,15 @@ class SceneSimulator(LaneChangeSchedule):
         if behind.size:
             leader[int(behind[np.argmax(x[behind])])] = i
         return leader
+
+    def _fits_scene_gap(self) -> bool:
+        """AV_LC's body lies between the scene's gap leader's rear and its follower's front."""
+        scene, x, length = self.scene, self.state.x, self.params.length
+        i, follower = scene.av_lc, scene.follower
+        leader = scene.leader[follower]
+        behind = x[follower] <= x[i] - length[i]
+        ahead = leader < 0 or x[leader] - length[leader] >= x[i]
+        return bool(behind and ahead)
 
     def _hold_at_contact(self, collided: np.ndarray) -> None:
         """A driven vehicle that reached its leader stays at contact (its front at the leader's
