@@ -56,7 +56,7 @@ EXPERIMENTS = {
     "faults": (
         faults_experiment,
         "plan-once against receding-horizon RSU on deterministic faults",
-        ("sweep", "executor"),
+        ("sweep", "link", "executor"),
     ),
     "workzone": (
         workzone_experiment,
@@ -75,6 +75,7 @@ GROUP_DEFAULTS = {
     "seed_draws": {"seed_draws": None},
     "executor": {"executor": "pool", "address": None},
     "sweep": {"sweep": False},
+    "link": {"link": False},
     "workzone": {
         "demand": None,
         "penetration": None,
@@ -117,6 +118,12 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
             "--sweep", action="store_true",
             help="vehicle 10 brakes over a grid of decelerations, onsets and durations (to a standstill); "
             "collisions of every arm, avoidable cases apart",
+        )  # fmt: skip
+    elif group == "link":
+        parser.add_argument(
+            "--link", action="store_true",
+            help="every fault over a late and lossy RSU link (0-100 ms, 0-30 %% lost, bursts), "
+            "plan once and receding, seeded",
         )  # fmt: skip
     elif group == "workzone":
         parser.add_argument(

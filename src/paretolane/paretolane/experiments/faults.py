@@ -20,6 +20,7 @@ receding RSU's replans, switches, cancels and aborts.
 from __future__ import annotations
 
 import numpy as np
+from lc_ros.config_io import ConfigError
 from mpc_tracker.settings import load_mpc_settings
 from rsu_planner.receding import ABORT, BRAKE, CANCEL, SWITCH
 from vehicle_sim.faults import FAULT_KINDS
@@ -28,6 +29,7 @@ from vehicle_sim.scenario import ROLE_OBSTACLE
 
 from paretolane.experiments.common import write_csv
 from paretolane.experiments.fault_case import REPLAN_INTERVAL, fault_case
+from paretolane.experiments.fault_link import faults_link
 from paretolane.experiments.fault_sweep import faults_sweep
 from paretolane.offline.closed_loop import closed_loop_run, receding_run
 
@@ -70,8 +72,12 @@ def _measures(log, drivers: dict, t0: float) -> list:
 
 
 def faults_experiment(args, inputs, out) -> int:
+    if args.sweep and args.link:
+        raise ConfigError("experiment faults: --sweep and --link are two campaigns; give one")
     if args.sweep:  # every experiment has it (cli.experiment sets the absent options)
         return faults_sweep(args, inputs, out)
+    if args.link:
+        return faults_link(args, inputs, out)
     mpc = load_mpc_settings()
     rows = []
     for k, name in enumerate(FAULTS):

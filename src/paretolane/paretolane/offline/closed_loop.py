@@ -19,7 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 from mpc_tracker.mpc import LtvMpc
 from mpc_tracker.reference import reference_from_quintic
-from rsu_planner.receding import ABORT, BRAKE, CANCEL, PLAN, SWITCH, RecedingPlanner, lateral_from_states
+from rsu_planner.receding import ABORT, BRAKE, CANCEL, CANCELLED, PLAN, SWITCH, RecedingPlanner, lateral_from_states
 from rsu_planner.settings import prediction_drivers
 from rsu_planner.trajectory import lane_change_motion
 from vehicle_sim.engines import close_simulator, scene_simulator
@@ -158,7 +158,9 @@ def observed_scene(scene, sim: SceneSimulator, drivers: dict, stage1_leader: str
     )  # fmt: skip
 
 
-def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end: float, arm=None, first_plan=None):
+def receding_run(
+    scene, config: dict, settings: dict, mpc_settings: dict, t_end: float, arm=None, first_plan=None, link=None
+) -> tuple[RunLog, RecedingPlanner]:
     """The scene from its t0 to t_end under the receding-horizon RSU: (RunLog, RecedingPlanner).
 
     The first plan is the plan-once RSU's (cold, at t0); from then on every `replan.interval`
@@ -169,16 +171,21 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
     vehicles; at its end AV_LC is on IDM in its lane again). Past the active plan's t_end AV_LC
     follows the vehicle ahead on IDM (`follow_after`). `arm` as in `closed_loop_run`,
     with the first plan's execution point; `first_plan`: the plan-once RSU's PlanResult from
-    this scene, if made already (the same as the planner would make)."""
+    this scene, if made already (the same as the planner would make). `link`
+    (paretolane.offline.v2x_link.StepLink) carries the requests and answers late or not at all;
+    None: the ideal link (`replan.latency` from a replan's state to its use). With
+    `replan.interval` 0 it is the plan-once RSU over that link."""
+    from paretolane.offline.v2x_link import REPLAN, REQUEST, StepLink
+
     r = settings["replan"]
     dt, sample, wheelbase = config["dt"], mpc_settings["sample_time"], mpc_settings["wheelbase"]
     drivers, stage1_leader = prediction_drivers(settings), config["lane_change"]["stage1_leader"]
     radius = settings["selection_radius"]
+    link = StepLink(dt, r["latency"]) if link is None else link
     planner = RecedingPlanner(config, settings)
     run = TrackedRun(scene, config, mpc_settings, t_end)
     sim = run.sim
     try:
-        first = planner.start(observed_scene(scene, sim, drivers, stage1_leader, radius), first_plan)
         reference = current = executed = None
 
         def use(plan) -> None:
@@ -189,27 +196,69 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
             )
             apply_decision(sim, sim.t, plan.t_start)
 
-        if first.plan is not None:
-            use(first.plan)
-            if arm is not None:
-                arm(sim, first.plan.t_start)
         every = round(r["interval"] / dt) if r["interval"] > 0 else 0
-        delay = round(r["latency"] / dt)
-        pending: list[tuple[int, object]] = []  # (step at which it acts, decision)
+        counts, ask_at, taken, sent, newest, answered = link.counts, 0, False, 0, -1, -1
+        # (step it is taken, request number, kind, the RSU's view when it was sent, lateral state, step sent,
+        # s from t0 it arrived):
+        # the RSU plans from its view at the request's stamp, as the node graph's planner does
+        to_rsu: list[tuple] = []
+        to_vehicle: list[tuple] = []  # (step it arrives, request number, kind, decision: its plan the active one)
         width = config["lane_change"]["lane_width"]
         for k in range(run.steps):
-            if every and k > 0 and k % every == 0 and first.plan is not None and not sim.finished:
-                i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
-                lateral = lateral_from_states(run.y_av_lc[k], run.heading[k], sim.state.v[i], sim.state.a[i],
-                                              run.heading[k - 1], dt)  # fmt: skip
-                pending.append(
-                    (k + delay, planner.update(observed_scene(scene, sim, drivers, stage1_leader, radius), lateral))
-                )
-            while pending and pending[0][0] <= k:
-                decision = pending.pop(0)[1]
+            due = None if taken else REQUEST if ask_at == k else None
+            if taken and every and k > 0 and k % every == 0 and not sim.finished:
+                due = REPLAN
+            if due is not None:
+                if due == REQUEST:
+                    ask_at = None if link.retry_steps is None else k + link.retry_steps
+                if (arrives := link.send_request(k, due)) is not None:
+                    observed = observed_scene(scene, sim, drivers, stage1_leader, radius)
+                    i = scene.av_lc  # what the RSU reads from this state and the one before (heading's rate)
+                    lateral = None if due == REQUEST else lateral_from_states(
+                        run.y_av_lc[k], run.heading[k], sim.state.v[i], sim.state.a[i], run.heading[k - 1], dt
+                    )  # fmt: skip
+                    to_rsu.append((link.step_of(arrives), sent, due, observed, lateral, k, arrives))
+                sent += 1
+            for _, number, kind, observed, lateral, stamp, reached in _arrived(to_rsu, k):
+                if number < answered:  # older than one answered already: the planner's time runs forward
+                    counts.late += 1
+                    continue
+                answered = number
+                if kind == REQUEST:
+                    decision = planner.start(observed, first_plan if stamp == 0 else None)
+                else:
+                    decision = planner.update(observed, lateral)
+                if (arrives := link.send_answer(reached, kind)) is not None:
+                    to_vehicle.append((arrives, number, kind, decision))
+            for _, number, kind, decision in _arrived(to_vehicle, k):
+                if number < newest or (kind == REQUEST and taken):
+                    counts.late += 1
+                    continue
+                if kind == REQUEST:
+                    if decision.plan is None:  # no feasible plan: asked again at ask_at
+                        continue
+                    if decision.plan.t_start < sim.t - link.late_start - 1e-9:  # its execution point has passed
+                        counts.stale += 1
+                        ask_at = k + 1
+                        continue
+                    newest, taken, counts.first_plan_at = number, True, sim.t
+                    counts.started_late = max(0.0, sim.t - decision.plan.t_start)
+                    use(decision.plan)
+                    if arm is not None:
+                        arm(sim, decision.plan.t_start)
+                    continue
+                newest = number
                 if decision.action in (PLAN, SWITCH, ABORT, BRAKE):
                     use(decision.plan)
                 elif decision.action == CANCEL and apply_decision(sim, sim.t, None):
+                    reference = current = None
+                elif current is None:
+                    continue
+                elif decision.plan is not None and decision.plan.revision != current.revision:
+                    counts.repaired += 1  # an answer of no change names the plan a lost one brought
+                    use(decision.plan)
+                elif decision.plan is None and decision.phase == CANCELLED and apply_decision(sim, sim.t, None):
+                    counts.repaired += 1  # the cancel a lost answer brought
                     reference = current = None
             if current is not None:
                 end_reached = sim.t >= current.t_end - 1e-9
@@ -225,6 +274,14 @@ def receding_run(scene, config: dict, settings: dict, mpc_settings: dict, t_end:
         motion = SimpleNamespace(x_coeffs=[executed.x_coeffs], y_coeffs=[executed.y_coeffs])
         plan = plan_record(executed.t_plan, executed.t_start, executed.t_end - executed.t_start, motion)
     return run.log(plan), planner
+
+
+def _arrived(queue: list[tuple], k: int) -> list[tuple]:
+    """The messages of `queue` that have arrived by step k, taken out, in the order they arrive
+    (then the order they were sent)."""
+    arrived = sorted((item for item in queue if item[0] <= k), key=lambda item: item[:2])
+    queue[:] = [item for item in queue if item[0] > k]
+    return arrived
 
 
 def plan_record(t0: float, t_start: float, duration: float, motion) -> SimpleNamespace:
