@@ -83,7 +83,11 @@ def test_the_link_campaign_is_the_same_for_any_jobs_and_names_its_losing_runs(tm
         assert result.returncode == 0, result.stderr
         tables.append((out / "faults" / "link.csv").read_text())
     assert tables[0] == tables[1] and len(tables[0].splitlines()) == 1 + 3 * 6 * 2  # 3 links, 6 faults, 2 arms
-    summary = (tmp_path / "jobs1" / "faults" / "summary.md").read_text()
+    summary = (tmp_path / "jobs1" / "faults" / "link_summary.md").read_text()
     assert "| 100 ms + exp(10 ms), 30% lost | receding | 6 |" in summary and "Runs with a collision:" in summary
     both = cli("experiment", "faults", "--link", "--sweep", "--quick", "--out", str(tmp_path))
     assert both.returncode == 2 and "--sweep and --link are two campaigns" in both.stderr, both.stderr
+    drawn = cli("experiment", "mismatch", "--link", "--quick", "--out", str(tmp_path / "drawn"))
+    assert drawn.returncode == 0, drawn.stderr
+    rows = (tmp_path / "drawn" / "mismatch" / "link.csv").read_text().splitlines()
+    assert len(rows) > 1 and all(row.startswith("draw") for row in rows[1:])

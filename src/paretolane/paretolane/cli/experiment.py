@@ -32,6 +32,7 @@ from paretolane.experiments.executors import EXECUTORS
 from paretolane.experiments.faults import faults_experiment
 from paretolane.experiments.macro import macro_experiment
 from paretolane.experiments.mismatch import DRAWS, MISMATCH_SEED, mismatch_experiment
+from paretolane.experiments.mismatch_link import mismatch_link
 from paretolane.experiments.peers import PEER_DRAWS, peers_experiment
 from paretolane.experiments.random_draws import DRAWS_SEED, RANDOM_DRAWS, random_experiment
 from paretolane.experiments.scenario import scenario_experiment
@@ -49,9 +50,9 @@ EXPERIMENTS = {
     "random": (random_experiment, "randomly drawn scenarios: the distribution of the improvement", ("n", "seed_draws")),
     "weights": (weights_experiment, "the §V.B plan over the simplex of the unstated cost weights", ()),
     "mismatch": (
-        mismatch_experiment,
+        lambda args, inputs, out: (mismatch_link if args.link else mismatch_experiment)(args, inputs, out),
         "the plan-once and receding RSU against drivers who are not its model",
-        ("n", "seed_draws", "executor"),
+        ("n", "seed_draws", "link", "executor"),
     ),
     "faults": (
         faults_experiment,
@@ -122,8 +123,8 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
     elif group == "link":
         parser.add_argument(
             "--link", action="store_true",
-            help="every fault over a late and lossy RSU link (0-100 ms, 0-30 %% lost, bursts), "
-            "plan once and receding, seeded",
+            help="over a late and lossy RSU link (0-100 ms, 0-30 %% lost, bursts), plan once and receding, "
+            "seeded: every fault (faults) or the first --n draws at driver spread 1 with noise (mismatch)",
         )  # fmt: skip
     elif group == "workzone":
         parser.add_argument(

@@ -25,6 +25,7 @@ and stale first plans.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from lc_ros.v2x_channel import ChannelSettings
@@ -79,36 +80,52 @@ def budgeted(settings: dict, channel: ChannelSettings, dt: float) -> dict:
 
 def link_case(task: dict) -> dict:
     """One fault over one link and seed, both arms: a row each."""
-    fault, channel, seed = task["fault"], task["channel"], task["seed"]
-    drivers, mpc = task["drivers"], task["mpc"]
-    dt = task["config"]["dt"]
-    settings = budgeted(task["settings"], channel, dt)
-    config, scene, state, result, t_end, arm = fault_case(fault, task["config"], drivers, settings)
-    t_end += HORIZON
+    channel = task["channel"]
+    settings = budgeted(task["settings"], channel, task["config"]["dt"])
+    config, scene, state, result, t_end, arm = fault_case(task["fault"], task["config"], task["drivers"], settings)
     desired = {int(v): float(scene.params.desired_speed[j]) for j, v in enumerate(scene.ids)}
-    v0_lc = float(scene.params.desired_speed[scene.av_lc])
-    rows = []
-    for name, interval in ARMS.items():
+    run = LinkRun(config, task["drivers"], settings, task["settings"]["replan"]["latency"], task["mpc"], desired)
+    return {"rows": run.rows(task["fault"], scene, state, result, t_end + HORIZON, arm, channel, task["seed"])}
+
+
+@dataclass
+class LinkRun:
+    """Both arms of one scene over one link: `rows` (HEADER's columns), the realised cost with
+    the `desired` speeds the RSU's cost uses; `compute` the replan's compute time (s)."""
+
+    config: dict
+    drivers: dict
+    settings: dict
+    compute: float
+    mpc: dict
+    desired: dict
+
+    def rows(self, label: str, scene, state, result, t_end: float, arm, channel: ChannelSettings, seed: int):
+        v0_lc = self.desired[int(scene.ids[scene.av_lc])]
+        return [
+            self._row(label, name, interval, scene, state, result, t_end, arm, channel, seed, v0_lc)
+            for name, interval in ARMS.items()
+        ]
+
+    def _row(self, label, name, interval, scene, state, result, t_end, arm, channel, seed, v0_lc) -> list:
+        config, drivers, settings, mpc, dt = self.config, self.drivers, self.settings, self.mpc, self.config["dt"]
         arm_settings = {**settings, "replan": {**settings["replan"], "interval": interval}}
         late = 2.0 * one_way_budget(channel) + dt  # the round trip, and the step it is acted on at
-        link = StepLink(dt, task["settings"]["replan"]["latency"], channel, seed, RETRY, late)
+        link = StepLink(dt, self.compute, channel, seed, RETRY, late)
         log, _ = receding_run(scene, config, arm_settings, mpc, t_end, arm, result, link)
         safety = run_safety(log, drivers, state.t0)
-        costs = realised_costs(log, settings, v0_lc, desired, state.t0, t_end)
+        costs = realised_costs(log, settings, v0_lc, self.desired, state.t0, t_end)
         moving = log.roles != ROLE_OBSTACLE
         av_lc = int(scene.ids[scene.av_lc])
         i = log.column(av_lc)
         c = link.counts
         delay = "" if c.first_plan_at is None else f"{c.first_plan_at - state.t0:.1f}"
         ttc = safety["min_ttc_s"]
-        rows.append(
-            [fault, channel.label(), seed, name, safety["collisions"],
-             sum(av_lc in pair[1:] for pair in collision_pairs(log)), "" if ttc is None else f"{ttc:.3f}",
-             f"{log.a[:, moving].min():.2f}", f"{costs.j_lc + costs.j_tf:.6f}", int(log.lanes[-1, i] == TARGET_LANE),
-             delay, c.requests, c.replans, c.lost_up, c.lost_down, c.stale, c.repaired, c.late,
-             f"{log.a[:, i].min():.2f}"]
-        )  # fmt: skip
-    return {"rows": rows}
+        return [label, channel.label(), seed, name, safety["collisions"],
+                sum(av_lc in pair[1:] for pair in collision_pairs(log)), "" if ttc is None else f"{ttc:.3f}",
+                f"{log.a[:, moving].min():.2f}", f"{costs.j_lc + costs.j_tf:.6f}",
+                int(log.lanes[-1, i] == TARGET_LANE), delay, c.requests, c.replans, c.lost_up, c.lost_down, c.stale,
+                c.repaired, c.late, f"{log.a[:, i].min():.2f}"]  # fmt: skip
 
 
 def link_table(rows: list[list], cells: list[ChannelSettings]) -> list[str]:
@@ -153,21 +170,22 @@ def faults_link(args, inputs, out) -> int:
     ]
     results = run_tasks(link_case, tasks, args.executor, args.jobs, args.address)
     rows = [row for result in results for row in result["rows"]]
-    write_csv(out / "link.csv", HEADER, rows)
-    table = link_table(rows, cells)
-    collided = sorted({f"{r[0]} over {r[1]}, seed {r[2]} ({r[3]})" for r in rows if r[4]})
-    lines = [
-        "# Every fault over a late and lossy RSU link, plan once and receding horizon",
-        "",
+    intro = (
         f"Faults: {', '.join(FAULT_KINDS)}. Links: one-way latency (+ exponential jitter of mean "
         f"{JITTER * 1e3:g} ms), messages lost independently or in bursts; seeds {list(seeds)} per link that "
         f"draws. A vehicle without an answer asks again after {RETRY:g} s. Runs end {HORIZON:g} s past the "
-        "RSU's horizon. Realised cost: J_LC + J_TF as driven, over the same run on the ideal link.",
-        "",
-        *table,
-        "",
-        "Runs with a collision: " + ("; ".join(collided) or "none"),
-    ]
-    (out / "summary.md").write_text("\n".join(lines) + "\n")
+        "RSU's horizon. Realised cost: J_LC + J_TF as driven, over the same run on the ideal link."
+    )
+    return write_link_outputs(out, rows, cells, "Every fault over a late and lossy RSU link", intro)
+
+
+def write_link_outputs(out, rows: list[list], cells: list[ChannelSettings], title: str, intro: str) -> int:
+    """link.csv and link_summary.md (the table, the runs with a collision); the table printed."""
+    write_csv(out / "link.csv", HEADER, rows)
+    table = link_table(rows, cells)
+    collided = sorted({f"{r[0]} over {r[1]}, seed {r[2]} ({r[3]})" for r in rows if r[4]})
+    lines = [f"# {title}, plan once and receding horizon", "", intro, "", *table, "",
+             "Runs with a collision: " + ("; ".join(collided) or "none")]  # fmt: skip
+    (out / "link_summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(table))
     return 0
