@@ -358,7 +358,11 @@ class _Run:
             plan = answer.plan
             status = names.get(plan.status, str(plan.status))
             self.log.answers[status] = self.log.answers.get(status, 0) + 1
-            vid = by_number[plan.vehicle_id]
+            vid = by_number.get(plan.vehicle_id)
+            if vid is None:  # an answer to no request of this batch: counted, never acted on (issue #34's note)
+                key = "answer to a vehicle not asking in this batch"
+                self.log.reasons[key] = self.log.reasons.get(key, 0) + 1
+                continue
             if plan.status == LaneChangePlan.STATUS_HELD:  # merge order: its slot is further back, asks next batch
                 self.log.held += 1
                 continue
