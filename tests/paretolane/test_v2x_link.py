@@ -91,3 +91,17 @@ def test_the_link_campaign_is_the_same_for_any_jobs_and_names_its_losing_runs(tm
     assert drawn.returncode == 0, drawn.stderr
     rows = (tmp_path / "drawn" / "mismatch" / "link.csv").read_text().splitlines()
     assert len(rows) > 1 and all(row.startswith("draw") for row in rows[1:])
+
+
+def test_channels_replace_the_grid_beside_the_ideal_link_and_bad_ones_are_one_line(tmp_path):
+    from paretolane.experiments.fault_link import link_cells
+
+    named = ChannelSettings.parse("latency=0.05,loss=0.2")
+    assert link_cells(False, [named, named, ChannelSettings()]) == [ChannelSettings(), named]
+    assert len(link_cells(False)) == 10 and len(link_cells(True)) == 3
+    for argv, said in ((["--channel", "latency=0.05"], "--channel needs --link"),
+                       (["--link", "--channel", "loss=1.5"], "argument --channel: channel.loss: 1.5 is outside"),
+                       (["--link", "--channel", "delay=1"], "'delay=1' is not name=value")):  # fmt: skip
+        command = [sys.executable, "-m", "paretolane.cli", "experiment", "faults", *argv, "--out", str(tmp_path)]
+        done = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        assert done.returncode == 2 and said in done.stderr and "Traceback" not in done.stderr, done.stderr

@@ -24,6 +24,8 @@ import argparse
 import json
 from pathlib import Path
 
+from lc_ros.config_io import ConfigError
+
 from paretolane.config.inputs import add_input_arguments, inputs_from_args
 from paretolane.config.modes import DEFAULT_MODE
 from paretolane.config.options import at_least
@@ -76,7 +78,7 @@ GROUP_DEFAULTS = {
     "seed_draws": {"seed_draws": None},
     "executor": {"executor": "pool", "address": None},
     "sweep": {"sweep": False},
-    "link": {"link": False},
+    "link": {"link": False, "channels": []},
     "workzone": {
         "demand": None,
         "penetration": None,
@@ -95,6 +97,16 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="reduced version (fewer generations and cells)")
     parser.add_argument("--out", type=Path, default=Path("runs/experiments"), help="parent output folder")
     add_input_arguments(parser)
+
+
+def _channel(text: str):
+    """A --channel link (lc_ros.v2x_channel.ChannelSettings.parse), its error as argparse's one line."""
+    from lc_ros.v2x_channel import ChannelSettings
+
+    try:
+        return ChannelSettings.parse(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> None:
@@ -125,6 +137,11 @@ def _own_arguments(parser: argparse.ArgumentParser, name: str, group: str) -> No
             "--link", action="store_true",
             help="over a late and lossy RSU link (0-100 ms, 0-30 %% lost, bursts), plan once and receding, "
             "seeded: every fault (faults) or the first --n draws at driver spread 1 with noise (mismatch)",
+        )  # fmt: skip
+        parser.add_argument(
+            "--channel", dest="channels", action="append", default=[], type=_channel, metavar="SPEC",
+            help="with --link: a link to run instead of the grid, e.g. latency=0.05,jitter=0.01,loss=0.2,burst=3 "
+            "(s, s, share, messages; repeatable; the ideal link is always run beside)",
         )  # fmt: skip
     elif group == "workzone":
         parser.add_argument(
@@ -188,6 +205,8 @@ def _numbers(low: float, high: float):
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.channels and not args.link:
+        raise ConfigError("--channel needs --link (the links it names replace the link campaign's grid)")
     if args.quick:
         args.overrides = [*QUICK_SOLVER, *args.overrides]
     inputs = inputs_from_args(args)  # ConfigError / WarmupError: cli.main reports them

@@ -58,8 +58,11 @@ HEADER = ["fault", "link", "seed", "arm", "collisions", "av_lc_collisions", "min
           "repaired", "late", "min_av_lc_accel_m_s2"]  # fmt: skip
 
 
-def link_cells(quick: bool) -> list[ChannelSettings]:
-    """The grid's links; --quick: ideal, 100 ms and 100 ms with 30 % lost."""
+def link_cells(quick: bool, channels=()) -> list[ChannelSettings]:
+    """The grid's links; --quick: ideal, 100 ms and 100 ms with 30 % lost; `channels` (--channel):
+    the ideal link and those instead."""
+    if channels:
+        return [ChannelSettings(), *(c for c in dict.fromkeys(channels) if not c.ideal)]
     if quick:
         return [ChannelSettings(), ChannelSettings(0.1, JITTER), ChannelSettings(0.1, JITTER, 0.3)]
     cells = [ChannelSettings(latency, JITTER if latency else 0.0, loss) for latency in LATENCIES for loss in LOSSES]
@@ -161,7 +164,7 @@ def link_table(rows: list[list], cells: list[ChannelSettings]) -> list[str]:
 def faults_link(args, inputs, out) -> int:
     mpc = load_mpc_settings()
     base = {"config": inputs.scenario, "drivers": inputs.drivers, "settings": inputs.planner, "mpc": mpc}
-    cells, seeds = link_cells(args.quick), QUICK_SEEDS if args.quick else SEEDS
+    cells, seeds = link_cells(args.quick, args.channels), QUICK_SEEDS if args.quick else SEEDS
     tasks = [
         {**base, "fault": fault, "channel": channel, "seed": seed, "id": f"{fault}, {channel.label()}, seed {seed}"}
         for channel in cells

@@ -45,7 +45,7 @@ def mismatch_link_case(task: dict) -> dict:
 
 def mismatch_link(args, inputs, out) -> int:
     draws = scenario_draws(draw_seeds(args)[0], QUICK_LINK_DRAWS if args.quick else (args.n or LINK_DRAWS))
-    cells, seeds = link_cells(args.quick), QUICK_LINK_SEEDS if args.quick else LINK_SEEDS
+    cells, seeds = link_cells(args.quick, args.channels), QUICK_LINK_SEEDS if args.quick else LINK_SEEDS
     mpc, tasks = load_mpc_settings(), []
     for k, scenario in enumerate(draws):
         try:
