@@ -64,13 +64,16 @@ class LeanExecutor(Executor):
         srv_indices = [wait_set.add_service(s.handle) for s in services]
         guard_indices = [wait_set.add_guard_condition(g.handle) for g in guards]
         wait_set.add_guard_condition(self._guard.handle)  # wake(), shutdown, nodes added
-        wait_set.add_guard_condition(self._sigint_gc.handle)  # Ctrl-C
+        sigint = wait_set.add_guard_condition(self._sigint_gc.handle)  # Ctrl-C, SIGTERM
         for waitable in waitables:
             waitable.add_to_wait_set(wait_set)
         wait_set.wait(-1 if timeout_sec is None or timeout_sec < 0 else round(timeout_sec * NANOSECONDS))
         if self._is_shutdown:
             raise ShutdownException()
-        if not self._context.ok():
+        # rclpy's signal handler wakes the wait before it shuts the context down: the wake taken here
+        # is gone, so waiting again (the context still ok) could wait for ever (seen: 1 run in ~200
+        # with SIGINT inherited ignored, where no KeyboardInterrupt comes); the signal itself stops it
+        if not self._context.ok() or wait_set.is_ready("guard_condition", sigint):
             raise ExternalShutdownException()
         for subscription, index in zip(subscriptions, sub_indices, strict=True):
             if wait_set.is_ready("subscription", index):
