@@ -157,7 +157,12 @@ def test_forgeries_are_taken_without_keys_and_rejected_with_them(process_group, 
     unsigned = run_graph(tmp_path / "unsigned.mcap", ros_env, tmp_path / "logs_unsigned", "min_norm")
     assert _states(unsigned.mcap) != _states(clean.mcap)
     sim_log = (tmp_path / "logs_unsigned" / "vehicle_sim.log").read_text()
-    assert "forged: no room" in sim_log, sim_log[-2000:]
+    # the simulator acted on a forgery: the forged refusal (when it beats the RSU's answer: a race the
+    # forger wins only sometimes, now that the simulator waits for the RSU by name) or a forged
+    # full-braking command, driven in its step (the tracker's own command then comes for a past step:
+    # never in the clean run, where the simulator waits for it)
+    assert "forged: no room" in sim_log or "command for a past or far step" in sim_log, sim_log[-2000:]
+    assert "command for a past or far step" not in clean_logs["vehicle_sim"]
 
 
 @pytest.mark.parametrize(
