@@ -30,6 +30,7 @@ from vehicle_sim.run import SceneSimulator
 from vehicle_sim.scenario import ORIGIN_LANE, TARGET_LANE, scene_from_vehicles
 
 from lc_ros import messages
+from paretolane.offline.v2x_link import REPLAN, REQUEST, StepLink
 from paretolane.recording.runlog import GuardEvent, RunLog
 from vehicle_sim import bicycle
 
@@ -175,8 +176,6 @@ def receding_run(
     (paretolane.offline.v2x_link.StepLink) carries the requests and answers late or not at all;
     None: the ideal link (`replan.latency` from a replan's state to its use). With
     `replan.interval` 0 it is the plan-once RSU over that link."""
-    from paretolane.offline.v2x_link import REPLAN, REQUEST, StepLink
-
     r = settings["replan"]
     dt, sample, wheelbase = config["dt"], mpc_settings["sample_time"], mpc_settings["wheelbase"]
     drivers, stage1_leader = prediction_drivers(settings), config["lane_change"]["stage1_leader"]
